@@ -1,0 +1,28 @@
+"""Array helpers for many tiny matrices at once.
+
+numpy's reductions over a short axis (length 2..8) run several times slower than adding the
+slices one by one, and this code reduces over such axes everywhere (joints, tip coordinates).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def axis_sum(x: FloatArray, axis: int = -1) -> FloatArray:
+    """np.sum(x, axis) for a short axis, by adding its slices."""
+    if axis >= 0:
+        axis -= x.ndim
+    tail = (slice(None),) * (-axis - 1)
+    out = x[(Ellipsis, 0) + tail].copy()
+    for k in range(1, x.shape[axis]):
+        out += x[(Ellipsis, k) + tail]
+    return out
+
+
+def row_norms(x: FloatArray) -> FloatArray:
+    """Euclidean norms over the last (short) axis."""
+    return np.sqrt(axis_sum(x * x, -1))

@@ -1,0 +1,167 @@
+"""Constraints G(theta) = 0 that resolve the redundancy: value and row dG/dtheta, batched.
+
+A constraint has `size(chain)` components; appended to the 2 x n Jacobian its rows make the
+extended Jacobian J_e = [J; dG/dtheta] (eq. 3.4), square when the components number n - 2.
+Every method takes a Kinematics (chain.py), so one evaluation shares J and its derivatives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+
+from xjac.arrays import axis_sum
+from xjac.chain import Chain, FloatArray, Kinematics
+from xjac.criteria import Criterion
+from xjac.errors import ModelError
+
+Goal = Literal["maximize", "minimize"]
+
+
+class Constraint(Protocol):
+    """What the planner needs of a constraint."""
+
+    def size(self, chain: Chain) -> int: ...
+
+    def value(self, kin: Kinematics) -> FloatArray: ...
+
+    def jacobian(self, kin: Kinematics) -> FloatArray: ...
+
+
+def residual(constraint: Constraint, kin: Kinematics) -> FloatArray:
+    """|G(theta)|, the Euclidean norm over the constraint's components, shape (...,)."""
+    return np.linalg.norm(constraint.value(kin), axis=-1)
+
+
+def extended_jacobian(constraint: Constraint, kin: Kinematics) -> FloatArray:
+    """J_e = [J; dG/dtheta] (eq. 3.4), shape (..., 2 + size, n)."""
+    return np.concatenate([kin.J, constraint.jacobian(kin)], axis=-2)
+
+
+@dataclass(frozen=True)
+class Optimal:
+    """G = N^T grad g = 0: no self-motion improves the criterion (Theorem 3.1, eq. 3.3).
+
+    N is the oriented orthonormal null basis of J (Kinematics.N). With the Lagrange
+    multipliers q = (J J^T)^-1 J grad g, the row is
+
+        dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b),
+
+    the reduced Hessian of the Lagrangian g - q . f. For n = 3 it is the exact derivative of
+    G (N is a unit vector, so N^T dN = 0); for n > 3 it is the derivative of W^T P(theta) grad g
+    with the frame W = N(theta) held fixed, a function with the same zero set. Restricted to the
+    null space, (dG/dtheta) N is the second derivative of g along the unit self-motions:
+    negative definite at a maximum, positive definite at a minimum.
+    """
+
+    criterion: Criterion
+    goal: Goal = "maximize"
+
+    def size(self, chain: Chain) -> int:
+        return chain.n - 2
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        return axis_sum(kin.N * self.criterion.gradient(kin)[..., :, None], -2)
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        # Elementwise products and sums instead of einsum: much faster on many tiny matrices.
+        J_grad = axis_sum(kin.J * self.criterion.gradient(kin)[..., None, :])  # (..., 2)
+        q = axis_sum(kin.JJt_inverse * J_grad[..., None, :])  # (..., 2)
+        H = kin.H
+        lagrangian = (
+            self.criterion.hessian(kin)
+            - q[..., 0, None, None] * H[..., 0, :, :]
+            - q[..., 1, None, None] * H[..., 1, :, :]
+        )
+        return axis_sum(kin.N[..., :, :, None] * lagrangian[..., :, None, :], -3)
+
+    def self_motion_curvature(self, kin: Kinematics) -> FloatArray:
+        """Second derivative of g along the unit self-motions, shape (..., n-2, n-2)."""
+        return self.jacobian(kin) @ kin.N
+
+    def extremum(self, kin: Kinematics) -> str:
+        """'maximum', 'minimum' or 'saddle' of g along the self-motion at one configuration."""
+        curvature = self.self_motion_curvature(kin)
+        eig = np.linalg.eigvalsh(0.5 * (curvature + np.swapaxes(curvature, -1, -2)))
+        if np.all(eig < 0):
+            return "maximum"
+        if np.all(eig > 0):
+            return "minimum"
+        return "saddle"
+
+
+@dataclass(frozen=True)
+class JointEquality:
+    """G = theta_i - theta_j (Example 3.1 with unit links: theta_2 = theta_3). Joints 1-based."""
+
+    joints: tuple[int, int]
+
+    def __post_init__(self) -> None:
+        i, j = self.joints
+        if i == j:
+            raise ModelError(f"joint_equality.joints: a joint cannot equal itself ({i}, {j})")
+        if min(i, j) < 1:
+            raise ModelError(f"joint_equality.joints: joints are numbered from 1, got {i}, {j}")
+
+    def size(self, chain: Chain) -> int:
+        if max(self.joints) > chain.n:
+            raise ModelError(f"joint_equality.joints: {list(self.joints)} outside 1..{chain.n}")
+        return 1
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        i, j = self.joints
+        return (kin.theta[..., i - 1] - kin.theta[..., j - 1])[..., None]
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        i, j = self.joints
+        row = np.zeros(kin.chain.n)
+        row[i - 1], row[j - 1] = 1.0, -1.0
+        return np.broadcast_to(row, kin.theta.shape[:-1] + (1, kin.chain.n)).copy()
+
+
+@dataclass(frozen=True, eq=False)
+class TipNormalThrough:
+    """G = (p - tip) . u_n: the point p lies on the line through the tip normal to link n.
+
+    Example 3.2's constraint for p = (xbar, 0):
+    xbar cos(theta1+theta2+theta3) - r1 cos(theta2+theta3) - r2 cos theta3 - r3.
+    Its row is dG/dtheta_l = u_n x (p - p_{l-1}).
+    """
+
+    point: FloatArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", np.asarray(self.point, dtype=float).reshape(2))
+
+    def size(self, chain: Chain) -> int:
+        return 1
+
+    def _u(self, kin: Kinematics) -> FloatArray:
+        return (kin.positions[..., -1, :] - kin.positions[..., -2, :]) / kin.chain.links[-1]
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        return np.einsum("...a,...a->...", self.point - kin.tip, self._u(kin))[..., None]
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        u = self._u(kin)[..., None, :]
+        offsets = self.point - kin.positions[..., :-1, :]
+        row = u[..., 0] * offsets[..., 1] - u[..., 1] * offsets[..., 0]
+        return row[..., None, :]
+
+
+@dataclass(frozen=True)
+class Stack:
+    """Several constraints at once, their components one after another (for n - 2 > 1)."""
+
+    parts: tuple[Constraint, ...]
+
+    def size(self, chain: Chain) -> int:
+        return sum(part.size(chain) for part in self.parts)
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        return np.concatenate([part.value(kin) for part in self.parts], axis=-1)
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        return np.concatenate([part.jacobian(kin) for part in self.parts], axis=-2)

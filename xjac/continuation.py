@@ -1,0 +1,252 @@
+"""Pseudo-arclength continuation of one segment's solution branch, and singularity localization.
+
+On a segment with geometry c(u), u in [0, 1], the joint trajectory is the curve
+
+    H(theta, u) = [f(theta) - c(u); G(theta)] = 0,    DH = [J_e | -(c'(u); 0)]   (n x n+1)
+
+followed by arclength, so it passes folds (where u turns back) and crossings of det J_e = 0
+without dividing by J_e. By Cramer's rule the u-component of the unit tangent is proportional to
+det J_e, so a fold is where both change sign; where det J_e changes sign but u keeps increasing,
+the branch crosses an algorithmic singularity with finite joint speed (the paper's closed chain).
+Each hit is localized by the Illinois (regula falsi) method on arclength.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from xjac.chain import Chain, FloatArray, Kinematics, sigma_min_J
+from xjac.constraints import Constraint, extended_jacobian
+from xjac.methods import robust_solve
+from xjac.paths import Geometry
+from xjac.singular import sigma_min
+
+MAX_STEP = 0.25  # arclength in (theta [rad], u) space
+MIN_STEP = 1e-9
+CORRECTOR_TOLERANCE = 1e-13
+ARC_TOLERANCE = 1e-14
+
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    """A converged point of the branch with its tangent (unit, in (theta, u) space)."""
+
+    theta: FloatArray
+    u: float
+    tangent: FloatArray
+    det_Je: float
+    sigma_min_J: float
+    sigma_min_Je: float
+
+    @property
+    def z(self) -> FloatArray:
+        return np.append(self.theta, self.u)
+
+
+@dataclass(frozen=True, eq=False)
+class Hit:
+    """A located singular point of the branch."""
+
+    node: Node
+    fold: bool  # the branch turns back in u here: it cannot be followed further in time
+    exact: bool  # det J_e changes sign here (else: sigma_min(J_e) below the threshold)
+
+
+@dataclass(eq=False)
+class Trace:
+    """What continuation found on one segment: nodes in order of increasing u, and hits."""
+
+    nodes: list[Node] = field(default_factory=list)
+    hits: list[Hit] = field(default_factory=list)
+    ended: str = "complete"  # complete | fold | stopped | lost
+
+
+@dataclass(frozen=True, eq=False)
+class Branch:
+    """The system H = 0 of one segment."""
+
+    chain: Chain
+    constraint: Constraint
+    geometry: Geometry
+
+    def evaluate(self, z: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """H(z) (n,) and DH(z) (n, n + 1) from one shared Kinematics."""
+        kin = Kinematics(self.chain, z[:-1])
+        u = np.array(z[-1])
+        H = np.concatenate([kin.tip - self.geometry.point(u), self.constraint.value(kin)])
+        column = np.zeros((self.chain.n, 1))
+        column[:2, 0] = -self.geometry.tangent(u)
+        return H, np.hstack([extended_jacobian(self.constraint, kin), column])
+
+    def node(self, z: FloatArray, previous_tangent: FloatArray, D: FloatArray | None = None) -> Node:
+        """A Node at converged z; its tangent is oriented along `previous_tangent`."""
+        if D is None:
+            D = self.evaluate(z)[1]
+        rhs = np.zeros(z.size)
+        rhs[-1] = 1.0
+        tangent = robust_solve(np.vstack([D, previous_tangent]), rhs)
+        tangent /= np.linalg.norm(tangent)
+        J_e = D[:, :-1]
+        return Node(
+            theta=z[:-1].copy(),
+            u=float(z[-1]),
+            tangent=tangent,
+            det_Je=float(np.linalg.det(J_e)),
+            sigma_min_J=float(sigma_min_J(J_e[:2])),
+            sigma_min_Je=float(sigma_min(J_e)),
+        )
+
+    def correct(
+        self, z_guess: FloatArray, anchor: FloatArray, direction: FloatArray, arc: float
+    ) -> tuple[FloatArray, FloatArray] | None:
+        """Newton on [H(z); direction . (z - anchor) - arc] = 0 from z_guess.
+
+        Returns the converged z with DH there, or None when Newton diverges or stalls.
+        """
+        z = z_guess.copy()
+        for _ in range(12):
+            H, D = self.evaluate(z)
+            F = np.append(H, direction @ (z - anchor) - arc)
+            if np.max(np.abs(F)) < CORRECTOR_TOLERANCE:
+                return z, D
+            step = robust_solve(np.vstack([D, direction]), -F)
+            if not np.all(np.isfinite(step)) or np.max(np.abs(step)) > 0.5:
+                return None
+            z = z + step
+        return None
+
+
+def start_node(branch: Branch, theta: FloatArray, u: float) -> Node:
+    """The node at a converged start, its tangent pointing towards increasing u."""
+    z = np.append(theta, u)
+    D = branch.evaluate(z)[1]
+    # The tangent spans the null space of D: the last right singular vector.
+    tangent = np.linalg.svd(D)[2][-1]
+    if tangent[-1] < 0:
+        tangent = -tangent
+    return branch.node(z, tangent, D)
+
+
+def localize(branch: Branch, left: Node, right: Node) -> Node:
+    """The point between two nodes where det J_e = 0 by the Illinois method."""
+    direction = left.tangent
+    a, b = 0.0, float(direction @ (right.z - left.z))
+    fa, fb = left.det_Je, right.det_Je
+    best = right
+    for _ in range(100):
+        if abs(b - a) < ARC_TOLERANCE:
+            break
+        s = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        if not (min(a, b) < s < max(a, b)):
+            s = 0.5 * (a + b)
+        found = branch.correct(left.z + s * direction, left.z, direction, s)
+        if found is None:
+            break
+        best = branch.node(found[0], direction, found[1])
+        fs = best.det_Je
+        if fs == 0.0:
+            break
+        if np.sign(fs) == np.sign(fb):
+            b, fb = s, fs
+            fa *= 0.5
+        else:
+            a, fa, b, fb = b, fb, s, fs
+    return best
+
+
+def minimize_sigma(branch: Branch, left: Node, right: Node) -> Node:
+    """The point between two nodes where sigma_min(J_e) is least (golden-section on arclength)."""
+    direction = left.tangent
+    a, b = 0.0, float(direction @ (right.z - left.z))
+    golden = (np.sqrt(5.0) - 1.0) / 2.0
+    best = min((left, right), key=lambda node: node.sigma_min_Je)
+
+    def at(s: float) -> Node | None:
+        found = branch.correct(left.z + s * direction, left.z, direction, s)
+        return None if found is None else branch.node(found[0], direction, found[1])
+
+    for _ in range(60):
+        if abs(b - a) < 1e-10:
+            break
+        c, d = b - golden * (b - a), a + golden * (b - a)
+        nc, nd = at(c), at(d)
+        if nc is None or nd is None:
+            break
+        best = min((best, nc, nd), key=lambda node: node.sigma_min_Je)
+        if nc.sigma_min_Je < nd.sigma_min_Je:
+            b = d
+        else:
+            a = c
+    return best
+
+
+def _final_step(branch: Branch, node: Node) -> tuple[FloatArray, FloatArray] | None:
+    """Land exactly on u = 1 from a node whose predictor would overshoot it."""
+    e_u = np.zeros(node.z.size)
+    e_u[-1] = 1.0
+    reach = (1.0 - node.u) / node.tangent[-1]
+    return branch.correct(node.z + reach * node.tangent, node.z, e_u, 1.0 - node.u)
+
+
+def _reject(node: Node, new: Node) -> bool:
+    return bool(new.tangent @ node.tangent < 0.9)
+
+
+def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> Trace:
+    """Follow the branch from `start` to u = 1, locating every singular point on the way.
+
+    Stops at a fold (the branch cannot go on in u), at any hit when `stop_at_hits`, or when the
+    step size falls below MIN_STEP ('lost', reported as a hit at the last node). A stretch
+    where sigma_min(J_e) stays below `threshold` without det J_e changing sign is reported once,
+    at its least sigma_min(J_e).
+    """
+    result = Trace(nodes=[start])
+    node, h = start, 0.2 * MAX_STEP
+    in_stretch = reported = start.sigma_min_Je < threshold
+    while node.u < 1.0:
+        landing = node.tangent[-1] > 0 and node.u + h * node.tangent[-1] >= 1.0
+        found = _final_step(branch, node) if landing else None
+        if found is None:
+            if landing:
+                h = 0.5 * (1.0 - node.u) / node.tangent[-1]
+            found = branch.correct(node.z + h * node.tangent, node.z, node.tangent, h)
+        new = None if found is None else branch.node(found[0], node.tangent, found[1])
+        if new is None or _reject(node, new):
+            h *= 0.5
+            if h < MIN_STEP:
+                result.hits.append(Hit(node, fold=False, exact=False))
+                result.ended = "lost"
+                return result
+            continue
+        below = new.sigma_min_Je < threshold
+        if below and not in_stretch:
+            in_stretch, reported = True, False
+        if node.det_Je != 0.0 and np.sign(new.det_Je) != np.sign(node.det_Je):
+            located = localize(branch, node, new)
+            fold = bool(new.tangent[-1] < 0.0)
+            result.hits.append(Hit(located, fold=fold, exact=True))
+            reported = True
+            if fold or stop_at_hits:
+                result.nodes.append(located)
+                result.ended = "fold" if fold else "stopped"
+                return result
+        elif in_stretch and not reported and (new.sigma_min_Je > node.sigma_min_Je or new.u >= 1.0):
+            if new.sigma_min_Je > node.sigma_min_Je:
+                left = result.nodes[-2] if len(result.nodes) > 1 else node
+                located = minimize_sigma(branch, left, new)
+            else:
+                located = new
+            result.hits.append(Hit(located, fold=False, exact=False))
+            reported = True
+            if stop_at_hits:
+                result.nodes = [n for n in result.nodes if n.u < located.u] + [located]
+                result.ended = "stopped"
+                return result
+        if not below:
+            in_stretch = False
+        result.nodes.append(new)
+        node = new
+        h = min(1.5 * h, MAX_STEP)
+    return result

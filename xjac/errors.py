@@ -1,0 +1,46 @@
+"""Errors a user can cause. Each one says what is wrong, where, and what was expected.
+
+Exit codes (one mapping, used by the CLI): 0 ok, 1 bug, 2 usage, 3 finished with warnings,
+4 invalid input.
+"""
+
+from __future__ import annotations
+
+EXIT_OK = 0
+EXIT_BUG = 1
+EXIT_USAGE = 2
+EXIT_WARNINGS = 3
+EXIT_INVALID = 4
+
+
+class XjacError(Exception):
+    """Base of every error a user can cause; `exit_code` is what the CLI returns."""
+
+    exit_code = EXIT_INVALID
+
+    def lines(self) -> list[str]:
+        """The message as one or more complete lines."""
+        return [str(self)]
+
+
+class InputError(XjacError):
+    """A task or obstacle file that cannot be used; carries one line per problem."""
+
+    def __init__(self, problems: list[str]) -> None:
+        super().__init__("\n".join(problems))
+        self.problems = problems
+
+    def lines(self) -> list[str]:
+        return list(self.problems)
+
+
+class ModelError(XjacError):
+    """A problem object built with arguments that make no sense (wrong shapes, bad values)."""
+
+
+class PlanningError(XjacError):
+    """A valid task that cannot be planned: the start cannot be reached, the path leaves reach."""
+
+
+class LogError(XjacError):
+    """A log file that cannot be read at all."""

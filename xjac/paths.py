@@ -1,0 +1,201 @@
+"""Tip reference paths: segments of geometry c(u), u in [0, 1], timed by a profile.
+
+A segment's geometry is independent of its timing, so the planner follows the geometry in u
+(continuation does not care how fast the tip moves) and samples it at any times afterwards:
+x(t) = c(u(t)), x'(t) = c'(u) du/dt with u(t) = s((t - t0) / duration) for the profile s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import numpy as np
+
+from xjac.chain import FloatArray
+from xjac.errors import ModelError
+
+Profile = Literal["linear", "min_jerk"]
+
+
+def profile_value(profile: Profile, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """s(tau) and ds/dtau for tau in [0, 1]: linear, or min_jerk 10 tau^3 - 15 tau^4 + 6 tau^5."""
+    tau = np.clip(tau, 0.0, 1.0)
+    if profile == "linear":
+        return tau, np.ones_like(tau)
+    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2), 30.0 * tau**2 * (1.0 - tau) ** 2
+
+
+def profile_inverse(profile: Profile, u: float) -> float:
+    """The tau in [0, 1] with s(tau) = u (s is monotone), to machine precision."""
+    if profile == "linear":
+        return float(np.clip(u, 0.0, 1.0))
+    low, high = 0.0, 1.0
+    for _ in range(80):
+        mid = 0.5 * (low + high)
+        if profile_value(profile, np.array(mid))[0] < u:
+            low = mid
+        else:
+            high = mid
+    return 0.5 * (low + high)
+
+
+class Geometry(Protocol):
+    """A curve c(u) from its start (u = 0) to its end (u = 1)."""
+
+    def point(self, u: FloatArray) -> FloatArray: ...
+
+    def tangent(self, u: FloatArray) -> FloatArray: ...
+
+
+@dataclass(frozen=True, eq=False)
+class Line:
+    """Straight line from `start` to `end`."""
+
+    start: FloatArray
+    end: FloatArray
+
+    def point(self, u: FloatArray) -> FloatArray:
+        return self.start + np.asarray(u)[..., None] * (self.end - self.start)
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        return np.broadcast_to(self.end - self.start, np.shape(u) + (2,)).copy()
+
+
+@dataclass(frozen=True, eq=False)
+class Arc:
+    """Circular arc from `start` about `center`, sweeping the signed `angle` [rad]."""
+
+    start: FloatArray
+    center: FloatArray
+    angle: float
+
+    def point(self, u: FloatArray) -> FloatArray:
+        a = self.angle * np.asarray(u)
+        c, s = np.cos(a), np.sin(a)
+        d = self.start - self.center
+        return self.center + np.stack([c * d[0] - s * d[1], s * d[0] + c * d[1]], axis=-1)
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        rel = self.point(u) - self.center
+        return self.angle * np.stack([-rel[..., 1], rel[..., 0]], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class Waypoints:
+    """C2 cubic spline from `start` through `points`, parametrized by normalized chord length."""
+
+    start: FloatArray
+    points: FloatArray
+    _spline: object = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        from scipy.interpolate import CubicSpline
+
+        knots = np.vstack([self.start, self.points])
+        chords = np.linalg.norm(np.diff(knots, axis=0), axis=1)
+        if np.any(chords <= 0):
+            raise ModelError("waypoints.points: consecutive points must differ")
+        u = np.concatenate([[0.0], np.cumsum(chords)]) / chords.sum()
+        bc = "natural" if len(knots) > 2 else "not-a-knot"
+        object.__setattr__(self, "_spline", CubicSpline(u, knots, axis=0, bc_type=bc))
+
+    @property
+    def end(self) -> FloatArray:
+        return np.asarray(self.points[-1], dtype=float)
+
+    def point(self, u: FloatArray) -> FloatArray:
+        return np.asarray(self._spline(np.asarray(u)))  # type: ignore[operator]
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        return np.asarray(self._spline(np.asarray(u), 1))  # type: ignore[operator]
+
+
+@dataclass(frozen=True, eq=False)
+class Hold:
+    """The tip stays at `start`."""
+
+    start: FloatArray
+
+    def point(self, u: FloatArray) -> FloatArray:
+        return np.broadcast_to(self.start, np.shape(u) + (2,)).copy()
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        return np.zeros(np.shape(u) + (2,))
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    """One geometry, timed: it starts at `t0` [s] and lasts `duration` [s]."""
+
+    geometry: Geometry
+    t0: float
+    duration: float
+    profile: Profile = "min_jerk"
+
+    def __post_init__(self) -> None:
+        if not self.duration > 0:
+            raise ModelError(f"duration: must be > 0 s, got {self.duration}")
+
+    @property
+    def t1(self) -> float:
+        return self.t0 + self.duration
+
+    @property
+    def moves(self) -> bool:
+        return not isinstance(self.geometry, Hold)
+
+    def parameter(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """u(t) and du/dt [1/s] at times t."""
+        s, ds = profile_value(self.profile, (np.asarray(t) - self.t0) / self.duration)
+        return s, ds / self.duration
+
+    def time_of(self, u: float) -> float:
+        """The time [s] at which the segment reaches parameter u."""
+        return self.t0 + self.duration * profile_inverse(self.profile, u)
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """Segments end to end; the tip reference x(t) and x'(t) at any array of times."""
+
+    segments: tuple[Segment, ...]
+
+    def __post_init__(self) -> None:
+        if not self.segments:
+            raise ModelError("path.segments: need at least one segment")
+
+    @property
+    def duration(self) -> float:
+        return self.segments[-1].t1
+
+    @property
+    def start(self) -> FloatArray:
+        return np.asarray(self.segments[0].geometry.point(np.array(0.0)), dtype=float)
+
+    def segment_of(self, t: FloatArray) -> FloatArray:
+        """Index of the segment each time falls in (the last one includes its end)."""
+        starts = np.array([s.t0 for s in self.segments])
+        return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+
+    def reference(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Tip position x(t) (..., 2) and velocity x'(t) (..., 2) at times t [s]."""
+        t = np.asarray(t, dtype=float)
+        index = self.segment_of(t)
+        x, v = np.zeros(t.shape + (2,)), np.zeros(t.shape + (2,))
+        for k, segment in enumerate(self.segments):
+            mask = index == k
+            if np.any(mask):
+                u, du = segment.parameter(t[mask])
+                x[mask] = segment.geometry.point(u)
+                v[mask] = segment.geometry.tangent(u) * du[..., None]
+        return x, v
+
+
+def sample_times(duration: float, rate: float) -> FloatArray:
+    """Times 0, 1/rate, ... up to and including `duration` [s]."""
+    count = int(np.floor(duration * rate + 1e-9))
+    t = np.arange(count + 1) / rate
+    if duration - t[-1] > 1e-9:
+        t = np.append(t, duration)
+    return t

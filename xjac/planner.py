@@ -1,0 +1,293 @@
+"""Plan a trajectory: follow the tip path on the active constraint, report every singularity.
+
+extended_jacobian: per moving segment, pseudo-arclength continuation (continuation.py) finds
+the branch and locates its singular points; samples are then predicted and Newton-corrected in
+one batch (sampling.py), so tip error and |G| end at Newton's accuracy, with no drift. At a hit,
+`on_singularity: stop` ends the trajectory there; `continue` goes on along the branch where it
+crosses, and past a fold (or where the branch is lost) by damped least squares on J_e with a
+restoring term on G, until G = 0 holds again and continuation resumes.
+
+Other methods integrate their velocity law (methods.py) sample by sample with RK4 and a
+minimum-norm tip projection after each step; the active constraint only serves diagnostics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J
+from xjac.constraints import Constraint, Optimal, extended_jacobian, residual
+from xjac.continuation import Branch, Hit, start_node, trace
+from xjac.methods import VELOCITIES, damped_solve, robust_solve
+from xjac.paths import Segment, sample_times
+from xjac.problem import Problem
+from xjac.run import Event, Run
+from xjac.sampling import correct, predict
+from xjac.singular import kind_of, measures, sigma_min
+from xjac.start import solve_start
+
+FEEDBACK_GAIN = 20.0  # [1/s] on tip error and G where the planner integrates
+
+
+@dataclass(eq=False)
+class Piece:
+    """Samples planned so far on one segment, and what happened."""
+
+    theta: list[FloatArray] = field(default_factory=list)
+    theta_dot: list[FloatArray] = field(default_factory=list)  # zeros where `exact`
+    exact: list[FloatArray] = field(default_factory=list)  # True: theta' = J_e^-1 [x'; 0] later
+    events: list[Event] = field(default_factory=list)
+    stopped: bool = False
+
+    def add(self, theta: FloatArray, theta_dot: FloatArray | None = None) -> None:
+        """Append samples; without theta_dot they are on the branch (exact velocities later)."""
+        self.theta.append(theta)
+        self.theta_dot.append(np.zeros_like(theta) if theta_dot is None else theta_dot)
+        self.exact.append(np.full(len(theta), theta_dot is None))
+
+    def extend(self, other: Piece) -> None:
+        self.theta += other.theta
+        self.theta_dot += other.theta_dot
+        self.exact += other.exact
+        self.events += other.events
+
+
+def singularity_event(problem: Problem, segment: Segment, hit: Hit, passed: bool) -> Event:
+    """The event for a located hit, with the paper's quantities."""
+    node = hit.node
+    kin = Kinematics(problem.chain, node.theta)
+    kind = kind_of(node.sigma_min_J, problem.settings.singularity_threshold)
+    time = segment.time_of(min(max(node.u, 0.0), 1.0))
+    tip = kin.tip
+    shape = "fold" if hit.fold else ("crossing" if hit.exact else "near")
+    return Event(
+        time,
+        "singularity",
+        f"{kind} singularity ({shape}) at t = {time:.6f} s, tip ({tip[0]:.4f}, {tip[1]:.4f}), "
+        f"sigma_min(J) = {node.sigma_min_J:.3g}, sigma_min(J_e) = {node.sigma_min_Je:.3g}, "
+        f"constraint {problem.active}" + ("; passed" if passed else "; stopped"),
+        {
+            "kind": kind,
+            "shape": shape,
+            "joints": [float(v) for v in node.theta],
+            "tip": [float(v) for v in tip],
+            "sigma_min_J": node.sigma_min_J,
+            "sigma_min_Je": node.sigma_min_Je,
+            "constraint": problem.active,
+            "passed": passed,
+        },
+    )
+
+
+def damped_passage(
+    problem: Problem, branch: Branch, segment: Segment, theta: FloatArray, t: FloatArray, t_from: float
+) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Step through samples t past a singularity with damped least squares on J_e.
+
+    Returns the thetas and joint velocities taken (one per sample), and the (theta, u) where
+    G = 0 holds again with J_e regular (None when that did not happen before the segment ended).
+    """
+    chain, settings = problem.chain, problem.settings
+    constraint = branch.constraint
+    taken: list[FloatArray] = []
+    speeds: list[FloatArray] = []
+    previous = t_from
+    for tj in t:
+        u, du = segment.parameter(np.array(tj))
+        kin = Kinematics(chain, theta)
+        target = segment.geometry.point(u)
+        rhs = np.concatenate([
+            segment.geometry.tangent(u) * du + FEEDBACK_GAIN * (target - kin.tip),
+            -FEEDBACK_GAIN * constraint.value(kin),
+        ])
+        speed = damped_solve(extended_jacobian(constraint, kin), rhs, settings.damping)
+        theta = theta + (tj - previous) * speed
+        for _ in range(2):
+            kin = Kinematics(chain, theta)
+            theta = theta + damped_solve(kin.J, target - kin.tip, 1e-9)
+        previous = tj
+        taken.append(theta)
+        speeds.append(speed)
+        kin = Kinematics(chain, theta)
+        settled = float(np.max(np.abs(constraint.value(kin)))) < 1e-4
+        if settled and float(measures(constraint, kin)["sigma_min_Je"]) > 2 * settings.singularity_threshold:
+            fixed, error = correct(branch, theta[None, :], np.atleast_1d(u))
+            if error[0] <= settings.tolerance:
+                taken[-1] = fixed[0]
+                shape = (len(taken), chain.n)
+                return np.reshape(taken, shape), np.reshape(speeds, shape), np.append(fixed[0], u)
+    shape = (len(taken), chain.n)
+    return np.reshape(taken, shape), np.reshape(speeds, shape), None
+
+
+def follow_segment(problem: Problem, segment: Segment, theta: FloatArray, t: FloatArray) -> tuple[Piece, FloatArray]:
+    """Plan the samples t of one moving segment from theta (at u = 0)."""
+    settings = problem.settings
+    stop = settings.on_singularity == "stop"
+    branch = Branch(problem.chain, problem.constraint, segment.geometry)
+    u, du = segment.parameter(t)
+    piece, done, u_from = Piece(), 0, 0.0
+    while True:
+        found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
+        blocked = found.ended in ("fold", "lost")
+        piece.events += [singularity_event(problem, segment, hit, not stop) for hit in found.hits]
+        last = found.nodes[-1]
+        count = int(np.searchsorted(u[done:], last.u, side="right"))
+        if found.ended == "complete":
+            count = u.size - done
+        if count:
+            chosen = slice(done, done + count)
+            thetas, error = correct(branch, predict(found.nodes, u[chosen]), u[chosen])
+            good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
+            piece.add(thetas[:good])
+            if good < count:
+                piece.stopped = True
+                return piece, thetas[good - 1] if good else theta
+            done += count
+        if found.ended == "complete":
+            return piece, last.theta
+        if stop or not blocked:
+            piece.stopped = True
+            return piece, last.theta
+        t_hit = segment.time_of(min(max(last.u, 0.0), 1.0))
+        thetas, speeds, back = damped_passage(problem, branch, segment, last.theta, t[done:], t_hit)
+        piece.add(thetas, speeds)
+        done += len(thetas)
+        if back is None:
+            return piece, thetas[-1] if len(thetas) else last.theta
+        theta, u_from = back[:-1], float(back[-1])
+
+
+def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
+    """The extended Jacobian over the whole path, segment by segment."""
+    whole = Piece()
+    index = problem.path.segment_of(t)
+    for k, segment in enumerate(problem.path.segments):
+        times = t[index == k]
+        if times.size == 0:
+            continue
+        if not segment.moves:
+            whole.add(np.repeat(theta[None, :], times.size, axis=0), np.zeros((times.size, theta.size)))
+            continue
+        piece, theta = follow_segment(problem, segment, theta, times)
+        whole.extend(piece)
+        if piece.stopped:
+            whole.stopped = True
+            break
+    return whole
+
+
+def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
+    """Other methods: RK4 on their velocity law with tip feedback, then a tip projection."""
+    chain, settings, constraint = problem.chain, problem.settings, problem.constraint
+    velocity = VELOCITIES[problem.method]
+    x, x_dot = problem.path.reference(t)
+    half = 0.5 * (t[:-1] + t[1:])
+    x_half, x_dot_half = problem.path.reference(half)
+
+    def rate(theta_now: FloatArray, target: FloatArray, speed: FloatArray) -> FloatArray:
+        kin = Kinematics(chain, theta_now)
+        return velocity(constraint, settings, kin, speed + FEEDBACK_GAIN * (target - kin.tip))
+
+    piece = Piece()
+    piece.add(theta[None, :], velocity(constraint, settings, Kinematics(chain, theta), x_dot[:1]))
+    for k in range(t.size - 1):
+        dt = t[k + 1] - t[k]
+        k1 = rate(theta, x[k], x_dot[k])
+        k2 = rate(theta + 0.5 * dt * k1, x_half[k], x_dot_half[k])
+        k3 = rate(theta + 0.5 * dt * k2, x_half[k], x_dot_half[k])
+        k4 = rate(theta + dt * k3, x[k + 1], x_dot[k + 1])
+        theta = theta + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        for _ in range(2):
+            kin = Kinematics(chain, theta)
+            theta = theta + damped_solve(kin.J, x[k + 1] - kin.tip, 1e-9)
+        kin = Kinematics(chain, theta)
+        piece.add(theta[None, :], velocity(constraint, settings, kin, x_dot[k + 1])[None, :])
+        sigma = float(sigma_min_J(kin.J))
+        if sigma < settings.singularity_threshold:
+            piece.events.append(kinematic_event(problem, float(t[k + 1]), theta, sigma))
+            if settings.on_singularity == "stop":
+                piece.stopped = True
+                break
+    return piece
+
+
+def kinematic_event(problem: Problem, time: float, theta: FloatArray, sigma: float) -> Event:
+    """A kinematic hit met while integrating (located to the sample)."""
+    kin = Kinematics(problem.chain, theta)
+    sigma_e = float(measures(problem.constraint, kin)["sigma_min_Je"])
+    passed = problem.settings.on_singularity != "stop"
+    return Event(
+        time,
+        "singularity",
+        f"kinematic singularity at t = {time:.6f} s, sigma_min(J) = {sigma:.3g}"
+        + ("; passed" if passed else "; stopped"),
+        {
+            "kind": "kinematic", "shape": "near", "joints": [float(v) for v in theta],
+            "tip": [float(v) for v in kin.tip], "sigma_min_J": sigma, "sigma_min_Je": sigma_e,
+            "constraint": problem.active, "passed": passed,
+        },
+    )
+
+
+def plan(problem: Problem) -> Run:
+    """Follow the tip path on the active constraint; stop or pass at singularities."""
+    theta0, start_events = solve_start(problem)
+    t = sample_times(problem.path.duration, problem.settings.rate)
+    if problem.method == "extended_jacobian":
+        piece = follow_extended(problem, theta0, t)
+    else:
+        piece = integrate(problem, theta0, t)
+    if not piece.theta:
+        piece.add(theta0[None, :])
+    t = t[: sum(len(chunk) for chunk in piece.theta)]
+    status = "stopped" if piece.stopped else "completed"
+    events = sorted(start_events + piece.events, key=lambda event: event.time)
+    return assemble(problem, t, piece, status, events, theta0)
+
+
+def assemble(
+    problem: Problem, t: FloatArray, piece: Piece, status: str, events: list[Event], theta0: FloatArray
+) -> Run:
+    """Joint velocities on the branch and all diagnostics, in one batched pass over samples.
+
+    J_e is evaluated once per sample and serves theta' = J_e^-1 [x'; 0], sigma_min(J_e) and det.
+    """
+    constraint: Constraint = problem.constraint
+    theta, theta_dot = np.vstack(piece.theta), np.vstack(piece.theta_dot)
+    exact = np.concatenate(piece.exact)
+    kin = Kinematics(problem.chain, theta)
+    target, x_dot = problem.path.reference(t)
+    J_e = extended_jacobian(constraint, kin)
+    if np.any(exact):
+        rhs = np.zeros(theta.shape)
+        rhs[:, :2] = x_dot
+        theta_dot[exact] = robust_solve(J_e[exact], rhs[exact])
+    m = {"sigma_min_J": sigma_min_J(kin.J), "sigma_min_Je": sigma_min(J_e), "det_Je": determinant(J_e)}
+    optimal = isinstance(constraint, Optimal)
+    criterion = constraint.criterion.value(kin) if isinstance(constraint, Optimal) else np.zeros(t.size)
+    extremum = constraint.extremum(Kinematics(problem.chain, theta0)) if optimal else None
+    names = tuple(problem.constraints)
+    return Run(
+        name=problem.name,
+        method=problem.method,
+        status=status,
+        t=t,
+        theta=theta,
+        theta_dot=theta_dot,
+        tip=kin.tip,
+        target=target,
+        tracking_error=np.linalg.norm(kin.tip - target, axis=-1),
+        residual=residual(constraint, kin),
+        criterion=criterion,
+        has_criterion=optimal,
+        sigma_min_J=m["sigma_min_J"],
+        sigma_min_Je=m["sigma_min_Je"],
+        det_Je=m["det_Je"],
+        constraint=np.full(t.size, names.index(problem.active)),
+        constraint_names=names,
+        events=tuple(events),
+        extremum=extremum,
+    )

@@ -1,0 +1,89 @@
+"""The planning problem as plain frozen objects (radians, seconds), built from a Task."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from xjac.chain import Chain, FloatArray
+from xjac.constraints import Constraint
+from xjac.errors import ModelError
+from xjac.paths import Path
+
+Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
+METHODS: tuple[str, ...] = (
+    "extended_jacobian",
+    "pseudoinverse",
+    "gradient_projection",
+    "damped_least_squares",
+)
+OnSingularity = Literal["stop", "continue"]
+
+
+@dataclass(frozen=True, eq=False)
+class Disk:
+    """A disk obstacle in the plane of the links."""
+
+    name: str
+    center: FloatArray
+    radius: float
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Numerical settings; see tasks/README.md for each one's meaning and default."""
+
+    rate: float = 1000.0  # output samples per second
+    tolerance: float = 1e-9  # on tip error and |G|
+    on_singularity: OnSingularity = "stop"
+    singularity_threshold: float = 1e-3  # on sigma_min(J) and sigma_min(J_e)
+    gain: float = 1.0  # k in v = k grad g (gradient_projection)
+    damping: float = 0.05  # lambda of damped least squares
+
+    def __post_init__(self) -> None:
+        if not (self.rate > 0 and np.isfinite(self.rate)):
+            raise ModelError(f"settings.rate: must be > 0 samples/s, got {self.rate}")
+        if not self.tolerance > 0:
+            raise ModelError(f"settings.tolerance: must be > 0, got {self.tolerance}")
+
+
+@dataclass(frozen=True, eq=False)
+class Initial:
+    """Start configuration: given `joints`, or solved (`auto`) from `guess` when given."""
+
+    joints: FloatArray | None = None
+    guess: FloatArray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """Everything `plan` needs: chain, tip path, named constraints, method and settings."""
+
+    name: str
+    chain: Chain
+    path: Path
+    constraints: dict[str, Constraint]
+    active: str
+    method: Method = "extended_jacobian"
+    initial: Initial = field(default_factory=Initial)
+    settings: Settings = field(default_factory=Settings)
+    obstacles: tuple[Disk, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.active not in self.constraints:
+            known = ", ".join(sorted(self.constraints)) or "none"
+            raise ModelError(f"redundancy.active: no constraint named {self.active!r} ({known})")
+        if self.method not in METHODS:
+            raise ModelError(f"redundancy.method: {self.method!r} is not one of {METHODS}")
+        size = self.constraint.size(self.chain)
+        if size != self.chain.n - 2:
+            raise ModelError(
+                f"redundancy.constraints.{self.active}: has {size} equation(s), the chain's "
+                f"redundancy is {self.chain.n - 2}"
+            )
+
+    @property
+    def constraint(self) -> Constraint:
+        return self.constraints[self.active]

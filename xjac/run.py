@@ -1,0 +1,62 @@
+"""The result of planning: arrays over samples, and the events met on the way."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from xjac.chain import FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Event:
+    """Something worth a line in the log: a singularity hit, a start projection."""
+
+    time: float  # [s]
+    kind: str  # singularity | start_projected | start_solved
+    message: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """Samples of a planned trajectory (one row per output time) with its events.
+
+    t (k,) [s]; theta, theta_dot (k, n) [rad], [rad/s]; tip, target (k, 2); tracking_error,
+    residual (|G|), criterion (NaN-free: zeros where there is no criterion), sigma_min_J,
+    sigma_min_Je, det_Je (k,); constraint (k,) index into `constraint_names`.
+    """
+
+    name: str
+    method: str
+    status: str  # completed | stopped
+    t: FloatArray
+    theta: FloatArray
+    theta_dot: FloatArray
+    tip: FloatArray
+    target: FloatArray
+    tracking_error: FloatArray
+    residual: FloatArray
+    criterion: FloatArray
+    has_criterion: bool
+    sigma_min_J: FloatArray
+    sigma_min_Je: FloatArray
+    det_Je: FloatArray
+    constraint: np.ndarray
+    constraint_names: tuple[str, ...]
+    events: tuple[Event, ...] = ()
+    extremum: str | None = None  # of the criterion at the start: maximum | minimum | saddle
+
+    @property
+    def samples(self) -> int:
+        return int(self.t.size)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+    @property
+    def singularities(self) -> list[Event]:
+        return [event for event in self.events if event.kind == "singularity"]

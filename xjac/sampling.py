@@ -1,0 +1,70 @@
+"""From continuation nodes to samples: Hermite prediction and batched Newton correction.
+
+Between nodes the branch theta(u) is predicted by cubic Hermite interpolation with the node
+slopes d theta/du = tangent_theta / tangent_u, then every sample is corrected at once by Newton
+on [f(theta) - c(u); G(theta)] = 0, so the accuracy is Newton's, not the interpolation's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from xjac.chain import FloatArray, Kinematics
+from xjac.constraints import extended_jacobian
+from xjac.continuation import Branch, Node
+from xjac.methods import robust_solve
+
+NEWTON_GOAL = 1e-12
+NEWTON_ITERATIONS = 25
+
+
+def predict(nodes: list[Node], u: FloatArray) -> FloatArray:
+    """Cubic Hermite interpolation of theta at parameters u (k,) within the nodes' range."""
+    knots = np.array([node.u for node in nodes])
+    values = np.array([node.theta for node in nodes])
+    tangents = np.array([node.tangent for node in nodes])
+    steep = np.abs(tangents[:, -1]) < 1e-3  # near a fold: d theta / du unbounded
+    slopes = tangents[:, :-1] / np.where(steep, 1.0, tangents[:, -1])[:, None]
+    if len(nodes) == 1:
+        return np.broadcast_to(values[0], (u.size, values.shape[1])).copy()
+    i = np.clip(np.searchsorted(knots, u, side="right") - 1, 0, len(nodes) - 2)
+    h = knots[i + 1] - knots[i]
+    s = np.clip((u - knots[i]) / np.where(h > 0, h, 1.0), 0.0, 1.0)[:, None]
+    h = h[:, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    cubic = h00 * values[i] + h10 * h * slopes[i] + h01 * values[i + 1] + h11 * h * slopes[i + 1]
+    linear = (1 - s) * values[i] + s * values[i + 1]
+    use_linear = (steep[i] | steep[i + 1])[:, None]
+    return np.where(use_linear, linear, cubic)
+
+
+def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Newton at fixed u for every sample; returns theta and max |F| per sample.
+
+    The first iterations are chord steps with J_e from the prediction (the prediction is close,
+    so they converge fast and save re-evaluating J_e); J_e is refreshed if a sample lags.
+    """
+    theta = theta.copy()
+    target = branch.geometry.point(u)
+    error = np.full(u.size, np.inf)
+    J_e: FloatArray | None = None
+    previous = error
+    todo = np.arange(u.size)
+    for iteration in range(NEWTON_ITERATIONS):
+        kin = Kinematics(branch.chain, theta[todo])
+        F = np.concatenate([kin.tip - target[todo], branch.constraint.value(kin)], axis=-1)
+        error[todo] = np.abs(F).max(axis=-1)
+        lagging = error[todo] >= NEWTON_GOAL
+        if not np.any(lagging):
+            break
+        stalled = iteration > 0 and bool(np.any(error[todo] > 1e-3 * previous[todo]))
+        if J_e is None or stalled or iteration >= 3:
+            J_e = np.zeros((u.size, theta.shape[1], theta.shape[1]))
+            J_e[todo] = extended_jacobian(branch.constraint, kin)
+        todo, F = todo[lagging], F[lagging]
+        step = robust_solve(J_e[todo], -F)
+        size = np.linalg.norm(step, axis=-1, keepdims=True)
+        theta[todo] += step * np.minimum(1.0, 0.5 / np.maximum(size, 1e-300))
+        previous = error.copy()
+    return theta, error

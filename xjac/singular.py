@@ -1,0 +1,45 @@
+"""Kinematic and algorithmic singularities: measures, Theorem 3.2, and the kind of a hit.
+
+A configuration is a *kinematic* singularity when J loses rank (sigma_min(J) -> 0) and an
+*algorithmic* one when J has full rank but J_e = [J; dG/dtheta] is singular (Definition 3.1).
+Theorem 3.2: with J of full rank, J_e is singular exactly when (dG/dtheta) P has rank < n - m,
+equivalently when B = (dG/dtheta) N is singular for a null basis N of J.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J, sigma_min_square
+from xjac.constraints import Constraint, extended_jacobian
+
+Kind = Literal["kinematic", "algorithmic"]
+
+
+def sigma_min(matrix: FloatArray) -> FloatArray:
+    """Smallest singular value of (..., k, k) matrices (closed form for k = 3 in batches)."""
+    if matrix.ndim == 2:
+        return np.linalg.svd(matrix, compute_uv=False)[-1]
+    return sigma_min_square(matrix)
+
+
+def measures(constraint: Constraint, kin: Kinematics) -> dict[str, FloatArray]:
+    """sigma_min(J), sigma_min(J_e) and det J_e at configurations kin.theta (..., n)."""
+    J_e = extended_jacobian(constraint, kin)
+    return {
+        "sigma_min_J": sigma_min_J(kin.J),
+        "sigma_min_Je": sigma_min(J_e),
+        "det_Je": determinant(J_e),
+    }
+
+
+def reduced_constraint_matrix(constraint: Constraint, kin: Kinematics) -> FloatArray:
+    """B = (dG/dtheta) N, the (n-2) x (n-2) matrix of Theorem 3.2 (eq. 3.6 with P -> N)."""
+    return constraint.jacobian(kin) @ kin.N
+
+
+def kind_of(sigma_min_J_value: float, threshold: float) -> Kind:
+    """A hit is kinematic when J itself is (near) singular there, algorithmic otherwise."""
+    return "kinematic" if sigma_min_J_value < threshold else "algorithmic"

@@ -1,0 +1,128 @@
+"""The start configuration: f(theta) = x0 and G(theta) = 0, given, projected or solved.
+
+Newton on F(theta) = [f(theta) - x0; G(theta)] with minimum-norm steps (robust near
+singularities) and a step length cap for globalization, batched over many seeds at once.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from xjac.chain import Chain, FloatArray, Kinematics
+from xjac.constraints import Constraint, Optimal, extended_jacobian
+from xjac.errors import PlanningError
+from xjac.methods import damped_solve, robust_solve
+from xjac.problem import Problem
+from xjac.run import Event
+
+MAX_NEWTON_STEP = 0.5  # [rad]
+
+
+def wrap(theta: FloatArray) -> FloatArray:
+    """Angles wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - theta, 2.0 * np.pi)
+
+
+def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:
+    """F(theta) = [f(theta) - x0; G(theta)] (G left out when constraint is None), (..., m)."""
+    kin = Kinematics(chain, theta)
+    parts = [kin.tip - x0] + ([] if constraint is None else [constraint.value(kin)])
+    return np.concatenate(parts, axis=-1)
+
+
+def project(
+    chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray, tolerance: float
+) -> tuple[FloatArray, FloatArray]:
+    """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each."""
+    theta = np.array(theta, dtype=float)
+    for _ in range(60):
+        kin = Kinematics(chain, theta)
+        F = start_residual(chain, constraint, x0, theta)
+        if np.max(np.abs(F)) < 1e-3 * tolerance:
+            break
+        if constraint is None:
+            step = damped_solve(kin.J, -F, 1e-9)
+        else:
+            step = robust_solve(extended_jacobian(constraint, kin), -F)
+        size = np.linalg.norm(step, axis=-1, keepdims=True)
+        theta = theta + step * np.minimum(1.0, MAX_NEWTON_STEP / np.maximum(size, 1e-300))
+    error = np.max(np.abs(start_residual(chain, constraint, x0, theta)), axis=-1)
+    return theta, error
+
+
+def seeds(n: int, guess: FloatArray | None) -> FloatArray:
+    """Starting points for the multi-start solve: around the guess, or a grid over joint space."""
+    if guess is not None:
+        rng = np.random.default_rng(0)
+        return np.vstack([guess, guess + 0.3 * rng.standard_normal((31, n))])
+    first = np.linspace(-np.pi, np.pi, 8, endpoint=False)
+    others = [-2.2, -1.2, -0.4, 0.4, 1.2, 2.2]
+    if n <= 4:
+        rows = [(a, *rest) for a in first for rest in itertools.product(others, repeat=n - 1)]
+        return np.array(rows, dtype=float)
+    rng = np.random.default_rng(0)
+    return rng.uniform(-np.pi, np.pi, (2000, n))
+
+
+def choose(problem: Problem, candidates: FloatArray, guess: FloatArray | None) -> FloatArray:
+    """Pick one solution: nearest the guess; else the best criterion on the goal's extremum."""
+    if guess is not None:
+        return candidates[np.argmin(np.linalg.norm(wrap(candidates - guess), axis=-1))]
+    constraint = problem.constraint
+    if isinstance(constraint, Optimal):
+        kin = Kinematics(problem.chain, candidates)
+        value = constraint.criterion.value(kin)
+        wanted = "maximum" if constraint.goal == "maximize" else "minimum"
+        kinds = [constraint.extremum(Kinematics(problem.chain, c)) for c in candidates]
+        score = np.where(np.array(kinds) == wanted, 0.0, 1.0) * 1e6
+        score = score + (-value if constraint.goal == "maximize" else value)
+        return candidates[np.argmin(score)]
+    return candidates[np.argmin(np.linalg.norm(candidates, axis=-1))]
+
+
+def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
+    """The start configuration and the events that say how it was found."""
+    chain, settings = problem.chain, problem.settings
+    x0 = problem.path.start
+    exact = problem.method == "extended_jacobian"
+    given = problem.initial.joints
+    constraint: Constraint | None = problem.constraint
+    if given is not None:
+        if not exact:
+            constraint = None  # other methods only need the tip on the path
+        miss = float(np.max(np.abs(start_residual(chain, constraint, x0, given))))
+        if miss <= settings.tolerance:
+            return np.asarray(given, dtype=float), []
+        theta, error = project(chain, constraint, x0, given, settings.tolerance)
+        if error > settings.tolerance:
+            raise PlanningError(
+                f"initial.joints: cannot be projected onto the path start {x0.tolist()} and the "
+                f"constraint {problem.active!r} (residual {error:.3g} after Newton)"
+            )
+        correction = float(np.linalg.norm(theta - given))
+        return theta, [
+            Event(
+                0.0,
+                "start_projected",
+                f"start projected onto f = x0 and G = 0: joints moved by {correction:.3g} rad "
+                f"(residual was {miss:.3g})",
+                {"joints_given": list(map(float, given)), "joints": list(map(float, theta)),
+                 "correction": correction, "residual_before": miss},
+            )
+        ]
+    guess = problem.initial.guess
+    theta, error = project(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
+    ok = error <= settings.tolerance
+    if not np.any(ok):
+        raise PlanningError(
+            f"initial.auto: no configuration puts the tip at {x0.tolist()} with constraint "
+            f"{problem.active!r} satisfied (best residual {float(np.min(error)):.3g})"
+        )
+    theta = choose(problem, wrap(theta[ok]), guess)
+    theta, _ = project(chain, constraint, x0, theta, settings.tolerance)
+    return theta, [
+        Event(0.0, "start_solved", f"start solved: joints {np.round(theta, 6).tolist()}",
+              {"joints": list(map(float, theta))})
+    ]
