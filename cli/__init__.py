@@ -1,0 +1,1 @@
+"""The xjac command line: thin typer commands over the xjac library."""

@@ -1,0 +1,47 @@
+"""What every command shares: error-to-exit-code mapping and output helpers."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import typer
+
+from xjac.errors import EXIT_BUG, XjacError
+
+EXIT_INTERRUPTED = 130
+
+
+def say(line: str) -> None:
+    """A message for a person: stderr, never stdout (stdout carries data)."""
+    print(line, file=sys.stderr)
+
+
+@contextmanager
+def exit_codes() -> Iterator[None]:
+    """Map XjacError to its exit code with its lines on stderr; Ctrl-C to 130; bugs show a trace."""
+    try:
+        yield
+    except XjacError as error:
+        for line in error.lines():
+            say(line)
+        raise typer.Exit(error.exit_code) from None
+    except KeyboardInterrupt:
+        say("interrupted")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except typer.Exit:
+        raise
+    except Exception:
+        import traceback
+
+        traceback.print_exc()
+        say("xjac: internal error (a bug): please report it with the task file")
+        raise typer.Exit(EXIT_BUG) from None
+
+
+def emit_json(document: Any) -> None:
+    """Exactly one JSON document on stdout."""
+    sys.stdout.write(json.dumps(document, indent=2, allow_nan=False) + "\n")

@@ -1,0 +1,25 @@
+"""The `xjac` console script."""
+
+from __future__ import annotations
+
+import typer
+
+from cli.check import check, schema
+from cli.plan import plan
+
+app = typer.Typer(
+    name="xjac",
+    help="Redundancy resolution for planar redundant arms by the extended Jacobian "
+    "(Baillieul, 'Avoiding obstacles and resolving kinematic redundancy').\n\n"
+    "Exit codes: 0 ok, 1 bug, 2 usage, 3 finished with warnings, 4 invalid input.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command()(plan)
+app.command()(check)
+app.command()(schema)
+
+
+def main() -> None:
+    app()

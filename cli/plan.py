@@ -1,0 +1,47 @@
+"""`xjac plan TASK.yaml [-o OUT.mcap] [--json]`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cli.common import emit_json, exit_codes, say
+from xjac.errors import EXIT_WARNINGS, InputError
+
+
+def plan(
+    task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="MCAP log to write [default: TASK stem + .mcap here].")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
+) -> None:
+    """Resolve the redundancy along the task's path; write the joint trajectory to an MCAP log.
+
+    Exit codes: 0 completed, 3 stopped at a singularity (the log up to the hit is written),
+    4 invalid task, 1 bug.
+    """
+    with exit_codes():
+        from xjac.planner import plan as run_plan
+        from xjac.recording.writer import write_run
+        from xjac.report import plan_report, summary_lines
+        from xjac.task.build import load_task, resolved
+
+        spec, problem, text = load_task(task)
+        target = output if output is not None else Path(task.stem + ".mcap")
+        if not target.parent.is_dir():
+            raise InputError([f"{target}: output folder does not exist"])
+        if spec.switching:
+            raise InputError([f"{task}: switching: switching rules are not supported by this version yet"])
+        run = run_plan(problem)
+        settings = spec.settings.model_dump(mode="json")
+        write_run(run, target, text, resolved(spec, problem.name), settings)
+        report = plan_report(run, str(task), str(target))
+        for line in summary_lines(report):
+            say(line)
+        if json_out:
+            emit_json(report)
+    if run.status == "stopped":
+        raise typer.Exit(EXIT_WARNINGS)

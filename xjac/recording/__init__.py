@@ -1,0 +1,4 @@
+"""MCAP logs: topics and schemas (schemas), writing a Run (writer), reading one back (reader).
+
+The only place mcap is imported.
+"""

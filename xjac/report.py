@@ -1,0 +1,72 @@
+"""A Run as the plan report: the JSON document of `xjac plan --json` and its human summary."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from xjac.run import Event, Run
+
+SCHEMA_VERSION = 1
+
+
+def _singularity(event: Event) -> dict[str, Any]:
+    data = event.data
+    return {
+        "time": float(event.time),
+        "kind": data["kind"],
+        "shape": data.get("shape", ""),
+        "joints": data["joints"],
+        "tip": data["tip"],
+        "sigma_min_J": float(data["sigma_min_J"]),
+        "sigma_min_Je": float(data["sigma_min_Je"]),
+        "constraint": data["constraint"],
+        "passed": bool(data.get("passed", False)),
+    }
+
+
+def _least(values: np.ndarray, t: np.ndarray) -> dict[str, float]:
+    k = int(np.argmin(values))
+    return {"value": float(values[k]), "time": float(t[k])}
+
+
+def plan_report(run: Run, task: str, output: str | None) -> dict[str, Any]:
+    """The plan's summary; keys shared with `xjac analyze --json` mean the same there."""
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "task": task,
+        "name": run.name,
+        "output": output,
+        "status": run.status,
+        "method": run.method,
+        "samples": run.samples,
+        "duration": run.duration,
+        "start": [float(v) for v in run.theta[0]],
+        "start_extremum": run.extremum,
+        "max_tracking_error": float(np.max(run.tracking_error)),
+        "max_constraint_residual": float(np.max(run.residual)),
+        "min_sigma_min_J": _least(run.sigma_min_J, run.t),
+        "min_sigma_min_Je": _least(run.sigma_min_Je, run.t),
+        "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
+        "singularities": [_singularity(event) for event in run.singularities],
+        "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
+    }
+
+
+def summary_lines(report: dict[str, Any]) -> list[str]:
+    """A few lines for a person (stderr)."""
+    lines = [
+        f"{report['name']}: {report['status']} ({report['method']}), {report['samples']} samples "
+        f"over {report['duration']:.3f} s",
+        f"  max tracking error {report['max_tracking_error']:.3g}, max |G| {report['max_constraint_residual']:.3g}, "
+        f"min sigma_min(J) {report['min_sigma_min_J']['value']:.3g}, "
+        f"min sigma_min(J_e) {report['min_sigma_min_Je']['value']:.3g}",
+    ]
+    if report.get("start_extremum"):
+        lines.append(f"  the start is a {report['start_extremum']} of the criterion along the self-motion")
+    for event in report["events"]:
+        lines.append(f"  t = {event['time']:.6f} s: {event['message']}")
+    if report["output"]:
+        lines.append(f"  log written to {report['output']}")
+    return lines

@@ -1,0 +1,208 @@
+"""Task (validated YAML) -> Problem (plain numerics objects), with the checks that need more
+than one field: every problem is reported with the field path of the value at fault."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from xjac import constraints as C
+from xjac import criteria as K
+from xjac.chain import Chain, fk
+from xjac.errors import InputError
+from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints
+from xjac.problem import Disk, Initial, Problem, Settings
+from xjac.task import spec
+from xjac.task.load import Location, Marked, _Problems, read_yaml, validate
+
+REACH_SAMPLES = 257
+
+
+class Checks(_Problems):
+    """Collects semantic problems as marked lines."""
+
+
+def _criterion(c: spec.Criterion, chain: Chain, limits: Any, loc: Location, checks: Checks) -> Any:
+    if c.sin2 is not None:
+        return K.Sin2()
+    if c.manipulability is not None:
+        return K.Manipulability()
+    if c.link_line_distance is not None:
+        if c.link_line_distance.link > chain.n:
+            checks.add(loc + ("link_line_distance", "link"), f"link {c.link_line_distance.link} is not one of 1..{chain.n}")
+            return K.Sin2()
+        return K.LinkLineDistance(c.link_line_distance.link, np.array(c.link_line_distance.point))
+    spec_c = c.joint_centering
+    assert spec_c is not None
+    low_high = np.array(limits) if limits is not None else None
+    center = np.zeros(chain.n) if low_high is None else low_high.mean(axis=1)
+    width = np.full(chain.n, np.pi) if low_high is None else 0.5 * (low_high[:, 1] - low_high[:, 0])
+    for name, given in (("center", spec_c.center), ("width", spec_c.width)):
+        if given is not None and len(given) != chain.n:
+            checks.add(loc + ("joint_centering", name), f"needs {chain.n} values, one per joint (got {len(given)})")
+            return K.Sin2()
+    center = np.array(spec_c.center) if spec_c.center is not None else center
+    width = np.array(spec_c.width) if spec_c.width is not None else np.maximum(width, 1e-9)
+    return K.JointCentering(center, width)
+
+
+def _constraint(c: spec.Constraint, chain: Chain, limits: Any, loc: Location, checks: Checks) -> Any:
+    if c.optimal is not None:
+        criterion = _criterion(c.optimal.criterion, chain, limits, loc + ("optimal", "criterion"), checks)
+        return C.Optimal(criterion, c.optimal.goal)
+    if c.joint_equality is not None:
+        i, j = c.joint_equality.joints
+        where = loc + ("joint_equality", "joints")
+        if i == j:
+            checks.add(where, f"a joint cannot equal itself (got [{i}, {j}]; expected two different joints)")
+            i, j = 1, 2
+        if max(i, j) > chain.n:
+            checks.add(where, f"joints are numbered 1..{chain.n} (got [{i}, {j}])")
+            i, j = 1, 2
+        return C.JointEquality((i, j))
+    if c.tip_normal_through is not None:
+        return C.TipNormalThrough(np.array(c.tip_normal_through.point))
+    assert c.stack is not None
+    return C.Stack(tuple(_constraint(part, chain, limits, loc + ("stack", k), checks) for k, part in enumerate(c.stack)))
+
+
+def _check_reach(points: np.ndarray, chain: Chain, loc: Location, checks: Checks) -> None:
+    radius = np.linalg.norm(points, axis=-1)
+    far = radius > chain.reach * (1 + 1e-12)
+    near = radius < chain.core * (1 - 1e-12)
+    for bad, what in ((far, f"beyond the reach {chain.reach:g}"), (near, f"inside the unreachable core (radius {chain.core:g})")):
+        if np.any(bad):
+            p = points[np.argmax(bad)]
+            checks.add(loc, f"reaches ({p[0]:.4g}, {p[1]:.4g}), |p| = {np.hypot(*p):.4g}, {what} (expected points the arm can reach)")
+            return
+
+
+def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> Path:
+    segments, t0, here = [], 0.0, start
+    _check_reach(start[None, :], chain, ("path", "start") if task.path.start else ("initial", "joints"), checks)
+    for k, s in enumerate(task.path.segments):
+        loc: Location = ("path", "segments", k, s.kind)
+        if s.line is not None:
+            geometry: Any = Line(here, np.array(s.line.to))
+        elif s.arc is not None:
+            geometry = Arc(here, np.array(s.arc.center), s.arc.angle)
+        elif s.waypoints is not None:
+            points = np.array(s.waypoints.points)
+            if np.any(np.linalg.norm(np.diff(np.vstack([here, points]), axis=0), axis=1) <= 0):
+                checks.add(loc + ("points",), "consecutive points (and the first point and the segment start) must differ")
+                geometry = Hold(here)
+            else:
+                geometry = Waypoints(here, points)
+        else:
+            geometry = Hold(here)
+        _check_reach(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, loc, checks)
+        segments.append(Segment(geometry, t0, s.duration, s.profile or task.path.profile))
+        t0 += s.duration
+        here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
+    return Path(tuple(segments))
+
+
+def _limits(task: spec.Task, chain: Chain, checks: Checks) -> Any:
+    limits = task.mechanism.joint_limits
+    if limits is None:
+        return None
+    if len(limits) != chain.n:
+        checks.add(("mechanism", "joint_limits"), f"needs {chain.n} pairs, one per joint (got {len(limits)})")
+        return None
+    for i, (low, high) in enumerate(limits):
+        if not low < high:
+            checks.add(("mechanism", "joint_limits", i), f"low must be < high (got [{low}, {high}])")
+    return limits
+
+
+def _initial(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> Initial:
+    joints, guess = task.initial.joints, task.initial.guess
+    for name, value in (("joints", joints), ("guess", guess)):
+        if value is not None and len(value) != chain.n:
+            checks.add(("initial", name), f"needs {chain.n} angles, one per joint (got {len(value)})")
+            return Initial()
+    if joints is not None and limits is not None:
+        for i, (angle, (low, high)) in enumerate(zip(joints, limits)):
+            if not low <= angle <= high:
+                checks.add(("initial", "joints", i), f"{angle} is outside the joint limits [{low}, {high}]")
+    return Initial(
+        joints=None if joints is None else np.array(joints, dtype=float),
+        guess=None if guess is None else np.array(guess, dtype=float),
+    )
+
+
+def _obstacles(task: spec.Task, checks: Checks) -> tuple[Disk, ...]:
+    disks = []
+    for i, o in enumerate(task.obstacles):
+        center = np.array(o.center, dtype=float)
+        if np.hypot(*center) <= o.radius:
+            checks.add(("obstacles", i), f"covers the base at the origin (|center| = {np.hypot(*center):.4g} <= radius {o.radius:g})")
+        disks.append(Disk(o.name or f"obstacle{i + 1}", center, o.radius))
+    return tuple(disks)
+
+
+def _redundancy(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> tuple[dict[str, Any], str]:
+    built = {
+        name: _constraint(c, chain, limits, ("redundancy", "constraints", name), checks)
+        for name, c in task.redundancy.constraints.items()
+    }
+    for name, c in built.items():
+        try:
+            size = c.size(chain)
+        except Exception:  # reported above with its own field path
+            continue
+        if size != chain.n - 2:
+            checks.add(("redundancy", "constraints", name), f"gives {size} equation(s); this chain's redundancy is n - 2 = {chain.n - 2} (use stack for more)")
+    names = list(built)
+    active = task.redundancy.active or names[0]
+    if active not in built:
+        checks.add(("redundancy", "active"), f"no constraint named {active!r} (defined: {', '.join(names)})")
+        active = names[0]
+    if task.redundancy.method == "gradient_projection" and not isinstance(built[active], C.Optimal):
+        checks.add(("redundancy", "method"), "gradient_projection needs an optimal constraint to take grad g from")
+    for i, rule in enumerate(task.switching):
+        for field_name, value in (("from", rule.from_), ("to", rule.to)):
+            if value not in built:
+                checks.add(("switching", i, field_name), f"no constraint named {value!r} (defined: {', '.join(names)})")
+    return built, active
+
+
+def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Problem:
+    """The Problem a task describes; every cross-field problem raises one marked line."""
+    checks = Checks(source, marked)
+    chain = Chain(np.array(task.mechanism.links, dtype=float))
+    limits = _limits(task, chain, checks)
+    initial = _initial(task, chain, limits, checks)
+    if task.path.start is None and task.initial.joints is None:
+        checks.add(("path", "start"), "required unless initial.joints is given (where the tip starts)")
+        checks.raise_if_any()
+    start = np.array(task.path.start) if task.path.start is not None else fk(chain, np.array(task.initial.joints))
+    path = _path(task, chain, start, checks)
+    obstacles = _obstacles(task, checks)
+    built, active = _redundancy(task, chain, limits, checks)
+    checks.raise_if_any()
+    s = task.settings
+    settings = Settings(s.rate, s.tolerance, s.on_singularity, s.singularity_threshold, s.gain, s.damping)
+    return Problem(name, chain, path, built, active, task.redundancy.method, initial, settings, obstacles)
+
+
+def load_task(path: FilePath) -> tuple[spec.Task, Problem, str]:
+    """Read, validate and build a task file: (Task, Problem, the file's text)."""
+    marked = read_yaml(path)
+    task = validate(spec.Task, marked, str(path))
+    problem = build(task, task.name or path.stem, marked, str(path))
+    return task, problem, path.read_text(encoding="utf-8")
+
+
+def resolved(task: spec.Task, name: str) -> dict[str, Any]:
+    """The task with every default filled in, as plain data (loads back to the same Task)."""
+    data = task.model_dump(mode="json", by_alias=True, exclude_none=True)
+    data["name"] = task.name or name
+    if not task.redundancy.active:
+        data["redundancy"]["active"] = next(iter(task.redundancy.constraints))
+    return data
+
+
+__all__ = ["InputError", "build", "load_task", "resolved"]

@@ -1,0 +1,183 @@
+"""The task file format as a validated model: the only place pydantic lives.
+
+The spelling of every field is a contract (tasks/README.md documents each one); add fields
+freely, never rename them. Units: angles [rad], lengths in the task's unit, times [s].
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Point = tuple[Finite, Finite]
+JointIndex = Annotated[int, Field(ge=1)]
+
+
+class Spec(BaseModel):
+    """Base: unknown fields are errors, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class OneOf(Spec):
+    """A mapping that must set exactly one of its fields (a tagged choice)."""
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> OneOf:
+        chosen = [name for name in type(self).model_fields if getattr(self, name) is not None]
+        if len(chosen) != 1:
+            options = ", ".join(type(self).model_fields)
+            raise ValueError(f"set exactly one of: {options} (got {', '.join(chosen) or 'none'})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(name for name in type(self).model_fields if getattr(self, name) is not None)
+
+
+class Mechanism(Spec):
+    links: Annotated[list[Positive], Field(min_length=2)]
+    joint_limits: list[tuple[Finite, Finite]] | None = None
+
+
+class Obstacle(Spec):
+    name: str | None = None
+    center: Point
+    radius: Positive
+
+
+class LineSpec(Spec):
+    to: Point
+
+
+class ArcSpec(Spec):
+    center: Point
+    angle: Finite
+
+
+class WaypointsSpec(Spec):
+    points: Annotated[list[Point], Field(min_length=1)]
+
+
+class HoldSpec(Spec):
+    pass
+
+
+class Segment(Spec):
+    line: LineSpec | None = None
+    arc: ArcSpec | None = None
+    waypoints: WaypointsSpec | None = None
+    hold: HoldSpec | None = None
+    duration: Positive
+    profile: Literal["linear", "min_jerk"] | None = None
+
+    @model_validator(mode="after")
+    def _one_geometry(self) -> Segment:
+        chosen = [k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None]
+        if len(chosen) != 1:
+            raise ValueError(
+                f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})"
+            )
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None)
+
+
+class PathSpec(Spec):
+    start: Point | None = None
+    profile: Literal["linear", "min_jerk"] = "min_jerk"
+    segments: Annotated[list[Segment], Field(min_length=1)]
+
+
+class InitialSpec(Spec):
+    joints: list[Finite] | None = None
+    auto: bool = False
+    guess: list[Finite] | None = None
+
+    @model_validator(mode="after")
+    def _joints_or_auto(self) -> InitialSpec:
+        if self.joints is not None and self.auto:
+            raise ValueError("give either joints or auto: true, not both")
+        return self
+
+
+class Empty(Spec):
+    pass
+
+
+class LinkLineDistanceSpec(Spec):
+    link: JointIndex
+    point: Point
+
+
+class JointCenteringSpec(Spec):
+    center: list[Finite] | None = None
+    width: list[Positive] | None = None
+
+
+class Criterion(OneOf):
+    sin2: Empty | None = None
+    manipulability: Empty | None = None
+    link_line_distance: LinkLineDistanceSpec | None = None
+    joint_centering: JointCenteringSpec | None = None
+
+
+class OptimalSpec(Spec):
+    criterion: Criterion
+    goal: Literal["maximize", "minimize"] = "maximize"
+
+
+class JointEqualitySpec(Spec):
+    joints: tuple[JointIndex, JointIndex]
+
+
+class TipNormalThroughSpec(Spec):
+    point: Point
+
+
+class Constraint(OneOf):
+    optimal: OptimalSpec | None = None
+    joint_equality: JointEqualitySpec | None = None
+    tip_normal_through: TipNormalThroughSpec | None = None
+    stack: Annotated[list[Constraint], Field(min_length=1)] | None = None
+
+
+class Redundancy(Spec):
+    method: Literal[
+        "extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"
+    ] = "extended_jacobian"
+    constraints: Annotated[dict[str, Constraint], Field(min_length=1)]
+    active: str | None = None
+
+
+class SwitchRule(Spec):
+    from_: str = Field(alias="from")
+    to: str
+    when: dict[str, object]
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class Settings(Spec):
+    rate: Positive = 1000.0
+    tolerance: Positive = 1e-9
+    on_singularity: Literal["stop", "continue"] = "stop"
+    singularity_threshold: Positive = 1e-3
+    gain: Positive = 1.0
+    damping: Positive = 0.05
+
+
+class Task(Spec):
+    name: str | None = None
+    mechanism: Mechanism
+    obstacles: list[Obstacle] = []
+    path: PathSpec
+    initial: InitialSpec = InitialSpec()
+    redundancy: Redundancy
+    switching: list[SwitchRule] = []
+    settings: Settings = Settings()
