@@ -196,7 +196,10 @@ def inverse_jjt(J: FloatArray) -> FloatArray:
     """(J J^T)^-1 by the 2x2 formula, with the determinant floored so it never divides by 0."""
     M = jjt(J)
     det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
-    det = np.where(np.abs(det) < TINY, TINY, det)
+    # Floor at a relative 1e-24 (condition number 1e12 of J): at a kinematic singularity the
+    # inverse is then large but finite, and nothing built from it overflows.
+    floor = np.maximum(1e-24 * (M[..., 0, 0] + M[..., 1, 1]) ** 2, TINY)
+    det = np.maximum(det, floor)
     inverse = np.empty_like(M)
     inverse[..., 0, 0], inverse[..., 1, 1] = M[..., 1, 1], M[..., 0, 0]
     inverse[..., 0, 1], inverse[..., 1, 0] = -M[..., 0, 1], -M[..., 1, 0]

@@ -184,7 +184,9 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
     built, active = _redundancy(task, chain, limits, checks)
     checks.raise_if_any()
     s = task.settings
-    settings = Settings(s.rate, s.tolerance, s.on_singularity, s.singularity_threshold, s.gain, s.damping)
+    settings = Settings(
+        s.rate, s.tolerance, s.on_singularity, s.singularity_threshold, s.gain, s.damping, s.passage_speed
+    )
     return Problem(name, chain, path, built, active, task.redundancy.method, initial, settings, obstacles)
 
 

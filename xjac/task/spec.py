@@ -170,6 +170,7 @@ class Settings(Spec):
     singularity_threshold: Positive = 1e-3
     gain: Positive = 1.0
     damping: Positive = 0.05
+    passage_speed: Positive = 2.0
 
 
 class Task(Spec):

@@ -1,0 +1,52 @@
+"""Shared helpers: chains, hypothesis strategies for configurations, central differences."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import strategies as st
+
+from xjac.chain import Chain
+
+ROOT = Path(__file__).resolve().parent.parent
+TASKS = ROOT / "tasks"
+SAMPLE_RUNS = ROOT / "sample_runs"
+
+UNIT3 = Chain(np.ones(3))
+CHAINS = [UNIT3, Chain(np.array([1.0, 0.7, 0.4])), Chain(np.array([1.0, 0.8, 0.6, 0.4])), Chain(np.array([0.5, 1.2, 0.9, 0.7, 0.3]))]
+
+angle = st.floats(-np.pi, np.pi, allow_nan=False, allow_infinity=False)
+
+
+def configurations(n: int, count: int = 1) -> st.SearchStrategy[np.ndarray]:
+    """Random joint arrays of shape (count, n); singular ones are mixed in on purpose."""
+    random = st.lists(angle, min_size=n * count, max_size=n * count).map(lambda v: np.array(v).reshape(count, n))
+    special = st.sampled_from([0.0, np.pi, -np.pi, 2 * np.pi / 3, 1e-9])
+    near_singular = st.tuples(angle, *([special] * (n - 1))).map(lambda v: np.tile(np.array(v), (count, 1)))
+    return st.one_of(random, random, near_singular)
+
+
+def central_difference(f: Callable[[np.ndarray], np.ndarray], theta: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """d f / d theta by central differences; the new axis is last: (..., out..., n)."""
+    n = theta.shape[-1]
+    columns = []
+    for k in range(n):
+        step = np.zeros(n)
+        step[k] = h
+        columns.append((f(theta + step) - f(theta - step)) / (2 * h))
+    return np.stack(columns, axis=-1)
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    """A real YAML file in the test's folder."""
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def unit3() -> Chain:
+    return UNIT3
