@@ -1,0 +1,111 @@
+"""`xjac` end to end: typer's CliRunner and the installed console script, logs read back."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from cli.main import app
+from tests.conftest import TASKS
+
+runner = CliRunner()
+
+
+def read_mcap(path: Path) -> dict:
+    """Read a log with the mcap library itself (not xjac's reader)."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, validate_crcs=True)
+        header = reader.get_header()
+        topics: dict[str, list] = {}
+        for schema, channel, message in reader.iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            topics.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+        attachments = {a.name: (a.media_type, a.data) for a in reader.iter_attachments()}
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    return {"library": header.library, "topics": topics, "attachments": attachments, "metadata": metadata}
+
+
+def test_plan_through_clirunner_writes_a_log_and_one_json_document(tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    result = runner.invoke(app, ["plan", str(TASKS / "ex3_2_class4_obstacle.yaml"), "-o", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["status"] == "completed" and report["samples"] == 351
+    assert report["max_tracking_error"] < 1e-9 and report["max_constraint_residual"] < 1e-9
+    log = read_mcap(out)
+    assert log["library"].startswith("xjac ")
+    states = log["topics"]["/joint_states"]
+    assert len(states) == 351 and states[0][0] == 0  # the log-time base is 0
+    assert states[-1][1]["name"] == ["joint1", "joint2", "joint3"]
+    assert len(log["topics"]["/xjac/state"]) == 351
+    media, text = log["attachments"]["task.yaml"]
+    assert media == "application/yaml" and text == (TASKS / "ex3_2_class4_obstacle.yaml").read_bytes()
+    assert json.loads(log["attachments"]["task.resolved.json"][1])["settings"]["rate"] == 100
+    meta = log["metadata"]["xjac"]
+    assert meta["method"] == "extended_jacobian" and json.loads(meta["settings"])["on_singularity"] == "stop"
+    assert len(meta["task_sha256"]) == 64
+
+
+def test_a_singularity_stop_exits_3_and_still_writes_a_valid_log(tmp_path: Path) -> None:
+    out = tmp_path / "cc.mcap"
+    result = runner.invoke(app, ["plan", str(TASKS / "ex3_1_closed_chain.yaml"), "-o", str(out), "--json"])
+    assert result.exit_code == 3
+    report = json.loads(result.stdout)
+    [hit] = report["singularities"]
+    assert hit["kind"] == "algorithmic" and abs(hit["time"] - 1.0) < 1e-6
+    assert set(hit) >= {"time", "kind", "joints", "tip", "sigma_min_J", "sigma_min_Je", "constraint"}
+    log = read_mcap(out)
+    [event] = [payload for _, payload in log["topics"]["/xjac/events"] if payload["kind"] == "singularity"]
+    assert event["singularity_kind"] == "algorithmic"
+    assert any("algorithmic singularity" in payload["message"] for _, payload in log["topics"]["/log"])
+
+
+def test_default_output_is_the_task_stem_in_the_current_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(app, ["plan", str(TASKS / "four_link_line.yaml")])
+    assert result.exit_code == 0
+    assert (tmp_path / "four_link_line.mcap").is_file()
+    assert not list(tmp_path.glob("*.partial"))
+    assert result.stdout == ""  # without --json stdout stays empty: the summary went to stderr
+
+
+def test_check_prints_the_resolved_task_and_schema_prints_json_schema() -> None:
+    result = runner.invoke(app, ["check", str(TASKS / "ex3_1_manipulability.yaml"), "--json"])
+    assert result.exit_code == 0
+    resolved = json.loads(result.stdout)
+    assert resolved["settings"]["passage_speed"] == 2.0 and resolved["redundancy"]["active"] == "manip"
+    result = runner.invoke(app, ["schema"])
+    schema = json.loads(result.stdout)
+    assert "mechanism" in schema["properties"] and "mechanism" in schema["required"]
+
+
+def test_the_installed_console_script(tmp_path: Path) -> None:
+    script = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
+    out = tmp_path / "m.mcap"
+    done = subprocess.run([script, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["status"] == "completed"
+    assert "ex3_1_manipulability: completed" in done.stderr
+    assert len(read_mcap(out)["topics"]["/joint_states"]) == 651
+    done = subprocess.run([script, "--help"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "plan" in done.stdout
+
+
+def test_an_existing_output_survives_a_bad_task(tmp_path: Path) -> None:
+    out = tmp_path / "keep.mcap"
+    out.write_bytes(b"precious")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("mechanism: {links: [1.0]}\n")
+    result = runner.invoke(app, ["plan", str(bad), "-o", str(out)])
+    assert result.exit_code == 4
+    assert out.read_bytes() == b"precious"
+    assert not list(tmp_path.glob("*.partial"))

@@ -1,0 +1,91 @@
+"""The planner beyond the paper's examples: methods, start configurations, policies, no NaN."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tests.conftest import TASKS
+from xjac.chain import Kinematics
+from xjac.errors import PlanningError
+from xjac.planner import plan
+from xjac.problem import Initial
+from xjac.task.build import load_task
+
+
+def problem(name: str, **changes):  # noqa: ANN003, ANN201
+    _, p, _ = load_task(TASKS / name)
+    return replace(p, **changes) if changes else p
+
+
+@pytest.mark.parametrize("method", ["pseudoinverse", "gradient_projection", "damped_least_squares"])
+def test_every_method_tracks_the_tip(method: str) -> None:
+    base = problem("ex3_1_manipulability.yaml")
+    exact = plan(base)
+    run = plan(replace(base, method=method, initial=Initial(joints=exact.theta[0])))
+    assert run.status == "completed" and run.method == method
+    assert np.max(run.tracking_error) < 1e-9
+    assert np.all(np.isfinite(run.theta_dot))
+    if method == "pseudoinverse":  # eq. 3.2 knows nothing of the optimum: it drifts off G = 0
+        assert np.max(run.residual) > 1e-3
+
+
+def test_gradient_projection_climbs_towards_the_optimum() -> None:
+    base = problem("ex3_1_manipulability.yaml")
+    start = np.array([-0.5, 0.4, 1.2])  # tip somewhere, not on the optimum
+    x0 = Kinematics(base.chain, start).tip
+    from xjac.paths import Hold, Path, Segment
+
+    held = replace(base, path=Path((Segment(Hold(x0), 0.0, 5.0),)), method="gradient_projection",
+                   initial=Initial(joints=start), settings=replace(base.settings, gain=2.0))
+    run = plan(held)
+    assert run.criterion[-1] > run.criterion[0]
+    assert run.residual[-1] < 0.02 * run.residual[0]
+    assert np.max(run.tracking_error) < 1e-9
+
+
+def test_given_joints_off_the_constraint_are_projected_and_reported() -> None:
+    base = problem("ex3_1_manipulability.yaml")
+    run = plan(replace(base, initial=Initial(joints=np.array([-0.7, 1.0, 1.05]))))
+    [projected] = [e for e in run.events if e.kind == "start_projected"]
+    assert projected.data["correction"] > 1e-3
+    assert abs(run.theta[0, 1] - run.theta[0, 2]) < 1e-9
+
+
+def test_a_start_that_cannot_be_reached_is_a_clear_error() -> None:
+    # links (1, 1, 0.3) with theta2 = theta3 put the tip at |1 + e^{ia} + 0.3 e^{2ia}| >= 0.3 from
+    # the base; a start at radius 0.1 is inside the arm's reach but on no configuration of the
+    # constraint.
+    from xjac.chain import Chain
+    from xjac.paths import Hold, Path, Segment
+
+    base = problem("ex3_1_closed_chain.yaml")
+    unreachable = replace(base, chain=Chain(np.array([1.0, 1.0, 0.3])),
+                          path=Path((Segment(Hold(np.array([0.1, 0.0])), 0.0, 1.0),)), initial=Initial())
+    with pytest.raises(PlanningError, match="initial.auto: no configuration"):
+        plan(unreachable)
+
+
+def test_continue_past_a_fold_keeps_the_tip_exact_and_reports_the_residual() -> None:
+    base = problem("ex3_2_singular.yaml")
+    run = plan(replace(base, settings=replace(base.settings, on_singularity="continue")))
+    assert run.status == "completed" and run.t[-1] == pytest.approx(3.0)
+    [hit] = run.singularities
+    assert hit.data["passed"] and hit.data["shape"] == "fold"
+    assert np.max(run.tracking_error) < 1e-9
+    after = run.t > hit.time + 0.05
+    assert np.max(run.residual[after]) > 1e-3  # G cannot hold past a fold: said, not hidden
+    steps = np.abs(np.diff(run.theta[run.t > hit.time], axis=0))
+    assert np.max(steps) < base.settings.passage_speed / base.settings.rate * 1.5 + 0.05
+
+
+def test_no_nan_or_infinity_in_any_run() -> None:
+    for path in sorted(TASKS.glob("*.yaml")):
+        _, p, _ = load_task(path)
+        for policy in ("stop", "continue"):
+            run = plan(replace(p, settings=replace(p.settings, on_singularity=policy)))
+            for name in ("theta", "theta_dot", "tip", "target", "tracking_error", "residual",
+                         "criterion", "sigma_min_J", "sigma_min_Je", "det_Je"):
+                assert np.all(np.isfinite(getattr(run, name))), (path.name, policy, name)
