@@ -28,8 +28,10 @@ def check(
             emit_json(document)
         else:
             sys.stdout.write(yaml.safe_dump(document, sort_keys=False))
-        say(f"{task}: ok ({problem.chain.n} joints, {len(problem.path.segments)} segments, "
-            f"{problem.path.duration:g} s, method {problem.method}, active {problem.active})")
+        say(
+            f"{task}: ok ({problem.chain.n} joints, {len(problem.path.segments)} segments, "
+            f"{problem.path.duration:g} s, method {problem.method}, active {problem.active})"
+        )
 
 
 def schema() -> None:

@@ -8,13 +8,14 @@ from typing import Annotated
 import typer
 
 from cli.common import emit_json, exit_codes, say
-from xjac.errors import EXIT_WARNINGS, InputError
+from xjac.errors import EXIT_WARNINGS, InputError, PlanningError
 
 
 def plan(
     task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
     output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="MCAP log to write [default: TASK stem + .mcap here].")
+        Path | None,
+        typer.Option("-o", "--output", help="MCAP log to write [default: TASK stem + .mcap here]."),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
 ) -> None:
@@ -28,14 +29,20 @@ def plan(
         from xjac.recording.writer import write_run
         from xjac.report import plan_report, summary_lines
         from xjac.task.build import load_task, resolved
+        from xjac.task.load import locate
 
         spec, problem, text = load_task(task)
+        if spec.switching:
+            raise InputError(
+                [f"{locate(task, ('switching',))}: switching: switching rules are not supported by this version yet"]
+            )
         target = output if output is not None else Path(task.stem + ".mcap")
         if not target.parent.is_dir():
             raise InputError([f"{target}: output folder does not exist"])
-        if spec.switching:
-            raise InputError([f"{task}: switching: switching rules are not supported by this version yet"])
-        run = run_plan(problem)
+        try:
+            run = run_plan(problem)
+        except PlanningError as error:
+            raise InputError([f"{locate(task, error.field)}: {error}"]) from None
         settings = spec.settings.model_dump(mode="json")
         write_run(run, target, text, resolved(spec, problem.name), settings)
         report = plan_report(run, str(task), str(target))

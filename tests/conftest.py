@@ -16,7 +16,12 @@ TASKS = ROOT / "tasks"
 SAMPLE_RUNS = ROOT / "sample_runs"
 
 UNIT3 = Chain(np.ones(3))
-CHAINS = [UNIT3, Chain(np.array([1.0, 0.7, 0.4])), Chain(np.array([1.0, 0.8, 0.6, 0.4])), Chain(np.array([0.5, 1.2, 0.9, 0.7, 0.3]))]
+CHAINS = [
+    UNIT3,
+    Chain(np.array([1.0, 0.7, 0.4])),
+    Chain(np.array([1.0, 0.8, 0.6, 0.4])),
+    Chain(np.array([0.5, 1.2, 0.9, 0.7, 0.3])),
+]
 
 angle = st.floats(-np.pi, np.pi, allow_nan=False, allow_infinity=False)
 

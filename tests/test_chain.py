@@ -43,7 +43,9 @@ def test_jacobian_hessian_third_derivative_match_central_differences(k: int, dat
     chain = CHAINS[k]
     theta = data.draw(configurations(chain.n, 3))
     np.testing.assert_allclose(jacobian(chain, theta), central_difference(lambda t: fk(chain, t), theta), atol=1e-7)
-    np.testing.assert_allclose(hessian(chain, theta), central_difference(lambda t: jacobian(chain, t), theta), atol=1e-7)
+    np.testing.assert_allclose(
+        hessian(chain, theta), central_difference(lambda t: jacobian(chain, t), theta), atol=1e-7
+    )
     np.testing.assert_allclose(
         third_derivative(chain, theta), central_difference(lambda t: hessian(chain, t), theta), atol=1e-7
     )
@@ -60,7 +62,11 @@ def test_null_basis_is_orthonormal_oriented_and_annihilated_by_J(k: int, data: s
     N = null_basis(J)
     assert N.shape == theta.shape + (chain.n - 2,)
     np.testing.assert_allclose(J @ N, 0.0, atol=1e-12)
-    np.testing.assert_allclose(np.swapaxes(N, -1, -2) @ N, np.broadcast_to(np.eye(chain.n - 2), (2, chain.n - 2, chain.n - 2)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.swapaxes(N, -1, -2) @ N,
+        np.broadcast_to(np.eye(chain.n - 2), (2, chain.n - 2, chain.n - 2)),
+        atol=1e-12,
+    )
     assert np.all(np.linalg.det(np.concatenate([np.swapaxes(J, -1, -2), N], axis=-1)) > 0)
 
 

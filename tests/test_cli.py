@@ -90,8 +90,12 @@ def test_check_prints_the_resolved_task_and_schema_prints_json_schema() -> None:
 def test_the_installed_console_script(tmp_path: Path) -> None:
     script = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
     out = tmp_path / "m.mcap"
-    done = subprocess.run([script, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--json"],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [script, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["status"] == "completed"
     assert "ex3_1_manipulability: completed" in done.stderr

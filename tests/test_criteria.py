@@ -48,7 +48,9 @@ def test_manipulability_is_det_J_J_transpose() -> None:
     theta = np.random.default_rng(3).uniform(-3, 3, (6, 3))
     J = jacobian(UNIT3, theta)
     np.testing.assert_allclose(
-        Manipulability().value(Kinematics(UNIT3, theta)), np.linalg.det(J @ np.swapaxes(J, -1, -2)), atol=1e-12
+        Manipulability().value(Kinematics(UNIT3, theta)),
+        np.linalg.det(J @ np.swapaxes(J, -1, -2)),
+        atol=1e-12,
     )
 
 

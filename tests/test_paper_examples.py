@@ -91,7 +91,10 @@ def test_example_3_2_algorithmic_singularity_is_where_G_and_sin_theta2_vanish() 
     ids=["stretched", "folded"],
 )
 def test_kinematic_singularities_are_reported_as_kinematic(tmp_path: Path, start, end, guess) -> None:  # noqa: ANN001
-    task = write(tmp_path, "k.yaml", f"""
+    task = write(
+        tmp_path,
+        "k.yaml",
+        f"""
 mechanism: {{links: [1.0, 1.0, 1.0]}}
 path:
   start: {start}
@@ -101,7 +104,8 @@ initial: {{auto: true, guess: {guess}}}
 redundancy:
   constraints: {{equal23: {{joint_equality: {{joints: [2, 3]}}}}}}
 settings: {{rate: 100}}
-""")
+""",
+    )
     run = plan(problem_of(task))
     assert run.status == "stopped"
     assert [hit.data["kind"] for hit in run.singularities] == ["kinematic"]
@@ -113,7 +117,8 @@ settings: {{rate: 100}}
 
 def test_a_ten_second_path_ends_without_drift() -> None:
     base = problem_of(TASKS / "ex3_1_manipulability.yaml")
-    from xjac.paths import Line, Path as TipPath, Segment
+    from xjac.paths import Line, Segment
+    from xjac.paths import Path as TipPath
 
     line = Line(np.array([2.0, 0.5]), np.array([0.5, 2.0]))
     run = plan(replace(base, path=TipPath((Segment(line, 0.0, 10.0),)), settings=Settings(rate=1000)))

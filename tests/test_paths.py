@@ -13,7 +13,14 @@ def path() -> Path:
     a = Line(np.array([2.0, 0.5]), np.array([0.5, 2.0]))
     b = Arc(a.end, np.array([0.0, 0.0]), 0.8)
     c = Waypoints(np.asarray(b.point(np.array(1.0))), np.array([[0.0, 1.5], [0.5, 1.0]]))
-    return Path((Segment(a, 0.0, 2.0, "min_jerk"), Segment(b, 2.0, 1.0, "linear"), Segment(c, 3.0, 1.5), Segment(Hold(c.end), 4.5, 0.5)))
+    return Path(
+        (
+            Segment(a, 0.0, 2.0, "min_jerk"),
+            Segment(b, 2.0, 1.0, "linear"),
+            Segment(c, 3.0, 1.5),
+            Segment(Hold(c.end), 4.5, 0.5),
+        )
+    )
 
 
 def test_velocity_is_the_time_derivative_of_position() -> None:

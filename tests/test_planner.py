@@ -38,8 +38,13 @@ def test_gradient_projection_climbs_towards_the_optimum() -> None:
     x0 = Kinematics(base.chain, start).tip
     from xjac.paths import Hold, Path, Segment
 
-    held = replace(base, path=Path((Segment(Hold(x0), 0.0, 5.0),)), method="gradient_projection",
-                   initial=Initial(joints=start), settings=replace(base.settings, gain=2.0))
+    held = replace(
+        base,
+        path=Path((Segment(Hold(x0), 0.0, 5.0),)),
+        method="gradient_projection",
+        initial=Initial(joints=start),
+        settings=replace(base.settings, gain=2.0),
+    )
     run = plan(held)
     assert run.criterion[-1] > run.criterion[0]
     assert run.residual[-1] < 0.02 * run.residual[0]
@@ -62,9 +67,13 @@ def test_a_start_that_cannot_be_reached_is_a_clear_error() -> None:
     from xjac.paths import Hold, Path, Segment
 
     base = problem("ex3_1_closed_chain.yaml")
-    unreachable = replace(base, chain=Chain(np.array([1.0, 1.0, 0.3])),
-                          path=Path((Segment(Hold(np.array([0.1, 0.0])), 0.0, 1.0),)), initial=Initial())
-    with pytest.raises(PlanningError, match="initial.auto: no configuration"):
+    unreachable = replace(
+        base,
+        chain=Chain(np.array([1.0, 1.0, 0.3])),
+        path=Path((Segment(Hold(np.array([0.1, 0.0])), 0.0, 1.0),)),
+        initial=Initial(),
+    )
+    with pytest.raises(PlanningError, match="initial.auto: at t = 0 s, no configuration"):
         plan(unreachable)
 
 
@@ -86,6 +95,16 @@ def test_no_nan_or_infinity_in_any_run() -> None:
         _, p, _ = load_task(path)
         for policy in ("stop", "continue"):
             run = plan(replace(p, settings=replace(p.settings, on_singularity=policy)))
-            for name in ("theta", "theta_dot", "tip", "target", "tracking_error", "residual",
-                         "criterion", "sigma_min_J", "sigma_min_Je", "det_Je"):
+            for name in (
+                "theta",
+                "theta_dot",
+                "tip",
+                "target",
+                "tracking_error",
+                "residual",
+                "criterion",
+                "sigma_min_J",
+                "sigma_min_Je",
+                "det_Je",
+            ):
                 assert np.all(np.isfinite(getattr(run, name))), (path.name, policy, name)

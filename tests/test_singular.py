@@ -16,8 +16,12 @@ from xjac.start import project
 
 def constraints_for(n: int) -> list:
     if n == 3:
-        return [Optimal(Sin2()), JointEquality((2, 3)), TipNormalThrough(np.array([2.5, 0.0])),
-                Optimal(LinkLineDistance(3, np.array([2.5, 0.0])))]
+        return [
+            Optimal(Sin2()),
+            JointEquality((2, 3)),
+            TipNormalThrough(np.array([2.5, 0.0])),
+            Optimal(LinkLineDistance(3, np.array([2.5, 0.0]))),
+        ]
     return [Optimal(Sin2())]
 
 

@@ -21,7 +21,13 @@ from xjac.task import spec
 from xjac.task.build import load_task, resolved
 
 TASK_FILES = sorted(TASKS.glob("*.yaml"))
-REQUIRED = ["ex3_1_manipulability", "ex3_1_closed_chain", "ex3_2_class4_obstacle", "ex3_2_singular", "four_link_line"]
+REQUIRED = [
+    "ex3_1_manipulability",
+    "ex3_1_closed_chain",
+    "ex3_2_class4_obstacle",
+    "ex3_2_singular",
+    "four_link_line",
+]
 
 
 def test_the_required_examples_exist() -> None:
@@ -71,7 +77,7 @@ def _close(a: Any, b: Any, where: str) -> None:
             _close(a[key], b[key], f"{where}.{key}")
     elif isinstance(a, list):
         assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _close(x, y, f"{where}[{i}]")
     elif isinstance(a, float) and isinstance(b, float):
         # last-bit differences between numpy builds; tiny residuals compare in absolute terms

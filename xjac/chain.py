@@ -115,10 +115,10 @@ def hessian_from_lever(lever: FloatArray) -> FloatArray:
     n = lever.shape[-2]
     out = np.empty(lever.shape[:-2] + (2, n, n))
     for k in range(n):  # element loops beat fancy indexing on many tiny arrays
-        for l in range(n):
-            m = max(k, l)
-            out[..., 0, k, l] = -lever[..., m, 0]
-            out[..., 1, k, l] = -lever[..., m, 1]
+        for q in range(n):
+            m = max(k, q)
+            out[..., 0, k, q] = -lever[..., m, 0]
+            out[..., 1, k, q] = -lever[..., m, 1]
     return out
 
 

@@ -39,7 +39,15 @@ class ModelError(XjacError):
 
 
 class PlanningError(XjacError):
-    """A valid task that cannot be planned: the start cannot be reached, the path leaves reach."""
+    """A valid task that cannot be planned: the start cannot be reached, the path leaves reach.
+
+    `field` is the task-file field at fault (e.g. ("initial", "joints")), so the CLI can point
+    at its line and column.
+    """
+
+    def __init__(self, message: str, field: tuple[str | int, ...] = ()) -> None:
+        super().__init__(message)
+        self.field = field
 
 
 class LogError(XjacError):

@@ -182,6 +182,18 @@ def follow_segment(problem: Problem, segment: Segment, theta: FloatArray, t: Flo
             good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
             piece.add(thetas[:good])
             if good < count:
+                time = float(t[done + good])
+                piece.events.append(
+                    Event(
+                        time,
+                        "lost",
+                        (
+                            f"Newton could not hold f = x(t), G = 0 at t = {time:.6f} s (residual "
+                            f"{float(error[good]):.3g} > tolerance {settings.tolerance:g}); the plan stops here"
+                        ),
+                        {"residual": float(error[good])},
+                    )
+                )
                 piece.stopped = True
                 return piece, thetas[good - 1] if good else theta
             done += count
@@ -264,9 +276,14 @@ def kinematic_event(problem: Problem, time: float, theta: FloatArray, sigma: flo
         f"kinematic singularity at t = {time:.6f} s, sigma_min(J) = {sigma:.3g}"
         + ("; passed" if passed else "; stopped"),
         {
-            "kind": "kinematic", "shape": "near", "joints": [float(v) for v in theta],
-            "tip": [float(v) for v in kin.tip], "sigma_min_J": sigma, "sigma_min_Je": sigma_e,
-            "constraint": problem.active, "passed": passed,
+            "kind": "kinematic",
+            "shape": "near",
+            "joints": [float(v) for v in theta],
+            "tip": [float(v) for v in kin.tip],
+            "sigma_min_J": sigma,
+            "sigma_min_Je": sigma_e,
+            "constraint": problem.active,
+            "passed": passed,
         },
     )
 

@@ -109,8 +109,9 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
         theta, error = project(chain, constraint, x0, given, settings.tolerance)
         if error > settings.tolerance:
             raise PlanningError(
-                f"initial.joints: cannot be projected onto the path start {x0.tolist()} and the "
-                f"constraint {problem.active!r} (residual {error:.3g} after Newton)"
+                f"initial.joints: at t = 0 s, cannot be projected onto the path start {x0.tolist()} "
+                f"and the constraint {problem.active!r} (residual {error:.3g} after Newton)",
+                ("initial", "joints"),
             )
         correction = float(np.linalg.norm(theta - given))
         return theta, [
@@ -119,8 +120,12 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
                 "start_projected",
                 f"start projected onto f = x0 and G = 0: joints moved by {correction:.3g} rad "
                 f"(residual was {miss:.3g})",
-                {"joints_given": list(map(float, given)), "joints": list(map(float, theta)),
-                 "correction": correction, "residual_before": miss},
+                {
+                    "joints_given": list(map(float, given)),
+                    "joints": list(map(float, theta)),
+                    "correction": correction,
+                    "residual_before": miss,
+                },
             )
         ]
     guess = problem.initial.guess
@@ -128,12 +133,17 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
     ok = error <= settings.tolerance
     if not np.any(ok):
         raise PlanningError(
-            f"initial.auto: no configuration puts the tip at {x0.tolist()} with constraint "
-            f"{problem.active!r} satisfied (best residual {float(np.min(error)):.3g})"
+            f"initial.auto: at t = 0 s, no configuration puts the tip at {x0.tolist()} with "
+            f"constraint {problem.active!r} satisfied (best residual {float(np.min(error)):.3g})",
+            ("path", "start"),
         )
     theta = choose(problem, wrap(theta[ok]), guess)
     theta, _ = project(chain, constraint, x0, theta, settings.tolerance)
     return theta, [
-        Event(0.0, "start_solved", f"start solved: joints {np.round(theta, 6).tolist()}",
-              {"joints": list(map(float, theta))})
+        Event(
+            0.0,
+            "start_solved",
+            f"start solved: joints {np.round(theta, 6).tolist()}",
+            {"joints": list(map(float, theta))},
+        )
     ]

@@ -73,20 +73,36 @@ def _sample_messages(run: Run) -> list[tuple[int, str, dict[str, Any]]]:
     out = []
     for k, time_ns in enumerate(ns.tolist()):
         ts = stamp(time_ns)
-        out.append((time_ns, "/joint_states", {"timestamp": ts, "name": names, "position": theta[k], "velocity": theta_dot[k]}))
-        out.append((time_ns, "/xjac/state", {
-            "timestamp": ts, "tip": tip[k], "target": target[k],
-            "tracking_error": columns["tracking_error"][k], "constraint": constraint[k],
-            "constraint_residual": columns["residual"][k], "criterion": columns["criterion"][k],
-            "has_criterion": run.has_criterion, "sigma_min_J": columns["sigma_min_J"][k],
-            "sigma_min_Je": columns["sigma_min_Je"][k], "det_Je": columns["det_Je"][k],
-        }))
+        out.append(
+            (
+                time_ns,
+                "/joint_states",
+                {"timestamp": ts, "name": names, "position": theta[k], "velocity": theta_dot[k]},
+            )
+        )
+        out.append(
+            (
+                time_ns,
+                "/xjac/state",
+                {
+                    "timestamp": ts,
+                    "tip": tip[k],
+                    "target": target[k],
+                    "tracking_error": columns["tracking_error"][k],
+                    "constraint": constraint[k],
+                    "constraint_residual": columns["residual"][k],
+                    "criterion": columns["criterion"][k],
+                    "has_criterion": run.has_criterion,
+                    "sigma_min_J": columns["sigma_min_J"][k],
+                    "sigma_min_Je": columns["sigma_min_Je"][k],
+                    "det_Je": columns["det_Je"][k],
+                },
+            )
+        )
     return out
 
 
-def write_run(
-    run: Run, output: Path, task_text: str, resolved_task: dict[str, Any], settings: dict[str, Any]
-) -> None:
+def write_run(run: Run, output: Path, task_text: str, resolved_task: dict[str, Any], settings: dict[str, Any]) -> None:
     """Write the log; `output` appears only when complete (an existing file is never damaged)."""
     from mcap.writer import CompressionType, Writer
 
@@ -106,10 +122,20 @@ def write_run(
                 for event in run.events:
                     ns = int(round(event.time * 1e9))
                     records.append((ns, "/xjac/events", _event_message(event, ns)))
-                    records.append((ns, "/log", {
-                        "timestamp": stamp(ns), "level": LOG_LEVELS.get(event.kind, 2),
-                        "message": event.message, "name": "xjac", "file": "", "line": 0,
-                    }))
+                    records.append(
+                        (
+                            ns,
+                            "/log",
+                            {
+                                "timestamp": stamp(ns),
+                                "level": LOG_LEVELS.get(event.kind, 2),
+                                "message": event.message,
+                                "name": "xjac",
+                                "file": "",
+                                "line": 0,
+                            },
+                        )
+                    )
                 records.sort(key=lambda record: record[0])
                 for sequence, (ns, topic, payload) in enumerate(records):
                     data = json.dumps(_finite(payload), separators=(",", ":"), allow_nan=False).encode()
@@ -117,14 +143,17 @@ def write_run(
                 writer.add_attachment(0, 0, ATTACHMENT_TASK, "application/yaml", task_text.encode())
                 resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
                 writer.add_attachment(0, 0, ATTACHMENT_RESOLVED, "application/json", resolved)
-                writer.add_metadata(METADATA_NAME, {
-                    "version": __version__,
-                    "name": run.name,
-                    "method": run.method,
-                    "status": run.status,
-                    "settings": json.dumps(settings, sort_keys=True),
-                    "task_sha256": hashlib.sha256(task_text.encode()).hexdigest(),
-                })
+                writer.add_metadata(
+                    METADATA_NAME,
+                    {
+                        "version": __version__,
+                        "name": run.name,
+                        "method": run.method,
+                        "status": run.status,
+                        "settings": json.dumps(settings, sort_keys=True),
+                        "task_sha256": hashlib.sha256(task_text.encode()).hexdigest(),
+                    },
+                )
             finally:
                 writer.finish()
         os.replace(partial, output)

@@ -31,7 +31,10 @@ def _criterion(c: spec.Criterion, chain: Chain, limits: Any, loc: Location, chec
         return K.Manipulability()
     if c.link_line_distance is not None:
         if c.link_line_distance.link > chain.n:
-            checks.add(loc + ("link_line_distance", "link"), f"link {c.link_line_distance.link} is not one of 1..{chain.n}")
+            checks.add(
+                loc + ("link_line_distance", "link"),
+                f"link {c.link_line_distance.link} is not one of 1..{chain.n}",
+            )
             return K.Sin2()
         return K.LinkLineDistance(c.link_line_distance.link, np.array(c.link_line_distance.point))
     spec_c = c.joint_centering
@@ -65,17 +68,25 @@ def _constraint(c: spec.Constraint, chain: Chain, limits: Any, loc: Location, ch
     if c.tip_normal_through is not None:
         return C.TipNormalThrough(np.array(c.tip_normal_through.point))
     assert c.stack is not None
-    return C.Stack(tuple(_constraint(part, chain, limits, loc + ("stack", k), checks) for k, part in enumerate(c.stack)))
+    return C.Stack(
+        tuple(_constraint(part, chain, limits, loc + ("stack", k), checks) for k, part in enumerate(c.stack))
+    )
 
 
 def _check_reach(points: np.ndarray, chain: Chain, loc: Location, checks: Checks) -> None:
     radius = np.linalg.norm(points, axis=-1)
     far = radius > chain.reach * (1 + 1e-12)
     near = radius < chain.core * (1 - 1e-12)
-    for bad, what in ((far, f"beyond the reach {chain.reach:g}"), (near, f"inside the unreachable core (radius {chain.core:g})")):
+    for bad, what in (
+        (far, f"beyond the reach {chain.reach:g}"),
+        (near, f"inside the unreachable core (radius {chain.core:g})"),
+    ):
         if np.any(bad):
             p = points[np.argmax(bad)]
-            checks.add(loc, f"reaches ({p[0]:.4g}, {p[1]:.4g}), |p| = {np.hypot(*p):.4g}, {what} (expected points the arm can reach)")
+            checks.add(
+                loc,
+                f"reaches ({p[0]:.4g}, {p[1]:.4g}), |p| = {np.hypot(*p):.4g}, {what} (expected points the arm can reach)",
+            )
             return
 
 
@@ -91,7 +102,10 @@ def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> P
         elif s.waypoints is not None:
             points = np.array(s.waypoints.points)
             if np.any(np.linalg.norm(np.diff(np.vstack([here, points]), axis=0), axis=1) <= 0):
-                checks.add(loc + ("points",), "consecutive points (and the first point and the segment start) must differ")
+                checks.add(
+                    loc + ("points",),
+                    "consecutive points (and the first point and the segment start) must differ",
+                )
                 geometry = Hold(here)
             else:
                 geometry = Waypoints(here, points)
@@ -124,7 +138,7 @@ def _initial(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> Init
             checks.add(("initial", name), f"needs {chain.n} angles, one per joint (got {len(value)})")
             return Initial()
     if joints is not None and limits is not None:
-        for i, (angle, (low, high)) in enumerate(zip(joints, limits)):
+        for i, (angle, (low, high)) in enumerate(zip(joints, limits, strict=True)):
             if not low <= angle <= high:
                 checks.add(("initial", "joints", i), f"{angle} is outside the joint limits [{low}, {high}]")
     return Initial(
@@ -138,7 +152,10 @@ def _obstacles(task: spec.Task, checks: Checks) -> tuple[Disk, ...]:
     for i, o in enumerate(task.obstacles):
         center = np.array(o.center, dtype=float)
         if np.hypot(*center) <= o.radius:
-            checks.add(("obstacles", i), f"covers the base at the origin (|center| = {np.hypot(*center):.4g} <= radius {o.radius:g})")
+            checks.add(
+                ("obstacles", i),
+                f"covers the base at the origin (|center| = {np.hypot(*center):.4g} <= radius {o.radius:g})",
+            )
         disks.append(Disk(o.name or f"obstacle{i + 1}", center, o.radius))
     return tuple(disks)
 
@@ -154,7 +171,10 @@ def _redundancy(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> t
         except Exception:  # reported above with its own field path
             continue
         if size != chain.n - 2:
-            checks.add(("redundancy", "constraints", name), f"gives {size} equation(s); this chain's redundancy is n - 2 = {chain.n - 2} (use stack for more)")
+            checks.add(
+                ("redundancy", "constraints", name),
+                f"gives {size} equation(s); this chain's redundancy is n - 2 = {chain.n - 2} (use stack for more)",
+            )
     names = list(built)
     active = task.redundancy.active or names[0]
     if active not in built:
@@ -165,7 +185,10 @@ def _redundancy(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> t
     for i, rule in enumerate(task.switching):
         for field_name, value in (("from", rule.from_), ("to", rule.to)):
             if value not in built:
-                checks.add(("switching", i, field_name), f"no constraint named {value!r} (defined: {', '.join(names)})")
+                checks.add(
+                    ("switching", i, field_name),
+                    f"no constraint named {value!r} (defined: {', '.join(names)})",
+                )
     return built, active
 
 

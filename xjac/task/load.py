@@ -9,10 +9,12 @@ strings are taken as the numbers the user meant.
 from __future__ import annotations
 
 import difflib
+import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, get_args, get_origin
+from types import UnionType
+from typing import Annotated, Any, Union, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ValidationError
@@ -42,9 +44,14 @@ class Marked:
         return (1, 1)
 
 
+SIMPLE_KEY = re.compile(r"^[A-Za-z0-9_<>-]+$")
+
+
 def dotted(loc: Location) -> str:
-    """mechanism.links.0 style field path ('(file)' for the whole document)."""
-    return ".".join(str(part) for part in loc) or "(file)"
+    """mechanism.links.0 style field path ('(file)' for the whole document); a key that is not a
+    plain name is written as a JSON string, so tools can split the line unambiguously."""
+    parts = [str(p) if SIMPLE_KEY.match(str(p)) else json.dumps(str(p)) for p in loc]
+    return ".".join(parts) or "(file)"
 
 
 class _Problems:
@@ -94,9 +101,9 @@ def read_yaml(path: Path) -> Marked:
     source = str(path)
     problems = _Problems(source)
     if not path.exists():
-        raise InputError([f"{source}: file not found"])
+        raise InputError([f"{source}:1:1: (file): file not found"])
     if path.is_dir():
-        raise InputError([f"{source}: is a folder, not a task file"])
+        raise InputError([f"{source}:1:1: (file): is a folder (expected a YAML file)"])
     raw = path.read_bytes()
     try:
         text = raw.decode("utf-8")
@@ -128,35 +135,64 @@ def read_yaml(path: Path) -> Marked:
     return marked
 
 
+def _unwrap(annotation: Any) -> Any:
+    """Strip Annotated[...] and Optional[...] from a type annotation."""
+    while True:
+        origin = get_origin(annotation)
+        if origin is Annotated:
+            annotation = get_args(annotation)[0]
+        elif origin in (Union, UnionType):
+            args = [a for a in get_args(annotation) if a is not type(None)]
+            if len(args) != 1:
+                return annotation
+            annotation = args[0]
+        else:
+            return annotation
+
+
 def _fields_at(model: type[BaseModel], loc: Location) -> list[str]:
     """The field names allowed at loc (for 'did you mean' on unknown fields)."""
     current: Any = model
     for part in loc:
-        while get_origin(current) is not None and not (isinstance(current, type) and issubclass(current, BaseModel)):
-            args = [a for a in get_args(current) if a is not type(None)]
-            origin = get_origin(current)
-            if origin in (list, tuple):
-                current = args[0] if isinstance(part, int) else None
-                break
-            if origin is dict:
-                current = args[1]
-                break
-            current = args[0] if args else None
-        else:
-            pass
+        current = _unwrap(current)
+        origin = get_origin(current)
         if isinstance(current, type) and issubclass(current, BaseModel):
             info = current.model_fields.get(str(part)) or next(
                 (f for f in current.model_fields.values() if f.alias == part), None
             )
             current = info.annotation if info else None
-        if current is None:
+        elif origin in (list, tuple):
+            current = get_args(current)[0]
+        elif origin is dict:
+            current = get_args(current)[1]
+        else:
             return []
-    while get_origin(current) is not None:
-        args = [a for a in get_args(current) if a is not type(None)]
-        current = args[0] if args else None
+    current = _unwrap(current)
     if isinstance(current, type) and issubclass(current, BaseModel):
         return [f.alias or name for name, f in current.model_fields.items()]
     return []
+
+
+FRIENDLY = {
+    "greater_than": lambda e: f"must be > {e['ctx']['gt']}",
+    "greater_than_equal": lambda e: f"must be >= {e['ctx']['ge']}",
+    "too_short": lambda e: f"needs at least {e['ctx']['min_length']} item(s) (got {e['ctx']['actual_length']})",
+    "too_long": lambda e: f"takes at most {e['ctx']['max_length']} item(s) (got {e['ctx']['actual_length']})",
+    "finite_number": lambda e: "must be a finite number (NaN and infinity are not allowed)",
+    "float_parsing": lambda e: "expected a number",
+    "float_type": lambda e: "expected a number",
+    "int_parsing": lambda e: "expected a whole number",
+    "int_type": lambda e: "expected a whole number",
+    "int_from_float": lambda e: "expected a whole number",
+    "list_type": lambda e: "expected a list",
+    "tuple_type": lambda e: "expected a list",
+    "dict_type": lambda e: "expected a mapping",
+    "model_type": lambda e: "expected a mapping",
+    "model_attributes_type": lambda e: "expected a mapping",
+    "string_type": lambda e: "expected text",
+    "bool_type": lambda e: "expected true or false",
+    "bool_parsing": lambda e: "expected true or false",
+}
 
 
 def _message(model: type[BaseModel], error: Any) -> str:
@@ -170,11 +206,24 @@ def _message(model: type[BaseModel], error: Any) -> str:
         return "required field is missing"
     message = error["msg"]
     if message.startswith("Value error, "):
-        return message[len("Value error, "):]
+        return message[len("Value error, ") :]
+    if kind in FRIENDLY:
+        message = FRIENDLY[kind](error)
+    else:
+        message = message[0].lower() + message[1:]
     shown = error.get("input")
-    if isinstance(shown, dict | list):
-        return f"{message[0].lower()}{message[1:]}"
-    return f"{message[0].lower()}{message[1:]} (got {shown!r})"
+    if isinstance(shown, dict | list) or kind == "finite_number":
+        return message
+    return f"{message} (got {shown!r})"
+
+
+def locate(path: Path, loc: Location) -> str:
+    """`FILE:LINE:COL` of a field (of its nearest ancestor present in the file)."""
+    try:
+        line, column = read_yaml(path).mark(loc)
+    except InputError:
+        line, column = 1, 1
+    return f"{path}:{line}:{column}"
 
 
 def validate(model: type[BaseModel], marked: Marked, source: str) -> Any:
@@ -190,6 +239,9 @@ def validate(model: type[BaseModel], marked: Marked, source: str) -> Any:
             if line in seen:
                 continue
             seen.add(line)
-            problems.add(loc, line[1], key=error["type"] in ("extra_forbidden",))
+            if error["type"] == "missing":  # point at the mapping that lacks it
+                problems.add(loc, line[1], at=marked.mark(loc[:-1], prefer_key=True))
+            else:
+                problems.add(loc, line[1], key=error["type"] == "extra_forbidden")
         problems.raise_if_any()
         raise AssertionError("unreachable") from None

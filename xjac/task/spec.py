@@ -78,9 +78,7 @@ class Segment(Spec):
     def _one_geometry(self) -> Segment:
         chosen = [k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None]
         if len(chosen) != 1:
-            raise ValueError(
-                f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})"
-            )
+            raise ValueError(f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})")
         return self
 
     @property
@@ -148,9 +146,9 @@ class Constraint(OneOf):
 
 
 class Redundancy(Spec):
-    method: Literal[
-        "extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"
-    ] = "extended_jacobian"
+    method: Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"] = (
+        "extended_jacobian"
+    )
     constraints: Annotated[dict[str, Constraint], Field(min_length=1)]
     active: str | None = None
 

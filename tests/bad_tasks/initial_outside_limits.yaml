@@ -1,0 +1,14 @@
+mechanism:
+  links: [1.0, 1.0, 1.0]
+  joint_limits: [[-1, 1], [-1, 1], [-1, 1]]
+path:
+  start: [2.0, 0.5]
+  segments:
+    - {line: {to: [0.5, 2.0]}, duration: 2.0}
+initial:
+  joints: [0.1, 1.5, 0.2]
+redundancy:
+  constraints:
+    manip: {optimal: {criterion: {sin2: {}}, goal: maximize}}
+settings:
+  rate: 50

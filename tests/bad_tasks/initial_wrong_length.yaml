@@ -1,0 +1,13 @@
+mechanism:
+  links: [1.0, 1.0, 1.0]
+path:
+  start: [2.0, 0.5]
+  segments:
+    - {line: {to: [0.5, 2.0]}, duration: 2.0}
+initial:
+  joints: [0.1, 0.2]
+redundancy:
+  constraints:
+    manip: {optimal: {criterion: {sin2: {}}, goal: maximize}}
+settings:
+  rate: 50

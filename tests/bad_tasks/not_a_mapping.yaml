@@ -1,0 +1,2 @@
+- mechanism
+- path

@@ -1,0 +1,13 @@
+mechanism:
+  links: [1.0, 1.0, 1.0]
+obstacles:
+  - {name: post, center: [2.5, 0.0], radius: -0.2}
+path:
+  start: [2.0, 0.5]
+  segments:
+    - {line: {to: [0.5, 2.0]}, duration: 2.0}
+redundancy:
+  constraints:
+    manip: {optimal: {criterion: {sin2: {}}, goal: maximize}}
+settings:
+  rate: 50

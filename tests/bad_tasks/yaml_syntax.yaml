@@ -1,0 +1,1 @@
+mechanism: {links: [1.0, 1.0
