@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import typer
 
+from cli.analyze import analyze
 from cli.check import check, schema
 from cli.plan import plan
 
@@ -19,6 +20,7 @@ app = typer.Typer(
 app.command()(plan)
 app.command()(check)
 app.command()(schema)
+app.command()(analyze)
 
 
 def main() -> None:

@@ -18,6 +18,9 @@ def plan(
         typer.Option("-o", "--output", help="MCAP log to write [default: TASK stem + .mcap here]."),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
+    ros2: Annotated[
+        bool, typer.Option("--ros2", help="Also write OUT.ros2.mcap: sensor_msgs/msg/JointState in CDR.")
+    ] = False,
 ) -> None:
     """Resolve the redundancy along the task's path; write the joint trajectory to an MCAP log.
 
@@ -44,8 +47,13 @@ def plan(
         except PlanningError as error:
             raise InputError([f"{locate(task, error.field)}: {error}"]) from None
         settings = spec.settings.model_dump(mode="json")
-        write_run(run, target, text, resolved(spec, problem.name), settings)
-        report = plan_report(run, str(task), str(target))
+        write_run(run, target, text, resolved(spec, problem.name), settings, problem)
+        if ros2:
+            from xjac.recording.ros2 import ros2_path, write_ros2
+
+            write_ros2(run, ros2_path(target))
+            say(f"  ROS 2 log written to {ros2_path(target)}")
+        report = plan_report(run, str(task), str(target), problem)
         for line in summary_lines(report):
             say(line)
         if json_out:

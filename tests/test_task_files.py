@@ -90,7 +90,7 @@ def _close(a: Any, b: Any, where: str) -> None:
 def test_sample_runs_are_current(name: str) -> None:
     committed = json.loads((SAMPLE_RUNS / f"{name}.json").read_text())
     _, problem, text = load_task(TASKS / f"{name}.yaml")
-    fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{name}.mcap")
+    fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{name}.mcap", problem)
     _close(committed, fresh, name)
     log = read_log(SAMPLE_RUNS / f"{name}.mcap")
     assert not log.losses

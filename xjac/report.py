@@ -6,6 +6,9 @@ from typing import Any
 
 import numpy as np
 
+from xjac.chain import Chain
+from xjac.obstacles import closest_approaches
+from xjac.problem import Disk, Problem
 from xjac.run import Event, Run
 
 SCHEMA_VERSION = 1
@@ -31,7 +34,20 @@ def _least(values: np.ndarray, t: np.ndarray) -> dict[str, float]:
     return {"value": float(values[k]), "time": float(t[k])}
 
 
-def plan_report(run: Run, task: str, output: str | None) -> dict[str, Any]:
+def clearance_report(chain: Chain, t: np.ndarray, theta: np.ndarray, disks: tuple[Disk, ...]) -> dict[str, Any]:
+    """min_clearance (None without obstacles), collision, and the closest approach per obstacle."""
+    closest = closest_approaches(chain, t, theta, disks)
+    least = min((c.min_clearance for c in closest), default=None)
+    return {
+        "min_clearance": least,
+        "collision": bool(least is not None and least < 0.0),
+        "obstacles": [
+            {"name": c.name, "min_clearance": c.min_clearance, "time": c.time, "link": c.link} for c in closest
+        ],
+    }
+
+
+def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> dict[str, Any]:
     """The plan's summary; keys shared with `xjac analyze --json` mean the same there."""
     return {
         "schema_version": SCHEMA_VERSION,
@@ -50,6 +66,8 @@ def plan_report(run: Run, task: str, output: str | None) -> dict[str, Any]:
         "min_sigma_min_Je": _least(run.sigma_min_Je, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": [_singularity(event) for event in run.singularities],
+        "switches": [],
+        **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
     }
 
@@ -65,6 +83,12 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
     ]
     if report.get("start_extremum"):
         lines.append(f"  the start is a {report['start_extremum']} of the criterion along the self-motion")
+    for obstacle in report["obstacles"]:
+        touch = "TOUCHES" if obstacle["min_clearance"] < 0 else "clear"
+        lines.append(
+            f"  obstacle {obstacle['name']}: {touch}, least clearance {obstacle['min_clearance']:.4g} "
+            f"(link {obstacle['link']}, t = {obstacle['time']:.3f} s)"
+        )
     for event in report["events"]:
         lines.append(f"  t = {event['time']:.6f} s: {event['message']}")
     if report["output"]:

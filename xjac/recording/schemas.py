@@ -97,11 +97,162 @@ LOG = _object(
     },
 )
 
+
+def _struct(title: str, fields: dict[str, Any], description: str = "") -> dict[str, Any]:
+    out = {"title": title, "type": "object", "properties": fields, "required": list(fields)}
+    if description:
+        out["description"] = description
+    return out
+
+
+NUMBER = {"type": "number"}
+VECTOR3 = _struct("foxglove.Vector3", {"x": NUMBER, "y": NUMBER, "z": NUMBER})
+POINT3 = _struct("foxglove.Point3", {"x": NUMBER, "y": NUMBER, "z": NUMBER})
+QUATERNION = _struct("foxglove.Quaternion", {"x": NUMBER, "y": NUMBER, "z": NUMBER, "w": NUMBER})
+POSE = _struct("foxglove.Pose", {"position": VECTOR3, "orientation": QUATERNION})
+COLOR = _struct("foxglove.Color", {"r": NUMBER, "g": NUMBER, "b": NUMBER, "a": NUMBER})
+DURATION = {
+    "type": "object",
+    "title": "duration",
+    "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}},
+    "required": ["sec", "nsec"],
+}
+
+
+def _items(schema: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "array", "items": schema}
+
+
+SPHERE = _struct("foxglove.SpherePrimitive", {"pose": POSE, "size": VECTOR3, "color": COLOR})
+CUBE = _struct("foxglove.CubePrimitive", {"pose": POSE, "size": VECTOR3, "color": COLOR})
+ARROW = _struct(
+    "foxglove.ArrowPrimitive",
+    {
+        "pose": POSE,
+        "shaft_length": NUMBER,
+        "shaft_diameter": NUMBER,
+        "head_length": NUMBER,
+        "head_diameter": NUMBER,
+        "color": COLOR,
+    },
+)
+CYLINDER = _struct(
+    "foxglove.CylinderPrimitive",
+    {
+        "pose": POSE,
+        "size": VECTOR3,
+        "bottom_scale": NUMBER,
+        "top_scale": NUMBER,
+        "color": COLOR,
+    },
+)
+LINE = _struct(
+    "foxglove.LinePrimitive",
+    {
+        "type": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 2,
+            "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST",
+        },
+        "pose": POSE,
+        "thickness": NUMBER,
+        "scale_invariant": {"type": "boolean"},
+        "points": _items(POINT3),
+        "color": COLOR,
+        "colors": _items(COLOR),
+        "indices": _items({"type": "integer", "minimum": 0}),
+    },
+)
+TRIANGLES = _struct(
+    "foxglove.TriangleListPrimitive",
+    {
+        "pose": POSE,
+        "points": _items(POINT3),
+        "color": COLOR,
+        "colors": _items(COLOR),
+        "indices": _items({"type": "integer", "minimum": 0}),
+    },
+)
+TEXT = _struct(
+    "foxglove.TextPrimitive",
+    {
+        "pose": POSE,
+        "billboard": {"type": "boolean"},
+        "font_size": NUMBER,
+        "scale_invariant": {"type": "boolean"},
+        "color": COLOR,
+        "text": {"type": "string"},
+    },
+)
+MODEL = _struct(
+    "foxglove.ModelPrimitive",
+    {
+        "pose": POSE,
+        "scale": VECTOR3,
+        "color": COLOR,
+        "override_color": {"type": "boolean"},
+        "url": {"type": "string"},
+        "media_type": {"type": "string"},
+        "data": {"type": "string", "contentEncoding": "base64"},
+    },
+)
+KEY_VALUE = _struct("foxglove.KeyValuePair", {"key": {"type": "string"}, "value": {"type": "string"}})
+ENTITY = _struct(
+    "foxglove.SceneEntity",
+    {
+        "timestamp": TIME,
+        "frame_id": {"type": "string"},
+        "id": {"type": "string"},
+        "lifetime": DURATION,
+        "frame_locked": {"type": "boolean"},
+        "metadata": _items(KEY_VALUE),
+        "arrows": _items(ARROW),
+        "cubes": _items(CUBE),
+        "spheres": _items(SPHERE),
+        "cylinders": _items(CYLINDER),
+        "lines": _items(LINE),
+        "triangles": _items(TRIANGLES),
+        "texts": _items(TEXT),
+        "models": _items(MODEL),
+    },
+)
+DELETION = _struct(
+    "foxglove.SceneEntityDeletion",
+    {
+        "timestamp": TIME,
+        "type": {"type": "integer", "minimum": 0, "maximum": 1},
+        "id": {"type": "string"},
+    },
+)
+SCENE_UPDATE = _struct(
+    "foxglove.SceneUpdate",
+    {"deletions": _items(DELETION), "entities": _items(ENTITY)},
+    "An update to the entities displayed in a 3D scene (Foxglove's SceneUpdate)",
+)
+FRAME_TRANSFORM = _struct(
+    "foxglove.FrameTransform",
+    {
+        "timestamp": TIME,
+        "parent_frame_id": {"type": "string"},
+        "child_frame_id": {"type": "string"},
+        "translation": VECTOR3,
+        "rotation": QUATERNION,
+    },
+)
+FRAME_TRANSFORMS = _struct(
+    "foxglove.FrameTransforms",
+    {"transforms": _items(FRAME_TRANSFORM)},
+    "An array of FrameTransform messages (Foxglove's FrameTransforms)",
+)
+
 TOPICS: dict[str, dict[str, Any]] = {
     "/joint_states": JOINT_STATE,
     "/xjac/state": STATE,
     "/xjac/events": EVENT,
     "/log": LOG,
+    "/tf": FRAME_TRANSFORMS,
+    "/scene": SCENE_UPDATE,
 }
 
 ATTACHMENT_TASK = "task.yaml"

@@ -13,6 +13,8 @@ import numpy as np
 
 from xjac import __version__
 from xjac.errors import XjacError
+from xjac.problem import Problem
+from xjac.recording.scene import hit_marker, static_scene, transforms
 from xjac.recording.schemas import (
     ATTACHMENT_RESOLVED,
     ATTACHMENT_TASK,
@@ -25,6 +27,7 @@ from xjac.recording.schemas import (
 )
 from xjac.run import Event, Run
 
+CHUNK_SIZE = 64 * 1024  # small chunks: a damaged log loses one chunk, not the whole run
 LOG_LEVELS = {"singularity": 3, "start_projected": 3, "start_solved": 2}
 
 
@@ -102,7 +105,26 @@ def _sample_messages(run: Run) -> list[tuple[int, str, dict[str, Any]]]:
     return out
 
 
-def write_run(run: Run, output: Path, task_text: str, resolved_task: dict[str, Any], settings: dict[str, Any]) -> None:
+def _visual_messages(run: Run, problem: Problem) -> list[tuple[int, str, dict[str, Any]]]:
+    links = problem.chain.links
+    ns = np.round(run.t * 1e9).astype(np.int64).tolist()
+    out = [
+        (time_ns, "/tf", transforms(links, row, time_ns)) for time_ns, row in zip(ns, run.theta.tolist(), strict=True)
+    ]
+    points, _ = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))
+    obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
+    out.append((0, "/scene", static_scene(links, obstacles, points)))
+    size = 0.08 * float(np.max(links))
+    for k, event in enumerate(run.singularities):
+        time_ns = int(round(event.time * 1e9))
+        label = f"{event.data['kind']} t={event.time:.4f}s"
+        out.append((time_ns, "/scene", hit_marker(k, time_ns, event.data["tip"], label, size)))
+    return out
+
+
+def write_run(
+    run: Run, output: Path, task_text: str, resolved_task: dict[str, Any], settings: dict[str, Any], problem: Problem
+) -> None:
     """Write the log; `output` appears only when complete (an existing file is never damaged)."""
     from mcap.writer import CompressionType, Writer
 
@@ -111,14 +133,28 @@ def write_run(run: Run, output: Path, task_text: str, resolved_task: dict[str, A
     partial = output.with_name(output.name + ".partial")
     try:
         with open(partial, "wb") as stream:
-            writer = Writer(stream, compression=CompressionType.ZSTD)
+            writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD, enable_data_crcs=True)
             writer.start(profile="", library=f"xjac {__version__}")
             try:
+                writer.add_attachment(0, 0, ATTACHMENT_TASK, "application/yaml", task_text.encode())
+                resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
+                writer.add_attachment(0, 0, ATTACHMENT_RESOLVED, "application/json", resolved)
+                writer.add_metadata(
+                    METADATA_NAME,
+                    {
+                        "version": __version__,
+                        "name": run.name,
+                        "method": run.method,
+                        "status": run.status,
+                        "settings": json.dumps(settings, sort_keys=True),
+                        "task_sha256": hashlib.sha256(task_text.encode()).hexdigest(),
+                    },
+                )
                 channels = {}
                 for topic, schema in TOPICS.items():
                     schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
                     channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
-                records = _sample_messages(run)
+                records = _sample_messages(run) + _visual_messages(run, problem)
                 for event in run.events:
                     ns = int(round(event.time * 1e9))
                     records.append((ns, "/xjac/events", _event_message(event, ns)))
@@ -140,20 +176,6 @@ def write_run(run: Run, output: Path, task_text: str, resolved_task: dict[str, A
                 for sequence, (ns, topic, payload) in enumerate(records):
                     data = json.dumps(_finite(payload), separators=(",", ":"), allow_nan=False).encode()
                     writer.add_message(channels[topic], log_time=ns, data=data, publish_time=ns, sequence=sequence)
-                writer.add_attachment(0, 0, ATTACHMENT_TASK, "application/yaml", task_text.encode())
-                resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
-                writer.add_attachment(0, 0, ATTACHMENT_RESOLVED, "application/json", resolved)
-                writer.add_metadata(
-                    METADATA_NAME,
-                    {
-                        "version": __version__,
-                        "name": run.name,
-                        "method": run.method,
-                        "status": run.status,
-                        "settings": json.dumps(settings, sort_keys=True),
-                        "task_sha256": hashlib.sha256(task_text.encode()).hexdigest(),
-                    },
-                )
             finally:
                 writer.finish()
         os.replace(partial, output)

@@ -1,0 +1,42 @@
+"""`xjac analyze LOG.mcap [--json] [--plot OUT.png]`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cli.common import emit_json, exit_codes, say
+from xjac.errors import EXIT_WARNINGS
+
+
+def analyze(
+    log: Annotated[Path, typer.Argument(help="An MCAP log written by xjac plan.", show_default=False)],
+    json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Also write a PNG of the run.")] = None,
+) -> None:
+    """Report on a log from the log alone (CRCs checked; a damaged log is recovered as far as it goes).
+
+    Exit codes: 0 ok, 3 the log was damaged and only partly recovered, 4 nothing usable in it.
+    """
+    with exit_codes():
+        from xjac.analysis import analyze as run_analysis
+        from xjac.analysis import table_lines
+        from xjac.recording.reader import read_log
+
+        recorded = read_log(log)
+        result = run_analysis(recorded)
+        if plot is not None:
+            from xjac.plot import write_plot
+
+            write_plot(result, plot)
+        if json_out:
+            emit_json(result.report)
+        else:
+            sys.stdout.write("\n".join(table_lines(result.report)) + "\n")
+        for loss in recorded.losses:
+            say(f"{log}: {loss}")
+    if recorded.losses:
+        raise typer.Exit(EXIT_WARNINGS)

@@ -1,0 +1,221 @@
+"""Logs: Foxglove topics, zstd chunks and CRCs, crash safety, recovery of damaged logs, --ros2."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from cli.main import app
+from tests.conftest import SAMPLE_RUNS, TASKS, write
+
+runner = CliRunner()
+SCRIPT = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
+
+
+def plan_to(tmp_path: Path, task: str = "ex3_2_class4_obstacle.yaml", *extra: str) -> Path:
+    out = tmp_path / "run.mcap"
+    result = runner.invoke(app, ["plan", str(TASKS / task), "-o", str(out), *extra])
+    assert result.exit_code in (0, 3), result.output
+    return out
+
+
+def test_log_has_zstd_chunks_crcs_and_foxglove_topics(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    out = plan_to(tmp_path)
+    with open(out, "rb") as stream:
+        reader = make_reader(stream, validate_crcs=True)
+        summary = reader.get_summary()
+        assert summary is not None and summary.chunk_indexes
+        assert {index.compression for index in summary.chunk_indexes} == {"zstd"}
+        schemas = {channel.topic: summary.schemas[channel.schema_id].name for channel in summary.channels.values()}
+        tf = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/tf"])]
+        scene = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/scene"])]
+    assert schemas["/scene"] == "foxglove.SceneUpdate" and schemas["/tf"] == "foxglove.FrameTransforms"
+    assert schemas["/log"] == "foxglove.Log"
+    frames = [t["child_frame_id"] for t in tf[0]["transforms"]]
+    assert frames == ["base", "link1", "link2", "link3", "tip"]
+    ids = {entity["id"] for entity in scene[0]["entities"]}
+    assert {"link1", "link2", "link3", "tip", "obstacle/post", "reference_path"} <= ids
+    [post] = [e for e in scene[0]["entities"] if e["id"] == "obstacle/post"]
+    assert post["cylinders"][0]["size"]["x"] == pytest.approx(0.4)  # diameter of the radius-0.2 disk
+    data = out.read_bytes()
+    assert data.endswith(b"\x89MCAP0\r\n")
+    summary_crc = int.from_bytes(data[-12:-8], "little")  # the footer's summary CRC, just before the magic
+    assert summary_crc != 0
+
+
+def test_plan_and_analyze_agree_on_every_shared_key(tmp_path: Path) -> None:
+    for task in ("ex3_2_class4_obstacle.yaml", "ex3_1_closed_chain.yaml", "four_link_line.yaml"):
+        out = tmp_path / f"{task}.mcap"
+        planned = runner.invoke(app, ["plan", str(TASKS / task), "-o", str(out), "--json"])
+        analyzed = runner.invoke(app, ["analyze", str(out), "--json"])
+        assert analyzed.exit_code == 0, analyzed.output
+        a, b = json.loads(planned.stdout), json.loads(analyzed.stdout)
+        shared = set(a) & set(b) - {"schema_version"}
+        assert shared >= {
+            "samples",
+            "duration",
+            "max_tracking_error",
+            "max_constraint_residual",
+            "singularities",
+            "switches",
+            "min_clearance",
+            "collision",
+            "obstacles",
+            "status",
+            "method",
+            "name",
+            "min_sigma_min_J",
+            "min_sigma_min_Je",
+            "max_joint_speed",
+        }
+        for key in sorted(shared):
+            if key in ("max_tracking_error", "max_constraint_residual"):
+                assert b[key] < 1e-9 and a[key] < 1e-9
+            elif key == "min_sigma_min_Je":
+                assert b[key]["time"] == pytest.approx(a[key]["time"]) and b[key]["value"] == pytest.approx(
+                    a[key]["value"], abs=1e-9
+                )
+            else:
+                assert json.dumps(a[key], sort_keys=True) == json.dumps(b[key], sort_keys=True), (task, key)
+
+
+def test_analyze_prints_a_table_and_recomputes_clearance(tmp_path: Path) -> None:
+    out = plan_to(tmp_path)
+    result = runner.invoke(app, ["analyze", str(out)])
+    assert result.exit_code == 0
+    assert "obstacle post" in result.stdout and "clear" in result.stdout
+    report = json.loads(runner.invoke(app, ["analyze", str(out), "--json"]).stdout)
+    assert report["collision"] is False and report["obstacles"][0]["link"] == 3
+    assert report["mechanism"] == {"links": [1.0, 1.0, 1.0]}
+
+
+@pytest.mark.parametrize("fraction", [0.0, 0.001, 0.05, 0.3, 0.5, 0.8, 0.99, 0.9999])
+def test_truncated_logs_recover_what_is_complete(tmp_path: Path, fraction: float) -> None:
+    data = (SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * fraction)])
+    result = runner.invoke(app, ["analyze", str(cut), "--json"])
+    assert "Traceback" not in result.output
+    assert result.exit_code in (3, 4), result.output
+    if result.exit_code == 3:
+        report = json.loads(result.stdout)
+        assert 0 < report["samples"] <= 351 and report["losses"]
+        assert report["max_tracking_error"] < 1e-9  # what was recovered is intact
+    if fraction >= 0.8:
+        assert result.exit_code == 3
+
+
+def test_random_byte_flips_never_give_a_traceback(tmp_path: Path) -> None:
+    data = (SAMPLE_RUNS / "ex3_1_manipulability.mcap").read_bytes()
+    rng = random.Random(7)
+    seen = set()
+    for _ in range(25):
+        damaged = bytearray(data)
+        for _ in range(rng.choice([1, 1, 3])):
+            damaged[rng.randrange(len(damaged))] ^= 1 << rng.randrange(8)
+        path = tmp_path / "flip.mcap"
+        path.write_bytes(bytes(damaged))
+        result = runner.invoke(app, ["analyze", str(path), "--json"])
+        assert result.exit_code in (0, 3, 4), result.output
+        assert "Traceback" not in result.output
+        seen.add(result.exit_code)
+    assert 3 in seen  # some flips hit a chunk: its messages are reported lost
+
+
+def test_not_mcap_and_foreign_logs_are_clear_errors(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    text = write(tmp_path, "notes.mcap", "hello, not a log\n")
+    result = runner.invoke(app, ["analyze", str(text)])
+    assert result.exit_code == 4 and "not an MCAP file" in result.stderr
+    foreign = tmp_path / "foreign.mcap"
+    with open(foreign, "wb") as stream:
+        writer = Writer(stream)
+        writer.start()
+        schema = writer.register_schema("x", "jsonschema", b"{}")
+        channel = writer.register_channel("/chatter", "json", schema)
+        writer.add_message(channel, 0, b'{"a": 1}', 0)
+        writer.finish()
+    result = runner.invoke(app, ["analyze", str(foreign)])
+    assert result.exit_code == 4 and "not an xjac log" in result.stderr
+    assert "Traceback" not in result.output
+
+
+def _long_task(tmp_path: Path) -> Path:
+    text = (TASKS / "ex3_1_manipulability.yaml").read_text().replace("rate: 200", "rate: 40000")
+    return write(tmp_path, "long.yaml", text)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "killed"])
+def test_an_interrupted_run_leaves_no_final_file_and_keeps_an_existing_one(tmp_path: Path, sig: int) -> None:
+    out = tmp_path / "long.mcap"
+    out.write_bytes(b"the previous log")
+    process = subprocess.Popen(
+        [SCRIPT, "plan", str(_long_task(tmp_path)), "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    partial = tmp_path / "long.mcap.partial"
+    deadline = time.time() + 60
+    while not partial.exists() and time.time() < deadline and process.poll() is None:
+        time.sleep(0.01)
+    assert partial.exists(), "the run finished before it could be interrupted"
+    time.sleep(0.3)
+    process.send_signal(sig)
+    _, stderr = process.communicate(timeout=60)
+    assert out.read_bytes() == b"the previous log"
+    assert b"Traceback" not in stderr
+    if sig == signal.SIGINT:
+        assert process.returncode == 130 and not partial.exists()
+    else:  # a writer that died: its partial file is a damaged log, recovered as far as it goes
+        result = runner.invoke(app, ["analyze", str(partial), "--json"])
+        assert result.exit_code in (3, 4) and "Traceback" not in result.output
+
+
+def test_plot_writes_a_png_of_the_expected_size_that_is_not_blank(tmp_path: Path) -> None:
+    import matplotlib.image
+
+    png = tmp_path / "run.png"
+    result = runner.invoke(app, ["analyze", str(SAMPLE_RUNS / "ex3_2_singular.mcap"), "--plot", str(png)])
+    assert result.exit_code == 0, result.output
+    image = matplotlib.image.imread(png)
+    assert image.shape[:2] == (700, 1400)
+    assert image[..., :3].std() > 0.05
+
+
+def test_ros2_companion_log_is_cdr_only(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = plan_to(tmp_path, "four_link_line.yaml", "--ros2")
+    ros2 = tmp_path / "run.ros2.mcap"
+    with open(ros2, "rb") as stream:
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        messages = [decoded for _, _, _, decoded in reader.iter_decoded_messages()]
+        summary = reader.get_summary()
+    assert len(messages) == 351
+    assert list(messages[10].name) == ["joint1", "joint2", "joint3", "joint4"]
+    assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+    assert out.exists()
+
+
+def test_no_nan_reaches_a_payload(tmp_path: Path) -> None:
+    out = plan_to(tmp_path, "ex3_2_singular.yaml")
+    from mcap.reader import make_reader
+
+    with open(out, "rb") as stream:
+        for _, _, message in make_reader(stream).iter_messages():
+            text = message.data.decode()
+            assert "NaN" not in text and "Infinity" not in text
+            json.loads(text)
+    assert os.path.getsize(out) < 200_000
