@@ -6,6 +6,7 @@ import typer
 
 from cli.analyze import analyze
 from cli.check import check, schema
+from cli.classify import classify
 from cli.plan import plan
 
 app = typer.Typer(
@@ -21,6 +22,7 @@ app.command()(plan)
 app.command()(check)
 app.command()(schema)
 app.command()(analyze)
+app.command()(classify)
 
 
 def main() -> None:

@@ -18,6 +18,10 @@ def plan(
         typer.Option("-o", "--output", help="MCAP log to write [default: TASK stem + .mcap here]."),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
+    method: Annotated[
+        str | None,
+        typer.Option("--method", help="Override redundancy.method (e.g. pseudoinverse, to compare)."),
+    ] = None,
     ros2: Annotated[
         bool, typer.Option("--ros2", help="Also write OUT.ros2.mcap: sensor_msgs/msg/JointState in CDR.")
     ] = False,
@@ -35,6 +39,14 @@ def plan(
         from xjac.task.load import locate
 
         spec, problem, text = load_task(task)
+        if method is not None:
+            from dataclasses import replace
+
+            from xjac.problem import METHODS
+
+            if method not in METHODS:
+                raise InputError([f"(command line):1:1: --method: {method!r} is not one of {', '.join(METHODS)}"])
+            problem = replace(problem, method=method)
         if spec.switching:
             raise InputError(
                 [f"{locate(task, ('switching',))}: switching: switching rules are not supported by this version yet"]

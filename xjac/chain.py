@@ -299,3 +299,23 @@ class Kinematics:
     @property
     def JJt_inverse(self) -> FloatArray:
         return self._get("JJt_inverse", lambda: inverse_jjt(self.J))
+
+
+def position_derivatives(positions: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """d p_i / d theta and d2 p_i / d theta2 for every joint position p_0..p_n.
+
+    With 0-based joint l turning every p_i with i > l about p_l:
+        d p_i / d theta_l             = R (p_i - p_l)                 (i > l, else 0)
+        d2 p_i / d theta_l d theta_m  = -(p_i - p_max(l,m))           (i > max(l, m), else 0)
+    Shapes (..., n + 1, 2, n) and (..., n + 1, 2, n, n).
+    """
+    count = positions.shape[-2]
+    n = count - 1
+    first = np.zeros(positions.shape[:-2] + (count, 2, n))
+    second = np.zeros(positions.shape[:-2] + (count, 2, n, n))
+    for i in range(1, count):
+        for q in range(i):
+            first[..., i, :, q] = rotate90(positions[..., i, :] - positions[..., q, :])
+            for m in range(i):
+                second[..., i, :, q, m] = -(positions[..., i, :] - positions[..., max(q, m), :])
+    return first, second

@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics, jjt
+from xjac.chain import FloatArray, Kinematics, jjt, position_derivatives
 from xjac.errors import ModelError
 
 
@@ -179,3 +179,75 @@ class JointCentering:
     def hessian(self, kin: Kinematics) -> FloatArray:
         diag = np.broadcast_to(2.0 / self.width**2, kin.theta.shape)
         return diag[..., :, None] * np.eye(kin.chain.n)
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleClearance:
+    """Keep links away from a disk: g = sum over links k, nodes j of w_j log |q_kj - c|^2.
+
+    q_kj = (1 - s_j) p_{k-1} + s_j p_k are Gauss-Legendre nodes s_j on each link in `links`
+    (1-based; the links the disk can impede), w_j their weights on [0, 1]. The sum is a quadrature
+    of the mean log squared distance from the disk's centre c to the link: it falls to -infinity
+    as a link approaches c, so maximizing it pushes every impeded link away, whatever the class
+    of the obstacle. It is C-infinity wherever no node sits on c (the distance is floored there).
+    With rho = |q - c|^2, grad rho = 2 (q - c)^T dq/dtheta and
+    Hess rho = 2 (dq/dtheta)^T dq/dtheta + 2 sum_a (q - c)_a d2q_a/dtheta2, so
+        grad g = sum w grad rho / rho,
+        Hess g = sum w (Hess rho / rho - grad rho grad rho^T / rho^2).
+    """
+
+    center: FloatArray
+    radius: float
+    links: tuple[int, ...]
+    nodes: int = 6
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", np.asarray(self.center, dtype=float).reshape(2))
+        if not self.links or min(self.links) < 1:
+            raise ModelError(f"obstacle_clearance.links: links are numbered from 1, got {list(self.links)}")
+
+    def _nodes(self) -> tuple[FloatArray, FloatArray]:
+        s, w = np.polynomial.legendre.leggauss(self.nodes)
+        return 0.5 * (s + 1.0), 0.5 * w
+
+    def _points(self, kin: Kinematics, derivatives: int) -> tuple[FloatArray, ...]:
+        if max(self.links) > kin.chain.n:
+            raise ModelError(f"obstacle_clearance.links: {list(self.links)} outside 1..{kin.chain.n}")
+        s, w = self._nodes()
+        k = np.array(self.links)
+        p = kin.positions
+        a, b = p[..., k - 1, :], p[..., k, :]  # (..., L, 2)
+        q = a[..., :, None, :] + s[:, None] * (b - a)[..., :, None, :]  # (..., L, S, 2)
+        if derivatives == 0:
+            return q, w
+        first, second = position_derivatives(p)
+        dq = first[..., k - 1, None, :, :] * (1 - s)[:, None, None] + first[..., k, None, :, :] * s[:, None, None]
+        if derivatives == 1:
+            return q, w, dq
+        s4 = s[:, None, None, None]
+        d2q = second[..., k - 1, None, :, :, :] * (1 - s4) + second[..., k, None, :, :, :] * s4
+        return q, w, dq, d2q
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        q, w = self._points(kin, 0)
+        rho = np.maximum(np.sum((q - self.center) ** 2, axis=-1), 1e-300)
+        return np.sum(w * np.log(rho), axis=(-1, -2))
+
+    def gradient(self, kin: Kinematics) -> FloatArray:
+        q, w, dq = self._points(kin, 1)
+        e = q - self.center
+        rho = np.maximum(np.sum(e * e, axis=-1), 1e-300)
+        grad_rho = 2.0 * np.einsum("...a,...al->...l", e, dq)
+        return np.sum((w / rho)[..., None] * grad_rho, axis=(-2, -3))
+
+    def hessian(self, kin: Kinematics) -> FloatArray:
+        q, w, dq, d2q = self._points(kin, 2)
+        e = q - self.center
+        rho = np.maximum(np.sum(e * e, axis=-1), 1e-300)
+        grad_rho = 2.0 * np.einsum("...a,...al->...l", e, dq)
+        hess_rho = 2.0 * np.einsum("...al,...am->...lm", dq, dq) + 2.0 * np.einsum("...a,...alm->...lm", e, d2q)
+        term = (
+            hess_rho / rho[..., None, None]
+            - grad_rho[..., :, None] * grad_rho[..., None, :] / rho[..., None, None] ** 2
+        )
+        return np.sum(w[:, None, None] * term, axis=(-3, -4))

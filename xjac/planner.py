@@ -21,12 +21,13 @@ from xjac.chain import Chain, FloatArray, Kinematics, determinant, null_projecto
 from xjac.constraints import Constraint, Optimal, extended_jacobian, residual
 from xjac.continuation import Branch, Hit, start_node, trace
 from xjac.methods import VELOCITIES, damped_solve, robust_solve
+from xjac.obstacles import clearances, first_collision, tip_inside
 from xjac.paths import Segment, sample_times
 from xjac.problem import Problem
 from xjac.run import Event, Run
 from xjac.sampling import correct, predict
 from xjac.singular import kind_of, measures, sigma_min
-from xjac.start import solve_start
+from xjac.start import project, seeds, solve_start
 
 FEEDBACK_GAIN = 20.0  # [1/s] on the tip error where the planner integrates
 SWEEP_STEP = 0.02  # [rad] along the self-motion when looking for the nearest sheet
@@ -288,6 +289,74 @@ def kinematic_event(problem: Problem, time: float, theta: FloatArray, sigma: flo
     )
 
 
+def _collisions(problem: Problem, t: FloatArray, piece: Piece) -> None:
+    """Report the first collision (and whether it could be avoided); stop there if asked to."""
+    theta = np.vstack(piece.theta)
+    target, _ = problem.path.reference(t)
+    inside = tip_inside(target, problem.obstacles)
+    if inside is not None:
+        sample, j = inside
+        piece.events.append(
+            Event(
+                float(t[sample]),
+                "unavoidable",
+                (
+                    f"avoidance is impossible: the tip path itself enters obstacle {problem.obstacles[j].name} "
+                    f"at t = {t[sample]:.6f} s"
+                ),
+                {"obstacle": problem.obstacles[j].name, "reason": "path"},
+            )
+        )
+    found = first_collision(problem.chain, t, theta, problem.obstacles)
+    if found is None:
+        return
+    sample, j, link = found
+    disk = problem.obstacles[j]
+    stop = problem.settings.on_collision == "stop"
+    piece.events.append(
+        Event(
+            float(t[sample]),
+            "collision",
+            (
+                f"collision: link {link} overlaps obstacle {disk.name} at t = {t[sample]:.6f} s"
+                + ("; stopped" if stop else "")
+            ),
+            {"obstacle": disk.name, "link": link, "joints": theta[sample].tolist()},
+        )
+    )
+    if inside is None and not self_motion_can_clear(problem, target[sample]):
+        piece.events.append(
+            Event(
+                float(t[sample]),
+                "unavoidable",
+                (
+                    f"avoidance is impossible at t = {t[sample]:.6f} s: no configuration with the tip at "
+                    f"({target[sample][0]:.4f}, {target[sample][1]:.4f}) clears obstacle {disk.name}"
+                ),
+                {"obstacle": disk.name, "reason": "self-motion"},
+            )
+        )
+    if stop:
+        keep = sample + 1
+        theta_dot, exact = np.vstack(piece.theta_dot), np.concatenate(piece.exact)
+        piece.theta, piece.theta_dot, piece.exact = [theta[:keep]], [theta_dot[:keep]], [exact[:keep]]
+        piece.events = [e for e in piece.events if e.time <= t[sample] + 1e-12]
+        piece.stopped = True
+
+
+def self_motion_can_clear(problem: Problem, tip: FloatArray) -> bool:
+    """Whether some configuration with the tip at `tip` keeps every link off every obstacle.
+
+    Multi-start Newton on f(theta) = tip from a grid of seeds samples the self-motion set.
+    """
+    theta, error = project(problem.chain, None, tip, seeds(problem.chain.n, None), problem.settings.tolerance)
+    solutions = theta[error <= 1e-6]
+    if solutions.size == 0:
+        return False
+    table = clearances(problem.chain, solutions, problem.obstacles)
+    return bool(np.any(np.all(table >= 0.0, axis=(1, 2))))
+
+
 def plan(problem: Problem) -> Run:
     """Follow the tip path on the active constraint; stop or pass at singularities."""
     theta0, start_events = solve_start(problem)
@@ -299,6 +368,9 @@ def plan(problem: Problem) -> Run:
     if not piece.theta:
         piece.add(theta0[None, :])
     t = t[: sum(len(chunk) for chunk in piece.theta)]
+    if problem.obstacles:
+        _collisions(problem, t, piece)
+        t = t[: sum(len(chunk) for chunk in piece.theta)]
     status = "stopped" if piece.stopped else "completed"
     events = sorted(start_events + piece.events, key=lambda event: event.time)
     return assemble(problem, t, piece, status, events, theta0)

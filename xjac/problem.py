@@ -42,6 +42,7 @@ class Settings:
     gain: float = 1.0  # k in v = k grad g (gradient_projection)
     damping: float = 0.05  # lambda of damped least squares
     passage_speed: float = 2.0  # [rad/s] of the self-motion while passing a fold (continue)
+    on_collision: OnSingularity = "continue"
 
     def __post_init__(self) -> None:
         if not (self.rate > 0 and np.isfinite(self.rate)):

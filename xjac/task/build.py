@@ -12,6 +12,7 @@ from xjac import constraints as C
 from xjac import criteria as K
 from xjac.chain import Chain, fk
 from xjac.errors import InputError
+from xjac.obstacles import links_impeded
 from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints
 from xjac.problem import Disk, Initial, Problem, Settings
 from xjac.task import spec
@@ -24,11 +25,30 @@ class Checks(_Problems):
     """Collects semantic problems as marked lines."""
 
 
-def _criterion(c: spec.Criterion, chain: Chain, limits: Any, loc: Location, checks: Checks) -> Any:
+def _obstacle_clearance(
+    c: spec.ObstacleClearanceSpec, chain: Chain, disks: tuple[Disk, ...], loc: Location, checks: Checks
+) -> Any:
+    named = {disk.name: disk for disk in disks}
+    if c.obstacle not in named:
+        checks.add(loc + ("obstacle",), f"no obstacle named {c.obstacle!r} (defined: {', '.join(named) or 'none'})")
+        return K.Sin2()
+    disk = named[c.obstacle]
+    links = tuple(c.links) if c.links else tuple(links_impeded(chain, disk.center, disk.radius))
+    if not links or max(links) > chain.n:
+        checks.add(loc + ("links",), f"links must lie in 1..{chain.n} and touch the obstacle (got {list(links)})")
+        return K.Sin2()
+    return K.ObstacleClearance(disk.center, disk.radius, links, c.nodes)
+
+
+def _criterion(
+    c: spec.Criterion, chain: Chain, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
+) -> Any:
     if c.sin2 is not None:
         return K.Sin2()
     if c.manipulability is not None:
         return K.Manipulability()
+    if c.obstacle_clearance is not None:
+        return _obstacle_clearance(c.obstacle_clearance, chain, disks, loc + ("obstacle_clearance",), checks)
     if c.link_line_distance is not None:
         if c.link_line_distance.link > chain.n:
             checks.add(
@@ -51,9 +71,11 @@ def _criterion(c: spec.Criterion, chain: Chain, limits: Any, loc: Location, chec
     return K.JointCentering(center, width)
 
 
-def _constraint(c: spec.Constraint, chain: Chain, limits: Any, loc: Location, checks: Checks) -> Any:
+def _constraint(
+    c: spec.Constraint, chain: Chain, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
+) -> Any:
     if c.optimal is not None:
-        criterion = _criterion(c.optimal.criterion, chain, limits, loc + ("optimal", "criterion"), checks)
+        criterion = _criterion(c.optimal.criterion, chain, limits, loc + ("optimal", "criterion"), checks, disks)
         return C.Optimal(criterion, c.optimal.goal)
     if c.joint_equality is not None:
         i, j = c.joint_equality.joints
@@ -69,7 +91,7 @@ def _constraint(c: spec.Constraint, chain: Chain, limits: Any, loc: Location, ch
         return C.TipNormalThrough(np.array(c.tip_normal_through.point))
     assert c.stack is not None
     return C.Stack(
-        tuple(_constraint(part, chain, limits, loc + ("stack", k), checks) for k, part in enumerate(c.stack))
+        tuple(_constraint(part, chain, limits, loc + ("stack", k), checks, disks) for k, part in enumerate(c.stack))
     )
 
 
@@ -160,9 +182,11 @@ def _obstacles(task: spec.Task, checks: Checks) -> tuple[Disk, ...]:
     return tuple(disks)
 
 
-def _redundancy(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> tuple[dict[str, Any], str]:
+def _redundancy(
+    task: spec.Task, chain: Chain, limits: Any, checks: Checks, disks: tuple[Disk, ...]
+) -> tuple[dict[str, Any], str]:
     built = {
-        name: _constraint(c, chain, limits, ("redundancy", "constraints", name), checks)
+        name: _constraint(c, chain, limits, ("redundancy", "constraints", name), checks, disks)
         for name, c in task.redundancy.constraints.items()
     }
     for name, c in built.items():
@@ -204,13 +228,32 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
     start = np.array(task.path.start) if task.path.start is not None else fk(chain, np.array(task.initial.joints))
     path = _path(task, chain, start, checks)
     obstacles = _obstacles(task, checks)
-    built, active = _redundancy(task, chain, limits, checks)
+    built, active = _redundancy(task, chain, limits, checks, obstacles)
     checks.raise_if_any()
     s = task.settings
     settings = Settings(
-        s.rate, s.tolerance, s.on_singularity, s.singularity_threshold, s.gain, s.damping, s.passage_speed
+        s.rate,
+        s.tolerance,
+        s.on_singularity,
+        s.singularity_threshold,
+        s.gain,
+        s.damping,
+        s.passage_speed,
+        s.on_collision,
     )
     return Problem(name, chain, path, built, active, task.redundancy.method, initial, settings, obstacles)
+
+
+def load_obstacles(path: FilePath) -> tuple[Chain, tuple[Disk, ...]]:
+    """The chain and obstacles of a task file or an obstacles file, validated like a task."""
+    marked = read_yaml(path)
+    model = spec.Task if isinstance(marked.data, dict) and "path" in marked.data else spec.ObstaclesFile
+    document = validate(model, marked, str(path))
+    checks = Checks(str(path), marked)
+    chain = Chain(np.array(document.mechanism.links, dtype=float))
+    disks = _obstacles(document, checks)  # type: ignore[arg-type]
+    checks.raise_if_any()
+    return chain, disks
 
 
 def load_task(path: FilePath) -> tuple[spec.Task, Problem, str]:

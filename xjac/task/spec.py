@@ -118,11 +118,18 @@ class JointCenteringSpec(Spec):
     width: list[Positive] | None = None
 
 
+class ObstacleClearanceSpec(Spec):
+    obstacle: str
+    links: list[JointIndex] | None = None
+    nodes: Annotated[int, Field(ge=1, le=32)] = 6
+
+
 class Criterion(OneOf):
     sin2: Empty | None = None
     manipulability: Empty | None = None
     link_line_distance: LinkLineDistanceSpec | None = None
     joint_centering: JointCenteringSpec | None = None
+    obstacle_clearance: ObstacleClearanceSpec | None = None
 
 
 class OptimalSpec(Spec):
@@ -166,6 +173,7 @@ class Settings(Spec):
     tolerance: Positive = 1e-9
     on_singularity: Literal["stop", "continue"] = "stop"
     singularity_threshold: Positive = 1e-3
+    on_collision: Literal["stop", "continue"] = "continue"
     gain: Positive = 1.0
     damping: Positive = 0.05
     passage_speed: Positive = 2.0
@@ -180,3 +188,11 @@ class Task(Spec):
     redundancy: Redundancy
     switching: list[SwitchRule] = []
     settings: Settings = Settings()
+
+
+class ObstaclesFile(Spec):
+    """What `xjac classify` needs: a chain and its obstacles (same field names as a task)."""
+
+    name: str | None = None
+    mechanism: Mechanism
+    obstacles: list[Obstacle] = []

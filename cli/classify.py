@@ -1,0 +1,87 @@
+"""`xjac classify FILE [--json]` and `xjac classify --links 1,1,1 --obstacle X,Y,R ...`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cli.common import emit_json, exit_codes
+from xjac.errors import InputError
+
+
+def _numbers(text: str, option: str, count: int | None) -> list[float]:
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        values = []
+    if not values or (count is not None and len(values) != count):
+        shape = "X,Y,R" if count == 3 else "comma-separated numbers"
+        raise InputError([f"(command line):1:1: {option}: expected {shape} (got {text!r})"])
+    return values
+
+
+def classify(
+    file: Annotated[
+        Path | None, typer.Argument(help="A task file or an obstacles file (mechanism.links, obstacles).")
+    ] = None,
+    links: Annotated[str | None, typer.Option("--links", help="Link lengths, e.g. 1,1,1 (instead of FILE).")] = None,
+    obstacle: Annotated[list[str] | None, typer.Option("--obstacle", help="A disk X,Y,R (repeat for more).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the classification as one JSON document.")] = False,
+) -> None:
+    """Classify disk obstacles as Figure 3 does (classes I-IV for the three-bar), and for any chain
+    say which links each can impede, whether obstacles overlap, and the criterion to avoid each."""
+    with exit_codes():
+        import numpy as np
+
+        from xjac.chain import Chain
+        from xjac.errors import ModelError
+        from xjac.obstacles import classify as run_classify
+        from xjac.problem import Disk
+        from xjac.task.build import load_obstacles
+
+        if file is not None:
+            chain, disks = load_obstacles(file)
+        else:
+            if links is None:
+                raise InputError(["(command line):1:1: --links: give FILE, or --links with --obstacle"])
+            try:
+                chain = Chain(np.array(_numbers(links, "--links", None)))
+            except ModelError as error:
+                raise InputError([f"(command line):1:1: --links: {error}"]) from None
+            disks = []
+            for k, text in enumerate(obstacle or []):
+                x, y, r = _numbers(text, "--obstacle", 3)
+                if not (r > 0 and np.isfinite([x, y, r]).all()):
+                    raise InputError(
+                        [f"(command line):1:1: --obstacle: radius must be > 0 and all finite (got {text!r})"]
+                    )
+                if np.hypot(x, y) <= r:
+                    raise InputError([f"(command line):1:1: --obstacle: {text!r} covers the base at the origin"])
+                disks.append(Disk(f"obstacle{k + 1}", np.array([x, y]), r))
+        report = run_classify(chain, tuple(disks))
+        if json_out:
+            emit_json(report)
+            return
+        rows = [("name", "distance", "angle", "class", "links", "overlaps", "recommended")]
+        for o in report["obstacles"]:
+            criterion = next(iter(o["recommended_criterion"]), "none")
+            rows.append(
+                (
+                    o["name"],
+                    f"{o['distance']:.4g}",
+                    f"{o['angle']:.4g}",
+                    o["class"],
+                    ",".join(map(str, o["links_impeded"])) or "-",
+                    ",".join(o["overlaps"]) or "-",
+                    criterion,
+                )
+            )
+        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+        sys.stdout.write(f"links {report['links']}\n")
+        for row in rows:
+            sys.stdout.write(
+                "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip() + "\n"
+            )
