@@ -8,6 +8,7 @@ from cli.analyze import analyze
 from cli.check import check, schema
 from cli.classify import classify
 from cli.plan import plan
+from cli.sheets import sheets
 
 app = typer.Typer(
     name="xjac",
@@ -23,6 +24,7 @@ app.command()(check)
 app.command()(schema)
 app.command()(analyze)
 app.command()(classify)
+app.command()(sheets)
 
 
 def main() -> None:

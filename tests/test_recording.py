@@ -55,6 +55,22 @@ def test_log_has_zstd_chunks_crcs_and_foxglove_topics(tmp_path: Path) -> None:
     assert summary_crc != 0
 
 
+def close(a: object, b: object, where: str) -> None:
+    """Equal, floats to 1e-9 (log times are integer nanoseconds)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), where
+        for key in a:
+            close(a[key], b[key], f"{where}.{key}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), where
+        for x, y in zip(a, b, strict=True):
+            close(x, y, where)
+    elif isinstance(a, float) or isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-9), where
+    else:
+        assert a == b, where
+
+
 def test_plan_and_analyze_agree_on_every_shared_key(tmp_path: Path) -> None:
     for task in ("ex3_2_class4_obstacle.yaml", "ex3_1_closed_chain.yaml", "four_link_line.yaml"):
         out = tmp_path / f"{task}.mcap"
@@ -88,7 +104,7 @@ def test_plan_and_analyze_agree_on_every_shared_key(tmp_path: Path) -> None:
                     a[key]["value"], abs=1e-9
                 )
             else:
-                assert json.dumps(a[key], sort_keys=True) == json.dumps(b[key], sort_keys=True), (task, key)
+                close(a[key], b[key], f"{task}:{key}")
 
 
 def test_analyze_prints_a_table_and_recomputes_clearance(tmp_path: Path) -> None:

@@ -57,6 +57,7 @@ class Initial:
 
     joints: FloatArray | None = None
     guess: FloatArray | None = None
+    sheet: str | None = None  # with auto: the preimage on this sheet (Figure 5's labels)
 
 
 @dataclass(frozen=True, eq=False)

@@ -128,13 +128,29 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
                 },
             )
         ]
-    guess = problem.initial.guess
-    theta, error = project(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
+    guess, sheet = problem.initial.guess, problem.initial.sheet
+    if chain.n == 3 and constraint is not None and constraint.size(chain) == 1:
+        from xjac.sheets import preimages  # every preimage, not only those Newton reaches
+
+        found = preimages(chain, constraint, x0, 1e-3 * settings.tolerance)
+        if sheet is not None:
+            found = [p for p in found if p.sheet == sheet]
+        theta = np.array([p.joints for p in found]).reshape(len(found), 3)
+        error = np.zeros(len(found))
+    else:
+        theta, error = project(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
     ok = error <= settings.tolerance
+    if sheet is not None and not np.any(ok):
+        raise PlanningError(
+            f"initial.sheet: at t = 0 s, no configuration on sheet {sheet!r} of {problem.active!r} puts the tip "
+            f"at {x0.tolist()}",
+            ("initial", "sheet"),
+        )
     if not np.any(ok):
         raise PlanningError(
             f"initial.auto: at t = 0 s, no configuration puts the tip at {x0.tolist()} with "
-            f"constraint {problem.active!r} satisfied (best residual {float(np.min(error)):.3g})",
+            f"constraint {problem.active!r} satisfied"
+            + (f" (best residual {float(np.min(error)):.3g})" if error.size else " (it has no preimage there)"),
             ("path", "start"),
         )
     theta = choose(problem, wrap(theta[ok]), guess)

@@ -166,6 +166,7 @@ def _initial(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> Init
     return Initial(
         joints=None if joints is None else np.array(joints, dtype=float),
         guess=None if guess is None else np.array(guess, dtype=float),
+        sheet=task.initial.sheet,
     )
 
 

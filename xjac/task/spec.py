@@ -96,6 +96,7 @@ class InitialSpec(Spec):
     joints: list[Finite] | None = None
     auto: bool = False
     guess: list[Finite] | None = None
+    sheet: str | None = None
 
     @model_validator(mode="after")
     def _joints_or_auto(self) -> InitialSpec:

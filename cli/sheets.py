@@ -1,0 +1,68 @@
+"""`xjac sheets TASK.yaml --at X,Y [--constraint NAME] [--json]`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cli.classify import _numbers
+from cli.common import emit_json, exit_codes
+from xjac.errors import InputError
+
+
+def sheets(
+    task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
+    at: Annotated[str, typer.Option("--at", help="The tip point X,Y.")],
+    constraint: Annotated[
+        str | None, typer.Option("--constraint", help="Constraint name [default: the active one].")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the solutions as one JSON document.")] = False,
+) -> None:
+    """Every configuration that puts the tip at X,Y and satisfies the constraint (its sheets)."""
+    with exit_codes():
+        import numpy as np
+
+        from xjac.sheets import preimages
+        from xjac.task.build import load_task
+
+        _, problem, _ = load_task(task)
+        x, y = _numbers(at, "--at", 2)
+        name = constraint or problem.active
+        if name not in problem.constraints:
+            raise InputError(
+                [
+                    f"(command line):1:1: --constraint: no constraint named {name!r} "
+                    f"(defined: {', '.join(problem.constraints)})"
+                ]
+            )
+        if problem.constraints[name].size(problem.chain) != problem.chain.n - 2:
+            raise InputError([f"(command line):1:1: --constraint: {name!r} does not resolve the redundancy"])
+        found = preimages(problem.chain, problem.constraints[name], np.array([x, y]), problem.settings.tolerance * 1e-1)
+        document = {
+            "point": [x, y],
+            "constraint": name,
+            "solutions": [
+                {
+                    "joints": p.joints.tolist(),
+                    "sheet": p.sheet,
+                    "criterion": p.criterion,
+                    "extremum": p.extremum,
+                    "sigma_min_J": p.sigma_min_J,
+                    "sigma_min_Je": p.sigma_min_Je,
+                }
+                for p in found
+            ],
+        }
+        if json_out:
+            emit_json(document)
+            return
+        sys.stdout.write(f"{len(found)} configuration(s) with the tip at ({x:g}, {y:g}) on {name}\n")
+        for p in found:
+            extra = "" if p.criterion is None else f"  g = {p.criterion:.6g} ({p.extremum})"
+            sys.stdout.write(
+                f"  sheet {p.sheet:<3} joints {np.round(p.joints, 6).tolist()}  "
+                f"sigma_min(J) {p.sigma_min_J:.3g}  sigma_min(J_e) {p.sigma_min_Je:.3g}{extra}\n"
+            )

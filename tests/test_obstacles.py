@@ -1,0 +1,117 @@
+"""Obstacles: Figure 3's classes, links impeded against brute force, clearance, invariance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import UNIT3, central_difference, configurations
+from xjac.chain import Chain, Kinematics, joint_positions
+from xjac.criteria import ObstacleClearance
+from xjac.obstacles import classify, clearances, link_annuli, links_impeded, paper_class
+from xjac.problem import Disk
+
+R1, R2, R = 1.0, 1.0, 0.2
+EPS = 1e-9
+
+
+@pytest.mark.parametrize(
+    ("x", "expected"),
+    [
+        (R1 - R - 1e-6, "I"),
+        (R1 - R + EPS, "II"),
+        (R1 + R - EPS, "II"),
+        (R1 + R + 1e-6, "III"),
+        (R1 + R2 + R - EPS, "III"),
+        (R1 + R2 + R + 1e-6, "IV"),
+        (3.0 + R - 1e-6, "IV"),
+        (3.0 + R + 1e-6, "unreachable"),
+    ],
+)
+def test_figure_3_boundaries(x: float, expected: str) -> None:
+    assert paper_class(UNIT3, x, R) == expected
+
+
+def test_the_papers_four_classes_impede_the_expected_links() -> None:
+    assert links_impeded(UNIT3, np.array([0.4, 0.0]), R) == [1, 2, 3]  # I
+    assert links_impeded(UNIT3, np.array([1.0, 0.0]), R) == [1, 2, 3]  # II
+    assert links_impeded(UNIT3, np.array([1.6, 0.0]), R) == [2, 3]  # III
+    assert links_impeded(UNIT3, np.array([2.5, 0.0]), R) == [3]  # IV
+
+
+def brute_force_impeded(chain: Chain, center: np.ndarray, radius: float, samples: int = 200_000) -> set[int]:
+    rng = np.random.default_rng(0)
+    theta = rng.uniform(-np.pi, np.pi, (samples, chain.n))
+    table = clearances(chain, theta, (Disk("d", center, radius),))[:, 0, :]
+    return {k + 1 for k in range(chain.n) if np.any(table[:, k] < 0)}
+
+
+@pytest.mark.parametrize(
+    ("links", "center", "radius"),
+    [
+        ([1.0, 1.0, 1.0], [0.4, 0.1], 0.15),
+        ([1.0, 1.0, 1.0], [1.6, 0.3], 0.2),
+        ([1.0, 1.0, 1.0], [2.6, -0.4], 0.2),
+        ([1.0, 0.2, 0.2], [0.3, 0.0], 0.1),  # a combination the paper's four lack: link 1 alone
+        ([0.5, 1.5, 1.0], [0.2, 0.3], 0.15),  # link lengths that do not decrease
+        ([1.0, 0.8, 0.6, 0.4], [2.3, 0.5], 0.15),
+    ],
+)
+def test_links_impeded_match_brute_force(links: list[float], center: list[float], radius: float) -> None:
+    chain = Chain(np.array(links))
+    predicted = set(links_impeded(chain, np.array(center), radius))
+    assert predicted == brute_force_impeded(chain, np.array(center), radius)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.3, 3.4), st.floats(0.05, 0.25), st.floats(-np.pi, np.pi))
+def test_classes_are_invariant_under_rotation_about_the_base(x: float, radius: float, angle: float) -> None:
+    if x <= radius:
+        return
+    base = classify(UNIT3, (Disk("a", np.array([x, 0.0]), radius),))["obstacles"][0]
+    turned = classify(UNIT3, (Disk("a", x * np.array([np.cos(angle), np.sin(angle)]), radius),))["obstacles"][0]
+    assert turned["class"] == base["class"] and turned["links_impeded"] == base["links_impeded"]
+    assert turned["distance"] == pytest.approx(x) and turned["angle"] == pytest.approx(angle)
+
+
+@settings(max_examples=40, deadline=None)
+@given(configurations(3, 5))
+def test_clearance_matches_a_brute_force_distance(theta: np.ndarray) -> None:
+    disk = Disk("d", np.array([1.2, 0.7]), 0.3)
+    exact = clearances(UNIT3, theta, (disk,))[:, 0, :]
+    p = joint_positions(UNIT3, theta)
+    s = np.linspace(0.0, 1.0, 20001)
+    for k in range(3):
+        points = p[:, k, None, :] + s[:, None] * (p[:, k + 1, None, :] - p[:, k, None, :])
+        brute = np.min(np.linalg.norm(points - disk.center, axis=-1), axis=-1) - disk.radius
+        np.testing.assert_allclose(exact[:, k], brute, atol=1e-4)
+
+
+@settings(max_examples=30, deadline=None)
+@given(configurations(4, 3))
+def test_obstacle_clearance_derivatives_match_central_differences(theta: np.ndarray) -> None:
+    chain = Chain(np.array([1.0, 0.8, 0.6, 0.4]))
+    criterion = ObstacleClearance(np.array([1.4, 0.5]), 0.2, (2, 3, 4))
+    kin = Kinematics(chain, theta)
+    grad = central_difference(lambda t: criterion.value(Kinematics(chain, t)), theta)
+    np.testing.assert_allclose(criterion.gradient(kin), grad, rtol=1e-5, atol=1e-6)
+    hess = central_difference(lambda t: criterion.gradient(Kinematics(chain, t)), theta)
+    np.testing.assert_allclose(criterion.hessian(kin), hess, rtol=1e-5, atol=1e-5)
+
+
+def test_annuli_of_the_unit_three_bar() -> None:
+    np.testing.assert_allclose(link_annuli(UNIT3), [[0, 1], [0, 2], [0, 3]])
+
+
+def test_overlapping_obstacles_are_reported() -> None:
+    report = classify(
+        UNIT3,
+        (
+            Disk("a", np.array([1.5, 0.0]), 0.2),
+            Disk("b", np.array([1.7, 0.1]), 0.2),
+            Disk("c", np.array([-1.5, 0.0]), 0.2),
+        ),
+    )
+    assert [o["overlaps"] for o in report["obstacles"]] == [["b"], ["a"], []]

@@ -1,0 +1,116 @@
+"""Preimages of a tip point on a constraint (the sheets of Figure 5), and their labels.
+
+For n = 3 the self-motion of a tip point x is a curve parametrized by the last link's direction
+phi3: p2 = x - r3 (cos phi3, sin phi3), and links 1 and 2 reach p2 in two ways (elbow signs)
+where |r1 - r2| <= |p2| <= r1 + r2. Sweeping phi3 finely on both elbow branches and refining
+every sign change of G by Newton on [f - x; G] finds every preimage, not just the one Newton
+reaches. (For n > 3 a multi-start Newton is used; it finds many solutions but cannot promise all.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from xjac.chain import Chain, FloatArray, Kinematics, sigma_min_J
+from xjac.constraints import Constraint, JointEquality, Optimal, TipNormalThrough, extended_jacobian
+from xjac.singular import sigma_min
+from xjac.start import project, seeds, wrap
+
+SWEEP = 7200  # samples of phi3 per elbow branch
+
+
+@dataclass(frozen=True, eq=False)
+class Preimage:
+    """One configuration with the tip at the point and G = 0."""
+
+    joints: FloatArray
+    sheet: str
+    criterion: float | None
+    extremum: str | None
+    sigma_min_J: float
+    sigma_min_Je: float
+
+
+def sheet_label(constraint: Constraint, theta: FloatArray) -> str:
+    """Figure 5's labels: I-IV by theta2 for joint_equality, A-D by (theta2, theta3) otherwise.
+
+    I: -pi <= theta2 <= -2pi/3, II: -2pi/3 <= theta2 <= 0, III: 0 <= theta2 <= 2pi/3,
+    IV: 2pi/3 <= theta2 <= pi. A: theta2 <= 0, theta3 <= theta2; B: theta2 <= 0, theta3 >= theta2;
+    C: theta2 >= 0, theta3 >= theta2; D: theta2 >= 0, theta3 <= theta2 (angles wrapped to (-pi, pi]).
+    """
+    t = wrap(np.asarray(theta, dtype=float))
+    if t.size < 3:
+        return ""
+    t2, t3 = float(t[1]), float(t[2])
+    if isinstance(constraint, JointEquality):
+        edges = (-2 * np.pi / 3, 0.0, 2 * np.pi / 3)
+        return ["I", "II", "III", "IV"][int(np.searchsorted(edges, t2))]
+    if t2 <= 0:
+        return "A" if t3 <= t2 else "B"
+    return "C" if t3 >= t2 else "D"
+
+
+def self_motion_curve(chain: Chain, tip: FloatArray, count: int = SWEEP) -> list[FloatArray]:
+    """The self-motion of a three-bar with its tip at `tip`: up to two arrays (k, 3) of joints."""
+    r1, r2, r3 = chain.links
+    phi3 = np.linspace(-np.pi, np.pi, count, endpoint=False)
+    p2 = tip - r3 * np.stack([np.cos(phi3), np.sin(phi3)], axis=-1)
+    d2 = np.sum(p2 * p2, axis=-1)
+    cos_t2 = (d2 - r1 * r1 - r2 * r2) / (2 * r1 * r2)
+    ok = np.abs(cos_t2) <= 1.0
+    branches = []
+    for elbow in (1.0, -1.0):
+        t2 = elbow * np.arccos(np.clip(cos_t2, -1.0, 1.0))
+        t1 = np.arctan2(p2[:, 1], p2[:, 0]) - np.arctan2(r2 * np.sin(t2), r1 + r2 * np.cos(t2))
+        theta = np.stack([t1, t2, phi3 - t1 - t2], axis=-1)
+        branches.append((theta, ok))
+    return [wrap(theta[ok]) for theta, ok in branches if np.any(ok)]
+
+
+def _roots(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: float) -> FloatArray:
+    if chain.n != 3:
+        found, error = project(chain, constraint, tip, seeds(chain.n, None), tolerance)
+        return found[error <= tolerance]
+    guesses = []
+    for curve in self_motion_curve(chain, tip):
+        G = constraint.value(Kinematics(chain, curve))[:, 0]
+        nxt = np.roll(np.arange(len(curve)), -1)
+        step = np.max(np.abs(wrap(curve[nxt] - curve)), axis=-1)
+        change = (np.sign(G) != np.sign(G[nxt])) & (step < 0.5)  # not across a gap in the curve
+        for k in np.flatnonzero(change | (G == 0)):
+            a, b = abs(G[k]), abs(G[nxt[k]])
+            s = a / (a + b) if a + b > 0 else 0.0
+            guesses.append(curve[k] + s * wrap(curve[nxt[k]] - curve[k]))
+    if not guesses:
+        return np.zeros((0, 3))
+    found, error = project(chain, constraint, tip, np.array(guesses), tolerance)
+    return found[error <= tolerance]
+
+
+def preimages(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: float = 1e-10) -> list[Preimage]:
+    """Every configuration with f(theta) = tip and G(theta) = 0, sorted by theta2."""
+    found = wrap(_roots(chain, constraint, np.asarray(tip, dtype=float), tolerance))
+    unique: list[FloatArray] = []
+    for theta in found:
+        if all(np.max(np.abs(wrap(theta - other))) > 1e-6 for other in unique):
+            unique.append(theta)
+    out = []
+    for theta in sorted(unique, key=lambda t: (t[1], t[0])):
+        kin = Kinematics(chain, theta)
+        optimal = isinstance(constraint, Optimal)
+        out.append(
+            Preimage(
+                joints=theta,
+                sheet=sheet_label(constraint, theta),
+                criterion=float(constraint.criterion.value(kin)) if optimal else None,
+                extremum=constraint.extremum(kin) if optimal else None,
+                sigma_min_J=float(sigma_min_J(kin.J)),
+                sigma_min_Je=float(sigma_min(extended_jacobian(constraint, kin))),
+            )
+        )
+    return out
+
+
+__all__ = ["Preimage", "TipNormalThrough", "preimages", "self_motion_curve", "sheet_label"]
