@@ -7,6 +7,7 @@ import typer
 from cli.analyze import analyze
 from cli.check import check, schema
 from cli.classify import classify
+from cli.meet import meet
 from cli.plan import plan
 from cli.sheets import sheets
 
@@ -25,6 +26,7 @@ app.command()(schema)
 app.command()(analyze)
 app.command()(classify)
 app.command()(sheets)
+app.command()(meet)
 
 
 def main() -> None:

@@ -15,16 +15,22 @@ class MissingExtra(XjacError):
     """matplotlib is not installed."""
 
 
-def write_plot(analysis: Analysis, output: Path) -> None:
-    """A PNG: left the workspace, right the joints and sigma_min over time."""
-    report, problem, run, sigma_e = analysis.report, analysis.problem, analysis.trajectory, analysis.sigma_min_Je
+def pyplot():  # noqa: ANN201
+    """matplotlib.pyplot on the Agg backend, or a clear error when the extra is missing."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise MissingExtra("--plot needs matplotlib: pip install 'xjac[plot]'") from None
+        raise MissingExtra("plots need matplotlib: pip install 'xjac[plot]'") from None
+    return plt
+
+
+def write_plot(analysis: Analysis, output: Path) -> None:
+    """A PNG: left the workspace, right the joints and sigma_min over time."""
+    report, problem, run, sigma_e = analysis.report, analysis.problem, analysis.trajectory, analysis.sigma_min_Je
+    plt = pyplot()
     figure = plt.figure(figsize=(14, 7), dpi=100)
     grid = figure.add_gridspec(2, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
