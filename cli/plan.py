@@ -47,10 +47,6 @@ def plan(
             if method not in METHODS:
                 raise InputError([f"(command line):1:1: --method: {method!r} is not one of {', '.join(METHODS)}"])
             problem = replace(problem, method=method)
-        if spec.switching:
-            raise InputError(
-                [f"{locate(task, ('switching',))}: switching: switching rules are not supported by this version yet"]
-            )
         target = output if output is not None else Path(task.stem + ".mcap")
         if not target.parent.is_dir():
             raise InputError([f"{target}: output folder does not exist"])

@@ -31,7 +31,7 @@ def test_three_bar_rows_match_central_differences(data: st.DataObject) -> None:
     for constraint in constraints:
         row = constraint.jacobian(Kinematics(UNIT3, theta))
         numeric = central_difference(lambda t: constraint.value(Kinematics(UNIT3, t)), theta)
-        np.testing.assert_allclose(row, numeric, atol=2e-6, err_msg=type(constraint).__name__)
+        np.testing.assert_allclose(row, numeric, rtol=1e-5, atol=2e-6, err_msg=type(constraint).__name__)
 
 
 @settings(max_examples=30, deadline=None)

@@ -162,13 +162,15 @@ def damped_passage(
     return np.reshape(taken, shape), np.reshape(speeds, shape), None
 
 
-def follow_segment(problem: Problem, segment: Segment, theta: FloatArray, t: FloatArray) -> tuple[Piece, FloatArray]:
-    """Plan the samples t of one moving segment from theta (at u = 0)."""
+def follow_segment(
+    problem: Problem, segment: Segment, theta: FloatArray, t: FloatArray, u_from: float = 0.0
+) -> tuple[Piece, FloatArray]:
+    """Plan the samples t of one moving segment from theta (at parameter u_from)."""
     settings = problem.settings
     stop = settings.on_singularity == "stop"
     branch = Branch(problem.chain, problem.constraint, segment.geometry)
     u, du = segment.parameter(t)
-    piece, done, u_from = Piece(), 0, 0.0
+    piece, done = Piece(), 0
     while True:
         found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
         blocked = found.ended in ("fold", "lost")
@@ -212,18 +214,19 @@ def follow_segment(problem: Problem, segment: Segment, theta: FloatArray, t: Flo
         theta, u_from = back[:-1], float(back[-1])
 
 
-def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
-    """The extended Jacobian over the whole path, segment by segment."""
+def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray, t0: float = 0.0) -> Piece:
+    """The extended Jacobian over the path, segment by segment, from theta at time t0 (<= t[0])."""
     whole = Piece()
     index = problem.path.segment_of(t)
     for k, segment in enumerate(problem.path.segments):
         times = t[index == k]
-        if times.size == 0:
+        if times.size == 0 or segment.t1 < t0:
             continue
         if not segment.moves:
             whole.add(np.repeat(theta[None, :], times.size, axis=0), np.zeros((times.size, theta.size)))
             continue
-        piece, theta = follow_segment(problem, segment, theta, times)
+        u_from = float(segment.parameter(np.array(max(t0, segment.t0)))[0])
+        piece, theta = follow_segment(problem, segment, theta, times, u_from)
         whole.extend(piece)
         if piece.stopped:
             whole.stopped = True

@@ -43,6 +43,8 @@ class Settings:
     damping: float = 0.05  # lambda of damped least squares
     passage_speed: float = 2.0  # [rad/s] of the self-motion while passing a fold (continue)
     on_collision: OnSingularity = "continue"
+    switch_policy: str = "wait"  # wait | transition | refuse
+    transition_duration: float = 0.5  # [s]
 
     def __post_init__(self) -> None:
         if not (self.rate > 0 and np.isfinite(self.rate)):
@@ -61,6 +63,33 @@ class Initial:
 
 
 @dataclass(frozen=True, eq=False)
+class Trigger:
+    """When a switching rule fires: the tip enters or leaves a region, a time, a clearance.
+
+    kind: enter | leave (region: circle (center, radius) or half_plane (point, normal): the points
+    p with (p - point) . normal >= 0), after (time [s]), clearance_below (obstacle, distance).
+    """
+
+    kind: str
+    region: str = ""
+    center: FloatArray | None = None
+    radius: float = 0.0
+    normal: FloatArray | None = None
+    time: float = 0.0
+    obstacle: str = ""
+    distance: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class SwitchRule:
+    """Switch from one named constraint to another when the trigger fires."""
+
+    source: str
+    target: str
+    trigger: Trigger
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """Everything `plan` needs: chain, tip path, named constraints, method and settings."""
 
@@ -73,6 +102,7 @@ class Problem:
     initial: Initial = field(default_factory=Initial)
     settings: Settings = field(default_factory=Settings)
     obstacles: tuple[Disk, ...] = ()
+    switching: tuple[SwitchRule, ...] = ()
 
     def __post_init__(self) -> None:
         if self.active not in self.constraints:

@@ -8,6 +8,6 @@ redundancy:
   constraints:
     manip: {optimal: {criterion: {sin2: {}}, goal: maximize}}
 switching:
-  - {from: manip, to: avoid, when: {time: 1.0}}
+  - {from: manip, to: avoid, when: {after: 1.0}}
 settings:
   rate: 50

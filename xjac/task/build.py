@@ -14,7 +14,7 @@ from xjac.chain import Chain, fk
 from xjac.errors import InputError
 from xjac.obstacles import links_impeded
 from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints
-from xjac.problem import Disk, Initial, Problem, Settings
+from xjac.problem import Disk, Initial, Problem, Settings, SwitchRule, Trigger
 from xjac.task import spec
 from xjac.task.load import Location, Marked, _Problems, read_yaml, validate
 
@@ -217,6 +217,31 @@ def _redundancy(
     return built, active
 
 
+def _rule(rule: spec.SwitchRule, disks: tuple[Disk, ...], loc: Location, checks: Checks) -> SwitchRule:
+    when = rule.when
+    if when.after is not None:
+        trigger = Trigger("after", time=when.after)
+    elif when.clearance_below is not None:
+        if when.clearance_below.obstacle not in {d.name for d in disks}:
+            checks.add(loc + ("when", "clearance_below", "obstacle"),
+                       f"no obstacle named {when.clearance_below.obstacle!r} (defined: {', '.join(d.name for d in disks) or 'none'})")
+        trigger = Trigger("clearance_below", obstacle=when.clearance_below.obstacle, distance=when.clearance_below.distance)
+    else:
+        kind = "enter" if when.enter is not None else "leave"
+        region = when.enter or when.leave
+        assert region is not None
+        if region.circle is not None:
+            trigger = Trigger(kind, "circle", center=np.array(region.circle.center), radius=region.circle.radius)
+        else:
+            assert region.half_plane is not None
+            normal = np.array(region.half_plane.normal, dtype=float)
+            if not np.linalg.norm(normal) > 0:
+                checks.add(loc + ("when", kind, "half_plane", "normal"), "must not be the zero vector")
+                normal = np.array([1.0, 0.0])
+            trigger = Trigger(kind, "half_plane", center=np.array(region.half_plane.point), normal=normal)
+    return SwitchRule(rule.from_, rule.to, trigger)
+
+
 def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Problem:
     """The Problem a task describes; every cross-field problem raises one marked line."""
     checks = Checks(source, marked)
@@ -240,9 +265,11 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
         s.gain,
         s.damping,
         s.passage_speed,
-        s.on_collision,
+        s.on_collision, s.switch_policy, s.transition_duration,
     )
-    return Problem(name, chain, path, built, active, task.redundancy.method, initial, settings, obstacles)
+    rules = tuple(_rule(rule, obstacles, ("switching", i), checks) for i, rule in enumerate(task.switching))
+    checks.raise_if_any()
+    return Problem(name, chain, path, built, active, task.redundancy.method, initial, settings, obstacles, rules)
 
 
 def load_obstacles(path: FilePath) -> tuple[Chain, tuple[Disk, ...]]:

@@ -161,10 +161,37 @@ class Redundancy(Spec):
     active: str | None = None
 
 
+class CircleSpec(Spec):
+    center: Point
+    radius: Positive
+
+
+class HalfPlaneSpec(Spec):
+    point: Point
+    normal: Point
+
+
+class Region(OneOf):
+    circle: CircleSpec | None = None
+    half_plane: HalfPlaneSpec | None = None
+
+
+class ClearanceBelowSpec(Spec):
+    obstacle: str
+    distance: Finite
+
+
+class Trigger(OneOf):
+    enter: Region | None = None
+    leave: Region | None = None
+    after: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    clearance_below: ClearanceBelowSpec | None = None
+
+
 class SwitchRule(Spec):
     from_: str = Field(alias="from")
     to: str
-    when: dict[str, object]
+    when: Trigger
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
@@ -175,6 +202,8 @@ class Settings(Spec):
     on_singularity: Literal["stop", "continue"] = "stop"
     singularity_threshold: Positive = 1e-3
     on_collision: Literal["stop", "continue"] = "continue"
+    switch_policy: Literal["wait", "transition", "refuse"] = "wait"
+    transition_duration: Positive = 0.5
     gain: Positive = 1.0
     damping: Positive = 0.05
     passage_speed: Positive = 2.0
