@@ -26,8 +26,12 @@ def meet(
         _, problem, _ = load_task(task)
         names = [name.strip() for name in constraints.split(",")]
         if len(names) != 2 or any(name not in problem.constraints for name in names):
-            raise InputError([f"(command line):1:1: --constraints: expected two of {', '.join(problem.constraints)} "
-                              f"(got {constraints!r})"])
+            raise InputError(
+                [
+                    f"(command line):1:1: --constraints: expected two of {', '.join(problem.constraints)} "
+                    f"(got {constraints!r})"
+                ]
+            )
         a, b = (problem.constraints[name] for name in names)
         found = meeting_curves(problem.chain, a, b)
         document = {
@@ -35,7 +39,11 @@ def meet(
             "closed": found.closed,
             "curves": len(found.curves),
             "segments": [
-                {"joints": s.joints.tolist(), "tips": s.tips.tolist(), "sheets": dict(zip(names, s.sheets, strict=True))}
+                {
+                    "joints": s.joints.tolist(),
+                    "tips": s.tips.tolist(),
+                    "sheets": dict(zip(names, s.sheets, strict=True)),
+                }
                 for s in found.segments
             ],
         }
@@ -44,11 +52,15 @@ def meet(
         if json_out:
             emit_json(document)
             return
-        sys.stdout.write(f"{len(found.curves)} curve(s), {'closed' if found.closed else 'open'}, "
-                         f"{len(found.segments)} smooth segment(s)\n")
+        sys.stdout.write(
+            f"{len(found.curves)} curve(s), {'closed' if found.closed else 'open'}, "
+            f"{len(found.segments)} smooth segment(s)\n"
+        )
         for s in found.segments:
-            sys.stdout.write(f"  {names[0]} {s.sheets[0]:<3} {names[1]} {s.sheets[1]:<3} {len(s.joints)} points, "
-                             f"tip from ({s.tips[0][0]:.3f}, {s.tips[0][1]:.3f}) to ({s.tips[-1][0]:.3f}, {s.tips[-1][1]:.3f})\n")
+            sys.stdout.write(
+                f"  {names[0]} {s.sheets[0]:<3} {names[1]} {s.sheets[1]:<3} {len(s.joints)} points, "
+                f"tip from ({s.tips[0][0]:.3f}, {s.tips[0][1]:.3f}) to ({s.tips[-1][0]:.3f}, {s.tips[-1][1]:.3f})\n"
+            )
 
 
 def _plot(found, names, reach, output) -> None:  # noqa: ANN001
@@ -57,7 +69,7 @@ def _plot(found, names, reach, output) -> None:  # noqa: ANN001
     plt = pyplot()
     figure, axis = plt.subplots(figsize=(7, 7), dpi=100)
     for s in found.segments:
-        line, = axis.plot(s.tips[:, 0], s.tips[:, 1], lw=2)
+        (line,) = axis.plot(s.tips[:, 0], s.tips[:, 1], lw=2)
         middle = s.tips[len(s.tips) // 2]
         axis.annotate(f"{s.sheets[0]}/{s.sheets[1]}", middle, color=line.get_color())
         axis.plot(*s.tips[0], "ko")

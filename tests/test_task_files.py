@@ -86,13 +86,25 @@ def _close(a: Any, b: Any, where: str) -> None:
         assert a == b, (where, a, b)
 
 
-@pytest.mark.parametrize("name", REQUIRED)
-def test_sample_runs_are_current(name: str) -> None:
-    committed = json.loads((SAMPLE_RUNS / f"{name}.json").read_text())
+SAMPLE_REPORTS = sorted(SAMPLE_RUNS.glob("*.json"))
+
+
+def test_every_task_has_its_sample_run() -> None:
+    assert {p.stem for p in TASK_FILES} <= {p.stem for p in SAMPLE_REPORTS}
+
+
+@pytest.mark.parametrize("report", SAMPLE_REPORTS, ids=lambda p: p.stem)
+def test_sample_runs_are_current(report: Path) -> None:
+    from dataclasses import replace
+
+    name, _, variant = report.stem.partition(".")
+    committed = json.loads(report.read_text())
     _, problem, text = load_task(TASKS / f"{name}.yaml")
-    fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{name}.mcap", problem)
-    _close(committed, fresh, name)
-    log = read_log(SAMPLE_RUNS / f"{name}.mcap")
+    if variant == "pinv":
+        problem = replace(problem, method="pseudoinverse")
+    fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{report.stem}.mcap", problem)
+    _close(committed, fresh, report.stem)
+    log = read_log(SAMPLE_RUNS / f"{report.stem}.mcap")
     assert not log.losses
     assert log.task_text == text, "the sample log was made from another version of the task"
     assert len(log.messages["/joint_states"]) == committed["samples"]

@@ -19,7 +19,7 @@ from xjac.constraints import extended_jacobian, residual
 from xjac.errors import LogError
 from xjac.problem import Problem
 from xjac.recording.reader import RecordedLog
-from xjac.report import SCHEMA_VERSION, clearance_report
+from xjac.report import SCHEMA_VERSION, clearance_report, switch_entry
 from xjac.singular import sigma_min
 
 
@@ -137,7 +137,11 @@ def analyze(log: RecordedLog) -> Analysis:
         "min_sigma_min_Je": _least(sigma_e, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": _singularities(log),
-        "switches": [],
+        "switches": [
+            switch_entry(m["time"], m["kind"], json.loads(m["detail"]))
+            for m in log.messages.get("/xjac/events", [])
+            if m.get("kind") in ("switch", "switch_refused")
+        ],
         **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "losses": list(log.losses),
     }
@@ -169,6 +173,15 @@ def table_lines(report: dict[str, Any]) -> list[str]:
                 "singularity",
                 f"{hit['kind']} ({hit['shape']}) at t = {hit['time']:.6f} s, "
                 f"tip ({hit['tip'][0]:.4f}, {hit['tip'][1]:.4f}), {'passed' if hit['passed'] else 'stopped'}",
+            )
+        )
+    for switch in report["switches"]:
+        verb = "switch" if switch["taken"] else "switch refused"
+        rows.append(
+            (
+                verb,
+                f"{switch['from']} -> {switch['to']} at t = {switch['time']:.6f} s ({switch['transition']}), "
+                f"|G_from| {switch['residual_from']:.2g}, |G_to| {switch['residual_to']:.2g}",
             )
         )
     for obstacle in report["obstacles"]:

@@ -49,7 +49,9 @@ def _system(chain: Chain, a: Constraint, b: Constraint, theta: FloatArray) -> tu
     return F, D
 
 
-def project_both(chain: Chain, a: Constraint, b: Constraint, theta: FloatArray, iterations: int = 40) -> tuple[FloatArray, FloatArray]:
+def project_both(
+    chain: Chain, a: Constraint, b: Constraint, theta: FloatArray, iterations: int = 40
+) -> tuple[FloatArray, FloatArray]:
     """Minimum-norm Newton onto G_A = G_B = 0, batched; returns theta and max |F|."""
     theta = np.array(theta, dtype=float)
     for _ in range(iterations):
@@ -68,8 +70,9 @@ def _tangent(chain: Chain, a: Constraint, b: Constraint, theta: FloatArray) -> F
     return t / max(float(np.linalg.norm(t)), 1e-300)
 
 
-def _correct(chain: Chain, a: Constraint, b: Constraint, guess: FloatArray, anchor: FloatArray,
-             direction: FloatArray, arc: float) -> FloatArray | None:
+def _correct(
+    chain: Chain, a: Constraint, b: Constraint, guess: FloatArray, anchor: FloatArray, direction: FloatArray, arc: float
+) -> FloatArray | None:
     theta = guess.copy()
     for _ in range(12):
         F, D = _system(chain, a, b, theta)

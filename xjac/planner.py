@@ -364,7 +364,12 @@ def plan(problem: Problem) -> Run:
     """Follow the tip path on the active constraint; stop or pass at singularities."""
     theta0, start_events = solve_start(problem)
     t = sample_times(problem.path.duration, problem.settings.rate)
-    if problem.method == "extended_jacobian":
+    names: list[str] | None = None
+    if problem.method == "extended_jacobian" and problem.switching:
+        from xjac.switch_plan import plan_with_switching  # it builds on this module
+
+        piece, names = plan_with_switching(problem, theta0, t)
+    elif problem.method == "extended_jacobian":
         piece = follow_extended(problem, theta0, t)
     else:
         piece = integrate(problem, theta0, t)
@@ -376,31 +381,46 @@ def plan(problem: Problem) -> Run:
         t = t[: sum(len(chunk) for chunk in piece.theta)]
     status = "stopped" if piece.stopped else "completed"
     events = sorted(start_events + piece.events, key=lambda event: event.time)
-    return assemble(problem, t, piece, status, events, theta0)
+    return assemble(problem, t, piece, status, events, theta0, names)
 
 
 def assemble(
-    problem: Problem, t: FloatArray, piece: Piece, status: str, events: list[Event], theta0: FloatArray
+    problem: Problem,
+    t: FloatArray,
+    piece: Piece,
+    status: str,
+    events: list[Event],
+    theta0: FloatArray,
+    names: list[str] | None = None,
 ) -> Run:
     """Joint velocities on the branch and all diagnostics, in one batched pass over samples.
 
     J_e is evaluated once per sample and serves theta' = J_e^-1 [x'; 0], sigma_min(J_e) and det.
     """
-    constraint: Constraint = problem.constraint
     theta, theta_dot = np.vstack(piece.theta), np.vstack(piece.theta_dot)
     exact = np.concatenate(piece.exact)
     kin = Kinematics(problem.chain, theta)
     target, x_dot = problem.path.reference(t)
-    J_e = extended_jacobian(constraint, kin)
+    labels = np.array(names if names is not None else [problem.active] * t.size)
+    order = tuple(problem.constraints)
+    n = problem.chain.n
+    J_e = np.zeros((t.size, n, n))
+    residuals, criterion = np.zeros(t.size), np.zeros(t.size)
+    for name in sorted(set(labels.tolist())):
+        mask = labels == name
+        part = Kinematics(problem.chain, theta[mask])
+        constraint = problem.constraints[name]
+        J_e[mask] = extended_jacobian(constraint, part)
+        residuals[mask] = residual(constraint, part)
+        if isinstance(constraint, Optimal):
+            criterion[mask] = constraint.criterion.value(part)
     if np.any(exact):
         rhs = np.zeros(theta.shape)
         rhs[:, :2] = x_dot
         theta_dot[exact] = robust_solve(J_e[exact], rhs[exact])
     m = {"sigma_min_J": sigma_min_J(kin.J), "sigma_min_Je": sigma_min(J_e), "det_Je": determinant(J_e)}
-    optimal = isinstance(constraint, Optimal)
-    criterion = constraint.criterion.value(kin) if isinstance(constraint, Optimal) else np.zeros(t.size)
-    extremum = constraint.extremum(Kinematics(problem.chain, theta0)) if optimal else None
-    names = tuple(problem.constraints)
+    first = problem.constraints[problem.active]
+    extremum = first.extremum(Kinematics(problem.chain, theta0)) if isinstance(first, Optimal) else None
     return Run(
         name=problem.name,
         method=problem.method,
@@ -411,14 +431,14 @@ def assemble(
         tip=kin.tip,
         target=target,
         tracking_error=np.linalg.norm(kin.tip - target, axis=-1),
-        residual=residual(constraint, kin),
+        residual=residuals,
         criterion=criterion,
-        has_criterion=optimal,
+        has_criterion=any(isinstance(problem.constraints[name], Optimal) for name in set(labels.tolist())),
         sigma_min_J=m["sigma_min_J"],
         sigma_min_Je=m["sigma_min_Je"],
         det_Je=m["det_Je"],
-        constraint=np.full(t.size, names.index(problem.active)),
-        constraint_names=names,
+        constraint=np.array([order.index(name) for name in labels.tolist()], dtype=int),
+        constraint_names=order,
         events=tuple(events),
         extremum=extremum,
     )

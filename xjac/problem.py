@@ -87,6 +87,7 @@ class SwitchRule:
     source: str
     target: str
     trigger: Trigger
+    policy: str | None = None  # overrides settings.switch_policy for this rule
 
 
 @dataclass(frozen=True, eq=False)

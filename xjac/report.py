@@ -29,6 +29,11 @@ def _singularity(event: Event) -> dict[str, Any]:
     }
 
 
+def switch_entry(time: float, kind: str, data: dict[str, Any]) -> dict[str, Any]:
+    """One switch (taken or refused) as plan and analyze report it."""
+    return {"time": float(time), "taken": kind == "switch", **data}
+
+
 def _least(values: np.ndarray, t: np.ndarray) -> dict[str, float]:
     k = int(np.argmin(values))
     return {"value": float(values[k]), "time": float(t[k])}
@@ -66,7 +71,9 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> di
         "min_sigma_min_Je": _least(run.sigma_min_Je, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": [_singularity(event) for event in run.singularities],
-        "switches": [],
+        "switches": [
+            switch_entry(e.time, e.kind, e.data) for e in run.events if e.kind in ("switch", "switch_refused")
+        ],
         **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
     }

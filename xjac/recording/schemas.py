@@ -64,7 +64,8 @@ STATE = _object(
 
 EVENT = _object(
     "xjac.Event",
-    "One planner event. kind: singularity | start_projected | start_solved. For singularities "
+    "One planner event. kind: singularity | start_projected | start_solved | switch | switch_refused | "
+    "collision | unavoidable | lost. For singularities "
     "singularity_kind is kinematic | algorithmic and shape fold | crossing | near; other events "
     "leave those fields empty and the numbers 0. detail is the event's full data as JSON text.",
     {

@@ -28,7 +28,16 @@ from xjac.recording.schemas import (
 from xjac.run import Event, Run
 
 CHUNK_SIZE = 64 * 1024  # small chunks: a damaged log loses one chunk, not the whole run
-LOG_LEVELS = {"singularity": 3, "start_projected": 3, "start_solved": 2}
+LOG_LEVELS = {
+    "singularity": 3,
+    "start_projected": 3,
+    "start_solved": 2,
+    "switch": 2,
+    "switch_refused": 3,
+    "collision": 4,
+    "unavoidable": 4,
+    "lost": 4,
+}
 
 
 def _finite(value: Any) -> Any:

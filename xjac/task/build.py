@@ -223,9 +223,13 @@ def _rule(rule: spec.SwitchRule, disks: tuple[Disk, ...], loc: Location, checks:
         trigger = Trigger("after", time=when.after)
     elif when.clearance_below is not None:
         if when.clearance_below.obstacle not in {d.name for d in disks}:
-            checks.add(loc + ("when", "clearance_below", "obstacle"),
-                       f"no obstacle named {when.clearance_below.obstacle!r} (defined: {', '.join(d.name for d in disks) or 'none'})")
-        trigger = Trigger("clearance_below", obstacle=when.clearance_below.obstacle, distance=when.clearance_below.distance)
+            checks.add(
+                loc + ("when", "clearance_below", "obstacle"),
+                f"no obstacle named {when.clearance_below.obstacle!r} (defined: {', '.join(d.name for d in disks) or 'none'})",
+            )
+        trigger = Trigger(
+            "clearance_below", obstacle=when.clearance_below.obstacle, distance=when.clearance_below.distance
+        )
     else:
         kind = "enter" if when.enter is not None else "leave"
         region = when.enter or when.leave
@@ -239,7 +243,7 @@ def _rule(rule: spec.SwitchRule, disks: tuple[Disk, ...], loc: Location, checks:
                 checks.add(loc + ("when", kind, "half_plane", "normal"), "must not be the zero vector")
                 normal = np.array([1.0, 0.0])
             trigger = Trigger(kind, "half_plane", center=np.array(region.half_plane.point), normal=normal)
-    return SwitchRule(rule.from_, rule.to, trigger)
+    return SwitchRule(rule.from_, rule.to, trigger, rule.policy)
 
 
 def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Problem:
@@ -265,7 +269,9 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
         s.gain,
         s.damping,
         s.passage_speed,
-        s.on_collision, s.switch_policy, s.transition_duration,
+        s.on_collision,
+        s.switch_policy,
+        s.transition_duration,
     )
     rules = tuple(_rule(rule, obstacles, ("switching", i), checks) for i, rule in enumerate(task.switching))
     checks.raise_if_any()

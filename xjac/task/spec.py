@@ -192,6 +192,7 @@ class SwitchRule(Spec):
     from_: str = Field(alias="from")
     to: str
     when: Trigger
+    policy: Literal["wait", "transition", "refuse"] | None = None
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 

@@ -1,0 +1,310 @@
+"""Planning with switching rules: the active constraint changes along the path.
+
+When a rule fires at sample j, the switch is taken
+  - at once, if G_to already holds there (|G_to| <= tolerance);
+  - policy `wait` (default): at the next point of the path where the trajectory meets G_to = 0
+    (a sign change of G_to along the from-trajectory, located to 1e-12 in u by bisection with
+    Newton on the from-branch): both constraints hold there, so the joints are continuous;
+  - policy `transition`: over settings.transition_duration the constraint is blended,
+    G = (1 - s) G_from + s G_to with s rising from 0 to 1 (min-jerk), the tip kept on its path,
+    each sample solved by Newton; its singularities are hits like any other;
+  - policy `refuse`: not taken, with the reason.
+Every switch, refused or taken, is an event with both residuals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from xjac.chain import FloatArray, Kinematics, sigma_min_J
+from xjac.constraints import Constraint
+from xjac.continuation import Branch
+from xjac.methods import robust_solve
+from xjac.paths import profile_value
+from xjac.planner import Piece, follow_extended
+from xjac.problem import Problem
+from xjac.run import Event
+from xjac.sampling import correct
+from xjac.singular import kind_of, sigma_min
+from xjac.switching import first_firing, last_states
+
+
+@dataclass(frozen=True)
+class Blend:
+    """(1 - s) G_a + s G_b: the constraint of a transition at blend s."""
+
+    a: Constraint
+    b: Constraint
+    s: float
+
+    def size(self, chain: Any) -> int:
+        return self.a.size(chain)
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        return (1 - self.s) * self.a.value(kin) + self.s * self.b.value(kin)
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        return (1 - self.s) * self.a.jacobian(kin) + self.s * self.b.jacobian(kin)
+
+
+def _g(constraint: Constraint, chain: Any, theta: FloatArray) -> float:
+    return float(np.max(np.abs(constraint.value(Kinematics(chain, theta)))))
+
+
+def _truncate(piece: Piece, count: int, t_last: float) -> Piece:
+    theta, dot, exact = np.vstack(piece.theta), np.vstack(piece.theta_dot), np.concatenate(piece.exact)
+    out = Piece(theta=[theta[:count]], theta_dot=[dot[:count]], exact=[exact[:count]])
+    out.events = [e for e in piece.events if e.time <= t_last + 1e-12]
+    return out
+
+
+def _switch_event(
+    problem: Problem,
+    time: float,
+    rule_from: str,
+    rule_to: str,
+    theta: FloatArray,
+    how: str,
+    message: str,
+    extra: dict[str, Any],
+) -> Event:
+    chain = problem.chain
+    kin = Kinematics(chain, theta)
+    data = {
+        "from": rule_from,
+        "to": rule_to,
+        "tip": kin.tip.tolist(),
+        "joints": theta.tolist(),
+        "residual_from": _g(problem.constraints[rule_from], chain, theta),
+        "residual_to": _g(problem.constraints[rule_to], chain, theta),
+        "transition": how,
+        **extra,
+    }
+    return Event(time, "switch" if how != "refused" else "switch_refused", message, data)
+
+
+def _meeting(
+    problem: Problem, source: Constraint, target: Constraint, t: FloatArray, theta: FloatArray, start: int
+) -> tuple[int, float, FloatArray] | None:
+    """The first point after sample `start` where G_target changes sign along the trajectory."""
+    chain = problem.chain
+    g = target.value(Kinematics(chain, theta))[:, 0]
+    for a in range(start, len(t) - 1):
+        if g[a] == 0.0:
+            return a, float(t[a]), theta[a]
+        if np.sign(g[a]) != np.sign(g[a + 1]):
+            return (a, *_locate(problem, source, target, t[a], t[a + 1], theta[a], theta[a + 1]))
+    return None
+
+
+def _locate(
+    problem: Problem,
+    source: Constraint,
+    target: Constraint,
+    t0: float,
+    t1: float,
+    theta0: FloatArray,
+    theta1: FloatArray,
+) -> tuple[float, FloatArray]:
+    """Bisection in time between two samples for G_target = 0 on the source branch."""
+    index = int(problem.path.segment_of(np.array([t0]))[0])
+    segment = problem.path.segments[index]
+    branch = Branch(problem.chain, source, segment.geometry)
+    low, high = t0, t1
+    g_low = float(target.value(Kinematics(problem.chain, theta0))[0])
+    mid_theta = theta0
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        w = (mid - t0) / max(t1 - t0, 1e-300)
+        guess = (1 - w) * theta0 + w * theta1
+        fixed, _ = correct(branch, guess[None, :], np.atleast_1d(segment.parameter(np.array(mid))[0]))
+        mid_theta = fixed[0]
+        g_mid = float(target.value(Kinematics(problem.chain, mid_theta))[0])
+        if np.sign(g_mid) == np.sign(g_low):
+            low, g_low = mid, g_mid
+        else:
+            high = mid
+        if high - low < 1e-12:
+            break
+    return 0.5 * (low + high), mid_theta
+
+
+def _transition(
+    problem: Problem, source: Constraint, target: Constraint, theta: FloatArray, t0: float, t: FloatArray
+) -> tuple[Piece, FloatArray, int, list[Event], bool]:
+    """Blend source into target over settings.transition_duration, sample by sample."""
+    chain, settings = problem.chain, problem.settings
+    duration = settings.transition_duration
+    times = t[t <= t0 + duration + 1e-12]
+    x, x_dot = problem.path.reference(times)
+    piece, events, stopped = Piece(), [], False
+    previous, speed = theta, np.zeros_like(theta)
+    for k, time in enumerate(times):
+        tau = (time - t0) / duration
+        s, ds = profile_value("min_jerk", np.array(tau))
+        blend = Blend(source, target, float(s))
+        guess = previous + speed * (time - (times[k - 1] if k else t0))
+        current = guess
+        for _ in range(30):
+            kin = Kinematics(chain, current)
+            F = np.concatenate([kin.tip - x[k], blend.value(kin)])
+            if np.max(np.abs(F)) < 1e-12:
+                break
+            J_b = np.vstack([kin.J, blend.jacobian(kin)])
+            current = current + robust_solve(J_b, -F)
+        kin = Kinematics(chain, current)
+        J_b = np.vstack([kin.J, blend.jacobian(kin)])
+        rhs = np.concatenate([x_dot[k], -(float(ds) / duration) * (target.value(kin) - source.value(kin))])
+        speed = robust_solve(J_b, rhs)
+        sigma, sigma_j = float(sigma_min(J_b)), float(sigma_min_J(kin.J))
+        if sigma < settings.singularity_threshold:
+            kind = kind_of(sigma_j, settings.singularity_threshold)
+            stop = settings.on_singularity == "stop"
+            events.append(
+                Event(
+                    float(time),
+                    "singularity",
+                    (
+                        f"{kind} singularity during the transition at t = {time:.6f} s (blend {float(s):.3f}), "
+                        f"sigma_min(J) = {sigma_j:.3g}, sigma_min(J_e) = {sigma:.3g}"
+                        + ("; stopped" if stop else "; passed")
+                    ),
+                    {
+                        "kind": kind,
+                        "shape": "near",
+                        "joints": current.tolist(),
+                        "tip": kin.tip.tolist(),
+                        "sigma_min_J": sigma_j,
+                        "sigma_min_Je": sigma,
+                        "constraint": "transition",
+                        "passed": not stop,
+                    },
+                )
+            )
+            if stop:
+                stopped = True
+                break
+        piece.add(current[None, :], speed[None, :])
+        previous = current
+    return piece, previous, len(piece.theta), events, stopped
+
+
+def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> tuple[Piece, list[str]]:
+    """Plan along the path, switching constraints as the rules say. Returns samples and names."""
+    whole, names = Piece(), []
+    active, k, t_start = problem.active, 0, 0.0
+    states: dict[int, bool] = {}
+    while k < t.size:
+        piece = follow_extended(replace(problem, active=active), theta, t[k:], t_start)
+        thetas = np.vstack(piece.theta) if piece.theta else np.zeros((0, theta.size))
+        times = t[k : k + len(thetas)]
+        tips = Kinematics(problem.chain, thetas).tip if len(thetas) else np.zeros((0, 2))
+        fire = first_firing(problem, active, times, tips, thetas, states)
+        if fire is None:
+            whole.extend(piece)
+            names += [active] * len(thetas)
+            whole.stopped = piece.stopped
+            break
+        j, i = fire
+        rule = problem.switching[i]
+        source, target = problem.constraints[rule.source], problem.constraints[rule.target]
+        residual = _g(target, problem.chain, thetas[j])
+        policy = rule.policy or problem.settings.switch_policy
+        if residual <= problem.settings.tolerance:
+            keep, t_switch, theta_switch, how = j + 1, float(times[j]), thetas[j], "direct"
+        elif policy == "wait":
+            met = _meeting(problem, source, target, times, thetas, j)
+            if met is None:
+                whole.extend(piece)
+                names += [active] * len(thetas)
+                whole.events.append(
+                    _switch_event(
+                        problem,
+                        float(times[j]),
+                        rule.source,
+                        rule.target,
+                        thetas[j],
+                        "refused",
+                        f"switch {rule.source} -> {rule.target} at t = {times[j]:.6f} s not taken: the trajectory does not "
+                        f"meet {rule.target} = 0 before the path ends (|G_to| = {residual:.3g})",
+                        {"reason": "no meeting point"},
+                    )
+                )
+                whole.stopped = piece.stopped
+                break
+            a, t_switch, theta_switch = met
+            keep, how = a + 1, "meeting"
+        elif policy == "refuse":
+            whole.extend(_truncate(piece, j + 1, float(times[j])))
+            names += [active] * (j + 1)
+            whole.events.append(
+                _switch_event(
+                    problem,
+                    float(times[j]),
+                    rule.source,
+                    rule.target,
+                    thetas[j],
+                    "refused",
+                    f"switch {rule.source} -> {rule.target} at t = {times[j]:.6f} s refused: {rule.target} does not hold "
+                    f"here (|G_to| = {residual:.3g} > tolerance) and switch_policy is refuse",
+                    {"reason": "off the meeting curve"},
+                )
+            )
+            states = last_states(problem, times[: j + 1], tips[: j + 1], thetas[: j + 1])
+            theta, t_start, k = thetas[j], float(times[j]), k + j + 1
+            continue
+        else:  # transition
+            whole.extend(_truncate(piece, j + 1, float(times[j])))
+            names += [active] * (j + 1)
+            blended, end, count, events, stopped = _transition(
+                problem, source, target, thetas[j], float(times[j]), t[k + j + 1 :]
+            )
+            motion = (
+                float(np.sum(np.linalg.norm(np.diff(np.vstack([thetas[j : j + 1]] + blended.theta), axis=0), axis=1)))
+                if count
+                else 0.0
+            )
+            whole.events.append(
+                _switch_event(
+                    problem,
+                    float(times[j]),
+                    rule.source,
+                    rule.target,
+                    thetas[j],
+                    "transition",
+                    f"switch {rule.source} -> {rule.target} at t = {times[j]:.6f} s by a {problem.settings.transition_duration:g} s "
+                    f"transition (|G_to| was {residual:.3g}; joints moved {motion:.3g} rad along the way)",
+                    {"duration": problem.settings.transition_duration, "joint_motion": motion},
+                )
+            )
+            whole.extend(blended)
+            whole.events += events
+            names += [rule.target] * count  # diagnostics of a transition: |G_to| falling to 0
+            if stopped:
+                whole.stopped = True
+                break
+            theta, k = end, k + j + 1 + count
+            t_start = float(t[k - 1])
+            active = rule.target
+            states = {}
+            continue
+        whole.extend(_truncate(piece, keep, t_switch))
+        names += [active] * keep
+        whole.events.append(
+            _switch_event(
+                problem,
+                t_switch,
+                rule.source,
+                rule.target,
+                theta_switch,
+                how,
+                f"switch {rule.source} -> {rule.target} at t = {t_switch:.6f} s ({how}; both constraints hold there)",
+                {},
+            )
+        )
+        states = {}
+        theta, t_start, k, active = theta_switch, t_switch, k + keep, rule.target
+    return whole, names
