@@ -51,7 +51,7 @@ def classify(
                 chain = Chain(np.array(_numbers(links, "--links", None)))
             except ModelError as error:
                 raise InputError([f"(command line):1:1: --links: {error}"]) from None
-            disks = []
+            given: list[Disk] = []
             for k, text in enumerate(obstacle or []):
                 x, y, r = _numbers(text, "--obstacle", 3)
                 if not (r > 0 and np.isfinite([x, y, r]).all()):
@@ -60,7 +60,8 @@ def classify(
                     )
                 if np.hypot(x, y) <= r:
                     raise InputError([f"(command line):1:1: --obstacle: {text!r} covers the base at the origin"])
-                disks.append(Disk(f"obstacle{k + 1}", np.array([x, y]), r))
+                given.append(Disk(f"obstacle{k + 1}", np.array([x, y]), r))
+            disks = tuple(given)
         report = run_classify(chain, tuple(disks))
         if json_out:
             emit_json(report)

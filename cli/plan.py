@@ -46,7 +46,7 @@ def plan(
 
             if method not in METHODS:
                 raise InputError([f"(command line):1:1: --method: {method!r} is not one of {', '.join(METHODS)}"])
-            problem = replace(problem, method=method)
+            problem = replace(problem, method=method)  # type: ignore[arg-type]  # checked above
         target = output if output is not None else Path(task.stem + ".mcap")
         if not target.parent.is_dir():
             raise InputError([f"{target}: output folder does not exist"])

@@ -64,7 +64,7 @@ def trajectory(log: RecordedLog) -> Trajectory:
         raise LogError(f"{log.path}: no /xjac/state messages to go with the joint samples")
     chosen = [joints[k] for k in np.flatnonzero(keep)]
     return Trajectory(
-        t=t[keep] * 1e-9,
+        t=np.asarray(t[keep] * 1e-9, dtype=float),
         theta=np.array([m["position"] for m in chosen], dtype=float),
         theta_dot=np.array([m["velocity"] for m in chosen], dtype=float),
         target=np.array([m["target"] for m in rows], dtype=float),

@@ -166,7 +166,7 @@ def sigma_min_square(A: FloatArray) -> FloatArray:
     difference of large eigenvalues). Other sizes use the SVD.
     """
     if A.shape[-1] != 3:
-        return np.linalg.svd(A, compute_uv=False)[..., -1]
+        return np.asarray(np.linalg.svd(A, compute_uv=False)[..., -1], dtype=float)
     G = axis_sum(A[..., :, :, None] * A[..., :, None, :], -3)
     q = (G[..., 0, 0] + G[..., 1, 1] + G[..., 2, 2]) / 3.0
     off = G[..., 0, 1] ** 2 + G[..., 0, 2] ** 2 + G[..., 1, 2] ** 2
@@ -180,7 +180,7 @@ def sigma_min_square(A: FloatArray) -> FloatArray:
     smallest = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
     middle = 3.0 * q - largest - smallest
     product = np.maximum(largest * middle, TINY)
-    return np.abs(determinant(A)) / np.sqrt(product)
+    return np.asarray(np.abs(determinant(A)) / np.sqrt(product), dtype=float)
 
 
 def sigma_min_J(J: FloatArray) -> FloatArray:

@@ -58,9 +58,9 @@ def _robust_solve_one(A: FloatArray, b: FloatArray, floor: float) -> FloatArray:
     """robust_solve for a single system, without the batch machinery (it dominates there)."""
     scale = float(np.prod(np.sqrt((A * A).sum(axis=1))))
     if abs(float(np.linalg.det(A))) > floor * max(scale, 1e-300):
-        return np.linalg.solve(A, b)
+        return np.asarray(np.linalg.solve(A, b), dtype=float)
     gram = A @ A.T + floor * np.eye(A.shape[0])
-    return A.T @ np.linalg.solve(gram, b)
+    return np.asarray(A.T @ np.linalg.solve(gram, b), dtype=float)
 
 
 def extended_jacobian_velocity(

@@ -8,6 +8,7 @@ s = clip((c - p_{k-1}) . d / |d|^2, 0, 1), the nearest point of the segment is p
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -111,7 +112,7 @@ def recommended_criterion(chain: Chain, name: str, center: FloatArray, klass: st
     return {"obstacle_clearance": {"obstacle": name}}
 
 
-def classify(chain: Chain, disks: tuple[Disk, ...]) -> dict[str, object]:
+def classify(chain: Chain, disks: tuple[Disk, ...]) -> dict[str, Any]:
     """The classification report of `xjac classify`."""
     rows = []
     for disk in disks:

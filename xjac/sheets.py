@@ -99,13 +99,15 @@ def preimages(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: 
     out = []
     for theta in sorted(unique, key=lambda t: (t[1], t[0])):
         kin = Kinematics(chain, theta)
-        optimal = isinstance(constraint, Optimal)
+        criterion, extremum = None, None
+        if isinstance(constraint, Optimal):
+            criterion, extremum = float(constraint.criterion.value(kin)), constraint.extremum(kin)
         out.append(
             Preimage(
                 joints=theta,
                 sheet=sheet_label(constraint, theta),
-                criterion=float(constraint.criterion.value(kin)) if optimal else None,
-                extremum=constraint.extremum(kin) if optimal else None,
+                criterion=criterion,
+                extremum=extremum,
                 sigma_min_J=float(sigma_min_J(kin.J)),
                 sigma_min_Je=float(sigma_min(extended_jacobian(constraint, kin))),
             )

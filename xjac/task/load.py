@@ -56,7 +56,8 @@ def dotted(loc: Location) -> str:
 
 class _Problems:
     def __init__(self, source: str, marked: Marked | None = None) -> None:
-        self.source, self.marked, self.lines = source, marked, []
+        self.source, self.marked = source, marked
+        self.lines: list[str] = []
 
     def add(self, loc: Location, message: str, at: tuple[int, int] | None = None, key: bool = False) -> None:
         if at is None:
@@ -81,6 +82,8 @@ def _convert(node: yaml.Node, loc: Location, marked: Marked, problems: _Problems
             if not isinstance(key, str | int | float | bool) or key is None:
                 problems.add(loc, "mapping keys must be plain names", _mark(key_node))
                 continue
+            if not isinstance(key, str | int):
+                key = str(key)
             if key in result:
                 problems.add(loc + (key,), f"duplicate key {key!r} (each key once per mapping)", _mark(key_node))
                 continue
