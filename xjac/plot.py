@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from xjac.analysis import Analysis
+from xjac.atomic import atomic_output
 from xjac.chain import Kinematics, joint_positions, sigma_min_J
 from xjac.errors import XjacError
 
@@ -65,11 +66,8 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     sigma.set_xlabel("t [s]")
     sigma.legend(fontsize=8)
     figure.tight_layout()
-    partial = output.with_name(output.name + ".partial")
     try:
-        figure.savefig(partial, format="png")
-        partial.replace(output)
+        with atomic_output(output) as partial:
+            figure.savefig(partial, format="png")
     finally:
         plt.close(figure)
-        if partial.exists():
-            partial.unlink()

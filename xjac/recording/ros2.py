@@ -5,11 +5,11 @@ ROS tools refuse files that mix JSON and CDR channels, so this is a separate fil
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
+from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.run import Run
 
@@ -40,29 +40,23 @@ def write_ros2(run: Run, output: Path) -> None:
         from mcap_ros2.writer import Writer
     except ImportError:
         raise XjacError("--ros2 needs mcap-ros2-support: pip install 'xjac[ros2]'") from None
-    partial = output.with_name(output.name + ".partial")
     names = [f"joint{i + 1}" for i in range(run.theta.shape[1])]
     ns = np.round(run.t * 1e9).astype(np.int64).tolist()
-    try:
-        with open(partial, "wb") as stream:
-            writer = Writer(stream)
-            try:
-                schema = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_MSGDEF)
-                for k, time_ns in enumerate(ns):
-                    message = {
-                        "header": {
-                            "stamp": {"sec": time_ns // 1_000_000_000, "nanosec": time_ns % 1_000_000_000},
-                            "frame_id": "base",
-                        },
-                        "name": names,
-                        "position": run.theta[k].tolist(),
-                        "velocity": run.theta_dot[k].tolist(),
-                        "effort": [],
-                    }
-                    writer.write_message("/joint_states", schema, message, log_time=time_ns, publish_time=time_ns)
-            finally:
-                writer.finish()
-        os.replace(partial, output)
-    finally:
-        if partial.exists():
-            partial.unlink()
+    with atomic_output(output) as partial, open(partial, "wb") as stream:
+        writer = Writer(stream)
+        try:
+            schema = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_MSGDEF)
+            for k, time_ns in enumerate(ns):
+                message = {
+                    "header": {
+                        "stamp": {"sec": time_ns // 1_000_000_000, "nanosec": time_ns % 1_000_000_000},
+                        "frame_id": "base",
+                    },
+                    "name": names,
+                    "position": run.theta[k].tolist(),
+                    "velocity": run.theta_dot[k].tolist(),
+                    "effort": [],
+                }
+                writer.write_message("/joint_states", schema, message, log_time=time_ns, publish_time=time_ns)
+        finally:
+            writer.finish()

@@ -5,13 +5,13 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from xjac import __version__
+from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.problem import Problem
 from xjac.recording.scene import hit_marker, static_scene, transforms
@@ -139,55 +139,49 @@ def write_run(
 
     if not np.all(np.isfinite(run.theta)) or not np.all(np.isfinite(run.theta_dot)):
         raise XjacError("internal: non-finite joint values in a run")  # never written
-    partial = output.with_name(output.name + ".partial")
-    try:
-        with open(partial, "wb") as stream:
-            writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD, enable_data_crcs=True)
-            writer.start(profile="", library=f"xjac {__version__}")
-            try:
-                writer.add_attachment(0, 0, ATTACHMENT_TASK, "application/yaml", task_text.encode())
-                resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
-                writer.add_attachment(0, 0, ATTACHMENT_RESOLVED, "application/json", resolved)
-                writer.add_metadata(
-                    METADATA_NAME,
-                    {
-                        "version": __version__,
-                        "name": run.name,
-                        "method": run.method,
-                        "status": run.status,
-                        "settings": json.dumps(settings, sort_keys=True),
-                        "task_sha256": hashlib.sha256(task_text.encode()).hexdigest(),
-                    },
-                )
-                channels = {}
-                for topic, schema in TOPICS.items():
-                    schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
-                    channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
-                records = _sample_messages(run) + _visual_messages(run, problem)
-                for event in run.events:
-                    ns = int(round(event.time * 1e9))
-                    records.append((ns, "/xjac/events", _event_message(event, ns)))
-                    records.append(
-                        (
-                            ns,
-                            "/log",
-                            {
-                                "timestamp": stamp(ns),
-                                "level": LOG_LEVELS.get(event.kind, 2),
-                                "message": event.message,
-                                "name": "xjac",
-                                "file": "",
-                                "line": 0,
-                            },
-                        )
+    with atomic_output(output) as partial, open(partial, "wb") as stream:
+        writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD, enable_data_crcs=True)
+        writer.start(profile="", library=f"xjac {__version__}")
+        try:
+            writer.add_attachment(0, 0, ATTACHMENT_TASK, "application/yaml", task_text.encode())
+            resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
+            writer.add_attachment(0, 0, ATTACHMENT_RESOLVED, "application/json", resolved)
+            writer.add_metadata(
+                METADATA_NAME,
+                {
+                    "version": __version__,
+                    "name": run.name,
+                    "method": run.method,
+                    "status": run.status,
+                    "settings": json.dumps(settings, sort_keys=True),
+                    "task_sha256": hashlib.sha256(task_text.encode()).hexdigest(),
+                },
+            )
+            channels = {}
+            for topic, schema in TOPICS.items():
+                schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
+                channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
+            records = _sample_messages(run) + _visual_messages(run, problem)
+            for event in run.events:
+                ns = int(round(event.time * 1e9))
+                records.append((ns, "/xjac/events", _event_message(event, ns)))
+                records.append(
+                    (
+                        ns,
+                        "/log",
+                        {
+                            "timestamp": stamp(ns),
+                            "level": LOG_LEVELS.get(event.kind, 2),
+                            "message": event.message,
+                            "name": "xjac",
+                            "file": "",
+                            "line": 0,
+                        },
                     )
-                records.sort(key=lambda record: record[0])
-                for sequence, (ns, topic, payload) in enumerate(records):
-                    data = json.dumps(_finite(payload), separators=(",", ":"), allow_nan=False).encode()
-                    writer.add_message(channels[topic], log_time=ns, data=data, publish_time=ns, sequence=sequence)
-            finally:
-                writer.finish()
-        os.replace(partial, output)
-    finally:
-        if partial.exists():
-            partial.unlink()
+                )
+            records.sort(key=lambda record: record[0])
+            for sequence, (ns, topic, payload) in enumerate(records):
+                data = json.dumps(_finite(payload), separators=(",", ":"), allow_nan=False).encode()
+                writer.add_message(channels[topic], log_time=ns, data=data, publish_time=ns, sequence=sequence)
+        finally:
+            writer.finish()
