@@ -85,11 +85,18 @@ def singularity_event(problem: Problem, segment: Segment, hit: Hit, passed: bool
 
 def _self_motion_step(chain: Chain, theta: FloatArray, target: FloatArray, step: FloatArray) -> FloatArray:
     """theta + step, then the tip projected back onto `target` (minimum-norm Newton)."""
-    new = theta + step
-    for _ in range(3):
-        kin = Kinematics(chain, new)
-        new = new + damped_solve(kin.J, target - kin.tip, 1e-9)
-    return new
+    return project_tip(chain, theta + step, target)
+
+
+def project_tip(chain: Chain, theta: FloatArray, target: FloatArray) -> FloatArray:
+    """Minimum-norm Newton onto f(theta) = target, to 1e-13 (or 20 steps near a singularity)."""
+    for _ in range(20):
+        kin = Kinematics(chain, theta)
+        error = target - kin.tip
+        if float(np.max(np.abs(error))) < 1e-13:
+            break
+        theta = theta + damped_solve(kin.J, error, 1e-9)
+    return theta
 
 
 def _direction_to_nearest_zero(chain: Chain, constraint: Constraint, theta: FloatArray, target: FloatArray) -> float:
@@ -255,9 +262,7 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
         k3 = rate(theta + 0.5 * dt * k2, x_half[k], x_dot_half[k])
         k4 = rate(theta + dt * k3, x[k + 1], x_dot[k + 1])
         theta = theta + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        for _ in range(2):
-            kin = Kinematics(chain, theta)
-            theta = theta + damped_solve(kin.J, x[k + 1] - kin.tip, 1e-9)
+        theta = project_tip(chain, theta, x[k + 1])
         kin = Kinematics(chain, theta)
         piece.add(theta[None, :], velocity(constraint, settings, kin, x_dot[k + 1])[None, :])
         sigma = float(sigma_min_J(kin.J))
