@@ -36,12 +36,15 @@ def test_theorem_3_2_det_Je_factors_through_the_reduced_matrix(k: int, data: st.
     theta = data.draw(configurations(chain.n, 4))
     kin = Kinematics(chain, theta)
     full_rank = sigma_min_J(kin.J) > 1e-4
+    if not np.any(full_rank):
+        return
+    kin = Kinematics(chain, theta[full_rank])
     for constraint in constraints_for(chain.n):
         J_e = extended_jacobian(constraint, kin)
         B = reduced_constraint_matrix(constraint, kin)
         gram = np.linalg.det(kin.J @ np.swapaxes(kin.J, -1, -2))
         expected = np.linalg.det(B) * np.sqrt(np.maximum(gram, 0.0))
-        np.testing.assert_allclose(np.linalg.det(J_e)[full_rank], expected[full_rank], atol=1e-9, rtol=1e-9)
+        np.testing.assert_allclose(np.linalg.det(J_e), expected, atol=1e-9, rtol=1e-9)
 
 
 def test_example_3_2_algorithmic_singularities_are_where_G_and_sin_theta2_vanish() -> None:
