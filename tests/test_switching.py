@@ -79,3 +79,23 @@ def test_triggers_after_and_clearance_below(tmp_path) -> None:  # noqa: ANN001
     k = int(np.searchsorted(run.t, switches[1].time))
     assert float(np.min(clearances(p.chain, run.theta[k : k + 1], p.obstacles))) < 1.0
     assert np.max(run.tracking_error) < 1e-9
+
+
+def test_half_plane_trigger_and_its_validation(tmp_path) -> None:  # noqa: ANN001
+    from typer.testing import CliRunner
+
+    from cli.main import app
+
+    text = (TASKS / "switch_avoid_then_manip.yaml").read_text().replace(
+        "when: {leave: {circle: {center: [2.6, 0.0], radius: 1.5}}}",
+        "when: {enter: {half_plane: {point: [1.2, 0.0], normal: [-1.0, 0.0]}}}",
+    )
+    path = tmp_path / "h.yaml"
+    path.write_text(text)
+    run = plan(load_task(path)[1])
+    [first, *_] = [e for e in run.events if e.kind == "switch"]
+    assert first.data["tip"][0] <= 1.2 + 1e-9  # taken after the tip crossed x = 1.2
+    bad = tmp_path / "zero.yaml"
+    bad.write_text(text.replace("normal: [-1.0, 0.0]", "normal: [0.0, 0.0]"))
+    result = CliRunner().invoke(app, ["check", str(bad)])
+    assert result.exit_code == 4 and "switching.0.when.enter.half_plane.normal: must not be the zero vector" in result.stderr
