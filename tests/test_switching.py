@@ -86,9 +86,13 @@ def test_half_plane_trigger_and_its_validation(tmp_path) -> None:  # noqa: ANN00
 
     from cli.main import app
 
-    text = (TASKS / "switch_avoid_then_manip.yaml").read_text().replace(
-        "when: {leave: {circle: {center: [2.6, 0.0], radius: 1.5}}}",
-        "when: {enter: {half_plane: {point: [1.2, 0.0], normal: [-1.0, 0.0]}}}",
+    text = (
+        (TASKS / "switch_avoid_then_manip.yaml")
+        .read_text()
+        .replace(
+            "when: {leave: {circle: {center: [2.6, 0.0], radius: 1.5}}}",
+            "when: {enter: {half_plane: {point: [1.2, 0.0], normal: [-1.0, 0.0]}}}",
+        )
     )
     path = tmp_path / "h.yaml"
     path.write_text(text)
@@ -98,4 +102,7 @@ def test_half_plane_trigger_and_its_validation(tmp_path) -> None:  # noqa: ANN00
     bad = tmp_path / "zero.yaml"
     bad.write_text(text.replace("normal: [-1.0, 0.0]", "normal: [0.0, 0.0]"))
     result = CliRunner().invoke(app, ["check", str(bad)])
-    assert result.exit_code == 4 and "switching.0.when.enter.half_plane.normal: must not be the zero vector" in result.stderr
+    assert (
+        result.exit_code == 4
+        and "switching.0.when.enter.half_plane.normal: must not be the zero vector" in result.stderr
+    )
