@@ -2,7 +2,9 @@
 
 Every criterion maps theta (..., n) to g (...,), grad g (..., n) and the Hessian (..., n, n);
 `optimal` in constraints.py turns any of them into G = N^T grad g (Theorem 3.1), whose row
-dG/dtheta needs the Hessian.
+dG/dtheta needs the Hessian. Each class's docstring gives its formula and the derivation of its
+derivatives (ObstacleClearance: the criterion for obstacles of every class); tests check every
+gradient and Hessian against central differences.
 """
 
 from __future__ import annotations
