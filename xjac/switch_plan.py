@@ -86,6 +86,11 @@ def _switch_event(
     return Event(time, "switch" if how != "refused" else "switch_refused", message, data)
 
 
+def _refusal(problem: Problem, rule: Any, time: float, theta: FloatArray, verb: str, why: str, reason: str) -> Event:
+    message = f"switch {rule.source} -> {rule.target} at t = {time:.6f} s {verb}: {why}"
+    return _switch_event(problem, time, rule.source, rule.target, theta, "refused", message, {"reason": reason})
+
+
 def _meeting(
     problem: Problem, source: Constraint, target: Constraint, t: FloatArray, theta: FloatArray, start: int
 ) -> tuple[int, float, FloatArray] | None:
@@ -220,18 +225,9 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
             if met is None:
                 whole.extend(piece)
                 names += [active] * len(thetas)
+                why = f"the trajectory does not meet {rule.target} = 0 before the path ends (|G_to| = {residual:.3g})"
                 whole.events.append(
-                    _switch_event(
-                        problem,
-                        float(times[j]),
-                        rule.source,
-                        rule.target,
-                        thetas[j],
-                        "refused",
-                        f"switch {rule.source} -> {rule.target} at t = {times[j]:.6f} s not taken: the trajectory does not "
-                        f"meet {rule.target} = 0 before the path ends (|G_to| = {residual:.3g})",
-                        {"reason": "no meeting point"},
-                    )
+                    _refusal(problem, rule, float(times[j]), thetas[j], "not taken", why, "no meeting point")
                 )
                 whole.stopped = piece.stopped
                 break
@@ -240,18 +236,9 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
         elif policy == "refuse":
             whole.extend(_truncate(piece, j + 1, float(times[j])))
             names += [active] * (j + 1)
+            why = f"{rule.target} does not hold here (|G_to| = {residual:.3g} > tolerance) and the policy is refuse"
             whole.events.append(
-                _switch_event(
-                    problem,
-                    float(times[j]),
-                    rule.source,
-                    rule.target,
-                    thetas[j],
-                    "refused",
-                    f"switch {rule.source} -> {rule.target} at t = {times[j]:.6f} s refused: {rule.target} does not hold "
-                    f"here (|G_to| = {residual:.3g} > tolerance) and switch_policy is refuse",
-                    {"reason": "off the meeting curve"},
-                )
+                _refusal(problem, rule, float(times[j]), thetas[j], "refused", why, "off the meeting curve")
             )
             states = last_states(problem, times[: j + 1], tips[: j + 1], thetas[: j + 1])
             theta, t_start, k = thetas[j], float(times[j]), k + j + 1
