@@ -108,3 +108,16 @@ def test_no_nan_or_infinity_in_any_run() -> None:
                 "det_Je",
             ):
                 assert np.all(np.isfinite(getattr(run, name))), (path.name, policy, name)
+
+
+def test_the_sample_check_finds_a_crossing_continuation_did_not_report() -> None:
+    # Take a run that crosses the closed chain, forget its hit, and let the sample check find it.
+    from xjac.sample_check import missed_crossings
+
+    base = problem("ex3_1_closed_chain.yaml")
+    run = plan(replace(base, settings=replace(base.settings, on_singularity="continue")))
+    forgotten = replace(run, events=tuple(e for e in run.events if e.kind != "singularity"))
+    [found] = missed_crossings(base, forgotten, np.ones(run.samples, dtype=bool))
+    assert found.data["kind"] == "algorithmic" and found.data["shape"] == "crossing"
+    assert found.time == pytest.approx(1.0, abs=1e-6)
+    assert missed_crossings(base, run, np.ones(run.samples, dtype=bool)) == []  # nothing left once reported

@@ -13,7 +13,7 @@ minimum-norm tip projection after each step; the active constraint only serves d
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -386,7 +386,23 @@ def plan(problem: Problem) -> Run:
         t = t[: sum(len(chunk) for chunk in piece.theta)]
     status = "stopped" if piece.stopped else "completed"
     events = sorted(start_events + piece.events, key=lambda event: event.time)
-    return assemble(problem, t, piece, status, events, theta0, names)
+    run = assemble(problem, t, piece, status, events, theta0, names)
+    if problem.method != "extended_jacobian":
+        return run
+    from xjac.sample_check import missed_crossings
+
+    missed = missed_crossings(problem, run, np.concatenate(piece.exact))
+    if not missed:
+        return run
+    events = sorted(events + missed, key=lambda event: event.time)
+    if problem.settings.on_singularity == "stop":
+        keep = int(np.searchsorted(t, missed[0].time, side="right"))
+        theta_all, dot_all, exact_all = np.vstack(piece.theta), np.vstack(piece.theta_dot), np.concatenate(piece.exact)
+        piece = Piece(theta=[theta_all[:keep]], theta_dot=[dot_all[:keep]], exact=[exact_all[:keep]])
+        events = [e for e in events if e.time <= missed[0].time + 1e-12]
+        names = names[:keep] if names is not None else None
+        return assemble(problem, t[:keep], piece, "stopped", events, theta0, names)
+    return replace(run, events=tuple(events))
 
 
 def assemble(
