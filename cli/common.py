@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from typing import Any
 
 import typer
@@ -40,6 +40,15 @@ def exit_codes() -> Iterator[None]:
         traceback.print_exc()
         say("xjac: internal error (a bug): please report it with the task file")
         raise typer.Exit(EXIT_BUG) from None
+
+
+def progress(text: str) -> AbstractContextManager[Any]:
+    """A rich spinner on stderr while `text` is going on, only when stderr is a terminal."""
+    if not sys.stderr.isatty():
+        return nullcontext()
+    from rich.console import Console
+
+    return Console(stderr=True).status(text)
 
 
 def emit_json(document: Any) -> None:

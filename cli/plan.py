@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, say
+from cli.common import emit_json, exit_codes, progress, say
 from xjac.errors import EXIT_WARNINGS, InputError, PlanningError
 
 
@@ -51,11 +51,13 @@ def plan(
         if not target.parent.is_dir():
             raise InputError([f"{target}: output folder does not exist"])
         try:
-            run = run_plan(problem)
+            with progress(f"planning {problem.name}"):
+                run = run_plan(problem)
         except PlanningError as error:
             raise InputError([f"{locate(task, error.field)}: {error}"]) from None
         settings = spec.settings.model_dump(mode="json")
-        write_run(run, target, text, resolved(spec, problem.name), settings, problem)
+        with progress(f"writing {target}"):
+            write_run(run, target, text, resolved(spec, problem.name), settings, problem)
         if ros2:
             from xjac.recording.ros2 import ros2_path, write_ros2
 

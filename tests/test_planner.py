@@ -121,3 +121,24 @@ def test_the_sample_check_finds_a_crossing_continuation_did_not_report() -> None
     assert found.data["kind"] == "algorithmic" and found.data["shape"] == "crossing"
     assert found.time == pytest.approx(1.0, abs=1e-6)
     assert missed_crossings(base, run, np.ones(run.samples, dtype=bool)) == []  # nothing left once reported
+
+
+def test_every_velocity_law_meets_the_tip_velocity() -> None:
+    # One signature for all methods; each satisfies J theta' = x' (eq. 3.1) away from singularities,
+    # and the extended Jacobian's also dG/dtheta theta' = -k G (eq. 3.4 with its restoring term).
+    from xjac.chain import Chain
+    from xjac.constraints import Optimal
+    from xjac.criteria import Sin2
+    from xjac.methods import VELOCITIES
+    from xjac.problem import Settings
+
+    chain, constraint = Chain(np.ones(3)), Optimal(Sin2())
+    theta, x_dot = np.array([[0.3, 1.1, -0.6], [-1.0, 0.7, 0.9]]), np.array([[0.2, -0.5], [1.0, 0.3]])
+    kin = Kinematics(chain, theta)
+    for name, velocity in VELOCITIES.items():
+        settings = Settings(damping=1e-6)
+        theta_dot = velocity(constraint, settings, kin, x_dot)
+        np.testing.assert_allclose(np.einsum("kab,kb->ka", kin.J, theta_dot), x_dot, atol=1e-6, err_msg=name)
+    theta_dot = VELOCITIES["extended_jacobian"](constraint, Settings(gain=2.0), kin, x_dot)
+    row = constraint.jacobian(kin)[:, 0, :]
+    np.testing.assert_allclose(np.sum(row * theta_dot, axis=1), -2.0 * constraint.value(kin)[:, 0], atol=1e-12)
