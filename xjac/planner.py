@@ -17,11 +17,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray, Kinematics, determinant, null_projector, sigma_min_J
-from xjac.constraints import Constraint, Optimal, extended_jacobian, residual
+from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J
+from xjac.constraints import Optimal, extended_jacobian, residual
 from xjac.continuation import Branch, Hit, start_node, trace
-from xjac.methods import VELOCITIES, damped_solve, robust_solve
+from xjac.methods import VELOCITIES, robust_solve
 from xjac.obstacles import clearances, first_collision, tip_inside
+from xjac.passage import damped_passage, project_tip
 from xjac.paths import Segment, sample_times
 from xjac.problem import Problem
 from xjac.run import Event, Run
@@ -30,7 +31,6 @@ from xjac.singular import kind_of, measures, sigma_min
 from xjac.start import project, seeds, solve_start
 
 FEEDBACK_GAIN = 20.0  # [1/s] on the tip error where the planner integrates
-SWEEP_STEP = 0.02  # [rad] along the self-motion when looking for the nearest sheet
 
 
 @dataclass(eq=False)
@@ -81,92 +81,6 @@ def singularity_event(problem: Problem, segment: Segment, hit: Hit, passed: bool
             "passed": passed,
         },
     )
-
-
-def _self_motion_step(chain: Chain, theta: FloatArray, target: FloatArray, step: FloatArray) -> FloatArray:
-    """theta + step, then the tip projected back onto `target` (minimum-norm Newton)."""
-    return project_tip(chain, theta + step, target)
-
-
-def project_tip(chain: Chain, theta: FloatArray, target: FloatArray) -> FloatArray:
-    """Minimum-norm Newton onto f(theta) = target, to 1e-13 (or 20 steps near a singularity)."""
-    for _ in range(20):
-        kin = Kinematics(chain, theta)
-        error = target - kin.tip
-        if float(np.max(np.abs(error))) < 1e-13:
-            break
-        theta = theta + damped_solve(kin.J, error, 1e-9)
-    return theta
-
-
-def _direction_to_nearest_zero(chain: Chain, constraint: Constraint, theta: FloatArray, target: FloatArray) -> float:
-    """+1 or -1: the way along the self-motion (r = 1) to the nearest sign change of G, 0 if none."""
-    best, best_way = np.inf, 0.0
-    for way in (1.0, -1.0):
-        here, travelled = theta.copy(), 0.0
-        g0 = float(constraint.value(Kinematics(chain, here))[0])
-        while travelled < 4 * np.pi:
-            kin = Kinematics(chain, here)
-            here = _self_motion_step(chain, here, target, way * SWEEP_STEP * kin.N[:, 0])
-            travelled += SWEEP_STEP
-            if float(constraint.value(Kinematics(chain, here))[0]) * g0 <= 0:
-                break
-        if travelled < best and travelled < 4 * np.pi:
-            best, best_way = travelled, way
-    return best_way
-
-
-def damped_passage(
-    problem: Problem, branch: Branch, segment: Segment, theta: FloatArray, t: FloatArray, t_from: float
-) -> tuple[FloatArray, FloatArray, FloatArray | None]:
-    """Step through samples t past a fold: the tip exact, the self-motion at bounded speed.
-
-    Past a fold the branch no longer exists. For one redundant freedom the planner walks along
-    the self-motion (unit null vector N, at settings.passage_speed) the shorter way to where G changes
-    sign, projecting the tip onto the path after every step (minimum-norm Newton), and lands on
-    G = 0 by Newton there: a transition onto another sheet, with G != 0 (reported) meanwhile.
-    With more freedoms it takes the damped Gauss-Newton step on G,
-    v = -B^T (B B^T + lambda^2 I)^-1 G with B = (dG/dtheta) P, capped at the same speed.
-    Returns the thetas and joint velocities (one per sample) and the (theta, u) where it is back
-    on G = 0 with J_e regular (None when that did not happen before the segment ended).
-    """
-    chain, settings, constraint = problem.chain, problem.settings, branch.constraint
-    taken: list[FloatArray] = []
-    speeds: list[FloatArray] = []
-    previous, way = t_from, None
-    for tj in t:
-        dt = max(float(tj - previous), 1e-12)
-        u, _ = segment.parameter(np.array(tj))
-        target = segment.geometry.point(u)
-        kin = Kinematics(chain, theta)
-        G = constraint.value(kin)
-        if chain.n == 3:
-            if way is None:
-                way = _direction_to_nearest_zero(chain, constraint, theta, target)
-            v = way * kin.N[:, 0]
-        else:
-            P = null_projector(kin.J)
-            B = constraint.jacobian(kin) @ P
-            v = -B.T @ np.linalg.solve(B @ B.T + settings.damping**2 * np.eye(G.size), G)
-        size = float(np.linalg.norm(v))
-        if size > 0:
-            v *= min(settings.passage_speed * dt, size if chain.n > 3 else np.inf) / size
-        before, theta = theta, _self_motion_step(chain, theta, target, v)
-        speeds.append((theta - before) / dt)
-        previous = float(tj)
-        taken.append(theta)
-        kin = Kinematics(chain, theta)
-        crossed = chain.n == 3 and float(constraint.value(kin)[0]) * float(G[0]) <= 0
-        if crossed or (chain.n > 3 and float(np.max(np.abs(constraint.value(kin)))) < 1e-6):
-            fixed, error = correct(branch, theta[None, :], np.atleast_1d(u))
-            regular = float(measures(constraint, Kinematics(chain, fixed[0]))["sigma_min_Je"])
-            if error[0] <= settings.tolerance and regular > settings.singularity_threshold:
-                speeds[-1] = (fixed[0] - before) / dt
-                taken[-1] = fixed[0]
-                shape = (len(taken), chain.n)
-                return np.reshape(taken, shape), np.reshape(speeds, shape), np.append(fixed[0], u)
-    shape = (len(taken), chain.n)
-    return np.reshape(taken, shape), np.reshape(speeds, shape), None
 
 
 def follow_segment(
