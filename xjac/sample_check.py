@@ -8,42 +8,20 @@ reported as an algorithmic (or kinematic) crossing, so no singularity goes unrep
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from xjac.chain import FloatArray, Kinematics, sigma_min_J
-from xjac.constraints import extended_jacobian
-from xjac.continuation import Branch
+from xjac.constraints import Constraint, extended_jacobian
 from xjac.problem import Problem
 from xjac.run import Event, Run
-from xjac.sampling import correct
+from xjac.sampling import bisect_in_time
 from xjac.singular import kind_of, sigma_min
 
 
-def _det(problem: Problem, name: str, theta: FloatArray) -> float:
-    return float(np.linalg.det(extended_jacobian(problem.constraints[name], Kinematics(problem.chain, theta))))
-
-
-def _locate(
-    problem: Problem, name: str, t0: float, t1: float, theta0: FloatArray, theta1: FloatArray
-) -> tuple[float, FloatArray]:
-    segment = problem.path.segments[int(problem.path.segment_of(np.array([t0]))[0])]
-    branch = Branch(problem.chain, problem.constraints[name], segment.geometry)
-    low, high, d_low, theta = t0, t1, _det(problem, name, theta0), theta0
-    for _ in range(50):
-        mid = 0.5 * (low + high)
-        w = (mid - t0) / (t1 - t0)
-        fixed, _ = correct(
-            branch, ((1 - w) * theta0 + w * theta1)[None, :], np.atleast_1d(segment.parameter(np.array(mid))[0])
-        )
-        theta = fixed[0]
-        d_mid = _det(problem, name, theta)
-        if np.sign(d_mid) == np.sign(d_low):
-            low, d_low = mid, d_mid
-        else:
-            high = mid
-        if high - low < 1e-10:
-            break
-    return 0.5 * (low + high), theta
+def _det(problem: Problem, constraint: Constraint, theta: FloatArray) -> float:
+    return float(np.linalg.det(extended_jacobian(constraint, Kinematics(problem.chain, theta))))
 
 
 def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Event]:
@@ -58,7 +36,9 @@ def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Even
             continue
         if any(t0 - (t1 - t0) <= time <= t1 + (t1 - t0) for time in known):  # within a sample of a hit
             continue
-        time, theta = _locate(problem, names[k], t0, t1, run.theta[k], run.theta[k + 1])
+        constraint = problem.constraints[names[k]]
+        score = functools.partial(_det, problem, constraint)
+        time, theta = bisect_in_time(problem, constraint, t0, t1, run.theta[k], run.theta[k + 1], score, 1e-10)
         kin = Kinematics(problem.chain, theta)
         s_j = float(sigma_min_J(kin.J))
         s_e = float(sigma_min(extended_jacobian(problem.constraints[names[k]], kin)))

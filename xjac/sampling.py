@@ -7,12 +7,15 @@ on [f(theta) - c(u); G(theta)] = 0, so the accuracy is Newton's, not the interpo
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from xjac.chain import FloatArray, Kinematics
-from xjac.constraints import extended_jacobian
+from xjac.constraints import Constraint, extended_jacobian
 from xjac.continuation import Branch, Node
 from xjac.methods import robust_solve
+from xjac.problem import Problem
 
 NEWTON_GOAL = 1e-12
 NEWTON_ITERATIONS = 25
@@ -68,3 +71,36 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
         theta[todo] += step * np.minimum(1.0, 0.5 / np.maximum(size, 1e-300))
         previous = error.copy()
     return theta, error
+
+
+def bisect_in_time(
+    problem: Problem,
+    constraint: Constraint,
+    t0: float,
+    t1: float,
+    theta0: FloatArray,
+    theta1: FloatArray,
+    score: Callable[[FloatArray], float],
+    resolution: float = 1e-12,
+) -> tuple[float, FloatArray]:
+    """The time in [t0, t1] where `score` changes sign along the branch of `constraint`.
+
+    Each trial time is solved exactly (Newton at fixed u on the branch, from the linear
+    interpolation of the two samples), so the answer lies on the branch, not on a chord.
+    """
+    segment = problem.path.segments[int(problem.path.segment_of(np.array([t0]))[0])]
+    branch = Branch(problem.chain, constraint, segment.geometry)
+    low, high, s_low, theta = t0, t1, score(theta0), theta0
+    for _ in range(64):
+        if high - low < resolution:
+            break
+        mid = 0.5 * (low + high)
+        w = (mid - t0) / max(t1 - t0, 1e-300)
+        u = np.atleast_1d(segment.parameter(np.array(mid))[0])
+        theta = correct(branch, ((1 - w) * theta0 + w * theta1)[None, :], u)[0][0]
+        s_mid = score(theta)
+        if np.sign(s_mid) == np.sign(s_low):
+            low, s_low = mid, s_mid
+        else:
+            high = mid
+    return 0.5 * (low + high), theta

@@ -21,13 +21,12 @@ import numpy as np
 
 from xjac.chain import FloatArray, Kinematics, sigma_min_J
 from xjac.constraints import Constraint
-from xjac.continuation import Branch
 from xjac.methods import robust_solve
 from xjac.paths import profile_value
 from xjac.planner import Piece, follow_extended
 from xjac.problem import Problem
 from xjac.run import Event
-from xjac.sampling import correct
+from xjac.sampling import bisect_in_time
 from xjac.singular import kind_of, sigma_min
 from xjac.switching import first_firing, last_states
 
@@ -101,40 +100,12 @@ def _meeting(
         if g[a] == 0.0:
             return a, float(t[a]), theta[a]
         if np.sign(g[a]) != np.sign(g[a + 1]):
-            return (a, *_locate(problem, source, target, t[a], t[a + 1], theta[a], theta[a + 1]))
+
+            def g_target(th: FloatArray) -> float:
+                return float(target.value(Kinematics(chain, th))[0])
+
+            return (a, *bisect_in_time(problem, source, t[a], t[a + 1], theta[a], theta[a + 1], g_target))
     return None
-
-
-def _locate(
-    problem: Problem,
-    source: Constraint,
-    target: Constraint,
-    t0: float,
-    t1: float,
-    theta0: FloatArray,
-    theta1: FloatArray,
-) -> tuple[float, FloatArray]:
-    """Bisection in time between two samples for G_target = 0 on the source branch."""
-    index = int(problem.path.segment_of(np.array([t0]))[0])
-    segment = problem.path.segments[index]
-    branch = Branch(problem.chain, source, segment.geometry)
-    low, high = t0, t1
-    g_low = float(target.value(Kinematics(problem.chain, theta0))[0])
-    mid_theta = theta0
-    for _ in range(60):
-        mid = 0.5 * (low + high)
-        w = (mid - t0) / max(t1 - t0, 1e-300)
-        guess = (1 - w) * theta0 + w * theta1
-        fixed, _ = correct(branch, guess[None, :], np.atleast_1d(segment.parameter(np.array(mid))[0]))
-        mid_theta = fixed[0]
-        g_mid = float(target.value(Kinematics(problem.chain, mid_theta))[0])
-        if np.sign(g_mid) == np.sign(g_low):
-            low, g_low = mid, g_mid
-        else:
-            high = mid
-        if high - low < 1e-12:
-            break
-    return 0.5 * (low + high), mid_theta
 
 
 def _transition(
