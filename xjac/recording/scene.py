@@ -35,6 +35,18 @@ def _pose(x: float = 0.0, y: float = 0.0, z: float = 0.0, orientation: dict[str,
     return {"position": _vector(x, y, z), "orientation": dict(orientation)}
 
 
+def _label(x: float, y: float, z: float, color: dict[str, float], text: str) -> dict[str, Any]:
+    """A billboard text primitive, a fixed size on screen."""
+    return {
+        "pose": _pose(x, y, z),
+        "billboard": True,
+        "font_size": 14.0,
+        "scale_invariant": True,
+        "color": dict(color),
+        "text": text,
+    }
+
+
 def _entity(ns: int, frame: str, id_: str, locked: bool, **primitives: list[dict[str, Any]]) -> dict[str, Any]:
     entity: dict[str, Any] = {
         "timestamp": stamp(ns),
@@ -144,16 +156,7 @@ def static_scene(
                         "color": dict(OBSTACLE_COLOR),
                     }
                 ],
-                texts=[
-                    {
-                        "pose": _pose(center[0], center[1], width),
-                        "billboard": True,
-                        "font_size": 14.0,
-                        "scale_invariant": True,
-                        "color": dict(OBSTACLE_COLOR),
-                        "text": name,
-                    }
-                ],
+                texts=[_label(center[0], center[1], width, OBSTACLE_COLOR, name)],
             )
         )
     entities.append(
@@ -192,16 +195,7 @@ def hit_marker(index: int, ns: int, tip: list[float], label: str, size: float) -
                 spheres=[
                     {"pose": _pose(tip[0], tip[1], 0.0), "size": _vector(size, size, size), "color": dict(HIT_COLOR)}
                 ],
-                texts=[
-                    {
-                        "pose": _pose(tip[0], tip[1], size),
-                        "billboard": True,
-                        "font_size": 14.0,
-                        "scale_invariant": True,
-                        "color": dict(HIT_COLOR),
-                        "text": label,
-                    }
-                ],
+                texts=[_label(tip[0], tip[1], size, HIT_COLOR, label)],
             )
         ],
     }
