@@ -19,7 +19,9 @@ def analyze(
 ) -> None:
     """Report on a log from the log alone (CRCs checked; a damaged log is recovered as far as it goes).
 
-    Exit codes: 0 ok, 3 the log was damaged and only partly recovered, 4 nothing usable in it.
+    Exit codes: 0 the log is whole and its trajectory meets every requirement of its task (the
+    verdict rule of `xjac plan`); 3 it was damaged and only partly recovered, or its plan stopped,
+    or it has violations (listed); 4 nothing usable in it, or not an xjac log; 1 a bug.
     """
     with exit_codes():
         from xjac.analysis import analyze as run_analysis
@@ -38,5 +40,5 @@ def analyze(
             sys.stdout.write("\n".join(table_lines(result.report)) + "\n")
         for loss in recorded.losses:
             say(f"{log}: {loss}")
-    if recorded.losses:
+    if recorded.losses or result.report["verdict"] != "ok":
         raise typer.Exit(EXIT_WARNINGS)

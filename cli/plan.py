@@ -68,5 +68,5 @@ def plan(
             say(line)
         if json_out:
             emit_json(report)
-    if run.status == "stopped":
+    if not run.acceptable:
         raise typer.Exit(EXIT_WARNINGS)

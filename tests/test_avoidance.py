@@ -42,9 +42,14 @@ def test_plan_reports_clearance_and_collision_in_json(tmp_path: Path) -> None:
     clear = json.loads(runner.invoke(app, ["plan", str(task), "-o", str(tmp_path / "a.mcap"), "--json"]).stdout)
     assert clear["collision"] is False and clear["min_clearance"] > 0
     hit = runner.invoke(app, ["plan", str(task), "--method", "pseudoinverse", "-o", str(tmp_path / "b.mcap"), "--json"])
-    assert hit.exit_code == 0
+    assert hit.exit_code == 3  # a trajectory through an obstacle is never a success
     report = json.loads(hit.stdout)
     assert report["collision"] is True and report["min_clearance"] < 0
+    assert report["verdict"] == "violations" and report["status"] == "completed"
+    [violation] = [v for v in report["violations"] if v["kind"] == "collision"]
+    assert violation["where"].startswith("obstacle post") and violation["worst_value"] == report["min_clearance"]
+    analyzed = runner.invoke(app, ["analyze", str(tmp_path / "b.mcap"), "--json"])
+    assert analyzed.exit_code == 3 and json.loads(analyzed.stdout)["violations"] == report["violations"]
     assert report["obstacles"][0]["name"] == "post" and report["obstacles"][0]["link"] in (1, 2, 3)
 
 

@@ -49,7 +49,7 @@ def test_example_3_1_closed_chain_is_an_algorithmic_singularity_at_the_base() ->
     assert hit.time == pytest.approx(1.0, abs=1e-6)  # the linear path crosses the base at t = 1 s
     assert np.linalg.norm(hit.data["tip"]) < 1e-6
     np.testing.assert_allclose(hit.data["joints"][1:], [2 * np.pi / 3] * 2, atol=1e-6)  # a closed triangle
-    assert hit.data["sigma_min_J"] > 0.5 and hit.data["sigma_min_Je"] < 1e-6
+    assert hit.data["sigma_min_J"] > 0.5 / 3 and hit.data["sigma_min_Je"] < 1e-6  # relative to the reach 3
     assert run.t[-1] <= hit.time + 1e-9
 
 

@@ -76,7 +76,7 @@ def test_plan_and_analyze_agree_on_every_shared_key(tmp_path: Path) -> None:
         out = tmp_path / f"{task}.mcap"
         planned = runner.invoke(app, ["plan", str(TASKS / task), "-o", str(out), "--json"])
         analyzed = runner.invoke(app, ["analyze", str(out), "--json"])
-        assert analyzed.exit_code == 0, analyzed.output
+        assert analyzed.exit_code == planned.exit_code, analyzed.output  # one verdict rule for both
         a, b = json.loads(planned.stdout), json.loads(analyzed.stdout)
         shared = set(a) & set(b) - {"schema_version"}
         assert shared >= {
@@ -202,7 +202,7 @@ def test_plot_writes_a_png_of_the_expected_size_that_is_not_blank(tmp_path: Path
     import matplotlib.image
 
     png = tmp_path / "run.png"
-    result = runner.invoke(app, ["analyze", str(SAMPLE_RUNS / "ex3_2_singular.mcap"), "--plot", str(png)])
+    assert result.exit_code == 3, result.output  # the plan in that log stopped at its fold
     assert result.exit_code == 0, result.output
     image = matplotlib.image.imread(png)
     assert image.shape[:2] == (700, 1400)

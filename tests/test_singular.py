@@ -79,7 +79,7 @@ def test_the_closed_chain_is_an_algorithmic_singularity_of_theta2_equals_theta3(
     kin = Kinematics(UNIT3, theta)
     np.testing.assert_allclose(kin.tip, 0.0, atol=1e-15)
     m = measures(JointEquality((2, 3)), kin)
-    assert m["sigma_min_Je"] < 1e-12 and m["sigma_min_J"] > 0.5
+    assert m["sigma_min_Je"] < 1e-12 and m["sigma_min_J"] > 0.5 / 3  # relative to the reach
 
 
 def test_a_stretched_arm_is_kinematic() -> None:

@@ -14,13 +14,15 @@ from typing import Any
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics, sigma_min_J
-from xjac.constraints import extended_jacobian, residual
+from xjac.chain import FloatArray, Kinematics
+from xjac.constraints import residual
 from xjac.errors import LogError
 from xjac.problem import Problem
 from xjac.recording.reader import RecordedLog
-from xjac.report import SCHEMA_VERSION, clearance_report, switch_entry
-from xjac.singular import sigma_min
+from xjac.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
+from xjac.run import Event
+from xjac.singular import measures
+from xjac.verdict import violations
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +95,18 @@ def _singularities(log: RecordedLog) -> list[dict[str, Any]]:
     return out
 
 
+def logged_events(log: RecordedLog) -> list[Event]:
+    """The planner's events as the log recorded them (their details are JSON)."""
+    out = []
+    for m in log.messages.get("/xjac/events", []):
+        try:
+            data = json.loads(m.get("detail", "{}"))
+        except (TypeError, ValueError):
+            data = {}
+        out.append(Event(float(m.get("time", 0.0)), str(m.get("kind", "")), str(m.get("message", "")), data))
+    return out
+
+
 def _least(values: FloatArray, t: FloatArray) -> dict[str, float]:
     k = int(np.argmin(values))
     return {"value": float(values[k]), "time": float(t[k])}
@@ -115,25 +129,30 @@ def analyze(log: RecordedLog) -> Analysis:
     kin = Kinematics(problem.chain, run.theta)
     residuals = np.zeros(run.t.size)
     sigma_e = np.zeros(run.t.size)
+    sigma_j = np.zeros(run.t.size)
     for name in sorted(set(run.constraint)):
         if name not in problem.constraints:
             raise LogError(f"{log.path}: samples name constraint {name!r}, which the task does not define")
         mask = np.array([c == name for c in run.constraint])
         part = Kinematics(problem.chain, run.theta[mask])
         residuals[mask] = residual(problem.constraints[name], part)
-        sigma_e[mask] = sigma_min(extended_jacobian(problem.constraints[name], part))
+        m = measures(problem.constraints[name], part)
+        sigma_e[mask], sigma_j[mask] = m["sigma_min_Je"], m["sigma_min_J"]
+    status = log.metadata.get("status", "unknown")
+    method = log.metadata.get("method", "unknown")
+    found = violations(problem, method, run.t, run.theta, run.target, run.constraint, logged_events(log))
     report: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "log": str(log.path),
         "name": problem.name,
         "mechanism": {"links": problem.chain.links.tolist()},
-        "status": log.metadata.get("status", "unknown"),
-        "method": log.metadata.get("method", "unknown"),
+        "status": status,
+        "method": method,
         "samples": int(run.t.size),
         "duration": float(run.t[-1] - run.t[0]),
         "max_tracking_error": float(np.max(np.linalg.norm(kin.tip - run.target, axis=-1))),
         "max_constraint_residual": float(np.max(residuals)),
-        "min_sigma_min_J": _least(sigma_min_J(kin.J), run.t),
+        "min_sigma_min_J": _least(sigma_j, run.t),
         "min_sigma_min_Je": _least(sigma_e, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": _singularities(log),
@@ -144,6 +163,7 @@ def analyze(log: RecordedLog) -> Analysis:
         ],
         **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "losses": list(log.losses),
+        **verdict_entries(status, found),
     }
     json.dumps(report, allow_nan=False)  # the report holds only finite numbers
     return Analysis(report, problem, run, sigma_e)
@@ -195,5 +215,8 @@ def table_lines(report: dict[str, Any]) -> list[str]:
         )
     for loss in report["losses"]:
         rows.append(("LOST", loss))
+    for violation in report["violations"]:
+        rows.append(("VIOLATION", violation["message"]))
+    rows.append(("verdict", report["verdict"]))
     width = max(len(key) for key, _ in rows)
     return [f"{key.ljust(width)}  {value}" for key, value in rows]

@@ -21,12 +21,14 @@ from xjac.chain import Chain, FloatArray, Kinematics, sigma_min_J
 from xjac.constraints import Constraint, extended_jacobian
 from xjac.methods import robust_solve
 from xjac.paths import Geometry
+from xjac.scale import cached_row_scale
 from xjac.singular import sigma_min
 
 MAX_STEP = 0.25  # arclength in (theta [rad], u) space
 MIN_STEP = 1e-9
-CORRECTOR_TOLERANCE = 1e-13
+CORRECTOR_TOLERANCE = 1e-12  # on the row-scaled residual (scale.py): units-free, above round-off
 ARC_TOLERANCE = 1e-14
+MAX_NODES = 20_000  # continuation steps per segment: a branch that needs more is reported lost
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,24 +63,37 @@ class Trace:
     nodes: list[Node] = field(default_factory=list)
     hits: list[Hit] = field(default_factory=list)
     ended: str = "complete"  # complete | fold | stopped | lost
+    lost: str = ""  # why the branch could not be followed, when ended == "lost"
 
 
 @dataclass(frozen=True, eq=False)
 class Branch:
-    """The system H = 0 of one segment."""
+    """The system H = 0 of one segment, its rows divided by `scale` (scale.py: units-free)."""
 
     chain: Chain
     constraint: Constraint
     geometry: Geometry
+    scale: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "scale", cached_row_scale(self.chain, self.constraint))
+
+    def residual(self, kin: Kinematics, u: FloatArray) -> FloatArray:
+        """[f - c(u); G] / scale, shape (..., n)."""
+        H = np.concatenate([kin.tip - self.geometry.point(u), self.constraint.value(kin)], axis=-1)
+        return H / self.scale
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        """J_e with its rows divided by `scale`, shape (..., n, n)."""
+        return extended_jacobian(self.constraint, kin) / self.scale[:, None]
 
     def evaluate(self, z: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """H(z) (n,) and DH(z) (n, n + 1) from one shared Kinematics."""
+        """H(z) (n,) and DH(z) (n, n + 1) from one shared Kinematics (rows scaled)."""
         kin = Kinematics(self.chain, z[:-1])
         u = np.array(z[-1])
-        H = np.concatenate([kin.tip - self.geometry.point(u), self.constraint.value(kin)])
         column = np.zeros((self.chain.n, 1))
-        column[:2, 0] = -self.geometry.tangent(u)
-        return H, np.hstack([extended_jacobian(self.constraint, kin), column])
+        column[:2, 0] = -self.geometry.tangent(u) / self.scale[:2]
+        return self.residual(kin, u), np.hstack([self.jacobian(kin), column])
 
     def node(self, z: FloatArray, previous_tangent: FloatArray, D: FloatArray | None = None) -> Node:
         """A Node at converged z; its tangent is oriented along `previous_tangent`."""
@@ -194,6 +209,15 @@ def _reject(node: Node, new: Node) -> bool:
     return bool(new.tangent @ node.tangent < 0.9)
 
 
+def _lost(result: Trace, node: Node, threshold: float, why: str) -> Trace:
+    """End a trace that cannot go on. Near a singular J_e that is a hit (near); elsewhere it is not
+    a singularity at all, and is reported as what it is: the branch was lost."""
+    if node.sigma_min_Je < threshold:
+        result.hits.append(Hit(node, fold=False, exact=False))
+    result.ended, result.lost = "lost", why
+    return result
+
+
 def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> Trace:
     """Follow the branch from `start` to u = 1, locating every singular point on the way.
 
@@ -205,7 +229,11 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
     result = Trace(nodes=[start])
     node, h = start, 0.2 * MAX_STEP
     in_stretch = reported = start.sigma_min_Je < threshold
+    steps = 0
     while node.u < 1.0:
+        steps += 1
+        if steps > MAX_NODES:
+            return _lost(result, node, threshold, f"more than {MAX_NODES} continuation steps on one segment")
         landing = node.tangent[-1] > 0 and node.u + h * node.tangent[-1] >= 1.0
         found = _final_step(branch, node) if landing else None
         if found is None:
@@ -216,9 +244,7 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
         if new is None or _reject(node, new):
             h *= 0.5
             if h < MIN_STEP:
-                result.hits.append(Hit(node, fold=False, exact=False))
-                result.ended = "lost"
-                return result
+                return _lost(result, node, threshold, "the corrector failed at every step size down to 1e-9")
             continue
         below = new.sigma_min_Je < threshold
         if below and not in_stretch:

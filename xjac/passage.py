@@ -33,10 +33,10 @@ def project_tip(chain: Chain, theta: FloatArray, target: FloatArray) -> FloatArr
     """Minimum-norm Newton onto f(theta) = target, to 1e-13 (or 20 steps near a singularity)."""
     for _ in range(20):
         kin = Kinematics(chain, theta)
-        error = target - kin.tip
+        error = (target - kin.tip) / chain.reach
         if float(np.max(np.abs(error))) < 1e-13:
             break
-        theta = theta + damped_solve(kin.J, error, 1e-9)
+        theta = theta + damped_solve(kin.J / chain.reach, error, 1e-9)
     return theta
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J
 from xjac.constraints import Optimal, extended_jacobian, residual
-from xjac.continuation import Branch, Hit, start_node, trace
+from xjac.continuation import Branch, Hit, Node, start_node, trace
 from xjac.methods import VELOCITIES, robust_solve
 from xjac.obstacles import clearances, first_collision, tip_inside
 from xjac.passage import damped_passage, project_tip
@@ -27,8 +27,10 @@ from xjac.paths import Segment, sample_times
 from xjac.problem import Problem
 from xjac.run import Event, Run
 from xjac.sampling import correct, predict
+from xjac.scale import cached_row_scale
 from xjac.singular import kind_of, measures, sigma_min
 from xjac.start import project, seeds, solve_start
+from xjac.verdict import first_sample_outside_limits, violations
 
 FEEDBACK_GAIN = 20.0  # [1/s] on the tip error where the planner integrates
 
@@ -83,6 +85,31 @@ def singularity_event(problem: Problem, segment: Segment, hit: Hit, passed: bool
     )
 
 
+def lost_event(problem: Problem, segment: Segment, node: Node, why: str) -> Event:
+    """The branch could not be followed (not a singularity: J_e is regular there)."""
+    time = segment.time_of(min(max(node.u, 0.0), 1.0))
+    tip = Kinematics(problem.chain, node.theta).tip
+    return Event(
+        time,
+        "lost",
+        f"the branch of {problem.active} was lost at t = {time:.6f} s, tip ({tip[0]:.4f}, {tip[1]:.4f}): {why} "
+        f"(relative sigma_min(J_e) = {node.sigma_min_Je:.3g}); the plan stops here",
+        {"joints": node.theta.tolist(), "tip": tip.tolist(), "reason": why, "sigma_min_Je": node.sigma_min_Je},
+    )
+
+
+def passage_event(problem: Problem, start: float, end: float, landed: bool) -> Event:
+    """The samples from `start` to `end` pass a fold off G = 0 (the verdict excuses |G| there)."""
+    how = "back on G = 0" if landed else "not back on G = 0 before the segment ended"
+    return Event(
+        start,
+        "passage",
+        f"fold passage from t = {start:.6f} s to {end:.6f} s: the tip on its path, the self-motion at "
+        f"{problem.settings.passage_speed:g} rad/s, |G| nonzero meanwhile; {how}",
+        {"start": start, "end": end, "landed": landed},
+    )
+
+
 def follow_segment(
     problem: Problem, segment: Segment, theta: FloatArray, t: FloatArray, u_from: float = 0.0
 ) -> tuple[Piece, FloatArray]:
@@ -94,7 +121,7 @@ def follow_segment(
     piece, done = Piece(), 0
     while True:
         found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
-        blocked = found.ended in ("fold", "lost")
+        blocked = found.ended == "fold"
         piece.events += [singularity_event(problem, segment, hit, not stop) for hit in found.hits]
         last = found.nodes[-1]
         count = int(np.searchsorted(u[done:], last.u, side="right"))
@@ -122,6 +149,11 @@ def follow_segment(
                 return piece, thetas[good - 1] if good else theta
             done += count
         if found.ended == "complete":
+            end, _ = correct(branch, last.theta[None, :], np.ones(1))  # exactly at u = 1
+            return piece, end[0]
+        if found.ended == "lost":
+            piece.events.append(lost_event(problem, segment, last, found.lost))
+            piece.stopped = True
             return piece, last.theta
         if stop or not blocked:
             piece.stopped = True
@@ -129,6 +161,8 @@ def follow_segment(
         t_hit = segment.time_of(min(max(last.u, 0.0), 1.0))
         thetas, speeds, back = damped_passage(problem, branch, segment, last.theta, t[done:], t_hit)
         piece.add(thetas, speeds)
+        if len(thetas):
+            piece.events.append(passage_event(problem, t_hit, float(t[done + len(thetas) - 1]), back is not None))
         done += len(thetas)
         if back is None:
             return piece, thetas[-1] if len(thetas) else last.theta
@@ -179,7 +213,7 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
         theta = project_tip(chain, theta, x[k + 1])
         kin = Kinematics(chain, theta)
         piece.add(theta[None, :], velocity(constraint, settings, kin, x_dot[k + 1])[None, :])
-        sigma = float(sigma_min_J(kin.J))
+        sigma = float(sigma_min_J(kin.J)) / chain.reach
         if sigma < settings.singularity_threshold:
             piece.events.append(kinematic_event(problem, float(t[k + 1]), theta, sigma))
             if settings.on_singularity == "stop":
@@ -259,11 +293,7 @@ def _collisions(problem: Problem, t: FloatArray, piece: Piece) -> None:
             )
         )
     if stop:
-        keep = sample + 1
-        theta_dot, exact = np.vstack(piece.theta_dot), np.concatenate(piece.exact)
-        piece.theta, piece.theta_dot, piece.exact = [theta[:keep]], [theta_dot[:keep]], [exact[:keep]]
-        piece.events = [e for e in piece.events if e.time <= t[sample] + 1e-12]
-        piece.stopped = True
+        _truncate(piece, sample + 1, float(t[sample]))
 
 
 def self_motion_can_clear(problem: Problem, tip: FloatArray) -> bool:
@@ -279,44 +309,104 @@ def self_motion_can_clear(problem: Problem, tip: FloatArray) -> bool:
     return bool(np.any(np.all(table >= 0.0, axis=(1, 2))))
 
 
-def plan(problem: Problem) -> Run:
-    """Follow the tip path on the active constraint; stop or pass at singularities."""
-    theta0, start_events = solve_start(problem)
-    t = sample_times(problem.path.duration, problem.settings.rate)
-    names: list[str] | None = None
+def _follow(problem: Problem, theta0: FloatArray, t: FloatArray) -> tuple[Piece, list[str] | None]:
+    """The samples of the chosen method (and the constraint name of each, when switching)."""
     if problem.method == "extended_jacobian" and problem.switching:
         from xjac.switch_plan import plan_with_switching  # it builds on this module
 
-        piece, names = plan_with_switching(problem, theta0, t)
-    elif problem.method == "extended_jacobian":
-        piece = follow_extended(problem, theta0, t)
-    else:
-        piece = integrate(problem, theta0, t)
+        return plan_with_switching(problem, theta0, t)
+    if problem.method == "extended_jacobian":
+        return follow_extended(problem, theta0, t), None
+    return integrate(problem, theta0, t), None
+
+
+def _truncate(piece: Piece, keep: int, t_last: float) -> None:
+    """Keep the first `keep` samples of a piece and the events up to t_last; mark it stopped."""
+    theta, theta_dot, exact = np.vstack(piece.theta), np.vstack(piece.theta_dot), np.concatenate(piece.exact)
+    piece.theta, piece.theta_dot, piece.exact = [theta[:keep]], [theta_dot[:keep]], [exact[:keep]]
+    piece.events = [e for e in piece.events if e.time <= t_last + 1e-12]
+    piece.stopped = True
+
+
+def _joint_limits(problem: Problem, t: FloatArray, piece: Piece) -> None:
+    """The first sample outside the joint limits is an event; `on_joint_limit: stop` ends there."""
+    found = first_sample_outside_limits(problem, np.vstack(piece.theta))
+    if found is None:
+        return
+    sample, joint = found
+    assert problem.joint_limits is not None
+    low, high = problem.joint_limits[joint - 1]
+    value = float(np.vstack(piece.theta)[sample, joint - 1])
+    stop = problem.settings.on_joint_limit == "stop"
+    piece.events.append(
+        Event(
+            float(t[sample]),
+            "joint_limit",
+            f"joint {joint} leaves its limits [{low:g}, {high:g}] at t = {t[sample]:.6f} s ({value:.6g} rad)"
+            + ("; stopped" if stop else ""),
+            {"joint": joint, "value": value, "low": float(low), "high": float(high)},
+        )
+    )
+    if stop:
+        _truncate(piece, sample + 1, float(t[sample]))
+
+
+def _count(piece: Piece) -> int:
+    return sum(len(chunk) for chunk in piece.theta)
+
+
+def plan(problem: Problem) -> Run:
+    """Follow the tip path on the active constraint; stop or pass at singularities.
+
+    The Run carries its verdict (verdict.py): `run.acceptable` only when it completed and every
+    requirement of the task holds at every sample.
+    """
+    theta0, start_events = solve_start(problem)
+    t = sample_times(problem.path.duration, problem.settings.rate)
+    piece, names = _follow(problem, theta0, t)
     if not piece.theta:
         piece.add(theta0[None, :])
-    t = t[: sum(len(chunk) for chunk in piece.theta)]
+    t = t[: _count(piece)]
     if problem.obstacles:
         _collisions(problem, t, piece)
-        t = t[: sum(len(chunk) for chunk in piece.theta)]
+        t = t[: _count(piece)]
+    _joint_limits(problem, t, piece)
+    t = t[: _count(piece)]
     status = "stopped" if piece.stopped else "completed"
     events = sorted(start_events + piece.events, key=lambda event: event.time)
     run = assemble(problem, t, piece, status, events, theta0, names)
-    if problem.method != "extended_jacobian":
-        return run
+    if problem.method == "extended_jacobian":
+        run = _with_missed_crossings(problem, run, piece, theta0, names)
+    return judged(problem, run)
+
+
+def _with_missed_crossings(
+    problem: Problem, run: Run, piece: Piece, theta0: FloatArray, names: list[str] | None
+) -> Run:
     from xjac.sample_check import missed_crossings
 
     missed = missed_crossings(problem, run, np.concatenate(piece.exact))
     if not missed:
         return run
-    events = sorted(events + missed, key=lambda event: event.time)
+    events = sorted(list(run.events) + missed, key=lambda event: event.time)
     if problem.settings.on_singularity == "stop":
-        keep = int(np.searchsorted(t, missed[0].time, side="right"))
-        theta_all, dot_all, exact_all = np.vstack(piece.theta), np.vstack(piece.theta_dot), np.concatenate(piece.exact)
-        piece = Piece(theta=[theta_all[:keep]], theta_dot=[dot_all[:keep]], exact=[exact_all[:keep]])
+        keep = int(np.searchsorted(run.t, missed[0].time, side="right"))
+        _truncate(piece, keep, missed[0].time)
         events = [e for e in events if e.time <= missed[0].time + 1e-12]
-        names = names[:keep] if names is not None else None
-        return assemble(problem, t[:keep], piece, "stopped", events, theta0, names)
+        return assemble(problem, run.t[:keep], piece, "stopped", events, theta0, names)
     return replace(run, events=tuple(events))
+
+
+def judged(problem: Problem, run: Run) -> Run:
+    """The run with its violations (verdict.py) and events no later than its last sample."""
+    names = [run.constraint_names[i] for i in run.constraint]
+    found = violations(problem, run.method, run.t, run.theta, run.target, names, run.events)
+    # an event may lie between the last sample and the next one (a hit the plan stopped at)
+    t_next = (float(run.t[-1]) if run.t.size else 0.0) + 1.0 / problem.settings.rate
+    kept = [e for e in run.events if e.time <= t_next + 1e-9]
+    flagged = [Event(v.first_time, "violation", v.message, v.as_dict()) for v in found]
+    events = tuple(sorted(kept + flagged, key=lambda event: event.time))
+    return replace(run, events=events, violations=tuple(found))
 
 
 def assemble(
@@ -336,24 +426,24 @@ def assemble(
     exact = np.concatenate(piece.exact)
     kin = Kinematics(problem.chain, theta)
     target, x_dot = problem.path.reference(t)
-    labels = np.array(names if names is not None else [problem.active] * t.size)
+    labels = np.array(names[: t.size] if names is not None else [problem.active] * t.size)
     order = tuple(problem.constraints)
     n = problem.chain.n
-    J_e = np.zeros((t.size, n, n))
+    J_e = np.zeros((t.size, n, n))  # rows scaled (scale.py): units-free measures, same solutions
     residuals, criterion = np.zeros(t.size), np.zeros(t.size)
     for name in sorted(set(labels.tolist())):
         mask = labels == name
         part = Kinematics(problem.chain, theta[mask])
         constraint = problem.constraints[name]
-        J_e[mask] = extended_jacobian(constraint, part)
+        J_e[mask] = extended_jacobian(constraint, part) / cached_row_scale(problem.chain, constraint)[:, None]
         residuals[mask] = residual(constraint, part)
         if isinstance(constraint, Optimal):
             criterion[mask] = constraint.criterion.value(part)
     if np.any(exact):
         rhs = np.zeros(theta.shape)
-        rhs[:, :2] = x_dot
+        rhs[:, :2] = x_dot / problem.chain.reach
         theta_dot[exact] = robust_solve(J_e[exact], rhs[exact])
-    m = {"sigma_min_J": sigma_min_J(kin.J), "sigma_min_Je": sigma_min(J_e), "det_Je": determinant(J_e)}
+    m = {"sigma_min_J": sigma_min_J(J_e[:, :2]), "sigma_min_Je": sigma_min(J_e), "det_Je": determinant(J_e)}
     first = problem.constraints[problem.active]
     extremum = first.extremum(Kinematics(problem.chain, theta0)) if isinstance(first, Optimal) else None
     return Run(

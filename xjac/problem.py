@@ -20,6 +20,11 @@ METHODS: tuple[str, ...] = (
     "damped_least_squares",
 )
 OnSingularity = Literal["stop", "continue"]
+#: settings.tolerance is relative (scale.py). Below MIN_TOLERANCE round-off in the kinematics
+#: (about 1e-15 of the reach) and Newton's goal (1e-13) decide, not the setting; above
+#: MAX_TOLERANCE a "tip on the path" would no longer mean anything.
+MIN_TOLERANCE = 1e-12
+MAX_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,14 +48,18 @@ class Settings:
     damping: float = 0.05  # lambda of damped least squares
     passage_speed: float = 2.0  # [rad/s] of the self-motion while passing a fold (continue)
     on_collision: OnSingularity = "continue"
+    on_joint_limit: OnSingularity = "continue"
     switch_policy: str = "wait"  # wait | transition | refuse
     transition_duration: float = 0.5  # [s]
 
     def __post_init__(self) -> None:
         if not (self.rate > 0 and np.isfinite(self.rate)):
             raise ModelError(f"settings.rate: must be > 0 samples/s, got {self.rate}")
-        if not self.tolerance > 0:
-            raise ModelError(f"settings.tolerance: must be > 0, got {self.tolerance}")
+        if not (MIN_TOLERANCE <= self.tolerance <= MAX_TOLERANCE):
+            raise ModelError(
+                f"settings.tolerance: must lie in [{MIN_TOLERANCE:g}, {MAX_TOLERANCE:g}] (relative to the chain's "
+                f"reach), got {self.tolerance}"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,6 +113,7 @@ class Problem:
     settings: Settings = field(default_factory=Settings)
     obstacles: tuple[Disk, ...] = ()
     switching: tuple[SwitchRule, ...] = ()
+    joint_limits: FloatArray | None = None  # (n, 2) [rad]: low, high per joint
 
     def __post_init__(self) -> None:
         if self.active not in self.constraints:

@@ -9,7 +9,7 @@ import numpy as np
 from xjac.chain import Chain
 from xjac.obstacles import closest_approaches
 from xjac.problem import Disk, Problem
-from xjac.run import Event, Run
+from xjac.run import Event, Run, Violation
 
 SCHEMA_VERSION = 1
 
@@ -76,7 +76,14 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> di
         ],
         **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
+        **verdict_entries(run.status, run.violations),
     }
+
+
+def verdict_entries(status: str, found: tuple[Violation, ...] | list[Violation]) -> dict[str, Any]:
+    """`verdict` (ok | violations | stopped) and `violations`, shared by plan and analyze."""
+    verdict = "stopped" if status != "completed" else ("violations" if found else "ok")
+    return {"verdict": verdict, "violations": [v.as_dict() for v in found]}
 
 
 def summary_lines(report: dict[str, Any]) -> list[str]:
@@ -98,6 +105,7 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
         )
     for event in report["events"]:
         lines.append(f"  t = {event['time']:.6f} s: {event['message']}")
+    lines.append(f"  verdict: {report['verdict']}" + (" (exit 3)" if report["verdict"] != "ok" else ""))
     if report["output"]:
         lines.append(f"  log written to {report['output']}")
     return lines

@@ -12,12 +12,12 @@ import functools
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics, sigma_min_J
+from xjac.chain import FloatArray, Kinematics
 from xjac.constraints import Constraint, extended_jacobian
 from xjac.problem import Problem
 from xjac.run import Event, Run
 from xjac.sampling import bisect_in_time
-from xjac.singular import kind_of, sigma_min
+from xjac.singular import kind_of, measures
 
 
 def _det(problem: Problem, constraint: Constraint, theta: FloatArray) -> float:
@@ -40,8 +40,8 @@ def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Even
         score = functools.partial(_det, problem, constraint)
         time, theta = bisect_in_time(problem, constraint, t0, t1, run.theta[k], run.theta[k + 1], score, 1e-10)
         kin = Kinematics(problem.chain, theta)
-        s_j = float(sigma_min_J(kin.J))
-        s_e = float(sigma_min(extended_jacobian(problem.constraints[names[k]], kin)))
+        m = measures(problem.constraints[names[k]], kin)
+        s_j, s_e = float(m["sigma_min_J"]), float(m["sigma_min_Je"])
         kind = kind_of(s_j, problem.settings.singularity_threshold)
         passed = problem.settings.on_singularity != "stop"
         out.append(

@@ -12,12 +12,12 @@ from collections.abc import Callable
 import numpy as np
 
 from xjac.chain import FloatArray, Kinematics
-from xjac.constraints import Constraint, extended_jacobian
+from xjac.constraints import Constraint
 from xjac.continuation import Branch, Node
 from xjac.methods import robust_solve
 from xjac.problem import Problem
 
-NEWTON_GOAL = 1e-12
+NEWTON_GOAL = 1e-13  # on the row-scaled residual (scale.py), relative to the chain's size
 NEWTON_ITERATIONS = 25
 
 
@@ -56,7 +56,7 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
     todo = np.arange(u.size)
     for iteration in range(NEWTON_ITERATIONS):
         kin = Kinematics(branch.chain, theta[todo])
-        F = np.concatenate([kin.tip - target[todo], branch.constraint.value(kin)], axis=-1)
+        F = np.concatenate([kin.tip - target[todo], branch.constraint.value(kin)], axis=-1) / branch.scale
         error[todo] = np.abs(F).max(axis=-1)
         lagging = error[todo] >= NEWTON_GOAL
         if not np.any(lagging):
@@ -64,7 +64,7 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
         stalled = iteration > 0 and bool(np.any(error[todo] > 1e-3 * previous[todo]))
         if J_e is None or stalled or iteration >= 3:
             J_e = np.zeros((u.size, theta.shape[1], theta.shape[1]))
-            J_e[todo] = extended_jacobian(branch.constraint, kin)
+            J_e[todo] = branch.jacobian(kin)
         todo, F = todo[lagging], F[lagging]
         step = robust_solve(J_e[todo], -F)
         size = np.linalg.norm(step, axis=-1, keepdims=True)

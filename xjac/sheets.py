@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray, Kinematics, sigma_min_J
-from xjac.constraints import Constraint, JointEquality, Optimal, TipNormalThrough, extended_jacobian
-from xjac.singular import sigma_min
+from xjac.chain import Chain, FloatArray, Kinematics
+from xjac.constraints import Constraint, JointEquality, Optimal, TipNormalThrough
+from xjac.singular import measures
 from xjac.start import project, seeds, wrap
 
 SWEEP = 7200  # samples of phi3 per elbow branch
@@ -108,8 +108,8 @@ def preimages(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: 
                 sheet=sheet_label(constraint, theta),
                 criterion=criterion,
                 extremum=extremum,
-                sigma_min_J=float(sigma_min_J(kin.J)),
-                sigma_min_Je=float(sigma_min(extended_jacobian(constraint, kin))),
+                sigma_min_J=float(measures(constraint, kin)["sigma_min_J"]),
+                sigma_min_Je=float(measures(constraint, kin)["sigma_min_Je"]),
             )
         )
     return out

@@ -14,6 +14,7 @@ import numpy as np
 
 from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J, sigma_min_square
 from xjac.constraints import Constraint, extended_jacobian
+from xjac.scale import cached_row_scale
 
 Kind = Literal["kinematic", "algorithmic"]
 
@@ -26,10 +27,16 @@ def sigma_min(matrix: FloatArray) -> FloatArray:
 
 
 def measures(constraint: Constraint, kin: Kinematics) -> dict[str, FloatArray]:
-    """sigma_min(J), sigma_min(J_e) and det J_e at configurations kin.theta (..., n)."""
-    J_e = extended_jacobian(constraint, kin)
+    """Units-free sigma_min(J), sigma_min(J_e) and det J_e at configurations kin.theta (..., n).
+
+    Every row is divided by its scale (scale.py): sigma_min(J) / reach, and J_e with its tip rows
+    divided by the reach and each constraint row by its gradient scale. These are the numbers the
+    singularity threshold is compared with, on any length unit; det keeps its sign.
+    """
+    scale = cached_row_scale(kin.chain, constraint)
+    J_e = extended_jacobian(constraint, kin) / scale[:, None]
     return {
-        "sigma_min_J": sigma_min_J(kin.J),
+        "sigma_min_J": sigma_min_J(J_e[..., :2, :]),
         "sigma_min_Je": sigma_min(J_e),
         "det_Je": determinant(J_e),
     }

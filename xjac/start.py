@@ -16,6 +16,7 @@ from xjac.errors import PlanningError
 from xjac.methods import damped_solve, robust_solve
 from xjac.problem import Problem
 from xjac.run import Event
+from xjac.scale import cached_row_scale
 
 MAX_NEWTON_STEP = 0.5  # [rad]
 
@@ -26,10 +27,13 @@ def wrap(theta: FloatArray) -> FloatArray:
 
 
 def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:
-    """F(theta) = [f(theta) - x0; G(theta)] (G left out when constraint is None), (..., m)."""
+    """F(theta) = [f(theta) - x0; G(theta)] with its rows scaled (scale.py), (..., m).
+
+    G is left out when constraint is None; the tip rows are divided by the reach."""
     kin = Kinematics(chain, theta)
-    parts = [kin.tip - x0] + ([] if constraint is None else [constraint.value(kin)])
-    return np.concatenate(parts, axis=-1)
+    if constraint is None:
+        return (kin.tip - x0) / chain.reach
+    return np.concatenate([kin.tip - x0, constraint.value(kin)], axis=-1) / cached_row_scale(chain, constraint)
 
 
 def project(
@@ -43,9 +47,9 @@ def project(
         if np.max(np.abs(F)) < 1e-3 * tolerance:
             break
         if constraint is None:
-            step = damped_solve(kin.J, -F, 1e-9)
+            step = damped_solve(kin.J / chain.reach, -F, 1e-9)
         else:
-            step = robust_solve(extended_jacobian(constraint, kin), -F)
+            step = robust_solve(extended_jacobian(constraint, kin) / cached_row_scale(chain, constraint)[:, None], -F)
         size = np.linalg.norm(step, axis=-1, keepdims=True)
         theta = theta + step * np.minimum(1.0, MAX_NEWTON_STEP / np.maximum(size, 1e-300))
     error = np.max(np.abs(start_residual(chain, constraint, x0, theta)), axis=-1)

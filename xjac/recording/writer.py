@@ -37,6 +37,9 @@ LOG_LEVELS = {
     "collision": 4,
     "unavoidable": 4,
     "lost": 4,
+    "joint_limit": 4,
+    "violation": 4,
+    "passage": 3,
 }
 
 

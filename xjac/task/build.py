@@ -260,22 +260,22 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
     obstacles = _obstacles(task, checks)
     built, active = _redundancy(task, chain, limits, checks, obstacles)
     checks.raise_if_any()
-    s = task.settings
-    settings = Settings(
-        s.rate,
-        s.tolerance,
-        s.on_singularity,
-        s.singularity_threshold,
-        s.gain,
-        s.damping,
-        s.passage_speed,
-        s.on_collision,
-        s.switch_policy,
-        s.transition_duration,
-    )
+    settings = Settings(**task.settings.model_dump())
     rules = tuple(_rule(rule, obstacles, ("switching", i), checks) for i, rule in enumerate(task.switching))
     checks.raise_if_any()
-    return Problem(name, chain, path, built, active, task.redundancy.method, initial, settings, obstacles, rules)
+    return Problem(
+        name=name,
+        chain=chain,
+        path=path,
+        constraints=built,
+        active=active,
+        method=task.redundancy.method,
+        initial=initial,
+        settings=settings,
+        obstacles=obstacles,
+        switching=rules,
+        joint_limits=None if limits is None else np.array(limits, dtype=float),
+    )
 
 
 def load_obstacles(path: FilePath) -> tuple[Chain, tuple[Disk, ...]]:

@@ -179,6 +179,8 @@ def _fields_at(model: type[BaseModel], loc: Location) -> list[str]:
 FRIENDLY = {
     "greater_than": lambda e: f"must be > {e['ctx']['gt']}",
     "greater_than_equal": lambda e: f"must be >= {e['ctx']['ge']}",
+    "less_than": lambda e: f"must be < {e['ctx']['lt']}",
+    "less_than_equal": lambda e: f"must be <= {e['ctx']['le']}",
     "too_short": lambda e: f"needs at least {e['ctx']['min_length']} item(s) (got {e['ctx']['actual_length']})",
     "too_long": lambda e: f"takes at most {e['ctx']['max_length']} item(s) (got {e['ctx']['actual_length']})",
     "finite_number": lambda e: "must be a finite number (NaN and infinity are not allowed)",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -203,11 +203,23 @@ class Settings(Spec):
     on_singularity: Literal["stop", "continue"] = "stop"
     singularity_threshold: Positive = 1e-3
     on_collision: Literal["stop", "continue"] = "continue"
+    on_joint_limit: Literal["stop", "continue"] = "continue"
     switch_policy: Literal["wait", "transition", "refuse"] = "wait"
     transition_duration: Positive = 0.5
     gain: Positive = 1.0
     damping: Positive = 0.05
     passage_speed: Positive = 2.0
+
+
+    @field_validator("tolerance")
+    @classmethod
+    def _honourable(cls, value: float) -> float:
+        if not 1e-12 <= value <= 1e-3:
+            raise ValueError(
+                f"must lie in [1e-12, 1e-3] (got {value:g}): it is relative to the chain's reach; below 1e-12 "
+                "round-off in the kinematics decides, not the setting, and above 1e-3 the tip is not on its path"
+            )
+        return value
 
 
 class Task(Spec):

@@ -1,0 +1,57 @@
+"""Units-free residuals: every tolerance and threshold of the planner is relative to the chain.
+
+The rows of H = [f - c(u); G] and of J_e = [J; dG/dtheta] carry different units: the tip rows
+are lengths, a constraint row carries whatever its criterion does (radians for joint_equality,
+length for tip_normal_through, length^2 for link_line_distance). Dividing each row by a scale
+fixed by the chain and the constraint alone (the reach for the tip rows; for each constraint
+component the median norm of its gradient over fixed configurations) makes every comparison
+invariant under a change of length unit: scaling every length by s scales each row and its
+scale alike, so Newton's steps, det J_e's sign and the relative sigma_min are unchanged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.chain import Chain, Kinematics
+
+PROBE_COUNT = 32  # fixed configurations on which a constraint's gradient scale is measured
+
+
+def probe_configurations(n: int) -> FloatArray:
+    """PROBE_COUNT fixed, well-spread configurations (a seeded generator: same on every machine)."""
+    return np.random.default_rng(12345).uniform(-np.pi, np.pi, (PROBE_COUNT, n))
+
+
+def constraint_scale(chain: Chain, constraint: object) -> FloatArray:
+    """Per-component scale of G: median |dG_i/dtheta| over the probe configurations, (size,)."""
+    kin = Kinematics(chain, probe_configurations(chain.n))
+    rows = constraint.jacobian(kin)  # type: ignore[attr-defined]  # (k, size, n)
+    norms = np.sqrt(np.sum(rows * rows, axis=-1))
+    scale = np.median(norms, axis=0)
+    return np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+
+
+def row_scale(chain: Chain, constraint: object) -> FloatArray:
+    """Scales of the rows of H and J_e: (reach, reach, s_1, ..., s_size), shape (2 + size,)."""
+    return np.concatenate([[chain.reach, chain.reach], constraint_scale(chain, constraint)])
+
+
+_CACHE: dict[tuple[int, int], tuple[Chain, object, FloatArray]] = {}
+
+
+def cached_row_scale(chain: Chain, constraint: object) -> FloatArray:
+    """row_scale, computed once per (chain, constraint) object pair (they are immutable)."""
+    blend = getattr(constraint, "blended_scale", None)
+    if blend is not None:
+        return np.concatenate([[chain.reach, chain.reach], blend(chain)])
+    key = (id(chain), id(constraint))
+    hit = _CACHE.get(key)
+    if hit is None or hit[0] is not chain or hit[1] is not constraint:
+        if len(_CACHE) > 256:
+            _CACHE.clear()
+        scale = row_scale(chain, constraint)
+        scale.flags.writeable = False
+        hit = _CACHE[key] = (chain, constraint, scale)
+    return hit[2]

@@ -1,0 +1,116 @@
+"""The one verdict rule: does a trajectory meet every requirement its task states?
+
+A trajectory is acceptable (exit 0) only when, at every sample,
+  - the tip is on its path: |f(theta) - x(t)| <= tolerance * reach;
+  - the constraint holds (extended_jacobian only; the other methods do not enforce it):
+    max_i |G_i| / scale_i <= tolerance (scale.py), except inside the fold passages and switch
+    transitions that the events name;
+  - no link overlaps an obstacle (clearance >= 0);
+  - every joint lies inside its limits.
+Everything else is a Violation, reported with its kind, first time, worst value and where.
+`plan` and `analyze` both call `violations`, so a log is judged exactly as its plan was.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.chain import Kinematics
+from xjac.obstacles import clearances
+from xjac.problem import Problem
+from xjac.run import Event, Violation
+from xjac.scale import cached_row_scale
+
+
+def excused_intervals(events: Sequence[Event]) -> list[tuple[float, float]]:
+    """[start, end] of every fold passage and switch transition (G is allowed to be nonzero)."""
+    out = []
+    for event in events:
+        if event.kind == "passage":
+            out.append((float(event.data["start"]), float(event.data["end"])))
+        elif event.kind == "switch" and event.data.get("transition") == "transition":
+            out.append((float(event.time), float(event.time) + float(event.data.get("duration", 0.0))))
+    return out
+
+
+def _violation(
+    kind: str, bad: np.ndarray, t: FloatArray, amount: FloatArray, where: str, limit: float, worst_is_max: bool = True
+) -> Violation | None:
+    if not np.any(bad):
+        return None
+    first = int(np.argmax(bad))
+    values = np.where(bad, amount, -np.inf if worst_is_max else np.inf)
+    worst = int(np.argmax(values) if worst_is_max else np.argmin(values))
+    return Violation(kind, float(t[first]), float(t[worst]), float(amount[worst]), int(bad.sum()), where, limit)
+
+
+def relative_residual(problem: Problem, theta: FloatArray, names: Sequence[str]) -> FloatArray:
+    """max_i |G_i| / scale_i of each sample's own constraint, shape (k,)."""
+    out = np.zeros(len(theta))
+    labels = np.asarray(names)
+    for name in sorted(set(labels.tolist())):
+        mask = labels == name
+        constraint = problem.constraints[name]
+        G = constraint.value(Kinematics(problem.chain, theta[mask]))
+        out[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[2:]), axis=-1)
+    return out
+
+
+def violations(
+    problem: Problem,
+    method: str,
+    t: FloatArray,
+    theta: FloatArray,
+    target: FloatArray,
+    names: Sequence[str],
+    events: Sequence[Event],
+) -> list[Violation]:
+    """Every requirement of the task that the samples break (empty: the trajectory is acceptable)."""
+    if t.size == 0:
+        return []
+    tolerance = problem.settings.tolerance
+    out: list[Violation | None] = []
+    tip = Kinematics(problem.chain, theta).tip
+    error = np.linalg.norm(tip - target, axis=-1)
+    limit = tolerance * problem.chain.reach
+    out.append(_violation("tracking", error > limit, t, error, "tip", limit))
+    if method == "extended_jacobian":
+        relative = relative_residual(problem, theta, names)
+        free = np.zeros(t.size, dtype=bool)
+        spacing = float(np.min(np.diff(t))) if t.size > 1 else 0.0
+        for start, end in excused_intervals(events):
+            free |= (t >= start - 0.5 * spacing) & (t <= end + 0.5 * spacing)
+        labels = np.asarray(names)
+        for name in sorted(set(labels.tolist())):
+            bad = (relative > tolerance) & ~free & (labels == name)
+            out.append(_violation("constraint", bad, t, relative, f"constraint {name}", tolerance))
+    if problem.obstacles:
+        table = clearances(problem.chain, theta, problem.obstacles)  # (k, m, n)
+        for j, disk in enumerate(problem.obstacles):
+            c = np.min(table[:, j, :], axis=-1)
+            if np.any(c < 0.0):
+                worst = int(np.argmin(c))
+                link = int(np.argmin(table[worst, j, :])) + 1
+                out.append(_violation("collision", c < 0.0, t, c, f"obstacle {disk.name}, link {link}", 0.0, False))
+    if problem.joint_limits is not None:
+        low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]
+        outside = np.maximum(low - theta, theta - high)  # > 0 outside, (k, n)
+        for i in range(problem.chain.n):
+            out.append(_violation("joint_limit", outside[:, i] > 0.0, t, outside[:, i], f"joint {i + 1}", 0.0))
+    return sorted((v for v in out if v is not None), key=lambda v: (v.first_time, v.kind, v.where))
+
+
+def first_sample_outside_limits(problem: Problem, theta: FloatArray) -> tuple[int, int] | None:
+    """(sample, joint 1-based) of the first sample outside the joint limits, or None."""
+    if problem.joint_limits is None or theta.size == 0:
+        return None
+    low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]
+    bad = (theta < low) | (theta > high)
+    rows = np.any(bad, axis=1)
+    if not np.any(rows):
+        return None
+    sample = int(np.argmax(rows))
+    return sample, int(np.argmax(bad[sample])) + 1
