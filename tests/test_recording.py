@@ -202,8 +202,8 @@ def test_plot_writes_a_png_of_the_expected_size_that_is_not_blank(tmp_path: Path
     import matplotlib.image
 
     png = tmp_path / "run.png"
+    result = runner.invoke(app, ["analyze", str(SAMPLE_RUNS / "ex3_2_singular.mcap"), "--plot", str(png)])
     assert result.exit_code == 3, result.output  # the plan in that log stopped at its fold
-    assert result.exit_code == 0, result.output
     image = matplotlib.image.imread(png)
     assert image.shape[:2] == (700, 1400)
     assert image[..., :3].std() > 0.05

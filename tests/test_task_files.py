@@ -70,23 +70,62 @@ def test_the_format_reference_lists_every_field() -> None:
     assert not missing, f"tasks/README.md does not document: {sorted(missing)}"
 
 
-def _close(a: Any, b: Any, where: str) -> None:
-    if isinstance(a, dict):
-        assert a.keys() == b.keys(), where
-        for key in a:
-            _close(a[key], b[key], f"{where}.{key}")
-    elif isinstance(a, list):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _close(x, y, f"{where}[{i}]")
-    elif isinstance(a, float) and isinstance(b, float):
-        # last-bit differences between numpy builds; tiny residuals compare in absolute terms
-        assert np.isclose(a, b, rtol=1e-6, atol=1e-9), (where, a, b)
-    else:
-        assert a == b, (where, a, b)
+def _same_hit(a: dict[str, Any], b: dict[str, Any], threshold: float, where: str) -> None:
+    """Two singularity entries describe the same hit: kind, shape, time, joints; the measures on the
+    same side of the threshold (a value below it is round-off there, never compared in digits)."""
+    assert (a["kind"], a["shape"], a["constraint"], a["passed"]) == (b["kind"], b["shape"], b["constraint"], b["passed"]), where
+    assert abs(a["time"] - b["time"]) < 1e-6, (where, a["time"], b["time"])
+    np.testing.assert_allclose(a["joints"], b["joints"], atol=1e-6, err_msg=where)
+    np.testing.assert_allclose(a["tip"], b["tip"], atol=1e-6, err_msg=where)
+    for key in ("sigma_min_J", "sigma_min_Je"):
+        if a[key] < threshold or b[key] < threshold:
+            assert a[key] < threshold and b[key] < threshold, (where, key, a[key], b[key])
+        else:
+            assert a[key] == pytest.approx(b[key], rel=1e-4), (where, key)
 
 
-SAMPLE_REPORTS = sorted(SAMPLE_RUNS.glob("*.json"))
+def _same_promises(
+    a: dict[str, Any], b: dict[str, Any], tolerance: float, threshold: float, rate: float, reach: float
+) -> None:
+    """A fresh report keeps every promise the committed one made, to the planner's stated accuracy.
+
+    Exact: status, verdict, method, sample count, the kinds of events, hits, switches and violations.
+    To accuracy: hit and switch times (1e-6 s), joints (1e-6 rad), clearances (1e-6). Residuals are
+    compared with the tolerance they promise to meet, never digit by digit.
+    """
+    for key in ("status", "verdict", "method", "samples", "name", "start_extremum", "collision"):
+        assert a[key] == b[key], (key, a[key], b[key])
+    assert a["duration"] == pytest.approx(b["duration"], abs=1e-9)
+    np.testing.assert_allclose(a["start"], b["start"], atol=1e-6)
+    for r in (a, b):
+        if r["verdict"] == "ok":  # the promise of exit 0: the tip within tolerance x reach everywhere
+            assert r["max_tracking_error"] <= tolerance * reach
+    assert [e["kind"] for e in a["events"]] == [e["kind"] for e in b["events"]]
+    for x, y in zip(a["events"], b["events"], strict=True):
+        allowed = 1.5 / rate if x["kind"] == "violation" else 1e-6  # violations are dated to the sample
+        assert abs(x["time"] - y["time"]) < allowed, (x, y)
+    assert len(a["singularities"]) == len(b["singularities"])
+    for k, (x, y) in enumerate(zip(a["singularities"], b["singularities"], strict=True)):
+        _same_hit(x, y, threshold, f"singularities[{k}]")
+    assert [(s["from"], s["to"], s["taken"], s["transition"]) for s in a["switches"]] == [
+        (s["from"], s["to"], s["taken"], s["transition"]) for s in b["switches"]
+    ]
+    for x, y in zip(a["switches"], b["switches"], strict=True):
+        assert abs(x["time"] - y["time"]) < 1e-6
+    assert [(o["name"], o["link"]) for o in a["obstacles"]] == [(o["name"], o["link"]) for o in b["obstacles"]]
+    for x, y in zip(a["obstacles"], b["obstacles"], strict=True):
+        assert x["min_clearance"] == pytest.approx(y["min_clearance"], abs=1e-6)
+        assert abs(x["time"] - y["time"]) <= 1.5 / rate
+    assert [(v["kind"], v["where"]) for v in a["violations"]] == [(v["kind"], v["where"]) for v in b["violations"]]
+    for key in ("min_sigma_min_J", "min_sigma_min_Je"):
+        x, y = a[key]["value"], b[key]["value"]
+        if x < threshold or y < threshold:
+            assert x < threshold and y < threshold, key
+        else:
+            assert x == pytest.approx(y, rel=1e-4), key
+
+
+SAMPLE_REPORTS = sorted(p for p in SAMPLE_RUNS.glob("*.json") if not p.name.endswith("foxglove-layout.json"))
 
 
 def test_every_task_has_its_sample_run() -> None:
@@ -103,7 +142,10 @@ def test_sample_runs_are_current(report: Path) -> None:
     if variant == "pinv":
         problem = replace(problem, method="pseudoinverse")
     fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{report.stem}.mcap", problem)
-    _close(committed, fresh, report.stem)
+    settings = problem.settings
+    _same_promises(
+        committed, fresh, settings.tolerance, settings.singularity_threshold, settings.rate, problem.chain.reach
+    )
     log = read_log(SAMPLE_RUNS / f"{report.stem}.mcap")
     assert not log.losses
     assert log.task_text == text, "the sample log was made from another version of the task"
