@@ -29,6 +29,11 @@ def exit_codes() -> Iterator[None]:
         for line in error.lines():
             say(line)
         raise typer.Exit(error.exit_code) from None
+    except BrokenPipeError:  # the reader of stdout went away (| head): not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise typer.Exit(0) from None
     except KeyboardInterrupt:
         say("interrupted")
         raise typer.Exit(EXIT_INTERRUPTED) from None

@@ -25,10 +25,10 @@ def meet(
 
         _, problem, _ = load_task(task)
         names = [name.strip() for name in constraints.split(",")]
-        if len(names) != 2 or any(name not in problem.constraints for name in names):
+        if len(names) != 2 or any(name not in problem.constraints for name in names) or names[0] == names[1]:
             raise InputError(
                 [
-                    f"(command line):1:1: --constraints: expected two of {', '.join(problem.constraints)} "
+                    f"(command line):1:1: --constraints: expected two different ones of {', '.join(problem.constraints)} "
                     f"(got {constraints!r})"
                 ]
             )

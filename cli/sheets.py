@@ -25,11 +25,20 @@ def sheets(
     with exit_codes():
         import numpy as np
 
-        from xjac.sheets import preimages
+        from xjac.sheets import Continuum, preimages
         from xjac.task.build import load_task
 
         _, problem, _ = load_task(task)
         x, y = _numbers(at, "--at", 2)
+        radius = float(np.hypot(x, y)) if np.isfinite([x, y]).all() else np.inf
+        chain = problem.chain
+        if not (chain.core * (1 - 1e-12) <= radius <= chain.reach * (1 + 1e-12)):
+            raise InputError(
+                [
+                    f"(command line):1:1: --at: ({x:g}, {y:g}) is out of reach (expected finite X,Y with "
+                    f"{chain.core:g} <= |p| <= {chain.reach:g})"
+                ]
+            )
         name = constraint or problem.active
         if name not in problem.constraints:
             raise InputError(
@@ -40,10 +49,30 @@ def sheets(
             )
         if problem.constraints[name].size(problem.chain) != problem.chain.n - 2:
             raise InputError([f"(command line):1:1: --constraint: {name!r} does not resolve the redundancy"])
-        found = preimages(problem.chain, problem.constraints[name], np.array([x, y]), problem.settings.tolerance * 1e-1)
+        try:
+            found = preimages(
+                problem.chain, problem.constraints[name], np.array([x, y]), problem.settings.tolerance * 1e-1
+            )
+        except Continuum as family:
+            document = {
+                "point": [x, y],
+                "constraint": name,
+                "continuum": True,
+                "solutions": [],
+                "examples": family.examples.tolist(),
+            }
+            if json_out:
+                emit_json(document)
+            else:
+                sys.stdout.write(
+                    f"a one-parameter family of configurations has the tip at ({x:g}, {y:g}) on {name} "
+                    f"(G = 0 along the self-motion), e.g. joints {np.round(family.examples[0], 6).tolist()}\n"
+                )
+            return
         document = {
             "point": [x, y],
             "constraint": name,
+            "continuum": False,
             "solutions": [
                 {
                     "joints": p.joints.tolist(),

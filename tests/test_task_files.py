@@ -73,7 +73,12 @@ def test_the_format_reference_lists_every_field() -> None:
 def _same_hit(a: dict[str, Any], b: dict[str, Any], threshold: float, where: str) -> None:
     """Two singularity entries describe the same hit: kind, shape, time, joints; the measures on the
     same side of the threshold (a value below it is round-off there, never compared in digits)."""
-    assert (a["kind"], a["shape"], a["constraint"], a["passed"]) == (b["kind"], b["shape"], b["constraint"], b["passed"]), where
+    assert (a["kind"], a["shape"], a["constraint"], a["passed"]) == (
+        b["kind"],
+        b["shape"],
+        b["constraint"],
+        b["passed"],
+    ), where
     assert abs(a["time"] - b["time"]) < 1e-6, (where, a["time"], b["time"])
     np.testing.assert_allclose(a["joints"], b["joints"], atol=1e-6, err_msg=where)
     np.testing.assert_allclose(a["tip"], b["tip"], atol=1e-6, err_msg=where)

@@ -234,6 +234,8 @@ def null_basis(J: FloatArray) -> FloatArray:
         c[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
         norm = row_norms(c)[..., None]
         return (c / np.maximum(norm, TINY))[..., None]
+    if J.shape[-1] == 2:  # no redundancy: the null space of a full-rank J is {0}
+        return np.zeros(J.shape[:-2] + (2, 0))
     q, r = np.linalg.qr(np.swapaxes(J, -1, -2), mode="complete")
     sign = np.sign(np.linalg.det(q) * r[..., 0, 0] * r[..., 1, 1])
     sign = np.where(sign == 0, 1.0, sign)

@@ -16,6 +16,8 @@ import numpy as np
 from xjac.chain import Chain, FloatArray, Kinematics
 from xjac.constraints import Constraint
 from xjac.errors import ModelError
+from xjac.methods import damped_solve
+from xjac.scale import cached_row_scale
 from xjac.sheets import sheet_label
 from xjac.start import wrap
 
@@ -43,9 +45,11 @@ class Meeting:
 
 
 def _system(chain: Chain, a: Constraint, b: Constraint, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """[G_A; G_B] and its Jacobian, each row divided by its scale (scale.py: units-free)."""
     kin = Kinematics(chain, theta)
-    F = np.concatenate([a.value(kin), b.value(kin)], axis=-1)
-    D = np.concatenate([a.jacobian(kin), b.jacobian(kin)], axis=-2)
+    scale = np.concatenate([cached_row_scale(chain, a)[2:], cached_row_scale(chain, b)[2:]])
+    F = np.concatenate([a.value(kin), b.value(kin)], axis=-1) / scale
+    D = np.concatenate([a.jacobian(kin), b.jacobian(kin)], axis=-2) / scale[:, None]
     return F, D
 
 
@@ -56,8 +60,7 @@ def project_both(
     theta = np.array(theta, dtype=float)
     for _ in range(iterations):
         F, D = _system(chain, a, b, theta)
-        gram = D @ np.swapaxes(D, -1, -2) + 1e-14 * np.eye(2)
-        step = -np.einsum("...ki,...k->...i", D, np.linalg.solve(gram, F[..., None])[..., 0])
+        step = -damped_solve(D, F, 1e-7)  # never singular, even where the two rows are parallel
         size = np.linalg.norm(step, axis=-1, keepdims=True)
         theta = theta + step * np.minimum(1.0, 0.3 / np.maximum(size, 1e-300))
     F, _ = _system(chain, a, b, theta)
@@ -121,6 +124,14 @@ def meeting_curves(chain: Chain, a: Constraint, b: Constraint) -> Meeting:
         raise ModelError("meet: needs a three-bar and two constraints of one equation each")
     curves, closed = [], True
     remaining = _seeds(chain, a, b)
+    if remaining.size:
+        _, D = _system(chain, a, b, remaining)
+        rank_one = np.linalg.svd(D, compute_uv=False)[:, -1] < 1e-6
+        if np.mean(rank_one) > 0.5:
+            raise ModelError(
+                "meet: the two constraints hold together on a surface, not on curves (their gradients are "
+                "parallel wherever both hold: they are the same condition there)"
+            )
     while remaining.size:
         curve, is_closed = trace_curve(chain, a, b, remaining[0])
         curves.append(wrap(curve))

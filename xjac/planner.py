@@ -445,7 +445,10 @@ def assemble(
         theta_dot[exact] = robust_solve(J_e[exact], rhs[exact])
     m = {"sigma_min_J": sigma_min_J(J_e[:, :2]), "sigma_min_Je": sigma_min(J_e), "det_Je": determinant(J_e)}
     first = problem.constraints[problem.active]
-    extremum = first.extremum(Kinematics(problem.chain, theta0)) if isinstance(first, Optimal) else None
+    has_self_motion = problem.chain.n > 2
+    extremum = (
+        first.extremum(Kinematics(problem.chain, theta0)) if isinstance(first, Optimal) and has_self_motion else None
+    )
     return Run(
         name=problem.name,
         method=problem.method,

@@ -43,9 +43,6 @@ _CACHE: dict[tuple[int, int], tuple[Chain, object, FloatArray]] = {}
 
 def cached_row_scale(chain: Chain, constraint: object) -> FloatArray:
     """row_scale, computed once per (chain, constraint) object pair (they are immutable)."""
-    blend = getattr(constraint, "blended_scale", None)
-    if blend is not None:
-        return np.concatenate([[chain.reach, chain.reach], blend(chain)])
     key = (id(chain), id(constraint))
     hit = _CACHE.get(key)
     if hit is None or hit[0] is not chain or hit[1] is not constraint:

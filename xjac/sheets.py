@@ -19,6 +19,7 @@ from xjac.singular import measures
 from xjac.start import project, seeds, wrap
 
 SWEEP = 7200  # samples of phi3 per elbow branch
+CONTINUUM = 256  # more sign changes or zeros of G than this along the sweep: a family of solutions
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,12 +86,26 @@ def _roots(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: flo
             guesses.append(curve[k] + s * wrap(curve[nxt[k]] - curve[k]))
     if not guesses:
         return np.zeros((0, 3))
+    if len(guesses) > CONTINUUM:  # G vanishes along the self-motion: a family, not isolated points
+        raise Continuum(np.array(guesses)[:: max(1, len(guesses) // 8)][:8])
     found, error = project(chain, constraint, tip, np.array(guesses), tolerance)
     return found[error <= tolerance]
 
 
+class Continuum(Exception):
+    """The preimages form a one-parameter family (G = 0 along a stretch of the self-motion), not
+    isolated points: e.g. the tip at the base, where theta1 is free. `examples` holds a few."""
+
+    def __init__(self, examples: FloatArray) -> None:
+        super().__init__("a one-parameter family of configurations")
+        self.examples = examples
+
+
 def preimages(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: float = 1e-10) -> list[Preimage]:
-    """Every configuration with f(theta) = tip and G(theta) = 0, sorted by theta2."""
+    """Every configuration with f(theta) = tip and G(theta) = 0, sorted by theta2.
+
+    Raises Continuum when they form a family instead of isolated points.
+    """
     found = wrap(_roots(chain, constraint, np.asarray(tip, dtype=float), tolerance))
     unique: list[FloatArray] = []
     for theta in found:
@@ -101,7 +116,8 @@ def preimages(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: 
         kin = Kinematics(chain, theta)
         criterion, extremum = None, None
         if isinstance(constraint, Optimal):
-            criterion, extremum = float(constraint.criterion.value(kin)), constraint.extremum(kin)
+            criterion = float(constraint.criterion.value(kin))
+            extremum = constraint.extremum(kin) if chain.n > 2 else None
         out.append(
             Preimage(
                 joints=theta,

@@ -134,13 +134,16 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
         ]
     guess, sheet = problem.initial.guess, problem.initial.sheet
     if chain.n == 3 and constraint is not None and constraint.size(chain) == 1:
-        from xjac.sheets import preimages  # every preimage, not only those Newton reaches
+        from xjac.sheets import Continuum, preimages  # every preimage, not only those Newton reaches
 
-        found = preimages(chain, constraint, x0, 1e-3 * settings.tolerance)
-        if sheet is not None:
-            found = [p for p in found if p.sheet == sheet]
-        theta = np.array([p.joints for p in found]).reshape(len(found), 3)
-        error = np.zeros(len(found))
+        try:
+            found = preimages(chain, constraint, x0, 1e-3 * settings.tolerance)
+            if sheet is not None:
+                found = [p for p in found if p.sheet == sheet]
+            theta = np.array([p.joints for p in found]).reshape(len(found), 3)
+            error = np.zeros(len(found))
+        except Continuum as family:  # e.g. the tip at the base: any member of the family will do
+            theta, error = project(chain, constraint, x0, family.examples, settings.tolerance)
     else:
         theta, error = project(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
     ok = error <= settings.tolerance
@@ -159,11 +162,14 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
         )
     theta = choose(problem, wrap(theta[ok]), guess)
     theta, _ = project(chain, constraint, x0, theta, settings.tolerance)
+    branch = ""
+    if chain.n == 2:  # no redundancy: the tip fixes the joints up to the elbow branch
+        branch = f" (no redundancy: elbow {'up' if wrap(theta)[1] > 0 else 'down'}, theta2 {'>' if wrap(theta)[1] > 0 else '<'} 0)"
     return theta, [
         Event(
             0.0,
             "start_solved",
-            f"start solved: joints {np.round(theta, 6).tolist()}",
+            f"start solved: joints {np.round(theta, 6).tolist()}{branch}",
             {"joints": list(map(float, theta))},
         )
     ]

@@ -27,6 +27,7 @@ from xjac.planner import Piece, follow_extended
 from xjac.problem import Problem
 from xjac.run import Event
 from xjac.sampling import bisect_in_time
+from xjac.scale import cached_row_scale
 from xjac.singular import kind_of, sigma_min
 from xjac.switching import first_firing, last_states
 
@@ -48,9 +49,16 @@ class Blend:
     def jacobian(self, kin: Kinematics) -> FloatArray:
         return (1 - self.s) * self.a.jacobian(kin) + self.s * self.b.jacobian(kin)
 
+    def row_scale(self, chain: Any) -> FloatArray:
+        """Scales of [f - x; G_blend]: the reach, and the blend of the two constraints' scales."""
+        a, b = cached_row_scale(chain, self.a), cached_row_scale(chain, self.b)
+        return (1 - self.s) * a + self.s * b
+
 
 def _g(constraint: Constraint, chain: Any, theta: FloatArray) -> float:
-    return float(np.max(np.abs(constraint.value(Kinematics(chain, theta)))))
+    """max_i |G_i| / scale_i at one configuration (units-free, compared with settings.tolerance)."""
+    G = constraint.value(Kinematics(chain, theta))
+    return float(np.max(np.abs(G / cached_row_scale(chain, constraint)[2:]), initial=0.0))
 
 
 def _truncate(piece: Piece, count: int, t_last: float) -> Piece:
@@ -108,13 +116,38 @@ def _meeting(
     return None
 
 
+TRANSITION_NEWTON = 30  # iterations per transition sample
+
+
+def _blend_newton(problem: Problem, blend: Blend, guess: FloatArray, x: FloatArray) -> tuple[FloatArray, float]:
+    """Newton on [f - x; G_blend] = 0 (rows scaled, steps capped at 0.5 rad) from guess."""
+    chain, scale = problem.chain, blend.row_scale(problem.chain)
+    current, error = guess, np.inf
+    for _ in range(TRANSITION_NEWTON):
+        kin = Kinematics(chain, current)
+        F = np.concatenate([kin.tip - x, blend.value(kin)]) / scale
+        error = float(np.max(np.abs(F)))
+        if error < 1e-13:
+            break
+        step = robust_solve(np.vstack([kin.J, blend.jacobian(kin)]) / scale[:, None], -F)
+        size = float(np.linalg.norm(step))
+        current = current + step * min(1.0, 0.5 / max(size, 1e-300))
+    return current, error
+
+
 def _transition(
     problem: Problem, source: Constraint, target: Constraint, theta: FloatArray, t0: float, t: FloatArray
 ) -> tuple[Piece, FloatArray, int, list[Event], bool]:
-    """Blend source into target over settings.transition_duration, sample by sample."""
+    """Blend source into target over settings.transition_duration, sample by sample.
+
+    The blend s(tau) rises from 0 to 1 (min-jerk) and reaches 1 exactly at the last sample of
+    the transition, so the plan resumes exactly on G_to = 0. Each sample is solved by Newton with
+    the tip on its path; a sample Newton cannot hold to the tolerance ends the plan with a `lost`
+    event (the tip never silently leaves its path), as does a joint step over 0.5 rad.
+    """
     chain, settings = problem.chain, problem.settings
-    duration = settings.transition_duration
-    times = t[t <= t0 + duration + 1e-12]
+    times = t[t <= t0 + settings.transition_duration + 1e-12]
+    duration = float(times[-1] - t0) if times.size else settings.transition_duration
     x, x_dot = problem.path.reference(times)
     piece, events, stopped = Piece(), [], False
     previous, speed = theta, np.zeros_like(theta)
@@ -123,19 +156,31 @@ def _transition(
         s, ds = profile_value("min_jerk", np.array(tau))
         blend = Blend(source, target, float(s))
         guess = previous + speed * (time - (times[k - 1] if k else t0))
-        current = guess
-        for _ in range(30):
-            kin = Kinematics(chain, current)
-            F = np.concatenate([kin.tip - x[k], blend.value(kin)])
-            if np.max(np.abs(F)) < 1e-12:
-                break
-            J_b = np.vstack([kin.J, blend.jacobian(kin)])
-            current = current + robust_solve(J_b, -F)
+        current, error = _blend_newton(problem, blend, guess, x[k])
+        jump = float(np.max(np.abs(current - previous)))
+        if error > settings.tolerance or jump > 0.5:
+            why = (
+                f"Newton could not hold the tip on its path and the blended constraint (residual {error:.3g})"
+                if error > settings.tolerance
+                else f"the joints would jump by {jump:.3g} rad in one sample"
+            )
+            events.append(
+                Event(
+                    float(time),
+                    "lost",
+                    f"the transition {blend_name(source, target, problem)} was lost at t = {time:.6f} s "
+                    f"(blend {float(s):.3f}): {why}; the plan stops here",
+                    {"reason": why, "residual": error, "joints": current.tolist()},
+                )
+            )
+            stopped = True
+            break
         kin = Kinematics(chain, current)
         J_b = np.vstack([kin.J, blend.jacobian(kin)])
         rhs = np.concatenate([x_dot[k], -(float(ds) / duration) * (target.value(kin) - source.value(kin))])
         speed = robust_solve(J_b, rhs)
-        sigma, sigma_j = float(sigma_min(J_b)), float(sigma_min_J(kin.J))
+        m = blend_measures(problem, blend, kin)
+        sigma, sigma_j = m
         if sigma < settings.singularity_threshold:
             kind = kind_of(sigma_j, settings.singularity_threshold)
             stop = settings.on_singularity == "stop"
@@ -166,6 +211,18 @@ def _transition(
         piece.add(current[None, :], speed[None, :])
         previous = current
     return piece, previous, len(piece.theta), events, stopped
+
+
+def blend_name(source: Constraint, target: Constraint, problem: Problem) -> str:
+    names = {id(c): name for name, c in problem.constraints.items()}
+    return f"{names.get(id(source), '?')} -> {names.get(id(target), '?')}"
+
+
+def blend_measures(problem: Problem, blend: Blend, kin: Kinematics) -> tuple[float, float]:
+    """(sigma_min(J_e), sigma_min(J)) of the blended system, units-free like singular.measures."""
+    scale = blend.row_scale(problem.chain)
+    J_b = np.vstack([kin.J, blend.jacobian(kin)]) / scale[:, None]
+    return float(sigma_min(J_b)), float(sigma_min_J(J_b[:2]))
 
 
 def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> tuple[Piece, list[str]]:

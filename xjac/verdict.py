@@ -55,7 +55,8 @@ def relative_residual(problem: Problem, theta: FloatArray, names: Sequence[str])
         mask = labels == name
         constraint = problem.constraints[name]
         G = constraint.value(Kinematics(problem.chain, theta[mask]))
-        out[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[2:]), axis=-1)
+        if G.shape[-1]:  # n = 2 has no constraint components
+            out[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[2:]), axis=-1)
     return out
 
 

@@ -208,6 +208,10 @@ def _redundancy(
     if task.redundancy.method == "gradient_projection" and not isinstance(built[active], C.Optimal):
         checks.add(("redundancy", "method"), "gradient_projection needs an optimal constraint to take grad g from")
     for i, rule in enumerate(task.switching):
+        if rule.from_ == rule.to:
+            checks.add(
+                ("switching", i, "to"), f"a rule must switch to another constraint (from and to are both {rule.to!r})"
+            )
         for field_name, value in (("from", rule.from_), ("to", rule.to)):
             if value not in built:
                 checks.add(

@@ -210,7 +210,6 @@ class Settings(Spec):
     damping: Positive = 0.05
     passage_speed: Positive = 2.0
 
-
     @field_validator("tolerance")
     @classmethod
     def _honourable(cls, value: float) -> float:
