@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, say
+from cli.common import emit_json, exit_codes, require_extra, say
 from xjac.errors import EXIT_WARNINGS
 
 
@@ -23,8 +23,14 @@ def analyze(
     verdict rule of `xjac plan`); 3 it was damaged and only partly recovered, or its plan stopped,
     or it has violations (listed); 4 nothing usable in it, or not an xjac log; 1 a bug.
     """
+    if plot is not None:
+        require_extra("matplotlib", "plot")
     with exit_codes():
         from xjac.analysis import analyze as run_analysis
+        from xjac.atomic import check_output
+
+        if plot is not None:
+            check_output(plot, (log,))
         from xjac.analysis import table_lines
         from xjac.recording.reader import read_log
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import typer
 
-from xjac.errors import EXIT_BUG, XjacError
+from xjac.errors import EXIT_BUG, Terminated, XjacError
 
 EXIT_INTERRUPTED = 130
 
@@ -37,6 +37,9 @@ def exit_codes() -> Iterator[None]:
     except KeyboardInterrupt:
         say("interrupted")
         raise typer.Exit(EXIT_INTERRUPTED) from None
+    except Terminated as signal_received:
+        say(f"terminated (signal {signal_received.signum}); partial output removed")
+        raise typer.Exit(128 + signal_received.signum) from None
     except typer.Exit:
         raise
     except Exception:
@@ -59,3 +62,20 @@ def progress(text: str) -> AbstractContextManager[Any]:
 def emit_json(document: Any) -> None:
     """Exactly one JSON document on stdout."""
     sys.stdout.write(json.dumps(document, indent=2, allow_nan=False) + "\n")
+
+
+def require_extra(module: str, extra: str) -> None:
+    """Exit 2 (usage) before any work when an optional extra is not installed, with the command
+    that installs it: from a checkout, `pip install -e '.[extra]'`; else `pip install 'xjac[extra]'`."""
+    import importlib.util
+    from pathlib import Path
+
+    if importlib.util.find_spec(module) is not None:
+        return
+    checkout = Path(__file__).resolve().parent.parent
+    if (checkout / "pyproject.toml").is_file():
+        hint = f"pip install -e '{checkout}[{extra}]'"
+    else:
+        hint = f"pip install 'xjac[{extra}]'"
+    say(f"xjac: this option needs the {extra!r} extra, which is not installed: {hint}")
+    raise typer.Exit(2)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import typer
 
 from cli.analyze import analyze
@@ -10,6 +12,7 @@ from cli.classify import classify
 from cli.meet import meet
 from cli.plan import plan
 from cli.sheets import sheets
+from xjac.errors import Terminated
 
 app = typer.Typer(
     name="xjac",
@@ -29,5 +32,16 @@ app.command()(sheets)
 app.command()(meet)
 
 
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated(signum)
+
+
 def main() -> None:
+    # SIGTERM and SIGHUP (timeout, CI, docker stop, a closed terminal) unwind like Ctrl-C, so partial
+    # files are removed; SIGXFSZ is ignored so a file-size limit is an OSError (one line, exit 4).
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _terminate)
+    if hasattr(signal, "SIGXFSZ"):
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     app()

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes
+from cli.common import emit_json, exit_codes, require_extra
 from xjac.errors import InputError
 
 
@@ -19,8 +19,14 @@ def meet(
     plot: Annotated[Path | None, typer.Option("--plot", help="Also draw the curve over the workspace (PNG).")] = None,
 ) -> None:
     """Where constraints A and B hold at once: curves in joint space, their tips, their sheets."""
+    if plot is not None:
+        require_extra("matplotlib", "plot")
     with exit_codes():
+        from xjac.atomic import check_output
         from xjac.meet import meeting_curves
+
+        if plot is not None:
+            check_output(plot, (task,))
         from xjac.task.build import load_task
 
         _, problem, _ = load_task(task)
@@ -76,5 +82,8 @@ def _plot(found, names, reach, output) -> None:  # noqa: ANN001
     axis.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="gray"))
     axis.set_aspect("equal")
     axis.set_title(f"where {names[0]} and {names[1]} both hold (sheets {names[0]}/{names[1]})")
-    figure.savefig(output, format="png")
+    from xjac.atomic import atomic_output
+
+    with atomic_output(output) as stream:
+        figure.savefig(stream, format="png")
     plt.close(figure)

@@ -1,4 +1,4 @@
-"""`xjac plan TASK.yaml [-o OUT.mcap] [--json]`."""
+"""`xjac plan TASK.yaml [-o OUT.mcap] [--json] [--ros2] [--method M] [--max-samples N]`."""
 
 from __future__ import annotations
 
@@ -7,31 +7,46 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, progress, say
+from cli.common import emit_json, exit_codes, progress, require_extra, say
 from xjac.errors import EXIT_WARNINGS, InputError, PlanningError
+
+DEFAULT_MAX_SAMPLES = 2_000_000
 
 
 def plan(
     task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
     output: Annotated[
         Path | None,
-        typer.Option("-o", "--output", help="MCAP log to write [default: TASK stem + .mcap here]."),
+        typer.Option(
+            "-o", "--output", help="MCAP log to write (default: the task's stem + .mcap, here).", show_default=False
+        ),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
     method: Annotated[
         str | None,
-        typer.Option("--method", help="Override redundancy.method (e.g. pseudoinverse, to compare)."),
+        typer.Option(
+            "--method", help="Override redundancy.method (e.g. pseudoinverse, to compare).", show_default=False
+        ),
     ] = None,
     ros2: Annotated[
         bool, typer.Option("--ros2", help="Also write OUT.ros2.mcap: sensor_msgs/msg/JointState in CDR.")
     ] = False,
+    max_samples: Annotated[
+        int,
+        typer.Option("--max-samples", min=1, help="Refuse tasks with more output samples than this (memory bound)."),
+    ] = DEFAULT_MAX_SAMPLES,
 ) -> None:
     """Resolve the redundancy along the task's path; write the joint trajectory to an MCAP log.
 
-    Exit codes: 0 completed, 3 stopped at a singularity (the log up to the hit is written),
-    4 invalid task, 1 bug.
+    Exit codes: 0 completed and every requirement of the task holds (tip on its path to tolerance,
+    constraints, clearance, joint limits); 3 a trajectory was written but it stopped (singularity,
+    collision, joint limit, lost branch) or has violations, all listed; 4 invalid task or output
+    path; 2 usage (bad option, missing extra); 1 bug; 130 Ctrl-C; 143 SIGTERM; 129 SIGHUP.
     """
+    if ros2:
+        require_extra("mcap_ros2", "ros2")
     with exit_codes():
+        from xjac.atomic import check_output
         from xjac.planner import plan as run_plan
         from xjac.recording.writer import write_run
         from xjac.report import plan_report, summary_lines
@@ -47,9 +62,21 @@ def plan(
             if method not in METHODS:
                 raise InputError([f"(command line):1:1: --method: {method!r} is not one of {', '.join(METHODS)}"])
             problem = replace(problem, method=method)  # type: ignore[arg-type]  # checked above
+        samples = int(problem.path.duration * problem.settings.rate) + 1
+        if samples > max_samples:
+            raise InputError(
+                [
+                    f"{locate(task, ('settings', 'rate'))}: settings.rate: {samples} samples "
+                    f"({problem.path.duration:g} s at {problem.settings.rate:g}/s) is more than --max-samples "
+                    f"{max_samples} (about 1 KB of memory each while planning); lower the rate or raise --max-samples"
+                ]
+            )
         target = output if output is not None else Path(task.stem + ".mcap")
-        if not target.parent.is_dir():
-            raise InputError([f"{target}: output folder does not exist"])
+        check_output(target, (task,))
+        if ros2:
+            from xjac.recording.ros2 import ros2_path
+
+            check_output(ros2_path(target), (task,))
         try:
             with progress(f"planning {problem.name}"):
                 run = run_plan(problem)

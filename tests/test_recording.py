@@ -174,25 +174,31 @@ def _long_task(tmp_path: Path) -> Path:
     return write(tmp_path, "long.yaml", text)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "killed"])
+def _partials(folder: Path) -> list[Path]:
+    return sorted(folder.glob(".long.mcap.*.partial"))
+
+
+@pytest.mark.parametrize(
+    "sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGKILL], ids=["ctrl-c", "term", "hup", "killed"]
+)
 def test_an_interrupted_run_leaves_no_final_file_and_keeps_an_existing_one(tmp_path: Path, sig: int) -> None:
     out = tmp_path / "long.mcap"
     out.write_bytes(b"the previous log")
     process = subprocess.Popen(
         [SCRIPT, "plan", str(_long_task(tmp_path)), "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
-    partial = tmp_path / "long.mcap.partial"
     deadline = time.time() + 60
-    while not partial.exists() and time.time() < deadline and process.poll() is None:
+    while not _partials(tmp_path) and time.time() < deadline and process.poll() is None:
         time.sleep(0.01)
-    assert partial.exists(), "the run finished before it could be interrupted"
+    assert _partials(tmp_path), "the run finished before it could be interrupted"
+    [partial] = _partials(tmp_path)
     time.sleep(0.3)
     process.send_signal(sig)
     _, stderr = process.communicate(timeout=60)
     assert out.read_bytes() == b"the previous log"
     assert b"Traceback" not in stderr
-    if sig == signal.SIGINT:
-        assert process.returncode == 130 and not partial.exists()
+    if sig != signal.SIGKILL:  # every signal a process can catch unwinds and removes its partial file
+        assert process.returncode == (130 if sig == signal.SIGINT else 128 + sig) and not _partials(tmp_path)
     else:  # a writer that died: its partial file is a damaged log, recovered as far as it goes
         result = runner.invoke(app, ["analyze", str(partial), "--json"])
         assert result.exit_code in (3, 4) and "Traceback" not in result.output

@@ -52,3 +52,15 @@ class PlanningError(XjacError):
 
 class LogError(XjacError):
     """A log file that cannot be read at all."""
+
+
+class OutputError(XjacError):
+    """An output path that cannot be written safely (a folder, the input file, a full disk)."""
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: unwind like Ctrl-C (partial files removed), exit 128 + signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"terminated by signal {signum}")
+        self.signum = signum

@@ -67,7 +67,7 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     sigma.legend(fontsize=8)
     figure.tight_layout()
     try:
-        with atomic_output(output) as partial:
-            figure.savefig(partial, format="png")
+        with atomic_output(output) as stream:
+            figure.savefig(stream, format="png")
     finally:
         plt.close(figure)

@@ -42,7 +42,7 @@ def write_ros2(run: Run, output: Path) -> None:
         raise XjacError("--ros2 needs mcap-ros2-support: pip install 'xjac[ros2]'") from None
     names = [f"joint{i + 1}" for i in range(run.theta.shape[1])]
     ns = np.round(run.t * 1e9).astype(np.int64).tolist()
-    with atomic_output(output) as partial, open(partial, "wb") as stream:
+    with atomic_output(output) as stream:
         writer = Writer(stream)
         try:
             schema = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_MSGDEF)

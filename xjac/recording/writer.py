@@ -142,7 +142,7 @@ def write_run(
 
     if not np.all(np.isfinite(run.theta)) or not np.all(np.isfinite(run.theta_dot)):
         raise XjacError("internal: non-finite joint values in a run")  # never written
-    with atomic_output(output) as partial, open(partial, "wb") as stream:
+    with atomic_output(output) as stream:
         writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD, enable_data_crcs=True)
         writer.start(profile="", library=f"xjac {__version__}")
         try:
