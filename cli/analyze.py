@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, require_extra, say
+from cli.common import emit_json, exit_codes, require_extra, say, write_lines
 from xjac.errors import EXIT_WARNINGS
 
 
@@ -43,7 +42,7 @@ def analyze(
         if json_out:
             emit_json(result.report)
         else:
-            sys.stdout.write("\n".join(table_lines(result.report)) + "\n")
+            write_lines(table_lines(result.report))
         for loss in recorded.losses:
             say(f"{log}: {loss}")
     if recorded.losses or result.report["verdict"] != "ok":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -9,7 +10,7 @@ from typing import Annotated
 import typer
 
 from cli.common import emit_json, exit_codes
-from xjac.errors import InputError
+from xjac.errors import MAX_MAGNITUDE, InputError
 
 
 def _numbers(text: str, option: str, count: int | None) -> list[float]:
@@ -20,6 +21,12 @@ def _numbers(text: str, option: str, count: int | None) -> list[float]:
     if not values or (count is not None and len(values) != count):
         shape = "X,Y,R" if count == 3 else "comma-separated numbers"
         raise InputError([f"(command line):1:1: {option}: expected {shape} (got {text!r})"])
+    if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
+        raise InputError(
+            [
+                f"(command line):1:1: {option}: every number must be finite and at most {MAX_MAGNITUDE:g} in size (got {text!r})"
+            ]
+        )
     return values
 
 

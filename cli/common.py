@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import sys
 from collections.abc import Iterator
 from contextlib import AbstractContextManager, contextmanager, nullcontext
@@ -15,9 +16,27 @@ from xjac.errors import EXIT_BUG, Terminated, XjacError
 EXIT_INTERRUPTED = 130
 
 
+CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069\u2028\u2029]")
+
+
+def clean(text: str) -> str:
+    """Text safe for a terminal, one line: control and bidi-override characters as \\xNN / \\uNNNN."""
+
+    def escape(match: re.Match[str]) -> str:
+        code = ord(match.group())
+        return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+    return CONTROL.sub(escape, text)
+
+
 def say(line: str) -> None:
-    """A message for a person: stderr, never stdout (stdout carries data)."""
-    print(line, file=sys.stderr)
+    """A message for a person: stderr, never stdout (stdout carries data); one line, escaped."""
+    print(clean(line), file=sys.stderr)
+
+
+def write_lines(lines: list[str]) -> None:
+    """Human-readable data on stdout, each line escaped like `say`."""
+    sys.stdout.write("".join(clean(line) + "\n" for line in lines))
 
 
 @contextmanager

@@ -206,7 +206,7 @@ def test_a_point_whose_preimages_form_a_family_is_answered_as_one_quickly() -> N
 @pytest.mark.parametrize("at", ["nan,0", "5,5", "inf,1"])
 def test_sheets_outside_the_reach_is_invalid_input(at: str) -> None:
     result = runner.invoke(app, ["sheets", str(TASKS / "fig6_meeting.yaml"), "--at", at])
-    assert result.exit_code == 4 and "out of reach" in result.output
+    assert result.exit_code == 4 and ("out of reach" in result.output or "must be finite" in result.output)
 
 
 def test_a_start_far_from_the_path_ends(tmp_path: Path) -> None:

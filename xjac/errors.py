@@ -12,6 +12,9 @@ EXIT_USAGE = 2
 EXIT_WARNINGS = 3
 EXIT_INVALID = 4
 
+#: |number| the numerics can carry in any input (lengths, coordinates, times, rates).
+MAX_MAGNITUDE = 1e12
+
 
 class XjacError(Exception):
     """Base of every error a user can cause; `exit_code` is what the CLI returns."""

@@ -16,7 +16,7 @@ from xjac.obstacles import links_impeded
 from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints
 from xjac.problem import Disk, Initial, Problem, Settings, SwitchRule, Trigger
 from xjac.task import spec
-from xjac.task.load import Location, Marked, _Problems, read_yaml, validate
+from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, remember, validate
 
 REACH_SAMPLES = 257
 
@@ -93,6 +93,20 @@ def _constraint(
     return C.Stack(
         tuple(_constraint(part, chain, limits, loc + ("stack", k), checks, disks) for k, part in enumerate(c.stack))
     )
+
+
+MAX_LINK_RATIO = 1e6
+
+
+def _check_proportions(chain: Chain, checks: Checks) -> None:
+    """Links whose lengths differ by more than MAX_LINK_RATIO cannot be carried in double precision
+    together with the tolerances (relative to the reach) the planner promises."""
+    ratio = float(chain.links.max() / chain.links.min())
+    if ratio > MAX_LINK_RATIO:
+        checks.add(
+            ("mechanism", "links"),
+            f"the longest link is {ratio:.3g} times the shortest (at most {MAX_LINK_RATIO:g}: the numerics cannot carry more)",
+        )
 
 
 def _check_reach(points: np.ndarray, chain: Chain, loc: Location, checks: Checks) -> None:
@@ -179,7 +193,13 @@ def _obstacles(task: spec.Task, checks: Checks) -> tuple[Disk, ...]:
                 ("obstacles", i),
                 f"covers the base at the origin (|center| = {np.hypot(*center):.4g} <= radius {o.radius:g})",
             )
-        disks.append(Disk(o.name or f"obstacle{i + 1}", center, o.radius))
+        name = o.name or f"obstacle{i + 1}"
+        if name in {d.name for d in disks}:
+            checks.add(
+                ("obstacles", i, "name"),
+                f"duplicate obstacle name {name!r} (criteria and rules refer to obstacles by name)",
+            )
+        disks.append(Disk(name, center, o.radius))
     return tuple(disks)
 
 
@@ -254,6 +274,9 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
     """The Problem a task describes; every cross-field problem raises one marked line."""
     checks = Checks(source, marked)
     chain = Chain(np.array(task.mechanism.links, dtype=float))
+    _check_proportions(chain, checks)
+    if task.initial.joints is None and not task.initial.auto and "auto" in task.initial.model_fields_set:
+        checks.add(("initial", "auto"), "auto: false needs initial.joints (or write auto: true to solve the start)")
     limits = _limits(task, chain, checks)
     initial = _initial(task, chain, limits, checks)
     if task.path.start is None and task.initial.joints is None:
@@ -295,17 +318,21 @@ def load_obstacles(path: FilePath) -> tuple[Chain, tuple[Disk, ...]]:
 
 
 def load_task(path: FilePath) -> tuple[spec.Task, Problem, str]:
-    """Read, validate and build a task file: (Task, Problem, the file's text)."""
-    marked = read_yaml(path)
+    """Read (once), validate and build a task file: (Task, Problem, the file's text)."""
+    raw = read_source(path)
+    marked = read_yaml(path, raw)
+    remember(path, marked)
     task = validate(spec.Task, marked, str(path))
     problem = build(task, task.name or path.stem, marked, str(path))
-    return task, problem, path.read_text(encoding="utf-8")
+    return task, problem, raw.decode("utf-8")
 
 
 def resolved(task: spec.Task, name: str) -> dict[str, Any]:
     """The task with every default filled in, as plain data (loads back to the same Task)."""
     data = task.model_dump(mode="json", by_alias=True, exclude_none=True)
     data["name"] = task.name or name
+    if task.initial.joints is None:
+        data["initial"]["auto"] = True  # what the planner will do: solve the start
     if not task.redundancy.active:
         data["redundancy"]["active"] = next(iter(task.redundancy.constraints))
     return data

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,7 +20,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from xjac.errors import InputError
+from xjac.errors import MAX_MAGNITUDE, InputError
 
 Location = tuple[str | int, ...]
 NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
@@ -66,76 +67,211 @@ class _Problems:
 
     def raise_if_any(self) -> None:
         if self.lines:
-            raise InputError(self.lines)
+            raise InputError(sorted(self.lines, key=_line_order))
+
+
+def _line_order(line: str) -> tuple[int, int]:
+    """Sort key of a `FILE:LINE:COL: ...` line: by line, then column."""
+    match = re.search(r":(\d+):(\d+): ", line)
+    return (int(match.group(1)), int(match.group(2))) if match else (0, 0)
 
 
 def _mark(node: yaml.Node) -> tuple[int, int]:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
-def _convert(node: yaml.Node, loc: Location, marked: Marked, problems: _Problems, loader: yaml.SafeLoader) -> Any:
-    marked.values[loc] = _mark(node)
-    if isinstance(node, yaml.MappingNode):
-        result: dict[Any, Any] = {}
-        for key_node, value_node in node.value:
-            key = _convert(key_node, loc + ("<key>",), marked, problems, loader)
-            if not isinstance(key, str | int | float | bool) or key is None:
-                problems.add(loc, "mapping keys must be plain names", _mark(key_node))
-                continue
-            if not isinstance(key, str | int):
-                key = str(key)
-            if key in result:
-                problems.add(loc + (key,), f"duplicate key {key!r} (each key once per mapping)", _mark(key_node))
-                continue
-            marked.keys[loc + (key,)] = _mark(key_node)
-            result[key] = _convert(value_node, loc + (key,), marked, problems, loader)
-        marked.values.pop(loc + ("<key>",), None)
-        return result
-    if isinstance(node, yaml.SequenceNode):
-        return [_convert(item, loc + (i,), marked, problems, loader) for i, item in enumerate(node.value)]
+MAX_BYTES = 1_000_000  # a task file is small; anything larger is refused before parsing
+MAX_DEPTH = 40  # nesting of mappings and sequences (a task needs about 8)
+MAX_NODES = 200_000  # values after aliases are expanded ("billion laughs" stops here)
+PLAIN_TAGS = {
+    "tag:yaml.org,2002:str",
+    "tag:yaml.org,2002:int",
+    "tag:yaml.org,2002:float",
+    "tag:yaml.org,2002:bool",
+    "tag:yaml.org,2002:null",
+}
+CONTAINER_TAGS = {"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"}
+BOOLEAN = re.compile(r"^(true|True|TRUE|false|False|FALSE)$")
+#: Characters refused anywhere in the file: C0 controls but tab, newline and carriage return, DEL,
+#: C1 controls, and the bidirectional overrides that make text read differently than it is.
+FORBIDDEN = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\u202a-\u202e\u2028\u2029\u2066-\u2069]")
+
+
+class _Budget:
+    """Counts converted nodes and tracks the alias chain, so no document can grow without bound."""
+
+    def __init__(self) -> None:
+        self.nodes = 0
+        self.active: set[int] = set()
+
+
+def _refuse(problems: _Problems, loc: Location, node: yaml.Node, message: str) -> None:
+    problems.add(loc, message, _mark(node))
+    raise _Stop
+
+
+class _Stop(Exception):
+    """Conversion cannot go on (the problem is already recorded)."""
+
+
+def _scalar(node: yaml.ScalarNode, loc: Location, problems: _Problems, loader: yaml.SafeLoader) -> Any:
+    if node.tag not in PLAIN_TAGS:
+        shown = node.tag.replace("tag:yaml.org,2002:", "!!")
+        _refuse(problems, loc, node, f"YAML tags are not allowed here (got {shown}; expected a plain value)")
+    text = node.value
+    if node.style is None and node.tag == "tag:yaml.org,2002:bool" and not BOOLEAN.match(text):
+        _refuse(problems, loc, node, f"{text!r} is a boolean in YAML 1.1 (write true or false, or quote it for text)")
+    if node.style is None and node.tag in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float") and ":" in text:
+        _refuse(problems, loc, node, f"{text!r} is a base-60 number in YAML 1.1 (quote it, or write the number)")
+    if node.tag == "tag:yaml.org,2002:int" and len(text.lstrip("+-").replace("_", "")) > 18:
+        _refuse(problems, loc, node, f"whole number with {len(text)} digits is too large (at most 18 digits)")
     value = loader.construct_object(node, deep=True)
     if isinstance(value, str) and node.style is None and NUMBER.match(value):
-        return float(value)  # YAML 1.1 reads 1e-6 (no dot) as a string; the user meant a number
+        value = float(value)  # YAML 1.1 reads 1e-6 (no dot) as a string; the user meant a number
+    if isinstance(value, float) and not math.isfinite(value):
+        return value  # the model says where a finite number is needed
+    if isinstance(value, float | int) and not isinstance(value, bool) and abs(value) > MAX_MAGNITUDE:
+        _refuse(problems, loc, node, f"{value:g} is beyond what the numerics carry (|value| <= {MAX_MAGNITUDE:g})")
+    if isinstance(value, str) and FORBIDDEN.search(value):
+        _refuse(problems, loc, node, "text holds a control or bidirectional-override character (not allowed)")
     return value
 
 
-def read_yaml(path: Path) -> Marked:
-    """Parse one YAML file into marked plain data; any problem raises InputError."""
+def _convert(
+    node: yaml.Node,
+    loc: Location,
+    marked: Marked,
+    problems: _Problems,
+    loader: yaml.SafeLoader,
+    budget: _Budget | None = None,
+) -> Any:
+    budget = budget or _Budget()
+    budget.nodes += 1
+    if budget.nodes > MAX_NODES:
+        _refuse(problems, loc, node, f"the document expands to more than {MAX_NODES} values (aliases?); refused")
+    if len(loc) > MAX_DEPTH:
+        _refuse(problems, loc[:MAX_DEPTH], node, f"nested more than {MAX_DEPTH} levels deep; refused")
+    marked.values[loc] = _mark(node)
+    if isinstance(node, yaml.ScalarNode):
+        return _scalar(node, loc, problems, loader)
+    if node.tag not in CONTAINER_TAGS:
+        _refuse(problems, loc, node, f"YAML tags are not allowed here (got {node.tag})")
+    if id(node) in budget.active:
+        _refuse(problems, loc, node, "a recursive alias (a value that contains itself); refused")
+    budget.active.add(id(node))
+    try:
+        if isinstance(node, yaml.MappingNode):
+            return _mapping(node, loc, marked, problems, loader, budget)
+        return [_convert(item, loc + (i,), marked, problems, loader, budget) for i, item in enumerate(node.value)]
+    finally:
+        budget.active.discard(id(node))
+
+
+def _mapping(
+    node: yaml.MappingNode, loc: Location, marked: Marked, problems: _Problems, loader: yaml.SafeLoader, budget: _Budget
+) -> dict[Any, Any]:
+    result: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            _refuse(problems, loc, key_node, "merge keys (<<) are not supported (write the fields out)")
+        if not isinstance(key_node, yaml.ScalarNode):
+            problems.add(loc, "mapping keys must be plain names", _mark(key_node))
+            continue
+        key = _convert(key_node, loc + ("<key>",), marked, problems, loader, budget)
+        if not isinstance(key, str | int | float | bool) or key is None:
+            problems.add(loc, "mapping keys must be plain names", _mark(key_node))
+            continue
+        if not isinstance(key, str | int):
+            key = str(key)
+        if key in result:
+            problems.add(loc + (key,), f"duplicate key {key!r} (each key once per mapping)", _mark(key_node))
+            continue
+        marked.keys[loc + (key,)] = _mark(key_node)
+        result[key] = _convert(value_node, loc + (key,), marked, problems, loader, budget)
+    marked.values.pop(loc + ("<key>",), None)
+    return result
+
+
+def read_yaml(path: Path, raw: bytes | None = None) -> Marked:
+    """Parse one YAML file (or its bytes, read once by the caller) into marked plain data.
+
+    Any problem raises InputError with marked lines: syntax, size, depth, aliases, tags, YAML 1.1
+    surprises (yes/no booleans, base-60 numbers), control characters, huge numbers.
+    """
     source = str(path)
     problems = _Problems(source)
-    if not path.exists():
-        raise InputError([f"{source}:1:1: (file): file not found"])
-    if path.is_dir():
-        raise InputError([f"{source}:1:1: (file): is a folder (expected a YAML file)"])
-    raw = path.read_bytes()
+    if raw is None:
+        raw = read_source(path)
+    if len(raw) > MAX_BYTES:
+        raise InputError([f"{source}:1:1: (file): {len(raw)} bytes is too large for a task file (at most {MAX_BYTES})"])
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
         line = raw[: error.start].count(b"\n") + 1
         raise InputError([f"{source}:{line}:1: (file): not UTF-8 text (byte {error.start})"]) from None
-    loader = yaml.SafeLoader(text)
-    try:
-        root = loader.get_single_node()
-    except yaml.MarkedYAMLError as error:
-        mark = error.problem_mark or error.context_mark
-        at = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        problems.add((), f"YAML syntax error: {error.problem or error.context}", at)
-        problems.raise_if_any()
-        raise AssertionError("unreachable") from None
-    except yaml.YAMLError as error:
-        raise InputError([f"{source}:1:1: (file): YAML error: {error}"]) from None
-    finally:
-        loader.dispose()
+    bad = FORBIDDEN.search(text)
+    if bad:
+        line = text.count("\n", 0, bad.start()) + 1
+        column = bad.start() - (text.rfind("\n", 0, bad.start()) + 1) + 1
+        raise InputError(
+            [
+                f"{source}:{line}:{column}: (file): control character U+{ord(bad.group()):04X} (not allowed in a task file)"
+            ]
+        )
+    root = _compose(text, source, problems)
     if root is None:
         raise InputError([f"{source}:1:1: (file): the file is empty (expected a task mapping)"])
     marked = Marked(None)
     problems.marked = marked
-    marked.data = _convert(root, (), marked, problems, loader)
+    loader = yaml.SafeLoader("")
+    try:
+        marked.data = _convert(root, (), marked, problems, loader)
+    except _Stop:
+        pass
+    except (yaml.YAMLError, ValueError, OverflowError) as error:
+        problems.add((), f"YAML value error: {str(error).splitlines()[0]}")
+    finally:
+        loader.dispose()
     problems.raise_if_any()
     if not isinstance(marked.data, dict):
         problems.add((), f"expected a mapping of fields, got a {type(marked.data).__name__}")
         problems.raise_if_any()
     return marked
+
+
+def _compose(text: str, source: str, problems: _Problems) -> yaml.Node | None:
+    """The node graph of a single-document YAML text (nothing is constructed yet)."""
+    loader = yaml.SafeLoader(text)
+    try:
+        return loader.get_single_node()
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        at = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = str(error.problem or error.context).splitlines()[0]
+        problems.add((), f"YAML syntax error: {problem}", at)
+        problems.raise_if_any()
+        raise AssertionError("unreachable") from None
+    except yaml.YAMLError as error:
+        raise InputError([f"{source}:1:1: (file): YAML error: {str(error).splitlines()[0]}"]) from None
+    except RecursionError:
+        raise InputError([f"{source}:1:1: (file): nested too deeply to read (at most {MAX_DEPTH} levels)"]) from None
+    finally:
+        loader.dispose()
+
+
+def read_source(path: Path) -> bytes:
+    """The bytes of a task file, read once (a pipe or /dev/stdin can only be read once)."""
+    source = str(path)
+    if path.is_dir():
+        raise InputError([f"{source}:1:1: (file): is a folder (expected a YAML file)"])
+    try:
+        with open(path, "rb") as stream:
+            raw = stream.read(MAX_BYTES + 1)
+    except FileNotFoundError:
+        raise InputError([f"{source}:1:1: (file): file not found"]) from None
+    except OSError as error:
+        raise InputError([f"{source}:1:1: (file): cannot be read ({error.strerror})"]) from None
+    return raw
 
 
 def _unwrap(annotation: Any) -> Any:
@@ -222,12 +358,19 @@ def _message(model: type[BaseModel], error: Any) -> str:
     return f"{message} (got {shown!r})"
 
 
+_LAST_READ: dict[str, Marked] = {}
+
+
+def remember(path: Path, marked: Marked) -> None:
+    """Keep the marks of the file just loaded, so `locate` never reads it again (it may be a pipe)."""
+    _LAST_READ.clear()
+    _LAST_READ[str(path)] = marked
+
+
 def locate(path: Path, loc: Location) -> str:
     """`FILE:LINE:COL` of a field (of its nearest ancestor present in the file)."""
-    try:
-        line, column = read_yaml(path).mark(loc)
-    except InputError:
-        line, column = 1, 1
+    marked = _LAST_READ.get(str(path))
+    line, column = marked.mark(loc) if marked is not None else (1, 1)
     return f"{path}:{line}:{column}"
 
 
