@@ -121,7 +121,7 @@ def tasks(draw: st.DrawFn) -> dict[str, Any]:
     return task
 
 
-def plan_and_judge(tmp_path: Path, task: dict[str, Any]) -> None:
+def plan_and_judge(tmp_path: Path, task: dict[str, Any], record: bool = False) -> None:
     """Plan the task through the CLI; check the exit code and, for exit 0, every promise."""
     path = tmp_path / "hunt.yaml"
     path.write_text(yaml.safe_dump(task, sort_keys=False))
@@ -131,7 +131,8 @@ def plan_and_judge(tmp_path: Path, task: dict[str, Any]) -> None:
         result = runner.invoke(app, ["plan", str(path), "-o", str(out), "--json"])
     assert "Traceback" not in result.output and "internal error" not in result.output, result.output
     assert result.exit_code in (0, 3, 4), result.output
-    event(f"exit {result.exit_code}")
+    if record:
+        event(f"exit {result.exit_code}")
     if result.exit_code == 4:
         assert not out.exists()
         return
@@ -159,10 +160,22 @@ def plan_and_judge(tmp_path: Path, task: dict[str, Any]) -> None:
 )
 @given(task=tasks())
 def test_every_random_task_ends_with_a_verdict_it_can_keep(tmp_path: Path, task: dict[str, Any]) -> None:
-    plan_and_judge(tmp_path, task)
+    plan_and_judge(tmp_path, task, record=True)
 
 
-FOUND: list[dict[str, Any]] = []  # failing examples the hunt found, kept as regressions (filled below)
+FOUND: list[dict[str, Any]] = [  # failing examples the hunt found, kept as regressions
+    {  # waypoints 6e-79 apart: scipy's spline refused its knots with a traceback
+        "name": "waypoints_too_close",
+        "mechanism": {"links": [1.0, 1.0, 1.0]},
+        "path": {
+            "start": [1.0, 0.0],
+            "segments": [{"waypoints": {"points": [[0.5, 0.0], [0.5, 5.972979148908361e-79]]}, "duration": 1.0}],
+        },
+        "initial": {"auto": True},
+        "redundancy": {"constraints": {"a": {"optimal": {"criterion": {"sin2": {}}, "goal": "maximize"}}}},
+        "settings": {"rate": 50, "on_singularity": "stop", "switch_policy": "wait"},
+    },
+]
 
 
 @pytest.mark.parametrize("task", FOUND, ids=lambda t: t.get("name", "found"))

@@ -97,6 +97,8 @@ class Waypoints:
         if np.any(chords <= 0):
             raise ModelError("waypoints.points: consecutive points must differ")
         u = np.concatenate([[0.0], np.cumsum(chords)]) / chords.sum()
+        if np.any(np.diff(u) <= 0):
+            raise ModelError("waypoints.points: consecutive points are too close to tell apart")
         bc = "natural" if len(knots) > 2 else "not-a-knot"
         object.__setattr__(self, "_spline", CubicSpline(u, knots, axis=0, bc_type=bc))
 

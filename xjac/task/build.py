@@ -137,10 +137,11 @@ def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> P
             geometry = Arc(here, np.array(s.arc.center), s.arc.angle)
         elif s.waypoints is not None:
             points = np.array(s.waypoints.points)
-            if np.any(np.linalg.norm(np.diff(np.vstack([here, points]), axis=0), axis=1) <= 0):
+            if np.any(np.linalg.norm(np.diff(np.vstack([here, points]), axis=0), axis=1) <= 1e-9 * chain.reach):
                 checks.add(
                     loc + ("points",),
-                    "consecutive points (and the first point and the segment start) must differ",
+                    "consecutive points (and the first point and the segment start) must differ "
+                    f"(by more than 1e-9 x the reach, {1e-9 * chain.reach:.3g})",
                 )
                 geometry = Hold(here)
             else:
