@@ -16,9 +16,9 @@ import numpy as np
 
 from xjac.chain import FloatArray, Kinematics
 from xjac.constraints import residual
-from xjac.errors import LogError
-from xjac.problem import Problem
-from xjac.recording.reader import RecordedLog
+from xjac.errors import MAX_MAGNITUDE, LogError
+from xjac.problem import METHODS, Problem
+from xjac.recording.reader import RecordedLog, parse_json
 from xjac.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
 from xjac.run import Event
 from xjac.singular import measures
@@ -37,73 +37,145 @@ class Trajectory:
 
 
 def problem_from_log(log: RecordedLog) -> Problem:
-    """The task the log was planned from (its resolved attachment, else its task.yaml)."""
-    import yaml
+    """The task the log was planned from (its resolved attachment, else its task.yaml), validated
+    exactly like a task file: a log is data, never trusted."""
+    from pathlib import Path
 
+    from xjac.errors import InputError, ModelError
     from xjac.task import spec
     from xjac.task.build import build
+    from xjac.task.load import Marked, read_yaml, validate
 
-    data = log.resolved or (yaml.safe_load(log.task_text) if log.task_text else None)
-    if not isinstance(data, dict):
-        raise LogError(f"{log.path}: no task attachment (task.resolved.json or task.yaml): not an xjac log?")
-    task = spec.Task.model_validate(data)
-    return build(task, task.name or log.path.stem, None, f"{log.path}:task.resolved.json")
+    source = f"{log.path}:task.resolved.json"
+    try:
+        if log.resolved:
+            marked = Marked(log.resolved)
+        elif log.task_bytes:
+            source = f"{log.path}:task.yaml"
+            marked = read_yaml(Path(source), log.task_bytes)
+        else:
+            raise LogError(f"{log.path}: no task attachment (task.resolved.json or task.yaml): not an xjac log?")
+        task = validate(spec.Task, marked, source)
+        return build(task, task.name or log.path.stem, None, source)
+    except InputError as error:
+        raise LogError(f"{log.path}: its task attachment is not a valid task ({error.lines()[0]})") from None
+    except ModelError as error:
+        raise LogError(f"{log.path}: its task attachment is not a valid task ({error})") from None
 
 
-def trajectory(log: RecordedLog) -> Trajectory:
-    """Joint samples with the state samples logged at the same times."""
+def _vector(value: Any, size: int) -> list[float] | None:
+    """`value` as `size` finite numbers of plausible magnitude, else None."""
+    if not isinstance(value, list) or len(value) != size:
+        return None
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        return None
+    numbers = [float(v) for v in value]
+    if not all(np.isfinite(numbers)) or max(map(abs, numbers)) > MAX_MAGNITUDE:
+        return None
+    return numbers
+
+
+def trajectory(log: RecordedLog, n: int) -> Trajectory:
+    """Joint samples with the state samples logged at the same times; malformed ones are dropped
+    (and counted in log.losses), never trusted."""
     joints = log.messages.get("/joint_states", [])
     if not joints:
         topics = ", ".join(sorted(log.messages)) or "none"
         raise LogError(f"{log.path}: no /joint_states messages (topics: {topics}): not an xjac log?")
-    t = np.array(log.times["/joint_states"], dtype=np.int64)
-    state_times = np.array(log.times.get("/xjac/state", []), dtype=np.int64)
-    states = log.messages.get("/xjac/state", [])
-    keep = np.isin(t, state_times)
-    index = {time: k for k, time in enumerate(state_times.tolist())}
-    rows = [states[index[time]] for time in t[keep].tolist()]
-    if not rows:
-        raise LogError(f"{log.path}: no /xjac/state messages to go with the joint samples")
-    chosen = [joints[k] for k in np.flatnonzero(keep)]
+    states = {
+        time: m for time, m in zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True)
+    }
+    t, theta, theta_dot, target, names, malformed = [], [], [], [], [], 0
+    for time, m in zip(log.times["/joint_states"], joints, strict=True):
+        state = states.get(time)
+        if state is None:
+            continue
+        row = (_vector(m.get("position"), n), _vector(m.get("velocity"), n), _vector(state.get("target"), 2))
+        name = state.get("constraint")
+        if any(part is None for part in row) or not isinstance(name, str):
+            malformed += 1
+            continue
+        t.append(time * 1e-9)
+        theta.append(row[0])
+        theta_dot.append(row[1])
+        target.append(row[2])
+        names.append(name)
+    if malformed:
+        log.losses.append(
+            f"{malformed} sample(s) are malformed (missing, short, non-numeric or non-finite values); skipped"
+        )
+    if not t:
+        raise LogError(f"{log.path}: no usable joint samples with their state messages")
     return Trajectory(
-        t=np.asarray(t[keep] * 1e-9, dtype=float),
-        theta=np.array([m["position"] for m in chosen], dtype=float),
-        theta_dot=np.array([m["velocity"] for m in chosen], dtype=float),
-        target=np.array([m["target"] for m in rows], dtype=float),
-        constraint=[m["constraint"] for m in rows],
+        t=np.array(t, dtype=float),
+        theta=np.array(theta, dtype=float),
+        theta_dot=np.array(theta_dot, dtype=float),
+        target=np.array(target, dtype=float),
+        constraint=names,
     )
 
 
-def _singularities(log: RecordedLog) -> list[dict[str, Any]]:
-    out = []
+def _singularities(log: RecordedLog, n: int) -> list[dict[str, Any]]:
+    out, malformed = [], 0
     for m in log.messages.get("/xjac/events", []):
         if m.get("kind") != "singularity":
             continue
+        numbers = _vector([m.get("time"), m.get("sigma_min_J"), m.get("sigma_min_Je")], 3)
+        joints, tip = _vector(m.get("joints"), n), _vector(m.get("tip"), 2)
+        texts = [m.get(key) for key in ("singularity_kind", "shape", "constraint")]
+        if numbers is None or joints is None or tip is None or not all(isinstance(v, str) for v in texts):
+            malformed += 1
+            continue
         out.append(
             {
-                "time": m["time"],
-                "kind": m["singularity_kind"],
-                "shape": m["shape"],
-                "joints": m["joints"],
-                "tip": m["tip"],
-                "sigma_min_J": m["sigma_min_J"],
-                "sigma_min_Je": m["sigma_min_Je"],
-                "constraint": m["constraint"],
-                "passed": m["passed"],
+                "time": numbers[0],
+                "kind": texts[0],
+                "shape": texts[1],
+                "joints": joints,
+                "tip": tip,
+                "sigma_min_J": numbers[1],
+                "sigma_min_Je": numbers[2],
+                "constraint": texts[2],
+                "passed": m.get("passed") is True,
             }
         )
+    if malformed:
+        log.losses.append(f"{malformed} singularity event(s) are malformed; skipped")
     return out
 
 
 def logged_events(log: RecordedLog) -> list[Event]:
-    """The planner's events as the log recorded them (their details are JSON)."""
+    """The events that excuse |G| (passages, transitions) as the log recorded them, validated."""
     out = []
     for m in log.messages.get("/xjac/events", []):
-        try:
-            data = json.loads(m.get("detail", "{}"))
-        except (TypeError, ValueError):
-            data = {}
-        out.append(Event(float(m.get("time", 0.0)), str(m.get("kind", "")), str(m.get("message", "")), data))
+        detail = m.get("detail")
+        data = parse_json(detail.encode()) if isinstance(detail, str) else None
+        time = _vector([m.get("time")], 1)
+        if not isinstance(data, dict) or time is None:
+            continue
+        if m.get("kind") == "passage" and _vector([data.get("start"), data.get("end")], 2) is None:
+            continue
+        if m.get("kind") == "switch" and data.get("transition") == "transition":
+            if _vector([data.get("duration")], 1) is None:
+                continue
+        out.append(Event(time[0], str(m.get("kind")), str(m.get("message", "")), data))
+    return out
+
+
+def _switches(log: RecordedLog) -> list[dict[str, Any]]:
+    out = []
+    for m in log.messages.get("/xjac/events", []):
+        if m.get("kind") not in ("switch", "switch_refused") or not isinstance(m.get("detail"), str):
+            continue
+        data = parse_json(m["detail"].encode())
+        time = _vector([m.get("time")], 1)
+        needed = ("from", "to", "transition")
+        if not isinstance(data, dict) or time is None or not all(isinstance(data.get(k), str) for k in needed):
+            continue
+        residuals = _vector([data.get("residual_from"), data.get("residual_to")], 2)
+        if residuals is None:
+            continue
+        out.append(switch_entry(time[0], m["kind"], data))
     return out
 
 
@@ -125,7 +197,7 @@ class Analysis:
 def analyze(log: RecordedLog) -> Analysis:
     """The report of a log; keys shared with `xjac plan --json` mean the same."""
     problem = problem_from_log(log)
-    run = trajectory(log)
+    run = trajectory(log, problem.chain.n)
     kin = Kinematics(problem.chain, run.theta)
     residuals = np.zeros(run.t.size)
     sigma_e = np.zeros(run.t.size)
@@ -138,16 +210,16 @@ def analyze(log: RecordedLog) -> Analysis:
         residuals[mask] = residual(problem.constraints[name], part)
         m = measures(problem.constraints[name], part)
         sigma_e[mask], sigma_j[mask] = m["sigma_min_Je"], m["sigma_min_J"]
-    status = log.metadata.get("status", "unknown")
-    method = log.metadata.get("method", "unknown")
+    status = str(log.metadata.get("status", "unknown"))
+    method = str(log.metadata.get("method", "unknown"))
     found = violations(problem, method, run.t, run.theta, run.target, run.constraint, logged_events(log))
     report: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "log": str(log.path),
         "name": problem.name,
         "mechanism": {"links": problem.chain.links.tolist()},
-        "status": status,
-        "method": method,
+        "status": status if status in ("completed", "stopped") else "unknown",
+        "method": method if method in METHODS else "unknown",
         "samples": int(run.t.size),
         "duration": float(run.t[-1] - run.t[0]),
         "max_tracking_error": float(np.max(np.linalg.norm(kin.tip - run.target, axis=-1))),
@@ -155,12 +227,8 @@ def analyze(log: RecordedLog) -> Analysis:
         "min_sigma_min_J": _least(sigma_j, run.t),
         "min_sigma_min_Je": _least(sigma_e, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
-        "singularities": _singularities(log),
-        "switches": [
-            switch_entry(m["time"], m["kind"], json.loads(m["detail"]))
-            for m in log.messages.get("/xjac/events", [])
-            if m.get("kind") in ("switch", "switch_refused")
-        ],
+        "singularities": _singularities(log, problem.chain.n),
+        "switches": _switches(log),
         **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "losses": list(log.losses),
         **verdict_entries(status, found),

@@ -1,25 +1,39 @@
 """Read an xjac MCAP log back: attachments, metadata, per-sample messages and events.
 
-Three tries, each keeping every complete message it can read (CRCs checked throughout):
+A log is data, never trusted. The file is read as a stream (never whole into memory), after a
+raw scan of its record framing that stops at the first byte that is not an MCAP record (so garbage
+is given up on at once). Then three tries, each keeping every complete message it can read (CRCs
+checked throughout):
   1. whole, through the summary's indexes;
   2. chunk by chunk through the summary's chunk index, skipping a chunk that fails its CRC;
   3. record by record from the start (no summary: a truncated file, a writer that died),
      stopping at the damage.
-`losses` says what could not be read; it is empty only for an intact log.
+Attachments are checked against their own CRCs and the metadata's task_sha256; the messages read
+are compared with the counts the summary says were written. `losses` says what could not be read
+or does not add up; it is empty only for an intact log.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
+import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
 from xjac.errors import LogError
 from xjac.recording.schemas import ATTACHMENT_RESOLVED, ATTACHMENT_TASK, METADATA_NAME
+
+MAGIC = b"\x89MCAP0\r\n"
+ATTACHMENT_OPCODE = 0x09
+KNOWN_OPCODES = set(range(0x01, 0x10))
+MAX_RECORD = 1 << 30  # no record of an xjac log comes near 1 GiB
+MAX_JSON_DEPTH = 32  # payloads and details nest a few levels; deeper is hostile
 
 
 @dataclass(eq=False)
@@ -29,29 +43,34 @@ class RecordedLog:
     path: Path
     library: str = ""
     task_text: str = ""
+    task_bytes: bytes | None = None
     resolved: dict[str, Any] = field(default_factory=dict)
     metadata: dict[str, str] = field(default_factory=dict)
     messages: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     times: dict[str, list[int]] = field(default_factory=dict)
     losses: list[str] = field(default_factory=list)
+    bad_attachments: set[str] = field(default_factory=set)
 
     def add(self, topic: str, log_time: int, data: bytes) -> None:
-        try:
-            payload = json.loads(data)
-        except (ValueError, UnicodeDecodeError):
-            self.losses.append(f"{topic}: a message that is not JSON (t = {log_time * 1e-9:.6f} s)")
+        payload = parse_json(data)
+        if not isinstance(payload, dict):
+            self.losses.append(f"{topic}: a message that is not a JSON object (t = {log_time * 1e-9:.6f} s)")
             return
         self.messages.setdefault(topic, []).append(payload)
         self.times.setdefault(topic, []).append(log_time)
 
     def attach(self, name: str, data: bytes) -> None:
+        if name in self.bad_attachments:
+            return
         if name == ATTACHMENT_TASK:
+            self.task_bytes = data
             self.task_text = data.decode("utf-8", errors="replace")
         elif name == ATTACHMENT_RESOLVED:
-            try:
-                self.resolved = json.loads(data)
-            except ValueError:
-                self.losses.append(f"attachment {ATTACHMENT_RESOLVED} is damaged")
+            document = parse_json(data)
+            if isinstance(document, dict):
+                self.resolved = document
+            else:
+                self.losses.append(f"attachment {ATTACHMENT_RESOLVED} is damaged (not a JSON object)")
 
     def sort(self) -> None:
         for topic, times in self.times.items():
@@ -60,42 +79,174 @@ class RecordedLog:
             self.messages[topic] = [self.messages[topic][i] for i in order]
 
 
+def parse_json(data: bytes) -> Any:
+    """JSON from a log, or None: bounded nesting, no NaN or infinity (a log never holds them)."""
+    if _depth(data) > MAX_JSON_DEPTH:
+        return None
+    try:
+        return json.loads(data, parse_constant=_refuse_constant)
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        return None
+
+
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not allowed in a log")
+
+
+def _depth(data: bytes) -> int:
+    """Greatest bracket nesting of a JSON text (strings ignored approximately: an upper bound)."""
+    depth = deepest = 0
+    for byte in data.translate(None, delete=bytes(set(range(256)) - set(b"[]{}"))):
+        depth += 1 if byte in b"[{" else -1
+        deepest = max(deepest, depth)
+    return deepest
+
+
+@dataclass
+class _Framing:
+    """What the raw scan of record framing found."""
+
+    valid_end: int  # offset after the last well-framed record
+    attachment_crc_ok: dict[str, bool] = field(default_factory=dict)
+    problem: str = ""
+
+
+def _scan(stream: BinaryIO, size: int) -> _Framing:
+    """Walk the record framing from the start (opcode, length), checking attachment CRCs."""
+    stream.seek(len(MAGIC))
+    offset = len(MAGIC)
+    framing = _Framing(offset)
+    while offset + 9 <= size:
+        head = stream.read(9)
+        opcode, length = head[0], int.from_bytes(head[1:9], "little")
+        if opcode not in KNOWN_OPCODES or length > MAX_RECORD or offset + 9 + length > size:
+            if not (offset + 8 == size and head[:8] == MAGIC[:8]):
+                framing.problem = f"no MCAP record at byte {offset}"
+            return framing
+        if opcode == ATTACHMENT_OPCODE:
+            body = stream.read(length)
+            _check_attachment(body, framing)
+        else:
+            stream.seek(length, io.SEEK_CUR)
+        offset += 9 + length
+        framing.valid_end = offset
+        if opcode == 0x02:  # footer: the magic follows
+            return framing
+    return framing
+
+
+def _check_attachment(body: bytes, framing: _Framing) -> None:
+    try:
+        name_length = int.from_bytes(body[16:20], "little")
+        name = body[20 : 20 + name_length].decode("utf-8", errors="replace")
+    except (IndexError, ValueError):
+        return
+    stored = int.from_bytes(body[-4:], "little")
+    record = bytes([ATTACHMENT_OPCODE]) + len(body).to_bytes(8, "little") + body
+    computed = zlib.crc32(record[9:-4])
+    framing.attachment_crc_ok[name] = stored == 0 or stored == computed
+
+
+class _Limited(io.RawIOBase):
+    """A read-only view of the first `end` bytes of a stream."""
+
+    def __init__(self, stream: BinaryIO, end: int) -> None:
+        self._stream, self._end = stream, end
+        stream.seek(0)
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer: Any) -> int:
+        left = self._end - self._stream.tell()
+        if left <= 0:
+            return 0
+        data = self._stream.read(min(len(buffer), left))
+        buffer[: len(data)] = data
+        return len(data)
+
+
 def read_log(path: Path) -> RecordedLog:
     """Read a log, recovering what a damaged one still holds; LogError when nothing is usable."""
-    if not path.exists() or path.is_dir():
+    if not path.is_file():
         raise LogError(f"{path}: no such log file")
-    data = path.read_bytes()
-    if not data.startswith(b"\x89MCAP0\r\n"):
+    try:
+        with open(path, "rb") as stream:
+            return _read(path, stream)
+    except OSError as error:
+        raise LogError(f"{path}: cannot be read ({error.strerror})") from None
+
+
+def _read(path: Path, stream: BinaryIO) -> RecordedLog:
+    size = stream.seek(0, io.SEEK_END)
+    stream.seek(0)
+    if stream.read(len(MAGIC)) != MAGIC:
         raise LogError(f"{path}: not an MCAP file (no MCAP magic at the start)")
+    framing = _scan(stream, size)
+    why = framing.problem or "no summary"
     for attempt in (_whole, _by_chunk, _by_record):
         try:
-            log = attempt(path, data)
+            stream.seek(0)
+            log = attempt(path, stream, framing)
         except Exception as error:  # damage shows up as any kind of parser error
-            why = f"{type(error).__name__}: {error}"
+            why = f"{type(error).__name__}: {str(error)[:200]}"
             continue
-        if log is not None:
-            if attempt is not _whole:
-                log.losses.insert(0, f"the log is damaged ({why}); recovered what was complete")
-            log.sort()
-            if not log.messages:
-                raise LogError(f"{path}: no message could be recovered ({why})")
-            return log
-    raise LogError(f"{path}: not a readable MCAP log ({why})")
+        if log is None:
+            continue
+        if attempt is not _whole:
+            log.losses.insert(0, f"the log is damaged ({why}); recovered what was complete")
+        log.sort()
+        if not log.messages:
+            if not log.metadata and log.library:
+                raise LogError(
+                    f"{path}: not an xjac log (no xjac metadata or JSON messages; written by {log.library!r})"
+                )
+            raise LogError(f"{path}: no message could be recovered ({framing.problem or why})")
+        _check_task_hash(log)
+        return log
+    raise LogError(f"{path}: not a readable MCAP log ({framing.problem or why})")
 
 
-def _whole(path: Path, data: bytes) -> RecordedLog:
+def _new_log(path: Path, framing: _Framing) -> RecordedLog:
+    log = RecordedLog(path)
+    for name, ok in framing.attachment_crc_ok.items():
+        if not ok:
+            log.bad_attachments.add(name)
+            log.losses.append(f"attachment {name} fails its CRC (damaged); it is not used")
+    return log
+
+
+def _check_task_hash(log: RecordedLog) -> None:
+    expected = log.metadata.get("task_sha256")
+    if expected and log.task_bytes is not None and hashlib.sha256(log.task_bytes).hexdigest() != expected:
+        log.losses.append("attachment task.yaml does not match the metadata's task_sha256 (damaged)")
+
+
+def _whole(path: Path, stream: BinaryIO, framing: _Framing) -> RecordedLog | None:
     from mcap.reader import make_reader
 
-    log = RecordedLog(path)
-    reader = make_reader(io.BytesIO(data), validate_crcs=True)
+    if framing.problem:
+        raise ValueError(framing.problem)
+    log = _new_log(path, framing)
+    reader = make_reader(stream, validate_crcs=True)
     log.library = reader.get_header().library
+    counts: dict[int, int] = {}
     for _, channel, message in reader.iter_messages(log_time_order=True):
+        counts[channel.id] = counts.get(channel.id, 0) + 1
         log.add(channel.topic, message.log_time, message.data)
     for attachment in reader.iter_attachments():
         log.attach(attachment.name, attachment.data)
     for metadata in reader.iter_metadata():
         if metadata.name == METADATA_NAME:
             log.metadata = dict(metadata.metadata)
+    summary = reader.get_summary()
+    if summary is not None and summary.statistics is not None:
+        for channel_id, written in summary.statistics.channel_message_counts.items():
+            read = counts.get(channel_id, 0)
+            if read != written:
+                channel = summary.channels.get(channel_id)
+                topic = channel.topic if channel else f"channel {channel_id}"
+                log.losses.append(f"{topic}: {read} of the {written} messages the summary lists could be read")
     return log
 
 
@@ -116,17 +267,18 @@ def _collect(log: RecordedLog, records: list[Any], channels: dict[int, Any]) -> 
             log.metadata = dict(record.metadata)
 
 
-def _by_chunk(path: Path, data: bytes) -> RecordedLog | None:
+def _by_chunk(path: Path, stream: BinaryIO, framing: _Framing) -> RecordedLog | None:
     """Every chunk the summary lists, each checked on its own; None without a usable summary."""
     from mcap.reader import breakup_chunk, make_reader
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
-    reader = make_reader(io.BytesIO(data), validate_crcs=False)
+    reader = make_reader(stream, validate_crcs=False)
     summary = reader.get_summary()
     if summary is None or not summary.chunk_indexes:
         return None
-    log = RecordedLog(path, library=reader.get_header().library)
+    log = _new_log(path, framing)
+    log.library = reader.get_header().library
     channels = dict(summary.channels)
     for attachment in reader.iter_attachments():
         log.attach(attachment.name, attachment.data)
@@ -135,8 +287,11 @@ def _by_chunk(path: Path, data: bytes) -> RecordedLog | None:
             log.metadata = dict(metadata.metadata)
     for index in summary.chunk_indexes:
         try:
-            stream = io.BytesIO(data[index.chunk_start_offset : index.chunk_start_offset + index.chunk_length])
-            chunk = next(iter(StreamReader(stream, skip_magic=True, emit_chunks=True).records))
+            if index.chunk_length > MAX_RECORD:
+                raise ValueError("chunk length beyond any xjac log")
+            stream.seek(index.chunk_start_offset)
+            piece = io.BytesIO(stream.read(index.chunk_length))
+            chunk = next(iter(StreamReader(piece, skip_magic=True, emit_chunks=True).records))
             if not isinstance(chunk, Chunk):
                 raise ValueError("no chunk at the indexed offset")
             _collect(log, breakup_chunk(chunk, validate_crc=True), channels)
@@ -149,21 +304,27 @@ def _by_chunk(path: Path, data: bytes) -> RecordedLog | None:
     return log
 
 
-def _by_record(path: Path, data: bytes) -> RecordedLog:
-    """Record by record from the start, keeping everything before the damage."""
+def _records(stream: BinaryIO, end: int) -> Iterator[Any]:
     from mcap.stream_reader import StreamReader
 
-    log = RecordedLog(path)
+    reader = StreamReader(_Limited(stream, end), skip_magic=False, emit_chunks=False, validate_crcs=True)
+    return iter(reader.records)
+
+
+def _by_record(path: Path, stream: BinaryIO, framing: _Framing) -> RecordedLog:
+    """Record by record from the start, keeping everything before the damage."""
+    log = _new_log(path, framing)
     channels: dict[int, Any] = {}
-    reader = StreamReader(io.BytesIO(data), skip_magic=False, emit_chunks=False, validate_crcs=True)
-    records = iter(reader.records)
+    records = _records(stream, framing.valid_end)
     while True:
         try:
             record = next(records)
         except StopIteration:
             break
         except Exception as error:
-            log.losses.append(f"reading stopped at the damage ({type(error).__name__}: {error}); the rest is lost")
+            log.losses.append(f"reading stopped at the damage ({type(error).__name__}); the rest is lost")
             break
         _collect(log, [record], channels)
+    if framing.problem and not any("reading stopped" in loss for loss in log.losses):
+        log.losses.append(f"reading stopped at the damage ({framing.problem}); the rest is lost")
     return log
