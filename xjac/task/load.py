@@ -132,6 +132,8 @@ def _scalar(node: yaml.ScalarNode, loc: Location, problems: _Problems, loader: y
         return value  # the model says where a finite number is needed
     if isinstance(value, float | int) and not isinstance(value, bool) and abs(value) > MAX_MAGNITUDE:
         _refuse(problems, loc, node, f"{value:g} is beyond what the numerics carry (|value| <= {MAX_MAGNITUDE:g})")
+    if isinstance(value, str) and ("\n" in value.rstrip("\n") or "\r" in value):
+        _refuse(problems, loc, node, "text must be one line (a line break inside a value is not allowed)")
     if isinstance(value, str) and FORBIDDEN.search(value):
         _refuse(problems, loc, node, "text holds a control or bidirectional-override character (not allowed)")
     return value
