@@ -13,7 +13,9 @@ from xjac.errors import EXIT_WARNINGS
 
 def analyze(
     log: Annotated[Path, typer.Argument(help="An MCAP log written by xjac plan.", show_default=False)],
-    json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", metavar="", help="Print the report as one JSON document.")
+    ] = False,
     plot: Annotated[Path | None, typer.Option("--plot", help="Also write a PNG of the run.")] = None,
 ) -> None:
     """Report on a log from the log alone (CRCs checked; a damaged log is recovered as far as it goes).

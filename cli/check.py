@@ -14,7 +14,7 @@ from cli.common import emit_json, exit_codes, say
 
 def check(
     task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
-    json_out: Annotated[bool, typer.Option("--json", help="Print the resolved task as JSON.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", metavar="", help="Print the resolved task as JSON.")] = False,
 ) -> None:
     """Validate a task file without planning; print it resolved (every default filled in)."""
     with exit_codes():

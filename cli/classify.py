@@ -36,7 +36,9 @@ def classify(
     ] = None,
     links: Annotated[str | None, typer.Option("--links", help="Link lengths, e.g. 1,1,1 (instead of FILE).")] = None,
     obstacle: Annotated[list[str] | None, typer.Option("--obstacle", help="A disk X,Y,R (repeat for more).")] = None,
-    json_out: Annotated[bool, typer.Option("--json", help="Print the classification as one JSON document.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", metavar="", help="Print the classification as one JSON document.")
+    ] = False,
 ) -> None:
     """Classify disk obstacles as Figure 3 does (classes I-IV for the three-bar), and for any chain
     say which links each can impede, whether obstacles overlap, and the criterion to avoid each."""

@@ -86,11 +86,14 @@ def emit_json(document: Any) -> None:
 def require_extra(module: str, extra: str) -> None:
     """Exit 2 (usage) before any work when an optional extra is not installed, with the command
     that installs it: from a checkout, `pip install -e '.[extra]'`; else `pip install 'xjac[extra]'`."""
-    import importlib.util
+    import importlib
     from pathlib import Path
 
-    if importlib.util.find_spec(module) is not None:
+    try:
+        importlib.import_module(module)
         return
+    except ImportError:
+        pass
     checkout = Path(__file__).resolve().parent.parent
     if (checkout / "pyproject.toml").is_file():
         hint = f"pip install -e '{checkout}[{extra}]'"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import signal
+from typing import Annotated
 
 import typer
 
@@ -18,11 +19,34 @@ app = typer.Typer(
     name="xjac",
     help="Redundancy resolution for planar redundant arms by the extended Jacobian "
     "(Baillieul, 'Avoiding obstacles and resolving kinematic redundancy').\n\n"
-    "Exit codes: 0 ok, 1 bug, 2 usage, 3 finished with warnings, 4 invalid input.",
+    "Exit codes: 0 ok (every requirement of the task holds), 1 bug, 2 usage, 3 a result with "
+    "warnings or violations (listed), 4 invalid input or output path, 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        from xjac import __version__
+
+        print(f"xjac {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", "-V", metavar="", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Redundancy resolution for planar redundant arms by the extended Jacobian."""
+
+
 app.command()(plan)
 app.command()(check)
 app.command()(schema)

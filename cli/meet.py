@@ -15,7 +15,9 @@ from xjac.errors import InputError
 def meet(
     task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
     constraints: Annotated[str, typer.Option("--constraints", help="Two constraint names A,B.")],
-    json_out: Annotated[bool, typer.Option("--json", help="Print the curves as one JSON document.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", metavar="", help="Print the curves as one JSON document.")
+    ] = False,
     plot: Annotated[Path | None, typer.Option("--plot", help="Also draw the curve over the workspace (PNG).")] = None,
 ) -> None:
     """Where constraints A and B hold at once: curves in joint space, their tips, their sheets."""

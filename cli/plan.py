@@ -21,7 +21,9 @@ def plan(
             "-o", "--output", help="MCAP log to write (default: the task's stem + .mcap, here).", show_default=False
         ),
     ] = None,
-    json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON document.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", metavar="", help="Print the report as one JSON document.")
+    ] = False,
     method: Annotated[
         str | None,
         typer.Option(
@@ -29,7 +31,7 @@ def plan(
         ),
     ] = None,
     ros2: Annotated[
-        bool, typer.Option("--ros2", help="Also write OUT.ros2.mcap: sensor_msgs/msg/JointState in CDR.")
+        bool, typer.Option("--ros2", metavar="", help="Also write OUT.ros2.mcap: sensor_msgs/msg/JointState in CDR.")
     ] = False,
     max_samples: Annotated[
         int,

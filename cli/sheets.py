@@ -17,9 +17,11 @@ def sheets(
     task: Annotated[Path, typer.Argument(help="Task file (YAML).", show_default=False)],
     at: Annotated[str, typer.Option("--at", help="The tip point X,Y.")],
     constraint: Annotated[
-        str | None, typer.Option("--constraint", help="Constraint name [default: the active one].")
+        str | None, typer.Option("--constraint", help="Constraint name (default: the active one).", show_default=False)
     ] = None,
-    json_out: Annotated[bool, typer.Option("--json", help="Print the solutions as one JSON document.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", metavar="", help="Print the solutions as one JSON document.")
+    ] = False,
 ) -> None:
     """Every configuration that puts the tip at X,Y and satisfies the constraint (its sheets)."""
     with exit_codes():

@@ -154,3 +154,28 @@ def test_a_task_read_from_a_pipe_is_read_once_and_recorded_whole(tmp_path: Path)
     log = read_log(out)
     assert log.task_bytes == text
     assert log.metadata["task_sha256"] == hashlib.sha256(text).hexdigest()
+
+
+@pytest.mark.parametrize(
+    ("module", "args"),
+    [("mcap_ros2", ["plan", str(TASK), "--ros2"]), ("matplotlib", ["analyze", "LOG", "--plot", "p.png"])],
+    ids=["ros2", "plot"],
+)
+def test_an_option_without_its_extra_is_a_usage_error_before_any_work(
+    tmp_path: Path, module: str, args: list[str]
+) -> None:
+    blocked = tmp_path / "blocked" / module
+    blocked.mkdir(parents=True)
+    (blocked / "__init__.py").write_text("raise ImportError('not installed (blocked by the test)')\n")
+    log = xjac_plan_once(tmp_path)
+    args = [log if a == "LOG" else a for a in args]
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "blocked")}
+    result = (
+        xjac(*args, "-o", str(tmp_path / "x.mcap"), env=env)
+        if module == "mcap_ros2"
+        else xjac(*args, env=env, cwd=tmp_path)
+    )
+    assert result.returncode == 2
+    line = one_line(result)
+    assert "pip install -e" in line and "[" in line
+    assert not (tmp_path / "x.mcap").exists() and not (tmp_path / "p.png").exists()
