@@ -13,6 +13,7 @@ Each hit is localized by the Illinois (regula falsi) method on arclength.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -144,57 +145,121 @@ def start_node(branch: Branch, theta: FloatArray, u: float) -> Node:
     return branch.node(z, tangent, D)
 
 
-def localize(branch: Branch, left: Node, right: Node) -> Node:
-    """The point between two nodes where det J_e = 0 by the Illinois method."""
+def _det(node: Node) -> float:
+    return node.det_Je
+
+
+def _turn(node: Node) -> float:
+    return float(node.tangent[-1])
+
+
+def _illinois(branch: Branch, left: Node, right: Node, key: Callable[[Node], float] = _det) -> tuple[Node, bool]:
+    """key = 0 (det J_e, or the tangent's u-component) between two nodes by the Illinois method on
+    arclength; (node, converged)."""
     direction = left.tangent
     a, b = 0.0, float(direction @ (right.z - left.z))
-    fa, fb = left.det_Je, right.det_Je
+    fa, fb = key(left), key(right)
     best = right
     for _ in range(100):
         if abs(b - a) < ARC_TOLERANCE:
-            break
+            return best, True
         s = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not (min(a, b) < s < max(a, b)):
             s = 0.5 * (a + b)
         found = branch.correct(left.z + s * direction, left.z, direction, s)
         if found is None:
-            break
+            return best, False
         best = branch.node(found[0], direction, found[1])
-        fs = best.det_Je
+        fs = key(best)
         if fs == 0.0:
-            break
+            return best, True
         if np.sign(fs) == np.sign(fb):
             b, fb = s, fs
             fa *= 0.5
         else:
             a, fa, b, fb = b, fb, s, fs
-    return best
+    return best, True
 
 
-def minimize_sigma(branch: Branch, left: Node, right: Node) -> Node:
-    """The point between two nodes where sigma_min(J_e) is least (golden-section on arclength)."""
+def _subdivide(branch: Branch, left: Node, right: Node, parts: int = 8) -> list[Node]:
+    """Nodes from left to right in `parts` small continuation steps (None entries dropped)."""
+    total = float(left.tangent @ (right.z - left.z))
+    nodes, node = [left], left
+    for _ in range(1, parts):
+        h = total / parts
+        found = branch.correct(node.z + h * node.tangent, node.z, node.tangent, h)
+        if found is None:
+            break
+        node = branch.node(found[0], node.tangent, found[1])
+        nodes.append(node)
+    return nodes + [right]
+
+
+def localize(branch: Branch, left: Node, right: Node, depth: int = 0, key: Callable[[Node], float] = _det) -> Node:
+    """The point between two nodes where key = 0: det J_e (a crossing or fold), or the tangent's
+    u-component (where the branch turns back). Illinois; where the corrector cannot reach a trial
+    point on the chord's hyperplane, the step is subdivided along the branch and retried."""
+    found, converged = _illinois(branch, left, right, key)
+    if converged or depth >= 4:
+        return found
+    nodes = _subdivide(branch, left, right)
+    for a, b in zip(nodes[:-1], nodes[1:], strict=True):
+        if key(a) != 0.0 and np.sign(key(a)) != np.sign(key(b)):
+            return localize(branch, a, b, depth + 1, key)
+    return found
+
+
+def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_min_Je") -> Node:
+    """The point between two nodes where the node's `key` (sigma_min_Je or sigma_min_J) is least,
+    by golden section on arclength."""
     direction = left.tangent
     a, b = 0.0, float(direction @ (right.z - left.z))
     golden = (np.sqrt(5.0) - 1.0) / 2.0
-    best = min((left, right), key=lambda node: node.sigma_min_Je)
+
+    def value(node: Node) -> float:
+        return float(getattr(node, key))
+
+    best = min((left, right), key=value)
 
     def at(s: float) -> Node | None:
         found = branch.correct(left.z + s * direction, left.z, direction, s)
         return None if found is None else branch.node(found[0], direction, found[1])
 
-    for _ in range(60):
-        if abs(b - a) < 1e-10:
+    for _ in range(80):
+        if abs(b - a) < 1e-12:
             break
         c, d = b - golden * (b - a), a + golden * (b - a)
         nc, nd = at(c), at(d)
         if nc is None or nd is None:
             break
-        best = min((best, nc, nd), key=lambda node: node.sigma_min_Je)
-        if nc.sigma_min_Je < nd.sigma_min_Je:
+        best = min((best, nc, nd), key=value)
+        if value(nc) < value(nd):
             b = d
         else:
             a = c
     return best
+
+
+def minimize_sigma(branch: Branch, left: Node, right: Node) -> Node:
+    """The point between two nodes where sigma_min(J_e) is least (golden-section on arclength)."""
+    return minimize_along(branch, left, right, "sigma_min_Je")
+
+
+def _touch(branch: Branch, nodes: list[Node], new: Node, threshold: float) -> Hit | None:
+    """A singular point the branch touches without det J_e changing sign: where sigma_min(J) or
+    sigma_min(J_e) has a local minimum at the middle of the last three nodes, refined between the
+    outer two, below the threshold there (a kinematic singularity on an `optimal` constraint only
+    touches det J_e = 0: the null vector's normalization keeps its sign)."""
+    if len(nodes) < 2:
+        return None
+    a, b = nodes[-2], nodes[-1]
+    for key in ("sigma_min_J", "sigma_min_Je"):
+        middle = getattr(b, key)
+        if middle <= getattr(a, key) and middle <= getattr(new, key) and middle < 50 * threshold:
+            located = minimize_along(branch, a, new, key)
+            if located.sigma_min_Je < threshold or located.sigma_min_J < threshold:
+                return Hit(located, fold=False, exact=False)
+    return None
 
 
 def _final_step(branch: Branch, node: Node) -> tuple[FloatArray, FloatArray] | None:
@@ -257,6 +322,21 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
             if fold or stop_at_hits:
                 result.nodes.append(located)
                 result.ended = "fold" if fold else "stopped"
+                return result
+        elif node.tangent[-1] > 0.0 and new.tangent[-1] <= 0.0:
+            # The branch turns back in u with det J_e keeping its sign: a fold at a kinematic
+            # singularity, where D H itself loses rank and the tangent's orientation flips with it.
+            located = localize(branch, node, new, key=_turn)
+            result.hits.append(Hit(located, fold=True, exact=False))
+            result.nodes.append(located)
+            result.ended = "fold"
+            return result
+        elif not in_stretch and (touched := _touch(branch, result.nodes, new, threshold)) is not None:
+            result.hits.append(touched)
+            in_stretch = reported = True
+            if stop_at_hits:
+                result.nodes = [n for n in result.nodes if n.u < touched.node.u] + [touched.node]
+                result.ended = "stopped"
                 return result
         elif in_stretch and not reported and (new.sigma_min_Je > node.sigma_min_Je or new.u >= 1.0):
             if new.sigma_min_Je > node.sigma_min_Je:
