@@ -209,9 +209,17 @@ def localize(branch: Branch, left: Node, right: Node, depth: int = 0, key: Calla
     return found
 
 
-def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_min_Je") -> Node:
-    """The point between two nodes where the node's `key` (sigma_min_Je or sigma_min_J) is least,
-    by golden section on arclength."""
+def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_min_Je", depth: int = 0) -> Node:
+    """The point between two nodes where the node's `key` (sigma_min_Je or sigma_min_J) is least:
+    the step is subdivided along the branch (three times, each keeping the two sub-steps around the
+    least value), then golden section on arclength inside the last bracket. Subdividing first keeps
+    the search on the branch where a long chord's hyperplanes would miss a sharp (V-shaped) minimum."""
+    if depth < 3:
+        nodes = _subdivide(branch, left, right)
+        k = int(np.argmin([getattr(node, key) for node in nodes]))
+        a, b = nodes[max(k - 1, 0)], nodes[min(k + 1, len(nodes) - 1)]
+        if a is not b:
+            return minimize_along(branch, a, b, key, depth + 1)
     direction = left.tangent
     a, b = 0.0, float(direction @ (right.z - left.z))
     golden = (np.sqrt(5.0) - 1.0) / 2.0

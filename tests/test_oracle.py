@@ -1,0 +1,245 @@
+"""xjac plan against the independent reference planner (tests/reference.py) on random tasks:
+equal trajectories until the first hit, the same first hit (time to 1e-6 s, kind), and no hit
+the reference does not see. ORACLE_EXAMPLES (environment) sets how many random tasks run."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from mcap.reader import make_reader
+from typer.testing import CliRunner
+
+from cli.main import app
+from tests.reference import ReferenceTask, run_reference
+
+runner = CliRunner()
+EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "12"))
+
+
+def _line(start: list[float], end: list[float], duration: float) -> tuple[Any, Any]:
+    a, b = np.array(start), np.array(end)
+    return (lambda t: a + (t / duration) * (b - a)), (lambda t: (b - a) / duration)
+
+
+def _arc(start: list[float], angle: float, duration: float) -> tuple[Any, Any]:
+    a = np.array(start)
+
+    def point(t: float) -> np.ndarray:
+        s = angle * t / duration
+        return np.array([math.cos(s) * a[0] - math.sin(s) * a[1], math.sin(s) * a[0] + math.cos(s) * a[1]])
+
+    def velocity(t: float) -> np.ndarray:
+        p = point(t)
+        return (angle / duration) * np.array([-p[1], p[0]])
+
+    return point, velocity
+
+
+def planned(tmp_path: Path, task: dict[str, Any]) -> tuple[int, dict[str, Any], np.ndarray, np.ndarray]:
+    path = tmp_path / "oracle.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    out = tmp_path / "oracle.mcap"
+    result = runner.invoke(app, ["plan", str(path), "-o", str(out), "--json"])
+    assert "Traceback" not in result.output, result.output
+    if result.exit_code == 4:
+        return 4, {}, np.zeros(0), np.zeros((0, 0))
+    report = json.loads(result.stdout)
+    t, theta = [], []
+    with open(out, "rb") as stream:  # the log, read with the mcap library itself
+        for _, _channel, message in make_reader(stream).iter_messages(topics=["/joint_states"]):
+            t.append(message.log_time * 1e-9)
+            theta.append(json.loads(message.data)["position"])
+    return result.exit_code, report, np.array(t), np.array(theta)
+
+
+def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> str:
+    code, report, t, theta = planned(tmp_path, task)
+    if code == 4:
+        return "invalid"
+    reference = ReferenceTask(
+        np.array(task["mechanism"]["links"]),
+        next(iter(task["redundancy"]["constraints"].values())),
+        point,
+        velocity,
+        task["path"]["segments"][0]["duration"],
+    )
+    from tests.reference import sigma_min_J
+
+    if sigma_min_J(reference.links, np.array(report["start"])) < 10 * reference.threshold:
+        return "singular start"  # a start at a singularity is not what this compares
+    ref = run_reference(reference, np.array(report["start"]), t)
+    hits = report["singularities"]
+    if ref.hit_time is None:
+        assert not hits, f"xjac reports a hit the reference does not see: {hits[0]['message'] if hits else ''}{hits}"
+    else:
+        assert hits, f"the reference finds a {ref.hit_kind} hit at t = {ref.hit_time:.9f} s that xjac misses"
+        assert abs(hits[0]["time"] - ref.hit_time) < 1e-6, (hits[0]["time"], ref.hit_time)
+        assert hits[0]["kind"] == ref.hit_kind
+    upto = min(len(ref.t), len(t))
+    margin = ref.t < (ref.hit_time - 0.05 if ref.hit_time is not None else np.inf)
+    upto = min(upto, int(np.sum(margin)))
+    if upto:
+        np.testing.assert_allclose(theta[:upto], ref.theta[:upto], atol=1e-7)
+    return "hit" if ref.hit_time is not None else "clear"
+
+
+@st.composite
+def oracle_tasks(draw: st.DrawFn) -> tuple[dict[str, Any], Any, Any]:
+    n = draw(st.integers(3, 6))
+    links = [round(draw(st.floats(0.3, 1.5)), 3) for _ in range(n)]
+    reach = sum(links)
+    core = max(0.0, 2 * max(links) - reach)
+    r0 = draw(st.floats(core + 0.15 * (reach - core), reach - 0.1 * (reach - core)))
+    a0 = draw(st.floats(-math.pi, math.pi))
+    start = [r0 * math.cos(a0), r0 * math.sin(a0)]
+    duration = 2.0
+    if draw(st.booleans()):
+        r1 = draw(st.floats(core + 0.15 * (reach - core), reach - 0.1 * (reach - core)))
+        a1 = a0 + draw(st.floats(-1.5, 1.5))
+        end = [r1 * math.cos(a1), r1 * math.sin(a1)]
+        segment: dict[str, Any] = {"line": {"to": end}, "duration": duration}
+        point, velocity = _line(start, end, duration)
+    else:
+        angle = draw(st.floats(0.2, 2.5)) * draw(st.sampled_from([-1.0, 1.0]))
+        segment = {"arc": {"center": [0.0, 0.0], "angle": angle}, "duration": duration}
+        point, velocity = _arc(start, angle, duration)
+    kinds = (
+        ["joint_equality", "tip_normal_through", "sin2", "manipulability", "centering"]
+        if n == 3
+        else ["stack", "sin2", "manipulability", "centering"]
+    )
+    kind = draw(st.sampled_from(kinds))
+    if kind == "joint_equality":
+        constraint: dict[str, Any] = {"joint_equality": {"joints": [2, 3]}}
+    elif kind == "tip_normal_through":
+        constraint = {"tip_normal_through": {"point": [reach * 0.9, 0.0]}}
+    elif kind == "stack":
+        constraint = {"stack": [{"joint_equality": {"joints": [k + 2, k + 3]}} for k in range(n - 2)]}
+    elif kind == "centering":
+        center = [round(draw(st.floats(-1, 1)), 3) for _ in range(n)]
+        constraint = {
+            "optimal": {"criterion": {"joint_centering": {"center": center, "width": [1.0] * n}}, "goal": "minimize"}
+        }
+    else:
+        constraint = {"optimal": {"criterion": {kind: {}}}}
+    task = {
+        "name": "oracle",
+        "mechanism": {"links": links},
+        "path": {"start": start, "profile": "linear", "segments": [segment]},
+        "initial": {"auto": True},
+        "redundancy": {"constraints": {"c": constraint}},
+        "settings": {"rate": 25, "on_singularity": "stop"},
+    }
+    return task, point, velocity
+
+
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(case=oracle_tasks())
+def test_xjac_matches_an_independent_reference_on_random_tasks(tmp_path: Path, case: Any) -> None:
+    task, point, velocity = case
+    event(compare(tmp_path, task, point, velocity))
+
+
+DESIGNED = {
+    "closed_chain_line": (
+        {
+            "mechanism": {"links": [1.0, 1.0, 1.0]},
+            "start": [0.5, 0.5],
+            "to": [-0.5, -0.5],
+            "constraint": {"joint_equality": {"joints": [2, 3]}},
+        }
+    ),
+}
+
+
+@pytest.mark.parametrize("xbar", [2.2, 2.5, 2.8])
+def test_example_3_2_folds_agree_with_the_reference(tmp_path: Path, xbar: float) -> None:
+    start, end = [1.6, -1.0], [1.6, 1.0]
+    task = {
+        "name": "ex32",
+        "mechanism": {"links": [1.0, 1.0, 1.0]},
+        "path": {"start": start, "profile": "linear", "segments": [{"line": {"to": end}, "duration": 2.0}]},
+        "initial": {"auto": True, "guess": [0.72, -2.19, 0.73]},
+        "redundancy": {"constraints": {"c": {"tip_normal_through": {"point": [xbar, 0.0]}}}},
+        "settings": {"rate": 50, "on_singularity": "stop"},
+    }
+    point, velocity = _line(start, end, 2.0)
+    assert compare(tmp_path, task, point, velocity) in ("hit", "clear")
+
+
+def test_the_closed_chain_crossing_on_an_arc_agrees_with_the_reference(tmp_path: Path) -> None:
+    # theta2 = theta3 with unit links: the tip crosses the base; on an arc through it too
+    start = [0.6, 0.0]
+    task = {
+        "name": "arc_base",
+        "mechanism": {"links": [1.0, 1.0, 1.0]},
+        "path": {
+            "start": start,
+            "profile": "linear",
+            "segments": [{"arc": {"center": [0.3, 0.0], "angle": math.pi}, "duration": 2.0}],
+        },
+        "initial": {"auto": True},
+        "redundancy": {"constraints": {"c": {"joint_equality": {"joints": [2, 3]}}}},
+        "settings": {"rate": 50, "on_singularity": "stop"},
+    }
+    c, r = np.array([0.3, 0.0]), np.array(start) - np.array([0.3, 0.0])
+
+    def point(t: float) -> np.ndarray:
+        s = math.pi * t / 2.0
+        return c + np.array([math.cos(s) * r[0] - math.sin(s) * r[1], math.sin(s) * r[0] + math.cos(s) * r[1]])
+
+    def velocity(t: float) -> np.ndarray:
+        p = point(t) - c
+        return (math.pi / 2.0) * np.array([-p[1], p[0]])
+
+    assert compare(tmp_path, task, point, velocity) == "hit"
+
+
+@pytest.mark.parametrize(
+    "constraint",
+    [
+        {"optimal": {"criterion": {"sin2": {}}}},
+        {"optimal": {"criterion": {"manipulability": {}}}},
+    ],
+    ids=["sin2", "manipulability"],
+)
+@pytest.mark.parametrize("rate", [25, 100])
+def test_a_path_tangent_to_the_inner_boundary_meets_the_folded_arm_at_its_tangent_point(
+    tmp_path: Path, constraint: dict[str, Any], rate: int
+) -> None:
+    """Links (2, 0.5, 0.5): the workspace's inner circle has radius 1, reached only by the folded arm
+    (link 1 out, links 2 and 3 back along it: J has rank 1). The line x = 1 touches it at t = 1 s.
+    (The reference integrator cannot cross this touch, so the exact answer is the check.)"""
+    task = {
+        "name": "core_tangent",
+        "mechanism": {"links": [2.0, 0.5, 0.5]},
+        "path": {
+            "start": [1.0, -0.6],
+            "profile": "linear",
+            "segments": [{"line": {"to": [1.0, 0.6]}, "duration": 2.0}],
+        },
+        "initial": {"auto": True},
+        "redundancy": {"constraints": {"c": constraint}},
+        "settings": {"rate": rate, "on_singularity": "continue"},
+    }
+    code, report, _, _ = planned(tmp_path, task)
+    assert code in (0, 3), report
+    hits = report["singularities"]
+    assert hits and hits[0]["kind"] == "kinematic"
+    assert abs(hits[0]["time"] - 1.0) < 1e-6, hits[0]["time"]
+    np.testing.assert_allclose(hits[0]["tip"], [1.0, 0.0], atol=1e-6)
+    assert all(abs(h["time"] - 1.0) < 1e-6 for h in hits), "no hit elsewhere on this path"
