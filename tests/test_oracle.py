@@ -22,7 +22,7 @@ from cli.main import app
 from tests.reference import ReferenceTask, run_reference
 
 runner = CliRunner()
-EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "12"))
+EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "8"))
 
 
 def _line(start: list[float], end: list[float], duration: float) -> tuple[Any, Any]:

@@ -20,16 +20,40 @@ def problem(name: str, **changes):  # noqa: ANN003, ANN201
     return replace(p, **changes) if changes else p
 
 
-@pytest.mark.parametrize("method", ["pseudoinverse", "gradient_projection", "damped_least_squares"])
-def test_every_method_tracks_the_tip(method: str) -> None:
+@pytest.mark.parametrize("method", ["pseudoinverse", "gradient_projection"])
+def test_the_exact_textbook_laws_track_the_tip_to_the_planners_accuracy(method: str) -> None:
     base = problem("ex3_1_manipulability.yaml")
     exact = plan(base)
     run = plan(replace(base, method=method, initial=Initial(joints=exact.theta[0])))
     assert run.status == "completed" and run.method == method
-    assert np.max(run.tracking_error) < 1e-9
+    assert np.max(run.tracking_error) < 1e-9  # DOP853 on the law alone: no feedback, no projection
     assert np.all(np.isfinite(run.theta_dot))
     if method == "pseudoinverse":  # eq. 3.2 knows nothing of the optimum: it drifts off G = 0
         assert np.max(run.residual) > 1e-3
+
+
+def test_textbook_damped_least_squares_lags_the_path_as_its_damping_says() -> None:
+    """theta' = J^T (J J^T + lambda^2 I)^-1 x' is biased by design: the tip lags the path, and the
+    verdict says so (exit 3); with tip_projection on it is held on the path again."""
+    from dataclasses import replace as with_
+
+    base = problem("ex3_1_manipulability.yaml")
+    exact = plan(base)
+    start = Initial(joints=exact.theta[0])
+    textbook = plan(replace(base, method="damped_least_squares", initial=start))
+    error = float(np.max(textbook.tracking_error))
+    assert 1e-6 < error < 0.1 and not textbook.acceptable
+    assert [v.kind for v in textbook.violations] == ["tracking"]
+    # the velocity law itself, sample by sample: J^T (J J^T + lambda^2 I)^-1 x'
+    kin = Kinematics(base.chain, textbook.theta[5])
+    J, lam = kin.J, base.settings.damping
+    _, x_dot = base.path.reference(textbook.t[5:6])
+    expected = J.T @ np.linalg.solve(J @ J.T + lam**2 * np.eye(2), x_dot[0])
+    np.testing.assert_allclose(textbook.theta_dot[5], expected, atol=1e-9)
+    projected = plan(
+        replace(base, method="damped_least_squares", initial=start, settings=with_(base.settings, tip_projection=True))
+    )
+    assert np.max(projected.tracking_error) < 1e-9 and projected.acceptable
 
 
 def test_gradient_projection_climbs_towards_the_optimum() -> None:

@@ -174,6 +174,9 @@ def test_a_two_link_chain_is_planned_and_its_elbow_branch_named(tmp_path: Path, 
     task = write(tmp_path, "two.yaml", TWO_LINK)
     assert runner.invoke(app, ["check", str(task)]).exit_code == 0
     code, report = _plan(tmp_path, task, "--method", method)
+    if method == "damped_least_squares":  # the textbook damped law lags the path by design: said so
+        assert code == 3 and [v["kind"] for v in report["violations"]] == ["tracking"]
+        return
     assert code == 0 and report["max_tracking_error"] < 1e-9
     if method == "extended_jacobian":
         assert "elbow down" in report["events"][0]["message"] and report["start_extremum"] is None

@@ -13,6 +13,7 @@ minimum-norm tip projection after each step; the active constraint only serves d
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -31,8 +32,6 @@ from xjac.scale import cached_row_scale
 from xjac.singular import kind_of, measures, sigma_min
 from xjac.start import project, seeds, solve_start
 from xjac.verdict import first_sample_outside_limits, violations
-
-FEEDBACK_GAIN = 20.0  # [1/s] on the tip error where the planner integrates
 
 
 @dataclass(eq=False)
@@ -189,37 +188,105 @@ def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray, t0: floa
     return whole
 
 
+MAX_RATE_CALLS = 200_000  # velocity-law evaluations per plan: a stiff or singular stretch stops there
+
+
 def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
-    """Other methods: RK4 on their velocity law with tip feedback, then a tip projection."""
+    """Other methods: their textbook velocity law, integrated to the planner's accuracy.
+
+    By default the law alone (theta' = J^+ x' for pseudoinverse, J^T (J J^T + lambda^2 I)^-1 x' for
+    damped least squares, ...), integrated by DOP853 (rtol 1e-10) at the sample times, so a user
+    comparing methods gets the method the name says. `settings.tip_feedback` (k [1/s]) adds the
+    closed-loop term k (x - f(theta)) to x'; `settings.tip_projection` projects the tip back onto the
+    path after every sample (RK4 between samples). Both are recorded in the log's settings.
+    """
     chain, settings, constraint = problem.chain, problem.settings, problem.constraint
     velocity = VELOCITIES[problem.method]
-    x, x_dot = problem.path.reference(t)
-    half = 0.5 * (t[:-1] + t[1:])
-    x_half, x_dot_half = problem.path.reference(half)
+    calls = [0]
 
-    def rate(theta_now: FloatArray, target: FloatArray, speed: FloatArray) -> FloatArray:
+    def rate(time: float, theta_now: FloatArray) -> FloatArray:
+        calls[0] += 1
+        if calls[0] > MAX_RATE_CALLS:
+            raise _Budget
         kin = Kinematics(chain, theta_now)
-        return velocity(constraint, settings, kin, speed + FEEDBACK_GAIN * (target - kin.tip))
+        target, speed = problem.path.reference(np.array([time]))
+        return velocity(constraint, settings, kin, speed[0] + settings.tip_feedback * (target[0] - kin.tip))
 
     piece = Piece()
-    piece.add(theta[None, :], velocity(constraint, settings, Kinematics(chain, theta), x_dot[:1]))
-    for k in range(t.size - 1):
-        dt = t[k + 1] - t[k]
-        k1 = rate(theta, x[k], x_dot[k])
-        k2 = rate(theta + 0.5 * dt * k1, x_half[k], x_dot_half[k])
-        k3 = rate(theta + 0.5 * dt * k2, x_half[k], x_dot_half[k])
-        k4 = rate(theta + dt * k3, x[k + 1], x_dot[k + 1])
-        theta = theta + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        theta = project_tip(chain, theta, x[k + 1])
-        kin = Kinematics(chain, theta)
-        piece.add(theta[None, :], velocity(constraint, settings, kin, x_dot[k + 1])[None, :])
-        sigma = float(sigma_min_J(kin.J)) / chain.reach
-        if sigma < settings.singularity_threshold:
-            piece.events.append(kinematic_event(problem, float(t[k + 1]), theta, sigma))
-            if settings.on_singularity == "stop":
-                piece.stopped = True
-                break
+    try:
+        thetas = (
+            _projected_rk4(problem, rate, theta, t) if settings.tip_projection else _dop853(problem, rate, theta, t)
+        )
+    except _Budget:
+        thetas = np.zeros((0, theta.size))
+    if len(thetas) < t.size:
+        time = float(t[len(thetas)]) if len(thetas) < t.size else float(t[-1])
+        piece.events.append(
+            Event(
+                time,
+                "lost",
+                f"the {problem.method} integration could not go on at t = {time:.6f} s "
+                "(the velocity law is too stiff or singular here); the plan stops here",
+                {},
+            )
+        )
+        piece.stopped = True
+        if not len(thetas):
+            thetas = theta[None, :]
+    speeds = np.array([rate(float(tk), th) for tk, th in zip(t[: len(thetas)], thetas, strict=True)])
+    sigma = sigma_min_J(Kinematics(chain, thetas).J) / chain.reach
+    singular = np.flatnonzero(sigma < settings.singularity_threshold)
+    if singular.size:
+        k = int(singular[0])
+        piece.events.append(kinematic_event(problem, float(t[k]), thetas[k], float(sigma[k])))
+        if settings.on_singularity == "stop":
+            thetas, speeds, piece.stopped = thetas[: k + 1], speeds[: k + 1], True
+    piece.add(thetas, speeds)
     return piece
+
+
+class _Budget(Exception):
+    """The velocity law was evaluated MAX_RATE_CALLS times."""
+
+
+def _dop853(
+    problem: Problem, rate: Callable[[float, FloatArray], FloatArray], theta: FloatArray, t: FloatArray
+) -> FloatArray:
+    """DOP853 segment by segment (the reference's velocity has kinks at segment boundaries)."""
+    from scipy.integrate import solve_ivp
+
+    out, here = [theta[None, :]], float(t[0])
+    for segment in problem.path.segments:
+        end = min(float(segment.t1), float(t[-1]))
+        if end <= here:
+            continue
+        times = t[(t > here) & (t <= end)]
+        solution = solve_ivp(rate, (here, end), theta, method="DOP853", dense_output=True, rtol=1e-12, atol=1e-13)
+        if solution.status != 0:
+            reached = t[(t > here) & (t <= float(solution.t[-1]))]
+            out.append(solution.sol(reached).T if reached.size else np.zeros((0, theta.size)))
+            break
+        if times.size:
+            out.append(solution.sol(times).T)
+        theta, here = solution.sol(end), end
+    rows = np.vstack(out)
+    return rows[np.all(np.isfinite(rows), axis=1).cumprod().astype(bool)]
+
+
+def _projected_rk4(
+    problem: Problem, rate: Callable[[float, FloatArray], FloatArray], theta: FloatArray, t: FloatArray
+) -> FloatArray:
+    x, _ = problem.path.reference(t)
+    out = [theta]
+    for k in range(t.size - 1):
+        t0, dt = float(t[k]), float(t[k + 1] - t[k])
+        k1 = rate(t0, theta)
+        k2 = rate(t0 + 0.5 * dt, theta + 0.5 * dt * k1)
+        k3 = rate(t0 + 0.5 * dt, theta + 0.5 * dt * k2)
+        k4 = rate(t0 + dt, theta + dt * k3)
+        theta = project_tip(problem.chain, theta + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), x[k + 1])
+        out.append(theta)
+    return np.array(out)
 
 
 def kinematic_event(problem: Problem, time: float, theta: FloatArray, sigma: float) -> Event:

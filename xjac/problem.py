@@ -51,6 +51,8 @@ class Settings:
     on_joint_limit: OnSingularity = "continue"
     switch_policy: str = "wait"  # wait | transition | refuse
     transition_duration: float = 0.5  # [s]
+    tip_feedback: float = 0.0  # [1/s] closed-loop gain on the tip error (other methods only)
+    tip_projection: bool = False  # project the tip onto the path after each sample (other methods)
 
     def __post_init__(self) -> None:
         if not (self.rate > 0 and np.isfinite(self.rate)):

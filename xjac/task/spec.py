@@ -209,6 +209,8 @@ class Settings(Spec):
     gain: Positive = 1.0
     damping: Positive = 0.05
     passage_speed: Positive = 2.0
+    tip_feedback: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 0.0
+    tip_projection: bool = False
 
     @field_validator("tolerance")
     @classmethod
