@@ -241,3 +241,46 @@ def test_no_nan_reaches_a_payload(tmp_path: Path) -> None:
             assert "NaN" not in text and "Infinity" not in text
             json.loads(text)
     assert os.path.getsize(out) < 200_000
+
+
+def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_payloads() -> None:
+    """Every per-sample payload, encoded from the arrays, equals json.dumps of its dict form (the
+    form the schemas describe), so the streaming writer changes nothing in the log but its cost."""
+    from xjac.planner import plan
+    from xjac.recording.scene import transforms
+    from xjac.recording.schemas import stamp
+    from xjac.recording.writer import records
+    from xjac.task.build import load_task
+
+    _, problem, _ = load_task(TASKS / "switch_avoid_then_manip.yaml")
+    run = plan(problem)
+    by_topic: dict[str, list[bytes]] = {}
+    for _, topic, data in records(run, problem):
+        by_topic.setdefault(topic, []).append(data)
+    names = [f"joint{i + 1}" for i in range(problem.chain.n)]
+    for k in range(run.samples):
+        ns = int(round(run.t[k] * 1e9))
+        joint = {
+            "timestamp": stamp(ns),
+            "name": names,
+            "position": run.theta[k].tolist(),
+            "velocity": run.theta_dot[k].tolist(),
+        }
+        state = {
+            "timestamp": stamp(ns),
+            "tip": run.tip[k].tolist(),
+            "target": run.target[k].tolist(),
+            "tracking_error": float(run.tracking_error[k]),
+            "constraint": run.constraint_names[run.constraint[k]],
+            "constraint_residual": float(run.residual[k]),
+            "criterion": float(run.criterion[k]),
+            "has_criterion": run.has_criterion,
+            "sigma_min_J": float(run.sigma_min_J[k]),
+            "sigma_min_Je": float(run.sigma_min_Je[k]),
+            "det_Je": float(run.det_Je[k]),
+        }
+        frames = transforms(problem.chain.links, run.theta[k].tolist(), ns)
+        for topic, payload in (("/joint_states", joint), ("/xjac/state", state), ("/tf", frames)):
+            assert by_topic[topic][k] == json.dumps(payload, separators=(",", ":")).encode(), (topic, k)
+    times = [t for t, _, _ in records(run, problem)]
+    assert times == sorted(times)
