@@ -71,3 +71,21 @@ def test_meet_cli_json_and_plot(tmp_path: Path) -> None:
     assert len(document["segments"]) == 8
     assert set(document["segments"][0]["sheets"]) == {"equal23", "normal"}
     assert png.stat().st_size > 10_000
+
+
+def test_roots_next_to_the_elbow_branch_junction_are_found() -> None:
+    """Unit links, sin2, at this point: 8 preimages; two lie between the last samples of the two
+    elbow branches (theta2 = +-0.0197) and show only as a sign change across the junction."""
+    from xjac.constraints import Optimal
+    from xjac.criteria import Sin2
+    from xjac.sheets import preimages
+
+    point = np.array([2.1349471481965385, 0.7461842875247546])
+    found = preimages(UNIT3, Optimal(Sin2()), point)
+    joints = np.array([p.joints for p in found])
+    assert len(found) == 8
+    for missing in ([-0.131419, 0.019696, 1.532149], [0.803894, -0.019696, -1.532149]):
+        assert np.min(np.max(np.abs(joints - missing), axis=1)) < 1e-5
+    kin = Kinematics(UNIT3, joints)
+    np.testing.assert_allclose(kin.tip, np.tile(point, (8, 1)), atol=1e-10)
+    assert np.max(np.abs(Optimal(Sin2()).value(kin))) < 1e-10

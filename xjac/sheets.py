@@ -70,11 +70,37 @@ def self_motion_curve(chain: Chain, tip: FloatArray, count: int = SWEEP) -> list
     return [wrap(theta[ok]) for theta, ok in branches if np.any(ok)]
 
 
+def _junction_guesses(chain: Chain, constraint: Constraint, tip: FloatArray, count: int = SWEEP) -> list[FloatArray]:
+    """Guesses for roots of G next to a junction of the two elbow branches.
+
+    Where links 1 and 2 are stretched or folded (|cos theta2| = 1) the two elbow branches meet, and
+    the self-motion passes from one to the other; a root of G between the last samples of the two
+    branches shows as a sign change *across* the junction, which neither branch's own sweep sees.
+    """
+    r1, r2, r3 = chain.links
+    phi3 = np.linspace(-np.pi, np.pi, count, endpoint=False)
+    p2 = tip - r3 * np.stack([np.cos(phi3), np.sin(phi3)], axis=-1)
+    cos_t2 = (np.sum(p2 * p2, axis=-1) - r1 * r1 - r2 * r2) / (2 * r1 * r2)
+    ok = np.abs(cos_t2) <= 1.0
+    edges = np.flatnonzero(ok & ~np.roll(ok, -1)).tolist() + np.flatnonzero(ok & ~np.roll(ok, 1)).tolist()
+    out = []
+    for k in edges:
+        pair = []
+        for elbow in (1.0, -1.0):
+            t2 = elbow * np.arccos(np.clip(cos_t2[k], -1.0, 1.0))
+            t1 = np.arctan2(p2[k, 1], p2[k, 0]) - np.arctan2(r2 * np.sin(t2), r1 + r2 * np.cos(t2))
+            pair.append(np.array([t1, t2, phi3[k] - t1 - t2]))
+        G = constraint.value(Kinematics(chain, np.array(pair)))[:, 0]
+        if np.sign(G[0]) != np.sign(G[1]):
+            out += pair + [0.5 * (pair[0] + pair[1])]
+    return out
+
+
 def _roots(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: float) -> FloatArray:
     if chain.n != 3:
         found, error = project(chain, constraint, tip, seeds(chain.n, None), tolerance)
         return found[error <= tolerance]
-    guesses = []
+    guesses = _junction_guesses(chain, constraint, tip)
     for curve in self_motion_curve(chain, tip):
         G = constraint.value(Kinematics(chain, curve))[:, 0]
         nxt = np.roll(np.arange(len(curve)), -1)
@@ -86,7 +112,7 @@ def _roots(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: flo
             guesses.append(curve[k] + s * wrap(curve[nxt[k]] - curve[k]))
     if not guesses:
         return np.zeros((0, 3))
-    if len(guesses) > CONTINUUM:  # G vanishes along the self-motion: a family, not isolated points
+    if len(guesses) > CONTINUUM + 8:  # G vanishes along the self-motion: a family, not isolated points
         raise Continuum(np.array(guesses)[:: max(1, len(guesses) // 8)][:8])
     found, error = project(chain, constraint, tip, np.array(guesses), tolerance)
     return found[error <= tolerance]
