@@ -166,3 +166,26 @@ def test_every_velocity_law_meets_the_tip_velocity() -> None:
     theta_dot = VELOCITIES["extended_jacobian"](constraint, Settings(gain=2.0), kin, x_dot)
     row = constraint.jacobian(kin)[:, 0, :]
     np.testing.assert_allclose(np.sum(row * theta_dot, axis=1), -2.0 * constraint.value(kin)[:, 0], atol=1e-12)
+
+
+def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction_is_poor() -> None:
+    """With only the first and last continuation node, Newton from the Hermite prediction lands on
+    another preimage (2.9 rad away on avoid_class2); on_branch notices the jump and re-reaches the
+    sample by marching along the branch, giving the samples of the full trace."""
+    from xjac.continuation import Branch, start_node, trace
+    from xjac.planner import on_branch
+    from xjac.sampling import correct, predict
+    from xjac.start import solve_start
+
+    p = problem("avoid_class2.yaml")
+    theta, _ = solve_start(p)
+    branch = Branch(p.chain, p.constraint, p.path.segments[0].geometry)
+    traced = trace(branch, start_node(branch, theta, 0.0), 1e-3, True)
+    u = np.linspace(0.0, traced.nodes[-1].u, 400)
+    reference, _ = on_branch(branch, traced.nodes, u)
+    sparse = [traced.nodes[0], traced.nodes[-1]]
+    plain, _ = correct(branch, predict(sparse, u), u)
+    assert np.max(np.abs(plain - reference)) > 1.0  # the jump this guards against
+    fixed, error = on_branch(branch, sparse, u)
+    np.testing.assert_allclose(fixed, reference, atol=1e-9)
+    assert np.max(error) < 1e-12

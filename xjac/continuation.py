@@ -278,6 +278,29 @@ def _final_step(branch: Branch, node: Node) -> tuple[FloatArray, FloatArray] | N
     return branch.correct(node.z + reach * node.tangent, node.z, e_u, 1.0 - node.u)
 
 
+def march(branch: Branch, node: Node, u_target: float, step: float = 0.02) -> FloatArray | None:
+    """theta on the branch at u_target, reached from `node` (u <= u_target) by short continuation
+    steps, so it cannot jump to another preimage; None where the branch cannot be followed there."""
+    current = node
+    for _ in range(4000):
+        remaining = u_target - current.u
+        if remaining <= 1e-15:
+            return current.theta
+        if current.tangent[-1] <= 0.0:
+            return None
+        reach = remaining / current.tangent[-1]
+        if reach <= step:
+            e_u = np.zeros(current.z.size)
+            e_u[-1] = 1.0
+            found = branch.correct(current.z + reach * current.tangent, current.z, e_u, remaining)
+            return None if found is None else found[0][:-1]
+        found = branch.correct(current.z + step * current.tangent, current.z, current.tangent, step)
+        if found is None:
+            return None
+        current = branch.node(found[0], current.tangent, found[1])
+    return None
+
+
 def _reject(node: Node, new: Node) -> bool:
     return bool(new.tangent @ node.tangent < 0.9)
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J
 from xjac.constraints import Optimal, extended_jacobian, residual
-from xjac.continuation import Branch, Hit, Node, start_node, trace
+from xjac.continuation import Branch, Hit, Node, march, start_node, trace
 from xjac.methods import VELOCITIES, robust_solve
 from xjac.obstacles import clearances, first_collision, tip_inside
 from xjac.passage import damped_passage, project_tip
@@ -109,6 +109,25 @@ def passage_event(problem: Problem, start: float, end: float, landed: bool) -> E
     )
 
 
+JUMP = 0.05  # [rad] a corrected sample this far from its Hermite prediction may be on another preimage
+
+
+def on_branch(branch: Branch, nodes: list[Node], u: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Samples at parameters u on the branch continuation traced: Hermite prediction, batched Newton;
+    a sample that Newton moved more than JUMP from its prediction is re-reached by marching along the
+    branch from the node before it (it may have landed on another preimage), then corrected."""
+    predicted = predict(nodes, u)
+    thetas, error = correct(branch, predicted, u)
+    knots = np.array([node.u for node in nodes])
+    for k in np.flatnonzero(np.max(np.abs(thetas - predicted), axis=-1) > JUMP):
+        before = nodes[max(int(np.searchsorted(knots, u[k], side="right")) - 1, 0)]
+        reached = march(branch, before, float(u[k]))
+        if reached is not None:
+            fixed, fixed_error = correct(branch, reached[None, :], u[k : k + 1])
+            thetas[k], error[k] = fixed[0], fixed_error[0]
+    return thetas, error
+
+
 def follow_segment(
     problem: Problem, segment: Segment, theta: FloatArray, t: FloatArray, u_from: float = 0.0
 ) -> tuple[Piece, FloatArray]:
@@ -128,7 +147,7 @@ def follow_segment(
             count = u.size - done
         if count:
             chosen = slice(done, done + count)
-            thetas, error = correct(branch, predict(found.nodes, u[chosen]), u[chosen])
+            thetas, error = on_branch(branch, found.nodes, u[chosen])
             good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
             piece.add(thetas[:good])
             if good < count:
