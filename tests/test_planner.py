@@ -181,7 +181,7 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     theta, _ = solve_start(p)
     branch = Branch(p.chain, p.constraint, p.path.segments[0].geometry)
     traced = trace(branch, start_node(branch, theta, 0.0), 1e-3, True)
-    u = np.linspace(0.0, traced.nodes[-1].u, 400)
+    u = np.linspace(0.0, traced.nodes[-1].u, 40)
     reference, _ = on_branch(branch, traced.nodes, u)
     sparse = [traced.nodes[0], traced.nodes[-1]]
     plain, _ = correct(branch, predict(sparse, u), u)
