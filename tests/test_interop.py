@@ -43,7 +43,9 @@ def test_a_fresh_log_with_every_kind_of_event_validates(tmp_path: Path) -> None:
     task.write_text(
         (TASKS / "ex3_2_singular.yaml").read_text().replace("on_singularity: stop", "on_singularity: continue")
     )
-    assert CliRunner().invoke(app, ["plan", str(task), "-o", str(out)]).exit_code == 0
+    # exit 3: past the fold the nearest other sheet is 7.4 rad away along the self-motion, more than
+    # the passage can walk before the path ends, so |G| stays nonzero and the verdict says so
+    assert CliRunner().invoke(app, ["plan", str(task), "-o", str(out)]).exit_code == 3
     code, [result] = validate(out)
     assert code == 0 and result["failures"] == []
 

@@ -219,3 +219,27 @@ def test_a_start_far_from_the_path_ends(tmp_path: Path) -> None:
     assert "joints: [3.0, 3.0, 3.0]" in text
     result = runner.invoke(app, ["plan", str(write(tmp_path, "far.yaml", text)), "-o", str(tmp_path / "f.mcap")])
     assert result.exit_code in (0, 3, 4) and "Traceback" not in result.output
+
+
+def test_a_fold_passage_goes_on_across_a_segment_boundary(tmp_path: Path) -> None:
+    """Example 3.2's fold, with a segment boundary just after it: the passage that has not landed
+    when the first segment ends goes on in the second (it used to stop there, `lost`)."""
+    base = yaml.safe_load((TASKS / "ex3_2_singular.yaml").read_text())
+    base["path"]["profile"] = "linear"
+    base["settings"]["on_singularity"] = "continue"
+    one = write(tmp_path, "one.yaml", yaml.safe_dump(base))
+    _, first = _plan(tmp_path, one)
+    [fold] = [h for h in first["singularities"] if h["shape"] == "fold"][:1]
+    t_fold = fold["time"]
+    gap = 0.004  # the boundary falls between the fold and the next sample
+    y = -1.0 + 2.0 * (t_fold + gap) / 3.0
+    base["path"]["segments"] = [
+        {"line": {"to": [1.6, y]}, "duration": t_fold + gap},
+        {"line": {"to": [1.6, 1.0]}, "duration": 3.0 - t_fold - gap},
+    ]
+    code, report = _plan(tmp_path, write(tmp_path, "split.yaml", yaml.safe_dump(base)))
+    assert code in (0, 3) and report["status"] == "completed"
+    kinds = [e["kind"] for e in report["events"]]
+    assert "lost" not in kinds and "passage" in kinds  # the passage, in the second segment
+    assert report["samples"] == first["samples"]
+    assert not [v for v in report["violations"] if v["kind"] == "tracking"]

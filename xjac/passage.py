@@ -44,7 +44,10 @@ def _direction_to_nearest_zero(chain: Chain, constraint: Constraint, theta: Floa
     """+1 or -1: the way along the self-motion (r = 1) to the nearest sign change of G, 0 if none."""
     best, best_way = np.inf, 0.0
     for way in (1.0, -1.0):
-        here, travelled = theta.copy(), 0.0
+        # At the fold itself G = 0 (to round-off): its sign there says nothing. Take the sign one
+        # step away, on this side, and look for the next change beyond it: the other sheet.
+        here = _self_motion_step(chain, theta, target, way * SWEEP_STEP * Kinematics(chain, theta).N[:, 0])
+        travelled = SWEEP_STEP
         g0 = float(constraint.value(Kinematics(chain, here))[0])
         while travelled < 4 * np.pi:
             kin = Kinematics(chain, here)
@@ -101,7 +104,8 @@ def damped_passage(
         if crossed or (chain.n > 3 and float(np.max(np.abs(constraint.value(kin)))) < 1e-6):
             fixed, error = correct(branch, theta[None, :], np.atleast_1d(u))
             regular = float(measures(constraint, Kinematics(chain, fixed[0]))["sigma_min_Je"])
-            if error[0] <= settings.tolerance and regular > settings.singularity_threshold:
+            landing_jump = float(np.max(np.abs(fixed[0] - theta)))
+            if error[0] <= settings.tolerance and regular > settings.singularity_threshold and landing_jump < 0.5:
                 speeds[-1] = (fixed[0] - before) / dt
                 taken[-1] = fixed[0]
                 shape = (len(taken), chain.n)

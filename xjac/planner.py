@@ -97,6 +97,17 @@ def lost_event(problem: Problem, segment: Segment, node: Node, why: str) -> Even
     )
 
 
+def lost_start_event(problem: Problem, segment: Segment, theta: FloatArray, error: float) -> Event:
+    time = float(segment.t0)
+    return Event(
+        time,
+        "lost",
+        f"the segment starting at t = {time:.6f} s does not start on the branch (relative residual "
+        f"{error:.3g}); the plan stops here",
+        {"joints": theta.tolist(), "reason": "start off the branch", "residual": error},
+    )
+
+
 def passage_event(problem: Problem, start: float, end: float, landed: bool) -> Event:
     """The samples from `start` to `end` pass a fold off G = 0 (the verdict excuses |G| there)."""
     how = "back on G = 0" if landed else "not back on G = 0 before the segment ended"
@@ -137,6 +148,23 @@ def follow_segment(
     branch = Branch(problem.chain, problem.constraint, segment.geometry)
     u, du = segment.parameter(t)
     piece, done = Piece(), 0
+    start_error = float(np.max(np.abs(branch.residual(Kinematics(problem.chain, theta), np.array(u_from)))))
+    if start_error > settings.tolerance:
+        # A passage that reached the end of the previous segment before landing goes on here
+        # (continuation needs a start on the branch).
+        if stop:
+            piece.events.append(lost_start_event(problem, segment, theta, start_error))
+            piece.stopped = True
+            return piece, theta
+        t_from = float(segment.t0)
+        thetas, speeds, back = damped_passage(problem, branch, segment, theta, t, t_from)
+        piece.add(thetas, speeds)
+        if len(thetas):
+            piece.events.append(passage_event(problem, t_from, float(t[len(thetas) - 1]), back is not None))
+        done = len(thetas)
+        if back is None:
+            return piece, thetas[-1] if len(thetas) else theta
+        theta, u_from = back[:-1], float(back[-1])
     while True:
         found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
         blocked = found.ended == "fold"

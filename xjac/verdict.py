@@ -14,6 +14,7 @@ Everything else is a Violation, reported with its kind, first time, worst value 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -25,13 +26,26 @@ from xjac.run import Event, Violation
 from xjac.scale import cached_row_scale
 
 
-def excused_intervals(events: Sequence[Event]) -> list[tuple[float, float]]:
-    """[start, end] of every fold passage and switch transition (G is allowed to be nonzero)."""
+def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tuple[float, float]]:
+    """[start, end] of every fold passage that landed back on G = 0 and of every switch transition
+    (G is allowed to be nonzero there). Consecutive passages (one going on across a segment
+    boundary) count as one, landed when its last part did; a passage that never lands is not
+    excused: its |G| is a violation."""
     out = []
+    passages = sorted(
+        (float(e.data["start"]), float(e.data["end"]), bool(e.data.get("landed", True)))
+        for e in events
+        if e.kind == "passage"
+    )
+    merged: list[list[Any]] = []
+    for start, end, landed in passages:
+        if merged and start <= merged[-1][1] + 1.5 * spacing + 1e-9:
+            merged[-1][1], merged[-1][2] = max(end, merged[-1][1]), landed
+        else:
+            merged.append([start, end, landed])
+    out += [(start, end) for start, end, landed in merged if landed]
     for event in events:
-        if event.kind == "passage":
-            out.append((float(event.data["start"]), float(event.data["end"])))
-        elif event.kind == "switch" and event.data.get("transition") == "transition":
+        if event.kind == "switch" and event.data.get("transition") == "transition":
             out.append((float(event.time), float(event.time) + float(event.data.get("duration", 0.0))))
     return out
 
@@ -82,7 +96,7 @@ def violations(
         relative = relative_residual(problem, theta, names)
         free = np.zeros(t.size, dtype=bool)
         spacing = float(np.min(np.diff(t))) if t.size > 1 else 0.0
-        for start, end in excused_intervals(events):
+        for start, end in excused_intervals(events, spacing):
             free |= (t >= start - 0.5 * spacing) & (t <= end + 0.5 * spacing)
         labels = np.asarray(names)
         for name in sorted(set(labels.tolist())):
