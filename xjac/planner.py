@@ -170,7 +170,9 @@ def follow_segment(
         blocked = found.ended == "fold"
         piece.events += [singularity_event(problem, segment, hit, not stop) for hit in found.hits]
         last = found.nodes[-1]
-        count = int(np.searchsorted(u[done:], last.u, side="right"))
+        # samples strictly before the last node (by more than its localization accuracy), so that a
+        # sample that falls on a hit is dropped on every machine alike, not by round-off
+        count = int(np.searchsorted(u[done:], last.u - 1e-9, side="right"))
         if found.ended == "complete":
             count = u.size - done
         if count:
@@ -504,7 +506,7 @@ def _with_missed_crossings(
         return run
     events = sorted(list(run.events) + missed, key=lambda event: event.time)
     if problem.settings.on_singularity == "stop":
-        keep = int(np.searchsorted(run.t, missed[0].time, side="right"))
+        keep = int(np.searchsorted(run.t, missed[0].time - 1e-9, side="right"))  # not by round-off
         _truncate(piece, keep, missed[0].time)
         events = [e for e in events if e.time <= missed[0].time + 1e-12]
         return assemble(problem, run.t[:keep], piece, "stopped", events, theta0, names)
