@@ -170,9 +170,9 @@ def follow_segment(
         blocked = found.ended == "fold"
         piece.events += [singularity_event(problem, segment, hit, not stop) for hit in found.hits]
         last = found.nodes[-1]
-        # samples strictly before the last node (by more than its localization accuracy), so that a
+        # samples strictly before the last node (by more than its localization accuracy, 1e-7), so a
         # sample that falls on a hit is dropped on every machine alike, not by round-off
-        count = int(np.searchsorted(u[done:], last.u - 1e-9, side="right"))
+        count = int(np.searchsorted(u[done:], last.u - 1e-7, side="right"))
         if found.ended == "complete":
             count = u.size - done
         if count:
@@ -506,7 +506,7 @@ def _with_missed_crossings(
         return run
     events = sorted(list(run.events) + missed, key=lambda event: event.time)
     if problem.settings.on_singularity == "stop":
-        keep = int(np.searchsorted(run.t, missed[0].time - 1e-9, side="right"))  # not by round-off
+        keep = int(np.searchsorted(run.t, missed[0].time - 1e-7, side="right"))  # not by round-off
         _truncate(piece, keep, missed[0].time)
         events = [e for e in events if e.time <= missed[0].time + 1e-12]
         return assemble(problem, run.t[:keep], piece, "stopped", events, theta0, names)
@@ -519,7 +519,7 @@ def judged(problem: Problem, run: Run) -> Run:
     found = violations(problem, run.method, run.t, run.theta, run.target, names, run.events)
     # an event may lie between the last sample and the next one (a hit the plan stopped at)
     t_next = (float(run.t[-1]) if run.t.size else 0.0) + 1.0 / problem.settings.rate
-    kept = [e for e in run.events if e.time <= t_next + 1e-9]
+    kept = [e for e in run.events if e.time <= t_next + 1e-6]  # to the hits' localization accuracy
     flagged = [Event(v.first_time, "violation", v.message, v.as_dict()) for v in found]
     events = tuple(sorted(kept + flagged, key=lambda event: event.time))
     return replace(run, events=events, violations=tuple(found))
