@@ -243,3 +243,37 @@ def test_a_path_tangent_to_the_inner_boundary_meets_the_folded_arm_at_its_tangen
     assert abs(hits[0]["time"] - 1.0) < 1e-6, hits[0]["time"]
     np.testing.assert_allclose(hits[0]["tip"], [1.0, 0.0], atol=1e-6)
     assert all(abs(h["time"] - 1.0) < 1e-6 for h in hits), "no hit elsewhere on this path"
+
+
+@pytest.mark.parametrize(
+    ("links", "constraint"),
+    [
+        ([1.0, 1.0, 1.0], {"joint_equality": {"joints": [2, 3]}}),
+        ([1.0, 1.0, 1.0], {"optimal": {"criterion": {"sin2": {}}}}),
+        ([0.75, 0.75, 0.75, 0.75], {"optimal": {"criterion": {"manipulability": {}}}}),
+    ],
+    ids=["joint_equality", "sin2", "manipulability-n4"],
+)
+def test_an_arc_tangent_to_the_outer_reach_meets_the_stretched_arm_once(
+    tmp_path: Path, links: list[float], constraint: dict[str, Any]
+) -> None:
+    """The arc about (0.5, 0) of radius 2.5 touches the reach circle (radius 3) at (3, 0) at t = 1 s,
+    where only the stretched arm puts the tip: one kinematic hit there, with every constraint kind
+    (sin2 and manipulability used to miss it: det J_e only touches zero there)."""
+    task = {
+        "name": "outer_tangent",
+        "mechanism": {"links": links},
+        "path": {
+            "start": [0.5, -2.5],
+            "profile": "linear",
+            "segments": [{"arc": {"center": [0.5, 0.0], "angle": math.pi}, "duration": 2.0}],
+        },
+        "initial": {"auto": True},
+        "redundancy": {"constraints": {"c": constraint}},
+        "settings": {"rate": 50, "on_singularity": "continue"},
+    }
+    code, report, _, _ = planned(tmp_path, task)
+    assert code in (0, 3), report
+    [hit] = report["singularities"]
+    assert hit["kind"] == "kinematic" and abs(hit["time"] - 1.0) < 1e-6, hit
+    np.testing.assert_allclose(hit["tip"], [3.0, 0.0], atol=1e-6)

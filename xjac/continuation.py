@@ -348,7 +348,10 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
         if node.det_Je != 0.0 and np.sign(new.det_Je) != np.sign(node.det_Je):
             located = localize(branch, node, new)
             fold = bool(new.tangent[-1] < 0.0)
-            result.hits.append(Hit(located, fold=fold, exact=True))
+            if result.hits and abs(result.hits[-1].node.u - located.u) < 1e-6:
+                result.hits[-1] = Hit(located, fold=fold, exact=True)  # the touch just reported is this crossing
+            else:
+                result.hits.append(Hit(located, fold=fold, exact=True))
             reported = True
             if fold or stop_at_hits:
                 result.nodes.append(located)
@@ -362,7 +365,11 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
             result.nodes.append(located)
             result.ended = "fold"
             return result
-        elif not in_stretch and (touched := _touch(branch, result.nodes, new, threshold)) is not None:
+        elif (
+            not in_stretch
+            and (touched := _touch(branch, result.nodes, new, threshold)) is not None
+            and not (result.hits and abs(result.hits[-1].node.u - touched.node.u) < 1e-6)  # already reported
+        ):
             result.hits.append(touched)
             in_stretch = reported = True
             if stop_at_hits:
