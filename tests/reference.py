@@ -119,6 +119,7 @@ class ReferenceRun:
     theta: np.ndarray
     hit_time: float | None  # first singularity
     hit_kind: str | None  # kinematic | algorithmic
+    hit_shape: str | None = None  # fold (the solution ends there) | crossing (it goes on) | near (a touch)
 
 
 def sigma_min_J(links: np.ndarray, theta: np.ndarray) -> float:
@@ -149,6 +150,7 @@ def run_reference(task: ReferenceTask, theta0: np.ndarray, times: np.ndarray) ->
     isolated = [t for t in zeros if all(abs(t - other) > touch for other in zeros if other != t)]
     hit = isolated[0] if isolated else None
     stalled = solution.status == -1  # the solver cannot go on: a fold, or a kinematic touch it cannot cross
+    shape = None if hit is None else ("fold" if stalled and end - hit < 1e-3 else "crossing")
 
     def state(t: float) -> np.ndarray:
         return task.project(solution.sol(t), t)
@@ -168,15 +170,15 @@ def run_reference(task: ReferenceTask, theta0: np.ndarray, times: np.ndarray) ->
             j = int(np.argmin([sigma_at(t) for t in fine]))
             low, high = fine[max(j - 1, 0)], fine[min(j + 1, 100)]
             found = minimize_scalar(sigma_at, bounds=(low, high), method="bounded", options={"xatol": 1e-11})
-            if found.fun < task.threshold:
-                hit = float(found.x) if hit is None else min(hit, float(found.x))
+            if found.fun < task.threshold and (hit is None or float(found.x) < hit):
+                hit, shape = float(found.x), "near"
                 break
     if stalled and (hit is None or hit > end + 1e-9):
-        hit = end  # no touch explains the stall: the branch ends here, a fold
+        hit, shape = end, "fold"  # no touch explains the stall: the branch ends here, a fold
     keep = times[times <= (hit if hit is not None else task.duration) + 1e-12]
     keep = keep[keep <= end + 1e-12]
     thetas = np.array([state(t) for t in keep])
     kind = None
     if hit is not None:
         kind = "kinematic" if sigma_at(min(hit, end)) < task.threshold else "algorithmic"
-    return ReferenceRun(keep, thetas, hit, kind)
+    return ReferenceRun(keep, thetas, hit, kind, shape)

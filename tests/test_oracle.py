@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 
 from cli.main import app
 from tests.reference import ReferenceTask, run_reference
+from tests.test_hunt import watchdog
 
 runner = CliRunner()
 EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "8"))
@@ -84,6 +85,8 @@ def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> 
         assert hits, f"the reference finds a {ref.hit_kind} hit at t = {ref.hit_time:.9f} s that xjac misses"
         assert abs(hits[0]["time"] - ref.hit_time) < 1e-6, (hits[0]["time"], ref.hit_time)
         assert hits[0]["kind"] == ref.hit_kind
+        if ref.hit_time < reference.duration - 1e-3:  # at the path's very end no shape is observable
+            assert hits[0]["shape"] == ref.hit_shape, (hits[0]["shape"], ref.hit_shape)
     upto = min(len(ref.t), len(t))
     margin = ref.t < (ref.hit_time - 0.05 if ref.hit_time is not None else np.inf)
     upto = min(upto, int(np.sum(margin)))
@@ -277,3 +280,32 @@ def test_an_arc_tangent_to_the_outer_reach_meets_the_stretched_arm_once(
     [hit] = report["singularities"]
     assert hit["kind"] == "kinematic" and abs(hit["time"] - 1.0) < 1e-6, hit
     np.testing.assert_allclose(hit["tip"], [3.0, 0.0], atol=1e-6)
+
+
+def test_a_line_through_the_folded_unit_three_bar_is_a_kinematic_fold_at_t_1(tmp_path: Path) -> None:
+    """Unit links, sin2: on the sheet theta2 = theta3 the tip stays within radius 1, reached only by
+    the folded arm (theta2 = theta3 = pi) at (1, 0), which the line crosses at t = 1 s. The branch
+    turns back there with det J_e only touching zero: it used to be missed (three false folds at
+    t = 0, the tip at the base) or, with continue, to go back and forth until interrupted."""
+    task = {
+        "name": "folded",
+        "mechanism": {"links": [1.0, 1.0, 1.0]},
+        "path": {
+            "start": [0.6, -0.6],
+            "profile": "linear",
+            "segments": [{"line": {"to": [1.4, 0.6]}, "duration": 2.0}],
+        },
+        "initial": {"auto": True, "guess": [-1.2, 2.5, 2.5]},
+        "redundancy": {"constraints": {"c": {"optimal": {"criterion": {"sin2": {}}}}}},
+        "settings": {"rate": 100, "on_singularity": "stop"},
+    }
+    for policy in ("stop", "continue"):
+        task["settings"]["on_singularity"] = policy
+        with watchdog(60):
+            code, report, _, _ = planned(tmp_path, task)
+        assert code in (0, 3)
+        first = report["singularities"][0]
+        assert (first["kind"], first["shape"]) == ("kinematic", "fold")
+        assert abs(first["time"] - 1.0) < 1e-6
+        np.testing.assert_allclose(first["tip"], [1.0, 0.0], atol=1e-6)
+        assert "lost" not in [e["kind"] for e in report["events"]]
