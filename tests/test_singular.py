@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -96,3 +97,26 @@ def test_theorem_3_2_on_the_sheets_of_theta2_equals_theta3_via_project() -> None
     kin = Kinematics(UNIT3, theta)
     assert error[0] < 1e-12
     assert abs(np.linalg.det(reduced_constraint_matrix(JointEquality((2, 3)), kin))) < 1e-5
+
+
+def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypatch: pytest.MonkeyPatch) -> None:
+    """When continuation cannot go on (here: its step budget is cut to 3 on a regular branch), the
+    trace ends `lost` with no hit, and the plan says `lost` (exit 3), never `near`."""
+    from pathlib import Path
+
+    import xjac.continuation as continuation
+    from xjac.continuation import Branch, start_node, trace
+    from xjac.planner import plan
+    from xjac.start import solve_start
+    from xjac.task.build import load_task
+
+    _, problem, _ = load_task(Path(__file__).resolve().parent.parent / "tasks" / "ex3_1_manipulability.yaml")
+    theta, _ = solve_start(problem)
+    branch = Branch(problem.chain, problem.constraint, problem.path.segments[0].geometry)
+    monkeypatch.setattr(continuation, "MAX_NODES", 3)
+    found = trace(branch, start_node(branch, theta, 0.0), 1e-3, True)
+    assert found.ended == "lost" and found.hits == [] and "continuation steps" in found.lost
+    run = plan(problem)
+    assert run.status == "stopped" and not run.singularities
+    [lost] = [e for e in run.events if e.kind == "lost"]
+    assert lost.data["sigma_min_Je"] > 1e-3
