@@ -61,7 +61,10 @@ def test_null_basis_is_orthonormal_oriented_and_annihilated_by_J(k: int, data: s
         return  # no (n-2)-dimensional null space to speak of at a kinematic singularity
     N = null_basis(J)
     assert N.shape == theta.shape + (chain.n - 2,)
-    np.testing.assert_allclose(J @ N, 0.0, atol=1e-12)
+    # round-off in N grows like eps * reach / sigma_min(J) near a singularity (so it differs between
+    # numpy builds): the bound is that, not a fixed 1e-12
+    bound = 100 * np.finfo(float).eps * chain.reach**2 / np.min(sigma_min_J(J))
+    np.testing.assert_allclose(J @ N, 0.0, atol=max(1e-12, bound))
     np.testing.assert_allclose(
         np.swapaxes(N, -1, -2) @ N,
         np.broadcast_to(np.eye(chain.n - 2), (2, chain.n - 2, chain.n - 2)),
