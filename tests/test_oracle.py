@@ -45,6 +45,26 @@ def _arc(start: list[float], angle: float, duration: float) -> tuple[Any, Any]:
     return point, velocity
 
 
+def one_segment_task(
+    name: str,
+    links: list[float],
+    start: list[float],
+    segment: dict[str, Any],
+    constraint: dict[str, Any],
+    settings: dict[str, Any],
+    initial: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A task file (as data) with one segment of 2 s at a linear profile."""
+    return {
+        "name": name,
+        "mechanism": {"links": links},
+        "path": {"start": start, "profile": "linear", "segments": [{**segment, "duration": 2.0}]},
+        "initial": initial or {"auto": True},
+        "redundancy": {"constraints": {"c": constraint}},
+        "settings": settings,
+    }
+
+
 def planned(tmp_path: Path, task: dict[str, Any]) -> tuple[int, dict[str, Any], np.ndarray, np.ndarray]:
     path = tmp_path / "oracle.yaml"
     path.write_text(yaml.safe_dump(task, sort_keys=False))
@@ -172,14 +192,15 @@ DESIGNED = {
 @pytest.mark.parametrize("xbar", [2.2, 2.5, 2.8])
 def test_example_3_2_folds_agree_with_the_reference(tmp_path: Path, xbar: float) -> None:
     start, end = [1.6, -1.0], [1.6, 1.0]
-    task = {
-        "name": "ex32",
-        "mechanism": {"links": [1.0, 1.0, 1.0]},
-        "path": {"start": start, "profile": "linear", "segments": [{"line": {"to": end}, "duration": 2.0}]},
-        "initial": {"auto": True, "guess": [0.72, -2.19, 0.73]},
-        "redundancy": {"constraints": {"c": {"tip_normal_through": {"point": [xbar, 0.0]}}}},
-        "settings": {"rate": 50, "on_singularity": "stop"},
-    }
+    task = one_segment_task(
+        "ex32",
+        [1.0, 1.0, 1.0],
+        start,
+        {"line": {"to": end}},
+        {"tip_normal_through": {"point": [xbar, 0.0]}},
+        {"rate": 50, "on_singularity": "stop"},
+        {"auto": True, "guess": [0.72, -2.19, 0.73]},
+    )
     point, velocity = _line(start, end, 2.0)
     assert compare(tmp_path, task, point, velocity) in ("hit", "clear")
 
@@ -187,18 +208,14 @@ def test_example_3_2_folds_agree_with_the_reference(tmp_path: Path, xbar: float)
 def test_the_closed_chain_crossing_on_an_arc_agrees_with_the_reference(tmp_path: Path) -> None:
     # theta2 = theta3 with unit links: the tip crosses the base; on an arc through it too
     start = [0.6, 0.0]
-    task = {
-        "name": "arc_base",
-        "mechanism": {"links": [1.0, 1.0, 1.0]},
-        "path": {
-            "start": start,
-            "profile": "linear",
-            "segments": [{"arc": {"center": [0.3, 0.0], "angle": math.pi}, "duration": 2.0}],
-        },
-        "initial": {"auto": True},
-        "redundancy": {"constraints": {"c": {"joint_equality": {"joints": [2, 3]}}}},
-        "settings": {"rate": 50, "on_singularity": "stop"},
-    }
+    task = one_segment_task(
+        "arc_base",
+        [1.0, 1.0, 1.0],
+        start,
+        {"arc": {"center": [0.3, 0.0], "angle": math.pi}},
+        {"joint_equality": {"joints": [2, 3]}},
+        {"rate": 50, "on_singularity": "stop"},
+    )
     c, r = np.array([0.3, 0.0]), np.array(start) - np.array([0.3, 0.0])
 
     def point(t: float) -> np.ndarray:
@@ -227,18 +244,14 @@ def test_a_path_tangent_to_the_inner_boundary_meets_the_folded_arm_at_its_tangen
     """Links (2, 0.5, 0.5): the workspace's inner circle has radius 1, reached only by the folded arm
     (link 1 out, links 2 and 3 back along it: J has rank 1). The line x = 1 touches it at t = 1 s.
     (The reference integrator cannot cross this touch, so the exact answer is the check.)"""
-    task = {
-        "name": "core_tangent",
-        "mechanism": {"links": [2.0, 0.5, 0.5]},
-        "path": {
-            "start": [1.0, -0.6],
-            "profile": "linear",
-            "segments": [{"line": {"to": [1.0, 0.6]}, "duration": 2.0}],
-        },
-        "initial": {"auto": True},
-        "redundancy": {"constraints": {"c": constraint}},
-        "settings": {"rate": rate, "on_singularity": "continue"},
-    }
+    task = one_segment_task(
+        "core_tangent",
+        [2.0, 0.5, 0.5],
+        [1.0, -0.6],
+        {"line": {"to": [1.0, 0.6]}},
+        constraint,
+        {"rate": rate, "on_singularity": "continue"},
+    )
     code, report, _, _ = planned(tmp_path, task)
     assert code in (0, 3), report
     hits = report["singularities"]
@@ -263,18 +276,14 @@ def test_an_arc_tangent_to_the_outer_reach_meets_the_stretched_arm_once(
     """The arc about (0.5, 0) of radius 2.5 touches the reach circle (radius 3) at (3, 0) at t = 1 s,
     where only the stretched arm puts the tip: one kinematic hit there, with every constraint kind
     (sin2 and manipulability used to miss it: det J_e only touches zero there)."""
-    task = {
-        "name": "outer_tangent",
-        "mechanism": {"links": links},
-        "path": {
-            "start": [0.5, -2.5],
-            "profile": "linear",
-            "segments": [{"arc": {"center": [0.5, 0.0], "angle": math.pi}, "duration": 2.0}],
-        },
-        "initial": {"auto": True},
-        "redundancy": {"constraints": {"c": constraint}},
-        "settings": {"rate": 50, "on_singularity": "continue"},
-    }
+    task = one_segment_task(
+        "outer_tangent",
+        links,
+        [0.5, -2.5],
+        {"arc": {"center": [0.5, 0.0], "angle": math.pi}},
+        constraint,
+        {"rate": 50, "on_singularity": "continue"},
+    )
     code, report, _, _ = planned(tmp_path, task)
     assert code in (0, 3), report
     [hit] = report["singularities"]
@@ -287,18 +296,15 @@ def test_a_line_through_the_folded_unit_three_bar_is_a_kinematic_fold_at_t_1(tmp
     the folded arm (theta2 = theta3 = pi) at (1, 0), which the line crosses at t = 1 s. The branch
     turns back there with det J_e only touching zero: it used to be missed (three false folds at
     t = 0, the tip at the base) or, with continue, to go back and forth until interrupted."""
-    task = {
-        "name": "folded",
-        "mechanism": {"links": [1.0, 1.0, 1.0]},
-        "path": {
-            "start": [0.6, -0.6],
-            "profile": "linear",
-            "segments": [{"line": {"to": [1.4, 0.6]}, "duration": 2.0}],
-        },
-        "initial": {"auto": True, "guess": [-1.2, 2.5, 2.5]},
-        "redundancy": {"constraints": {"c": {"optimal": {"criterion": {"sin2": {}}}}}},
-        "settings": {"rate": 100, "on_singularity": "stop"},
-    }
+    task = one_segment_task(
+        "folded",
+        [1.0, 1.0, 1.0],
+        [0.6, -0.6],
+        {"line": {"to": [1.4, 0.6]}},
+        {"optimal": {"criterion": {"sin2": {}}}},
+        {"rate": 100, "on_singularity": "stop"},
+        {"auto": True, "guess": [-1.2, 2.5, 2.5]},
+    )
     for policy in ("stop", "continue"):
         task["settings"]["on_singularity"] = policy
         with watchdog(60):

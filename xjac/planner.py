@@ -385,17 +385,9 @@ def _collisions(problem: Problem, t: FloatArray, piece: Piece) -> None:
     sample, j, link = found
     disk = problem.obstacles[j]
     stop = problem.settings.on_collision == "stop"
-    piece.events.append(
-        Event(
-            float(t[sample]),
-            "collision",
-            (
-                f"collision: link {link} overlaps obstacle {disk.name} at t = {t[sample]:.6f} s"
-                + ("; stopped" if stop else "")
-            ),
-            {"obstacle": disk.name, "link": link, "joints": theta[sample].tolist()},
-        )
-    )
+    message = f"collision: link {link} overlaps obstacle {disk.name} at t = {t[sample]:.6f} s"
+    data = {"obstacle": disk.name, "link": link, "joints": theta[sample].tolist()}
+    piece.events.append(requirement_event(float(t[sample]), "collision", message, data, stop))
     if inside is None and not self_motion_can_clear(problem, target[sample]):
         piece.events.append(
             Event(
@@ -444,6 +436,11 @@ def _truncate(piece: Piece, keep: int, t_last: float) -> None:
     piece.stopped = True
 
 
+def requirement_event(time: float, kind: str, message: str, data: dict[str, object], stop: bool) -> Event:
+    """A broken requirement met at a sample (collision, joint limit); says whether the plan stops."""
+    return Event(time, kind, message + ("; stopped" if stop else ""), data)
+
+
 def _joint_limits(problem: Problem, t: FloatArray, piece: Piece) -> None:
     """The first sample outside the joint limits is an event; `on_joint_limit: stop` ends there."""
     found = first_sample_outside_limits(problem, np.vstack(piece.theta))
@@ -454,15 +451,9 @@ def _joint_limits(problem: Problem, t: FloatArray, piece: Piece) -> None:
     low, high = problem.joint_limits[joint - 1]
     value = float(np.vstack(piece.theta)[sample, joint - 1])
     stop = problem.settings.on_joint_limit == "stop"
-    piece.events.append(
-        Event(
-            float(t[sample]),
-            "joint_limit",
-            f"joint {joint} leaves its limits [{low:g}, {high:g}] at t = {t[sample]:.6f} s ({value:.6g} rad)"
-            + ("; stopped" if stop else ""),
-            {"joint": joint, "value": value, "low": float(low), "high": float(high)},
-        )
-    )
+    message = f"joint {joint} leaves its limits [{low:g}, {high:g}] at t = {t[sample]:.6f} s ({value:.6g} rad)"
+    data = {"joint": joint, "value": value, "low": float(low), "high": float(high)}
+    piece.events.append(requirement_event(float(t[sample]), "joint_limit", message, data, stop))
     if stop:
         _truncate(piece, sample + 1, float(t[sample]))
 
