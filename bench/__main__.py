@@ -20,12 +20,12 @@ import time
 import numpy as np
 
 from bench.baseline import euler_pinv_loop, three_bar_tip
-from xjac.chain import Chain
-from xjac.constraints import Optimal
-from xjac.criteria import Sin2
+from xjac.kinematics.chain import Chain
 from xjac.paths import Line, Path, Segment, sample_times
-from xjac.planner import plan
 from xjac.problem import Initial, Problem, Settings
+from xjac.redundancy.constraints import Optimal
+from xjac.redundancy.criteria import Sin2
+from xjac.resolve.planner import plan
 
 REPEATS = 7
 SAMPLES = 10_000

@@ -20,9 +20,9 @@ from pathlib import Path
 from bench.__main__ import reference_problem
 from xjac.paths import Line, Segment
 from xjac.paths import Path as TipPath
-from xjac.planner import plan
 from xjac.problem import Settings
 from xjac.recording.writer import write_run
+from xjac.resolve.planner import plan
 
 SAMPLES = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
 REPEATS = 3

@@ -27,18 +27,18 @@ def analyze(
     if plot is not None:
         require_extra("matplotlib", "plot")
     with exit_codes():
-        from xjac.analysis import analyze as run_analysis
         from xjac.atomic import check_output
+        from xjac.reporting.analysis import analyze as run_analysis
 
         if plot is not None:
             check_output(plot, (log,))
-        from xjac.analysis import table_lines
         from xjac.recording.reader import read_log
+        from xjac.reporting.analysis import table_lines
 
         recorded = read_log(log)
         result = run_analysis(recorded)
         if plot is not None:
-            from xjac.plot import write_plot
+            from xjac.reporting.plot import write_plot
 
             write_plot(result, plot)
         if json_out:

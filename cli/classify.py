@@ -45,10 +45,10 @@ def classify(
     with exit_codes():
         import numpy as np
 
-        from xjac.chain import Chain
         from xjac.errors import ModelError
-        from xjac.obstacles import classify as run_classify
-        from xjac.problem import Disk
+        from xjac.kinematics.chain import Chain
+        from xjac.obstacles.classes import classify as run_classify
+        from xjac.obstacles.disks import Disk
         from xjac.task.build import load_obstacles
 
         if file is not None:

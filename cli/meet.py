@@ -25,7 +25,7 @@ def meet(
         require_extra("matplotlib", "plot")
     with exit_codes():
         from xjac.atomic import check_output
-        from xjac.meet import meeting_curves
+        from xjac.section4.meet import meeting_curves
 
         if plot is not None:
             check_output(plot, (task,))
@@ -72,7 +72,7 @@ def meet(
 
 
 def _plot(found, names, reach, output) -> None:  # noqa: ANN001
-    from xjac.plot import pyplot
+    from xjac.reporting.plot import pyplot
 
     plt = pyplot()
     figure, axis = plt.subplots(figsize=(7, 7), dpi=100)

@@ -49,9 +49,9 @@ def plan(
         require_extra("mcap_ros2", "ros2")
     with exit_codes():
         from xjac.atomic import check_output
-        from xjac.planner import plan as run_plan
         from xjac.recording.writer import write_run
-        from xjac.report import plan_report, summary_lines
+        from xjac.reporting.report import plan_report, summary_lines
+        from xjac.resolve.planner import plan as run_plan
         from xjac.task.build import load_task, resolved
         from xjac.task.load import locate
 

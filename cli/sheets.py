@@ -27,7 +27,7 @@ def sheets(
     with exit_codes():
         import numpy as np
 
-        from xjac.sheets import Continuum, preimages
+        from xjac.section4.sheets import Continuum, preimages
         from xjac.task.build import load_task
 
         _, problem, _ = load_task(task)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import strategies as st
 
-from xjac.chain import Chain
+from xjac.kinematics.chain import Chain
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ROOT / "tasks"

@@ -12,9 +12,10 @@ from typer.testing import CliRunner
 
 from cli.main import app
 from tests.conftest import TASKS, write
-from xjac.obstacles import clearances, paper_class
-from xjac.planner import plan
+from xjac.obstacles.classes import paper_class
+from xjac.obstacles.disks import clearances
 from xjac.problem import Initial
+from xjac.resolve.planner import plan
 from xjac.task.build import load_task
 
 AVOID = sorted(TASKS.glob("avoid_class*.yaml"))

@@ -8,17 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import CHAINS, UNIT3, central_difference, configurations
-from xjac.chain import (
-    Kinematics,
-    fk,
-    hessian,
-    jacobian,
-    null_basis,
-    sigma_min_J,
-    sigma_min_square,
-    third_derivative,
-)
 from xjac.errors import ModelError
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import fk, hessian, jacobian, null_basis, third_derivative
+from xjac.kinematics.linalg import sigma_min_J, sigma_min_square
 
 chain_index = st.integers(0, len(CHAINS) - 1)
 
@@ -102,14 +95,14 @@ def test_kinematics_shares_one_evaluation() -> None:
 
 @pytest.mark.parametrize("links", [[1.0], [1.0, -1.0], [1.0, np.nan], []])
 def test_bad_links_are_refused(links: list[float]) -> None:
-    from xjac.chain import Chain
+    from xjac.kinematics.chain import Chain
 
     with pytest.raises(ModelError):
         Chain(np.array(links))
 
 
 def test_reach_and_core() -> None:
-    from xjac.chain import Chain
+    from xjac.kinematics.chain import Chain
 
     assert UNIT3.reach == 3.0 and UNIT3.core == 0.0
     assert Chain(np.array([2.0, 0.5, 0.5])).core == pytest.approx(1.0)

@@ -7,10 +7,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import CHAINS, UNIT3, central_difference, configurations
-from xjac.chain import Kinematics, null_projector, sigma_min_J
-from xjac.constraints import JointEquality, Optimal, Stack, TipNormalThrough, extended_jacobian
-from xjac.criteria import LinkLineDistance, Manipulability, Sin2
-from xjac.start import project
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import null_projector, sigma_min_J
+from xjac.redundancy.constraints import JointEquality, Optimal, Stack, TipNormalThrough, extended_jacobian
+from xjac.redundancy.criteria import LinkLineDistance, Manipulability, Sin2
+from xjac.redundancy.projection import project
 
 
 def regular(chain, theta):  # noqa: ANN001, ANN202

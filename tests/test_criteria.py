@@ -7,8 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import CHAINS, UNIT3, central_difference, configurations
-from xjac.chain import Kinematics, jacobian
-from xjac.criteria import JointCentering, LinkLineDistance, Manipulability, Sin2
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import jacobian
+from xjac.redundancy.criteria import JointCentering, LinkLineDistance, Manipulability, Sin2
 
 
 def criteria_for(n: int) -> list:

@@ -8,10 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import UNIT3, central_difference, configurations
-from xjac.chain import Chain, Kinematics, joint_positions
-from xjac.criteria import ObstacleClearance
-from xjac.obstacles import classify, clearances, link_annuli, links_impeded, paper_class
-from xjac.problem import Disk
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain, joint_positions
+from xjac.obstacles.classes import classify, link_annuli, links_impeded, paper_class
+from xjac.obstacles.disks import Disk, clearances
+from xjac.redundancy.criteria import ObstacleClearance
 
 R1, R2, R = 1.0, 1.0, 0.2
 EPS = 1e-9

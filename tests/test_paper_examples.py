@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from tests.conftest import TASKS, write
-from xjac.chain import Kinematics
-from xjac.constraints import TipNormalThrough
-from xjac.planner import plan
+from xjac.kinematics.cache import Kinematics
 from xjac.problem import Initial, Settings
+from xjac.redundancy.constraints import TipNormalThrough
+from xjac.resolve.planner import plan
 from xjac.task.build import load_task
 
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from tests.conftest import TASKS
-from xjac.chain import Kinematics
 from xjac.errors import PlanningError
-from xjac.planner import plan
+from xjac.kinematics.cache import Kinematics
 from xjac.problem import Initial
+from xjac.resolve.planner import plan
 from xjac.task.build import load_task
 
 
@@ -87,7 +87,7 @@ def test_a_start_that_cannot_be_reached_is_a_clear_error() -> None:
     # links (1, 1, 0.3) with theta2 = theta3 put the tip at |1 + e^{ia} + 0.3 e^{2ia}| >= 0.3 from
     # the base; a start at radius 0.1 is inside the arm's reach but on no configuration of the
     # constraint.
-    from xjac.chain import Chain
+    from xjac.kinematics.chain import Chain
     from xjac.paths import Hold, Path, Segment
 
     base = problem("ex3_1_closed_chain.yaml")
@@ -136,7 +136,7 @@ def test_no_nan_or_infinity_in_any_run() -> None:
 
 def test_the_sample_check_finds_a_crossing_continuation_did_not_report() -> None:
     # Take a run that crosses the closed chain, forget its hit, and let the sample check find it.
-    from xjac.sample_check import missed_crossings
+    from xjac.resolve.sample_check import missed_crossings
 
     base = problem("ex3_1_closed_chain.yaml")
     run = plan(replace(base, settings=replace(base.settings, on_singularity="continue")))
@@ -150,11 +150,11 @@ def test_the_sample_check_finds_a_crossing_continuation_did_not_report() -> None
 def test_every_velocity_law_meets_the_tip_velocity() -> None:
     # One signature for all methods; each satisfies J theta' = x' (eq. 3.1) away from singularities,
     # and the extended Jacobian's also dG/dtheta theta' = -k G (eq. 3.4 with its restoring term).
-    from xjac.chain import Chain
-    from xjac.constraints import Optimal
-    from xjac.criteria import Sin2
-    from xjac.methods import VELOCITIES
+    from xjac.kinematics.chain import Chain
     from xjac.problem import Settings
+    from xjac.redundancy.constraints import Optimal
+    from xjac.redundancy.criteria import Sin2
+    from xjac.resolve.methods import VELOCITIES
 
     chain, constraint = Chain(np.ones(3)), Optimal(Sin2())
     theta, x_dot = np.array([[0.3, 1.1, -0.6], [-1.0, 0.7, 0.9]]), np.array([[0.2, -0.5], [1.0, 0.3]])
@@ -172,10 +172,10 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     """With only the first and last continuation node, Newton from the Hermite prediction lands on
     another preimage (2.9 rad away on avoid_class2); on_branch notices the jump and re-reaches the
     sample by marching along the branch, giving the samples of the full trace."""
-    from xjac.continuation import Branch, start_node, trace
-    from xjac.planner import on_branch
-    from xjac.sampling import correct, predict
-    from xjac.start import solve_start
+    from xjac.resolve.continuation import Branch, start_node, trace
+    from xjac.resolve.planner import on_branch
+    from xjac.resolve.sampling import correct, predict
+    from xjac.resolve.start import solve_start
 
     p = problem("avoid_class2.yaml")
     theta, _ = solve_start(p)

@@ -246,10 +246,10 @@ def test_no_nan_reaches_a_payload(tmp_path: Path) -> None:
 def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_payloads() -> None:
     """Every per-sample payload, encoded from the arrays, equals json.dumps of its dict form (the
     form the schemas describe), so the streaming writer changes nothing in the log but its cost."""
-    from xjac.planner import plan
     from xjac.recording.scene import transforms
     from xjac.recording.schemas import stamp
     from xjac.recording.writer import records
+    from xjac.resolve.planner import plan
     from xjac.task.build import load_task
 
     _, problem, _ = load_task(TASKS / "switch_avoid_then_manip.yaml")

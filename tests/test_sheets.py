@@ -11,10 +11,10 @@ from typer.testing import CliRunner
 
 from cli.main import app
 from tests.conftest import TASKS, UNIT3
-from xjac.chain import Kinematics
-from xjac.constraints import JointEquality, TipNormalThrough
-from xjac.meet import meeting_curves
-from xjac.sheets import preimages
+from xjac.kinematics.cache import Kinematics
+from xjac.redundancy.constraints import JointEquality, TipNormalThrough
+from xjac.section4.meet import meeting_curves
+from xjac.section4.sheets import preimages
 
 EQUAL23 = JointEquality((2, 3))
 runner = CliRunner()
@@ -76,9 +76,9 @@ def test_meet_cli_json_and_plot(tmp_path: Path) -> None:
 def test_roots_next_to_the_elbow_branch_junction_are_found() -> None:
     """Unit links, sin2, at this point: 8 preimages; two lie between the last samples of the two
     elbow branches (theta2 = +-0.0197) and show only as a sign change across the junction."""
-    from xjac.constraints import Optimal
-    from xjac.criteria import Sin2
-    from xjac.sheets import preimages
+    from xjac.redundancy.constraints import Optimal
+    from xjac.redundancy.criteria import Sin2
+    from xjac.section4.sheets import preimages
 
     point = np.array([2.1349471481965385, 0.7461842875247546])
     found = preimages(UNIT3, Optimal(Sin2()), point)

@@ -8,11 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import CHAINS, UNIT3, configurations
-from xjac.chain import Kinematics, sigma_min_J
-from xjac.constraints import JointEquality, Optimal, TipNormalThrough, extended_jacobian
-from xjac.criteria import LinkLineDistance, Sin2
-from xjac.singular import kind_of, measures, reduced_constraint_matrix
-from xjac.start import project
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import sigma_min_J
+from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough, extended_jacobian
+from xjac.redundancy.criteria import LinkLineDistance, Sin2
+from xjac.redundancy.projection import project
+from xjac.singularities.measures import kind_of, measures, reduced_constraint_matrix
 
 
 def constraints_for(n: int) -> list:
@@ -105,9 +106,10 @@ def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypa
     from pathlib import Path
 
     import xjac.continuation as continuation
-    from xjac.continuation import Branch, start_node, trace
-    from xjac.planner import plan
-    from xjac.start import solve_start
+
+    from xjac.resolve.continuation import Branch, start_node, trace
+    from xjac.resolve.planner import plan
+    from xjac.resolve.start import solve_start
     from xjac.task.build import load_task
 
     _, problem, _ = load_task(Path(__file__).resolve().parent.parent / "tasks" / "ex3_1_manipulability.yaml")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import TASKS
-from xjac.planner import plan
+from xjac.resolve.planner import plan
 from xjac.task.build import load_task
 
 
@@ -74,7 +74,7 @@ def test_triggers_after_and_clearance_below(tmp_path) -> None:  # noqa: ANN001
     p = load_task(path)[1]
     switches = [e for e in run.events if e.kind == "switch"]
     assert len(switches) == 2 and switches[0].time >= 1.0
-    from xjac.obstacles import clearances
+    from xjac.obstacles.disks import clearances
 
     k = int(np.searchsorted(run.t, switches[1].time))
     assert float(np.min(clearances(p.chain, run.theta[k : k + 1], p.obstacles))) < 1.0

@@ -14,9 +14,9 @@ import yaml
 from pydantic import BaseModel
 
 from tests.conftest import ROOT, SAMPLE_RUNS, TASKS
-from xjac.planner import plan
 from xjac.recording.reader import read_log
-from xjac.report import plan_report
+from xjac.reporting.report import plan_report
+from xjac.resolve.planner import plan
 from xjac.task import spec
 from xjac.task.build import load_task, resolved
 

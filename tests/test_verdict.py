@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from cli.main import app
 from tests.conftest import TASKS, write
-from xjac.planner import plan
+from xjac.resolve.planner import plan
 from xjac.task.build import load_task
 
 runner = CliRunner()

@@ -26,3 +26,8 @@ def axis_sum(x: FloatArray, axis: int = -1) -> FloatArray:
 def row_norms(x: FloatArray) -> FloatArray:
     """Euclidean norms over the last (short) axis."""
     return np.sqrt(axis_sum(x * x, -1))
+
+
+def wrap(theta: FloatArray) -> FloatArray:
+    """Angles wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - theta, 2.0 * np.pi)

@@ -12,7 +12,7 @@ from typing import Literal, Protocol
 
 import numpy as np
 
-from xjac.chain import FloatArray
+from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 
 Profile = Literal["linear", "min_jerk"]

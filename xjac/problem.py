@@ -7,10 +7,12 @@ from typing import Literal
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray
-from xjac.constraints import Constraint
+from xjac.arrays import FloatArray
 from xjac.errors import ModelError
+from xjac.kinematics.chain import Chain
+from xjac.obstacles.disks import Disk
 from xjac.paths import Path
+from xjac.redundancy.constraints import Constraint
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
 METHODS: tuple[str, ...] = (
@@ -25,15 +27,6 @@ OnSingularity = Literal["stop", "continue"]
 #: MAX_TOLERANCE a "tip on the path" would no longer mean anything.
 MIN_TOLERANCE = 1e-12
 MAX_TOLERANCE = 1e-3
-
-
-@dataclass(frozen=True, eq=False)
-class Disk:
-    """A disk obstacle in the plane of the links."""
-
-    name: str
-    center: FloatArray
-    radius: float
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from xjac.chain import FloatArray
+from xjac.arrays import FloatArray
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from xjac.chain import FloatArray
+from xjac.arrays import FloatArray
 from xjac.recording.schemas import stamp
 
 IDENTITY = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}

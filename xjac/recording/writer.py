@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from xjac import __version__
+from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
-from xjac.chain import FloatArray
 from xjac.problem import Problem
 from xjac.recording.scene import hit_marker, static_scene
 from xjac.recording.schemas import (

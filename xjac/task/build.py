@@ -8,13 +8,14 @@ from typing import Any
 
 import numpy as np
 
-from xjac import constraints as C
-from xjac import criteria as K
-from xjac.chain import Chain, fk
 from xjac.errors import InputError
-from xjac.obstacles import links_impeded
+from xjac.kinematics.chain import Chain, fk
+from xjac.obstacles.classes import links_impeded
+from xjac.obstacles.disks import Disk
 from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints
-from xjac.problem import Disk, Initial, Problem, Settings, SwitchRule, Trigger
+from xjac.problem import Initial, Problem, Settings, SwitchRule, Trigger
+from xjac.redundancy import constraints as C
+from xjac.redundancy import criteria as K
 from xjac.task import spec
 from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, remember, validate
 

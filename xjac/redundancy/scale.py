@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.chain import Chain, Kinematics
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
 
 PROBE_COUNT = 32  # fixed configurations on which a constraint's gradient scale is measured
 

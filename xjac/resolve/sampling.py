@@ -11,11 +11,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics
-from xjac.constraints import Constraint
-from xjac.continuation import Branch, Node
-from xjac.methods import robust_solve
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import robust_solve
 from xjac.problem import Problem
+from xjac.redundancy.constraints import Constraint
+from xjac.resolve.continuation import Branch, Node
 
 NEWTON_GOAL = 1e-13  # on the row-scaled residual (scale.py), relative to the chain's size
 NEWTON_ITERATIONS = 25

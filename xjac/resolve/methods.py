@@ -15,52 +15,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from xjac.arrays import row_norms
-from xjac.chain import FloatArray, Kinematics, determinant, null_projector, pseudoinverse
-from xjac.constraints import Constraint, Optimal, extended_jacobian
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import damped_solve, null_projector, pseudoinverse, robust_solve
 from xjac.problem import Settings
+from xjac.redundancy.constraints import Constraint, Optimal, extended_jacobian
 
 Velocity = Callable[[Constraint, Settings, Kinematics, FloatArray], FloatArray]
-
-
-def damped_solve(A: FloatArray, b: FloatArray, damping: float | FloatArray) -> FloatArray:
-    """x = A^T (A A^T + damping^2 I)^-1 b for (..., m, n) A and (..., m) b; never singular."""
-    m = A.shape[-2]
-    damping = np.asarray(damping, dtype=float)
-    gram = A @ np.swapaxes(A, -1, -2) + (damping**2)[..., None, None] * np.eye(m)
-    return np.einsum("...km,...k->...m", A, np.linalg.solve(gram, b[..., None])[..., 0])
-
-
-def robust_solve(A: FloatArray, b: FloatArray, floor: float = 1e-12) -> FloatArray:
-    """Solve square systems A x = b (batched); near-singular ones by minimum-norm damping.
-
-    Where |det A| is below `floor` times the product of the row norms the system is solved by
-    damped least squares with damping `floor`, so an exactly singular A gives a finite answer.
-    """
-    if A.ndim == 2:
-        return _robust_solve_one(A, b, floor)
-    det = determinant(A)
-    norms = row_norms(A)
-    scale = norms[..., 0].copy()
-    for k in range(1, norms.shape[-1]):
-        scale *= norms[..., k]
-    ill = ~(np.abs(det) > floor * np.maximum(scale, 1e-300))
-    x = np.zeros(b.shape)
-    good = ~ill
-    if np.any(good):
-        x[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
-    if np.any(ill):
-        x[ill] = damped_solve(A[ill], b[ill], np.sqrt(floor))
-    return x
-
-
-def _robust_solve_one(A: FloatArray, b: FloatArray, floor: float) -> FloatArray:
-    """robust_solve for a single system, without the batch machinery (it dominates there)."""
-    scale = float(np.prod(np.sqrt((A * A).sum(axis=1))))
-    if abs(float(np.linalg.det(A))) > floor * max(scale, 1e-300):
-        return np.asarray(np.linalg.solve(A, b), dtype=float)
-    gram = A @ A.T + floor * np.eye(A.shape[0])
-    return np.asarray(A.T @ np.linalg.solve(gram, b), dtype=float)
 
 
 def extended_jacobian_velocity(

@@ -14,45 +14,24 @@ Every switch, refused or taken, is an event with both residuals.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics, sigma_min_J
-from xjac.constraints import Constraint
-from xjac.methods import robust_solve
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.paths import profile_value
-from xjac.planner import Piece, follow_extended
 from xjac.problem import Problem
+from xjac.redundancy.blend import Blend
+from xjac.redundancy.constraints import Constraint
+from xjac.redundancy.scale import cached_row_scale
+from xjac.resolve.planner import Piece, follow_extended
+from xjac.resolve.sampling import bisect_in_time
+from xjac.resolve.triggers import first_firing, last_states
 from xjac.run import Event
-from xjac.sampling import bisect_in_time
-from xjac.scale import cached_row_scale
-from xjac.singular import kind_of, sigma_min
-from xjac.switching import first_firing, last_states
-
-
-@dataclass(frozen=True)
-class Blend:
-    """(1 - s) G_a + s G_b: the constraint of a transition at blend s."""
-
-    a: Constraint
-    b: Constraint
-    s: float
-
-    def size(self, chain: Any) -> int:
-        return self.a.size(chain)
-
-    def value(self, kin: Kinematics) -> FloatArray:
-        return (1 - self.s) * self.a.value(kin) + self.s * self.b.value(kin)
-
-    def jacobian(self, kin: Kinematics) -> FloatArray:
-        return (1 - self.s) * self.a.jacobian(kin) + self.s * self.b.jacobian(kin)
-
-    def row_scale(self, chain: Any) -> FloatArray:
-        """Scales of [f - x; G_blend]: the reach, and the blend of the two constraints' scales."""
-        a, b = cached_row_scale(chain, self.a), cached_row_scale(chain, self.b)
-        return (1 - self.s) * a + self.s * b
+from xjac.singularities.measures import kind_of
 
 
 def _g(constraint: Constraint, chain: Any, theta: FloatArray) -> float:

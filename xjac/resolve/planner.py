@@ -18,20 +18,23 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J
-from xjac.constraints import Optimal, extended_jacobian, residual
-from xjac.continuation import Branch, Hit, Node, march, start_node, trace
-from xjac.methods import VELOCITIES, robust_solve
-from xjac.obstacles import clearances, first_collision, tip_inside
-from xjac.passage import damped_passage, project_tip
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
+from xjac.obstacles.disks import clearances, first_collision, tip_inside
 from xjac.paths import Segment, sample_times
 from xjac.problem import Problem
+from xjac.redundancy.constraints import Optimal, extended_jacobian, residual
+from xjac.redundancy.projection import project, seeds
+from xjac.redundancy.scale import cached_row_scale
+from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
+from xjac.resolve.methods import VELOCITIES
+from xjac.resolve.passage import damped_passage, project_tip
+from xjac.resolve.sampling import correct, predict
+from xjac.resolve.start import solve_start
+from xjac.resolve.verdict import first_sample_outside_limits, violations
 from xjac.run import Event, Run
-from xjac.sampling import correct, predict
-from xjac.scale import cached_row_scale
-from xjac.singular import kind_of, measures, sigma_min
-from xjac.start import project, seeds, solve_start
-from xjac.verdict import first_sample_outside_limits, violations
+from xjac.singularities.measures import kind_of, measures
 
 
 @dataclass(eq=False)
@@ -420,7 +423,7 @@ def self_motion_can_clear(problem: Problem, tip: FloatArray) -> bool:
 def _follow(problem: Problem, theta0: FloatArray, t: FloatArray) -> tuple[Piece, list[str] | None]:
     """The samples of the chosen method (and the constraint name of each, when switching)."""
     if problem.method == "extended_jacobian" and problem.switching:
-        from xjac.switch_plan import plan_with_switching  # it builds on this module
+        from xjac.resolve.switch import plan_with_switching  # it builds on this module
 
         return plan_with_switching(problem, theta0, t)
     if problem.method == "extended_jacobian":
@@ -490,7 +493,7 @@ def plan(problem: Problem) -> Run:
 def _with_missed_crossings(
     problem: Problem, run: Run, piece: Piece, theta0: FloatArray, names: list[str] | None
 ) -> Run:
-    from xjac.sample_check import missed_crossings
+    from xjac.resolve.sample_check import missed_crossings
 
     missed = missed_crossings(problem, run, np.concatenate(piece.exact))
     if not missed:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from xjac.chain import FloatArray
-from xjac.obstacles import clearances
+from xjac.arrays import FloatArray
+from xjac.obstacles.disks import clearances
 from xjac.problem import Problem, SwitchRule
 
 

@@ -12,14 +12,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray, Kinematics, null_projector
-from xjac.constraints import Constraint
-from xjac.continuation import Branch
-from xjac.methods import damped_solve
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.linalg import damped_solve, null_projector
 from xjac.paths import Segment
 from xjac.problem import Problem
-from xjac.sampling import correct
-from xjac.singular import measures
+from xjac.redundancy.constraints import Constraint
+from xjac.resolve.continuation import Branch
+from xjac.resolve.sampling import correct
+from xjac.singularities.measures import measures
 
 SWEEP_STEP = 0.02  # [rad] along the self-motion when looking for the nearest sheet
 

@@ -14,8 +14,11 @@ from typing import Protocol
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics, jjt, position_derivatives
+from xjac.arrays import FloatArray
 from xjac.errors import ModelError
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import position_derivatives
+from xjac.kinematics.linalg import jjt
 
 
 class Criterion(Protocol):

@@ -13,13 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray, Kinematics
-from xjac.constraints import Constraint
+from xjac.arrays import FloatArray, wrap
 from xjac.errors import ModelError
-from xjac.methods import damped_solve
-from xjac.scale import cached_row_scale
-from xjac.sheets import sheet_label
-from xjac.start import wrap
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.linalg import damped_solve
+from xjac.redundancy.constraints import Constraint
+from xjac.redundancy.scale import cached_row_scale
+from xjac.section4.sheets import sheet_label
 
 GRID = 40
 STEP = 0.02  # [rad] of arclength in joint space

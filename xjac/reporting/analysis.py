@@ -14,15 +14,16 @@ from typing import Any
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics
-from xjac.constraints import residual
+from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, LogError
+from xjac.kinematics.cache import Kinematics
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
-from xjac.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
+from xjac.redundancy.constraints import residual
+from xjac.reporting.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
+from xjac.resolve.verdict import violations
 from xjac.run import Event
-from xjac.singular import measures
-from xjac.verdict import violations
+from xjac.singularities.measures import measures
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,12 +18,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray, Kinematics, sigma_min_J
-from xjac.constraints import Constraint, extended_jacobian
-from xjac.methods import robust_solve
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.paths import Geometry
-from xjac.scale import cached_row_scale
-from xjac.singular import sigma_min
+from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.redundancy.scale import cached_row_scale
 
 MAX_STEP = 0.25  # arclength in (theta [rad], u) space
 MIN_STEP = 1e-9

@@ -16,19 +16,14 @@ Indices in code are 0-based; everything a user sees numbers joints and links fro
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from xjac.arrays import axis_sum, row_norms
+from xjac.arrays import FloatArray, row_norms
 from xjac.errors import ModelError
-
-FloatArray = NDArray[np.float64]
-
-#: Below this, a determinant or squared singular value is treated as zero when dividing.
-TINY = 1e-300
+from xjac.kinematics.linalg import TINY
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,89 +129,6 @@ def third_derivative(chain: Chain, theta: FloatArray) -> FloatArray:
     return np.moveaxis(picked, -1, -4)
 
 
-def jjt(J: FloatArray) -> FloatArray:
-    """J J^T, shape (..., 2, 2) (elementwise: batched tiny matmuls are slow in numpy)."""
-    M = np.empty(J.shape[:-2] + (2, 2))
-    M[..., 0, 0] = axis_sum(J[..., 0, :] * J[..., 0, :])
-    M[..., 1, 1] = axis_sum(J[..., 1, :] * J[..., 1, :])
-    M[..., 0, 1] = M[..., 1, 0] = axis_sum(J[..., 0, :] * J[..., 1, :])
-    return M
-
-
-def determinant(A: FloatArray) -> FloatArray:
-    """det A of (..., k, k) matrices; written out for k <= 3 (faster than LAPACK on many)."""
-    k = A.shape[-1]
-    if k == 2:
-        return A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
-    if k == 3:
-        return (
-            A[..., 0, 0] * (A[..., 1, 1] * A[..., 2, 2] - A[..., 1, 2] * A[..., 2, 1])
-            - A[..., 0, 1] * (A[..., 1, 0] * A[..., 2, 2] - A[..., 1, 2] * A[..., 2, 0])
-            + A[..., 0, 2] * (A[..., 1, 0] * A[..., 2, 1] - A[..., 1, 1] * A[..., 2, 0])
-        )
-    return np.linalg.det(A)
-
-
-def sigma_min_square(A: FloatArray) -> FloatArray:
-    """Smallest singular value of (..., k, k) matrices.
-
-    For k = 3 in closed form: the two largest eigenvalues l1 >= l2 of the Gram matrix A^T A by
-    the trigonometric formula for symmetric 3 x 3 matrices, then sigma_min = |det A| / sqrt(l1 l2),
-    which keeps full relative accuracy as sigma_min -> 0 (it comes from det A, not from a
-    difference of large eigenvalues). Other sizes use the SVD.
-    """
-    if A.shape[-1] != 3:
-        return np.asarray(np.linalg.svd(A, compute_uv=False)[..., -1], dtype=float)
-    G = axis_sum(A[..., :, :, None] * A[..., :, None, :], -3)
-    q = (G[..., 0, 0] + G[..., 1, 1] + G[..., 2, 2]) / 3.0
-    off = G[..., 0, 1] ** 2 + G[..., 0, 2] ** 2 + G[..., 1, 2] ** 2
-    p2 = (G[..., 0, 0] - q) ** 2 + (G[..., 1, 1] - q) ** 2 + (G[..., 2, 2] - q) ** 2 + 2.0 * off
-    p = np.sqrt(p2 / 6.0)
-    safe_p = np.where(p > 0, p, 1.0)
-    B = (G - q[..., None, None] * np.eye(3)) / safe_p[..., None, None]
-    r = np.clip(determinant(B) / 2.0, -1.0, 1.0)
-    phi = np.arccos(r) / 3.0
-    largest = q + 2.0 * p * np.cos(phi)
-    smallest = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
-    middle = 3.0 * q - largest - smallest
-    product = np.maximum(largest * middle, TINY)
-    return np.asarray(np.abs(determinant(A)) / np.sqrt(product), dtype=float)
-
-
-def sigma_min_J(J: FloatArray) -> FloatArray:
-    """Smallest singular value of a (..., 2, n) Jacobian, closed form from J J^T."""
-    M = jjt(J)
-    trace = M[..., 0, 0] + M[..., 1, 1]
-    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
-    disc = np.sqrt(np.maximum(0.25 * trace * trace - det, 0.0))
-    return np.sqrt(np.maximum(0.5 * trace - disc, 0.0))
-
-
-def inverse_jjt(J: FloatArray) -> FloatArray:
-    """(J J^T)^-1 by the 2x2 formula, with the determinant floored so it never divides by 0."""
-    M = jjt(J)
-    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
-    # Floor at a relative 1e-24 (condition number 1e12 of J): at a kinematic singularity the
-    # inverse is then large but finite, and nothing built from it overflows.
-    floor = np.maximum(1e-24 * (M[..., 0, 0] + M[..., 1, 1]) ** 2, TINY)
-    det = np.maximum(det, floor)
-    inverse = np.empty_like(M)
-    inverse[..., 0, 0], inverse[..., 1, 1] = M[..., 1, 1], M[..., 0, 0]
-    inverse[..., 0, 1], inverse[..., 1, 0] = -M[..., 0, 1], -M[..., 1, 0]
-    return inverse / det[..., None, None]
-
-
-def pseudoinverse(J: FloatArray) -> FloatArray:
-    """Moore-Penrose inverse J^+ = J^T (J J^T)^-1 (eq. 3.2), shape (..., n, 2)."""
-    return np.swapaxes(J, -1, -2) @ inverse_jjt(J)
-
-
-def null_projector(J: FloatArray) -> FloatArray:
-    """P = I - J^+ J, the projection onto the null space of J, shape (..., n, n)."""
-    n = J.shape[-1]
-    return np.eye(n) - pseudoinverse(J) @ J
-
-
 def null_basis(J: FloatArray) -> FloatArray:
     """An oriented orthonormal basis N of the null space of J, shape (..., n, n - 2).
 
@@ -242,65 +154,6 @@ def null_basis(J: FloatArray) -> FloatArray:
     basis = q[..., :, 2:].copy()
     basis[..., :, -1] *= sign[..., None]
     return basis
-
-
-class Kinematics:
-    """Everything about configurations theta (..., n) of a chain, each part computed once.
-
-    Criteria and constraints take a Kinematics so that one evaluation of G and dG/dtheta
-    shares the joint positions, Jacobian and Hessian instead of recomputing them.
-    """
-
-    def __init__(self, chain: Chain, theta: FloatArray) -> None:
-        self.chain = chain
-        self.theta = np.asarray(theta, dtype=float)
-        self._cache: dict[str, FloatArray] = {}
-
-    def _get(self, key: str, make: Callable[[], FloatArray]) -> FloatArray:
-        value = self._cache.get(key)
-        if value is None:
-            value = self._cache[key] = make()
-        return value
-
-    @property
-    def positions(self) -> FloatArray:
-        """p_0 .. p_n, shape (..., n + 1, 2)."""
-        return self._get("positions", lambda: joint_positions(self.chain, self.theta))
-
-    @property
-    def tip(self) -> FloatArray:
-        return self.positions[..., -1, :]
-
-    @property
-    def lever(self) -> FloatArray:
-        """p_n - p_{k-1}, shape (..., n, 2)."""
-        return self._get("lever", lambda: self.positions[..., -1:, :] - self.positions[..., :-1, :])
-
-    @property
-    def J(self) -> FloatArray:
-        return self._get("J", lambda: np.swapaxes(rotate90(self.lever), -1, -2))
-
-    @property
-    def H(self) -> FloatArray:
-        """d2f / dtheta2, shape (..., 2, n, n)."""
-        return self._get("H", lambda: hessian_from_lever(self.lever))
-
-    @property
-    def T(self) -> FloatArray:
-        """d3f / dtheta3, shape (..., 2, n, n, n)."""
-        return self._get(
-            "T",
-            lambda: np.moveaxis(-rotate90(self.lever[..., _max_index(self.chain.n, 3), :]), -1, -4),
-        )
-
-    @property
-    def N(self) -> FloatArray:
-        """Oriented orthonormal null basis of J, shape (..., n, n - 2)."""
-        return self._get("N", lambda: null_basis(self.J))
-
-    @property
-    def JJt_inverse(self) -> FloatArray:
-        return self._get("JJt_inverse", lambda: inverse_jjt(self.J))
 
 
 def position_derivatives(positions: FloatArray) -> tuple[FloatArray, FloatArray]:

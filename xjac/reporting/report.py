@@ -6,9 +6,9 @@ from typing import Any
 
 import numpy as np
 
-from xjac.chain import Chain
-from xjac.obstacles import closest_approaches
-from xjac.problem import Disk, Problem
+from xjac.kinematics.chain import Chain
+from xjac.obstacles.disks import Disk, closest_approaches
+from xjac.problem import Problem
 from xjac.run import Event, Run, Violation
 
 SCHEMA_VERSION = 1

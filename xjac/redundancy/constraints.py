@@ -12,10 +12,11 @@ from typing import Literal, Protocol
 
 import numpy as np
 
-from xjac.arrays import axis_sum
-from xjac.chain import Chain, FloatArray, Kinematics
-from xjac.criteria import Criterion
+from xjac.arrays import FloatArray, axis_sum
 from xjac.errors import ModelError
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.redundancy.criteria import Criterion
 
 Goal = Literal["maximize", "minimize"]
 

@@ -6,10 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from xjac.analysis import Analysis
 from xjac.atomic import atomic_output
-from xjac.chain import Kinematics, joint_positions, sigma_min_J
 from xjac.errors import XjacError
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import joint_positions
+from xjac.kinematics.linalg import sigma_min_J
+from xjac.reporting.analysis import Analysis
 
 
 class MissingExtra(XjacError):

@@ -12,12 +12,13 @@ import functools
 
 import numpy as np
 
-from xjac.chain import FloatArray, Kinematics
-from xjac.constraints import Constraint, extended_jacobian
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
 from xjac.problem import Problem
+from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.resolve.sampling import bisect_in_time
 from xjac.run import Event, Run
-from xjac.sampling import bisect_in_time
-from xjac.singular import kind_of, measures
+from xjac.singularities.measures import kind_of, measures
 
 
 def _det(problem: Problem, constraint: Constraint, theta: FloatArray) -> float:

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.chain import Kinematics
-from xjac.obstacles import clearances
+from xjac.kinematics.cache import Kinematics
+from xjac.obstacles.disks import clearances
 from xjac.problem import Problem
+from xjac.redundancy.scale import cached_row_scale
 from xjac.run import Event, Violation
-from xjac.scale import cached_row_scale
 
 
 def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tuple[float, float]]:

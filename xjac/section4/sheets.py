@@ -13,10 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from xjac.chain import Chain, FloatArray, Kinematics
-from xjac.constraints import Constraint, JointEquality, Optimal, TipNormalThrough
-from xjac.singular import measures
-from xjac.start import project, seeds, wrap
+from xjac.arrays import FloatArray, wrap
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.redundancy.constraints import Constraint, JointEquality, Optimal, TipNormalThrough
+from xjac.redundancy.projection import project, seeds
+from xjac.singularities.measures import measures
 
 SWEEP = 7200  # samples of phi3 per elbow branch
 CONTINUUM = 256  # more sign changes or zeros of G than this along the sweep: a family of solutions

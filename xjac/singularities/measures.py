@@ -10,20 +10,13 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numpy as np
-
-from xjac.chain import FloatArray, Kinematics, determinant, sigma_min_J, sigma_min_square
-from xjac.constraints import Constraint, extended_jacobian
-from xjac.scale import cached_row_scale
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import determinant, sigma_min, sigma_min_J
+from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.redundancy.scale import cached_row_scale
 
 Kind = Literal["kinematic", "algorithmic"]
-
-
-def sigma_min(matrix: FloatArray) -> FloatArray:
-    """Smallest singular value of (..., k, k) matrices (closed form for k = 3 in batches)."""
-    if matrix.ndim == 2:
-        return np.linalg.svd(matrix, compute_uv=False)[-1]
-    return sigma_min_square(matrix)
 
 
 def measures(constraint: Constraint, kin: Kinematics) -> dict[str, FloatArray]:

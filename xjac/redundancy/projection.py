@@ -1,0 +1,65 @@
+"""The one minimum-norm Newton projection onto f(theta) = x and G(theta) = 0, batched over seeds.
+
+Newton on F(theta) = [f(theta) - x; G(theta)] with its rows scaled (scale.py), minimum-norm steps
+(robust near singularities) and a step-length cap for globalization. The start, fold passages,
+Section 4 sheets and the self-motion clearance check all use it.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.linalg import damped_solve, robust_solve
+from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.redundancy.scale import cached_row_scale
+
+MAX_NEWTON_STEP = 0.5  # [rad]
+
+
+def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:
+    """F(theta) = [f(theta) - x0; G(theta)] with its rows scaled (scale.py), (..., m).
+
+    G is left out when constraint is None; the tip rows are divided by the reach."""
+    kin = Kinematics(chain, theta)
+    if constraint is None:
+        return (kin.tip - x0) / chain.reach
+    return np.concatenate([kin.tip - x0, constraint.value(kin)], axis=-1) / cached_row_scale(chain, constraint)
+
+
+def project(
+    chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray, tolerance: float
+) -> tuple[FloatArray, FloatArray]:
+    """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each."""
+    theta = np.array(theta, dtype=float)
+    for _ in range(60):
+        kin = Kinematics(chain, theta)
+        F = start_residual(chain, constraint, x0, theta)
+        if np.max(np.abs(F)) < 1e-3 * tolerance:
+            break
+        if constraint is None:
+            step = damped_solve(kin.J / chain.reach, -F, 1e-9)
+        else:
+            step = robust_solve(extended_jacobian(constraint, kin) / cached_row_scale(chain, constraint)[:, None], -F)
+        size = np.linalg.norm(step, axis=-1, keepdims=True)
+        theta = theta + step * np.minimum(1.0, MAX_NEWTON_STEP / np.maximum(size, 1e-300))
+    error = np.max(np.abs(start_residual(chain, constraint, x0, theta)), axis=-1)
+    return theta, error
+
+
+def seeds(n: int, guess: FloatArray | None) -> FloatArray:
+    """Starting points for the multi-start solve: around the guess, or a grid over joint space."""
+    if guess is not None:
+        rng = np.random.default_rng(0)
+        return np.vstack([guess, guess + 0.3 * rng.standard_normal((31, n))])
+    first = np.linspace(-np.pi, np.pi, 8, endpoint=False)
+    others = [-2.2, -1.2, -0.4, 0.4, 1.2, 2.2]
+    if n <= 4:
+        rows = [(a, *rest) for a in first for rest in itertools.product(others, repeat=n - 1)]
+        return np.array(rows, dtype=float)
+    rng = np.random.default_rng(0)
+    return rng.uniform(-np.pi, np.pi, (2000, n))

@@ -1,0 +1,1 @@
+"""Reports for people and programs: the plan report, log analysis, and plots."""
