@@ -21,7 +21,7 @@ import numpy as np
 
 from bench.baseline import euler_pinv_loop, three_bar_tip
 from xjac.kinematics.chain import Chain
-from xjac.paths import Line, Path, Segment, sample_times
+from xjac.paths import Line, PathSegment, TipPath, sample_times
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
@@ -39,7 +39,7 @@ def reference_problem() -> Problem:
     return Problem(
         name="bench_reference",
         chain=Chain(np.ones(3)),
-        path=Path((Segment(line, 0.0, duration, "min_jerk"),)),
+        path=TipPath((PathSegment(line, 0.0, duration, "min_jerk"),)),
         constraints={"manip": Optimal(Sin2(), "maximize")},
         active="manip",
         initial=Initial(joints=START),

@@ -18,8 +18,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from bench.__main__ import reference_problem
-from xjac.paths import Line, Segment
-from xjac.paths import Path as TipPath
+from xjac.paths import Line, PathSegment, TipPath
 from xjac.problem import Settings
 from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
@@ -33,7 +32,7 @@ def problem():  # noqa: ANN201
     base = reference_problem()
     line = Line(base.path.segments[0].geometry.start, base.path.segments[0].geometry.end)
     duration = (SAMPLES - 1) / RATE
-    return replace(base, path=TipPath((Segment(line, 0.0, duration, "min_jerk"),)), settings=Settings(rate=RATE))
+    return replace(base, path=TipPath((PathSegment(line, 0.0, duration, "min_jerk"),)), settings=Settings(rate=RATE))
 
 
 def main() -> None:

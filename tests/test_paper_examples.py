@@ -117,11 +117,10 @@ settings: {{rate: 100}}
 
 def test_a_ten_second_path_ends_without_drift() -> None:
     base = problem_of(TASKS / "ex3_1_manipulability.yaml")
-    from xjac.paths import Line, Segment
-    from xjac.paths import Path as TipPath
+    from xjac.paths import Line, PathSegment, TipPath
 
     line = Line(np.array([2.0, 0.5]), np.array([0.5, 2.0]))
-    run = plan(replace(base, path=TipPath((Segment(line, 0.0, 10.0),)), settings=Settings(rate=1000)))
+    run = plan(replace(base, path=TipPath((PathSegment(line, 0.0, 10.0),)), settings=Settings(rate=1000)))
     assert run.samples == 10001
     assert run.tracking_error[-1] < 1e-9 and run.residual[-1] < 1e-9
     assert np.max(run.tracking_error) < 1e-9 and np.max(run.residual) < 1e-9

@@ -6,19 +6,19 @@ import numpy as np
 import pytest
 
 from xjac.errors import ModelError
-from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints, profile_inverse, profile_value, sample_times
+from xjac.paths import Arc, Hold, Line, PathSegment, TipPath, Waypoints, profile_inverse, profile_value, sample_times
 
 
-def path() -> Path:
+def path() -> TipPath:
     a = Line(np.array([2.0, 0.5]), np.array([0.5, 2.0]))
     b = Arc(a.end, np.array([0.0, 0.0]), 0.8)
     c = Waypoints(np.asarray(b.point(np.array(1.0))), np.array([[0.0, 1.5], [0.5, 1.0]]))
-    return Path(
+    return TipPath(
         (
-            Segment(a, 0.0, 2.0, "min_jerk"),
-            Segment(b, 2.0, 1.0, "linear"),
-            Segment(c, 3.0, 1.5),
-            Segment(Hold(c.end), 4.5, 0.5),
+            PathSegment(a, 0.0, 2.0, "min_jerk"),
+            PathSegment(b, 2.0, 1.0, "linear"),
+            PathSegment(c, 3.0, 1.5),
+            PathSegment(Hold(c.end), 4.5, 0.5),
         )
     )
 
@@ -65,4 +65,4 @@ def test_sample_times_include_the_end() -> None:
 
 def test_zero_duration_is_refused() -> None:
     with pytest.raises(ModelError):
-        Segment(Hold(np.zeros(2)), 0.0, 0.0)
+        PathSegment(Hold(np.zeros(2)), 0.0, 0.0)

@@ -60,11 +60,11 @@ def test_gradient_projection_climbs_towards_the_optimum() -> None:
     base = problem("ex3_1_manipulability.yaml")
     start = np.array([-0.5, 0.4, 1.2])  # tip somewhere, not on the optimum
     x0 = Kinematics(base.chain, start).tip
-    from xjac.paths import Hold, Path, Segment
+    from xjac.paths import Hold, PathSegment, TipPath
 
     held = replace(
         base,
-        path=Path((Segment(Hold(x0), 0.0, 5.0),)),
+        path=TipPath((PathSegment(Hold(x0), 0.0, 5.0),)),
         method="gradient_projection",
         initial=Initial(joints=start),
         settings=replace(base.settings, gain=2.0),
@@ -88,13 +88,13 @@ def test_a_start_that_cannot_be_reached_is_a_clear_error() -> None:
     # the base; a start at radius 0.1 is inside the arm's reach but on no configuration of the
     # constraint.
     from xjac.kinematics.chain import Chain
-    from xjac.paths import Hold, Path, Segment
+    from xjac.paths import Hold, PathSegment, TipPath
 
     base = problem("ex3_1_closed_chain.yaml")
     unreachable = replace(
         base,
         chain=Chain(np.array([1.0, 1.0, 0.3])),
-        path=Path((Segment(Hold(np.array([0.1, 0.0])), 0.0, 1.0),)),
+        path=TipPath((PathSegment(Hold(np.array([0.1, 0.0])), 0.0, 1.0),)),
         initial=Initial(),
     )
     with pytest.raises(PlanningError, match="initial.auto: at t = 0 s, no configuration"):
@@ -173,7 +173,7 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     another preimage (2.9 rad away on avoid_class2); on_branch notices the jump and re-reaches the
     sample by marching along the branch, giving the samples of the full trace."""
     from xjac.resolve.continuation import Branch, start_node, trace
-    from xjac.resolve.planner import on_branch
+    from xjac.resolve.follow import on_branch
     from xjac.resolve.sampling import correct, predict
     from xjac.resolve.start import solve_start
 

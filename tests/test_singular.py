@@ -105,7 +105,7 @@ def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypa
     trace ends `lost` with no hit, and the plan says `lost` (exit 3), never `near`."""
     from pathlib import Path
 
-    import xjac.continuation as continuation
+    import xjac.resolve.continuation as continuation
 
     from xjac.resolve.continuation import Branch, start_node, trace
     from xjac.resolve.planner import plan

@@ -127,7 +127,7 @@ class Hold:
 
 
 @dataclass(frozen=True, eq=False)
-class Segment:
+class PathSegment:
     """One geometry, timed: it starts at `t0` [s] and lasts `duration` [s]."""
 
     geometry: Geometry
@@ -158,10 +158,10 @@ class Segment:
 
 
 @dataclass(frozen=True, eq=False)
-class Path:
+class TipPath:
     """Segments end to end; the tip reference x(t) and x'(t) at any array of times."""
 
-    segments: tuple[Segment, ...]
+    segments: tuple[PathSegment, ...]
 
     def __post_init__(self) -> None:
         if not self.segments:

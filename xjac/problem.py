@@ -11,7 +11,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.kinematics.chain import Chain
 from xjac.obstacles.disks import Disk
-from xjac.paths import Path
+from xjac.paths import TipPath
 from xjac.redundancy.constraints import Constraint
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
@@ -100,7 +100,7 @@ class Problem:
 
     name: str
     chain: Chain
-    path: Path
+    path: TipPath
     constraints: dict[str, Constraint]
     active: str
     method: Method = "extended_jacobian"

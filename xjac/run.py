@@ -2,61 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from xjac.arrays import FloatArray
-
-
-@dataclass(frozen=True, eq=False)
-class Event:
-    """Something worth a line in the log: a singularity hit, a start projection."""
-
-    time: float  # [s]
-    kind: str  # singularity | start_projected | start_solved
-    message: str
-    data: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Violation:
-    """One requirement that does not hold: kind, when first, how bad at worst, and where."""
-
-    kind: str  # tracking | constraint | collision | joint_limit
-    first_time: float  # [s]
-    worst_time: float  # [s]
-    worst_value: float  # tracking: distance; constraint: relative |G|; collision: clearance; limit: rad outside
-    samples: int  # how many samples violate it
-    where: str  # "joint 2", "link 3, obstacle post", "constraint manip", "tip"
-    limit: float  # the bound that was not met
-
-    @property
-    def message(self) -> str:
-        return (
-            f"violation: {self.kind} ({self.where}) from t = {self.first_time:.6f} s on {self.samples} sample(s); "
-            f"worst {self.worst_value:.3g} at t = {self.worst_time:.6f} s (allowed: {self._allowed()})"
-        )
-
-    def _allowed(self) -> str:
-        if self.kind == "collision":
-            return "clearance >= 0"
-        if self.kind == "joint_limit":
-            return "inside the limits"
-        return f"<= {self.limit:.3g}"
-
-    def as_dict(self) -> dict[str, object]:
-        return {
-            "kind": self.kind,
-            "first_time": self.first_time,
-            "worst_time": self.worst_time,
-            "worst_value": self.worst_value,
-            "samples": self.samples,
-            "where": self.where,
-            "limit": self.limit,
-            "message": self.message,
-        }
+from xjac.events import Event, SingularityHit, Violation
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,5 +54,26 @@ class Run:
         return self.status == "completed" and not self.violations
 
     @property
-    def singularities(self) -> list[Event]:
-        return [event for event in self.events if event.kind == "singularity"]
+    def singularities(self) -> list[SingularityHit]:
+        return [event for event in self.events if isinstance(event, SingularityHit)]
+
+    def head(self, keep: int) -> Run:
+        """The first `keep` samples (events and verdict unchanged)."""
+        return replace(self, **{name: getattr(self, name)[:keep] for name in PER_SAMPLE})
+
+
+#: The fields of a Run that hold one row per sample.
+PER_SAMPLE = (
+    "t",
+    "theta",
+    "theta_dot",
+    "tip",
+    "target",
+    "tracking_error",
+    "residual",
+    "criterion",
+    "sigma_min_J",
+    "sigma_min_Je",
+    "det_Je",
+    "constraint",
+)

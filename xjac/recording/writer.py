@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from xjac import __version__
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
+from xjac.events import Event, SingularityHit
 from xjac.problem import Problem
 from xjac.recording.scene import hit_marker, static_scene
 from xjac.recording.schemas import (
@@ -26,7 +26,8 @@ from xjac.recording.schemas import (
     schema_bytes,
     stamp,
 )
-from xjac.run import Event, Run
+from xjac.run import Run
+from xjac.version import __version__
 
 BLOCK = 4096  # samples encoded at a time (bounded memory, numpy conversions amortized)
 CHUNK_SIZE = 64 * 1024  # small chunks: a damaged log loses one chunk, not the whole run
@@ -47,19 +48,20 @@ LOG_LEVELS = {
 
 def _event_message(event: Event, ns: int) -> dict[str, Any]:
     data = event.data
+    hit = event if isinstance(event, SingularityHit) else None
     return {
         "timestamp": stamp(ns),
         "time": float(event.time),
         "kind": event.kind,
         "message": event.message,
-        "singularity_kind": str(data.get("kind", "")) if event.kind == "singularity" else "",
-        "shape": str(data.get("shape", "")),
-        "joints": [float(v) for v in data.get("joints", [])],
-        "tip": [float(v) for v in data.get("tip", [])],
-        "sigma_min_J": float(data.get("sigma_min_J", 0.0)),
-        "sigma_min_Je": float(data.get("sigma_min_Je", 0.0)),
-        "constraint": str(data.get("constraint", "")),
-        "passed": bool(data.get("passed", False)),
+        "singularity_kind": hit.hit_kind if hit else "",
+        "shape": hit.shape if hit else "",
+        "joints": [float(v) for v in data.get("joints", [])],  # type: ignore[attr-defined]
+        "tip": [float(v) for v in data.get("tip", [])],  # type: ignore[attr-defined]
+        "sigma_min_J": hit.sigma_min_J if hit else float(data.get("sigma_min_J", 0.0)),  # type: ignore[arg-type]
+        "sigma_min_Je": hit.sigma_min_Je if hit else float(data.get("sigma_min_Je", 0.0)),  # type: ignore[arg-type]
+        "constraint": hit.constraint if hit else "",
+        "passed": hit.passed if hit else False,
         "detail": json.dumps(data, sort_keys=True),
     }
 
@@ -154,8 +156,8 @@ def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     size = 0.08 * float(np.max(links))
     for k, event in enumerate(run.singularities):
         time_ns = int(round(event.time * 1e9))
-        label = f"{event.data['kind']} t={event.time:.4f}s"
-        out.append((time_ns, "/scene", _dumps(hit_marker(k, time_ns, event.data["tip"], label, size))))
+        label = f"{event.hit_kind} t={event.time:.4f}s"
+        out.append((time_ns, "/scene", _dumps(hit_marker(k, time_ns, list(event.tip), label, size))))
     for event in run.events:
         ns = int(round(event.time * 1e9))
         out.append((ns, "/xjac/events", _dumps(_event_message(event, ns))))

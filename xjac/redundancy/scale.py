@@ -11,6 +11,8 @@ scale alike, so Newton's steps, det J_e's sign and the relative sigma_min are un
 
 from __future__ import annotations
 
+from typing import Protocol, runtime_checkable
+
 import numpy as np
 
 from xjac.arrays import FloatArray
@@ -42,8 +44,17 @@ def row_scale(chain: Chain, constraint: object) -> FloatArray:
 _CACHE: dict[tuple[int, int], tuple[Chain, object, FloatArray]] = {}
 
 
+@runtime_checkable
+class OwnScale(Protocol):
+    """A constraint that knows its row scales (a transition's blend: the blend of its two ends')."""
+
+    def row_scale(self, chain: Chain) -> FloatArray: ...
+
+
 def cached_row_scale(chain: Chain, constraint: object) -> FloatArray:
     """row_scale, computed once per (chain, constraint) object pair (they are immutable)."""
+    if isinstance(constraint, OwnScale):
+        return constraint.row_scale(chain)
     key = (id(chain), id(constraint))
     hit = _CACHE.get(key)
     if hit is None or hit[0] is not chain or hit[1] is not constraint:

@@ -10,20 +10,24 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.errors import MAX_MAGNITUDE, LogError
+from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
+from xjac.events import Event, Passage, Switch
 from xjac.kinematics.cache import Kinematics
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
 from xjac.redundancy.constraints import residual
 from xjac.reporting.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
 from xjac.resolve.verdict import violations
-from xjac.run import Event
 from xjac.singularities.measures import measures
+from xjac.task import spec
+from xjac.task.build import build
+from xjac.task.load import Marked, read_yaml, validate
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,13 +44,6 @@ class Trajectory:
 def problem_from_log(log: RecordedLog) -> Problem:
     """The task the log was planned from (its resolved attachment, else its task.yaml), validated
     exactly like a task file: a log is data, never trusted."""
-    from pathlib import Path
-
-    from xjac.errors import InputError, ModelError
-    from xjac.task import spec
-    from xjac.task.build import build
-    from xjac.task.load import Marked, read_yaml, validate
-
     source = f"{log.path}:task.resolved.json"
     try:
         if log.resolved:
@@ -146,21 +143,31 @@ def _singularities(log: RecordedLog, n: int) -> list[dict[str, Any]]:
 
 
 def logged_events(log: RecordedLog) -> list[Event]:
-    """The events that excuse |G| (passages, transitions) as the log recorded them, validated."""
-    out = []
+    """The events that excuse |G| (passages, transitions) as the log recorded them, validated and typed."""
+    out: list[Event] = []
     for m in log.messages.get("/xjac/events", []):
         detail = m.get("detail")
         data = parse_json(detail.encode()) if isinstance(detail, str) else None
         time = _vector([m.get("time")], 1)
         if not isinstance(data, dict) or time is None:
             continue
-        if m.get("kind") == "passage" and _vector([data.get("start"), data.get("end")], 2) is None:
-            continue
-        if m.get("kind") == "switch" and data.get("transition") == "transition":
-            if _vector([data.get("duration")], 1) is None:
-                continue
-        out.append(Event(time[0], str(m.get("kind")), str(m.get("message", "")), data))
+        message = str(m.get("message", ""))
+        if m.get("kind") == "passage":
+            span = _vector([data.get("start"), data.get("end")], 2)
+            if span is not None:
+                out.append(Passage(time[0], message, span[0], span[1], data.get("landed", True) is True))
+        elif m.get("kind") == "switch" and data.get("transition") == "transition":
+            duration = _vector([data.get("duration")], 1)
+            if duration is not None:
+                out.append(_transition_switch(time[0], message, data, duration[0]))
     return out
+
+
+def _transition_switch(time: float, message: str, data: dict[str, Any], duration: float) -> Switch:
+    """A logged switch by transition: only its time and duration matter to the verdict."""
+    names = [data.get(key) for key in ("from", "to")]
+    source, target = (str(v) if isinstance(v, str) else "" for v in names)
+    return Switch(time, message, source, target, (), (), 0.0, 0.0, "transition", duration=duration)
 
 
 def _switches(log: RecordedLog) -> list[dict[str, Any]]:

@@ -6,26 +6,26 @@ from typing import Any
 
 import numpy as np
 
+from xjac.events import SingularityHit, Switch, Violation
 from xjac.kinematics.chain import Chain
 from xjac.obstacles.disks import Disk, closest_approaches
 from xjac.problem import Problem
-from xjac.run import Event, Run, Violation
+from xjac.run import Run
 
 SCHEMA_VERSION = 1
 
 
-def _singularity(event: Event) -> dict[str, Any]:
-    data = event.data
+def _singularity(event: SingularityHit) -> dict[str, Any]:
     return {
-        "time": float(event.time),
-        "kind": data["kind"],
-        "shape": data.get("shape", ""),
-        "joints": data["joints"],
-        "tip": data["tip"],
-        "sigma_min_J": float(data["sigma_min_J"]),
-        "sigma_min_Je": float(data["sigma_min_Je"]),
-        "constraint": data["constraint"],
-        "passed": bool(data.get("passed", False)),
+        "time": event.time,
+        "kind": event.hit_kind,
+        "shape": event.shape,
+        "joints": list(event.joints),
+        "tip": list(event.tip),
+        "sigma_min_J": event.sigma_min_J,
+        "sigma_min_Je": event.sigma_min_Je,
+        "constraint": event.constraint,
+        "passed": event.passed,
     }
 
 
@@ -71,9 +71,7 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> di
         "min_sigma_min_Je": _least(run.sigma_min_Je, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": [_singularity(event) for event in run.singularities],
-        "switches": [
-            switch_entry(e.time, e.kind, e.data) for e in run.events if e.kind in ("switch", "switch_refused")
-        ],
+        "switches": [switch_entry(e.time, e.kind, e.data) for e in run.events if isinstance(e, Switch)],
         **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
         **verdict_entries(run.status, run.violations),

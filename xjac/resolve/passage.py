@@ -16,7 +16,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import damped_solve, null_projector
-from xjac.paths import Segment
+from xjac.paths import PathSegment
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
 from xjac.resolve.continuation import Branch
@@ -63,7 +63,7 @@ def _direction_to_nearest_zero(chain: Chain, constraint: Constraint, theta: Floa
 
 
 def damped_passage(
-    problem: Problem, branch: Branch, segment: Segment, theta: FloatArray, t: FloatArray, t_from: float
+    problem: Problem, branch: Branch, segment: PathSegment, theta: FloatArray, t: FloatArray, t_from: float
 ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
     """Step through samples t past a fold: the tip exact, the self-motion at bounded speed.
 

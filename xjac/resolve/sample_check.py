@@ -13,11 +13,12 @@ import functools
 import numpy as np
 
 from xjac.arrays import FloatArray
+from xjac.events import SingularityHit, singularity_hit
 from xjac.kinematics.cache import Kinematics
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.resolve.sampling import bisect_in_time
-from xjac.run import Event, Run
+from xjac.run import Run
 from xjac.singularities.measures import kind_of, measures
 
 
@@ -25,9 +26,9 @@ def _det(problem: Problem, constraint: Constraint, theta: FloatArray) -> float:
     return float(np.linalg.det(extended_jacobian(constraint, Kinematics(problem.chain, theta))))
 
 
-def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Event]:
+def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[SingularityHit]:
     """Crossings of det J_e = 0 between samples that no reported hit accounts for."""
-    known = [e.time for e in run.events if e.kind == "singularity"]
+    known = [e.time for e in run.singularities]
     names = [run.constraint_names[i] for i in run.constraint]
     sign = np.sign(run.det_Je)
     out = []
@@ -45,25 +46,8 @@ def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Even
         s_j, s_e = float(m["sigma_min_J"]), float(m["sigma_min_Je"])
         kind = kind_of(s_j, problem.settings.singularity_threshold)
         passed = problem.settings.on_singularity != "stop"
-        out.append(
-            Event(
-                time,
-                "singularity",
-                (
-                    f"{kind} singularity (crossing, found between samples) at t = {time:.6f} s, tip "
-                    f"({kin.tip[0]:.4f}, {kin.tip[1]:.4f}), sigma_min(J) = {s_j:.3g}, sigma_min(J_e) = {s_e:.3g}, "
-                    f"constraint {names[k]}" + ("; passed" if passed else "; stopped")
-                ),
-                {
-                    "kind": kind,
-                    "shape": "crossing",
-                    "joints": theta.tolist(),
-                    "tip": kin.tip.tolist(),
-                    "sigma_min_J": s_j,
-                    "sigma_min_Je": s_e,
-                    "constraint": names[k],
-                    "passed": passed,
-                },
-            )
+        hit = singularity_hit(
+            time, kind, "crossing", theta, kin.tip, s_j, s_e, names[k], passed, "found between samples"
         )
+        out.append(hit)
     return out

@@ -10,12 +10,13 @@ import numpy as np
 
 from xjac.arrays import FloatArray, wrap
 from xjac.errors import PlanningError
+from xjac.events import Event, StartProjected, StartSolved, vector
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint, Optimal
 from xjac.redundancy.projection import project, seeds, start_residual
-from xjac.run import Event
+from xjac.section4.sheets import Continuum, preimages
 
 
 def nearest_solution(
@@ -66,24 +67,12 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
                 ("initial", "joints"),
             )
         correction = float(np.linalg.norm(theta - given))
-        return theta, [
-            Event(
-                0.0,
-                "start_projected",
-                f"start projected onto f = x0 and G = 0: joints moved by {correction:.3g} rad "
-                f"(residual was {miss:.3g})",
-                {
-                    "joints_given": list(map(float, given)),
-                    "joints": list(map(float, theta)),
-                    "correction": correction,
-                    "residual_before": miss,
-                },
-            )
-        ]
+        message = (
+            f"start projected onto f = x0 and G = 0: joints moved by {correction:.3g} rad (residual was {miss:.3g})"
+        )
+        return theta, [StartProjected(0.0, message, vector(given), vector(theta), correction, miss)]
     guess, sheet = problem.initial.guess, problem.initial.sheet
     if chain.n == 3 and constraint is not None and constraint.size(chain) == 1:
-        from xjac.section4.sheets import Continuum, preimages  # every preimage, not only those Newton reaches
-
         try:
             found = preimages(chain, constraint, x0, 1e-3 * settings.tolerance)
             if sheet is not None:
@@ -113,11 +102,5 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
     branch = ""
     if chain.n == 2:  # no redundancy: the tip fixes the joints up to the elbow branch
         branch = f" (no redundancy: elbow {'up' if wrap(theta)[1] > 0 else 'down'}, theta2 {'>' if wrap(theta)[1] > 0 else '<'} 0)"
-    return theta, [
-        Event(
-            0.0,
-            "start_solved",
-            f"start solved: joints {np.round(theta, 6).tolist()}{branch}",
-            {"joints": list(map(float, theta))},
-        )
-    ]
+    message = f"start solved: joints {np.round(theta, 6).tolist()}{branch}"
+    return theta, [StartSolved(0.0, message, vector(theta))]

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 
 from xjac.arrays import FloatArray
+from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.disks import clearances
 from xjac.problem import Problem
 from xjac.redundancy.scale import cached_row_scale
-from xjac.run import Event, Violation
 
 
 def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tuple[float, float]]:
@@ -32,11 +32,7 @@ def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tup
     boundary) count as one, landed when its last part did; a passage that never lands is not
     excused: its |G| is a violation."""
     out = []
-    passages = sorted(
-        (float(e.data["start"]), float(e.data["end"]), bool(e.data.get("landed", True)))
-        for e in events
-        if e.kind == "passage"
-    )
+    passages = sorted((e.start, e.end, e.landed) for e in events if isinstance(e, Passage))
     merged: list[list[Any]] = []
     for start, end, landed in passages:
         if merged and start <= merged[-1][1] + 1.5 * spacing + 1e-9:
@@ -45,8 +41,8 @@ def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tup
             merged.append([start, end, landed])
     out += [(start, end) for start, end, landed in merged if landed]
     for event in events:
-        if event.kind == "switch" and event.data.get("transition") == "transition":
-            out.append((float(event.time), float(event.time) + float(event.data.get("duration", 0.0))))
+        if isinstance(event, Switch) and event.transition == "transition":
+            out.append((event.time, event.time + (event.duration or 0.0)))
     return out
 
 

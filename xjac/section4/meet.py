@@ -28,7 +28,7 @@ MAX_STEPS = 20_000
 
 
 @dataclass(frozen=True, eq=False)
-class Segment:
+class CurvePiece:
     """A smooth piece of a meeting curve: joints, tips and the sheets of both constraints."""
 
     joints: FloatArray
@@ -42,7 +42,7 @@ class Meeting:
 
     curves: list[FloatArray]
     closed: bool
-    segments: list[Segment]
+    segments: list[CurvePiece]
 
 
 def _system(chain: Chain, a: Constraint, b: Constraint, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -145,7 +145,7 @@ def meeting_curves(chain: Chain, a: Constraint, b: Constraint) -> Meeting:
     return Meeting(curves, closed, segments)
 
 
-def _split(chain: Chain, a: Constraint, b: Constraint, curve: FloatArray) -> list[Segment]:
+def _split(chain: Chain, a: Constraint, b: Constraint, curve: FloatArray) -> list[CurvePiece]:
     labels = [(sheet_label(a, t), sheet_label(b, t)) for t in curve]
     change = [k for k in range(len(labels)) if labels[k] != labels[k - 1]]
     if not change:
@@ -156,5 +156,5 @@ def _split(chain: Chain, a: Constraint, b: Constraint, curve: FloatArray) -> lis
         index = np.arange(begin, end if end > begin else end + len(curve)) % len(curve)
         joints = curve[index]
         tips = Kinematics(chain, joints).tip
-        segments.append(Segment(joints, tips, labels[begin]))
+        segments.append(CurvePiece(joints, tips, labels[begin]))
     return segments

@@ -3,7 +3,7 @@ than one field: every problem is reported with the field path of the value at fa
 
 from __future__ import annotations
 
-from pathlib import Path as FilePath
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -12,7 +12,7 @@ from xjac.errors import InputError
 from xjac.kinematics.chain import Chain, fk
 from xjac.obstacles.classes import links_impeded
 from xjac.obstacles.disks import Disk
-from xjac.paths import Arc, Hold, Line, Path, Segment, Waypoints
+from xjac.paths import Arc, Hold, Line, PathSegment, TipPath, Waypoints
 from xjac.problem import Initial, Problem, Settings, SwitchRule, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
@@ -127,7 +127,7 @@ def _check_reach(points: np.ndarray, chain: Chain, loc: Location, checks: Checks
             return
 
 
-def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> Path:
+def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> TipPath:
     segments, t0, here = [], 0.0, start
     _check_reach(start[None, :], chain, ("path", "start") if task.path.start else ("initial", "joints"), checks)
     for k, s in enumerate(task.path.segments):
@@ -150,10 +150,10 @@ def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> P
         else:
             geometry = Hold(here)
         _check_reach(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, loc, checks)
-        segments.append(Segment(geometry, t0, s.duration, s.profile or task.path.profile))
+        segments.append(PathSegment(geometry, t0, s.duration, s.profile or task.path.profile))
         t0 += s.duration
         here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
-    return Path(tuple(segments))
+    return TipPath(tuple(segments))
 
 
 def _limits(task: spec.Task, chain: Chain, checks: Checks) -> Any:
@@ -307,7 +307,7 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
     )
 
 
-def load_obstacles(path: FilePath) -> tuple[Chain, tuple[Disk, ...]]:
+def load_obstacles(path: Path) -> tuple[Chain, tuple[Disk, ...]]:
     """The chain and obstacles of a task file or an obstacles file, validated like a task."""
     marked = read_yaml(path)
     model = spec.Task if isinstance(marked.data, dict) and "path" in marked.data else spec.ObstaclesFile
@@ -319,7 +319,7 @@ def load_obstacles(path: FilePath) -> tuple[Chain, tuple[Disk, ...]]:
     return chain, disks
 
 
-def load_task(path: FilePath) -> tuple[spec.Task, Problem, str]:
+def load_task(path: Path) -> tuple[spec.Task, Problem, str]:
     """Read (once), validate and build a task file: (Task, Problem, the file's text)."""
     raw = read_source(path)
     marked = read_yaml(path, raw)

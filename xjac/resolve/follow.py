@@ -1,0 +1,191 @@
+"""Follow the tip path on the extended Jacobian's branch, segment by segment (eq. 3.4 exactly).
+
+Per moving segment, pseudo-arclength continuation (continuation.py) finds the branch and locates
+its singular points; samples are then predicted and Newton-corrected in one batch (sampling.py),
+so tip error and |G| end at Newton's accuracy, with no drift. At a hit, `on_singularity: stop`
+ends the trajectory there; `continue` goes on along the branch where it crosses, and past a fold
+by the damped passage (passage.py) until G = 0 holds again and continuation resumes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.events import Lost, Passage, Shape, SingularityHit, singularity_hit, vector
+from xjac.kinematics.cache import Kinematics
+from xjac.paths import PathSegment
+from xjac.problem import Problem
+from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
+from xjac.resolve.passage import damped_passage
+from xjac.resolve.piece import Piece
+from xjac.resolve.sampling import correct, predict
+from xjac.singularities.measures import kind_of
+
+
+def singularity_event(problem: Problem, segment: PathSegment, hit: Hit, passed: bool) -> SingularityHit:
+    """The event for a located hit, with the paper's quantities."""
+    node = hit.node
+    kind = kind_of(node.sigma_min_J, problem.settings.singularity_threshold)
+    time = segment.time_of(min(max(node.u, 0.0), 1.0))
+    shape: Shape = "fold" if hit.fold else ("crossing" if hit.exact else "near")
+    tip = Kinematics(problem.chain, node.theta).tip
+    return singularity_hit(
+        time, kind, shape, node.theta, tip, node.sigma_min_J, node.sigma_min_Je, problem.active, passed
+    )
+
+
+def lost_event(problem: Problem, segment: PathSegment, node: Node, why: str) -> Lost:
+    """The branch could not be followed (not a singularity: J_e is regular there)."""
+    time = segment.time_of(min(max(node.u, 0.0), 1.0))
+    tip = Kinematics(problem.chain, node.theta).tip
+    return Lost(
+        time,
+        f"the branch of {problem.active} was lost at t = {time:.6f} s, tip ({tip[0]:.4f}, {tip[1]:.4f}): {why} "
+        f"(relative sigma_min(J_e) = {node.sigma_min_Je:.3g}); the plan stops here",
+        joints=vector(node.theta),
+        tip=vector(tip),
+        reason=why,
+        sigma_min_Je=float(node.sigma_min_Je),
+    )
+
+
+def lost_start_event(segment: PathSegment, theta: FloatArray, error: float) -> Lost:
+    time = float(segment.t0)
+    return Lost(
+        time,
+        f"the segment starting at t = {time:.6f} s does not start on the branch (relative residual "
+        f"{error:.3g}); the plan stops here",
+        joints=vector(theta),
+        reason="start off the branch",
+        residual=error,
+    )
+
+
+def newton_lost_event(time: float, residual: float, tolerance: float) -> Lost:
+    return Lost(
+        time,
+        f"Newton could not hold f = x(t), G = 0 at t = {time:.6f} s (residual {residual:.3g} > tolerance "
+        f"{tolerance:g}); the plan stops here",
+        residual=residual,
+    )
+
+
+def passage_event(problem: Problem, start: float, end: float, landed: bool) -> Passage:
+    """The samples from `start` to `end` pass a fold off G = 0 (the verdict excuses |G| there)."""
+    how = "back on G = 0" if landed else "not back on G = 0 before the segment ended"
+    return Passage(
+        start,
+        f"fold passage from t = {start:.6f} s to {end:.6f} s: the tip on its path, the self-motion at "
+        f"{problem.settings.passage_speed:g} rad/s, |G| nonzero meanwhile; {how}",
+        start,
+        end,
+        landed,
+    )
+
+
+JUMP = 0.05  # [rad] a corrected sample this far from its Hermite prediction may be on another preimage
+
+
+def on_branch(branch: Branch, nodes: list[Node], u: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Samples at parameters u on the branch continuation traced: Hermite prediction, batched Newton;
+    a sample that Newton moved more than JUMP from its prediction is re-reached by marching along the
+    branch from the node before it (it may have landed on another preimage), then corrected."""
+    predicted = predict(nodes, u)
+    thetas, error = correct(branch, predicted, u)
+    knots = np.array([node.u for node in nodes])
+    for k in np.flatnonzero(np.max(np.abs(thetas - predicted), axis=-1) > JUMP):
+        before = nodes[max(int(np.searchsorted(knots, u[k], side="right")) - 1, 0)]
+        reached = march(branch, before, float(u[k]))
+        if reached is not None:
+            fixed, fixed_error = correct(branch, reached[None, :], u[k : k + 1])
+            thetas[k], error[k] = fixed[0], fixed_error[0]
+    return thetas, error
+
+
+def follow_segment(
+    problem: Problem, segment: PathSegment, theta: FloatArray, t: FloatArray, u_from: float = 0.0
+) -> tuple[Piece, FloatArray]:
+    """Plan the samples t of one moving segment from theta (at parameter u_from)."""
+    settings = problem.settings
+    stop = settings.on_singularity == "stop"
+    branch = Branch(problem.chain, problem.constraint, segment.geometry)
+    u, du = segment.parameter(t)
+    piece, done = Piece(), 0
+    start_error = float(np.max(np.abs(branch.residual(Kinematics(problem.chain, theta), np.array(u_from)))))
+    if start_error > settings.tolerance:
+        # A passage that reached the end of the previous segment before landing goes on here
+        # (continuation needs a start on the branch).
+        if stop:
+            piece.events.append(lost_start_event(segment, theta, start_error))
+            piece.stopped = True
+            return piece, theta
+        t_from = float(segment.t0)
+        thetas, speeds, back = damped_passage(problem, branch, segment, theta, t, t_from)
+        piece.add(thetas, speeds)
+        if len(thetas):
+            piece.events.append(passage_event(problem, t_from, float(t[len(thetas) - 1]), back is not None))
+        done = len(thetas)
+        if back is None:
+            return piece, thetas[-1] if len(thetas) else theta
+        theta, u_from = back[:-1], float(back[-1])
+    while True:
+        found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
+        blocked = found.ended == "fold"
+        piece.events += [singularity_event(problem, segment, hit, not stop) for hit in found.hits]
+        last = found.nodes[-1]
+        # samples strictly before the last node (by more than its localization accuracy, 1e-7), so a
+        # sample that falls on a hit is dropped on every machine alike, not by round-off
+        count = int(np.searchsorted(u[done:], last.u - 1e-7, side="right"))
+        if found.ended == "complete":
+            count = u.size - done
+        if count:
+            chosen = slice(done, done + count)
+            thetas, error = on_branch(branch, found.nodes, u[chosen])
+            good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
+            piece.add(thetas[:good])
+            if good < count:
+                time = float(t[done + good])
+                piece.events.append(newton_lost_event(time, float(error[good]), settings.tolerance))
+                piece.stopped = True
+                return piece, thetas[good - 1] if good else theta
+            done += count
+        if found.ended == "complete":
+            end, _ = correct(branch, last.theta[None, :], np.ones(1))  # exactly at u = 1
+            return piece, end[0]
+        if found.ended == "lost":
+            piece.events.append(lost_event(problem, segment, last, found.lost))
+            piece.stopped = True
+            return piece, last.theta
+        if stop or not blocked:
+            piece.stopped = True
+            return piece, last.theta
+        t_hit = segment.time_of(min(max(last.u, 0.0), 1.0))
+        thetas, speeds, back = damped_passage(problem, branch, segment, last.theta, t[done:], t_hit)
+        piece.add(thetas, speeds)
+        if len(thetas):
+            piece.events.append(passage_event(problem, t_hit, float(t[done + len(thetas) - 1]), back is not None))
+        done += len(thetas)
+        if back is None:
+            return piece, thetas[-1] if len(thetas) else last.theta
+        theta, u_from = back[:-1], float(back[-1])
+
+
+def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray, t0: float = 0.0) -> Piece:
+    """The extended Jacobian over the path, segment by segment, from theta at time t0 (<= t[0])."""
+    whole = Piece()
+    index = problem.path.segment_of(t)
+    for k, segment in enumerate(problem.path.segments):
+        times = t[index == k]
+        if times.size == 0 or segment.t1 < t0:
+            continue
+        if not segment.moves:
+            whole.add(np.repeat(theta[None, :], times.size, axis=0), np.zeros((times.size, theta.size)))
+            continue
+        u_from = float(segment.parameter(np.array(max(t0, segment.t0)))[0])
+        piece, theta = follow_segment(problem, segment, theta, times, u_from)
+        whole.extend(piece)
+        if piece.stopped:
+            whole.stopped = True
+            break
+    return whole

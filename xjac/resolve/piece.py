@@ -1,0 +1,48 @@
+"""Samples planned so far, and what happened on the way: the planner's working value."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.events import Event
+
+
+@dataclass(eq=False)
+class Piece:
+    """Samples planned so far (chunks of rows), their events, and whether the plan stopped."""
+
+    theta: list[FloatArray] = field(default_factory=list)
+    theta_dot: list[FloatArray] = field(default_factory=list)  # zeros where `exact`
+    exact: list[FloatArray] = field(default_factory=list)  # True: theta' = J_e^-1 [x'; 0] later
+    events: list[Event] = field(default_factory=list)
+    stopped: bool = False
+
+    def add(self, theta: FloatArray, theta_dot: FloatArray | None = None) -> None:
+        """Append samples; without theta_dot they are on the branch (exact velocities later)."""
+        self.theta.append(theta)
+        self.theta_dot.append(np.zeros_like(theta) if theta_dot is None else theta_dot)
+        self.exact.append(np.full(len(theta), theta_dot is None))
+
+    def extend(self, other: Piece) -> None:
+        self.theta += other.theta
+        self.theta_dot += other.theta_dot
+        self.exact += other.exact
+        self.events += other.events
+
+    @property
+    def count(self) -> int:
+        """Samples planned so far."""
+        return sum(len(chunk) for chunk in self.theta)
+
+    def joints(self, n: int) -> FloatArray:
+        """Every sample's joints as one (count, n) array."""
+        return np.vstack(self.theta) if self.theta else np.zeros((0, n))
+
+    def truncated(self, keep: int, t_last: float, stopped: bool) -> Piece:
+        """The first `keep` samples, the events up to t_last (to 1e-12 s), marked stopped or not."""
+        theta, theta_dot, exact = np.vstack(self.theta), np.vstack(self.theta_dot), np.concatenate(self.exact)
+        events = [e for e in self.events if e.time <= t_last + 1e-12]
+        return Piece([theta[:keep]], [theta_dot[:keep]], [exact[:keep]], events, stopped)
