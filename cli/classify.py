@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes
-from xjac.errors import MAX_MAGNITUDE, InputError
+from cli.common import emit_json, exit_codes, option_error
+from xjac.errors import MAX_MAGNITUDE
 
 
 def _numbers(text: str, option: str, count: int | None) -> list[float]:
@@ -20,13 +20,9 @@ def _numbers(text: str, option: str, count: int | None) -> list[float]:
         values = []
     if not values or (count is not None and len(values) != count):
         shape = "X,Y,R" if count == 3 else "comma-separated numbers"
-        raise InputError([f"(command line):1:1: {option}: expected {shape} (got {text!r})"])
+        raise option_error(option, f"expected {shape} (got {text!r})")
     if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
-        raise InputError(
-            [
-                f"(command line):1:1: {option}: every number must be finite and at most {MAX_MAGNITUDE:g} in size (got {text!r})"
-            ]
-        )
+        raise option_error(option, f"every number must be finite and at most {MAX_MAGNITUDE:g} in size (got {text!r})")
     return values
 
 
@@ -55,20 +51,18 @@ def classify(
             chain, disks = load_obstacles(file)
         else:
             if links is None:
-                raise InputError(["(command line):1:1: --links: give FILE, or --links with --obstacle"])
+                raise option_error("--links", "give FILE, or --links with --obstacle")
             try:
                 chain = Chain(np.array(_numbers(links, "--links", None)))
             except ModelError as error:
-                raise InputError([f"(command line):1:1: --links: {error}"]) from None
+                raise option_error("--links", f"{error}") from None
             given: list[Disk] = []
             for k, text in enumerate(obstacle or []):
                 x, y, r = _numbers(text, "--obstacle", 3)
                 if not (r > 0 and np.isfinite([x, y, r]).all()):
-                    raise InputError(
-                        [f"(command line):1:1: --obstacle: radius must be > 0 and all finite (got {text!r})"]
-                    )
+                    raise option_error("--obstacle", f"radius must be > 0 and all finite (got {text!r})")
                 if np.hypot(x, y) <= r:
-                    raise InputError([f"(command line):1:1: --obstacle: {text!r} covers the base at the origin"])
+                    raise option_error("--obstacle", f"{text!r} covers the base at the origin")
                 given.append(Disk(f"obstacle{k + 1}", np.array([x, y]), r))
             disks = tuple(given)
         report = run_classify(chain, tuple(disks))

@@ -11,7 +11,7 @@ from typing import Any
 
 import typer
 
-from xjac.errors import EXIT_BUG, Terminated, XjacError
+from xjac.errors import EXIT_BUG, InputError, Terminated, XjacError
 
 EXIT_INTERRUPTED = 130
 
@@ -101,3 +101,8 @@ def require_extra(module: str, extra: str) -> None:
         hint = f"pip install 'xjac[{extra}]'"
     say(f"xjac: this option needs the {extra!r} extra, which is not installed: {hint}")
     raise typer.Exit(2)
+
+
+def option_error(option: str, problem: str) -> InputError:
+    """The one line for a bad command-line value: `(command line):1:1: --option: problem` (exit 4)."""
+    return InputError([f"(command line):1:1: {option}: {problem}"])

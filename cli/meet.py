@@ -8,8 +8,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, require_extra
-from xjac.errors import InputError
+from cli.common import emit_json, exit_codes, option_error, require_extra
 
 
 def meet(
@@ -34,11 +33,9 @@ def meet(
         _, problem, _ = load_task(task)
         names = [name.strip() for name in constraints.split(",")]
         if len(names) != 2 or any(name not in problem.constraints for name in names) or names[0] == names[1]:
-            raise InputError(
-                [
-                    f"(command line):1:1: --constraints: expected two different ones of {', '.join(problem.constraints)} "
-                    f"(got {constraints!r})"
-                ]
+            raise option_error(
+                "--constraints",
+                f"expected two different ones of {', '.join(problem.constraints)} (got {constraints!r})",
             )
         a, b = (problem.constraints[name] for name in names)
         found = meeting_curves(problem.chain, a, b)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, progress, require_extra, say
+from cli.common import emit_json, exit_codes, option_error, progress, require_extra, say
 from xjac.errors import EXIT_WARNINGS, InputError, PlanningError
 
 DEFAULT_MAX_SAMPLES = 2_000_000
@@ -62,7 +62,7 @@ def plan(
             from xjac.problem import METHODS
 
             if method not in METHODS:
-                raise InputError([f"(command line):1:1: --method: {method!r} is not one of {', '.join(METHODS)}"])
+                raise option_error("--method", f"{method!r} is not one of {', '.join(METHODS)}")
             problem = replace(problem, method=method)  # type: ignore[arg-type]  # checked above
         samples = int(problem.path.duration * problem.settings.rate) + 1
         if samples > max_samples:

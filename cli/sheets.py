@@ -9,8 +9,7 @@ from typing import Annotated
 import typer
 
 from cli.classify import _numbers
-from cli.common import emit_json, exit_codes
-from xjac.errors import InputError
+from cli.common import emit_json, exit_codes, option_error
 
 
 def sheets(
@@ -35,22 +34,17 @@ def sheets(
         radius = float(np.hypot(x, y)) if np.isfinite([x, y]).all() else np.inf
         chain = problem.chain
         if not (chain.core * (1 - 1e-12) <= radius <= chain.reach * (1 + 1e-12)):
-            raise InputError(
-                [
-                    f"(command line):1:1: --at: ({x:g}, {y:g}) is out of reach (expected finite X,Y with "
-                    f"{chain.core:g} <= |p| <= {chain.reach:g})"
-                ]
+            raise option_error(
+                "--at",
+                f"({x:g}, {y:g}) is out of reach (expected finite X,Y with {chain.core:g} <= |p| <= {chain.reach:g})",
             )
         name = constraint or problem.active
         if name not in problem.constraints:
-            raise InputError(
-                [
-                    f"(command line):1:1: --constraint: no constraint named {name!r} "
-                    f"(defined: {', '.join(problem.constraints)})"
-                ]
+            raise option_error(
+                "--constraint", f"no constraint named {name!r} (defined: {', '.join(problem.constraints)})"
             )
         if problem.constraints[name].size(problem.chain) != problem.chain.n - 2:
-            raise InputError([f"(command line):1:1: --constraint: {name!r} does not resolve the redundancy"])
+            raise option_error("--constraint", f"{name!r} does not resolve the redundancy")
         try:
             found = preimages(
                 problem.chain, problem.constraints[name], np.array([x, y]), problem.settings.tolerance * 1e-1

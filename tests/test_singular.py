@@ -106,7 +106,6 @@ def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypa
     from pathlib import Path
 
     import xjac.resolve.continuation as continuation
-
     from xjac.resolve.continuation import Branch, start_node, trace
     from xjac.resolve.planner import plan
     from xjac.resolve.start import solve_start

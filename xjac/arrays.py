@@ -31,3 +31,10 @@ def row_norms(x: FloatArray) -> FloatArray:
 def wrap(theta: FloatArray) -> FloatArray:
     """Angles wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - theta, 2.0 * np.pi)
+
+
+def frozen(values: object) -> FloatArray:
+    """A read-only float copy: frozen values never share (or let anyone change) a caller's array."""
+    out = np.array(values, dtype=float)
+    out.flags.writeable = False
+    return out

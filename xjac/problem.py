@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -15,18 +15,16 @@ from xjac.paths import TipPath
 from xjac.redundancy.constraints import Constraint
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
-METHODS: tuple[str, ...] = (
-    "extended_jacobian",
-    "pseudoinverse",
-    "gradient_projection",
-    "damped_least_squares",
-)
-OnSingularity = Literal["stop", "continue"]
+METHODS: tuple[str, ...] = get_args(Method)
+OnEvent = Literal["stop", "continue"]  # what the plan does at a singularity, collision, joint limit
+SwitchPolicy = Literal["wait", "transition", "refuse"]
+POLICIES: tuple[str, ...] = get_args(SwitchPolicy)
 #: settings.tolerance is relative (scale.py). Below MIN_TOLERANCE round-off in the kinematics
 #: (about 1e-15 of the reach) and Newton's goal (1e-13) decide, not the setting; above
 #: MAX_TOLERANCE a "tip on the path" would no longer mean anything.
 MIN_TOLERANCE = 1e-12
 MAX_TOLERANCE = 1e-3
+TOLERANCE_RANGE = "[1e-12, 1e-3]"  # as users write them
 
 
 @dataclass(frozen=True)
@@ -35,24 +33,27 @@ class Settings:
 
     rate: float = 1000.0  # output samples per second
     tolerance: float = 1e-9  # on tip error and |G|
-    on_singularity: OnSingularity = "stop"
+    on_singularity: OnEvent = "stop"
     singularity_threshold: float = 1e-3  # on sigma_min(J) and sigma_min(J_e)
     gain: float = 1.0  # k in v = k grad g (gradient_projection)
     damping: float = 0.05  # lambda of damped least squares
     passage_speed: float = 2.0  # [rad/s] of the self-motion while passing a fold (continue)
-    on_collision: OnSingularity = "continue"
-    on_joint_limit: OnSingularity = "continue"
-    switch_policy: str = "wait"  # wait | transition | refuse
+    on_collision: OnEvent = "continue"
+    on_joint_limit: OnEvent = "continue"
+    switch_policy: SwitchPolicy = "wait"
     transition_duration: float = 0.5  # [s]
     tip_feedback: float = 0.0  # [1/s] closed-loop gain on the tip error (other methods only)
     tip_projection: bool = False  # project the tip onto the path after each sample (other methods)
 
     def __post_init__(self) -> None:
+        for name in ("on_singularity", "on_collision", "on_joint_limit"):
+            _one_of(f"settings.{name}", getattr(self, name), get_args(OnEvent))
+        _one_of("settings.switch_policy", self.switch_policy, POLICIES)
         if not (self.rate > 0 and np.isfinite(self.rate)):
             raise ModelError(f"settings.rate: must be > 0 samples/s, got {self.rate}")
         if not (MIN_TOLERANCE <= self.tolerance <= MAX_TOLERANCE):
             raise ModelError(
-                f"settings.tolerance: must lie in [{MIN_TOLERANCE:g}, {MAX_TOLERANCE:g}] (relative to the chain's "
+                f"settings.tolerance: must lie in {TOLERANCE_RANGE} (relative to the chain's "
                 f"reach), got {self.tolerance}"
             )
 
@@ -91,7 +92,11 @@ class SwitchRule:
     source: str
     target: str
     trigger: Trigger
-    policy: str | None = None  # overrides settings.switch_policy for this rule
+    policy: SwitchPolicy | None = None  # overrides settings.switch_policy for this rule
+
+    def __post_init__(self) -> None:
+        if self.policy is not None:
+            _one_of("switching.policy", self.policy, POLICIES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,8 +119,7 @@ class Problem:
         if self.active not in self.constraints:
             known = ", ".join(sorted(self.constraints)) or "none"
             raise ModelError(f"redundancy.active: no constraint named {self.active!r} ({known})")
-        if self.method not in METHODS:
-            raise ModelError(f"redundancy.method: {self.method!r} is not one of {METHODS}")
+        _one_of("redundancy.method", self.method, METHODS)
         size = self.constraint.size(self.chain)
         if size != self.chain.n - 2:
             raise ModelError(
@@ -126,3 +130,9 @@ class Problem:
     @property
     def constraint(self) -> Constraint:
         return self.constraints[self.active]
+
+
+def _one_of(field: str, value: object, choices: tuple[str, ...]) -> None:
+    """A ModelError naming the field and the valid choices unless value is one of them."""
+    if value not in choices:
+        raise ModelError(f"{field}: {value!r} is not one of {', '.join(choices)}")

@@ -40,6 +40,10 @@ class Run:
     extremum: str | None = None  # of the criterion at the start: maximum | minimum | saddle
     violations: tuple[Violation, ...] = ()  # verdict.py: requirements of the task that do not hold
 
+    def __post_init__(self) -> None:
+        for name in PER_SAMPLE:  # the planner built these arrays for this Run alone: freeze, no copy
+            getattr(self, name).flags.writeable = False
+
     @property
     def samples(self) -> int:
         return int(self.t.size)

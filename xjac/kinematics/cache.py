@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from xjac.arrays import FloatArray
+from xjac.arrays import FloatArray, frozen
 from xjac.kinematics.chain import Chain, _max_index, hessian_from_lever, joint_positions, null_basis, rotate90
 from xjac.kinematics.linalg import inverse_jjt
 
@@ -20,7 +20,7 @@ class Kinematics:
 
     def __init__(self, chain: Chain, theta: FloatArray) -> None:
         self.chain = chain
-        self.theta = np.asarray(theta, dtype=float)
+        self.theta = frozen(theta)
         self._cache: dict[str, FloatArray] = {}
 
     def _get(self, key: str, make: Callable[[], FloatArray]) -> FloatArray:

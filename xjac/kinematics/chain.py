@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from xjac.arrays import FloatArray, row_norms
+from xjac.arrays import FloatArray, frozen, row_norms
 from xjac.errors import ModelError
 from xjac.kinematics.linalg import TINY
 
@@ -38,7 +38,7 @@ class Chain:
             raise ModelError(f"links: need at least two link lengths, got {links.size}")
         if not np.all(np.isfinite(links)) or np.any(links <= 0):
             raise ModelError(f"links: every length must be finite and > 0, got {links.tolist()}")
-        object.__setattr__(self, "links", links)
+        object.__setattr__(self, "links", frozen(links))
 
     @property
     def n(self) -> int:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from xjac.arrays import FloatArray
+from xjac.arrays import FloatArray, frozen
 from xjac.kinematics.chain import Chain, joint_positions
 
 
@@ -86,5 +86,9 @@ class Disk:
     """A disk obstacle in the plane of the links."""
 
     name: str
-    center: FloatArray
+    center: FloatArray  # (2,), read-only copy
     radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", frozen(self.center))
+        object.__setattr__(self, "radius", float(self.radius))

@@ -10,10 +10,14 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from xjac.problem import MAX_TOLERANCE, MIN_TOLERANCE, TOLERANCE_RANGE, Method, OnEvent, SwitchPolicy
+from xjac.problem import Settings as ProblemSettings
+
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Point = tuple[Finite, Finite]
 JointIndex = Annotated[int, Field(ge=1)]
+DEFAULT = ProblemSettings()
 
 
 class Spec(BaseModel):
@@ -154,9 +158,7 @@ class Constraint(OneOf):
 
 
 class Redundancy(Spec):
-    method: Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"] = (
-        "extended_jacobian"
-    )
+    method: Method = "extended_jacobian"
     constraints: Annotated[dict[str, Constraint], Field(min_length=1)]
     active: str | None = None
 
@@ -192,33 +194,37 @@ class SwitchRule(Spec):
     from_: str = Field(alias="from")
     to: str
     when: Trigger
-    policy: Literal["wait", "transition", "refuse"] | None = None
+    policy: SwitchPolicy | None = None
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
 
 class Settings(Spec):
-    rate: Positive = 1000.0
-    tolerance: Positive = 1e-9
-    on_singularity: Literal["stop", "continue"] = "stop"
-    singularity_threshold: Positive = 1e-3
-    on_collision: Literal["stop", "continue"] = "continue"
-    on_joint_limit: Literal["stop", "continue"] = "continue"
-    switch_policy: Literal["wait", "transition", "refuse"] = "wait"
-    transition_duration: Positive = 0.5
-    gain: Positive = 1.0
-    damping: Positive = 0.05
-    passage_speed: Positive = 2.0
-    tip_feedback: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 0.0
-    tip_projection: bool = False
+    """The pydantic face of xjac.problem.Settings: its value domains and defaults, with the task file's
+    line-and-column errors (a test proves the two agree field by field)."""
+
+    rate: Positive = DEFAULT.rate
+    tolerance: Positive = DEFAULT.tolerance
+    on_singularity: OnEvent = DEFAULT.on_singularity
+    singularity_threshold: Positive = DEFAULT.singularity_threshold
+    on_collision: OnEvent = DEFAULT.on_collision
+    on_joint_limit: OnEvent = DEFAULT.on_joint_limit
+    switch_policy: SwitchPolicy = DEFAULT.switch_policy
+    transition_duration: Positive = DEFAULT.transition_duration
+    gain: Positive = DEFAULT.gain
+    damping: Positive = DEFAULT.damping
+    passage_speed: Positive = DEFAULT.passage_speed
+    tip_feedback: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = DEFAULT.tip_feedback
+    tip_projection: bool = DEFAULT.tip_projection
 
     @field_validator("tolerance")
     @classmethod
     def _honourable(cls, value: float) -> float:
-        if not 1e-12 <= value <= 1e-3:
+        if not MIN_TOLERANCE <= value <= MAX_TOLERANCE:
             raise ValueError(
-                f"must lie in [1e-12, 1e-3] (got {value:g}): it is relative to the chain's reach; below 1e-12 "
-                "round-off in the kinematics decides, not the setting, and above 1e-3 the tip is not on its path"
+                f"must lie in {TOLERANCE_RANGE} (got {value:g}): it is relative to the chain's "
+                "reach; below it round-off in the kinematics decides, not the setting, and above it the tip is not "
+                "on its path"
             )
         return value
 
