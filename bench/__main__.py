@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from bench.baseline import euler_pinv_loop, three_bar_tip
+from bench.baseline import euler_pinv_loop, sin2_condition, solve_ivp_extended, three_bar_tip
 from xjac.kinematics.chain import Chain
 from xjac.paths import Line, PathSegment, TipPath, sample_times
 from xjac.problem import Initial, Problem, Settings
@@ -59,12 +59,72 @@ def help_seconds() -> float | None:
     return statistics.median(times)
 
 
+def _median_seconds(job, repeats: int = 3) -> float:  # noqa: ANN001
+    times = []
+    for _ in range(repeats):
+        begin = time.perf_counter()
+        job()
+        times.append(time.perf_counter() - begin)
+    return statistics.median(times)
+
+
+def scaling() -> dict[str, float]:
+    """Per-sample cost at n = 20 against n = 3, 100 obstacles against none, initial.auto at n = 20."""
+    from dataclasses import replace
+
+    from xjac.obstacles.disks import Disk
+    from xjac.redundancy.criteria import JointCentering
+
+    def chain_problem(n: int) -> Problem:
+        links = np.full(n, 3.0 / n)
+        start = np.full(n, 0.35)
+        x0 = Chain(links)
+        from xjac.kinematics.chain import fk
+
+        tip = fk(x0, start)
+        line = Line(tip, tip + np.array([-0.3, 0.2]))
+        return Problem(
+            name=f"n{n}",
+            chain=x0,
+            path=TipPath((PathSegment(line, 0.0, 0.999, "min_jerk"),)),
+            constraints={"center": Optimal(JointCentering(np.full(n, 0.35)), "minimize")},
+            active="center",
+            initial=Initial(joints=start),
+            settings=Settings(rate=RATE),
+        )
+
+    n3, n20 = chain_problem(3), chain_problem(20)
+    plan(n3), plan(n20)
+    per_3 = _median_seconds(lambda: plan(n3)) / 1000
+    per_20 = _median_seconds(lambda: plan(n20)) / 1000
+    auto = replace(n20, initial=Initial(guess=None))
+    auto_s = _median_seconds(lambda: plan(replace(auto, path=replace(n20.path))), 1)
+    base = reference_problem()
+    rng = np.random.default_rng(1)
+    far = [Disk(f"d{k}", np.array([8.0 + rng.uniform(0, 5), rng.uniform(-5, 5)]), 0.1) for k in range(100)]
+    crowded = replace(base, obstacles=tuple(far))
+    plan(crowded)
+    none_s = _median_seconds(lambda: plan(base))
+    crowded_s = _median_seconds(lambda: plan(crowded))
+    return {
+        "per_sample_n3_s": per_3,
+        "per_sample_n20_s": per_20,
+        "n20_over_n3_per_sample": per_20 / per_3,
+        "initial_auto_n20_s": auto_s,
+        "obstacles100_over_none": crowded_s / none_s,
+    }
+
+
 def main() -> None:
     problem = reference_problem()
     t = sample_times(problem.path.duration, RATE)
     target, x_dot = problem.path.reference(t)
     plan(problem)  # warm caches and imports
-    xjac_times, baseline_times = [], []
+    xjac_times, baseline_times, ivp_times = [], [], []
+
+    def reference_velocity(time_now: float) -> np.ndarray:
+        return problem.path.reference(np.array([time_now]))[1][0]
+
     for _ in range(REPEATS):
         begin = time.perf_counter()
         run = plan(problem)
@@ -72,18 +132,31 @@ def main() -> None:
         begin = time.perf_counter()
         theta = euler_pinv_loop(START, t, x_dot)
         baseline_times.append(time.perf_counter() - begin)
+        begin = time.perf_counter()
+        ivp = solve_ivp_extended(START, t, reference_velocity)
+        ivp_times.append(time.perf_counter() - begin)
         print(json.dumps({"repeat": len(xjac_times), "xjac_s": xjac_times[-1], "baseline_s": baseline_times[-1]}))
     xjac_s, baseline_s = statistics.median(xjac_times), statistics.median(baseline_times)
+    ivp_s = statistics.median(ivp_times)
     summary = {
         "samples": run.samples,
         "repeats": REPEATS,
         "xjac_s": xjac_s,
         "baseline_s": baseline_s,
         "ratio": baseline_s / xjac_s,
+        "euler_pinv_over_xjac": baseline_s / xjac_s,
+        "solve_ivp_s": ivp_s,
+        "solve_ivp_over_xjac": ivp_s / xjac_s,
+        "solve_ivp_tip_error": float(np.max(np.linalg.norm([three_bar_tip(th) for th in ivp] - target, axis=-1))),
+        "solve_ivp_constraint_residual": float(max(abs(sin2_condition(th)[0]) for th in ivp)),
+        "spread_xjac_s": [min(xjac_times), max(xjac_times)],
+        "spread_euler_pinv_s": [min(baseline_times), max(baseline_times)],
+        "spread_solve_ivp_s": [min(ivp_times), max(ivp_times)],
         "xjac_tip_error": float(np.max(run.tracking_error)),
         "xjac_constraint_residual": float(np.max(run.residual)),
         "baseline_tip_error": float(np.linalg.norm(three_bar_tip(theta[-1]) - target[-1])),
         "xjac_help_s": help_seconds(),
+        **scaling(),
         "python": sys.version.split()[0],
         "numpy": np.__version__,
     }

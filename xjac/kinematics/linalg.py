@@ -42,8 +42,8 @@ def sigma_min_square(A: FloatArray) -> FloatArray:
 
     For k = 3 in closed form: the two largest eigenvalues l1 >= l2 of the Gram matrix A^T A by
     the trigonometric formula for symmetric 3 x 3 matrices, then sigma_min = |det A| / sqrt(l1 l2),
-    which keeps full relative accuracy as sigma_min -> 0 (it comes from det A, not from a
-    difference of large eigenvalues). Other sizes use the SVD.
+    which keeps its relative accuracy (1e-4 or better) as sigma_min -> 0 (it comes from det A, not
+    from a difference of large eigenvalues). Near rank 1, and for other sizes, the SVD.
     """
     if A.shape[-1] != 3:
         return np.asarray(np.linalg.svd(A, compute_uv=False)[..., -1], dtype=float)
@@ -60,7 +60,15 @@ def sigma_min_square(A: FloatArray) -> FloatArray:
     smallest = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
     middle = 3.0 * q - largest - smallest
     product = np.maximum(largest * middle, TINY)
-    return np.asarray(np.abs(determinant(A)) / np.sqrt(product), dtype=float)
+    out = np.asarray(np.abs(determinant(A)) / np.sqrt(product), dtype=float)
+    # near rank 1 (two small singular values) the trigonometric eigenvalues lose accuracy (arccos at
+    # +-1: errors of sqrt(eps) l1), and det / sqrt(l1 l2) is round-off over round-off; those few
+    # matrices go to the SVD (found by the property test in tests/kinematics/test_linalg.py)
+    flat = ~(middle > 1e-4 * np.maximum(largest, TINY))
+    if np.any(flat):
+        out = np.array(out, copy=True)
+        out[flat] = np.linalg.svd(A[flat], compute_uv=False)[..., -1]
+    return out
 
 
 def sigma_min_J(J: FloatArray) -> FloatArray:

@@ -244,8 +244,8 @@ def _whole(path: Path, stream: BinaryIO, framing: _Framing) -> RecordedLog | Non
         for channel_id, written in summary.statistics.channel_message_counts.items():
             read = counts.get(channel_id, 0)
             if read != written:
-                channel = summary.channels.get(channel_id)
-                topic = channel.topic if channel else f"channel {channel_id}"
+                listed = summary.channels.get(channel_id)
+                topic = listed.topic if listed else f"channel {channel_id}"
                 log.losses.append(f"{topic}: {read} of the {written} messages the summary lists could be read")
     return log
 

@@ -154,10 +154,10 @@ def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
     out = [(0, "/scene", _dumps(static_scene(links, obstacles, points)))]
     size = 0.08 * float(np.max(links))
-    for k, event in enumerate(run.singularities):
-        time_ns = int(round(event.time * 1e9))
-        label = f"{event.hit_kind} t={event.time:.4f}s"
-        out.append((time_ns, "/scene", _dumps(hit_marker(k, time_ns, list(event.tip), label, size))))
+    for k, hit in enumerate(run.singularities):
+        time_ns = int(round(hit.time * 1e9))
+        label = f"{hit.hit_kind} t={hit.time:.4f}s"
+        out.append((time_ns, "/scene", _dumps(hit_marker(k, time_ns, list(hit.tip), label, size))))
     for event in run.events:
         ns = int(round(event.time * 1e9))
         out.append((ns, "/xjac/events", _dumps(_event_message(event, ns))))

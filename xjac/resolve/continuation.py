@@ -8,7 +8,7 @@ followed by arclength, so it passes folds (where u turns back) and crossings of 
 without dividing by J_e. By Cramer's rule the u-component of the unit tangent is proportional to
 det J_e, so a fold is where both change sign; where det J_e changes sign but u keeps increasing,
 the branch crosses an algorithmic singularity with finite joint speed (the paper's closed chain).
-Each hit is localized by the Illinois (regula falsi) method on arclength.
+Each hit is localized by Brent's method (scipy.optimize.brentq) on arclength.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import brentq, minimize_scalar
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
@@ -154,32 +155,45 @@ def _turn(node: Node) -> float:
     return float(node.tangent[-1])
 
 
-def _illinois(branch: Branch, left: Node, right: Node, key: Callable[[Node], float] = _det) -> tuple[Node, bool]:
-    """key = 0 (det J_e, or the tangent's u-component) between two nodes by the Illinois method on
-    arclength; (node, converged)."""
+class _Unreachable(Exception):
+    """The corrector could not reach a trial point on the chord's hyperplane."""
+
+
+def _on_chord(
+    branch: Branch, left: Node, right: Node, key: Callable[[Node], float]
+) -> tuple[Callable[[float], float], dict[float, Node], float]:
+    """key along the branch as a function of arclength s on the chord from `left`, the nodes it met, and
+    the chord's length."""
     direction = left.tangent
-    a, b = 0.0, float(direction @ (right.z - left.z))
-    fa, fb = key(left), key(right)
-    best = right
-    for _ in range(100):
-        if abs(b - a) < ARC_TOLERANCE:
-            return best, True
-        s = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        if not (min(a, b) < s < max(a, b)):
-            s = 0.5 * (a + b)
-        found = branch.correct(left.z + s * direction, left.z, direction, s)
-        if found is None:
-            return best, False
-        best = branch.node(found[0], direction, found[1])
-        fs = key(best)
-        if fs == 0.0:
-            return best, True
-        if np.sign(fs) == np.sign(fb):
-            b, fb = s, fs
-            fa *= 0.5
-        else:
-            a, fa, b, fb = b, fb, s, fs
-    return best, True
+    span = float(direction @ (right.z - left.z))
+    met: dict[float, Node] = {0.0: left, span: right}
+
+    def along(s: float) -> float:
+        node = met.get(s)
+        if node is None:
+            found = branch.correct(left.z + s * direction, left.z, direction, s)
+            if found is None:
+                raise _Unreachable
+            node = met[s] = branch.node(found[0], direction, found[1])
+        return key(node)
+
+    return along, met, span
+
+
+def _root_on_chord(branch: Branch, left: Node, right: Node, key: Callable[[Node], float] = _det) -> tuple[Node, bool]:
+    """key = 0 (det J_e, or the tangent's u-component) between two nodes by Brent's method on
+    arclength (scipy.optimize.brentq, to ARC_TOLERANCE); (node, converged)."""
+    along, met, span = _on_chord(branch, left, right, key)
+    if key(right) == 0.0:
+        return right, True
+    try:
+        s = float(brentq(along, 0.0, span, xtol=ARC_TOLERANCE, maxiter=100))
+        along(s)
+    except _Unreachable:
+        return list(met.values())[-1], False  # the last point reached (the right node if none)
+    except ValueError:  # no sign change after all (round-off at the ends): the right node stands
+        return right, True
+    return met[s], True
 
 
 def _subdivide(branch: Branch, left: Node, right: Node, parts: int = 8) -> list[Node]:
@@ -198,9 +212,9 @@ def _subdivide(branch: Branch, left: Node, right: Node, parts: int = 8) -> list[
 
 def localize(branch: Branch, left: Node, right: Node, depth: int = 0, key: Callable[[Node], float] = _det) -> Node:
     """The point between two nodes where key = 0: det J_e (a crossing or fold), or the tangent's
-    u-component (where the branch turns back). Illinois; where the corrector cannot reach a trial
+    u-component (where the branch turns back). Brent's method; where the corrector cannot reach a trial
     point on the chord's hyperplane, the step is subdivided along the branch and retried."""
-    found, converged = _illinois(branch, left, right, key)
+    found, converged = _root_on_chord(branch, left, right, key)
     if converged or depth >= 4:
         return found
     nodes = _subdivide(branch, left, right)
@@ -213,7 +227,7 @@ def localize(branch: Branch, left: Node, right: Node, depth: int = 0, key: Calla
 def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_min_Je", depth: int = 0) -> Node:
     """The point between two nodes where the node's `key` (sigma_min_Je or sigma_min_J) is least:
     the step is subdivided along the branch (three times, each keeping the two sub-steps around the
-    least value), then golden section on arclength inside the last bracket. Subdividing first keeps
+    least value), then bounded Brent minimization (scipy) on arclength in the last bracket. Subdividing first keeps
     the search on the branch where a long chord's hyperplanes would miss a sharp (V-shaped) minimum."""
     if depth < 3:
         nodes = _subdivide(branch, left, right)
@@ -221,36 +235,24 @@ def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_mi
         a, b = nodes[max(k - 1, 0)], nodes[min(k + 1, len(nodes) - 1)]
         if a is not b:
             return minimize_along(branch, a, b, key, depth + 1)
-    direction = left.tangent
-    a, b = 0.0, float(direction @ (right.z - left.z))
-    golden = (np.sqrt(5.0) - 1.0) / 2.0
 
     def value(node: Node) -> float:
         return float(getattr(node, key))
 
-    best = min((left, right), key=value)
+    along, met, span = _on_chord(branch, left, right, value)
 
-    def at(s: float) -> Node | None:
-        found = branch.correct(left.z + s * direction, left.z, direction, s)
-        return None if found is None else branch.node(found[0], direction, found[1])
+    def safe(s: float) -> float:
+        try:
+            return along(s)
+        except _Unreachable:
+            return np.inf
 
-    for _ in range(80):
-        if abs(b - a) < 1e-12:
-            break
-        c, d = b - golden * (b - a), a + golden * (b - a)
-        nc, nd = at(c), at(d)
-        if nc is None or nd is None:
-            break
-        best = min((best, nc, nd), key=value)
-        if value(nc) < value(nd):
-            b = d
-        else:
-            a = c
-    return best
+    minimize_scalar(safe, bounds=(min(0.0, span), max(0.0, span)), method="bounded", options={"xatol": 1e-12})
+    return min(met.values(), key=value)
 
 
 def minimize_sigma(branch: Branch, left: Node, right: Node) -> Node:
-    """The point between two nodes where sigma_min(J_e) is least (golden-section on arclength)."""
+    """The point between two nodes where sigma_min(J_e) is least (bounded Brent on arclength)."""
     return minimize_along(branch, left, right, "sigma_min_Je")
 
 

@@ -15,14 +15,16 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
-from xjac.kinematics.linalg import damped_solve, null_projector
+from xjac.kinematics.linalg import null_projector
 from xjac.paths import PathSegment
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
+from xjac.redundancy.projection import project
 from xjac.resolve.continuation import Branch
 from xjac.resolve.sampling import correct
 from xjac.singularities.measures import measures
 
+TIP_GOAL = 1e-10  # project() stops at 1e-3 of it: 1e-13 of the reach
 SWEEP_STEP = 0.02  # [rad] along the self-motion when looking for the nearest sheet
 
 
@@ -32,14 +34,8 @@ def _self_motion_step(chain: Chain, theta: FloatArray, target: FloatArray, step:
 
 
 def project_tip(chain: Chain, theta: FloatArray, target: FloatArray) -> FloatArray:
-    """Minimum-norm Newton onto f(theta) = target, to 1e-13 (or 20 steps near a singularity)."""
-    for _ in range(20):
-        kin = Kinematics(chain, theta)
-        error = (target - kin.tip) / chain.reach
-        if float(np.max(np.abs(error))) < 1e-13:
-            break
-        theta = theta + damped_solve(kin.J / chain.reach, error, 1e-9)
-    return theta
+    """Minimum-norm Newton onto f(theta) = target, to a row-scaled 1e-13 (the one projection)."""
+    return project(chain, None, target, theta, TIP_GOAL)[0]
 
 
 def _direction_to_nearest_zero(chain: Chain, constraint: Constraint, theta: FloatArray, target: FloatArray) -> float:

@@ -66,7 +66,7 @@ def _with_missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> Run
     missed = missed_crossings(problem, run, exact)
     if not missed:
         return run
-    events: list[Event] = sorted(list(run.events) + missed, key=lambda event: event.time)
+    events: list[Event] = sorted([*run.events, *missed], key=lambda event: event.time)
     if problem.settings.on_singularity != "stop":
         return replace(run, events=tuple(events))
     first = missed[0].time

@@ -23,6 +23,8 @@ NEWTON_ITERATIONS = 25
 
 
 def predict(nodes: list[Node], u: FloatArray) -> FloatArray:
+    # hand-written, not scipy CubicHermiteSpline: knots may repeat or turn back at a fold, and
+    # intervals next to a fold fall back to linear pieces, which the spline cannot do
     """Cubic Hermite interpolation of theta at parameters u (k,) within the nodes' range."""
     knots = np.array([node.u for node in nodes])
     values = np.array([node.theta for node in nodes])

@@ -187,7 +187,7 @@ def _initial(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> Init
 
 
 def _obstacles(task: spec.Task, checks: Checks) -> tuple[Disk, ...]:
-    disks = []
+    disks: list[Disk] = []
     for i, o in enumerate(task.obstacles):
         center = np.array(o.center, dtype=float)
         if np.hypot(*center) <= o.radius:
@@ -314,7 +314,7 @@ def load_obstacles(path: Path) -> tuple[Chain, tuple[Disk, ...]]:
     document = validate(model, marked, str(path))
     checks = Checks(str(path), marked)
     chain = Chain(np.array(document.mechanism.links, dtype=float))
-    disks = _obstacles(document, checks)  # type: ignore[arg-type]
+    disks = _obstacles(document, checks)
     checks.raise_if_any()
     return chain, disks
 

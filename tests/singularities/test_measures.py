@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import CHAINS, UNIT3, configurations
+from tests.conftest import CHAINS, TASKS, UNIT3, configurations
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough, extended_jacobian
@@ -103,7 +103,6 @@ def test_theorem_3_2_on_the_sheets_of_theta2_equals_theta3_via_project() -> None
 def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypatch: pytest.MonkeyPatch) -> None:
     """When continuation cannot go on (here: its step budget is cut to 3 on a regular branch), the
     trace ends `lost` with no hit, and the plan says `lost` (exit 3), never `near`."""
-    from pathlib import Path
 
     import xjac.resolve.continuation as continuation
     from xjac.resolve.continuation import Branch, start_node, trace
@@ -111,7 +110,7 @@ def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypa
     from xjac.resolve.start import solve_start
     from xjac.task.build import load_task
 
-    _, problem, _ = load_task(Path(__file__).resolve().parent.parent / "tasks" / "ex3_1_manipulability.yaml")
+    _, problem, _ = load_task(TASKS / "ex3_1_manipulability.yaml")
     theta, _ = solve_start(problem)
     branch = Branch(problem.chain, problem.constraint, problem.path.segments[0].geometry)
     monkeypatch.setattr(continuation, "MAX_NODES", 3)

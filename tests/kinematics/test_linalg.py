@@ -1,0 +1,46 @@
+"""linalg.py: the closed forms agree with LAPACK, and nothing blows up at singular matrices."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J, sigma_min_square
+
+entries = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, (8, 3, 3), elements=entries))
+def test_closed_form_det_and_sigma_min_match_lapack(A: np.ndarray) -> None:
+    assert np.allclose(determinant(A), np.linalg.det(A), atol=1e-12)
+    svd = np.linalg.svd(A, compute_uv=False)
+    # the documented accuracy: 1e-4 relative, plus round-off of the largest singular value
+    for closed in (sigma_min_square(A), sigma_min(A)):
+        assert np.all(np.abs(closed - svd[..., -1]) <= 1e-4 * svd[..., -1] + 1e-12 * (1 + svd[..., 0]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, (8, 2, 5), elements=entries))
+def test_sigma_min_of_a_wide_jacobian_matches_lapack(J: np.ndarray) -> None:
+    expected = np.linalg.svd(J, compute_uv=False)[..., -1]
+    assert np.allclose(sigma_min_J(J), expected, atol=1e-7 * (1 + np.abs(J).max()))
+
+
+def test_robust_solve_is_finite_at_exactly_singular_systems() -> None:
+    A = np.array([[[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]], [[2.0, 0, 0], [0, 3.0, 0], [0, 0, 4.0]]])
+    b = np.array([[1.0, 2.0, 1.0], [2.0, 3.0, 4.0]])
+    x = robust_solve(A, b)
+    assert np.all(np.isfinite(x))
+    assert np.allclose(x[1], [1.0, 1.0, 1.0])  # a regular system is solved exactly
+    assert np.allclose(A[0] @ x[0], b[0], atol=1e-5)  # a consistent singular one by its min-norm answer
+    zero = robust_solve(np.zeros((3, 3)), np.ones(3))
+    assert np.all(np.isfinite(zero))
+
+
+def test_regression_sigma_min_of_a_rank_one_matrix_is_zero_not_round_off() -> None:
+    # found by hypothesis: every entry 6.027e-05; the closed form gave 1e-5 instead of 0
+    A = np.full((1, 3, 3), 6.02701186e-05)
+    assert sigma_min_square(A)[0] < 1e-18

@@ -1,0 +1,56 @@
+"""continuation.py: the branch it traces solves H = 0, and the hits it locates are where det J_e = 0."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import UNIT3
+from xjac.kinematics.cache import Kinematics
+from xjac.paths import Line
+from xjac.redundancy.constraints import Optimal
+from xjac.redundancy.criteria import Sin2
+from xjac.redundancy.projection import project
+from xjac.resolve.continuation import CORRECTOR_TOLERANCE, Branch, start_node, trace
+
+SIN2 = Optimal(Sin2(), "maximize")
+
+
+def _branch_from(start: np.ndarray, end: np.ndarray) -> tuple[Branch, np.ndarray] | None:
+    branch = Branch(UNIT3, SIN2, Line(start, end))
+    theta, error = project(UNIT3, SIN2, start, np.array([[-0.7, 1.0, 1.0], [0.3, -1.2, -1.0]]), 1e-10)
+    if not np.any(error < 1e-10):
+        return None
+    return branch, theta[int(np.argmin(error))]
+
+
+points = st.tuples(st.floats(-2.6, 2.6), st.floats(-2.6, 2.6)).map(np.array).filter(lambda p: 0.4 < np.hypot(*p) < 2.6)
+
+
+@settings(max_examples=25, deadline=None)
+@given(points, points)
+def test_every_traced_node_solves_h_and_hits_are_singular(start: np.ndarray, end: np.ndarray) -> None:
+    found = _branch_from(start, end)
+    if found is None:
+        return
+    branch, theta = found
+    result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=False)
+    for node in result.nodes:
+        H = branch.residual(Kinematics(UNIT3, node.theta), np.array(node.u))
+        assert np.max(np.abs(H)) < 10 * CORRECTOR_TOLERANCE
+        assert abs(np.linalg.norm(node.tangent) - 1.0) < 1e-12
+    for hit in result.hits:
+        if hit.exact:  # a located crossing or fold: J_e (row-scaled) is singular there
+            assert hit.node.sigma_min_Je < 1e-6
+
+
+def test_the_straight_reference_line_is_traced_to_its_end_without_hits() -> None:
+    start, end = np.array([2.0, 0.5]), np.array([0.5, 2.0])
+    found = _branch_from(start, end)
+    assert found is not None
+    branch, theta = found
+    result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=True)
+    assert result.ended == "complete" and result.hits == []
+    assert result.nodes[-1].u >= 1.0 - 1e-12
+    assert np.all(np.diff([node.u for node in result.nodes]) > 0)
