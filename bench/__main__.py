@@ -87,7 +87,7 @@ def scaling() -> dict[str, float]:
             name=f"n{n}",
             chain=x0,
             path=TipPath((PathSegment(line, 0.0, 0.999, "min_jerk"),)),
-            constraints={"center": Optimal(JointCentering(np.full(n, 0.35)), "minimize")},
+            constraints={"center": Optimal(JointCentering(np.full(n, 0.35), np.ones(n)), "minimize")},
             active="center",
             initial=Initial(joints=start),
             settings=Settings(rate=RATE),
@@ -135,7 +135,16 @@ def main() -> None:
         begin = time.perf_counter()
         ivp = solve_ivp_extended(START, t, reference_velocity)
         ivp_times.append(time.perf_counter() - begin)
-        print(json.dumps({"repeat": len(xjac_times), "xjac_s": xjac_times[-1], "baseline_s": baseline_times[-1]}))
+        print(
+            json.dumps(
+                {
+                    "repeat": len(xjac_times),
+                    "xjac_s": xjac_times[-1],
+                    "baseline_s": baseline_times[-1],
+                    "solve_ivp_s": ivp_times[-1],
+                }
+            )
+        )
     xjac_s, baseline_s = statistics.median(xjac_times), statistics.median(baseline_times)
     ivp_s = statistics.median(ivp_times)
     summary = {

@@ -8,6 +8,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event, SingularityHit, Violation
+from xjac.obstacles.disks import Approach
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +40,7 @@ class Run:
     events: tuple[Event, ...] = ()
     extremum: str | None = None  # of the criterion at the start: maximum | minimum | saddle
     violations: tuple[Violation, ...] = ()  # verdict.py: requirements of the task that do not hold
+    approaches: tuple[Approach, ...] = ()  # per obstacle, over these samples (measured once per plan)
 
     def __post_init__(self) -> None:
         for name in PER_SAMPLE:  # the planner built these arrays for this Run alone: freeze, no copy

@@ -116,3 +116,35 @@ def test_overlapping_obstacles_are_reported() -> None:
         ),
     )
     assert [o["overlaps"] for o in report["obstacles"]] == [["b"], ["a"], []]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 40),
+    st.integers(1, 7),
+    st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(0.05, 1.0)), min_size=1, max_size=6),
+    st.integers(0, 2**31),
+)
+def test_approaches_in_chunks_agree_with_the_dense_table(samples, chunk, disks, seed) -> None:  # noqa: ANN001
+    """One chunked pass gives what the full (samples, obstacles, links) table says, at any chunk size."""
+    from xjac.obstacles.disks import approaches, first_collision
+
+    rng = np.random.default_rng(seed)
+    theta = rng.uniform(-np.pi, np.pi, (samples, 3))
+    t = np.arange(samples) * 0.01
+    obstacles = tuple(Disk(f"d{k}", np.array([x, y]), r) for k, (x, y, r) in enumerate(disks))
+    table = clearances(UNIT3, theta, obstacles)
+    found = approaches(UNIT3, t, theta, obstacles, chunk=chunk)
+    for j, approach in enumerate(found):
+        per = table[:, j, :].min(axis=-1)
+        assert approach.min_clearance == per.min()
+        assert approach.colliding == int(np.sum(per < 0))
+        if approach.colliding:
+            first = int(np.argmax(per < 0))
+            assert approach.first_sample == first and approach.first_link == int(np.argmin(table[first, j])) + 1
+    hit = first_collision(found)
+    negative = np.any(table < 0, axis=(1, 2))
+    assert (hit is None) == (not negative.any())
+    if hit is not None:
+        assert hit[0] == int(np.argmax(negative))
+        assert table[hit[0], hit[1], hit[2] - 1] == table[hit[0]].min()

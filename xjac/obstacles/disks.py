@@ -15,13 +15,28 @@ from xjac.arrays import FloatArray, frozen
 from xjac.kinematics.chain import Chain, joint_positions
 
 
+@dataclass(frozen=True, eq=False)
+class Disk:
+    """A disk obstacle in the plane of the links."""
+
+    name: str
+    center: FloatArray  # (2,), read-only copy
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", frozen(self.center))
+        object.__setattr__(self, "radius", float(self.radius))
+
+
 def segment_point_distance(a: FloatArray, b: FloatArray, point: FloatArray) -> FloatArray:
-    """Distance from `point` (..., 2) to the segments a b (..., 2), broadcast."""
-    d = b - a
-    length2 = np.maximum(np.sum(d * d, axis=-1), 1e-300)
-    s = np.clip(np.sum((point - a) * d, axis=-1) / length2, 0.0, 1.0)
-    nearest = a + s[..., None] * d
-    return np.linalg.norm(point - nearest, axis=-1)
+    """Distance from `point` (..., 2) to the segments a b (..., 2), broadcast (written out per
+    coordinate: reductions over an axis of length 2 are slower than the two terms)."""
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    wx, wy = point[..., 0] - a[..., 0], point[..., 1] - a[..., 1]
+    length2 = np.maximum(dx * dx + dy * dy, 1e-300)
+    s = np.clip((wx * dx + wy * dy) / length2, 0.0, 1.0)
+    ex, ey = wx - s * dx, wy - s * dy
+    return np.asarray(np.sqrt(ex * ex + ey * ey))
 
 
 def clearances(chain: Chain, theta: FloatArray, disks: tuple[Disk, ...]) -> FloatArray:
@@ -37,58 +52,106 @@ def clearances(chain: Chain, theta: FloatArray, disks: tuple[Disk, ...]) -> Floa
 
 
 @dataclass(frozen=True)
-class Closest:
-    """The closest approach of the arm to one obstacle over a trajectory."""
+class Approach:
+    """One obstacle over a trajectory: its closest approach (least clearance, when, which link),
+    and how many samples overlap it (clearance < 0), the first of them and its link."""
 
     name: str
     min_clearance: float
-    time: float
-    link: int  # 1-based
+    time: float  # [s] of the closest approach
+    link: int  # 1-based, at the closest approach
+    colliding: int  # samples with clearance < 0
+    first_sample: int  # the first of them (-1 when none)
+    first_value: float
+    first_link: int
 
 
-def closest_approaches(chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...]) -> list[Closest]:
-    """Per obstacle: the least clearance to any link, when and which link."""
-    table = clearances(chain, theta, disks)  # (k, m, n)
-    out = []
-    for j, disk in enumerate(disks):
-        per = table[:, j, :]
-        sample, link = np.unravel_index(int(np.argmin(per)), per.shape)
-        out.append(Closest(disk.name, float(per[sample, link]), float(t[sample]), int(link) + 1))
-    return out
+CHUNK = 4096  # samples per pass: (CHUNK, obstacles, links) arrays stay in cache-sized blocks
 
 
-def first_collision(
-    chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...]
-) -> tuple[int, int, int] | None:
-    """(sample, obstacle, link 1-based) of the first overlap (clearance < 0), or None."""
-    if not disks:
+def approaches(
+    chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...], chunk: int = CHUNK
+) -> tuple[Approach, ...]:
+    """Every obstacle's Approach, from one chunked pass over the samples (memory bounded by CHUNK)."""
+    m = len(disks)
+    best, best_at, best_link = np.full(m, np.inf), np.zeros(m, int), np.zeros(m, int)
+    count, first_at, first_value, first_link = np.zeros(m, int), np.full(m, -1), np.zeros(m), np.zeros(m, int)
+    centers = np.array([disk.center for disk in disks]).reshape(m, 2)
+    radii = np.array([disk.radius for disk in disks])
+    for begin in range(0, len(theta), chunk):
+        per, link = _least_over_links(chain, theta[begin : begin + chunk], centers, radii)  # (K, m)
+        rows = np.arange(m)
+        k = per.argmin(axis=0)
+        better = per[k, rows] < best
+        best, best_at = np.where(better, per[k, rows], best), np.where(better, begin + k, best_at)
+        best_link = np.where(better, link[k, rows] + 1, best_link)
+        negative = per < 0.0
+        count += negative.sum(axis=0)
+        first = negative.argmax(axis=0)
+        new = (first_at < 0) & negative.any(axis=0)
+        first_at = np.where(new, begin + first, first_at)
+        first_value = np.where(new, per[first, rows], first_value)
+        first_link = np.where(new, link[first, rows] + 1, first_link)
+    return tuple(
+        Approach(
+            disk.name,
+            float(best[j]),
+            float(t[best_at[j]]) if len(t) else 0.0,
+            int(best_link[j]),
+            int(count[j]),
+            int(first_at[j]),
+            float(first_value[j]),
+            int(first_link[j]),
+        )
+        for j, disk in enumerate(disks)
+    )
+
+
+def _least_over_links(
+    chain: Chain, theta: FloatArray, centers: FloatArray, radii: FloatArray
+) -> tuple[FloatArray, np.ndarray]:
+    """Per sample and obstacle: the least clearance over the links and which link (0-based), (K, m).
+
+    A loop over links on (K, m) arrays with squared distances (one square root at the end): measured
+    5 times faster than the (K, m, n) table with its reductions over the short link axis."""
+    p = joint_positions(chain, theta)
+    cx, cy = centers[:, 0], centers[:, 1]
+    best = np.full((len(theta), len(radii)), np.inf)
+    which = np.zeros(best.shape, dtype=int)
+    for k in range(chain.n):
+        ax, ay = p[:, k, 0:1], p[:, k, 1:2]
+        dx, dy = p[:, k + 1, 0:1] - ax, p[:, k + 1, 1:2] - ay
+        wx, wy = cx - ax, cy - ay
+        s = np.clip((wx * dx + wy * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
+        ex, ey = wx - s * dx, wy - s * dy
+        d2 = ex * ex + ey * ey
+        closer = d2 < best
+        best = np.where(closer, d2, best)
+        which[closer] = k
+    return np.sqrt(best) - radii, which
+
+
+def first_collision(found: tuple[Approach, ...]) -> tuple[int, int, int] | None:
+    """(sample, obstacle, link 1-based) of the first overlap over every obstacle, or None.
+
+    Among obstacles first overlapped at the same sample, the deepest overlap is named."""
+    hits = [(a.first_sample, a.first_value, j, a.first_link) for j, a in enumerate(found) if a.colliding]
+    if not hits:
         return None
-    table = clearances(chain, theta, disks)  # (k, m, n)
-    hit = np.any(table < 0.0, axis=(1, 2))
-    if not np.any(hit):
-        return None
-    sample = int(np.argmax(hit))
-    obstacle, link = np.unravel_index(int(np.argmin(table[sample])), table[sample].shape)
-    return sample, int(obstacle), int(link) + 1
+    sample, _, obstacle, link = min(hits)
+    return sample, obstacle, link
 
 
 def tip_inside(points: FloatArray, disks: tuple[Disk, ...]) -> tuple[int, int] | None:
     """(sample, obstacle) of the first tip reference point inside a disk, or None."""
-    for j, disk in enumerate(disks):
-        inside = np.linalg.norm(points - disk.center, axis=-1) < disk.radius
-        if np.any(inside):
-            return int(np.argmax(inside)), j
+    if not disks or len(points) == 0:
+        return None
+    centers = np.array([disk.center for disk in disks])
+    radii = np.array([disk.radius for disk in disks])
+    for begin in range(0, len(points), CHUNK):
+        x, y = points[begin : begin + CHUNK, 0:1], points[begin : begin + CHUNK, 1:2]
+        inside = (x - centers[:, 0]) ** 2 + (y - centers[:, 1]) ** 2 < radii**2  # (K, m)
+        rows = np.flatnonzero(inside.any(axis=1))
+        if rows.size:
+            return begin + int(rows[0]), int(np.argmax(inside[rows[0]]))
     return None
-
-
-@dataclass(frozen=True, eq=False)
-class Disk:
-    """A disk obstacle in the plane of the links."""
-
-    name: str
-    center: FloatArray  # (2,), read-only copy
-    radius: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "center", frozen(self.center))
-        object.__setattr__(self, "radius", float(self.radius))

@@ -19,6 +19,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
 from xjac.events import Event, Passage, Switch
 from xjac.kinematics.cache import Kinematics
+from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
 from xjac.redundancy.constraints import residual
@@ -220,7 +221,9 @@ def analyze(log: RecordedLog) -> Analysis:
         sigma_e[mask], sigma_j[mask] = m["sigma_min_Je"], m["sigma_min_J"]
     status = str(log.metadata.get("status", "unknown"))
     method = str(log.metadata.get("method", "unknown"))
-    found = violations(problem, method, run.t, run.theta, run.target, run.constraint, logged_events(log))
+    found_approaches = approaches(problem.chain, run.t, run.theta, problem.obstacles)
+    events = logged_events(log)
+    found = violations(problem, method, run.t, run.theta, run.target, run.constraint, events, found_approaches)
     report: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "log": str(log.path),
@@ -237,7 +240,7 @@ def analyze(log: RecordedLog) -> Analysis:
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": _singularities(log, problem.chain.n),
         "switches": _switches(log),
-        **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
+        **clearance_report(found_approaches),
         "losses": list(log.losses),
         **verdict_entries(status, found),
     }

@@ -7,8 +7,7 @@ from typing import Any
 import numpy as np
 
 from xjac.events import SingularityHit, Switch, Violation
-from xjac.kinematics.chain import Chain
-from xjac.obstacles.disks import Disk, closest_approaches
+from xjac.obstacles.disks import Approach
 from xjac.problem import Problem
 from xjac.run import Run
 
@@ -39,9 +38,9 @@ def _least(values: np.ndarray, t: np.ndarray) -> dict[str, float]:
     return {"value": float(values[k]), "time": float(t[k])}
 
 
-def clearance_report(chain: Chain, t: np.ndarray, theta: np.ndarray, disks: tuple[Disk, ...]) -> dict[str, Any]:
+def clearance_report(found: tuple[Approach, ...]) -> dict[str, Any]:
     """min_clearance (None without obstacles), collision, and the closest approach per obstacle."""
-    closest = closest_approaches(chain, t, theta, disks)
+    closest = found
     least = min((c.min_clearance for c in closest), default=None)
     return {
         "min_clearance": least,
@@ -72,7 +71,7 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> di
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
         "singularities": [_singularity(event) for event in run.singularities],
         "switches": [switch_entry(e.time, e.kind, e.data) for e in run.events if isinstance(e, Switch)],
-        **clearance_report(problem.chain, run.t, run.theta, problem.obstacles),
+        **clearance_report(run.approaches),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
         **verdict_entries(run.status, run.violations),
     }

@@ -15,6 +15,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event, ViolationFound
+from xjac.obstacles.disks import Approach, approaches
 from xjac.paths import sample_times
 from xjac.problem import Problem
 from xjac.resolve.assemble import assemble
@@ -40,8 +41,9 @@ def plan(problem: Problem) -> Run:
     piece, names = _follow(problem, theta0, t)
     if not piece.theta:
         piece.add(theta0[None, :])
+    found, measured_count = measured(problem, t[: piece.count], piece.joints(problem.chain.n)), piece.count
     if problem.obstacles:
-        piece = collisions(problem, t[: piece.count], piece)
+        piece = collisions(problem, t[: piece.count], piece, found)
     piece = joint_limits(problem, t[: piece.count], piece)
     t = t[: piece.count]
     status = "stopped" if piece.stopped else "completed"
@@ -49,7 +51,14 @@ def plan(problem: Problem) -> Run:
     run = assemble(problem, t, piece, status, events, theta0, names)
     if problem.method == "extended_jacobian":
         run = _with_missed_crossings(problem, run, np.concatenate(piece.exact))
-    return judged(problem, run)
+    if problem.obstacles and run.samples < measured_count:  # cut short after measuring (a stop): measure its samples
+        found = measured(problem, run.t, run.theta)
+    return judged(problem, replace(run, approaches=found))
+
+
+def measured(problem: Problem, t: FloatArray, theta: FloatArray) -> tuple[Approach, ...]:
+    """Every obstacle's approach over the samples: clearance is measured once per plan."""
+    return approaches(problem.chain, t, theta, problem.obstacles) if problem.obstacles else ()
 
 
 def _follow(problem: Problem, theta0: FloatArray, t: FloatArray) -> tuple[Piece, list[str] | None]:
@@ -78,7 +87,7 @@ def _with_missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> Run
 def judged(problem: Problem, run: Run) -> Run:
     """The run with its violations (verdict.py) and events no later than its last sample."""
     names = [run.constraint_names[i] for i in run.constraint]
-    found = violations(problem, run.method, run.t, run.theta, run.target, names, run.events)
+    found = violations(problem, run.method, run.t, run.theta, run.target, names, run.events, run.approaches)
     # an event may lie between the last sample and the next one (a hit the plan stopped at)
     t_next = (float(run.t[-1]) if run.t.size else 0.0) + 1.0 / problem.settings.rate
     kept = [e for e in run.events if e.time <= t_next + 1e-6]  # to the hits' localization accuracy

@@ -10,7 +10,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Collision, JointLimit, Unavoidable, vector
-from xjac.obstacles.disks import clearances, first_collision, tip_inside
+from xjac.obstacles.disks import Approach, clearances, first_collision, tip_inside
 from xjac.problem import Problem
 from xjac.redundancy.projection import project, seeds
 from xjac.resolve.piece import Piece
@@ -21,7 +21,7 @@ def stopped_suffix(stop: bool) -> str:
     return "; stopped" if stop else ""
 
 
-def collisions(problem: Problem, t: FloatArray, piece: Piece) -> Piece:
+def collisions(problem: Problem, t: FloatArray, piece: Piece, found_approaches: tuple[Approach, ...]) -> Piece:
     """The piece with its first collision reported (and whether it could be avoided); cut there on stop."""
     theta = piece.joints(problem.chain.n)
     target, _ = problem.path.reference(t)
@@ -37,7 +37,7 @@ def collisions(problem: Problem, t: FloatArray, piece: Piece) -> Piece:
                 "path",
             )
         )
-    found = first_collision(problem.chain, t, theta, problem.obstacles)
+    found = first_collision(found_approaches)
     if found is None:
         return piece
     sample, j, link = found

@@ -21,7 +21,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
-from xjac.obstacles.disks import clearances
+from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
 from xjac.redundancy.scale import cached_row_scale
 
@@ -78,8 +78,12 @@ def violations(
     target: FloatArray,
     names: Sequence[str],
     events: Sequence[Event],
+    found_approaches: tuple[Approach, ...] | None = None,
 ) -> list[Violation]:
-    """Every requirement of the task that the samples break (empty: the trajectory is acceptable)."""
+    """Every requirement of the task that the samples break (empty: the trajectory is acceptable).
+
+    `found_approaches` are the obstacles' approaches over these samples when the caller has them
+    (the planner measures clearance once per plan); otherwise they are measured here."""
     if t.size == 0:
         return []
     tolerance = problem.settings.tolerance
@@ -99,19 +103,22 @@ def violations(
             bad = (relative > tolerance) & ~free & (labels == name)
             out.append(_violation("constraint", bad, t, relative, f"constraint {name}", tolerance))
     if problem.obstacles:
-        table = clearances(problem.chain, theta, problem.obstacles)  # (k, m, n)
-        for j, disk in enumerate(problem.obstacles):
-            c = np.min(table[:, j, :], axis=-1)
-            if np.any(c < 0.0):
-                worst = int(np.argmin(c))
-                link = int(np.argmin(table[worst, j, :])) + 1
-                out.append(_violation("collision", c < 0.0, t, c, f"obstacle {disk.name}, link {link}", 0.0, False))
+        if found_approaches is None:
+            found_approaches = approaches(problem.chain, t, theta, problem.obstacles)
+        out += [_collision(a, t) for a in found_approaches if a.colliding]
     if problem.joint_limits is not None:
         low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]
         outside = np.maximum(low - theta, theta - high)  # > 0 outside, (k, n)
         for i in range(problem.chain.n):
             out.append(_violation("joint_limit", outside[:, i] > 0.0, t, outside[:, i], f"joint {i + 1}", 0.0))
     return sorted((v for v in out if v is not None), key=lambda v: (v.first_time, v.kind, v.where))
+
+
+def _collision(found: Approach, t: FloatArray) -> Violation:
+    """The collision violation of one obstacle (worst: its closest approach, the deepest overlap)."""
+    where = f"obstacle {found.name}, link {found.link}"
+    first = float(t[found.first_sample])
+    return Violation("collision", first, found.time, found.min_clearance, found.colliding, where, 0.0)
 
 
 def first_sample_outside_limits(problem: Problem, theta: FloatArray) -> tuple[int, int] | None:
