@@ -59,7 +59,7 @@ def help_seconds() -> float | None:
     return statistics.median(times)
 
 
-def _median_seconds(job, repeats: int = 3) -> float:  # noqa: ANN001
+def _median_seconds(job, repeats: int = 5) -> float:  # noqa: ANN001
     times = []
     for _ in range(repeats):
         begin = time.perf_counter()

@@ -9,7 +9,9 @@ from hypothesis.extra.numpy import arrays
 
 from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J, sigma_min_square
 
-entries = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
+# LAPACK itself warns on subnormal matrices (np.linalg.det: "divide by zero"), so the comparison
+# draws normal numbers; xjac's own functions on subnormal ones are a regression test below
+entries = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False, allow_subnormal=False)
 
 
 @settings(max_examples=200, deadline=None)
@@ -44,3 +46,11 @@ def test_regression_sigma_min_of_a_rank_one_matrix_is_zero_not_round_off() -> No
     # found by hypothesis: every entry 6.027e-05; the closed form gave 1e-5 instead of 0
     A = np.full((1, 3, 3), 6.02701186e-05)
     assert sigma_min_square(A)[0] < 1e-18
+
+
+def test_regression_subnormal_matrices_give_finite_measures_without_warnings() -> None:
+    # found by hypothesis: entries 2.2e-313 (subnormal); LAPACK's det warned there, ours must not
+    A = np.full((2, 3, 3), 2.22507386e-313)
+    A[0, 0, 0] = 0.0
+    assert np.all(np.isfinite(determinant(A))) and np.all(np.isfinite(sigma_min_square(A)))
+    assert np.all(sigma_min_square(A) < 1e-300)

@@ -108,6 +108,8 @@ def _max_index(n: int, order: int) -> NDArray[np.int_]:
 def hessian_from_lever(lever: FloatArray) -> FloatArray:
     """d2f_a / dtheta_k dtheta_l = -(p_n - p_{max(k,l)-1})_a from the levers (..., n, 2)."""
     n = lever.shape[-2]
+    if n > 4:  # fancy indexing beats n^2 slice assignments beyond a few links
+        return np.moveaxis(-lever[..., _max_index(n, 2), :], -1, -3)
     out = np.empty(lever.shape[:-2] + (2, n, n))
     for k in range(n):  # element loops beat fancy indexing on many tiny arrays
         for q in range(n):

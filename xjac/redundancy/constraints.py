@@ -41,6 +41,11 @@ def extended_jacobian(constraint: Constraint, kin: Kinematics) -> FloatArray:
     return np.concatenate([kin.J, constraint.jacobian(kin)], axis=-2)
 
 
+#: Up to this many links, elementwise products and short-axis sums beat batched matmul (measured on
+#: the bench: 3 links, 10,000 samples); beyond it, the (..., n, n-2, n) products grow like n^3.
+SMALL = 4
+
+
 @dataclass(frozen=True)
 class Optimal:
     """G = N^T grad g = 0: no self-motion improves the criterion (Theorem 3.1, eq. 3.3).
@@ -64,7 +69,10 @@ class Optimal:
         return chain.n - 2
 
     def value(self, kin: Kinematics) -> FloatArray:
-        return axis_sum(kin.N * self.criterion.gradient(kin)[..., :, None], -2)
+        grad = self.criterion.gradient(kin)
+        if kin.chain.n <= SMALL:
+            return axis_sum(kin.N * grad[..., :, None], -2)
+        return (grad[..., None, :] @ kin.N)[..., 0, :]
 
     def jacobian(self, kin: Kinematics) -> FloatArray:
         # Elementwise products and sums instead of einsum: much faster on many tiny matrices.
@@ -76,7 +84,9 @@ class Optimal:
             - q[..., 0, None, None] * H[..., 0, :, :]
             - q[..., 1, None, None] * H[..., 1, :, :]
         )
-        return axis_sum(kin.N[..., :, :, None] * lagrangian[..., :, None, :], -3)
+        if kin.chain.n <= SMALL:
+            return axis_sum(kin.N[..., :, :, None] * lagrangian[..., :, None, :], -3)
+        return np.swapaxes(kin.N, -1, -2) @ lagrangian  # (..., n-2, n): matmul wins beyond SMALL links
 
     def self_motion_curvature(self, kin: Kinematics) -> FloatArray:
         """Second derivative of g along the unit self-motions, shape (..., n-2, n-2)."""

@@ -34,7 +34,10 @@ def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, 
 def project(
     chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray, tolerance: float
 ) -> tuple[FloatArray, FloatArray]:
-    """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each."""
+    """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each.
+
+    Every configuration takes the same steps until all are within 1e-3 tolerance (so a batch's
+    answers do not depend on which of them converged first)."""
     theta = np.array(theta, dtype=float)
     for _ in range(60):
         kin = Kinematics(chain, theta)

@@ -46,6 +46,31 @@ def choose(problem: Problem, candidates: FloatArray, guess: FloatArray | None) -
     return candidates[np.argmin(np.linalg.norm(candidates, axis=-1))]
 
 
+ENOUGH = 16  # solutions: a multi-start over random seeds stops after the batch that found this many
+BATCH = 250  # random seeds per batch
+
+
+def multi_start(
+    chain: Chain, constraint: Constraint | None, x0: FloatArray, starts: FloatArray, tolerance: float
+) -> tuple[FloatArray, FloatArray]:
+    """Newton from every start onto f = x0, G = 0; (configurations, residuals).
+
+    Grids (n <= 4) are solved at once. Random seeds (n > 4) are first put on the self-motion set
+    (the tip alone, cheap), then solved in batches until ENOUGH solutions are found: in 20 joints
+    most random seeds never reach G = 0, and solving all 2000 took 3 s."""
+    if chain.n <= 4 or constraint is None:
+        return project(chain, constraint, x0, starts, tolerance)
+    found, errors = [], []
+    for begin in range(0, len(starts), BATCH):
+        on_tip, _ = project(chain, None, x0, starts[begin : begin + BATCH], tolerance)
+        theta, error = project(chain, constraint, x0, on_tip, tolerance)
+        found.append(theta)
+        errors.append(error)
+        if int(np.sum(np.concatenate(errors) <= tolerance)) >= ENOUGH:
+            break
+    return np.vstack(found), np.concatenate(errors)
+
+
 def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
     """The start configuration and the events that say how it was found."""
     chain, settings = problem.chain, problem.settings
@@ -82,7 +107,7 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
         except Continuum as family:  # e.g. the tip at the base: any member of the family will do
             theta, error = project(chain, constraint, x0, family.examples, settings.tolerance)
     else:
-        theta, error = project(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
+        theta, error = multi_start(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
     ok = error <= settings.tolerance
     if sheet is not None and not np.any(ok):
         raise PlanningError(
