@@ -15,6 +15,7 @@ from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
 from xjac.problem import Problem
+from xjac.recording.mcap_stream import StreamWriter
 from xjac.recording.scene import hit_marker, static_scene
 from xjac.recording.schemas import (
     ATTACHMENT_RESOLVED,
@@ -79,71 +80,85 @@ class _SampleEncoder:
     """Per-sample payloads (/joint_states, /xjac/state, /tf) encoded straight from the arrays.
 
     The bytes are exactly those json.dumps(..., separators=(",", ":")) writes for the payload
-    dicts (tests/test_recording.py checks it against scene.transforms and the dict forms), at a
-    fraction of the cost, one sample at a time: nothing is held for the whole run.
+    dicts (tests/recording/test_writer.py checks it against scene.transforms and the dict forms):
+    floats by repr, through one str.format per message from a template made once, so the
+    per-sample Python work is three format calls; nothing is held for the whole run.
     """
 
     def __init__(self, run: Run, links: FloatArray) -> None:
         self.run = run
         n = run.theta.shape[1]
-        self.names = json.dumps([f"joint{i + 1}" for i in range(n)], separators=(",", ":"))
+        names = json.dumps([f"joint{i + 1}" for i in range(n)], separators=(",", ":"))
         self.labels = [json.dumps(name) for name in run.constraint_names]
-        self.has_criterion = "true" if run.has_criterion else "false"
-        self.offsets = [0.0] + [float(v) for v in links]
-        self.parents = ["base"] + [f"link{k + 1}" for k in range(n)]
-        self.children = [f"link{k + 1}" for k in range(n)] + ["tip"]
+        floats = ",".join(["@r_"] * n)
+        self.joints = self._template(
+            '{"timestamp":@ts,"name":' + names + ',"position":[' + floats + '],"velocity":[' + floats + "]}"
+        )
+        has = "true" if run.has_criterion else "false"
+        self.state = self._template(
+            '{"timestamp":@ts,"tip":[@r_,@r_],"target":[@r_,@r_],"tracking_error":@r_,"constraint":@s_,'
+            '"constraint_residual":@r_,"criterion":@r_,"has_criterion":' + has + ',"sigma_min_J":@r_,'
+            '"sigma_min_Je":@r_,"det_Je":@r_}'
+        )
+        offsets = [0.0] + [float(v) for v in links]
+        parents = ["base"] + [f"link{k + 1}" for k in range(n)]
+        children = [f"link{k + 1}" for k in range(n)] + ["tip"]
+        identity = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
+        frames = [
+            '{"timestamp":@ts,"parent_frame_id":"world","child_frame_id":"base",'
+            '"translation":{"x":0.0,"y":0.0,"z":0.0},"rotation":' + identity + "}"
+        ]
+        for k in range(n):
+            frames.append(
+                '{"timestamp":@ts,"parent_frame_id":"' + parents[k] + '","child_frame_id":"' + children[k] + '",'
+                '"translation":{"x":'
+                + repr(offsets[k])
+                + ',"y":0.0,"z":0.0},"rotation":{"x":0.0,"y":0.0,"z":@r_,"w":@r_}}'
+            )
+        frames.append(
+            '{"timestamp":@ts,"parent_frame_id":"' + parents[-1] + '","child_frame_id":"tip",'
+            '"translation":{"x":' + repr(offsets[-1]) + ',"y":0.0,"z":0.0},"rotation":' + identity + "}"
+        )
+        self.frames = self._template('{"transforms":[' + ",".join(frames) + "]}")
+
+    @staticmethod
+    def _template(text: str) -> str:
+        """JSON with holes `@ts` (the timestamp), `@r_` (a float, by repr), `@s_` (a string) as a
+        str.format template: braces doubled, holes numbered from 1 (0 is the timestamp)."""
+        out, index = [], 1
+        for k, piece in enumerate(text.split("@")):
+            if k:
+                hole, piece = piece[:2], piece[2:]
+                if hole == "ts":
+                    out.append("{0}")
+                else:
+                    out.append(f"{{{index}!r}}" if hole == "r_" else f"{{{index}}}")
+                    index += 1
+            out.append(piece.replace("{", "{{").replace("}", "}}"))
+        return "".join(out)
 
     def chunk(self, start: int, stop: int) -> Iterator[tuple[int, str, bytes]]:
         run = self.run
         part = slice(start, stop)
         ns = np.round(run.t[part] * 1e9).astype(np.int64).tolist()
-        theta, theta_dot = run.theta[part].tolist(), run.theta_dot[part].tolist()
-        tip, target = run.tip[part].tolist(), run.target[part].tolist()
-        columns = [
-            getattr(run, key)[part].tolist()
-            for key in ("tracking_error", "residual", "criterion", "sigma_min_J", "sigma_min_Je", "det_Je")
-        ]
-        constraint = run.constraint[part].tolist()
+        joints = np.hstack([run.theta[part], run.theta_dot[part]]).tolist()
+        numbers = np.column_stack(
+            [run.tip[part], run.target[part], run.tracking_error[part], run.residual[part], run.criterion[part]]
+            + [run.sigma_min_J[part], run.sigma_min_Je[part], run.det_Je[part]]
+        ).tolist()
+        labels = [self.labels[c] for c in run.constraint[part].tolist()]
+        half = (run.theta[part] / 2.0).ravel().tolist()  # exact: a power of two
+        rotation = np.empty((stop - start, run.theta.shape[1], 2))
+        rotation[..., 0] = np.reshape(list(map(math.sin, half)), rotation.shape[:2])
+        rotation[..., 1] = np.reshape(list(map(math.cos, half)), rotation.shape[:2])
+        rotations = rotation.reshape(stop - start, -1).tolist()
+        joints_format, state_format, frames_format = self.joints.format, self.state.format, self.frames.format
         for k, time_ns in enumerate(ns):
-            ts = _ts(time_ns)
-            yield (
-                time_ns,
-                "/joint_states",
-                (
-                    f'{{"timestamp":{ts},"name":{self.names},"position":[{_numbers(theta[k])}],'
-                    f'"velocity":[{_numbers(theta_dot[k])}]}}'
-                ).encode(),
-            )
-            error, residual, criterion, sigma_j, sigma_e, det = (column[k] for column in columns)
-            yield (
-                time_ns,
-                "/xjac/state",
-                (
-                    f'{{"timestamp":{ts},"tip":[{_numbers(tip[k])}],"target":[{_numbers(target[k])}],'
-                    f'"tracking_error":{error!r},"constraint":{self.labels[constraint[k]]},'
-                    f'"constraint_residual":{residual!r},"criterion":{criterion!r},"has_criterion":{self.has_criterion},'
-                    f'"sigma_min_J":{sigma_j!r},"sigma_min_Je":{sigma_e!r},"det_Je":{det!r}}}'
-                ).encode(),
-            )
-            yield time_ns, "/tf", self._frames(ts, theta[k])
-
-    def _frames(self, ts: str, theta: list[float]) -> bytes:
-        identity = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
-        parts = [
-            f'{{"timestamp":{ts},"parent_frame_id":"world","child_frame_id":"base",'
-            f'"translation":{{"x":0.0,"y":0.0,"z":0.0}},"rotation":{identity}}}'
-        ]
-        for k, angle in enumerate(theta):
-            rotation = f'{{"x":0.0,"y":0.0,"z":{math.sin(angle / 2.0)!r},"w":{math.cos(angle / 2.0)!r}}}'
-            parts.append(
-                f'{{"timestamp":{ts},"parent_frame_id":"{self.parents[k]}","child_frame_id":"{self.children[k]}",'
-                f'"translation":{{"x":{self.offsets[k]!r},"y":0.0,"z":0.0}},"rotation":{rotation}}}'
-            )
-        parts.append(
-            f'{{"timestamp":{ts},"parent_frame_id":"{self.parents[-1]}","child_frame_id":"tip",'
-            f'"translation":{{"x":{self.offsets[-1]!r},"y":0.0,"z":0.0}},"rotation":{identity}}}'
-        )
-        return ('{"transforms":[' + ",".join(parts) + "]}").encode()
+            ts = f'{{"sec":{time_ns // 1_000_000_000},"nsec":{time_ns % 1_000_000_000}}}'
+            yield time_ns, "/joint_states", joints_format(ts, *joints[k]).encode()
+            row = numbers[k]
+            yield time_ns, "/xjac/state", state_format(ts, *row[:5], labels[k], *row[5:]).encode()
+            yield time_ns, "/tf", frames_format(ts, *rotations[k]).encode()
 
 
 def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
@@ -208,8 +223,6 @@ def write_run(
 ) -> None:
     """Write the log, streamed; `output` appears only when complete (an existing file is never damaged)."""
     task_bytes = task_text.encode() if isinstance(task_text, str) else task_text
-    from mcap.writer import CompressionType, Writer
-
     arrays = (
         run.theta,
         run.theta_dot,
@@ -225,12 +238,12 @@ def write_run(
     if not all(np.all(np.isfinite(a)) for a in arrays):
         raise RuntimeError("non-finite values in a run (a bug): nothing written")
     with atomic_output(output) as stream:
-        writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD, enable_data_crcs=True)
-        writer.start(profile="", library=f"xjac {__version__}")
+        writer = StreamWriter(stream, CHUNK_SIZE)
+        writer.start(library=f"xjac {__version__}")
         try:
-            writer.add_attachment(0, 0, ATTACHMENT_TASK, "application/yaml", task_bytes)
+            writer.add_attachment(ATTACHMENT_TASK, "application/yaml", task_bytes)
             resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
-            writer.add_attachment(0, 0, ATTACHMENT_RESOLVED, "application/json", resolved)
+            writer.add_attachment(ATTACHMENT_RESOLVED, "application/json", resolved)
             writer.add_metadata(
                 METADATA_NAME,
                 {
@@ -246,7 +259,6 @@ def write_run(
             for topic, schema in TOPICS.items():
                 schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
                 channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
-            for sequence, (ns, topic, data) in enumerate(records(run, problem)):
-                writer.add_message(channels[topic], log_time=ns, data=data, publish_time=ns, sequence=sequence)
+            writer.add_messages((channels[topic], ns, data) for ns, topic, data in records(run, problem))
         finally:
             writer.finish()

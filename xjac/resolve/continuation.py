@@ -241,13 +241,10 @@ def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_mi
 
     along, met, span = _on_chord(branch, left, right, value)
 
-    def safe(s: float) -> float:
-        try:
-            return along(s)
-        except _Unreachable:
-            return np.inf
-
-    minimize_scalar(safe, bounds=(min(0.0, span), max(0.0, span)), method="bounded", options={"xatol": 1e-12})
+    try:  # a trial point the corrector cannot reach ends the search (the best point so far stands)
+        minimize_scalar(along, bounds=(min(0.0, span), max(0.0, span)), method="bounded", options={"xatol": 1e-12})
+    except _Unreachable:
+        pass
     return min(met.values(), key=value)
 
 
