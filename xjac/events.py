@@ -233,6 +233,8 @@ class Violation:
     def _allowed(self) -> str:
         if self.kind == "collision":
             return "clearance >= 0"
+        if self.kind == "clearance":
+            return f"clearance >= {self.limit:g} (settings.clearance_margin)"
         if self.kind == "joint_limit":
             return "inside the limits"
         return f"<= {self.limit:.3g}"

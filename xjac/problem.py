@@ -44,11 +44,14 @@ class Settings:
     transition_duration: float = 0.5  # [s]
     tip_feedback: float = 0.0  # [1/s] closed-loop gain on the tip error (other methods only)
     tip_projection: bool = False  # project the tip onto the path after each sample (other methods)
+    clearance_margin: float = 0.0  # [length] a link closer than this to an obstacle is a violation
 
     def __post_init__(self) -> None:
         for name in ("on_singularity", "on_collision", "on_joint_limit"):
             _one_of(f"settings.{name}", getattr(self, name), get_args(OnEvent))
         _one_of("settings.switch_policy", self.switch_policy, POLICIES)
+        if not (0.0 <= self.clearance_margin < np.inf):
+            raise ModelError(f"settings.clearance_margin: must be finite and >= 0, got {self.clearance_margin}")
         if not (self.rate > 0 and np.isfinite(self.rate)):
             raise ModelError(f"settings.rate: must be > 0 samples/s, got {self.rate}")
         if not (MIN_TOLERANCE <= self.tolerance <= MAX_TOLERANCE):

@@ -9,7 +9,14 @@ from hypothesis import strategies as st
 from tests.conftest import CHAINS, UNIT3, central_difference, configurations
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import jacobian
-from xjac.redundancy.criteria import JointCentering, LinkLineDistance, Manipulability, Sin2
+from xjac.redundancy.criteria import (
+    JointCentering,
+    JointLimitMargin,
+    LinkLineDistance,
+    Manipulability,
+    Sin2,
+    WeightedSum,
+)
 
 
 def criteria_for(n: int) -> list:
@@ -19,7 +26,34 @@ def criteria_for(n: int) -> list:
         LinkLineDistance(min(3, n), np.array([2.5, 0.3])),
         LinkLineDistance(1, np.array([-0.4, 1.1])),
         JointCentering(np.linspace(-0.5, 0.5, n), np.linspace(1.0, 2.0, n)),
+        WeightedSum(((1.0, Sin2()), (-0.3, Manipulability()), (0.2, LinkLineDistance(1, np.array([0.5, 0.5]))))),
     ]
+
+
+WIDE = JointLimitMargin(np.full(8, -4.0), np.full(8, 4.0))  # every drawn configuration lies inside
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, len(CHAINS) - 1), st.data())
+def test_joint_limit_margin_derivatives_inside_the_limits(k: int, data: st.DataObject) -> None:
+    chain = CHAINS[k]
+    margin = JointLimitMargin(WIDE.low[: chain.n], WIDE.high[: chain.n])
+    theta = data.draw(configurations(chain.n, 3))
+    kin = Kinematics(chain, theta)
+    numeric = central_difference(lambda t: margin.value(Kinematics(chain, t)), theta)
+    np.testing.assert_allclose(margin.gradient(kin), numeric, rtol=1e-6, atol=1e-7)
+    numeric = central_difference(lambda t: margin.gradient(Kinematics(chain, t)), theta)
+    np.testing.assert_allclose(margin.hessian(kin), numeric, rtol=1e-5, atol=1e-6)
+
+
+def test_joint_limit_margin_is_zero_mid_range_and_finite_outside_the_limits() -> None:
+    margin = JointLimitMargin(np.array([-1.0, 0.0, -2.0]), np.array([1.0, 2.0, 0.0]))
+    middle = Kinematics(UNIT3, np.array([0.0, 1.0, -1.0]))
+    assert abs(float(margin.value(middle))) < 1e-15 and np.allclose(margin.gradient(middle), 0.0)
+    outside = Kinematics(UNIT3, np.array([[1.5, 1.0, -1.0], [0.0, -0.5, 0.3]]))
+    for values in (margin.value(outside), margin.gradient(outside), margin.hessian(outside)):
+        assert np.all(np.isfinite(values))
+    assert margin.gradient(outside)[0, 0] > 0 and margin.gradient(outside)[1, 1] < 0  # descent points back inside
 
 
 @settings(max_examples=40, deadline=None)

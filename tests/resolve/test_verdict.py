@@ -243,3 +243,21 @@ def test_a_fold_passage_goes_on_across_a_segment_boundary(tmp_path: Path) -> Non
     assert "lost" not in kinds and "passage" in kinds  # the passage, in the second segment
     assert report["samples"] == first["samples"]
     assert not [v for v in report["violations"] if v["kind"] == "tracking"]
+
+
+def test_clearance_margin_makes_a_near_pass_a_violation(tmp_path: Path) -> None:
+    """The two-post circle clears its posts by 0.144: fine with no margin, a `clearance` violation
+    (exit 3, not a collision) with settings.clearance_margin: 0.2."""
+    import json
+    import shutil
+    import subprocess
+
+    text = (TASKS / "two_posts_circle.yaml").read_text()
+    task = tmp_path / "margin.yaml"
+    task.write_text(text.replace("  on_singularity: continue", "  on_singularity: continue\n  clearance_margin: 0.2"))
+    done = subprocess.run([shutil.which("xjac") or "xjac", "plan", str(task), "--json"], capture_output=True, text=True)
+    report = json.loads(done.stdout)
+    assert done.returncode == 3 and report["verdict"] == "violations"
+    [found] = report["violations"]
+    assert found["kind"] == "clearance" and found["limit"] == 0.2 and "obstacle high" in found["where"]
+    assert 0.0 < found["worst_value"] < 0.2 and not report["collision"]

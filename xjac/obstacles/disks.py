@@ -64,18 +64,21 @@ class Approach:
     first_sample: int  # the first of them (-1 when none)
     first_value: float
     first_link: int
+    within_margin: int = 0  # samples closer than the margin (clearance < margin; with margin 0: colliding)
+    margin_first: int = -1  # the first of them (-1 when none)
 
 
 CHUNK = 4096  # samples per pass: (CHUNK, obstacles, links) arrays stay in cache-sized blocks
 
 
 def approaches(
-    chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...], chunk: int = CHUNK
+    chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...], chunk: int = CHUNK, margin: float = 0.0
 ) -> tuple[Approach, ...]:
     """Every obstacle's Approach, from one chunked pass over the samples (memory bounded by CHUNK)."""
     m = len(disks)
     best, best_at, best_link = np.full(m, np.inf), np.zeros(m, int), np.zeros(m, int)
     count, first_at, first_value, first_link = np.zeros(m, int), np.full(m, -1), np.zeros(m), np.zeros(m, int)
+    close, close_at = np.zeros(m, int), np.full(m, -1)
     centers = np.array([disk.center for disk in disks]).reshape(m, 2)
     radii = np.array([disk.radius for disk in disks])
     for begin in range(0, len(theta), chunk):
@@ -92,6 +95,9 @@ def approaches(
         first_at = np.where(new, begin + first, first_at)
         first_value = np.where(new, per[first, rows], first_value)
         first_link = np.where(new, link[first, rows] + 1, first_link)
+        near = per < margin
+        close += near.sum(axis=0)
+        close_at = np.where((close_at < 0) & near.any(axis=0), begin + near.argmax(axis=0), close_at)
     return tuple(
         Approach(
             disk.name,
@@ -102,6 +108,8 @@ def approaches(
             int(first_at[j]),
             float(first_value[j]),
             int(first_link[j]),
+            int(close[j]),
+            int(close_at[j]),
         )
         for j, disk in enumerate(disks)
     )

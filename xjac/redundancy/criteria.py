@@ -9,6 +9,7 @@ gradient and Hessian against central differences.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -256,3 +257,69 @@ class ObstacleClearance:
             - grad_rho[..., :, None] * grad_rho[..., None, :] / rho[..., None, None] ** 2
         )
         return np.sum(w[:, None, None] * term, axis=(-3, -4))
+
+
+@dataclass(frozen=True, eq=False)
+class JointLimitMargin:
+    """g = -sum_i log(4 (theta_i - l_i)(h_i - theta_i) / (h_i - l_i)^2): a log barrier on the joint limits.
+
+    Zero when every joint sits mid-range, growing to +infinity at a limit; C-infinity inside the
+    limits. Minimize it to keep every joint away from its limits. With a = theta - l, b = h - theta:
+        grad g_i = -1/a_i + 1/b_i,   Hess g = diag(1/a_i^2 + 1/b_i^2).
+    Outside the limits (a or b <= 0) both are floored at FLOOR of the range, so the values stay
+    finite and the gradient still points back inside.
+    """
+
+    low: FloatArray
+    high: FloatArray
+
+    FLOOR = 1e-9
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "low", np.asarray(self.low, dtype=float))
+        object.__setattr__(self, "high", np.asarray(self.high, dtype=float))
+        if np.any(self.high <= self.low):
+            raise ModelError("joint_limit_margin: every joint needs low < high")
+
+    def _gaps(self, kin: Kinematics) -> tuple[FloatArray, FloatArray]:
+        floor = self.FLOOR * (self.high - self.low)
+        return np.maximum(kin.theta - self.low, floor), np.maximum(self.high - kin.theta, floor)
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        a, b = self._gaps(kin)
+        return -np.sum(np.log(4.0 * a * b / (self.high - self.low) ** 2), axis=-1)
+
+    def gradient(self, kin: Kinematics) -> FloatArray:
+        a, b = self._gaps(kin)
+        return -1.0 / a + 1.0 / b
+
+    def hessian(self, kin: Kinematics) -> FloatArray:
+        a, b = self._gaps(kin)
+        return (1.0 / a**2 + 1.0 / b**2)[..., :, None] * np.eye(kin.chain.n)
+
+
+@dataclass(frozen=True, eq=False)
+class WeightedSum:
+    """g = sum_k w_k g_k: several objectives in one criterion (gradients and Hessians summed)."""
+
+    terms: tuple[tuple[float, Criterion], ...]
+
+    def __post_init__(self) -> None:
+        if not self.terms:
+            raise ModelError("sum: needs at least one weighted criterion")
+
+    def _total(self, part: Callable[[Criterion], FloatArray]) -> FloatArray:
+        weight, first = self.terms[0]
+        out = weight * part(first)
+        for weight, criterion in self.terms[1:]:
+            out = out + weight * part(criterion)
+        return out
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        return self._total(lambda c: c.value(kin))
+
+    def gradient(self, kin: Kinematics) -> FloatArray:
+        return self._total(lambda c: c.gradient(kin))
+
+    def hessian(self, kin: Kinematics) -> FloatArray:
+        return self._total(lambda c: c.hessian(kin))

@@ -221,7 +221,9 @@ def analyze(log: RecordedLog) -> Analysis:
         sigma_e[mask], sigma_j[mask] = m["sigma_min_Je"], m["sigma_min_J"]
     status = str(log.metadata.get("status", "unknown"))
     method = str(log.metadata.get("method", "unknown"))
-    found_approaches = approaches(problem.chain, run.t, run.theta, problem.obstacles)
+    found_approaches = approaches(
+        problem.chain, run.t, run.theta, problem.obstacles, margin=problem.settings.clearance_margin
+    )
     events = logged_events(log)
     found = violations(problem, method, run.t, run.theta, run.target, run.constraint, events, found_approaches)
     report: dict[str, Any] = {

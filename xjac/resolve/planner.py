@@ -58,7 +58,9 @@ def plan(problem: Problem) -> Run:
 
 def measured(problem: Problem, t: FloatArray, theta: FloatArray) -> tuple[Approach, ...]:
     """Every obstacle's approach over the samples: clearance is measured once per plan."""
-    return approaches(problem.chain, t, theta, problem.obstacles) if problem.obstacles else ()
+    if not problem.obstacles:
+        return ()
+    return approaches(problem.chain, t, theta, problem.obstacles, margin=problem.settings.clearance_margin)
 
 
 def _follow(problem: Problem, theta0: FloatArray, t: FloatArray) -> tuple[Piece, list[str] | None]:

@@ -104,8 +104,12 @@ def violations(
             out.append(_violation("constraint", bad, t, relative, f"constraint {name}", tolerance))
     if problem.obstacles:
         if found_approaches is None:
-            found_approaches = approaches(problem.chain, t, theta, problem.obstacles)
+            found_approaches = approaches(
+                problem.chain, t, theta, problem.obstacles, margin=problem.settings.clearance_margin
+            )
         out += [_collision(a, t) for a in found_approaches if a.colliding]
+        margin = problem.settings.clearance_margin
+        out += [_too_close(a, t, margin) for a in found_approaches if a.within_margin and not a.colliding]
     if problem.joint_limits is not None:
         low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]
         outside = np.maximum(low - theta, theta - high)  # > 0 outside, (k, n)
@@ -119,6 +123,13 @@ def _collision(found: Approach, t: FloatArray) -> Violation:
     where = f"obstacle {found.name}, link {found.link}"
     first = float(t[found.first_sample])
     return Violation("collision", first, found.time, found.min_clearance, found.colliding, where, 0.0)
+
+
+def _too_close(found: Approach, t: FloatArray, margin: float) -> Violation:
+    """A link inside settings.clearance_margin of an obstacle (without touching it)."""
+    where = f"obstacle {found.name}, link {found.link}"
+    first = float(t[found.margin_first])
+    return Violation("clearance", first, found.time, found.min_clearance, found.within_margin, where, margin)
 
 
 def first_sample_outside_limits(problem: Problem, theta: FloatArray) -> tuple[int, int] | None:

@@ -46,6 +46,18 @@ def _criterion(
 ) -> Any:
     if c.sin2 is not None:
         return K.Sin2()
+    if c.sum is not None:
+        terms = tuple(
+            (term.weight, _criterion(term, chain, limits, loc + ("sum", k), checks, disks))
+            for k, term in enumerate(c.sum)
+        )
+        return K.WeightedSum(terms)
+    if c.joint_limit_margin is not None:
+        if limits is None:
+            checks.add(loc + ("joint_limit_margin",), "needs mechanism.joint_limits (the limits to keep away from)")
+            return K.Sin2()
+        bounds = np.array(limits, dtype=float)
+        return K.JointLimitMargin(bounds[:, 0], bounds[:, 1])
     if c.manipulability is not None:
         return K.Manipulability()
     if c.obstacle_clearance is not None:

@@ -6,14 +6,33 @@ freely, never rename them. Units: angles [rad], lengths in the task's unit, time
 
 from __future__ import annotations
 
+import math
+import re
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 from xjac.problem import MAX_TOLERANCE, MIN_TOLERANCE, TOLERANCE_RANGE, Method, OnEvent, SwitchPolicy
 from xjac.problem import Settings as ProblemSettings
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$")
+
+
+def _angle(value: object) -> object:
+    """An angle as written: a number [rad], or a string "90 deg" / "1.5 rad"; anything else is left
+    for the float validation to refuse."""
+    if isinstance(value, str):
+        found = ANGLE.match(value)
+        if found is None:
+            raise ValueError(f'expected an angle: a number in radians, or a string like "90 deg" (got {value!r})')
+        number = float(found.group(1))
+        return math.radians(number) if found.group(2) == "deg" else number
+    return value
+
+
+#: An angle field: radians, or "N deg" / "N rad" (the resolved task shows radians).
+Angle = Annotated[float, BeforeValidator(_angle), Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Point = tuple[Finite, Finite]
 JointIndex = Annotated[int, Field(ge=1)]
@@ -44,7 +63,7 @@ class OneOf(Spec):
 
 class Mechanism(Spec):
     links: Annotated[list[Positive], Field(min_length=2)]
-    joint_limits: list[tuple[Finite, Finite]] | None = None
+    joint_limits: list[tuple[Angle, Angle]] | None = None
 
 
 class Obstacle(Spec):
@@ -59,7 +78,7 @@ class LineSpec(Spec):
 
 class ArcSpec(Spec):
     center: Point
-    angle: Finite
+    angle: Angle
 
 
 class WaypointsSpec(Spec):
@@ -97,9 +116,9 @@ class PathSpec(Spec):
 
 
 class InitialSpec(Spec):
-    joints: list[Finite] | None = None
+    joints: list[Angle] | None = None
     auto: bool = False
-    guess: list[Finite] | None = None
+    guess: list[Angle] | None = None
     sheet: str | None = None
 
     @model_validator(mode="after")
@@ -119,7 +138,7 @@ class LinkLineDistanceSpec(Spec):
 
 
 class JointCenteringSpec(Spec):
-    center: list[Finite] | None = None
+    center: list[Angle] | None = None
     width: list[Positive] | None = None
 
 
@@ -135,6 +154,30 @@ class Criterion(OneOf):
     link_line_distance: LinkLineDistanceSpec | None = None
     joint_centering: JointCenteringSpec | None = None
     obstacle_clearance: ObstacleClearanceSpec | None = None
+    joint_limit_margin: Empty | None = None
+    sum: Annotated[list[Term], Field(min_length=1)] | None = None
+
+
+class Term(Criterion):
+    """One weighted criterion of a `sum`: `weight` and exactly one criterion."""
+
+    weight: Finite = 1.0
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> Term:
+        chosen = [name for name in Criterion.model_fields if getattr(self, name) is not None]
+        if len(chosen) != 1:
+            raise ValueError(
+                f"set weight and exactly one of: {', '.join(Criterion.model_fields)} (got {', '.join(chosen) or 'none'})"
+            )
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(name for name in Criterion.model_fields if getattr(self, name) is not None)
+
+
+Criterion.model_rebuild()
 
 
 class OptimalSpec(Spec):
@@ -216,6 +259,7 @@ class Settings(Spec):
     passage_speed: Positive = DEFAULT.passage_speed
     tip_feedback: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = DEFAULT.tip_feedback
     tip_projection: bool = DEFAULT.tip_projection
+    clearance_margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] = DEFAULT.clearance_margin
 
     @field_validator("tolerance")
     @classmethod
