@@ -215,7 +215,7 @@ class Unavoidable(Event):
 class Violation:
     """One requirement that does not hold: kind, when first, how bad at worst, and where."""
 
-    kind: str  # tracking | constraint | collision | joint_limit
+    kind: str  # tracking | constraint | collision | clearance | joint_limit | joint_speed | joint_acceleration | tip_speed
     first_time: float  # [s]
     worst_time: float  # [s]
     worst_value: float  # tracking: distance; constraint: relative |G|; collision: clearance; limit: rad outside
@@ -237,6 +237,8 @@ class Violation:
             return f"clearance >= {self.limit:g} (settings.clearance_margin)"
         if self.kind == "joint_limit":
             return "inside the limits"
+        if self.kind in ("joint_speed", "joint_acceleration", "tip_speed"):
+            return f"<= {self.limit:.6g} (timing)"
         return f"<= {self.limit:.3g}"
 
     def as_dict(self) -> dict[str, object]:

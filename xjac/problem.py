@@ -102,6 +102,36 @@ class SwitchRule:
             _one_of("switching.policy", self.policy, POLICIES)
 
 
+TimingMode = Literal["retime", "check"]
+
+
+@dataclass(frozen=True, eq=False)
+class Timing:
+    """Limits a real arm has: joint speed [rad/s] and acceleration [rad/s^2] per joint, tip speed
+    [length/s]; `retime` re-times the planned path to the fastest timing within them, `check` only
+    reports where the planned timing breaks them."""
+
+    max_joint_velocity: FloatArray | None = None  # (n,)
+    max_joint_acceleration: FloatArray | None = None  # (n,)
+    max_tip_speed: float | None = None
+    mode: TimingMode = "retime"
+
+    def __post_init__(self) -> None:
+        _one_of("timing.mode", self.mode, get_args(TimingMode))
+        for name in ("max_joint_velocity", "max_joint_acceleration"):
+            value = getattr(self, name)
+            if value is not None:
+                value = np.array(value, dtype=float)
+                if value.ndim != 1 or not np.all(np.isfinite(value)) or np.any(value <= 0):
+                    raise ModelError(f"timing.{name}: every limit must be finite and > 0")
+                value.flags.writeable = False
+                object.__setattr__(self, name, value)
+        if self.max_tip_speed is not None and not (0 < self.max_tip_speed < np.inf):
+            raise ModelError("timing.max_tip_speed: must be finite and > 0")
+        if self.mode == "retime" and (self.max_joint_velocity is None or self.max_joint_acceleration is None):
+            raise ModelError("timing: retime needs both max_joint_velocity and max_joint_acceleration (or mode: check)")
+
+
 @dataclass(frozen=True, eq=False)
 class Problem:
     """Everything `plan` needs: chain, tip path, named constraints, method and settings."""
@@ -117,6 +147,7 @@ class Problem:
     obstacles: tuple[Disk, ...] = ()
     switching: tuple[SwitchRule, ...] = ()
     joint_limits: FloatArray | None = None  # (n, 2) [rad]: low, high per joint
+    timing: Timing | None = None  # joint speed and acceleration limits (resolve/timing.py)
 
     def __post_init__(self) -> None:
         if self.active not in self.constraints:

@@ -3,12 +3,49 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event, SingularityHit, Violation
 from xjac.obstacles.disks import Approach
+
+
+@dataclass(frozen=True)
+class Binding:
+    """Where a limit binds: the first sample of a stretch at >= 99.9 % of it."""
+
+    time: float  # [s] (retimed)
+    limit: str  # joint_velocity | joint_acceleration | tip_speed
+    joint: int  # 1-based; 0 for the tip
+    sigma_min_Je: float  # small near a fold: the limit binds because the joints must race there
+
+
+@dataclass(frozen=True)
+class TimingReport:
+    """Planned against retimed: durations, each joint's peak speed and acceleration over its limit."""
+
+    mode: str
+    planned_duration: float
+    duration: float  # retimed (equal to the planned one in `check` mode)
+    peak_velocity_ratio: tuple[float, ...]
+    peak_acceleration_ratio: tuple[float, ...]
+    peak_tip_speed_ratio: float | None
+    binding: tuple[Binding, ...]
+    failed: str = ""  # why toppra could not retime (then the planned timing is kept and checked)
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "mode": self.mode,
+            "planned_duration": self.planned_duration,
+            "duration": self.duration,
+            "peak_velocity_ratio": list(self.peak_velocity_ratio),
+            "peak_acceleration_ratio": list(self.peak_acceleration_ratio),
+            "peak_tip_speed_ratio": self.peak_tip_speed_ratio,
+            "binding": [vars(b) for b in self.binding],
+            "failed": self.failed,
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,10 +78,14 @@ class Run:
     extremum: str | None = None  # of the criterion at the start: maximum | minimum | saddle
     violations: tuple[Violation, ...] = ()  # verdict.py: requirements of the task that do not hold
     approaches: tuple[Approach, ...] = ()  # per obstacle, over these samples (measured once per plan)
+    theta_ddot: FloatArray | None = None  # (k, n) [rad/s^2], when timed under limits (resolve/timing.py)
+    timing: TimingReport | None = None
 
     def __post_init__(self) -> None:
         for name in PER_SAMPLE:  # the planner built these arrays for this Run alone: freeze, no copy
-            getattr(self, name).flags.writeable = False
+            value = getattr(self, name)
+            if value is not None:
+                value.flags.writeable = False
 
     @property
     def samples(self) -> int:
@@ -65,7 +106,8 @@ class Run:
 
     def head(self, keep: int) -> Run:
         """The first `keep` samples (events and verdict unchanged)."""
-        return replace(self, **{name: getattr(self, name)[:keep] for name in PER_SAMPLE})
+        cut: dict[str, Any] = {name: _head(getattr(self, name), keep) for name in PER_SAMPLE}
+        return replace(self, **cut)
 
 
 #: The fields of a Run that hold one row per sample.
@@ -82,4 +124,9 @@ PER_SAMPLE = (
     "sigma_min_Je",
     "det_Je",
     "constraint",
+    "theta_ddot",
 )
+
+
+def _head(value: FloatArray | None, keep: int) -> FloatArray | None:
+    return None if value is None else value[:keep]

@@ -73,6 +73,7 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> di
         "switches": [switch_entry(e.time, e.kind, e.data) for e in run.events if isinstance(e, Switch)],
         **clearance_report(run.approaches),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
+        "timing": run.timing.as_dict() if run.timing is not None else None,
         **verdict_entries(run.status, run.violations),
     }
 

@@ -26,6 +26,7 @@ from xjac.resolve.requirements import collisions, joint_limits
 from xjac.resolve.sample_check import missed_crossings
 from xjac.resolve.start import solve_start
 from xjac.resolve.switch import plan_with_switching
+from xjac.resolve.timing import timed, timing_violations
 from xjac.resolve.verdict import violations
 from xjac.run import Run
 
@@ -53,7 +54,7 @@ def plan(problem: Problem) -> Run:
         run = _with_missed_crossings(problem, run, np.concatenate(piece.exact))
     if problem.obstacles and run.samples < measured_count:  # cut short after measuring (a stop): measure its samples
         found = measured(problem, run.t, run.theta)
-    return judged(problem, replace(run, approaches=found))
+    return judged(problem, timed(problem, replace(run, approaches=found)))
 
 
 def measured(problem: Problem, t: FloatArray, theta: FloatArray) -> tuple[Approach, ...]:
@@ -90,6 +91,10 @@ def judged(problem: Problem, run: Run) -> Run:
     """The run with its violations (verdict.py) and events no later than its last sample."""
     names = [run.constraint_names[i] for i in run.constraint]
     found = violations(problem, run.method, run.t, run.theta, run.target, names, run.events, run.approaches)
+    found = sorted(
+        found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
+        key=lambda v: (v.first_time, v.kind, v.where),
+    )
     # an event may lie between the last sample and the next one (a hit the plan stopped at)
     t_next = (float(run.t[-1]) if run.t.size else 0.0) + 1.0 / problem.settings.rate
     kept = [e for e in run.events if e.time <= t_next + 1e-6]  # to the hits' localization accuracy

@@ -1,0 +1,320 @@
+"""Timing under limits: the planned joint path re-timed to the fastest timing within joint speed,
+joint acceleration and tip speed limits (time-optimal path parametrization, TOPP-RA via toppra).
+
+Retiming changes only *when* each planned configuration is reached: the samples keep their joints,
+so the tip stays on its geometric path and every constraint residual is unchanged. The path
+parameter is the planned time s; its derivative d theta / ds at the samples is the planned joint
+velocity (exact on the branch), and a cubic Hermite spline through the samples with those
+derivatives is the geometric path toppra times. Each moving segment of the tip path is re-timed on
+its own, from rest to rest; holds stay dwells of their planned duration. With the path velocity
+sd (s) and acceleration sdd that toppra returns at the samples,
+
+    dt = 2 ds / (sd_k + sd_{k+1})        (constant sdd between samples)
+    theta' = theta_s sd,   theta'' = theta_ss sd^2 + theta_s sdd
+
+and the limits hold at every sample (toppra enforces them there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline
+
+from xjac.arrays import FloatArray
+from xjac.events import Event, Passage, Switch, Violation
+from xjac.kinematics.cache import Kinematics
+from xjac.problem import Problem, Timing
+from xjac.run import Binding, Run, TimingReport
+
+#: caps on the path speed sd (times the planned speed) and acceleration sdd [1/s], tried in turn: some
+#: bound is needed (at rest every d theta / ds is 0 and sd would be unbounded there), toppra's LP
+#: solver fails on some stretches with large ones (measured: 1e3 fails where 1e2 works), and a cap
+#: that binds is reported (`path_cap` in the timing report), never silent
+CAPS = ((1e3, 1e3), (1e2, 1e2), (1e1, 1e1))
+SLACK = 1e-6  # relative: a sample within (1 + SLACK) of its limit respects it (toppra's solver tolerance)
+
+
+def limits_of(timing: Timing, n: int) -> tuple[FloatArray, FloatArray]:
+    """Per-joint velocity and acceleration limits (inf where the task sets none), (n,) each."""
+    velocity = (
+        np.full(n, np.inf) if timing.max_joint_velocity is None else np.broadcast_to(timing.max_joint_velocity, n)
+    )
+    acceleration = (
+        np.full(n, np.inf)
+        if timing.max_joint_acceleration is None
+        else np.broadcast_to(timing.max_joint_acceleration, n)
+    )
+    return np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float)
+
+
+def tip_speed(problem: Problem, theta: FloatArray, theta_dot: FloatArray) -> FloatArray:
+    """|J theta'| at every sample."""
+    J = Kinematics(problem.chain, theta).J
+    return np.linalg.norm(np.einsum("kan,kn->ka", J, theta_dot), axis=-1)
+
+
+def accelerations(t: FloatArray, theta_dot: FloatArray) -> FloatArray:
+    """theta'' of the planned timing, by second-order differences of theta' over the samples."""
+    if len(t) < 2:
+        return np.zeros_like(theta_dot)
+    return np.gradient(theta_dot, t, axis=0)
+
+
+def timed(problem: Problem, run: Run) -> Run:
+    """The run retimed under problem.timing (mode retime), or checked against it (mode check)."""
+    timing = problem.timing
+    if timing is None or run.samples < 2:
+        return run
+    if timing.mode == "check":
+        return replace(run, theta_ddot=accelerations(run.t, run.theta_dot), timing=_report(problem, run, run, "check"))
+    try:
+        retimed = _retime(problem, run)
+    except _Infeasible as why:
+        checked = replace(run, theta_ddot=accelerations(run.t, run.theta_dot))
+        return replace(checked, timing=replace(_report(problem, run, checked, "retime"), failed=str(why)))
+    return replace(retimed, timing=_report(problem, run, retimed, "retime"))
+
+
+class _Infeasible(Exception):
+    """toppra found no timing within the limits (or failed numerically) on a stretch."""
+
+
+def _stretches(problem: Problem, t: FloatArray) -> list[tuple[int, int, bool]]:
+    """(first, last, moves) sample ranges of the path's segments over the samples t."""
+    out: list[tuple[int, int, bool]] = []
+    for segment in problem.path.segments:
+        inside = np.flatnonzero((t >= segment.t0 - 1e-12) & (t <= segment.t1 + 1e-12))
+        if inside.size == 0:
+            continue
+        first = out[-1][1] if out else int(inside[0])
+        last = int(inside[-1])
+        if last > first:
+            out.append((first, last, segment.moves))
+    return out
+
+
+def _retime(problem: Problem, run: Run) -> Run:
+    velocity_limit, acceleration_limit = limits_of(problem.timing, problem.chain.n)  # type: ignore[arg-type]
+    new_t = np.zeros(run.samples)
+    velocity = np.zeros_like(run.theta_dot)
+    acceleration = np.zeros_like(run.theta_dot)
+    for first, last, moves in _stretches(problem, run.t):
+        part = slice(first, last + 1)
+        if not moves or not np.any(run.theta_dot[part]):
+            new_t[part] = new_t[first] + (run.t[part] - run.t[first])  # a dwell keeps its duration
+            continue
+        dt, vel, acc = _stretch(
+            problem, run.t[part], run.theta[part], run.theta_dot[part], velocity_limit, acceleration_limit
+        )
+        new_t[part] = new_t[first] + np.concatenate([[0.0], np.cumsum(dt)])
+        velocity[part], acceleration[part] = vel, acc
+    if run.samples and new_t[-1] == 0.0 and run.t[-1] > 0:
+        raise _Infeasible("nothing moves")
+    covered = max((last for _, last, _ in _stretches(problem, run.t)), default=0)
+    if covered < run.samples - 1:  # samples past the last segment's end (cannot happen; kept timed as planned)
+        new_t[covered + 1 :] = new_t[covered] + (run.t[covered + 1 :] - run.t[covered])
+    mapping = (run.t.copy(), new_t)
+    events = tuple(_moved(event, mapping) for event in run.events)
+    return replace(run, t=new_t, theta_dot=velocity, theta_ddot=acceleration, events=events)
+
+
+def _stretch(
+    problem: Problem,
+    s: FloatArray,
+    theta: FloatArray,
+    theta_s: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """toppra on one moving stretch from rest to rest: (dt between samples, theta', theta'')."""
+
+    timing = problem.timing
+    assert timing is not None
+    # the joints, and the path parameter itself (ds/ds = 1, |sd| <= SD_MAX): at rest (both ends)
+    # every joint's d theta / ds is 0, which leaves sd unbounded there and toppra's sets undefined
+    q = np.column_stack([theta, s])
+    q_s = np.column_stack([theta_s, np.ones(len(s))])
+    path = _HermitePath(s, q, q_s)
+    for sd_cap, sdd_cap in CAPS:
+        found = _solve(problem, path, s, velocity_limit, acceleration_limit, sd_cap, sdd_cap, theta, theta_s)
+        if found is not None:
+            break
+    else:
+        raise _Infeasible(f"toppra found no timing within the limits between t = {s[0]:.6f} s and {s[-1]:.6f} s")
+    sdd, sd, capped = found
+    sd = np.maximum(sd, 0.0)
+    ds = np.diff(s)
+    total = sd[:-1] + sd[1:]
+    dt = np.where(
+        total > 1e-12, 2.0 * ds / np.maximum(total, 1e-300), np.sqrt(2.0 * ds / np.maximum(np.abs(sdd), 1e-300))
+    )
+    u = np.append(sdd, sdd[-1])
+    theta_ss = path(s, 2)[:, : theta.shape[1]]
+    return dt, theta_s * sd[:, None], theta_ss * (sd**2)[:, None] + theta_s * u[:, None]
+
+
+def _solve(
+    problem: Problem,
+    path: _HermitePath,
+    s: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    sd_cap: float,
+    sdd_cap: float,
+    theta: FloatArray,
+    theta_s: FloatArray,
+) -> tuple[FloatArray, FloatArray, bool] | None:
+    """toppra's (sdd, sd) at the samples under the limits and the caps, whether a cap binds; None on failure."""
+    import toppra.algorithm
+    import toppra.constraint
+
+    timing = problem.timing
+    assert timing is not None
+    vmax = np.append(velocity_limit, sd_cap)
+    if timing.max_tip_speed is not None:
+        # |dx/ds| sd <= v_tip is a bound on sd alone: folded into every joint's speed bound at s,
+        # v_i(s) = min(v_i, v_tip |theta_i'(s)| / |dx/ds|), so that |theta_i'| sd <= v_i(s) for all i
+        # holds exactly when both the joint limits and the tip limit do
+        speed_s = CubicHermiteSpline(
+            s, tip_speed(problem, theta, theta_s), np.gradient(tip_speed(problem, theta, theta_s), s)
+        )
+        tip_limit = timing.max_tip_speed
+
+        def bounds(at: FloatArray) -> FloatArray:
+            slope = np.abs(path(np.atleast_1d(at), 1)[0])
+            dx = float(abs(speed_s(float(np.atleast_1d(at)[0]))))
+            varying = vmax.copy()
+            if dx > 1e-300:
+                varying = np.minimum(varying, np.maximum(tip_limit * slope / dx, 1e-12))
+            return np.column_stack([-varying, varying])
+
+        velocity = toppra.constraint.JointVelocityConstraintVarying(bounds)
+    else:
+        velocity = toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]))
+    amax = np.append(acceleration_limit, sdd_cap)
+    constraints = [velocity, toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]))]
+    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel")
+    result = solver.compute_parameterization(0.0, 0.0)
+    sdd, sd = result[0], result[1]
+    if sd is None or not np.all(np.isfinite(sd)) or not np.all(np.isfinite(sdd)):
+        return None
+    capped = bool(np.max(sd) >= 0.999 * sd_cap or np.max(np.abs(sdd)) >= 0.999 * sdd_cap)
+    return sdd, sd, capped
+
+
+class _HermitePath:
+    """The geometric path toppra times: a cubic Hermite spline through the samples with their exact
+    derivatives (scipy), in the interface toppra's algorithms call."""
+
+    def __init__(self, s: FloatArray, q: FloatArray, q_s: FloatArray) -> None:
+        self.spline = CubicHermiteSpline(s, q, q_s, axis=0)
+        self.interval = np.array([s[0], s[-1]])
+
+    def __call__(self, positions: FloatArray, order: int = 0) -> FloatArray:
+        return np.asarray(self.spline(positions, order), dtype=float)
+
+    @property
+    def dof(self) -> int:
+        return int(self.spline.c.shape[-1])
+
+    @property
+    def path_interval(self) -> FloatArray:
+        return self.interval
+
+    @property
+    def waypoints(self) -> None:
+        return None
+
+
+def _moved(event: Event, mapping: tuple[FloatArray, FloatArray]) -> Event:
+    """An event at its retimed time (passages and transitions with their retimed spans)."""
+    old, new = mapping
+
+    def at(time: float) -> float:
+        return float(np.interp(time, old, new))
+
+    note = f" (planned t = {event.time:.6f} s; retimed)"
+    if isinstance(event, Passage):
+        return replace(
+            event, time=at(event.time), start=at(event.start), end=at(event.end), message=event.message + note
+        )
+    if isinstance(event, Switch) and event.duration is not None:
+        duration = at(event.time + event.duration) - at(event.time)
+        return replace(event, time=at(event.time), duration=duration, message=event.message + note)
+    return replace(event, time=at(event.time), message=event.message + note)
+
+
+def _report(problem: Problem, planned: Run, run: Run, mode: str) -> TimingReport:
+    timing = problem.timing
+    assert timing is not None
+    velocity_limit, acceleration_limit = limits_of(timing, problem.chain.n)
+    theta_ddot = run.theta_ddot if run.theta_ddot is not None else accelerations(run.t, run.theta_dot)
+    v_ratio = np.abs(run.theta_dot) / velocity_limit
+    a_ratio = np.abs(theta_ddot) / acceleration_limit
+    tip_ratio = None
+    if timing.max_tip_speed is not None:
+        tip_ratio = tip_speed(problem, run.theta, run.theta_dot) / timing.max_tip_speed
+    binding = _binding(run, v_ratio, "joint_velocity") + _binding(run, a_ratio, "joint_acceleration")
+    if tip_ratio is not None:
+        binding += _binding(run, tip_ratio[:, None], "tip_speed")
+    return TimingReport(
+        mode,
+        float(planned.t[-1] - planned.t[0]),
+        float(run.t[-1] - run.t[0]),
+        tuple(float(v) for v in np.max(v_ratio, axis=0)),
+        tuple(float(v) for v in np.max(a_ratio, axis=0)),
+        None if tip_ratio is None else float(np.max(tip_ratio)),
+        tuple(sorted(binding, key=lambda b: b.time)[:8]),
+    )
+
+
+def _binding(run: Run, ratio: FloatArray, limit: str) -> list[Binding]:
+    """The start of every stretch where a column of `ratio` is at >= 99.9 % of its limit."""
+    out = []
+    for column in range(ratio.shape[1]):
+        tight = ratio[:, column] >= 0.999
+        starts = np.flatnonzero(tight & ~np.concatenate([[False], tight[:-1]]))
+        joint = 0 if limit == "tip_speed" else column + 1
+        out += [Binding(float(run.t[k]), limit, joint, float(run.sigma_min_Je[k])) for k in starts[:3]]
+    return out
+
+
+def timing_violations(
+    problem: Problem, t: FloatArray, theta: FloatArray, theta_dot: FloatArray, theta_ddot: FloatArray | None
+) -> list[Violation]:
+    """Samples over a joint speed, joint acceleration or tip speed limit (beyond SLACK)."""
+    timing = problem.timing
+    if timing is None or len(t) < 2:
+        return []
+    velocity_limit, acceleration_limit = limits_of(timing, problem.chain.n)
+    if theta_ddot is None:
+        theta_ddot = accelerations(t, theta_dot)
+    out = []
+    checks = [
+        ("joint_speed", np.abs(theta_dot), velocity_limit),
+        ("joint_acceleration", np.abs(theta_ddot), acceleration_limit),
+    ]
+    if timing.max_tip_speed is not None:
+        speed = tip_speed(problem, theta, theta_dot)[:, None]
+        checks.append(("tip_speed", speed, np.array([timing.max_tip_speed])))
+    for kind, values, limits in checks:
+        for column, limit in enumerate(limits):
+            bad = values[:, column] > limit * (1.0 + SLACK)
+            if np.any(bad):
+                worst = int(np.argmax(np.where(bad, values[:, column], -np.inf)))
+                where = "tip" if kind == "tip_speed" else f"joint {column + 1}"
+                first = int(np.argmax(bad))
+                out.append(
+                    Violation(
+                        kind,
+                        float(t[first]),
+                        float(t[worst]),
+                        float(values[worst, column]),
+                        int(bad.sum()),
+                        where,
+                        float(limit),
+                    )
+                )
+    return out
