@@ -64,6 +64,8 @@ def plan(
             if method not in METHODS:
                 raise option_error("--method", f"{method!r} is not one of {', '.join(METHODS)}")
             problem = replace(problem, method=method)  # type: ignore[arg-type]  # checked above
+        if problem.timing is not None and problem.timing.mode == "retime":
+            require_extra("toppra", "timing")  # exit 2 before any work, with the install command
         samples = int(problem.path.duration * problem.settings.rate) + 1
         if samples > max_samples:
             raise InputError(

@@ -23,3 +23,4 @@ for task in tasks/*.yaml; do
     avoid_class*) run "$name" "$name.pinv" --method pseudoinverse ;;
   esac
 done
+python sample_runs/plot_timing.py && echo "switch_timed_speeds.png: written"

@@ -34,6 +34,7 @@ class TimingReport:
     peak_tip_speed_ratio: float | None
     binding: tuple[Binding, ...]
     failed: str = ""  # why toppra could not retime (then the planned timing is kept and checked)
+    capped: bool = False  # the path speed or acceleration cap (resolve/timing.py CAPS) bound somewhere
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -45,6 +46,7 @@ class TimingReport:
             "peak_tip_speed_ratio": self.peak_tip_speed_ratio,
             "binding": [vars(b) for b in self.binding],
             "failed": self.failed,
+            "capped": self.capped,
         }
 
 

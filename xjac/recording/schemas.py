@@ -43,6 +43,12 @@ JOINT_STATE = _object(
     {"timestamp": TIME, "name": STRINGS, "position": NUMBERS, "velocity": NUMBERS},
 )
 
+ACCELERATIONS = _object(
+    "xjac.JointAccelerations",
+    "Joint accelerations [rad/s^2] at one sample of a trajectory timed under limits; names joint1..jointn.",
+    {"timestamp": TIME, "name": STRINGS, "acceleration": NUMBERS},
+)
+
 STATE = _object(
     "xjac.State",
     "Planner state at one sample. criterion is 0 when the active constraint has no criterion "
@@ -255,6 +261,9 @@ TOPICS: dict[str, dict[str, Any]] = {
     "/tf": FRAME_TRANSFORMS,
     "/scene": SCENE_UPDATE,
 }
+
+#: Topics a log has only when they apply: accelerations when the task's `timing` timed the run.
+OPTIONAL_TOPICS: dict[str, dict[str, Any]] = {"/xjac/accelerations": ACCELERATIONS}
 
 ATTACHMENT_TASK = "task.yaml"
 ATTACHMENT_RESOLVED = "task.resolved.json"

@@ -22,6 +22,7 @@ from xjac.recording.schemas import (
     ATTACHMENT_TASK,
     MESSAGE_ENCODING,
     METADATA_NAME,
+    OPTIONAL_TOPICS,
     SCHEMA_ENCODING,
     TOPICS,
     schema_bytes,
@@ -119,6 +120,7 @@ class _SampleEncoder:
             '{"timestamp":@ts,"parent_frame_id":"' + parents[-1] + '","child_frame_id":"tip",'
             '"translation":{"x":' + repr(offsets[-1]) + ',"y":0.0,"z":0.0},"rotation":' + identity + "}"
         )
+        self.accelerations = self._template('{"timestamp":@ts,"name":' + names + ',"acceleration":[' + floats + "]}")
         self.frames = self._template('{"transforms":[' + ",".join(frames) + "]}")
 
     @staticmethod
@@ -153,9 +155,13 @@ class _SampleEncoder:
         rotation[..., 1] = np.reshape(list(map(math.cos, half)), rotation.shape[:2])
         rotations = rotation.reshape(stop - start, -1).tolist()
         joints_format, state_format, frames_format = self.joints.format, self.state.format, self.frames.format
+        ddot = None if run.theta_ddot is None else run.theta_ddot[part].tolist()
+        ddot_format = self.accelerations.format
         for k, time_ns in enumerate(ns):
             ts = f'{{"sec":{time_ns // 1_000_000_000},"nsec":{time_ns % 1_000_000_000}}}'
             yield time_ns, "/joint_states", joints_format(ts, *joints[k]).encode()
+            if ddot is not None:
+                yield time_ns, "/xjac/accelerations", ddot_format(ts, *ddot[k]).encode()
             row = numbers[k]
             yield time_ns, "/xjac/state", state_format(ts, *row[:5], labels[k], *row[5:]).encode()
             yield time_ns, "/tf", frames_format(ts, *rotations[k]).encode()
@@ -234,6 +240,7 @@ def write_run(
         run.sigma_min_J,
         run.sigma_min_Je,
         run.det_Je,
+        *(() if run.theta_ddot is None else (run.theta_ddot,)),
     )
     if not all(np.all(np.isfinite(a)) for a in arrays):
         raise RuntimeError("non-finite values in a run (a bug): nothing written")
@@ -256,7 +263,8 @@ def write_run(
                 },
             )
             channels = {}
-            for topic, schema in TOPICS.items():
+            present = {**TOPICS, **({} if run.theta_ddot is None else OPTIONAL_TOPICS)}
+            for topic, schema in present.items():
                 schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
                 channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
             writer.add_messages((channels[topic], ns, data) for ns, topic, data in records(run, problem))

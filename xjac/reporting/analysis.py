@@ -24,6 +24,7 @@ from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
 from xjac.redundancy.constraints import residual
 from xjac.reporting.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
+from xjac.resolve.timing import timing_violations
 from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
 from xjac.task import spec
@@ -40,6 +41,7 @@ class Trajectory:
     theta_dot: FloatArray
     target: FloatArray
     constraint: list[str]
+    theta_ddot: FloatArray | None = None  # when the log has /xjac/accelerations for every sample
 
 
 def problem_from_log(log: RecordedLog) -> Problem:
@@ -111,7 +113,27 @@ def trajectory(log: RecordedLog, n: int) -> Trajectory:
         theta_dot=np.array(theta_dot, dtype=float),
         target=np.array(target, dtype=float),
         constraint=names,
+        theta_ddot=_accelerations(log, np.array(t, dtype=float), n),
     )
+
+
+def _accelerations(log: RecordedLog, t: FloatArray, n: int) -> FloatArray | None:
+    """The logged joint accelerations at the samples t, or None unless every sample has valid ones."""
+    logged = {
+        time: _vector(m.get("acceleration"), n)
+        for time, m in zip(
+            log.times.get("/xjac/accelerations", []), log.messages.get("/xjac/accelerations", []), strict=True
+        )
+    }
+    if not logged:
+        return None
+    rows = [logged.get(int(round(time * 1e9))) for time in t]
+    if any(row is None for row in rows):
+        log.losses.append(
+            "/xjac/accelerations: missing or malformed for some samples; the timing check uses differences"
+        )
+        return None
+    return np.array(rows, dtype=float)
 
 
 def _singularities(log: RecordedLog, n: int) -> list[dict[str, Any]]:
@@ -226,6 +248,10 @@ def analyze(log: RecordedLog) -> Analysis:
     )
     events = logged_events(log)
     found = violations(problem, method, run.t, run.theta, run.target, run.constraint, events, found_approaches)
+    found = sorted(
+        found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
+        key=lambda v: (v.first_time, v.kind, v.where),
+    )
     report: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "log": str(log.path),

@@ -32,7 +32,19 @@ from xjac.run import Binding, Run, TimingReport
 #: bound is needed (at rest every d theta / ds is 0 and sd would be unbounded there), toppra's LP
 #: solver fails on some stretches with large ones (measured: 1e3 fails where 1e2 works), and a cap
 #: that binds is reported (`path_cap` in the timing report), never silent
-CAPS = ((1e3, 1e3), (1e2, 1e2), (1e1, 1e1))
+#: Attempts: (discretization, sd cap, sdd cap), each solved, the fastest solution kept (a cap only slows a
+#: timing down; the real limits hold in all). toppra's LP solver is sensitive to these: each listed one
+#: was the only one to solve some stretch in the property tests (tests/resolve/test_timing.py).
+CAPS = (
+    ("interpolation", 1e3, 1e3),
+    ("collocation", 1e3, 1e3),
+    ("interpolation", 1e2, 1e2),
+    ("collocation", 1e2, 1.0),
+    ("interpolation", 1e1, 1e1),
+    ("collocation", 1e1, 1.0),
+    ("collocation", 1.0, 1.0),
+    ("interpolation", 0.1, 0.1),
+)
 SLACK = 1e-6  # relative: a sample within (1 + SLACK) of its limit respects it (toppra's solver tolerance)
 
 
@@ -70,11 +82,12 @@ def timed(problem: Problem, run: Run) -> Run:
     if timing.mode == "check":
         return replace(run, theta_ddot=accelerations(run.t, run.theta_dot), timing=_report(problem, run, run, "check"))
     try:
-        retimed = _retime(problem, run)
+        retimed, capped = _retime(problem, run)
     except _Infeasible as why:
         checked = replace(run, theta_ddot=accelerations(run.t, run.theta_dot))
         return replace(checked, timing=replace(_report(problem, run, checked, "retime"), failed=str(why)))
-    return replace(retimed, timing=_report(problem, run, retimed, "retime"))
+    report = _report(problem, run, retimed, "retime")
+    return replace(retimed, timing=replace(report, capped=capped) if capped else report)
 
 
 class _Infeasible(Exception):
@@ -95,19 +108,21 @@ def _stretches(problem: Problem, t: FloatArray) -> list[tuple[int, int, bool]]:
     return out
 
 
-def _retime(problem: Problem, run: Run) -> Run:
+def _retime(problem: Problem, run: Run) -> tuple[Run, bool]:
     velocity_limit, acceleration_limit = limits_of(problem.timing, problem.chain.n)  # type: ignore[arg-type]
     new_t = np.zeros(run.samples)
     velocity = np.zeros_like(run.theta_dot)
     acceleration = np.zeros_like(run.theta_dot)
+    capped = False
     for first, last, moves in _stretches(problem, run.t):
         part = slice(first, last + 1)
         if not moves or not np.any(run.theta_dot[part]):
             new_t[part] = new_t[first] + (run.t[part] - run.t[first])  # a dwell keeps its duration
             continue
-        dt, vel, acc = _stretch(
+        dt, vel, acc, cap = _stretch(
             problem, run.t[part], run.theta[part], run.theta_dot[part], velocity_limit, acceleration_limit
         )
+        capped = capped or cap
         new_t[part] = new_t[first] + np.concatenate([[0.0], np.cumsum(dt)])
         velocity[part], acceleration[part] = vel, acc
     if run.samples and new_t[-1] == 0.0 and run.t[-1] > 0:
@@ -117,7 +132,9 @@ def _retime(problem: Problem, run: Run) -> Run:
         new_t[covered + 1 :] = new_t[covered] + (run.t[covered + 1 :] - run.t[covered])
     mapping = (run.t.copy(), new_t)
     events = tuple(_moved(event, mapping) for event in run.events)
-    return replace(run, t=new_t, theta_dot=velocity, theta_ddot=acceleration, events=events)
+    approaches = tuple(replace(a, time=float(np.interp(a.time, *mapping))) for a in run.approaches)
+    retimed = replace(run, t=new_t, theta_dot=velocity, theta_ddot=acceleration, events=events, approaches=approaches)
+    return retimed, capped
 
 
 def _stretch(
@@ -127,32 +144,43 @@ def _stretch(
     theta_s: FloatArray,
     velocity_limit: FloatArray,
     acceleration_limit: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """toppra on one moving stretch from rest to rest: (dt between samples, theta', theta'')."""
-
-    timing = problem.timing
-    assert timing is not None
+) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
+    """toppra on one moving stretch from rest to rest: (dt between samples, theta', theta'', a cap bound)."""
     # the joints, and the path parameter itself (ds/ds = 1, |sd| <= SD_MAX): at rest (both ends)
     # every joint's d theta / ds is 0, which leaves sd unbounded there and toppra's sets undefined
     q = np.column_stack([theta, s])
     q_s = np.column_stack([theta_s, np.ones(len(s))])
     path = _HermitePath(s, q, q_s)
-    for sd_cap, sdd_cap in CAPS:
-        found = _solve(problem, path, s, velocity_limit, acceleration_limit, sd_cap, sdd_cap, theta, theta_s)
-        if found is not None:
-            break
-    else:
+    solved = [
+        attempt
+        for scheme, sd_cap, sdd_cap in CAPS
+        if (
+            attempt := _solve(
+                problem, path, s, velocity_limit, acceleration_limit, scheme, sd_cap, sdd_cap, theta, theta_s
+            )
+        )
+        is not None
+    ]
+    if not solved:
         raise _Infeasible(f"toppra found no timing within the limits between t = {s[0]:.6f} s and {s[-1]:.6f} s")
+    # every solved attempt respects the real limits; a cap only slows it down: the fastest is the answer
+    found = min(solved, key=lambda attempt: float(np.sum(_intervals(np.diff(s), attempt[1], attempt[0]))))
     sdd, sd, capped = found
     sd = np.maximum(sd, 0.0)
-    ds = np.diff(s)
-    total = sd[:-1] + sd[1:]
-    dt = np.where(
-        total > 1e-12, 2.0 * ds / np.maximum(total, 1e-300), np.sqrt(2.0 * ds / np.maximum(np.abs(sdd), 1e-300))
-    )
+    dt = _intervals(np.diff(s), sd, sdd)
     u = np.append(sdd, sdd[-1])
     theta_ss = path(s, 2)[:, : theta.shape[1]]
-    return dt, theta_s * sd[:, None], theta_ss * (sd**2)[:, None] + theta_s * u[:, None]
+    return dt, theta_s * sd[:, None], theta_ss * (sd**2)[:, None] + theta_s * u[:, None], capped
+
+
+def _intervals(ds: FloatArray, sd: FloatArray, sdd: FloatArray) -> FloatArray:
+    """Time between samples at constant path acceleration: 2 ds / (sd_k + sd_k+1), or from rest
+    sqrt(2 ds / |sdd|)."""
+    sd = np.maximum(sd, 0.0)
+    total = sd[:-1] + sd[1:]
+    return np.where(
+        total > 1e-12, 2.0 * ds / np.maximum(total, 1e-300), np.sqrt(2.0 * ds / np.maximum(np.abs(sdd), 1e-300))
+    )
 
 
 def _solve(
@@ -161,6 +189,7 @@ def _solve(
     s: FloatArray,
     velocity_limit: FloatArray,
     acceleration_limit: FloatArray,
+    scheme: str,
     sd_cap: float,
     sdd_cap: float,
     theta: FloatArray,
@@ -194,7 +223,10 @@ def _solve(
     else:
         velocity = toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]))
     amax = np.append(acceleration_limit, sdd_cap)
-    constraints = [velocity, toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]))]
+    kind = toppra.constraint.DiscretizationType
+    discretization = kind.Interpolation if scheme == "interpolation" else kind.Collocation
+    acceleration = toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]), discretization)
+    constraints = [velocity, acceleration]
     solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel")
     result = solver.compute_parameterization(0.0, 0.0)
     sdd, sd = result[0], result[1]

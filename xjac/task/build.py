@@ -13,7 +13,7 @@ from xjac.kinematics.chain import Chain, fk
 from xjac.obstacles.classes import links_impeded
 from xjac.obstacles.disks import Disk
 from xjac.paths import Arc, Hold, Line, PathSegment, TipPath, Waypoints
-from xjac.problem import Initial, Problem, Settings, SwitchRule, Trigger
+from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
 from xjac.task import spec
@@ -284,6 +284,31 @@ def _rule(rule: spec.SwitchRule, disks: tuple[Disk, ...], loc: Location, checks:
     return SwitchRule(rule.from_, rule.to, trigger, rule.policy)
 
 
+def _timing(task: spec.Task, chain: Chain, checks: Checks) -> Timing | None:
+    """The timing limits: a number for every joint or one per joint; retime unless told to check."""
+    given = task.timing
+    if given is None:
+        return None
+    limits = {}
+    for name in ("max_joint_velocity", "max_joint_acceleration"):
+        value = getattr(given, name)
+        if isinstance(value, list) and len(value) != chain.n:
+            checks.add(("timing", name), f"needs {chain.n} values, one per joint (got {len(value)})")
+            value = None
+        limits[name] = None if value is None else np.broadcast_to(np.array(value, dtype=float), chain.n).copy()
+    mode = given.mode or (
+        "retime"
+        if limits["max_joint_velocity"] is not None and limits["max_joint_acceleration"] is not None
+        else "check"
+    )
+    if mode == "retime" and (limits["max_joint_velocity"] is None or limits["max_joint_acceleration"] is None):
+        checks.add(
+            ("timing", "mode"), "retime needs both max_joint_velocity and max_joint_acceleration (or mode: check)"
+        )
+        return None
+    return Timing(limits["max_joint_velocity"], limits["max_joint_acceleration"], given.max_tip_speed, mode)
+
+
 def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Problem:
     """The Problem a task describes; every cross-field problem raises one marked line."""
     checks = Checks(source, marked)
@@ -303,6 +328,7 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
     checks.raise_if_any()
     settings = Settings(**task.settings.model_dump())
     rules = tuple(_rule(rule, obstacles, ("switching", i), checks) for i, rule in enumerate(task.switching))
+    timing = _timing(task, chain, checks)
     checks.raise_if_any()
     return Problem(
         name=name,
@@ -315,6 +341,7 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
         settings=settings,
         obstacles=obstacles,
         switching=rules,
+        timing=timing,
         joint_limits=None if limits is None else np.array(limits, dtype=float),
     )
 

@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
-from xjac.problem import MAX_TOLERANCE, MIN_TOLERANCE, TOLERANCE_RANGE, Method, OnEvent, SwitchPolicy
+from xjac.problem import MAX_TOLERANCE, MIN_TOLERANCE, TOLERANCE_RANGE, Method, OnEvent, SwitchPolicy, TimingMode
 from xjac.problem import Settings as ProblemSettings
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -273,6 +273,19 @@ class Settings(Spec):
         return value
 
 
+class TimingSpec(Spec):
+    max_joint_velocity: Positive | list[Positive] | None = None
+    max_joint_acceleration: Positive | list[Positive] | None = None
+    max_tip_speed: Positive | None = None
+    mode: TimingMode | None = None
+
+    @model_validator(mode="after")
+    def _some_limit(self) -> TimingSpec:
+        if self.max_joint_velocity is None and self.max_joint_acceleration is None and self.max_tip_speed is None:
+            raise ValueError("give at least one of max_joint_velocity, max_joint_acceleration, max_tip_speed")
+        return self
+
+
 class Task(Spec):
     name: str | None = None
     mechanism: Mechanism
@@ -282,6 +295,7 @@ class Task(Spec):
     redundancy: Redundancy
     switching: list[SwitchRule] = []
     settings: Settings = Settings()
+    timing: TimingSpec | None = None
 
 
 class ObstaclesFile(Spec):

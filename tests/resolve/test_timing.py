@@ -1,0 +1,131 @@
+"""timing.py: re-timing under joint limits changes only when each configuration is reached."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import TASKS, UNIT3
+from xjac.paths import Hold, Line, PathSegment, TipPath
+from xjac.problem import Initial, Problem, Settings, Timing
+from xjac.redundancy.constraints import Optimal
+from xjac.redundancy.criteria import Sin2
+from xjac.resolve.planner import plan
+from xjac.resolve.timing import SLACK, accelerations
+
+pytest.importorskip("toppra")
+
+START = np.array([-0.7663012599474617, 1.011279923074326, 1.011279923074326])  # f = (2, 0.5), G = 0
+
+
+def _problem(end: np.ndarray, duration: float, hold: float, timing: Timing | None) -> Problem:
+    x0 = np.array([2.0, 0.5])
+    segments = [PathSegment(Line(x0, end), 0.0, duration, "min_jerk")]
+    if hold:
+        segments.append(PathSegment(Hold(end), duration, hold))
+    return Problem(
+        name="timed",
+        chain=UNIT3,
+        path=TipPath(tuple(segments)),
+        constraints={"manip": Optimal(Sin2(), "maximize")},
+        active="manip",
+        initial=Initial(joints=START),
+        settings=Settings(rate=200.0),
+        timing=timing,
+    )
+
+
+def _uniform_slowdown(planned, velocity: float, acceleration: float) -> float:  # noqa: ANN001
+    """The shortest duration of the planned profile slowed down uniformly (t -> k t) within the
+    limits, by bisection on k: speeds scale by 1/k, accelerations by 1/k^2."""
+    speed = np.max(np.abs(planned.theta_dot))
+    accel = np.max(np.abs(accelerations(planned.t, planned.theta_dot)))
+    low, high = 1e-3, 1e3
+    for _ in range(200):
+        k = np.sqrt(low * high)
+        if speed / k <= velocity and accel / k**2 <= acceleration:
+            high = k
+        else:
+            low = k
+    return high * float(planned.t[-1])
+
+
+ends = st.tuples(st.floats(0.3, 1.6), st.floats(0.3, 2.0)).map(np.array)
+
+
+@settings(max_examples=40, deadline=None)
+@given(ends, st.floats(0.5, 3.0), st.sampled_from([0.0, 0.3]), st.floats(0.2, 5.0), st.floats(0.5, 20.0))
+def test_retiming_keeps_the_path_and_respects_every_limit(end, duration, hold, vmax, amax) -> None:  # noqa: ANN001
+    planned = plan(_problem(end, duration, hold, None))
+    if not planned.acceptable:
+        return  # a path through a singularity: nothing to retime here
+    timed = plan(_problem(end, duration, hold, Timing(np.full(3, vmax), np.full(3, amax))))
+    assert timed.timing is not None and timed.timing.failed == ""
+    # the same configurations: the tip on its path and G exactly as planned
+    assert np.array_equal(timed.theta, planned.theta)
+    assert np.array_equal(timed.tracking_error, planned.tracking_error) and np.array_equal(
+        timed.residual, planned.residual
+    )
+    assert np.all(np.diff(timed.t) > 0)
+    # every sample within its limits
+    assert np.all(np.abs(timed.theta_dot) <= vmax * (1 + SLACK))
+    assert np.all(np.abs(timed.theta_ddot) <= amax * (1 + SLACK))
+    assert timed.acceptable
+    # never shorter than the joint path allows at full speed, never longer than a uniform slow-down
+    joint_path = np.max(np.sum(np.abs(np.diff(planned.theta, axis=0)), axis=0))
+    moving = timed.t[-1] - hold
+    assert moving >= joint_path / vmax * (1 - 1e-6)
+    assert timed.t[-1] <= _uniform_slowdown(planned, vmax, amax) * (1 + 1e-3) + hold + 1e-9
+    assert abs(timed.timing.planned_duration - planned.t[-1]) < 1e-12
+
+
+def test_check_mode_reports_the_planned_timing_and_keeps_it() -> None:
+    planned = plan(_problem(np.array([0.5, 2.0]), 1.0, 0.0, None))
+    checked = plan(_problem(np.array([0.5, 2.0]), 1.0, 0.0, Timing(np.full(3, 0.5), np.full(3, 2.0), None, "check")))
+    assert np.array_equal(checked.t, planned.t) and not checked.acceptable
+    kinds = {v.kind for v in checked.violations}
+    assert "joint_speed" in kinds and checked.timing is not None and checked.timing.peak_velocity_ratio[0] > 1
+
+
+def test_the_timed_example_through_the_console_script(tmp_path: Path) -> None:
+    xjac = shutil.which("xjac")
+    assert xjac
+    log = tmp_path / "timed.mcap"
+    done = subprocess.run(
+        [xjac, "plan", str(TASKS / "switch_timed.yaml"), "-o", str(log), "--json"], capture_output=True, text=True
+    )
+    report = json.loads(done.stdout)
+    assert done.returncode == 0 and report["verdict"] == "ok"
+    assert max(report["timing"]["peak_velocity_ratio"]) <= 1 + SLACK
+    assert max(report["timing"]["peak_acceleration_ratio"]) <= 1 + SLACK
+    assert max(report["max_joint_speed"]) <= 2.0 * (1 + SLACK)
+    # the log carries the retimed trajectory with its accelerations, and analyze judges it alike
+    done = subprocess.run([xjac, "analyze", str(log), "--json"], capture_output=True, text=True)
+    analysis = json.loads(done.stdout)
+    assert (
+        done.returncode == 0 and analysis["verdict"] == "ok" and abs(analysis["duration"] - report["duration"]) < 1e-9
+    )
+    # check mode: the planned timing breaks the limits: exit 3 with the violations listed
+    text = (TASKS / "switch_timed.yaml").read_text()
+    check = tmp_path / "check.yaml"
+    check.write_text(text.replace("max_joint_acceleration: 8.0", "max_joint_acceleration: 8.0\n  mode: check"))
+    done = subprocess.run([xjac, "plan", str(check), "--json"], capture_output=True, text=True)
+    report = json.loads(done.stdout)
+    assert done.returncode == 3 and {"joint_speed", "joint_acceleration"} <= {v["kind"] for v in report["violations"]}
+
+
+def test_retime_without_both_limits_is_one_marked_line(tmp_path: Path) -> None:
+    text = (TASKS / "switch_timed.yaml").read_text()
+    task = tmp_path / "half.yaml"
+    task.write_text(text.replace("  max_joint_acceleration: 8.0\n", "  mode: retime\n"))
+    done = subprocess.run([shutil.which("xjac") or "xjac", "plan", str(task)], capture_output=True, text=True)
+    assert done.returncode == 4
+    [line] = done.stderr.strip().splitlines()
+    assert "timing.mode: retime needs both" in line
