@@ -10,6 +10,7 @@ import typer
 from cli.analyze import analyze
 from cli.check import check, schema
 from cli.classify import classify
+from cli.export import export
 from cli.meet import meet
 from cli.plan import plan
 from cli.sheets import sheets
@@ -54,6 +55,7 @@ app.command()(analyze)
 app.command()(classify)
 app.command()(sheets)
 app.command()(meet)
+app.command()(export)
 
 
 def _terminate(signum: int, frame: object) -> None:

@@ -1,0 +1,88 @@
+"""A log's samples as a table: CSV, NumPy .npz or Parquet, one row per sample, from the log alone.
+
+Columns (documented in the README): time [s]; joint1..jointn [rad]; joint1_velocity.. [rad/s];
+joint1_acceleration.. [rad/s^2] when the log has them (a run timed under limits); tip_x, tip_y,
+target_x, target_y; tracking_error; residual (|G| of the active constraint); sigma_min_J,
+sigma_min_Je (units-free, as the planner reports them); det_Je; constraint (the active constraint's
+name). Floats are written by repr in CSV, so a reader gets back exactly the logged values.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.atomic import atomic_output
+from xjac.errors import InputError, LogError
+from xjac.recording.reader import RecordedLog
+from xjac.reporting.analysis import _vector, problem_from_log, trajectory
+
+FORMATS = (".csv", ".npz", ".parquet")
+STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
+
+
+def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
+    """Every column of the table, in order (numbers as float arrays, the constraint as strings)."""
+    n = problem_from_log(log).chain.n
+    run = trajectory(log, n)
+    states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
+    rows = [states[int(round(time * 1e9))] for time in run.t]
+    out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
+    for k in range(n):
+        out[f"joint{k + 1}"] = run.theta[:, k]
+    for k in range(n):
+        out[f"joint{k + 1}_velocity"] = run.theta_dot[:, k]
+    if run.theta_ddot is not None:
+        for k in range(n):
+            out[f"joint{k + 1}_acceleration"] = run.theta_ddot[:, k]
+    tips = np.array([_vector(state.get("tip"), 2) or [np.nan, np.nan] for state in rows], dtype=float)
+    if not np.all(np.isfinite(tips)):
+        raise LogError(f"{log.path}: some state messages have no valid tip; nothing exported")
+    out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
+    out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
+    for key in STATE_COLUMNS:
+        values = [_vector([state.get(key)], 1) for state in rows]
+        if any(value is None for value in values):
+            raise LogError(f"{log.path}: some state messages have no valid {key}; nothing exported")
+        out["residual" if key == "constraint_residual" else key] = np.array([v[0] for v in values], dtype=float)  # type: ignore[index]
+    out["constraint"] = np.array(run.constraint, dtype=str)
+    return out
+
+
+def export(log: RecordedLog, output: Path) -> int:
+    """Write the table to `output` (its suffix picks the format), atomically; returns the row count."""
+    suffix = output.suffix.lower()
+    if suffix not in FORMATS:
+        raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv, .npz or .parquet file"])
+    table = columns(log)
+    with atomic_output(output) as stream:
+        if suffix == ".csv":
+            _csv(table, stream)
+        elif suffix == ".npz":
+            np.savez(stream, **table)  # type: ignore[arg-type]
+        else:
+            _parquet(table, stream)
+    return len(table["time"])
+
+
+def _csv(table: dict[str, FloatArray | np.ndarray], stream: BinaryIO) -> None:
+    text = io.TextIOWrapper(stream, encoding="utf-8", newline="")
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(table)
+    values = [column.tolist() for column in table.values()]
+    for row in zip(*values, strict=True):
+        writer.writerow([repr(v) if isinstance(v, float) else v for v in row])
+    text.flush()
+    text.detach()
+
+
+def _parquet(table: dict[str, FloatArray | np.ndarray], stream: BinaryIO) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({name: pa.array(column) for name, column in table.items()}), stream)
