@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from cli.analyze import analyze
+from cli.animate import animate
 from cli.check import check, schema
 from cli.classify import classify
 from cli.export import export
@@ -56,6 +57,7 @@ app.command()(classify)
 app.command()(sheets)
 app.command()(meet)
 app.command()(export)
+app.command()(animate)
 
 
 def _terminate(signum: int, frame: object) -> None:

@@ -24,3 +24,4 @@ for task in tasks/*.yaml; do
   esac
 done
 python sample_runs/plot_timing.py && echo "switch_timed_speeds.png: written"
+xjac animate sample_runs/ex3_2_class4_obstacle.mcap -o sample_runs/ex3_2_class4_obstacle.gif --fps 12 && echo "ex3_2_class4_obstacle.gif: written"
