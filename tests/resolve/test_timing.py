@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import TASKS, UNIT3
@@ -61,6 +61,8 @@ ends = st.tuples(st.floats(0.3, 1.6), st.floats(0.3, 2.0)).map(np.array)
 
 
 @settings(max_examples=40, deadline=None)
+@example(np.array([1.0, 1.0]), 1.9902018510605557, 0.0, 1.0, 4.0)  # found in CI: 24 % slower than a uniform
+# slow-down when only the planned time parametrized the path (rest to rest cost a ramp of sd)
 @given(ends, st.floats(0.5, 3.0), st.sampled_from([0.0, 0.3]), st.floats(0.2, 5.0), st.floats(0.5, 20.0))
 def test_retiming_keeps_the_path_and_respects_every_limit(end, duration, hold, vmax, amax) -> None:  # noqa: ANN001
     planned = plan(_problem(end, duration, hold, None))

@@ -145,7 +145,14 @@ def _stretch(
     velocity_limit: FloatArray,
     acceleration_limit: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
-    """toppra on one moving stretch from rest to rest: (dt between samples, theta', theta'', a cap bound)."""
+    """toppra on one moving stretch from rest to rest: (dt between samples, theta', theta'', a cap bound).
+
+    Two parametrizations are tried and the faster kept: joint-space arc length (the textbook one:
+    the path's tangent has unit norm everywhere, so rest to rest costs nothing extra) and the
+    planned time (with the caps below), which solves where near-coincident samples make the arc
+    length badly conditioned.
+    """
+    by_length = _by_arclength(problem, s, theta, theta_s, velocity_limit, acceleration_limit)
     # the joints, and the path parameter itself (ds/ds = 1, |sd| <= SD_MAX): at rest (both ends)
     # every joint's d theta / ds is 0, which leaves sd unbounded there and toppra's sets undefined
     q = np.column_stack([theta, s])
@@ -161,16 +168,81 @@ def _stretch(
         )
         is not None
     ]
-    if not solved:
+    if not solved and by_length is None:
         raise _Infeasible(f"toppra found no timing within the limits between t = {s[0]:.6f} s and {s[-1]:.6f} s")
-    # every solved attempt respects the real limits; a cap only slows it down: the fastest is the answer
-    found = min(solved, key=lambda attempt: float(np.sum(_intervals(np.diff(s), attempt[1], attempt[0]))))
-    sdd, sd, capped = found
-    sd = np.maximum(sd, 0.0)
-    dt = _intervals(np.diff(s), sd, sdd)
-    u = np.append(sdd, sdd[-1])
-    theta_ss = path(s, 2)[:, : theta.shape[1]]
-    return dt, theta_s * sd[:, None], theta_ss * (sd**2)[:, None] + theta_s * u[:, None], capped
+    timed_results = []
+    for sdd, sd, capped in solved:
+        sd = np.maximum(sd, 0.0)
+        u = np.append(sdd, sdd[-1])
+        theta_ss = path(s, 2)[:, : theta.shape[1]]
+        accel = theta_ss * (sd**2)[:, None] + theta_s * u[:, None]
+        timed_results.append((_intervals(np.diff(s), sd, sdd), theta_s * sd[:, None], accel, capped))
+    if by_length is not None:
+        timed_results.append((*by_length, False))
+    # every result respects the real limits; a cap only slows a timing down: the fastest is the answer
+    return min(timed_results, key=lambda result: float(np.sum(result[0])))
+
+
+def _by_arclength(
+    problem: Problem,
+    s: FloatArray,
+    theta: FloatArray,
+    theta_dot: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    """toppra on the stretch parametrized by joint-space arc length sigma (chords between samples),
+    unit tangents theta_dot / |theta_dot| (the chord direction where the arm is at rest). Samples
+    closer than 1e-6 of the stretch's length to the previous grid point are not grid points: their
+    time and velocity come from the constant path acceleration of their interval. None on failure."""
+    chords = np.linalg.norm(np.diff(theta, axis=0), axis=1)
+    sigma = np.concatenate([[0.0], np.cumsum(chords)])
+    total = float(sigma[-1])
+    if not total > 0:
+        return None
+    grid = [0]
+    for k in range(1, len(sigma)):
+        if sigma[k] - sigma[grid[-1]] >= 1e-6 * total:
+            grid.append(k)
+    if grid[-1] != len(sigma) - 1:
+        grid[-1] = len(sigma) - 1
+    if len(grid) < 2:
+        return None
+    index = np.array(grid)
+    speed = np.linalg.norm(theta_dot, axis=1)
+    tangent = theta_dot / np.maximum(speed, 1e-300)[:, None]
+    for k in map(int, np.flatnonzero(speed < 1e-12 * max(float(np.max(speed)), 1e-300))):
+        a, b = (k, k + 1) if k + 1 < len(theta) else (k - 1, k)
+        tangent[k] = (theta[b] - theta[a]) / max(float(np.linalg.norm(theta[b] - theta[a])), 1e-300)
+    path = _HermitePath(sigma[index], theta[index], tangent[index])
+    found = None
+    for scheme in ("interpolation", "collocation"):
+        found = _solve(
+            problem,
+            path,
+            sigma[index],
+            velocity_limit,
+            acceleration_limit,
+            scheme,
+            None,
+            None,
+            theta[index],
+            tangent[index],
+        )
+        if found is not None:
+            break
+    if found is None:
+        return None
+    sdd_grid, sd_grid, _ = found
+    sd_grid = np.maximum(sd_grid, 0.0)
+    interval = np.clip(np.searchsorted(sigma[index], sigma, side="right") - 1, 0, len(index) - 2)
+    base = sigma[index][interval]
+    sdd = sdd_grid[interval]
+    sd = np.sqrt(np.maximum(sd_grid[interval] ** 2 + 2.0 * sdd * (sigma - base), 0.0))
+    dt = _intervals(chords, sd, sdd[:-1])
+    velocity = path(sigma, 1) * sd[:, None]
+    acceleration = path(sigma, 2) * (sd**2)[:, None] + path(sigma, 1) * sdd[:, None]
+    return dt, velocity, acceleration
 
 
 def _intervals(ds: FloatArray, sd: FloatArray, sdd: FloatArray) -> FloatArray:
@@ -190,8 +262,8 @@ def _solve(
     velocity_limit: FloatArray,
     acceleration_limit: FloatArray,
     scheme: str,
-    sd_cap: float,
-    sdd_cap: float,
+    sd_cap: float | None,
+    sdd_cap: float | None,
     theta: FloatArray,
     theta_s: FloatArray,
 ) -> tuple[FloatArray, FloatArray, bool] | None:
@@ -201,7 +273,7 @@ def _solve(
 
     timing = problem.timing
     assert timing is not None
-    vmax = np.append(velocity_limit, sd_cap)
+    vmax = velocity_limit if sd_cap is None else np.append(velocity_limit, sd_cap)
     if timing.max_tip_speed is not None:
         # |dx/ds| sd <= v_tip is a bound on sd alone: folded into every joint's speed bound at s,
         # v_i(s) = min(v_i, v_tip |theta_i'(s)| / |dx/ds|), so that |theta_i'| sd <= v_i(s) for all i
@@ -222,7 +294,7 @@ def _solve(
         velocity = toppra.constraint.JointVelocityConstraintVarying(bounds)
     else:
         velocity = toppra.constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]))
-    amax = np.append(acceleration_limit, sdd_cap)
+    amax = acceleration_limit if sdd_cap is None else np.append(acceleration_limit, sdd_cap)
     kind = toppra.constraint.DiscretizationType
     discretization = kind.Interpolation if scheme == "interpolation" else kind.Collocation
     acceleration = toppra.constraint.JointAccelerationConstraint(np.column_stack([-amax, amax]), discretization)
@@ -232,7 +304,8 @@ def _solve(
     sdd, sd = result[0], result[1]
     if sd is None or not np.all(np.isfinite(sd)) or not np.all(np.isfinite(sdd)):
         return None
-    capped = bool(np.max(sd) >= 0.999 * sd_cap or np.max(np.abs(sdd)) >= 0.999 * sdd_cap)
+    capped = sd_cap is not None and sdd_cap is not None
+    capped = capped and bool(np.max(sd) >= 0.999 * sd_cap or np.max(np.abs(sdd)) >= 0.999 * sdd_cap)  # type: ignore[operator]
     return sdd, sd, capped
 
 
