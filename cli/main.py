@@ -15,6 +15,7 @@ from cli.export import export
 from cli.meet import meet
 from cli.plan import plan
 from cli.sheets import sheets
+from cli.sweep import sweep
 from xjac.errors import Terminated
 
 app = typer.Typer(
@@ -58,6 +59,7 @@ app.command()(sheets)
 app.command()(meet)
 app.command()(export)
 app.command()(animate)
+app.command()(sweep)
 
 
 def _terminate(signum: int, frame: object) -> None:

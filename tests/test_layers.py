@@ -24,6 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("resolve",),
     ("task", "recording"),
     ("reporting",),
+    ("sweep",),
     ("__init__",),  # the public API imports anything below it
 )
 RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}

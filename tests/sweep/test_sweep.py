@@ -1,0 +1,119 @@
+"""`xjac sweep`: the same table on any number of Dask workers, resumable, bad input marked, bad variants rows."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import TASKS
+from xjac.errors import InputError
+from xjac.sweep.engine import journal_of, run_sweep
+from xjac.task.sweep import field_location, load_sweep
+
+pytest.importorskip("distributed")
+XJAC = shutil.which("xjac")
+
+
+def _sweep(tmp_path: Path, axes: str, name: str = "small") -> Path:
+    path = tmp_path / f"{name}.yaml"
+    shutil.copy(TASKS / "avoid_class4.yaml", tmp_path / "avoid_class4.yaml")
+    path.write_text(f"name: {name}\nbase: avoid_class4.yaml\naxes:\n{axes}")
+    return path
+
+
+AXES = """  - {field: "obstacles[0].center[0]", grid: {start: 2.1, stop: 2.5, num: 3}}
+  - {field: redundancy.method, values: [extended_jacobian, pseudoinverse]}
+"""
+
+
+def _without_wall_time(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in row.items() if k != "wall_time"} for row in rows]
+
+
+def test_two_workers_give_the_table_one_worker_gives(tmp_path: Path) -> None:
+    sweep = load_sweep(_sweep(tmp_path, AXES))
+    one = run_sweep(sweep, tmp_path / "one.csv", workers=1)
+    two = run_sweep(sweep, tmp_path / "two.csv", workers=2)
+    assert len(one) == 6 and _without_wall_time(one) == _without_wall_time(two)
+    assert [row["id"] for row in one] == list(range(6))
+    with open(tmp_path / "two.csv", newline="") as handle:
+        table = list(csv.DictReader(handle))
+    assert [row["redundancy.method"] for row in table] == ["extended_jacobian", "pseudoinverse"] * 3
+    assert {row["exit_code"] for row in table} <= {"0", "3"}
+    assert not journal_of(tmp_path / "two.csv").exists()
+
+
+def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path: Path) -> None:
+    sweep = load_sweep(_sweep(tmp_path, AXES))
+    whole = run_sweep(sweep, tmp_path / "whole.csv", workers=1)
+    output = tmp_path / "resumed.csv"
+    # an interruption after three rows, the last one torn mid-line
+    lines = [json.dumps(row) for row in whole[:3]]
+    journal_of(output).write_text("\n".join(lines) + "\n" + json.dumps(whole[3])[:20])
+    resumed = run_sweep(sweep, output, workers=1)
+    assert _without_wall_time(resumed) == _without_wall_time(whole)
+    assert [row["wall_time"] for row in resumed[:3]] == [row["wall_time"] for row in whole[:3]]  # not replanned
+
+
+def test_a_variant_whose_task_is_invalid_is_a_row(tmp_path: Path) -> None:
+    axes = '  - {field: "obstacles[0].radius", values: [0.2, -1.0]}\n'
+    rows = run_sweep(load_sweep(_sweep(tmp_path, axes)), tmp_path / "bad.csv", workers=1)
+    assert rows[0]["exit_code"] in (0, 3) and rows[1]["exit_code"] == 4
+    assert rows[1]["status"] == "invalid" and "obstacles.0.radius" in rows[1]["error"]
+
+
+def test_a_bad_axis_path_is_one_marked_line(tmp_path: Path) -> None:
+    path = _sweep(
+        tmp_path, '  - {field: "obstacles[3].center", values: [[1, 1]]}\n  - {field: "path..x", values: [1]}\n'
+    )
+    with pytest.raises(InputError) as caught:
+        load_sweep(path)
+    lines = caught.value.lines()
+    assert len(lines) == 2 and lines[0].startswith(f"{path}:4:") and "names no field" in lines[0]
+    assert "is not a field path" in lines[1]
+    assert XJAC
+    done = subprocess.run([XJAC, "sweep", str(path), "-o", str(tmp_path / "x.csv")], capture_output=True, text=True)
+    assert done.returncode == 4 and done.stderr.strip().splitlines() == lines and not (tmp_path / "x.csv").exists()
+
+
+def test_the_console_script_runs_the_example_sweep(tmp_path: Path) -> None:
+    assert XJAC
+    out = tmp_path / "example.parquet"
+    done = subprocess.run(
+        [XJAC, "sweep", str(TASKS / "sweep_class4_position.yaml"), "-o", str(out), "--workers", "2", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["variants"] == 98
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out).to_pydict()
+    assert len(table["id"]) == 98 and set(table["redundancy.method"]) == {"extended_jacobian", "pseudoinverse"}
+
+
+names = st.from_regex(r"[a-z_][a-z0-9_]{0,6}", fullmatch=True)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(names, st.lists(st.integers(0, 99), max_size=2)), min_size=1, max_size=4))
+def test_field_paths_parse_to_their_keys_and_indexes(parts: list[tuple[str, list[int]]]) -> None:
+    text = ".".join(name + "".join(f"[{i}]" for i in indexes) for name, indexes in parts)
+    expected: list[str | int] = []
+    for name, indexes in parts:
+        expected += [name, *indexes]
+    assert field_location(text) == tuple(expected)
+
+
+@pytest.mark.parametrize("text", ["", "a.", ".a", "a[", "a[x]", "a..b", "a[-1]", "1a", "a b"])
+def test_malformed_field_paths_are_refused(text: str) -> None:
+    with pytest.raises(ValueError):
+        field_location(text)

@@ -1,0 +1,122 @@
+"""Run a sweep on Dask: a LocalCluster (one process per core) or an existing scheduler, same code.
+
+Rows are journaled as they arrive (`OUTPUT.journal`, one JSON object per line, flushed), so an
+interrupted sweep resumes where it stopped; the table itself is written at the end, atomically,
+ordered by variant id, so it is the same for any number of workers (only `wall_time` differs).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, BinaryIO
+
+from xjac.atomic import atomic_output, check_output
+from xjac.errors import InputError
+from xjac.sweep.rows import METRICS, run_variant
+from xjac.task.sweep import Sweep
+
+FORMATS = (".csv", ".parquet")
+
+
+def journal_of(output: Path) -> Path:
+    return output.with_name(output.name + ".journal")
+
+
+def _journaled(journal: Path) -> dict[int, dict[str, Any]]:
+    """Rows already planned (a torn last line, from an interrupted write, is ignored)."""
+    rows: dict[int, dict[str, Any]] = {}
+    if journal.is_file():
+        for line in journal.read_text(encoding="utf-8").splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if isinstance(row, dict) and isinstance(row.get("id"), int):
+                rows[row["id"]] = row
+    return rows
+
+
+def run_sweep(
+    sweep: Sweep,
+    output: Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_row: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Plan every variant not yet journaled, then write the whole table; returns its rows."""
+    if output.suffix.lower() not in FORMATS:
+        raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv or .parquet file"])
+    check_output(output, (sweep.source, sweep.base))
+    journal = journal_of(output)
+    rows = {k: v for k, v in _journaled(journal).items() if k < len(sweep.variants)}
+    todo = [variant for variant in sweep.variants if variant.id not in rows]
+    if todo:
+        _plan_on_dask(sweep, todo, journal, rows, workers, scheduler, on_row)
+    table = [rows[variant.id] for variant in sweep.variants]
+    _write(table, ("id", *sweep.fields, *METRICS), output)
+    journal.unlink(missing_ok=True)
+    return table
+
+
+def _plan_on_dask(
+    sweep: Sweep,
+    todo: list[Any],
+    journal: Path,
+    rows: dict[int, dict[str, Any]],
+    workers: int | None,
+    scheduler: str | None,
+    on_row: Callable[[int, int], None] | None,
+) -> None:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        count = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = Client(scheduler if scheduler is not None else cluster)
+    try:
+        futures = client.map(run_variant, [str(sweep.base)] * len(todo), todo, pure=False)
+        with open(journal, "a", encoding="utf-8") as log:
+            for future in as_completed(futures):
+                row = future.result()
+                rows[row["id"]] = row
+                log.write(json.dumps(row, allow_nan=False) + "\n")
+                log.flush()
+                if on_row is not None:
+                    on_row(len(rows), len(sweep.variants))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _write(table: list[dict[str, Any]], columns: tuple[str, ...], output: Path) -> None:
+    with atomic_output(output) as stream:
+        if output.suffix.lower() == ".csv":
+            _csv(table, columns, stream)
+        else:
+            _parquet(table, columns, stream)
+
+
+def _csv(table: list[dict[str, Any]], columns: tuple[str, ...], stream: BinaryIO) -> None:
+    text = io.TextIOWrapper(stream, encoding="utf-8", newline="")
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(columns)
+    for row in table:
+        writer.writerow(
+            ["" if row.get(c) is None else (repr(row[c]) if isinstance(row[c], float) else row[c]) for c in columns]
+        )
+    text.flush()
+    text.detach()
+
+
+def _parquet(table: list[dict[str, Any]], columns: tuple[str, ...], stream: BinaryIO) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({c: [row.get(c) for row in table] for c in columns}), stream)

@@ -1,0 +1,183 @@
+"""Sweep files: a base task and axes over its fields, validated like task files (marks on errors).
+
+    base: ex3_2_class4_obstacle.yaml          # relative to the sweep file
+    axes:                                     # the product of the axes, last axis fastest
+      - {field: "obstacles[0].center[0]", grid: {start: 2.0, stop: 2.8, num: 5}}
+      - {field: redundancy.method, values: [extended_jacobian, pseudoinverse]}
+    # or, instead of axes: random: {n: 200, seed: 1, ranges: {"obstacles[0].center[1]": [-0.5, 0.5]}}
+
+A field path names a value of the base task: mapping keys joined by dots, list items by [index].
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from xjac.errors import InputError
+from xjac.problem import Problem
+from xjac.task import spec
+from xjac.task.build import build
+from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, remember, validate
+
+FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
+MAX_VARIANTS = 1_000_000
+
+
+class GridSpec(spec.Spec):
+    start: spec.Finite
+    stop: spec.Finite
+    num: Annotated[int, Field(ge=1, le=100_000)]
+
+
+class AxisSpec(spec.Spec):
+    field: str
+    values: Annotated[list[Any], Field(min_length=1)] | None = None
+    grid: GridSpec | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> AxisSpec:
+        if (self.values is None) == (self.grid is None):
+            raise ValueError("set exactly one of: values, grid")
+        return self
+
+
+class RandomSpec(spec.Spec):
+    n: Annotated[int, Field(ge=1, le=MAX_VARIANTS)]
+    seed: int = 0
+    ranges: Annotated[dict[str, tuple[spec.Finite, spec.Finite]], Field(min_length=1)]
+
+
+class SweepFile(spec.Spec):
+    name: str | None = None
+    base: str
+    axes: list[AxisSpec] = []
+    random: RandomSpec | None = None
+
+    @model_validator(mode="after")
+    def _axes_or_random(self) -> SweepFile:
+        if bool(self.axes) == (self.random is not None):
+            raise ValueError("set exactly one of: axes, random")
+        return self
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One task of a sweep: its number and the values it sets, by field path."""
+
+    id: int
+    params: tuple[tuple[str, Any], ...]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    source: Path
+    base: Path
+    fields: tuple[str, ...]
+    variants: tuple[Variant, ...]
+
+
+def field_location(text: str) -> Location:
+    """`obstacles[0].center[1]` -> ("obstacles", 0, "center", 1); ValueError when malformed."""
+    if not FIELD.match(text):
+        raise ValueError(f"{text!r} is not a field path (keys joined by dots, list items as [index])")
+    out: list[str | int] = []
+    for part in text.split("."):
+        name, *indexes = re.split(r"\[", part)
+        out.append(name)
+        out += [int(index.rstrip("]")) for index in indexes]
+    return tuple(out)
+
+
+def _exists(data: Any, loc: Location) -> bool:
+    """Whether loc names a value of data, or a new key of a mapping that exists."""
+    for k, key in enumerate(loc):
+        last = k == len(loc) - 1
+        if isinstance(key, int):
+            if not isinstance(data, list) or key >= len(data):
+                return False
+        elif not isinstance(data, dict) or (key not in data and not last):
+            return False
+        if last:
+            return True
+        data = data[key]
+    return True
+
+
+def load_sweep(path: Path) -> Sweep:
+    """Read and check a sweep file and its base task; InputError lines point into the sweep file."""
+    marked = read_yaml(path, read_source(path))
+    remember(path, marked)
+    sweep = validate(SweepFile, marked, str(path))
+    problems = _Problems(str(path), marked)
+    base = (path.parent / sweep.base).resolve()
+    if not base.is_file():
+        problems.add(("base",), f"no such task file {str(base)!r}")
+        problems.raise_if_any()
+    base_marked = read_yaml(base, read_source(base))
+    axes: list[tuple[Location, str]] = [(("axes", k), axis.field) for k, axis in enumerate(sweep.axes)]
+    axes += [(("random", "ranges", name), name) for name in (sweep.random.ranges if sweep.random else {})]
+    for loc, text in axes:
+        try:
+            where = field_location(text)
+        except ValueError as error:
+            problems.add(loc, str(error))
+            continue
+        if not _exists(base_marked.data, where):
+            problems.add(loc, f"{text!r} names no field of the base task {sweep.base!r}")
+    problems.raise_if_any()
+    variants = _variants(sweep)
+    if len(variants) > MAX_VARIANTS:
+        problems.add(("axes",), f"{len(variants)} variants; at most {MAX_VARIANTS}")
+        problems.raise_if_any()
+    fields = tuple(text for _, text in axes)
+    return Sweep(sweep.name or path.stem, path, base, fields, tuple(variants))
+
+
+def _variants(sweep: SweepFile) -> list[Variant]:
+    if sweep.random is not None:
+        rng = np.random.default_rng(sweep.random.seed)
+        ranges = list(sweep.random.ranges.items())
+        return [
+            Variant(k, tuple((name, float(rng.uniform(low, high))) for name, (low, high) in ranges))
+            for k in range(sweep.random.n)
+        ]
+    columns = []
+    for axis in sweep.axes:
+        if axis.values is not None:
+            columns.append([(axis.field, value) for value in axis.values])
+        else:
+            assert axis.grid is not None
+            grid = np.linspace(axis.grid.start, axis.grid.stop, axis.grid.num)
+            columns.append([(axis.field, float(v)) for v in grid])
+    return [Variant(k, tuple(params)) for k, params in enumerate(itertools.product(*columns))]
+
+
+def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Problem:
+    """The variant's task, validated and built like a task file (InputError on an invalid one)."""
+    data = copy.deepcopy(base_marked.data)
+    for text, value in variant.params:
+        loc = field_location(text)
+        target = data
+        for key in loc[:-1]:
+            target = target[key]
+        target[loc[-1]] = value
+    marked = Marked(data, base_marked.values, base_marked.keys)
+    source = f"{base} (variant {variant.id})"
+    task = validate(spec.Task, marked, source)
+    return build(task, f"{task.name or base.stem}#{variant.id}", marked, source)
+
+
+def read_base(base: Path) -> Marked:
+    return read_yaml(base, read_source(base))
+
+
+__all__ = ["InputError", "Sweep", "Variant", "field_location", "load_sweep", "read_base", "variant_problem"]
