@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import shutil
-import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from cli.common import exit_codes, require_extra, say
+from cli.common import ProgressBar, exit_codes, require_extra, say
 from xjac.errors import EXIT_USAGE
 
 
@@ -44,29 +43,6 @@ def animate(
 
         check_output(output, (log,))
         recorded = read_log(log)
-        with _bar() as advance:
+        with ProgressBar("frames") as advance:
             frames = write_animation(analyze(recorded), output, fps, speed, trail, advance)
         say(f"{output}: {frames} frames")
-
-
-class _bar:
-    """A rich progress bar over frames on stderr, only when stderr is a terminal."""
-
-    def __enter__(self) -> Any:
-        self.progress = None
-        if sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import Progress
-
-            self.progress = Progress(console=Console(stderr=True), transient=True)
-            self.progress.start()
-            self.task = self.progress.add_task("frames", total=None)
-        return self.advance
-
-    def advance(self, done: int, total: int) -> None:
-        if self.progress is not None:
-            self.progress.update(self.task, completed=done, total=total)
-
-    def __exit__(self, *exc: object) -> None:
-        if self.progress is not None:
-            self.progress.stop()

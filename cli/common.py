@@ -106,3 +106,30 @@ def require_extra(module: str, extra: str) -> None:
 def option_error(option: str, problem: str) -> InputError:
     """The one line for a bad command-line value: `(command line):1:1: --option: problem` (exit 4)."""
     return InputError([f"(command line):1:1: {option}: {problem}"])
+
+
+class ProgressBar:
+    """A rich progress bar on stderr, only when stderr is a terminal; `with ProgressBar("frames") as
+    advance:` yields the callback `advance(done, total)`."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.progress: Any = None
+
+    def __enter__(self) -> Any:
+        if sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import Progress
+
+            self.progress = Progress(console=Console(stderr=True), transient=True)
+            self.progress.start()
+            self.task = self.progress.add_task(self.label, total=None)
+        return self.advance
+
+    def advance(self, done: int, total: int) -> None:
+        if self.progress is not None:
+            self.progress.update(self.task, completed=done, total=total)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.progress is not None:
+            self.progress.stop()

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, require_extra, say
+from cli.common import ProgressBar, emit_json, exit_codes, require_extra, say
 from xjac.errors import EXIT_WARNINGS
 
 
@@ -48,7 +47,7 @@ def sweep(
 
         loaded = load_sweep(file)
         target = output or Path(f"{loaded.name}.csv")
-        with _bar() as advance:
+        with ProgressBar("variants") as advance:
             table = run_sweep(loaded, target, workers, scheduler, advance)
         if plot is not None:
             from xjac.sweep.plot import write_map
@@ -61,26 +60,3 @@ def sweep(
         say(f"{target}: {len(table)} variants, {failed} invalid or failed")
     if failed:
         raise typer.Exit(EXIT_WARNINGS)
-
-
-class _bar:
-    """A rich progress bar over variants on stderr, only when stderr is a terminal."""
-
-    def __enter__(self) -> Any:
-        self.progress = None
-        if sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import Progress
-
-            self.progress = Progress(console=Console(stderr=True), transient=True)
-            self.progress.start()
-            self.task = self.progress.add_task("variants", total=None)
-        return self.advance
-
-    def advance(self, done: int, total: int) -> None:
-        if self.progress is not None:
-            self.progress.update(self.task, completed=done, total=total)
-
-    def __exit__(self, *exc: object) -> None:
-        if self.progress is not None:
-            self.progress.stop()

@@ -25,4 +25,4 @@ for task in tasks/*.yaml; do
 done
 python sample_runs/plot_timing.py && echo "switch_timed_speeds.png: written"
 xjac animate sample_runs/ex3_2_class4_obstacle.mcap -o sample_runs/ex3_2_class4_obstacle.gif --fps 12 && echo "ex3_2_class4_obstacle.gif: written"
-xjac sweep tasks/sweep_class4_position.yaml -o sample_runs/sweep_class4_position.csv --workers 2 --plot sample_runs/sweep_class4_position.png
+xjac sweep tasks/sweeps/class4_position.yaml -o sample_runs/sweep_class4_position.csv --workers 2 --plot sample_runs/sweep_class4_position.png

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import UNIT3, central_difference, configurations
@@ -125,6 +125,7 @@ def test_overlapping_obstacles_are_reported() -> None:
     st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(0.05, 1.0)), min_size=1, max_size=6),
     st.integers(0, 2**31),
 )
+@example(3, 1, [(-1.0, 2.25, 1.0)], 243870)  # found: links 2 and 3 tie at their shared joint
 def test_approaches_in_chunks_agree_with_the_dense_table(samples, chunk, disks, seed) -> None:  # noqa: ANN001
     """One chunked pass gives what the full (samples, obstacles, links) table says, at any chunk size."""
     from xjac.obstacles.disks import approaches, first_collision
@@ -141,7 +142,8 @@ def test_approaches_in_chunks_agree_with_the_dense_table(samples, chunk, disks, 
         assert approach.colliding == int(np.sum(per < 0))
         if approach.colliding:
             first = int(np.argmax(per < 0))
-            assert approach.first_sample == first and approach.first_link == int(np.argmin(table[first, j])) + 1
+            # the link named is one of the nearest (two links tie where the disk is nearest their shared joint)
+            assert approach.first_sample == first and table[first, j, approach.first_link - 1] == table[first, j].min()
     hit = first_collision(found)
     negative = np.any(table < 0, axis=(1, 2))
     assert (hit is None) == (not negative.any())

@@ -12,6 +12,7 @@ from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
 from xjac.problem import Initial
 from xjac.resolve.planner import plan
+from xjac.run import PER_SAMPLE
 from xjac.task.build import load_task
 
 
@@ -119,18 +120,9 @@ def test_no_nan_or_infinity_in_any_run() -> None:
         _, p, _ = load_task(path)
         for policy in ("stop", "continue"):
             run = plan(replace(p, settings=replace(p.settings, on_singularity=policy)))
-            for name in (
-                "theta",
-                "theta_dot",
-                "tip",
-                "target",
-                "tracking_error",
-                "residual",
-                "criterion",
-                "sigma_min_J",
-                "sigma_min_Je",
-                "det_Je",
-            ):
+            for name in PER_SAMPLE:  # every per-sample array of a Run (theta_ddot only when timed)
+                if getattr(run, name) is None:
+                    continue
                 assert np.all(np.isfinite(getattr(run, name))), (path.name, policy, name)
 
 

@@ -87,7 +87,7 @@ def test_the_console_script_runs_the_example_sweep(tmp_path: Path) -> None:
     assert XJAC
     out = tmp_path / "example.parquet"
     done = subprocess.run(
-        [XJAC, "sweep", str(TASKS / "sweep_class4_position.yaml"), "-o", str(out), "--workers", "2", "--json"],
+        [XJAC, "sweep", str(TASKS / "sweeps" / "class4_position.yaml"), "-o", str(out), "--workers", "2", "--json"],
         capture_output=True,
         text=True,
         timeout=600,
