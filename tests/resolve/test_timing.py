@@ -63,6 +63,9 @@ ends = st.tuples(st.floats(0.3, 1.6), st.floats(0.3, 2.0)).map(np.array)
 @settings(max_examples=40, deadline=None)
 @example(np.array([1.0, 1.0]), 1.9902018510605557, 0.0, 1.0, 4.0)  # found in CI: 24 % slower than a uniform
 # slow-down when only the planned time parametrized the path (rest to rest cost a ramp of sd)
+@example(np.array([1.0, 1.5]), 3.0, 0.0, 1.0, 12.0)  # found: the fine arc-length grid failed, only capped
+# planned-time attempts solved (2.6 times a uniform slow-down); coarser grids are tried now
+@example(np.array([1.5, 0.5]), 1.0, 0.0, 1.0, 4.0)  # found: two samples at rest a chord apart got one time
 @given(ends, st.floats(0.5, 3.0), st.sampled_from([0.0, 0.3]), st.floats(0.2, 5.0), st.floats(0.5, 20.0))
 def test_retiming_keeps_the_path_and_respects_every_limit(end, duration, hold, vmax, amax) -> None:  # noqa: ANN001
     planned = plan(_problem(end, duration, hold, None))
@@ -75,7 +78,7 @@ def test_retiming_keeps_the_path_and_respects_every_limit(end, duration, hold, v
     assert np.array_equal(timed.tracking_error, planned.tracking_error) and np.array_equal(
         timed.residual, planned.residual
     )
-    assert np.all(np.diff(timed.t) > 0)
+    assert np.all(np.diff(timed.t) >= 0.999e-6)  # distinct log times (nanoseconds) for every sample
     # every sample within its limits
     assert np.all(np.abs(timed.theta_dot) <= vmax * (1 + SLACK))
     assert np.all(np.abs(timed.theta_ddot) <= amax * (1 + SLACK))

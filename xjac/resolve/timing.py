@@ -23,6 +23,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from xjac.arrays import FloatArray
+from xjac.errors import ModelError
 from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
 from xjac.problem import Problem, Timing
@@ -45,6 +46,7 @@ CAPS = (
     ("collocation", 1.0, 1.0),
     ("interpolation", 0.1, 0.1),
 )
+MIN_STEP = 1e-6  # [s] the least time between two retimed samples
 SLACK = 1e-6  # relative: a sample within (1 + SLACK) of its limit respects it (toppra's solver tolerance)
 
 
@@ -123,7 +125,9 @@ def _retime(problem: Problem, run: Run) -> tuple[Run, bool]:
             problem, run.t[part], run.theta[part], run.theta_dot[part], velocity_limit, acceleration_limit
         )
         capped = capped or cap
-        new_t[part] = new_t[first] + np.concatenate([[0.0], np.cumsum(dt)])
+        # at least MIN_STEP between samples: at rest two samples can be a chord of 1e-12 rad apart, and
+        # log times are nanoseconds (two samples at one time would be one sample to a reader)
+        new_t[part] = new_t[first] + np.concatenate([[0.0], np.cumsum(np.maximum(dt, MIN_STEP))])
         velocity[part], acceleration[part] = vel, acc
     if run.samples and new_t[-1] == 0.0 and run.t[-1] > 0:
         raise _Infeasible("nothing moves")
@@ -183,6 +187,9 @@ def _stretch(
     return min(timed_results, key=lambda result: float(np.sum(result[0])))
 
 
+SPACINGS = (1e-6, 1e-3, 1e-2)  # grid spacing over the arc length, tried in turn (toppra fails on some fine grids)
+
+
 def _by_arclength(
     problem: Problem,
     s: FloatArray,
@@ -191,9 +198,35 @@ def _by_arclength(
     velocity_limit: FloatArray,
     acceleration_limit: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    """The first grid spacing of SPACINGS that toppra solves; samples between grid points that end up
+    over a limit (a coarse grid) get the whole stretch slowed uniformly until none is."""
+    for spacing in SPACINGS:
+        found = _on_arclength_grid(problem, theta, theta_dot, velocity_limit, acceleration_limit, spacing)
+        if found is not None:
+            dt, velocity, acceleration = found
+            over = max(
+                float(np.max(np.abs(velocity) / velocity_limit)),
+                float(np.sqrt(np.max(np.abs(acceleration) / acceleration_limit))),
+                1.0,
+            )
+            timing = problem.timing
+            if timing is not None and timing.max_tip_speed is not None:
+                over = max(over, float(np.max(tip_speed(problem, theta, velocity))) / timing.max_tip_speed)
+            return dt * over, velocity / over, acceleration / over**2
+    return None
+
+
+def _on_arclength_grid(
+    problem: Problem,
+    theta: FloatArray,
+    theta_dot: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    spacing: float,
+) -> tuple[FloatArray, FloatArray, FloatArray] | None:
     """toppra on the stretch parametrized by joint-space arc length sigma (chords between samples),
     unit tangents theta_dot / |theta_dot| (the chord direction where the arm is at rest). Samples
-    closer than 1e-6 of the stretch's length to the previous grid point are not grid points: their
+    closer than `spacing` of the stretch's length to the previous grid point are not grid points: their
     time and velocity come from the constant path acceleration of their interval. None on failure."""
     chords = np.linalg.norm(np.diff(theta, axis=0), axis=1)
     sigma = np.concatenate([[0.0], np.cumsum(chords)])
@@ -202,7 +235,7 @@ def _by_arclength(
         return None
     grid = [0]
     for k in range(1, len(sigma)):
-        if sigma[k] - sigma[grid[-1]] >= 1e-6 * total:
+        if sigma[k] - sigma[grid[-1]] >= spacing * total:
             grid.append(k)
     if grid[-1] != len(sigma) - 1:
         grid[-1] = len(sigma) - 1
@@ -268,8 +301,11 @@ def _solve(
     theta_s: FloatArray,
 ) -> tuple[FloatArray, FloatArray, bool] | None:
     """toppra's (sdd, sd) at the samples under the limits and the caps, whether a cap binds; None on failure."""
-    import toppra.algorithm
-    import toppra.constraint
+    try:
+        import toppra.algorithm
+        import toppra.constraint
+    except ImportError:
+        raise ModelError("timing: retiming needs toppra: pip install 'xjac[timing]' (or mode: check)") from None
 
     timing = problem.timing
     assert timing is not None
