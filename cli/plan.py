@@ -31,8 +31,17 @@ def plan(
         ),
     ] = None,
     ros2: Annotated[
-        bool, typer.Option("--ros2", metavar="", help="Also write OUT.ros2.mcap: sensor_msgs/msg/JointState in CDR.")
+        bool,
+        typer.Option(
+            "--ros2",
+            metavar="",
+            help="Also write OUT.ros2.mcap (CDR): /joint_states, /tf, /robot_description (URDF), /joint_trajectory.",
+        ),
     ] = False,
+    stamp: Annotated[
+        str,
+        typer.Option("--stamp", help="Stamps of the ROS 2 bag: zero, now, or an ISO 8601 time (2026-01-01T12:00:00Z)."),
+    ] = "zero",
     max_samples: Annotated[
         int,
         typer.Option("--max-samples", min=1, help="Refuse tasks with more output samples than this (memory bound)."),
@@ -47,6 +56,7 @@ def plan(
     """
     if ros2:
         require_extra("mcap_ros2", "ros2")
+    offset = _stamp_ns(stamp)
     with exit_codes():
         from xjac.atomic import check_output
         from xjac.recording.writer import write_run
@@ -92,7 +102,7 @@ def plan(
         if ros2:
             from xjac.recording.ros2 import ros2_path, write_ros2
 
-            write_ros2(run, ros2_path(target))
+            write_ros2(run, problem, ros2_path(target), offset)
             say(f"  ROS 2 log written to {ros2_path(target)}")
         report = plan_report(run, str(task), str(target), problem)
         for line in summary_lines(report):
@@ -101,3 +111,24 @@ def plan(
             emit_json(report)
     if not run.acceptable:
         raise typer.Exit(EXIT_WARNINGS)
+
+
+def _stamp_ns(text: str) -> int:
+    """--stamp as nanoseconds since the epoch: zero, now, or an ISO 8601 time (UTC when unzoned)."""
+    import datetime
+    import time
+
+    if text == "zero":
+        return 0
+    if text == "now":
+        return time.time_ns()
+    try:
+        moment = datetime.datetime.fromisoformat(text.replace("Z", "+00:00"))
+    except ValueError:
+        raise typer.BadParameter(f"{text!r}: expected zero, now, or an ISO 8601 time", param_hint="--stamp") from None
+    if moment.tzinfo is None:
+        moment = moment.replace(tzinfo=datetime.timezone.utc)
+    seconds = moment.timestamp()
+    if not 0 <= seconds < 2**31:
+        raise typer.BadParameter(f"{text!r}: must lie between 1970 and 2038 (ROS 2 stamps)", param_hint="--stamp")
+    return int(round(seconds * 1e9))

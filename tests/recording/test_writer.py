@@ -223,10 +223,10 @@ def test_ros2_companion_log_is_cdr_only(tmp_path: Path) -> None:
     ros2 = tmp_path / "run.ros2.mcap"
     with open(ros2, "rb") as stream:
         reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
-        messages = [decoded for _, _, _, decoded in reader.iter_decoded_messages()]
+        messages = [(channel.topic, decoded) for _, channel, _, decoded in reader.iter_decoded_messages()]
         summary = reader.get_summary()
-    assert len(messages) == 351
-    assert list(messages[10].name) == ["joint1", "joint2", "joint3", "joint4"]
+    states = [m for topic, m in messages if topic == "/joint_states"]
+    assert len(states) == 351 and list(states[10].name) == ["joint1", "joint2", "joint3", "joint4"]
     assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
     assert out.exists()
 

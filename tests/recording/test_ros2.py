@@ -1,0 +1,102 @@
+"""The --ros2 bag, opened with rosbags (an independent ROS 2 bag reader) and compared with the JSON log."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from tests.conftest import TASKS
+
+rosbags = pytest.importorskip("rosbags")
+from rosbags.rosbag2 import Reader  # noqa: E402
+from rosbags.typesys import Stores, get_typestore  # noqa: E402
+
+XJAC = shutil.which("xjac")
+
+
+def _plan(tmp_path: Path, task: str, *options: str) -> tuple[Path, Path]:
+    assert XJAC
+    out = tmp_path / "run.mcap"
+    done = subprocess.run(
+        [XJAC, "plan", str(TASKS / task), "-o", str(out), "--ros2", *options], capture_output=True, text=True
+    )
+    assert done.returncode in (0, 3), done.stderr
+    return out, tmp_path / "run.ros2.mcap"
+
+
+def _json_states(log: Path) -> list[dict]:
+    with open(log, "rb") as stream:
+        return [json.loads(m.data) for _, c, m in make_reader(stream).iter_messages() if c.topic == "/joint_states"]
+
+
+@pytest.mark.parametrize("task", ["switch_timed.yaml", "four_link_line.yaml"])
+def test_every_message_of_every_topic_deserializes_and_equals_the_json_log(tmp_path: Path, task: str) -> None:
+    log, bag = _plan(tmp_path, task)
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    states = _json_states(log)
+    got: dict[str, list] = {}
+    with Reader(bag) as reader:
+        topics = {c.topic: c for c in reader.connections}
+        assert set(topics) == {"/joint_states", "/tf", "/robot_description", "/joint_trajectory"}
+        qos = topics["/robot_description"].ext.offered_qos_profiles[0]
+        assert qos.durability.name == "TRANSIENT_LOCAL" and qos.reliability.name == "RELIABLE"
+        for connection, _, raw in reader.messages():
+            got.setdefault(connection.topic, []).append(store.deserialize_cdr(raw, connection.msgtype))
+    n = len(states[0]["position"])
+    assert len(got["/joint_states"]) == len(states) == len(got["/tf"])
+    for ros, logged in zip(got["/joint_states"], states, strict=True):
+        assert ros.header.frame_id == "" and list(ros.name) == logged["name"]
+        assert ros.position.tolist() == logged["position"] and ros.velocity.tolist() == logged["velocity"]
+        assert (
+            ros.header.stamp.sec == logged["timestamp"]["sec"]
+            and ros.header.stamp.nanosec == logged["timestamp"]["nsec"]
+        )
+    frames = got["/tf"][5].transforms
+    assert [f.child_frame_id for f in frames] == ["base"] + [f"link{k + 1}" for k in range(n)] + ["tip"]
+    angle = states[5]["position"][1]
+    assert math.isclose(frames[2].transform.rotation.z, math.sin(angle / 2), abs_tol=1e-15)
+    [description] = got["/robot_description"]
+    robot = ElementTree.fromstring(description.data)
+    assert [j.get("name") for j in robot.iter("joint") if j.get("type") != "fixed"] == [
+        f"joint{k + 1}" for k in range(n)
+    ]
+    [trajectory] = got["/joint_trajectory"]
+    assert list(trajectory.joint_names) == states[0]["name"] and len(trajectory.points) == len(states)
+    times = [p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in trajectory.points]
+    logged_t = [s["timestamp"]["sec"] + s["timestamp"]["nsec"] * 1e-9 for s in states]
+    np.testing.assert_allclose(times, np.array(logged_t) - logged_t[0], atol=2e-9)
+    assert all(len(p.accelerations) == n for p in trajectory.points)
+
+
+def test_wall_clock_stamps_and_a_bad_stamp(tmp_path: Path) -> None:
+    _, bag = _plan(tmp_path, "four_link_line.yaml", "--stamp", "2026-01-01T00:00:00Z")
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with Reader(bag) as reader:
+        first = next(
+            store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == "/joint_states"
+        )
+    assert first.header.stamp.sec == 1767225600
+    assert XJAC
+    done = subprocess.run(
+        [
+            XJAC,
+            "plan",
+            str(TASKS / "four_link_line.yaml"),
+            "-o",
+            str(tmp_path / "b.mcap"),
+            "--ros2",
+            "--stamp",
+            "yesterday",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2 and not (tmp_path / "b.mcap").exists()

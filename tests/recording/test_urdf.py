@@ -1,0 +1,40 @@
+"""urdf.py: the URDF's joints and frames, composed as a URDF consumer does, put the tip where fk does."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from xjac.kinematics.chain import Chain, fk
+from xjac.recording.urdf import urdf
+
+lengths = st.lists(st.floats(0.05, 3.0), min_size=2, max_size=8)
+
+
+@settings(max_examples=100, deadline=None)
+@given(lengths, st.data())
+def test_composing_the_urdf_frames_gives_the_forward_kinematics(links: list[float], data: st.DataObject) -> None:
+    chain = Chain(np.array(links))
+    theta = np.array(data.draw(st.lists(st.floats(-3.1, 3.1), min_size=chain.n, max_size=chain.n)))
+    robot = ElementTree.fromstring(urdf(chain, "arm"))
+    joints = {j.get("name"): j for j in robot.iter("joint")}
+    position, heading = np.zeros(2), 0.0
+    for k in range(chain.n):
+        joint = joints[f"joint{k + 1}"]
+        assert joint.get("type") == "continuous" and joint.find("axis").get("xyz") == "0 0 1"  # type: ignore[union-attr]
+        offset = float(joint.find("origin").get("xyz").split()[0])  # type: ignore[union-attr]
+        position = position + offset * np.array([np.cos(heading), np.sin(heading)])
+        heading += theta[k]
+    tip = float(joints["tip"].find("origin").get("xyz").split()[0])  # type: ignore[union-attr]
+    position = position + tip * np.array([np.cos(heading), np.sin(heading)])
+    np.testing.assert_allclose(position, fk(chain, theta), atol=1e-12)
+
+
+def test_limits_make_revolute_joints() -> None:
+    chain = Chain(np.ones(3))
+    robot = ElementTree.fromstring(urdf(chain, "arm", np.array([[-1.0, 1.0]] * 3)))
+    for joint in (j for j in robot.iter("joint") if j.get("name") != "tip"):
+        assert joint.get("type") == "revolute" and joint.find("limit").get("lower") == "-1.0"  # type: ignore[union-attr]
