@@ -284,3 +284,22 @@ def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_pay
             assert by_topic[topic][k] == json.dumps(payload, separators=(",", ":")).encode(), (topic, k)
     times = [t for t, _, _ in records(run, problem)]
     assert times == sorted(times)
+
+
+def test_the_plot_marks_a_collision_and_draws_the_clearance(tmp_path: Path) -> None:
+    """The pseudoinverse run of avoid_class4 collides: its violation is marked (dark orange) in the
+    workspace and on the time panels; the clean run has no such mark."""
+    import matplotlib.image
+    import numpy as np
+
+    png = tmp_path / "pinv.png"
+    result = runner.invoke(app, ["analyze", str(SAMPLE_RUNS / "avoid_class4.pinv.mcap"), "--plot", str(png)])
+    assert result.exit_code == 3, result.output
+    rgb = matplotlib.image.imread(png)[..., :3]
+    orange = np.all(np.abs(rgb - np.array([1.0, 140 / 255, 0.0])) < 0.04, axis=-1)
+    left, right = orange[:, :700], orange[:, 700:]
+    assert left.sum() > 30 and right.sum() > 30  # the marker in the workspace, the lines over time
+    clean = tmp_path / "ok.png"
+    assert runner.invoke(app, ["analyze", str(SAMPLE_RUNS / "avoid_class4.mcap"), "--plot", str(clean)]).exit_code == 0
+    rgb = matplotlib.image.imread(clean)[..., :3]
+    assert not np.any(np.all(np.abs(rgb - np.array([1.0, 140 / 255, 0.0])) < 0.04, axis=-1))

@@ -223,6 +223,7 @@ class Analysis:
     problem: Problem
     trajectory: Trajectory
     sigma_min_Je: FloatArray
+    residual: FloatArray | None = None  # |G| of the active constraint at every sample
 
 
 def analyze(log: RecordedLog) -> Analysis:
@@ -273,7 +274,7 @@ def analyze(log: RecordedLog) -> Analysis:
         **verdict_entries(status, found),
     }
     json.dumps(report, allow_nan=False)  # the report holds only finite numbers
-    return Analysis(report, problem, run, sigma_e)
+    return Analysis(report, problem, run, sigma_e, residuals)
 
 
 def table_lines(report: dict[str, Any]) -> list[str]:

@@ -11,6 +11,7 @@ from xjac.errors import XjacError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import joint_positions
 from xjac.kinematics.linalg import sigma_min_J
+from xjac.obstacles.disks import clearances
 from xjac.reporting.analysis import Analysis
 
 
@@ -30,43 +31,98 @@ def pyplot():  # noqa: ANN201
     return plt
 
 
+STYLES = ("-", "--", ":", "-.")  # joints and obstacles drawn in turn: curves that coincide stay visible
+#: events are drawn in colours outside matplotlib's default cycle (the joints' curves use that cycle)
+
+
+def _fitted(space, points: np.ndarray, reach: float) -> None:  # noqa: ANN001
+    """Axes fitted to the motion (10 % margin), never smaller than a fifth of the reach."""
+    low, high = points.min(axis=0), points.max(axis=0)
+    middle, half = 0.5 * (low + high), 0.55 * max(float(np.max(high - low)), 0.2 * reach)
+    space.set_xlim(middle[0] - half, middle[0] + half)
+    space.set_ylim(middle[1] - half, middle[1] + half)
+
+
+def _events(report: dict, run) -> list[tuple[float, str, str]]:  # noqa: ANN001
+    """(time, colour, label) of every hit, switch and violation the report names."""
+    out = [(float(h["time"]), "magenta", f"{h['kind']} singularity") for h in report["singularities"]]
+    out += [
+        (float(s["time"]), "darkgreen", "switch" if s.get("taken") else "switch refused") for s in report["switches"]
+    ]
+    out += [(float(v["first_time"]), "darkorange", f"{v['kind']} ({v['where']})") for v in report["violations"]]
+    return out
+
+
 def write_plot(analysis: Analysis, output: Path) -> None:
-    """A PNG: left the workspace, right the joints and sigma_min over time."""
+    """A PNG that explains the run. Left: the workspace fitted to the motion (reach circle for
+    context), the arm at a few times, the whole reference path (dashed beyond what the run reached),
+    obstacles, and a mark where each hit, switch and violation happened. Right, over time: joint
+    angles, joint speeds (against their limits when the task has `timing`), clearance per obstacle,
+    and |G| with sigma_min(J), sigma_min(J_e); the same events as vertical lines."""
     report, problem, run, sigma_e = analysis.report, analysis.problem, analysis.trajectory, analysis.sigma_min_Je
     plt = pyplot()
     figure = plt.figure(figsize=(14, 7), dpi=100)
-    grid = figure.add_gridspec(2, 2, width_ratios=[1.1, 1])
+    grid = figure.add_gridspec(4, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
     positions = joint_positions(problem.chain, run.theta)
     for k in np.linspace(0, run.t.size - 1, min(14, run.t.size)).astype(int):
         shade = 0.25 + 0.75 * k / max(run.t.size - 1, 1)
         space.plot(positions[k, :, 0], positions[k, :, 1], "-o", color=(0.2, 0.4, 0.85, shade), markersize=3)
-    space.plot(run.target[:, 0], run.target[:, 1], "--", color="tab:green", label="reference path")
+    whole, _ = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))
+    space.plot(whole[:, 0], whole[:, 1], "--", color="tab:green", lw=1, label="reference path (not reached: dashed)")
+    space.plot(run.target[:, 0], run.target[:, 1], "-", color="tab:green", lw=2, label="reference, reached")
+    space.plot(positions[:, -1, 0], positions[:, -1, 1], ":", color="k", lw=1, label="tip")
     for disk in problem.obstacles:
         space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="tab:red", alpha=0.5))
         space.annotate(disk.name, tuple(disk.center), ha="center")
-    for hit in report["singularities"]:
-        space.plot(*hit["tip"], "x", color="magenta", markersize=14, mew=3, label=f"{hit['kind']} singularity")
+    events = _events(report, run)
+    tips = positions[:, -1, :]
+    for time, colour, label in events:
+        k = min(int(np.searchsorted(run.t, time)), len(tips) - 1)
+        space.plot(*tips[k], "x", color=colour, markersize=12, mew=3, label=label)
     reach = problem.chain.reach
     space.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="gray"))
     space.set_aspect("equal")
-    space.set_xlim(-reach * 1.05, reach * 1.05)
-    space.set_ylim(-reach * 1.05, reach * 1.05)
-    space.set_title(f"{report['name']} ({report['method']}, {report['status']})")
-    space.legend(loc="lower left", fontsize=8)
-    joints = figure.add_subplot(grid[0, 1])
-    for j in range(run.theta.shape[1]):
-        joints.plot(run.t, run.theta[:, j], label=f"theta{j + 1}")
-    joints.set_ylabel("joint angle [rad]")
-    joints.legend(fontsize=8)
-    sigma = figure.add_subplot(grid[1, 1], sharex=joints)
-    sigma.semilogy(run.t, np.maximum(sigma_min_J(Kinematics(problem.chain, run.theta).J), 1e-16), label="sigma_min(J)")
-    sigma.semilogy(run.t, np.maximum(sigma_e, 1e-16), label="sigma_min(J_e)")
-    for hit in report["singularities"]:
-        for axis in (joints, sigma):
-            axis.axvline(hit["time"], color="magenta", ls="--")
+    _fitted(space, np.vstack([positions.reshape(-1, 2), whole]), reach)
+    space.set_title(f"{report['name']} ({report['method']}, {report['status']}, verdict {report['verdict']})")
+    handles, labels = space.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    space.legend(unique.values(), unique.keys(), loc="lower left", fontsize=7)
+    panels = [figure.add_subplot(grid[k, 1]) for k in range(4)]
+    joints, speeds, clear, sigma = panels
+    n = run.theta.shape[1]
+    for j in range(n):
+        joints.plot(run.t, run.theta[:, j], STYLES[j % 4], label=f"theta{j + 1}")
+        speeds.plot(run.t, np.abs(run.theta_dot[:, j]), STYLES[j % 4], label=f"|theta{j + 1}'|")
+    joints.set_ylabel("[rad]", fontsize=8)
+    joints.legend(fontsize=7, ncol=min(n, 4))
+    timing = problem.timing
+    if timing is not None and timing.max_joint_velocity is not None:
+        for value in sorted(set(np.asarray(timing.max_joint_velocity).tolist())):
+            speeds.axhline(value, color="k", lw=0.8)
+    speeds.set_ylabel("[rad/s]", fontsize=8)
+    if problem.obstacles:
+        table = clearances(problem.chain, run.theta, problem.obstacles).min(axis=-1)  # (k, m)
+        for j, disk in enumerate(problem.obstacles):
+            clear.plot(run.t, table[:, j], STYLES[j % 4], label=f"clearance {disk.name}")
+        clear.axhline(problem.settings.clearance_margin, color="tab:red", lw=0.8)
+        clear.legend(fontsize=7)
+    else:
+        clear.text(0.5, 0.5, "no obstacles", ha="center", va="center", transform=clear.transAxes, fontsize=8)
+    clear.set_ylabel("clearance", fontsize=8)
+    residual = np.array(analysis.residual) if analysis.residual is not None else np.zeros(run.t.size)
+    sigma.semilogy(
+        run.t, np.maximum(sigma_min_J(Kinematics(problem.chain, run.theta).J) / reach, 1e-16), "-", label="sigma_min(J)"
+    )
+    sigma.semilogy(run.t, np.maximum(sigma_e, 1e-16), "--", label="sigma_min(J_e)")
+    sigma.semilogy(run.t, np.maximum(residual, 1e-16), ":", label="|G|")
     sigma.set_xlabel("t [s]")
-    sigma.legend(fontsize=8)
+    sigma.legend(fontsize=7, ncol=3)
+    for time, colour, _ in events:
+        for axis in panels:
+            axis.axvline(time, color=colour, ls="--", lw=0.8)
+    for axis in panels[:-1]:
+        axis.tick_params(labelbottom=False)
     figure.tight_layout()
     try:
         with atomic_output(output) as stream:
