@@ -12,6 +12,7 @@ from cli.animate import animate
 from cli.check import check, schema
 from cli.classify import classify
 from cli.export import export
+from cli.layout import layout
 from cli.meet import meet
 from cli.plan import plan
 from cli.sheets import sheets
@@ -60,6 +61,7 @@ app.command()(meet)
 app.command()(export)
 app.command()(animate)
 app.command()(sweep)
+app.command()(layout)
 
 
 def _terminate(signum: int, frame: object) -> None:

@@ -43,6 +43,12 @@ JOINT_STATE = _object(
     {"timestamp": TIME, "name": STRINGS, "position": NUMBERS, "velocity": NUMBERS},
 )
 
+ROBOT_DESCRIPTION = _object(
+    "xjac.RobotDescription",
+    "The chain's URDF (the robot Foxglove's 3D panel draws from /joint_states and /tf); one message at t = 0.",
+    {"data": {"type": "string"}},
+)
+
 ACCELERATIONS = _object(
     "xjac.JointAccelerations",
     "Joint accelerations [rad/s^2] at one sample of a trajectory timed under limits; names joint1..jointn.",
@@ -260,6 +266,7 @@ TOPICS: dict[str, dict[str, Any]] = {
     "/log": LOG,
     "/tf": FRAME_TRANSFORMS,
     "/scene": SCENE_UPDATE,
+    "/robot_description": ROBOT_DESCRIPTION,
 }
 
 #: Topics a log has only when they apply: accelerations when the task's `timing` timed the run.
@@ -267,6 +274,7 @@ OPTIONAL_TOPICS: dict[str, dict[str, Any]] = {"/xjac/accelerations": ACCELERATIO
 
 ATTACHMENT_TASK = "task.yaml"
 ATTACHMENT_RESOLVED = "task.resolved.json"
+ATTACHMENT_URDF = "robot.urdf"
 METADATA_NAME = "xjac"
 
 

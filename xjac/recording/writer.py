@@ -20,6 +20,7 @@ from xjac.recording.scene import hit_marker, static_scene
 from xjac.recording.schemas import (
     ATTACHMENT_RESOLVED,
     ATTACHMENT_TASK,
+    ATTACHMENT_URDF,
     MESSAGE_ENCODING,
     METADATA_NAME,
     OPTIONAL_TOPICS,
@@ -28,6 +29,7 @@ from xjac.recording.schemas import (
     schema_bytes,
     stamp,
 )
+from xjac.recording.urdf import urdf
 from xjac.run import Run
 from xjac.version import __version__
 
@@ -173,7 +175,11 @@ def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     links = problem.chain.links
     points, _ = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))
     obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
-    out = [(0, "/scene", _dumps(static_scene(links, obstacles, points)))]
+    description = urdf(problem.chain, problem.name, problem.joint_limits)
+    out = [
+        (0, "/scene", _dumps(static_scene(links, obstacles, points))),
+        (0, "/robot_description", _dumps({"data": description})),
+    ]
     size = 0.08 * float(np.max(links))
     for k, hit in enumerate(run.singularities):
         time_ns = int(round(hit.time * 1e9))
@@ -251,6 +257,8 @@ def write_run(
             writer.add_attachment(ATTACHMENT_TASK, "application/yaml", task_bytes)
             resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
             writer.add_attachment(ATTACHMENT_RESOLVED, "application/json", resolved)
+            description = urdf(problem.chain, problem.name, problem.joint_limits).encode()
+            writer.add_attachment(ATTACHMENT_URDF, "application/xml", description)
             writer.add_metadata(
                 METADATA_NAME,
                 {
@@ -260,6 +268,7 @@ def write_run(
                     "status": run.status,
                     "settings": json.dumps(settings, sort_keys=True),
                     "task_sha256": hashlib.sha256(task_bytes).hexdigest(),
+                    "robot_description": ATTACHMENT_URDF,
                 },
             )
             channels = {}
