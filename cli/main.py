@@ -9,6 +9,7 @@ import typer
 
 from cli.analyze import analyze
 from cli.animate import animate
+from cli.atlas import atlas
 from cli.check import check, schema
 from cli.classify import classify
 from cli.export import export
@@ -62,6 +63,7 @@ app.command()(export)
 app.command()(animate)
 app.command()(sweep)
 app.command()(layout)
+app.command()(atlas)
 
 
 def _terminate(signum: int, frame: object) -> None:

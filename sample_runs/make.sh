@@ -27,3 +27,4 @@ python sample_runs/plot_timing.py && echo "switch_timed_speeds.png: written"
 xjac animate sample_runs/ex3_2_class4_obstacle.mcap -o sample_runs/ex3_2_class4_obstacle.gif --fps 12 && echo "ex3_2_class4_obstacle.gif: written"
 xjac sweep tasks/sweeps/class4_position.yaml -o sample_runs/sweep_class4_position.csv --workers 2 --plot sample_runs/sweep_class4_position.png
 xjac layout sample_runs/ex3_2_singular.mcap -o sample_runs/xjac.foxglove-layout.json
+xjac atlas tasks/ex3_2_singular.yaml --plot sample_runs/ex3_2_singular.atlas.png > /dev/null && echo "ex3_2_singular.atlas.png: written"

@@ -1,0 +1,78 @@
+"""`xjac atlas TASK.yaml [--constraint NAME] [--grid N] [--json] [--plot OUT.png]`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cli.common import emit_json, exit_codes, option_error, require_extra, say, write_lines
+
+
+def atlas(
+    task: Annotated[Path, typer.Argument(help="A task file (a three-bar).", show_default=False)],
+    constraint: Annotated[
+        str | None, typer.Option("--constraint", help="The constraint [default: the active one].")
+    ] = None,
+    grid: Annotated[int, typer.Option("--grid", min=10, max=400, help="Grid points per side of the workspace.")] = 80,
+    json_out: Annotated[bool, typer.Option("--json", metavar="", help="Print the atlas as one JSON document.")] = False,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Also write a PNG of the atlas.")] = None,
+) -> None:
+    """Before planning: how many configurations each workspace point has on G = 0, where that number
+    changes (algorithmic singularities and kinematic boundaries), and where the task's path crosses them.
+
+    Exit codes: 0 written; 2 --plot without matplotlib; 4 invalid task, not a three-bar with one
+    constraint equation, or an output that cannot be written.
+    """
+    if plot is not None:
+        require_extra("matplotlib", "plot")
+    with exit_codes():
+        import numpy as np
+
+        from xjac.atomic import check_output
+        from xjac.section4.atlas import atlas as make_atlas
+        from xjac.section4.atlas import path_crossings
+        from xjac.task.build import load_task
+
+        if plot is not None:
+            check_output(plot, (task,))
+        _, problem, _ = load_task(task)
+        name = constraint or problem.active
+        if name not in problem.constraints:
+            raise option_error(
+                "--constraint", f"no constraint named {name!r} (defined: {', '.join(problem.constraints)})"
+            )
+        chosen = problem.constraints[name]
+        result = make_atlas(problem.chain, chosen, grid)
+        t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
+        tips, _ = problem.path.reference(t)
+        crossings = path_crossings(problem.chain, chosen, t, tips, result.kinematic_radii)
+        values, cells = np.unique(result.counts[~np.isnan(result.counts)], return_counts=True)
+        document = {
+            "task": str(task),
+            "constraint": name,
+            "grid": grid,
+            "cells_by_preimages": {str(int(v)): int(c) for v, c in zip(values, cells, strict=True)},
+            "kinematic_radii": list(result.kinematic_radii),
+            "critical_cells": [
+                {"x": float(p[0]), "y": float(p[1]), "kind": k}
+                for p, k in zip(result.critical, result.kinds, strict=True)
+            ],
+            "path_crossings": [vars(c) | {"tip": list(c.tip)} for c in crossings],
+        }
+        if plot is not None:
+            from xjac.section4.atlas_plot import write_atlas_plot
+
+            write_atlas_plot(result, problem, tips, crossings, plot)
+        if json_out:
+            emit_json(document)
+        else:
+            write_lines(
+                [f"{name}: preimages per workspace cell {document['cells_by_preimages']}"]
+                + [
+                    f"  path crosses a critical curve at t = {c.time:.4f} s, tip ({c.tip[0]:.4f}, {c.tip[1]:.4f}): {c.kind}, {c.before:g} -> {c.after:g} preimages"
+                    for c in crossings
+                ]
+            )
+        say(f"{task}: atlas of {name} on a {grid} x {grid} grid, {len(crossings)} path crossing(s)")

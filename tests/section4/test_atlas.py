@@ -1,0 +1,110 @@
+"""atlas.py: the paper's statements about the sheets, the planner's hits predicted, counts that
+agree with `xjac sheets` wherever the count is locally constant."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import TASKS, UNIT3
+from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough
+from xjac.redundancy.criteria import Sin2
+from xjac.resolve.planner import plan
+from xjac.section4.atlas import atlas, kinematic_radii, path_crossings, preimage_counts
+from xjac.section4.sheets import Continuum, preimages
+from xjac.task.build import load_task
+
+EQUAL = JointEquality((2, 3))
+
+
+def test_theta2_equals_theta3_has_four_preimages_near_the_base_and_two_farther_out() -> None:
+    near = preimage_counts(UNIT3, EQUAL, np.array([[0.3, 0.0], [0.0, 0.5], [-0.4, -0.3]]))
+    far = preimage_counts(UNIT3, EQUAL, np.array([[2.5, 0.0], [0.0, -2.2], [1.5, 1.5]]))
+    assert near.tolist() == [4.0, 4.0, 4.0] and far.tolist() == [2.0, 2.0, 2.0]
+    result = atlas(UNIT3, EQUAL, 40)
+    assert set(np.unique(result.counts[~np.isnan(result.counts)]).tolist()) >= {2.0, 4.0}
+
+
+@pytest.mark.parametrize(
+    ("task", "constraint"), [("ex3_1_closed_chain.yaml", "equal23"), ("ex3_2_singular.yaml", "avoid_post")]
+)
+def test_the_planners_hits_are_predicted_crossings(task: str, constraint: str) -> None:
+    _, problem, _ = load_task(TASKS / task)
+    run = plan(problem)
+    t = np.linspace(0.0, problem.path.duration, 801)
+    tips, _ = problem.path.reference(t)
+    crossings = path_crossings(problem.chain, problem.constraints[constraint], t, tips, kinematic_radii(problem.chain))
+    assert run.singularities
+    for hit in run.singularities:
+        nearest = min(crossings, key=lambda c: abs(c.time - hit.time))
+        assert abs(nearest.time - hit.time) < 0.01 and nearest.kind == hit.hit_kind
+        assert np.linalg.norm(np.array(nearest.tip) - np.array(hit.tip)) < 0.02
+
+
+def test_for_theta2_equals_theta3_the_base_is_where_the_sheets_meet() -> None:
+    """The paper: the algorithmic set of theta2 = theta3 is where the tip meets the base. There the
+    preimages form a continuum (the folded triangle), so the count at the base is far above the 4
+    of its neighbourhood; a path through the base meets it at one point without the count changing
+    on either side, so it is predicted only where a path sample lands on the base (the planner finds
+    it by det J_e's sign: ex3_1_closed_chain's hit at t = 1 s)."""
+    around = 0.05 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])
+    assert preimage_counts(UNIT3, EQUAL, around).tolist() == [4.0] * 4
+    assert preimage_counts(UNIT3, EQUAL, np.zeros((1, 2)))[0] != 4.0  # G = 0 all around the loop there
+    _, problem, _ = load_task(TASKS / "ex3_1_closed_chain.yaml")
+    t = np.linspace(0.0, problem.path.duration, 401)  # t = 1 s, the base, is a sample
+    tips, _ = problem.path.reference(t)
+    crossings = path_crossings(problem.chain, EQUAL, t, tips, kinematic_radii(problem.chain))
+    assert crossings and all(np.linalg.norm(c.tip) < 0.01 for c in crossings)
+    [hit] = plan(problem).singularities
+    assert abs(hit.time - 1.0) < 1e-6 and np.linalg.norm(hit.tip) < 1e-6
+
+
+constraints = st.sampled_from(
+    [
+        EQUAL,
+        JointEquality((1, 3)),
+        Optimal(Sin2(), "maximize"),
+        TipNormalThrough(np.array([2.5, 0.3])),
+        TipNormalThrough(np.array([0.2, -1.4])),
+    ]
+)
+radius = st.floats(0.15, 2.85)
+angle = st.floats(-np.pi, np.pi)
+
+
+@settings(max_examples=40, deadline=None)
+@given(constraints, radius, angle)
+def test_counts_are_even_and_agree_with_sheets_where_locally_constant(constraint, r, a) -> None:  # noqa: ANN001
+    point = r * np.array([np.cos(a), np.sin(a)])
+    around = point + 0.01 * np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]])
+    counts = preimage_counts(UNIT3, constraint, around)
+    assert all(np.isnan(c) or c % 2 == 0 for c in counts)  # sign changes around closed loops
+    assume(len(set(counts.tolist())) == 1 and not np.isnan(counts[0]))
+    try:
+        found = preimages(UNIT3, constraint, point)
+    except Continuum:
+        return
+    assert len(found) == counts[0]
+
+
+def test_the_command_writes_json_and_refuses_a_four_link_task(tmp_path) -> None:  # noqa: ANN001
+    xjac = shutil.which("xjac")
+    assert xjac
+    done = subprocess.run(
+        [xjac, "atlas", str(TASKS / "ex3_2_singular.yaml"), "--grid", "30", "--json"],
+        capture_output=True,
+        text=True,
+    )
+    document = json.loads(done.stdout)
+    assert done.returncode == 0 and document["constraint"] == "avoid_post" and document["path_crossings"]
+    assert {"2", "4"} <= set(document["cells_by_preimages"])
+    done = subprocess.run([xjac, "atlas", str(TASKS / "four_link_line.yaml")], capture_output=True, text=True)
+    assert done.returncode == 4
+    [line] = done.stderr.strip().splitlines()
+    assert "three-bar" in line

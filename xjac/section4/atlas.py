@@ -1,0 +1,173 @@
+"""The atlas of a constraint on the three-bar: how many preimages each workspace point has on G = 0
+(Figure 5's sheets), where that number changes (the critical curves: folds of the covering, the
+algorithmic singularities, and the kinematic boundaries), and where a tip path crosses them.
+
+For a tip point x the self-motion is a closed curve, parametrized by the last link's direction
+phi3: the wrist w = x - r3 (cos phi3, sin phi3) and the two elbow branches of links 1 and 2 reaching
+it. Where the wrist is out of reach of links 1 and 2 the branches end and join; each closed loop is
+one branch's run followed by the other's, backwards. The preimages are the sign changes of G around
+the loops, counted for every grid point at once (G is evaluated in batches over points and phi3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from xjac.arrays import FloatArray, wrap
+from xjac.errors import ModelError
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.redundancy.constraints import Constraint
+
+SWEEP = 360  # phi3 samples per self-motion loop
+BATCH = 256  # workspace points per batched evaluation of G
+JUMP = 50.0  # a step over pi and over JUMP times G's median step is a jump, not a root
+
+
+@dataclass(frozen=True, eq=False)
+class Atlas:
+    """Preimage counts on a grid (nan out of reach), the critical cells, and the kinematic radii."""
+
+    x: FloatArray  # (nx,)
+    y: FloatArray  # (ny,)
+    counts: FloatArray  # (ny, nx), nan outside the workspace
+    critical: FloatArray  # (k, 2) centres of cells whose count differs from a neighbour's
+    kinds: tuple[str, ...]  # per critical cell: kinematic | algorithmic
+    kinematic_radii: tuple[float, ...]  # |x| where J itself is singular (all links in line)
+
+
+def kinematic_radii(chain: Chain) -> tuple[float, ...]:
+    """The tip distances where J is singular for a three-bar: the links all in line."""
+    r1, r2, r3 = (float(v) for v in chain.links)
+    return tuple(sorted({abs(r1 + s2 * r2 + s3 * r3) for s2 in (1, -1) for s3 in (1, -1)}))
+
+
+def _loops(chain: Chain, points: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Joints of both elbow branches for every point and phi3, (m, 2, SWEEP, 3), and validity (m, SWEEP)."""
+    r1, r2, r3 = (float(v) for v in chain.links)
+    phi3 = np.linspace(-np.pi, np.pi, SWEEP, endpoint=False)
+    wrist = points[:, None, :] - r3 * np.stack([np.cos(phi3), np.sin(phi3)], axis=-1)[None]
+    cos_t2 = (np.sum(wrist * wrist, axis=-1) - r1 * r1 - r2 * r2) / (2 * r1 * r2)
+    ok = np.abs(cos_t2) <= 1.0
+    theta = np.empty(points.shape[:1] + (2, SWEEP, 3))
+    for b, elbow in enumerate((1.0, -1.0)):
+        t2 = elbow * np.arccos(np.clip(cos_t2, -1.0, 1.0))
+        t1 = np.arctan2(wrist[..., 1], wrist[..., 0]) - np.arctan2(r2 * np.sin(t2), r1 + r2 * np.cos(t2))
+        theta[:, b] = wrap(np.stack([t1, t2, phi3[None] - t1 - t2], axis=-1))
+    return theta, ok
+
+
+def _changes(values: FloatArray) -> int:
+    """Roots of G around a closed sequence: its sign changes, except jumps (an angle-valued G, such as
+    theta_i - theta_j on wrapped angles, jumps by about 2 pi where an angle wraps: a sign change,
+    not a root), told apart by a step over pi and over JUMP times G's median step."""
+    if values.size < 2:
+        return 0
+    following = np.roll(values, -1)
+    step = float(np.median(np.abs(following - values))) + 1e-300
+    signs = np.where(values >= 0.0, 1.0, -1.0)  # a root on a sample counts once (zero as positive)
+    change = signs != np.roll(signs, -1)
+    jump = np.abs(following - values)
+    root = ~((jump > np.pi) & (jump > JUMP * step))  # a wrap of an angle: about 2 pi in one step
+    return int(np.sum(change & root))
+
+
+def _count(G_up: FloatArray, G_down: FloatArray, ok: np.ndarray) -> float:
+    """Preimages of one point: sign changes of G around each closed self-motion loop."""
+    if not np.any(ok):
+        return np.nan
+    if np.all(ok):
+        return float(_changes(G_up) + _changes(G_down))
+    start = int(np.argmax(ok & ~np.roll(ok, 1)))  # the first sample of a run
+    order = np.roll(np.arange(ok.size), -start)
+    total, k = 0, 0
+    while k < order.size:
+        if not ok[order[k]]:
+            k += 1
+            continue
+        run = []
+        while k < order.size and ok[order[k]]:
+            run.append(order[k])
+            k += 1
+        index = np.array(run)
+        total += _changes(np.concatenate([G_up[index], G_down[index][::-1]]))
+    return float(total)
+
+
+def preimage_counts(chain: Chain, constraint: Constraint, points: FloatArray) -> FloatArray:
+    """The number of configurations with the tip at each point and G = 0, (m,); nan out of reach."""
+    if chain.n != 3 or constraint.size(chain) != 1:
+        raise ModelError("atlas: needs a three-bar with one constraint equation (a two-dimensional G = 0)")
+    out = np.empty(len(points))
+    for begin in range(0, len(points), BATCH):
+        part = points[begin : begin + BATCH]
+        theta, ok = _loops(chain, part)
+        G = constraint.value(Kinematics(chain, theta.reshape(-1, 3)))[:, 0].reshape(theta.shape[:3])
+        for j in range(len(part)):
+            out[begin + j] = _count(G[j, 0], G[j, 1], ok[j])
+    return out
+
+
+def atlas(chain: Chain, constraint: Constraint, grid: int = 80) -> Atlas:
+    """Counts on a grid x grid square over the workspace, and the cells where the count changes."""
+    reach = chain.reach
+    axis = np.linspace(-reach, reach, grid)
+    xx, yy = np.meshgrid(axis, axis)
+    points = np.stack([xx.ravel(), yy.ravel()], axis=-1)
+    radius = np.linalg.norm(points, axis=-1)
+    inside = (radius <= reach) & (radius >= chain.core)
+    counts = np.full(len(points), np.nan)
+    counts[inside] = preimage_counts(chain, constraint, points[inside])
+    table = counts.reshape(grid, grid)
+    radii = kinematic_radii(chain)
+    step = float(axis[1] - axis[0])
+    critical, kinds = [], []
+    for i in range(grid):
+        for j in range(grid):
+            here = table[i, j]
+            if np.isnan(here):
+                continue
+            neighbours = [table[a, b] for a, b in ((i + 1, j), (i, j + 1)) if a < grid and b < grid]
+            if any(not np.isnan(v) and v != here for v in neighbours):
+                point = np.array([axis[j], axis[i]])
+                critical.append(point)
+                near = min(abs(float(np.linalg.norm(point)) - r) for r in radii)
+                kinds.append("kinematic" if near <= 1.5 * step else "algorithmic")
+    return Atlas(axis, axis, table, np.array(critical).reshape(-1, 2), tuple(kinds), radii)
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Where a tip path crosses a critical curve: the number of preimages changes there."""
+
+    time: float  # [s] on the path
+    tip: tuple[float, float]
+    before: float  # preimages just before and after
+    after: float
+    kind: str  # kinematic | algorithmic
+
+
+def path_crossings(
+    chain: Chain, constraint: Constraint, t: FloatArray, tips: FloatArray, radii: tuple[float, ...]
+) -> list[Crossing]:
+    """Every change of the preimage count between consecutive path points (bisected to 1e-9 s)."""
+    counts = preimage_counts(chain, constraint, tips)
+    out = []
+    for k in np.flatnonzero(counts[:-1] != counts[1:]):
+        if np.isnan(counts[k]) and np.isnan(counts[k + 1]):
+            continue
+        middle = 0.5 * (tips[k] + tips[k + 1])
+        near = min(abs(float(np.linalg.norm(middle)) - r) for r in radii)
+        kind = "kinematic" if near <= 2.0 * float(np.linalg.norm(tips[k + 1] - tips[k])) + 1e-9 else "algorithmic"
+        out.append(
+            Crossing(
+                float(0.5 * (t[k] + t[k + 1])),
+                (float(middle[0]), float(middle[1])),
+                float(counts[k]),
+                float(counts[k + 1]),
+                kind,
+            )
+        )
+    return out

@@ -1,0 +1,46 @@
+"""The atlas as a picture: the workspace coloured by preimage count, critical cells by kind,
+obstacles, the path and its predicted crossings (matplotlib, the plot extra)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.atomic import atomic_output
+from xjac.problem import Problem
+from xjac.section4.atlas import Atlas, Crossing
+
+
+def write_atlas_plot(
+    result: Atlas, problem: Problem, tips: FloatArray, crossings: list[Crossing], output: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, space = plt.subplots(figsize=(7, 6), dpi=90)
+    mesh = space.pcolormesh(result.x, result.y, result.counts, cmap="viridis", shading="nearest")
+    figure.colorbar(mesh, ax=space, label="configurations on G = 0")
+    kinds = np.array(result.kinds)
+    for kind, marker, colour in (("algorithmic", "s", "red"), ("kinematic", ".", "white")):
+        chosen = result.critical[kinds == kind] if len(kinds) else np.zeros((0, 2))
+        space.plot(chosen[:, 0], chosen[:, 1], marker, color=colour, ms=3, ls="none", label=f"{kind} critical cells")
+    for radius in result.kinematic_radii:
+        space.add_patch(plt.Circle((0, 0), radius, fill=False, ls=":", color="white", lw=0.8))
+    for disk in problem.obstacles:
+        space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="tab:red", alpha=0.5))
+    space.plot(tips[:, 0], tips[:, 1], "-", color="orange", lw=2, label="path")
+    for crossing in crossings:
+        space.plot(*crossing.tip, "x", color="magenta", ms=10, mew=2)
+    space.set_aspect("equal")
+    space.set_title(f"{problem.name}: atlas of its constraint (x: predicted crossings)", fontsize=9)
+    space.legend(fontsize=7, loc="lower left")
+    figure.tight_layout()
+    try:
+        with atomic_output(output) as stream:
+            figure.savefig(stream, format="png")
+    finally:
+        plt.close(figure)
