@@ -62,7 +62,7 @@ def atlas(
             "path_crossings": [vars(c) | {"tip": list(c.tip)} for c in crossings],
         }
         if plot is not None:
-            from xjac.section4.atlas_plot import write_atlas_plot
+            from xjac.reporting.atlas_plot import write_atlas_plot
 
             write_atlas_plot(result, problem, tips, crossings, plot)
         if json_out:
