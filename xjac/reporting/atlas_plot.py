@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.atomic import atomic_output
 from xjac.problem import Problem
+from xjac.reporting.plot import save_png
 from xjac.section4.atlas import Atlas, Crossing
 
 
@@ -39,8 +39,4 @@ def write_atlas_plot(
     space.set_title(f"{problem.name}: atlas of its constraint (x: predicted crossings)", fontsize=9)
     space.legend(fontsize=7, loc="lower left")
     figure.tight_layout()
-    try:
-        with atomic_output(output) as stream:
-            figure.savefig(stream, format="png")
-    finally:
-        plt.close(figure)
+    save_png(figure, output)

@@ -53,6 +53,16 @@ def _events(report: dict, run) -> list[tuple[float, str, str]]:  # noqa: ANN001
     return out
 
 
+def save_png(figure, output: Path, dpi: int | None = None) -> None:  # noqa: ANN001
+    """Write a figure as a PNG atomically (never a half-written file), then close it."""
+    plt = pyplot()
+    try:
+        with atomic_output(output) as stream:
+            figure.savefig(stream, format="png", dpi=dpi)
+    finally:
+        plt.close(figure)
+
+
 def write_plot(analysis: Analysis, output: Path) -> None:
     """A PNG that explains the run. Left: the workspace fitted to the motion (reach circle for
     context), the arm at a few times, the whole reference path (dashed beyond what the run reached),
@@ -124,8 +134,4 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     for axis in panels[:-1]:
         axis.tick_params(labelbottom=False)
     figure.tight_layout()
-    try:
-        with atomic_output(output) as stream:
-            figure.savefig(stream, format="png")
-    finally:
-        plt.close(figure)
+    save_png(figure, output)

@@ -8,9 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from xjac.atomic import atomic_output
 from xjac.errors import InputError
-from xjac.reporting.plot import pyplot
+from xjac.reporting.plot import pyplot, save_png
 
 
 def _numeric(rows: list[dict[str, Any]], field: str) -> bool:
@@ -39,6 +38,4 @@ def write_map(rows: list[dict[str, Any]], fields: tuple[str, ...], column: str, 
         ax.set_title(", ".join(group) or column, fontsize=9)
         figure.colorbar(scatter, ax=ax, label=column)
     figure.tight_layout()
-    with atomic_output(output) as stream:
-        figure.savefig(stream, format="png", dpi=80)
-    plt.close(figure)
+    save_png(figure, output, dpi=80)
