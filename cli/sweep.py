@@ -29,6 +29,9 @@ def sweep(
         Path | None, typer.Option("--plot", help="Also write a PNG map of --column over the numeric axes.")
     ] = None,
     column: Annotated[str, typer.Option("--column", help="The column the map shows.")] = "collision",
+    logs: Annotated[
+        Path | None, typer.Option("--logs", help="Also write every variant's MCAP log into this folder.")
+    ] = None,
 ) -> None:
     """Plan every variant of a task on Dask, one row each (resumable: rerun to finish an interrupted sweep).
 
@@ -48,7 +51,7 @@ def sweep(
         loaded = load_sweep(file)
         target = output or Path(f"{loaded.name}.csv")
         with ProgressBar("variants") as advance:
-            table = run_sweep(loaded, target, workers, scheduler, advance)
+            table = run_sweep(loaded, target, workers, scheduler, advance, logs)
         if plot is not None:
             from xjac.sweep.plot import write_map
 

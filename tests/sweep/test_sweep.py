@@ -117,3 +117,17 @@ def test_field_paths_parse_to_their_keys_and_indexes(parts: list[tuple[str, list
 def test_malformed_field_paths_are_refused(text: str) -> None:
     with pytest.raises(ValueError):
         field_location(text)
+
+
+def test_logs_of_every_variant_read_back_with_the_rows_verdict(tmp_path: Path) -> None:
+    from xjac.recording.reader import read_log
+    from xjac.reporting.analysis import analyze
+
+    sweep = load_sweep(_sweep(tmp_path, AXES))
+    rows = run_sweep(sweep, tmp_path / "with_logs.csv", workers=1, logs=tmp_path / "logs")
+    for row in rows:
+        report = analyze(read_log(Path(row["log"]))).report
+        assert report["verdict"] == row["verdict"] and report["method"] == row["redundancy.method"]
+        assert abs(report["max_tracking_error"] - row["max_tracking_error"]) < 1e-12
+    with open(tmp_path / "with_logs.csv", newline="") as handle:
+        assert "log" in next(csv.reader(handle))

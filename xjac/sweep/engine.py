@@ -47,18 +47,22 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     on_row: Callable[[int, int], None] | None = None,
+    logs: Path | None = None,
 ) -> list[dict[str, Any]]:
-    """Plan every variant not yet journaled, then write the whole table; returns its rows."""
+    """Plan every variant not yet journaled, then write the whole table; returns its rows. With
+    `logs` (a folder, created if needed), every planned variant's MCAP log is written there."""
     if output.suffix.lower() not in FORMATS:
         raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv or .parquet file"])
     check_output(output, (sweep.source, sweep.base))
     journal = journal_of(output)
     rows = {k: v for k, v in _journaled(journal).items() if k < len(sweep.variants)}
     todo = [variant for variant in sweep.variants if variant.id not in rows]
+    if logs is not None:
+        logs.mkdir(parents=True, exist_ok=True)
     if todo:
-        _plan_on_dask(sweep, todo, journal, rows, workers, scheduler, on_row)
+        _plan_on_dask(sweep, todo, journal, rows, workers, scheduler, on_row, logs)
     table = [rows[variant.id] for variant in sweep.variants]
-    _write(table, ("id", *sweep.fields, *METRICS), output)
+    _write(table, ("id", *sweep.fields, *METRICS, *(("log",) if logs is not None else ())), output)
     journal.unlink(missing_ok=True)
     return table
 
@@ -71,6 +75,7 @@ def _plan_on_dask(
     workers: int | None,
     scheduler: str | None,
     on_row: Callable[[int, int], None] | None,
+    logs: Path | None = None,
 ) -> None:
     from distributed import Client, LocalCluster, as_completed
 
@@ -80,7 +85,8 @@ def _plan_on_dask(
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(scheduler if scheduler is not None else cluster)
     try:
-        futures = client.map(run_variant, [str(sweep.base)] * len(todo), todo, pure=False)
+        folder = None if logs is None else str(logs.resolve())
+        futures = client.map(run_variant, [str(sweep.base)] * len(todo), todo, [folder] * len(todo), pure=False)
         with open(journal, "a", encoding="utf-8") as log:
             for future in as_completed(futures):
                 row = future.result()

@@ -11,9 +11,10 @@ from typing import Any
 import numpy as np
 
 from xjac.errors import InputError, XjacError
+from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
 from xjac.task.load import Marked
-from xjac.task.sweep import Variant, read_base, variant_problem
+from xjac.task.sweep import Variant, read_base, variant_problem, variant_record
 
 #: The columns after the variant's id and parameters, in order.
 METRICS = (
@@ -44,14 +45,20 @@ def cell(value: Any) -> Any:
     return value if isinstance(value, (int, float, str, bool)) or value is None else json.dumps(value)
 
 
-def run_variant(base: str, variant: Variant) -> dict[str, Any]:
-    """Plan the variant (validated like a task file) and summarize it; never raises for a bad variant."""
+def run_variant(base: str, variant: Variant, logs: str | None = None) -> dict[str, Any]:
+    """Plan the variant (validated like a task file) and summarize it; never raises for a bad variant.
+    With `logs`, its MCAP log is written there as `<id>.mcap` (the row's `log` names it)."""
     begin = time.perf_counter()
     row: dict[str, Any] = {"id": variant.id, **{name: cell(value) for name, value in variant.params}}
     empty = dict.fromkeys(METRICS[2:-2], None)
     try:
         problem = variant_problem(Path(base), _base(base), variant)
         run = plan(problem)
+        if logs is not None:
+            text, resolved_task, settings = variant_record(Path(base), _base(base), variant)
+            log = Path(logs) / f"{variant.id}.mcap"
+            write_run(run, log, text, resolved_task, settings, problem)
+            row["log"] = str(log)
     except InputError as error:
         row.update(status="invalid", exit_code=4, **empty, error=error.lines()[0])
     except XjacError as error:

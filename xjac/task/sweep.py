@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from pydantic import Field, model_validator
 from xjac.errors import InputError
 from xjac.problem import Problem
 from xjac.task import spec
-from xjac.task.build import build
+from xjac.task.build import build, resolved
 from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, remember, validate
 
 FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
@@ -174,6 +175,21 @@ def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Proble
     source = f"{base} (variant {variant.id})"
     task = validate(spec.Task, marked, source)
     return build(task, f"{task.name or base.stem}#{variant.id}", marked, source)
+
+
+def variant_record(base: Path, base_marked: Marked, variant: Variant) -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """What a variant's log records of its task: the task text (JSON, which is YAML), the resolved
+    task, and its settings (the same attachments and metadata `xjac plan` writes)."""
+    data = copy.deepcopy(base_marked.data)
+    for text, value in variant.params:
+        loc = field_location(text)
+        target = data
+        for key in loc[:-1]:
+            target = target[key]
+        target[loc[-1]] = value
+    task = validate(spec.Task, Marked(data, base_marked.values, base_marked.keys), f"{base} (variant {variant.id})")
+    name = f"{task.name or base.stem}#{variant.id}"
+    return json.dumps(data, indent=2) + "\n", resolved(task, name), task.settings.model_dump(mode="json")
 
 
 def read_base(base: Path) -> Marked:
