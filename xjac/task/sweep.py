@@ -162,8 +162,8 @@ def _variants(sweep: SweepFile) -> list[Variant]:
     return [Variant(k, tuple(params)) for k, params in enumerate(itertools.product(*columns))]
 
 
-def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Problem:
-    """The variant's task, validated and built like a task file (InputError on an invalid one)."""
+def _variant_data(base_marked: Marked, variant: Variant) -> Any:
+    """A copy of the base task's data with the variant's values set."""
     data = copy.deepcopy(base_marked.data)
     for text, value in variant.params:
         loc = field_location(text)
@@ -171,6 +171,12 @@ def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Proble
         for key in loc[:-1]:
             target = target[key]
         target[loc[-1]] = value
+    return data
+
+
+def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Problem:
+    """The variant's task, validated and built like a task file (InputError on an invalid one)."""
+    data = _variant_data(base_marked, variant)
     marked = Marked(data, base_marked.values, base_marked.keys)
     source = f"{base} (variant {variant.id})"
     task = validate(spec.Task, marked, source)
@@ -180,13 +186,7 @@ def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Proble
 def variant_record(base: Path, base_marked: Marked, variant: Variant) -> tuple[str, dict[str, Any], dict[str, Any]]:
     """What a variant's log records of its task: the task text (JSON, which is YAML), the resolved
     task, and its settings (the same attachments and metadata `xjac plan` writes)."""
-    data = copy.deepcopy(base_marked.data)
-    for text, value in variant.params:
-        loc = field_location(text)
-        target = data
-        for key in loc[:-1]:
-            target = target[key]
-        target[loc[-1]] = value
+    data = _variant_data(base_marked, variant)
     task = validate(spec.Task, Marked(data, base_marked.values, base_marked.keys), f"{base} (variant {variant.id})")
     name = f"{task.name or base.stem}#{variant.id}"
     return json.dumps(data, indent=2) + "\n", resolved(task, name), task.settings.model_dump(mode="json")
