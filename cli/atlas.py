@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, option_error, require_extra, say, write_lines
+from cli.common import emit_json, exit_codes, option_error, require_extra, say, task_for_plot, write_lines
 
 
 def atlas(
@@ -30,14 +30,10 @@ def atlas(
     with exit_codes():
         import numpy as np
 
-        from xjac.atomic import check_output
         from xjac.section4.atlas import atlas as make_atlas
         from xjac.section4.atlas import path_crossings
-        from xjac.task.build import load_task
 
-        if plot is not None:
-            check_output(plot, (task,))
-        _, problem, _ = load_task(task)
+        problem = task_for_plot(task, plot)
         name = constraint or problem.active
         if name not in problem.constraints:
             raise option_error(

@@ -7,6 +7,7 @@ import re
 import sys
 from collections.abc import Iterator
 from contextlib import AbstractContextManager, contextmanager, nullcontext
+from pathlib import Path
 from typing import Any
 
 import typer
@@ -133,3 +134,14 @@ class ProgressBar:
     def __exit__(self, *exc: object) -> None:
         if self.progress is not None:
             self.progress.stop()
+
+
+def task_for_plot(task: Path, plot: Path | None) -> Any:
+    """The task's Problem, after checking that the --plot output (if any) can be written: the shared
+    start of the commands that read a task and may draw it (call inside exit_codes())."""
+    from xjac.atomic import check_output
+    from xjac.task.build import load_task
+
+    if plot is not None:
+        check_output(plot, (task,))
+    return load_task(task)[1]

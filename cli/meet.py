@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from cli.common import emit_json, exit_codes, option_error, require_extra
+from cli.common import emit_json, exit_codes, option_error, require_extra, task_for_plot
 
 
 def meet(
@@ -23,14 +23,9 @@ def meet(
     if plot is not None:
         require_extra("matplotlib", "plot")
     with exit_codes():
-        from xjac.atomic import check_output
         from xjac.section4.meet import meeting_curves
 
-        if plot is not None:
-            check_output(plot, (task,))
-        from xjac.task.build import load_task
-
-        _, problem, _ = load_task(task)
+        problem = task_for_plot(task, plot)
         names = [name.strip() for name in constraints.split(",")]
         if len(names) != 2 or any(name not in problem.constraints for name in names) or names[0] == names[1]:
             raise option_error(

@@ -45,6 +45,36 @@ def central_difference(f: Callable[[np.ndarray], np.ndarray], theta: np.ndarray,
     return np.stack(columns, axis=-1)
 
 
+def assert_criterion_derivatives(
+    criterion, chain: Chain, theta: np.ndarray, rtol: float, atol_gradient: float, atol_hessian: float
+) -> None:  # noqa: ANN001
+    """A criterion's analytic gradient and Hessian against central differences of its value and gradient."""
+    from xjac.kinematics.cache import Kinematics
+
+    kin = Kinematics(chain, theta)
+    numeric = central_difference(lambda t: criterion.value(Kinematics(chain, t)), theta)
+    np.testing.assert_allclose(
+        criterion.gradient(kin), numeric, rtol=rtol, atol=atol_gradient, err_msg=type(criterion).__name__
+    )
+    numeric = central_difference(lambda t: criterion.gradient(Kinematics(chain, t)), theta)
+    np.testing.assert_allclose(
+        criterion.hessian(kin), numeric, rtol=rtol, atol=atol_hessian, err_msg=type(criterion).__name__
+    )
+
+
+def json_messages(log: Path) -> dict[str, list[dict]]:
+    """Every message of a JSON log by topic, read by the mcap library with CRCs checked (not by xjac)."""
+    import json
+
+    from mcap.reader import make_reader
+
+    out: dict[str, list[dict]] = {}
+    with open(log, "rb") as stream:
+        for _, channel, message in make_reader(stream, validate_crcs=True).iter_messages():
+            out.setdefault(channel.topic, []).append(json.loads(message.data))
+    return out
+
+
 def write(tmp_path: Path, name: str, text: str) -> Path:
     """A real YAML file in the test's folder."""
     path = tmp_path / name

@@ -7,8 +7,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import UNIT3, central_difference, configurations
-from xjac.kinematics.cache import Kinematics
+from tests.conftest import UNIT3, assert_criterion_derivatives, configurations
 from xjac.kinematics.chain import Chain, joint_positions
 from xjac.obstacles.classes import classify, link_annuli, links_impeded, paper_class
 from xjac.obstacles.disks import Disk, clearances
@@ -95,11 +94,7 @@ def test_clearance_matches_a_brute_force_distance(theta: np.ndarray) -> None:
 def test_obstacle_clearance_derivatives_match_central_differences(theta: np.ndarray) -> None:
     chain = Chain(np.array([1.0, 0.8, 0.6, 0.4]))
     criterion = ObstacleClearance(np.array([1.4, 0.5]), 0.2, (2, 3, 4))
-    kin = Kinematics(chain, theta)
-    grad = central_difference(lambda t: criterion.value(Kinematics(chain, t)), theta)
-    np.testing.assert_allclose(criterion.gradient(kin), grad, rtol=1e-5, atol=1e-6)
-    hess = central_difference(lambda t: criterion.gradient(Kinematics(chain, t)), theta)
-    np.testing.assert_allclose(criterion.hessian(kin), hess, rtol=1e-5, atol=1e-5)
+    assert_criterion_derivatives(criterion, chain, theta, 1e-5, 1e-6, 1e-5)
 
 
 def test_annuli_of_the_unit_three_bar() -> None:

@@ -8,23 +8,14 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
 
-from tests.conftest import SAMPLE_RUNS
+from tests.conftest import SAMPLE_RUNS, json_messages
 from xjac.recording.layout import layout, named_paths
-
-
-def _messages(log: Path) -> dict[str, list[dict]]:
-    out: dict[str, list[dict]] = {}
-    with open(log, "rb") as stream:
-        for _, channel, message in make_reader(stream, validate_crcs=True).iter_messages():
-            out.setdefault(channel.topic, []).append(json.loads(message.data))
-    return out
 
 
 @pytest.mark.parametrize("name", ["ex3_2_singular", "four_link_line", "two_posts_circle"])
 def test_every_named_topic_and_path_exists_in_a_log_of_that_chain(name: str) -> None:
-    messages = _messages(SAMPLE_RUNS / f"{name}.mcap")
+    messages = json_messages(SAMPLE_RUNS / f"{name}.mcap")
     n = len(messages["/joint_states"][0]["position"])
     topics, paths = named_paths(layout(n))
     assert topics <= set(messages), topics - set(messages)
@@ -39,7 +30,7 @@ def test_every_named_topic_and_path_exists_in_a_log_of_that_chain(name: str) -> 
 
 
 def test_the_robot_description_is_the_urdf_of_the_chain() -> None:
-    messages = _messages(SAMPLE_RUNS / "four_link_line.mcap")
+    messages = json_messages(SAMPLE_RUNS / "four_link_line.mcap")
     [description] = messages["/robot_description"]
     assert description["data"].count('type="continuous"') == 4
 

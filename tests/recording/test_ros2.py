@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
 import subprocess
@@ -11,9 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
 
-from tests.conftest import TASKS
+from tests.conftest import TASKS, json_messages
 
 rosbags = pytest.importorskip("rosbags")
 from rosbags.rosbag2 import Reader  # noqa: E402
@@ -32,16 +30,11 @@ def _plan(tmp_path: Path, task: str, *options: str) -> tuple[Path, Path]:
     return out, tmp_path / "run.ros2.mcap"
 
 
-def _json_states(log: Path) -> list[dict]:
-    with open(log, "rb") as stream:
-        return [json.loads(m.data) for _, c, m in make_reader(stream).iter_messages() if c.topic == "/joint_states"]
-
-
 @pytest.mark.parametrize("task", ["switch_timed.yaml", "four_link_line.yaml"])
 def test_every_message_of_every_topic_deserializes_and_equals_the_json_log(tmp_path: Path, task: str) -> None:
     log, bag = _plan(tmp_path, task)
     store = get_typestore(Stores.ROS2_HUMBLE)
-    states = _json_states(log)
+    states = json_messages(log)["/joint_states"]
     got: dict[str, list] = {}
     with Reader(bag) as reader:
         topics = {c.topic: c for c in reader.connections}

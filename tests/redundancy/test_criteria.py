@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import CHAINS, UNIT3, central_difference, configurations
+from tests.conftest import CHAINS, UNIT3, assert_criterion_derivatives, configurations
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import jacobian
 from xjac.redundancy.criteria import (
@@ -39,11 +39,7 @@ def test_joint_limit_margin_derivatives_inside_the_limits(k: int, data: st.DataO
     chain = CHAINS[k]
     margin = JointLimitMargin(WIDE.low[: chain.n], WIDE.high[: chain.n])
     theta = data.draw(configurations(chain.n, 3))
-    kin = Kinematics(chain, theta)
-    numeric = central_difference(lambda t: margin.value(Kinematics(chain, t)), theta)
-    np.testing.assert_allclose(margin.gradient(kin), numeric, rtol=1e-6, atol=1e-7)
-    numeric = central_difference(lambda t: margin.gradient(Kinematics(chain, t)), theta)
-    np.testing.assert_allclose(margin.hessian(kin), numeric, rtol=1e-5, atol=1e-6)
+    assert_criterion_derivatives(margin, chain, theta, 1e-6, 1e-7, 1e-6)
 
 
 def test_joint_limit_margin_is_zero_mid_range_and_finite_outside_the_limits() -> None:
@@ -62,12 +58,7 @@ def test_gradients_and_hessians_match_central_differences(k: int, data: st.DataO
     chain = CHAINS[k]
     theta = data.draw(configurations(chain.n, 3))
     for criterion in criteria_for(chain.n):
-        grad = criterion.gradient(Kinematics(chain, theta))
-        numeric = central_difference(lambda t: criterion.value(Kinematics(chain, t)), theta)
-        np.testing.assert_allclose(grad, numeric, atol=2e-7, err_msg=type(criterion).__name__)
-        hess = criterion.hessian(Kinematics(chain, theta))
-        numeric = central_difference(lambda t: criterion.gradient(Kinematics(chain, t)), theta)
-        np.testing.assert_allclose(hess, numeric, atol=2e-6, err_msg=type(criterion).__name__)
+        assert_criterion_derivatives(criterion, chain, theta, 1e-7, 2e-7, 2e-6)
 
 
 @settings(max_examples=50, deadline=None)

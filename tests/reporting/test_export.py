@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 import shutil
 import subprocess
 from pathlib import Path
@@ -13,19 +12,10 @@ import pyarrow.parquet as pq
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from mcap.reader import make_reader
 
-from tests.conftest import SAMPLE_RUNS
+from tests.conftest import SAMPLE_RUNS, json_messages
 
 XJAC = shutil.which("xjac")
-
-
-def _logged(log: Path) -> dict[str, list[dict]]:
-    out: dict[str, list[dict]] = {}
-    with open(log, "rb") as stream:
-        for _, channel, message in make_reader(stream, validate_crcs=True).iter_messages():
-            out.setdefault(channel.topic, []).append(json.loads(message.data))
-    return out
 
 
 def _export(log: Path, output: Path) -> subprocess.CompletedProcess[str]:
@@ -36,7 +26,7 @@ def _export(log: Path, output: Path) -> subprocess.CompletedProcess[str]:
 @pytest.mark.parametrize("name", ["switch_timed", "ex3_2_singular", "four_link_line"])
 def test_csv_npz_and_parquet_equal_the_log(tmp_path: Path, name: str) -> None:
     log = SAMPLE_RUNS / f"{name}.mcap"
-    logged = _logged(log)
+    logged = json_messages(log)
     joints, states = logged["/joint_states"], logged["/xjac/state"]
     n = len(joints[0]["position"])
     expected = {
