@@ -15,7 +15,7 @@ from tests.conftest import ROOT
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("version", "errors"),
-    ("arrays", "atomic"),
+    ("arrays", "atomic", "roots"),
     ("kinematics",),
     ("paths", "redundancy"),
     ("singularities", "obstacles"),

@@ -3,12 +3,19 @@
 
 from __future__ import annotations
 
-from xml.sax.saxutils import quoteattr
-
 from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain
 
 WIDTH = 0.05  # of each link's box, as a fraction of the longest link
+
+
+_ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"}
+
+
+def quoteattr(text: str) -> str:
+    """An XML attribute value in double quotes (xml.sax.saxutils.quoteattr's escaping; that module
+    pulls in urllib and http at import, 20 ms of every `xjac plan`)."""
+    return '"' + "".join(_ESCAPES.get(c, c) for c in text) + '"'
 
 
 def urdf(chain: Chain, name: str, joint_limits: FloatArray | None = None) -> str:

@@ -92,15 +92,16 @@ class Optimal:
         """Second derivative of g along the unit self-motions, shape (..., n-2, n-2)."""
         return self.jacobian(kin) @ kin.N
 
-    def extremum(self, kin: Kinematics) -> str:
-        """'maximum', 'minimum' or 'saddle' of g along the self-motion at one configuration."""
+    def extrema(self, kin: Kinematics) -> list[str]:
+        """'maximum', 'minimum' or 'saddle' of g along the self-motion at each configuration (k, n)."""
         curvature = self.self_motion_curvature(kin)
         eig = np.linalg.eigvalsh(0.5 * (curvature + np.swapaxes(curvature, -1, -2)))
-        if np.all(eig < 0):
-            return "maximum"
-        if np.all(eig > 0):
-            return "minimum"
-        return "saddle"
+        maximum, minimum = np.all(eig < 0, axis=-1), np.all(eig > 0, axis=-1)
+        return ["maximum" if hi else "minimum" if lo else "saddle" for hi, lo in zip(maximum, minimum, strict=True)]
+
+    def extremum(self, kin: Kinematics) -> str:
+        """'maximum', 'minimum' or 'saddle' of g along the self-motion at one configuration."""
+        return self.extrema(Kinematics(kin.chain, kin.theta.reshape(1, -1)))[0]
 
 
 @dataclass(frozen=True)

@@ -21,14 +21,17 @@ from xjac.redundancy.scale import cached_row_scale
 MAX_NEWTON_STEP = 0.5  # [rad]
 
 
+def _residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, kin: Kinematics) -> FloatArray:
+    if constraint is None:
+        return (kin.tip - x0) / chain.reach
+    return np.concatenate([kin.tip - x0, constraint.value(kin)], axis=-1) / cached_row_scale(chain, constraint)
+
+
 def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:
     """F(theta) = [f(theta) - x0; G(theta)] with its rows scaled (scale.py), (..., m).
 
     G is left out when constraint is None; the tip rows are divided by the reach."""
-    kin = Kinematics(chain, theta)
-    if constraint is None:
-        return (kin.tip - x0) / chain.reach
-    return np.concatenate([kin.tip - x0, constraint.value(kin)], axis=-1) / cached_row_scale(chain, constraint)
+    return _residual(chain, constraint, x0, Kinematics(chain, theta))
 
 
 def project(
@@ -36,22 +39,29 @@ def project(
 ) -> tuple[FloatArray, FloatArray]:
     """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each.
 
-    Every configuration takes the same steps until all are within 1e-3 tolerance (so a batch's
-    answers do not depend on which of them converged first)."""
+    Each configuration steps until its own max |F| is within 1e-3 tolerance, then stays: its answer
+    does not depend on the others in the batch, and converged seeds cost nothing while others go on."""
     theta = np.array(theta, dtype=float)
-    for _ in range(60):
-        kin = Kinematics(chain, theta)
-        F = start_residual(chain, constraint, x0, theta)
-        if np.max(np.abs(F)) < 1e-3 * tolerance:
+    shape = theta.shape
+    theta = theta.reshape(-1, shape[-1])
+    error = np.full(len(theta), np.inf)
+    todo = np.arange(len(theta))
+    for _ in range(61):
+        kin = Kinematics(chain, theta[todo])
+        F = _residual(chain, constraint, x0, kin)
+        error[todo] = np.max(np.abs(F), axis=-1)
+        going = error[todo] >= 1e-3 * tolerance
+        if not np.any(going) or _ == 60:
             break
+        todo, F = todo[going], F[going]
+        part = Kinematics(chain, theta[todo])
         if constraint is None:
-            step = damped_solve(kin.J / chain.reach, -F, 1e-9)
+            step = damped_solve(part.J / chain.reach, -F, 1e-9)
         else:
-            step = robust_solve(extended_jacobian(constraint, kin) / cached_row_scale(chain, constraint)[:, None], -F)
+            step = robust_solve(extended_jacobian(constraint, part) / cached_row_scale(chain, constraint)[:, None], -F)
         size = np.linalg.norm(step, axis=-1, keepdims=True)
-        theta = theta + step * np.minimum(1.0, MAX_NEWTON_STEP / np.maximum(size, 1e-300))
-    error = np.max(np.abs(start_residual(chain, constraint, x0, theta)), axis=-1)
-    return theta, error
+        theta[todo] += step * np.minimum(1.0, MAX_NEWTON_STEP / np.maximum(size, 1e-300))
+    return theta.reshape(shape), error.reshape(shape[:-1])
 
 
 def seeds(n: int, guess: FloatArray | None) -> FloatArray:

@@ -8,7 +8,7 @@ followed by arclength, so it passes folds (where u turns back) and crossings of 
 without dividing by J_e. By Cramer's rule the u-component of the unit tangent is proportional to
 det J_e, so a fold is where both change sign; where det J_e changes sign but u keeps increasing,
 the branch crosses an algorithmic singularity with finite joint speed (the paper's closed chain).
-Each hit is localized by Brent's method (scipy.optimize.brentq) on arclength.
+Each hit is localized by Brent's method (roots.py, scipy's brentq ported) on arclength.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
@@ -26,6 +25,7 @@ from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.paths import Geometry
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
+from xjac.roots import brent_minimize, brent_root
 
 MAX_STEP = 0.25  # arclength in (theta [rad], u) space
 MIN_STEP = 1e-9
@@ -182,12 +182,12 @@ def _on_chord(
 
 def _root_on_chord(branch: Branch, left: Node, right: Node, key: Callable[[Node], float] = _det) -> tuple[Node, bool]:
     """key = 0 (det J_e, or the tangent's u-component) between two nodes by Brent's method on
-    arclength (scipy.optimize.brentq, to ARC_TOLERANCE); (node, converged)."""
+    arclength (roots.brent_root, to ARC_TOLERANCE); (node, converged)."""
     along, met, span = _on_chord(branch, left, right, key)
     if key(right) == 0.0:
         return right, True
     try:
-        s = float(brentq(along, 0.0, span, xtol=ARC_TOLERANCE, maxiter=100))
+        s = brent_root(along, 0.0, span, xtol=ARC_TOLERANCE, maxiter=100)
         along(s)
     except _Unreachable:
         return list(met.values())[-1], False  # the last point reached (the right node if none)
@@ -227,7 +227,7 @@ def localize(branch: Branch, left: Node, right: Node, depth: int = 0, key: Calla
 def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_min_Je", depth: int = 0) -> Node:
     """The point between two nodes where the node's `key` (sigma_min_Je or sigma_min_J) is least:
     the step is subdivided along the branch (three times, each keeping the two sub-steps around the
-    least value), then bounded Brent minimization (scipy) on arclength in the last bracket. Subdividing first keeps
+    least value), then bounded Brent minimization (roots.brent_minimize) on arclength in the last bracket. Subdividing first keeps
     the search on the branch where a long chord's hyperplanes would miss a sharp (V-shaped) minimum."""
     if depth < 3:
         nodes = _subdivide(branch, left, right)
@@ -242,7 +242,7 @@ def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_mi
     along, met, span = _on_chord(branch, left, right, value)
 
     try:  # a trial point the corrector cannot reach ends the search (the best point so far stands)
-        minimize_scalar(along, bounds=(min(0.0, span), max(0.0, span)), method="bounded", options={"xatol": 1e-12})
+        brent_minimize(along, min(0.0, span), max(0.0, span), xatol=1e-12)
     except _Unreachable:
         pass
     return min(met.values(), key=value)

@@ -9,7 +9,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from xjac.arrays import FloatArray
 from xjac.events import Lost, SingularityHit, singularity_hit
@@ -90,6 +89,8 @@ def _dop853(
         if end <= here:
             continue
         times = t[(t > here) & (t <= end)]
+        from scipy.integrate import solve_ivp  # imported where used: ~0.5 s at start-up, needed by these methods only
+
         solution = solve_ivp(rate, (here, end), theta, method="DOP853", dense_output=True, rtol=1e-12, atol=1e-13)
         if solution.status != 0:
             reached = t[(t > here) & (t <= float(solution.t[-1]))]

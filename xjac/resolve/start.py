@@ -36,14 +36,25 @@ def choose(problem: Problem, candidates: FloatArray, guess: FloatArray | None) -
         return candidates[np.argmin(np.linalg.norm(wrap(candidates - guess), axis=-1))]
     constraint = problem.constraint
     if isinstance(constraint, Optimal):
+        # many seeds converge to the same few solutions: judge each distinct one once (1e-9 rad apart)
+        _, first = np.unique(np.round(candidates, 9), axis=0, return_index=True)
+        candidates = candidates[np.sort(first)]
         kin = Kinematics(problem.chain, candidates)
         value = constraint.criterion.value(kin)
         wanted = "maximum" if constraint.goal == "maximize" else "minimum"
-        kinds = [constraint.extremum(Kinematics(problem.chain, c)) for c in candidates]
+        kinds = constraint.extrema(kin)
         score = np.where(np.array(kinds) == wanted, 0.0, 1.0) * 1e6
         score = score + (-value if constraint.goal == "maximize" else value)
-        return candidates[np.argmin(score)]
-    return candidates[np.argmin(np.linalg.norm(candidates, axis=-1))]
+        return _first_of_best(candidates, score)
+    return _first_of_best(candidates, np.linalg.norm(candidates, axis=-1))
+
+
+def _first_of_best(candidates: FloatArray, score: FloatArray) -> FloatArray:
+    """The candidate of least score; ties (within 1e-9, e.g. a two-link elbow's up and down, which
+    mirror each other) go to the least last joint, then the one before, ...: never to round-off."""
+    best = score <= np.min(score) + 1e-9 * (1.0 + abs(float(np.min(score))))
+    tied = candidates[best]
+    return tied[np.lexsort(np.round(tied, 9).T)[0]]
 
 
 ENOUGH = 16  # solutions: a multi-start over random seeds stops after the batch that found this many

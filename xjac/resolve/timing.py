@@ -20,7 +20,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
 
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
@@ -314,6 +313,8 @@ def _solve(
         # |dx/ds| sd <= v_tip is a bound on sd alone: folded into every joint's speed bound at s,
         # v_i(s) = min(v_i, v_tip |theta_i'(s)| / |dx/ds|), so that |theta_i'| sd <= v_i(s) for all i
         # holds exactly when both the joint limits and the tip limit do
+        from scipy.interpolate import CubicHermiteSpline  # imported where used: retiming only
+
         speed_s = CubicHermiteSpline(
             s, tip_speed(problem, theta, theta_s), np.gradient(tip_speed(problem, theta, theta_s), s)
         )
@@ -350,6 +351,8 @@ class _HermitePath:
     derivatives (scipy), in the interface toppra's algorithms call."""
 
     def __init__(self, s: FloatArray, q: FloatArray, q_s: FloatArray) -> None:
+        from scipy.interpolate import CubicHermiteSpline  # imported where used: retiming only
+
         self.spline = CubicHermiteSpline(s, q, q_s, axis=0)
         self.interval = np.array([s[0], s[-1]])
 
