@@ -59,6 +59,34 @@ def help_seconds() -> float | None:
     return statistics.median(times)
 
 
+def example_plan_seconds() -> dict[str, float]:
+    """Median whole-process `xjac plan TASK -o LOG` of each example task, as a user's shell sees it.
+
+    Bytecode caching is left on (PYTHONDONTWRITEBYTECODE removed from the child's environment), as
+    on a user's machine; a first run after install writes the cache and is not counted."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    script = shutil.which("xjac")
+    if script is None:
+        return {}
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    out: dict[str, float] = {}
+    tasks = sorted((Path(__file__).resolve().parent.parent / "tasks").glob("*.yaml"))
+    with tempfile.TemporaryDirectory() as folder:
+        log = str(Path(folder) / "run.mcap")
+        for task in tasks:
+            subprocess.run([script, "plan", str(task), "-o", log], capture_output=True, env=env)
+            times = []
+            for _ in range(5):
+                begin = time.perf_counter()
+                subprocess.run([script, "plan", str(task), "-o", log], capture_output=True, env=env)
+                times.append(time.perf_counter() - begin)
+            out[task.stem] = statistics.median(times)
+    return out
+
+
 def _median_seconds(job, repeats: int = 5) -> float:  # noqa: ANN001
     times = []
     for _ in range(repeats):
@@ -115,6 +143,18 @@ def scaling() -> dict[str, float]:
     }
 
 
+def _examples() -> dict[str, object]:
+    seconds = example_plan_seconds()
+    if not seconds:
+        return {}
+    timed = {k: v for k, v in seconds.items() if k != "switch_timed"}  # retiming imports toppra: said apart
+    return {
+        "plan_example_s": seconds,
+        "plan_example_max_s": max(timed.values()),
+        "plan_example_median_s": statistics.median(timed.values()),
+    }
+
+
 def main() -> None:
     problem = reference_problem()
     t = sample_times(problem.path.duration, RATE)
@@ -165,6 +205,7 @@ def main() -> None:
         "xjac_constraint_residual": float(np.max(run.residual)),
         "baseline_tip_error": float(np.linalg.norm(three_bar_tip(theta[-1]) - target[-1])),
         "xjac_help_s": help_seconds(),
+        **_examples(),
         **scaling(),
         "python": sys.version.split()[0],
         "numpy": np.__version__,

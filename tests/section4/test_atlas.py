@@ -9,7 +9,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import TASKS, UNIT3
@@ -80,6 +80,9 @@ angle = st.floats(-np.pi, np.pi)
 
 @settings(max_examples=40, deadline=None)
 @given(constraints, radius, angle)
+# 1e-5 inside the kinematic radius 1, where the loops join: 360 samples per loop counted 3 (an odd
+# count is impossible on closed loops); recounted on a finer loop it is 4
+@example(EQUAL, 0.99999, 3.0)
 def test_counts_are_even_and_agree_with_sheets_where_locally_constant(constraint, r, a) -> None:  # noqa: ANN001
     point = r * np.array([np.cos(a), np.sin(a)])
     around = point + 0.01 * np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]])

@@ -7,7 +7,7 @@ from collections.abc import Callable
 import numpy as np
 
 from xjac.arrays import FloatArray, frozen
-from xjac.kinematics.chain import Chain, _max_index, hessian_from_lever, joint_positions, null_basis, rotate90
+from xjac.kinematics.chain import Chain, hessian_from_lever, joint_positions, max_index, null_basis, rotate90
 from xjac.kinematics.linalg import inverse_jjt
 
 
@@ -57,7 +57,7 @@ class Kinematics:
         """d3f / dtheta3, shape (..., 2, n, n, n)."""
         return self._get(
             "T",
-            lambda: np.moveaxis(-rotate90(self.lever[..., _max_index(self.chain.n, 3), :]), -1, -4),
+            lambda: np.moveaxis(-rotate90(self.lever[..., max_index(self.chain.n, 3), :]), -1, -4),
         )
 
     @property

@@ -98,7 +98,7 @@ def jacobian(chain: Chain, theta: FloatArray) -> FloatArray:
 
 
 @functools.lru_cache(maxsize=64)
-def _max_index(n: int, order: int) -> NDArray[np.int_]:
+def max_index(n: int, order: int) -> NDArray[np.int_]:
     grids = np.meshgrid(*([np.arange(n)] * order), indexing="ij")
     index = np.maximum.reduce(grids)
     index.flags.writeable = False
@@ -109,7 +109,7 @@ def hessian_from_lever(lever: FloatArray) -> FloatArray:
     """d2f_a / dtheta_k dtheta_l = -(p_n - p_{max(k,l)-1})_a from the levers (..., n, 2)."""
     n = lever.shape[-2]
     if n > 4:  # fancy indexing beats n^2 slice assignments beyond a few links
-        return np.moveaxis(-lever[..., _max_index(n, 2), :], -1, -3)
+        return np.moveaxis(-lever[..., max_index(n, 2), :], -1, -3)
     out = np.empty(lever.shape[:-2] + (2, n, n))
     for k in range(n):  # element loops beat fancy indexing on many tiny arrays
         for q in range(n):
@@ -127,7 +127,7 @@ def hessian(chain: Chain, theta: FloatArray) -> FloatArray:
 def third_derivative(chain: Chain, theta: FloatArray) -> FloatArray:
     """Third derivatives d3f_a / dtheta_k dtheta_l dtheta_q, shape (..., 2, n, n, n)."""
     lever = tip_lever(chain, theta)
-    picked = -rotate90(lever[..., _max_index(chain.n, 3), :])  # R^3 = -R
+    picked = -rotate90(lever[..., max_index(chain.n, 3), :])  # R^3 = -R
     return np.moveaxis(picked, -1, -4)
 
 

@@ -9,16 +9,17 @@ gradient and Hessian against central differences.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
-from xjac.arrays import FloatArray
+from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import position_derivatives
+from xjac.kinematics.chain import max_index
 from xjac.kinematics.linalg import jjt
 
 
@@ -187,6 +188,13 @@ class JointCentering:
         return diag[..., :, None] * np.eye(kin.chain.n)
 
 
+@functools.lru_cache(maxsize=16)
+def _gauss_nodes(count: int) -> tuple[FloatArray, FloatArray]:
+    """Gauss-Legendre nodes and weights on [0, 1] (read-only: shared by every call)."""
+    s, w = np.polynomial.legendre.leggauss(count)
+    return frozen(0.5 * (s + 1.0)), frozen(0.5 * w)
+
+
 @dataclass(frozen=True, eq=False)
 class ObstacleClearance:
     """Keep links away from a disk: g = sum over links k, nodes j of w_j log |q_kj - c|^2.
@@ -213,10 +221,10 @@ class ObstacleClearance:
             raise ModelError(f"obstacle_clearance.links: links are numbered from 1, got {list(self.links)}")
 
     def _nodes(self) -> tuple[FloatArray, FloatArray]:
-        s, w = np.polynomial.legendre.leggauss(self.nodes)
-        return 0.5 * (s + 1.0), 0.5 * w
+        return _gauss_nodes(self.nodes)
 
-    def _points(self, kin: Kinematics, derivatives: int) -> tuple[FloatArray, ...]:
+    def _points(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The nodes q (..., L, S, 2), their weights (S,), and e = q - c."""
         if max(self.links) > kin.chain.n:
             raise ModelError(f"obstacle_clearance.links: {list(self.links)} outside 1..{kin.chain.n}")
         s, w = self._nodes()
@@ -224,39 +232,54 @@ class ObstacleClearance:
         p = kin.positions
         a, b = p[..., k - 1, :], p[..., k, :]  # (..., L, 2)
         q = a[..., :, None, :] + s[:, None] * (b - a)[..., :, None, :]  # (..., L, S, 2)
-        if derivatives == 0:
-            return q, w
-        first, second = position_derivatives(p)
-        dq = first[..., k - 1, None, :, :] * (1 - s)[:, None, None] + first[..., k, None, :, :] * s[:, None, None]
-        if derivatives == 1:
-            return q, w, dq
-        s4 = s[:, None, None, None]
-        d2q = second[..., k - 1, None, :, :, :] * (1 - s4) + second[..., k, None, :, :, :] * s4
-        return q, w, dq, d2q
+        return q, w, q - self.center
+
+    def _levers(self, kin: Kinematics, q: FloatArray) -> FloatArray:
+        """d_l = q - p_l for joints l = 0..n-1 (0-based), zero for joints after the node's link, (..., L, S, n, 2).
+
+        Joint l turns q about p_l when it comes before q's link (l < k, link k 1-based), so
+        dq/dtheta_l = R d_l and d2q/dtheta_l dtheta_m = -d_max(l,m) (R^2 = -1); else both are 0."""
+        n = kin.chain.n
+        d = q[..., None, :] - kin.positions[..., None, None, :n, :]
+        before = (np.arange(n)[None, :] < np.array(self.links)[:, None]).astype(float)  # (L, n)
+        return d * before[:, None, :, None]
 
     def value(self, kin: Kinematics) -> FloatArray:
-        q, w = self._points(kin, 0)
-        rho = np.maximum(np.sum((q - self.center) ** 2, axis=-1), 1e-300)
+        _, w, e = self._points(kin)
+        rho = np.maximum(np.sum(e * e, axis=-1), 1e-300)
         return np.sum(w * np.log(rho), axis=(-1, -2))
 
+    def _first(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        q, w, e = self._points(kin)
+        d = self._levers(kin, q)
+        rho = np.maximum(e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1], 1e-300)
+        # grad rho_l = 2 e . R d_l = 2 (d_l x e)
+        grad_rho = 2.0 * (d[..., 0] * e[..., None, 1] - d[..., 1] * e[..., None, 0])  # (..., L, S, n)
+        return w, e, d, rho, grad_rho
+
     def gradient(self, kin: Kinematics) -> FloatArray:
-        q, w, dq = self._points(kin, 1)
-        e = q - self.center
-        rho = np.maximum(np.sum(e * e, axis=-1), 1e-300)
-        grad_rho = 2.0 * np.einsum("...a,...al->...l", e, dq)
+        w, _, _, rho, grad_rho = self._first(kin)
         return np.sum((w / rho)[..., None] * grad_rho, axis=(-2, -3))
 
     def hessian(self, kin: Kinematics) -> FloatArray:
-        q, w, dq, d2q = self._points(kin, 2)
-        e = q - self.center
-        rho = np.maximum(np.sum(e * e, axis=-1), 1e-300)
-        grad_rho = 2.0 * np.einsum("...a,...al->...l", e, dq)
-        hess_rho = 2.0 * np.einsum("...al,...am->...lm", dq, dq) + 2.0 * np.einsum("...a,...alm->...lm", e, d2q)
-        term = (
-            hess_rho / rho[..., None, None]
-            - grad_rho[..., :, None] * grad_rho[..., None, :] / rho[..., None, None] ** 2
+        """sum over nodes of w (Hess rho / rho - grad rho grad rho^T / rho^2), with
+        Hess rho_lm = 2 (R d_l . R d_m) + 2 e . d2q_lm = 2 d_l . d_m - 2 e . d_max(l,m);
+        the sums over nodes are taken before the n x n products (matmuls over the nodes)."""
+        w, e, d, rho, grad_rho = self._first(kin)
+        n = kin.chain.n
+        lead = d.shape[:-4]
+        weight = w / rho  # (..., L, S)
+        D = d.reshape(lead + (-1, n, 2))  # nodes flattened: (..., LS, n, 2)
+        WD = weight.reshape(lead + (-1,))[..., None, None] * D
+        flat = lambda a: np.swapaxes(a, -2, -3).reshape(lead + (n, -1))  # noqa: E731  (..., n, LS*2)
+        products = flat(WD) @ np.swapaxes(flat(D), -1, -2)  # sum w/rho d_l . d_m
+        e_dot_d = np.sum(
+            (weight[..., None] * (d[..., 0] * e[..., None, 0] + d[..., 1] * e[..., None, 1])), axis=(-2, -3)
         )
-        return np.sum(w[:, None, None] * term, axis=(-3, -4))
+        scaled = (np.sqrt(w) / rho)[..., None] * grad_rho  # (..., L, S, n)
+        scaled = scaled.reshape(lead + (-1, n))
+        outer = np.swapaxes(scaled, -1, -2) @ scaled
+        return 2.0 * products - 2.0 * e_dot_d[..., max_index(n, 2)] - outer
 
 
 @dataclass(frozen=True, eq=False)

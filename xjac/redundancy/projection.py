@@ -19,6 +19,7 @@ from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
 
 MAX_NEWTON_STEP = 0.5  # [rad]
+PATIENCE = 12  # multi-start: Newton iterations a seed may go without lowering its best residual
 
 
 def _residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, kin: Kinematics) -> FloatArray:
@@ -35,22 +36,35 @@ def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, 
 
 
 def project(
-    chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray, tolerance: float
+    chain: Chain,
+    constraint: Constraint | None,
+    x0: FloatArray,
+    theta: FloatArray,
+    tolerance: float,
+    patience: int | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each.
 
     Each configuration steps until its own max |F| is within 1e-3 tolerance, then stays: its answer
-    does not depend on the others in the batch, and converged seeds cost nothing while others go on."""
+    does not depend on the others in the batch, and converged seeds cost nothing while others go on.
+    With `patience` (a multi-start over many seeds), a configuration whose best max |F| has not fallen
+    by 1 % in that many steps is given up where it is; without it, every one gets 60 steps (one
+    near a singularity may converge slowly but surely)."""
     theta = np.array(theta, dtype=float)
     shape = theta.shape
     theta = theta.reshape(-1, shape[-1])
     error = np.full(len(theta), np.inf)
+    best, waited = error.copy(), np.zeros(len(theta), dtype=int)
     todo = np.arange(len(theta))
     for _ in range(61):
         kin = Kinematics(chain, theta[todo])
         F = _residual(chain, constraint, x0, kin)
         error[todo] = np.max(np.abs(F), axis=-1)
-        going = error[todo] >= 1e-3 * tolerance
+        better = error[todo] < 0.99 * best[todo]
+        best[todo] = np.where(better, error[todo], best[todo])
+        waited[todo] = np.where(better, 0, waited[todo] + 1)
+        # a seed that has stalled (most grid seeds of an obstacle criterion do) is given up
+        going = (error[todo] >= 1e-3 * tolerance) & (waited[todo] < (patience or 61))
         if not np.any(going) or _ == 60:
             break
         todo, F = todo[going], F[going]

@@ -15,7 +15,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint, Optimal
-from xjac.redundancy.projection import project, seeds, start_residual
+from xjac.redundancy.projection import PATIENCE, project, seeds, start_residual
 from xjac.section4.sheets import Continuum, preimages
 
 
@@ -66,15 +66,19 @@ def multi_start(
 ) -> tuple[FloatArray, FloatArray]:
     """Newton from every start onto f = x0, G = 0; (configurations, residuals).
 
-    Grids (n <= 4) are solved at once. Random seeds (n > 4) are first put on the self-motion set
-    (the tip alone, cheap), then solved in batches until ENOUGH solutions are found: in 20 joints
+    Every seed is first put on the self-motion set (the tip alone, cheap): from there Newton on the
+    whole system converges from twice as many seeds. Grids (n <= 4) are then solved at once; random
+    seeds (n > 4) in batches until ENOUGH solutions are found: in 20 joints
     most random seeds never reach G = 0, and solving all 2000 took 3 s."""
-    if chain.n <= 4 or constraint is None:
-        return project(chain, constraint, x0, starts, tolerance)
+    if constraint is None:
+        return project(chain, None, x0, starts, tolerance)
+    if chain.n <= 4:  # the whole grid, each seed first put on the self-motion set (the tip alone, cheap)
+        on_tip = project(chain, None, x0, starts, tolerance)[0]
+        return project(chain, constraint, x0, on_tip, tolerance, PATIENCE)
     found, errors = [], []
     for begin in range(0, len(starts), BATCH):
         on_tip, _ = project(chain, None, x0, starts[begin : begin + BATCH], tolerance)
-        theta, error = project(chain, constraint, x0, on_tip, tolerance)
+        theta, error = project(chain, constraint, x0, on_tip, tolerance, PATIENCE)
         found.append(theta)
         errors.append(error)
         if int(np.sum(np.concatenate(errors) <= tolerance)) >= ENOUGH:

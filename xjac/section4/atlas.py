@@ -44,14 +44,14 @@ def kinematic_radii(chain: Chain) -> tuple[float, ...]:
     return tuple(sorted({abs(r1 + s2 * r2 + s3 * r3) for s2 in (1, -1) for s3 in (1, -1)}))
 
 
-def _loops(chain: Chain, points: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Joints of both elbow branches for every point and phi3, (m, 2, SWEEP, 3), and validity (m, SWEEP)."""
+def _loops(chain: Chain, points: FloatArray, sweep: int = SWEEP) -> tuple[FloatArray, FloatArray]:
+    """Joints of both elbow branches for every point and phi3, (m, 2, sweep, 3), and validity (m, sweep)."""
     r1, r2, r3 = (float(v) for v in chain.links)
-    phi3 = np.linspace(-np.pi, np.pi, SWEEP, endpoint=False)
+    phi3 = np.linspace(-np.pi, np.pi, sweep, endpoint=False)
     wrist = points[:, None, :] - r3 * np.stack([np.cos(phi3), np.sin(phi3)], axis=-1)[None]
     cos_t2 = (np.sum(wrist * wrist, axis=-1) - r1 * r1 - r2 * r2) / (2 * r1 * r2)
     ok = np.abs(cos_t2) <= 1.0
-    theta = np.empty(points.shape[:1] + (2, SWEEP, 3))
+    theta = np.empty(points.shape[:1] + (2, sweep, 3))
     for b, elbow in enumerate((1.0, -1.0)):
         t2 = elbow * np.arccos(np.clip(cos_t2, -1.0, 1.0))
         t1 = np.arctan2(wrist[..., 1], wrist[..., 0]) - np.arctan2(r2 * np.sin(t2), r1 + r2 * np.cos(t2))
@@ -97,13 +97,26 @@ def _count(G_up: FloatArray, G_down: FloatArray, ok: np.ndarray) -> float:
 
 
 def preimage_counts(chain: Chain, constraint: Constraint, points: FloatArray) -> FloatArray:
-    """The number of configurations with the tip at each point and G = 0, (m,); nan out of reach."""
+    """The number of configurations with the tip at each point and G = 0, (m,); nan out of reach, or
+    where the count cannot be resolved (a point on a critical curve, where loops join)."""
     if chain.n != 3 or constraint.size(chain) != 1:
         raise ModelError("atlas: needs a three-bar with one constraint equation (a two-dimensional G = 0)")
+    out = _counts(chain, constraint, points, SWEEP)
+    # G is continuous around closed loops, so a count is even; an odd one means the loop sampling did
+    # not resolve the point (within a sample of a critical curve, where loops join): counted again on
+    # a sixteen times finer loop, and left unresolved (nan) if still odd (found by the property test)
+    odd = np.flatnonzero(np.isfinite(out) & (out % 2 == 1))
+    if odd.size:
+        again = _counts(chain, constraint, points[odd], 16 * SWEEP)
+        out[odd] = np.where(again % 2 == 0, again, np.nan)
+    return out
+
+
+def _counts(chain: Chain, constraint: Constraint, points: FloatArray, sweep: int) -> FloatArray:
     out = np.empty(len(points))
     for begin in range(0, len(points), BATCH):
         part = points[begin : begin + BATCH]
-        theta, ok = _loops(chain, part)
+        theta, ok = _loops(chain, part, sweep)
         G = constraint.value(Kinematics(chain, theta.reshape(-1, 3)))[:, 0].reshape(theta.shape[:3])
         for j in range(len(part)):
             out[begin + j] = _count(G[j, 0], G[j, 1], ok[j])
