@@ -16,6 +16,7 @@ import statistics
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -25,6 +26,7 @@ from xjac.paths import Line, PathSegment, TipPath, sample_times
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
+from xjac.redundancy.kernel import available
 from xjac.resolve.planner import plan
 
 REPEATS = 7
@@ -157,18 +159,26 @@ def _examples() -> dict[str, object]:
 
 def main() -> None:
     problem = reference_problem()
+    compiled = replace(problem, settings=replace(problem.settings, kernel="compiled")) if available() else None
+    numpy_path = replace(problem, settings=replace(problem.settings, kernel="numpy"))
     t = sample_times(problem.path.duration, RATE)
     target, x_dot = problem.path.reference(t)
-    plan(problem)  # warm caches and imports
-    xjac_times, baseline_times, ivp_times = [], [], []
+    plan(numpy_path)  # warm caches and imports
+    if compiled is not None:
+        plan(compiled)  # compiles the kernel on a first run, loads it from the cache on later ones
+    xjac_times, numpy_times, baseline_times, ivp_times = [], [], [], []
 
     def reference_velocity(time_now: float) -> np.ndarray:
         return problem.path.reference(np.array([time_now]))[1][0]
 
     for _ in range(REPEATS):
+        if compiled is not None:
+            begin = time.perf_counter()
+            run = plan(compiled)
+            xjac_times.append(time.perf_counter() - begin)
         begin = time.perf_counter()
-        run = plan(problem)
-        xjac_times.append(time.perf_counter() - begin)
+        run_numpy = plan(numpy_path)
+        numpy_times.append(time.perf_counter() - begin)
         begin = time.perf_counter()
         theta = euler_pinv_loop(START, t, x_dot)
         baseline_times.append(time.perf_counter() - begin)
@@ -178,15 +188,18 @@ def main() -> None:
         print(
             json.dumps(
                 {
-                    "repeat": len(xjac_times),
-                    "xjac_s": xjac_times[-1],
+                    "repeat": len(numpy_times),
+                    "xjac_s": xjac_times[-1] if xjac_times else None,
+                    "xjac_numpy_s": numpy_times[-1],
                     "baseline_s": baseline_times[-1],
                     "solve_ivp_s": ivp_times[-1],
                 }
             )
         )
+    if compiled is None:  # without the `fast` extra, the numpy path is xjac
+        xjac_times, run = numpy_times, run_numpy
     xjac_s, baseline_s = statistics.median(xjac_times), statistics.median(baseline_times)
-    ivp_s = statistics.median(ivp_times)
+    ivp_s, numpy_s = statistics.median(ivp_times), statistics.median(numpy_times)
     summary = {
         "samples": run.samples,
         "repeats": REPEATS,
@@ -196,6 +209,13 @@ def main() -> None:
         "euler_pinv_over_xjac": baseline_s / xjac_s,
         "solve_ivp_s": ivp_s,
         "solve_ivp_over_xjac": ivp_s / xjac_s,
+        "kernel": "compiled" if compiled is not None else "numpy",
+        "xjac_numpy_s": numpy_s,
+        "euler_pinv_over_xjac_numpy": baseline_s / numpy_s,
+        "solve_ivp_over_xjac_numpy": ivp_s / numpy_s,
+        "numpy_over_compiled": numpy_s / xjac_s,
+        "compiled_matches_numpy": float(np.max(np.abs(run.theta - run_numpy.theta))),
+        "spread_xjac_numpy_s": [min(numpy_times), max(numpy_times)],
         "solve_ivp_tip_error": float(np.max(np.linalg.norm([three_bar_tip(th) for th in ivp] - target, axis=-1))),
         "solve_ivp_constraint_residual": float(max(abs(sin2_condition(th)[0]) for th in ivp)),
         "spread_xjac_s": [min(xjac_times), max(xjac_times)],

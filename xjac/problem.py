@@ -18,6 +18,9 @@ Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "d
 METHODS: tuple[str, ...] = get_args(Method)
 OnEvent = Literal["stop", "continue"]  # what the plan does at a singularity, collision, joint limit
 SwitchPolicy = Literal["wait", "transition", "refuse"]
+#: auto: the compiled kernel (numba, the `fast` extra) for plans of kernel.AUTO_SAMPLES samples or more,
+#: where it repays loading it (about 0.4 s a process); numpy: always the batched numpy path.
+KernelChoice = Literal["auto", "numpy", "compiled"]
 POLICIES: tuple[str, ...] = get_args(SwitchPolicy)
 #: settings.tolerance is relative (scale.py). Below MIN_TOLERANCE round-off in the kinematics
 #: (about 1e-15 of the reach) and Newton's goal (1e-13) decide, not the setting; above
@@ -45,11 +48,13 @@ class Settings:
     tip_feedback: float = 0.0  # [1/s] closed-loop gain on the tip error (other methods only)
     tip_projection: bool = False  # project the tip onto the path after each sample (other methods)
     clearance_margin: float = 0.0  # [length] a link closer than this to an obstacle is a violation
+    kernel: KernelChoice = "auto"  # the per-sample numerics: compiled (numba) or batched numpy
 
     def __post_init__(self) -> None:
         for name in ("on_singularity", "on_collision", "on_joint_limit"):
             _one_of(f"settings.{name}", getattr(self, name), get_args(OnEvent))
         _one_of("settings.switch_policy", self.switch_policy, POLICIES)
+        _one_of("settings.kernel", self.kernel, get_args(KernelChoice))
         if not (0.0 <= self.clearance_margin < np.inf):
             raise ModelError(f"settings.clearance_margin: must be finite and >= 0, got {self.clearance_margin}")
         if not (self.rate > 0 and np.isfinite(self.rate)):

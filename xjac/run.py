@@ -82,6 +82,9 @@ class Run:
     approaches: tuple[Approach, ...] = ()  # per obstacle, over these samples (measured once per plan)
     theta_ddot: FloatArray | None = None  # (k, n) [rad/s^2], when timed under limits (resolve/timing.py)
     timing: TimingReport | None = None
+    #: (k,) max_i |G_i| / scale_i of each sample's constraint (the verdict's measure), when the planner
+    #: measured it with the rest (verdict.py measures it itself otherwise)
+    relative_residual: FloatArray | None = None
 
     def __post_init__(self) -> None:
         for name in PER_SAMPLE:  # the planner built these arrays for this Run alone: freeze, no copy
@@ -127,6 +130,7 @@ PER_SAMPLE = (
     "det_Je",
     "constraint",
     "theta_ddot",
+    "relative_residual",
 )
 
 

@@ -248,7 +248,9 @@ def analyze(log: RecordedLog) -> Analysis:
         problem.chain, run.t, run.theta, problem.obstacles, margin=problem.settings.clearance_margin
     )
     events = logged_events(log)
-    found = violations(problem, method, run.t, run.theta, run.target, run.constraint, events, found_approaches)
+    order = sorted(set(run.constraint))
+    labels = np.array([order.index(name) for name in run.constraint], dtype=int)
+    found = violations(problem, method, run.t, run.theta, run.target, labels, order, events, found_approaches)
     found = sorted(
         found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
         key=lambda v: (v.first_time, v.kind, v.where),

@@ -11,6 +11,7 @@ from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_m
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Optimal, extended_jacobian, residual
 from xjac.redundancy.scale import cached_row_scale
+from xjac.resolve.fast import kernel_for
 from xjac.resolve.piece import Piece
 from xjac.run import Run
 
@@ -30,26 +31,50 @@ def assemble(
     """
     theta, theta_dot = np.vstack(piece.theta), np.vstack(piece.theta_dot)
     exact = np.concatenate(piece.exact)
-    kin = Kinematics(problem.chain, theta)
     target, x_dot = problem.path.reference(t)
-    labels = np.array(names[: t.size] if names is not None else [problem.active] * t.size)
     order = tuple(problem.constraints)
+    index = {name: i for i, name in enumerate(order)}
+    if names is None:
+        labels = np.full(t.size, index[problem.active], dtype=int)
+    else:
+        labels = np.array([index[name] for name in names[: t.size]], dtype=int)
     n = problem.chain.n
     J_e = np.zeros((t.size, n, n))  # rows scaled (scale.py): units-free measures, same solutions
     residuals, criterion = np.zeros(t.size), np.zeros(t.size)
-    for name in sorted(set(labels.tolist())):
-        mask = labels == name
-        part = Kinematics(problem.chain, theta[mask])
-        constraint = problem.constraints[name]
-        J_e[mask] = extended_jacobian(constraint, part) / cached_row_scale(problem.chain, constraint)[:, None]
-        residuals[mask] = residual(constraint, part)
-        if isinstance(constraint, Optimal):
-            criterion[mask] = constraint.criterion.value(part)
-    if np.any(exact):
+    m = {key: np.zeros(t.size) for key in ("sigma_min_J", "sigma_min_Je", "det_Je")}
+    numpy = np.zeros(t.size, dtype=bool)
+    tips, error, relative = np.zeros((t.size, 2)), np.zeros(t.size), np.zeros(t.size)
+    used = np.unique(labels).tolist()
+    for code in used:
+        mask = labels == code
+        constraint = problem.constraints[order[code]]
+        compiled = kernel_for(problem, constraint)
+        if compiled is None:
+            numpy |= mask
+            part = Kinematics(problem.chain, theta[mask])
+            J_e[mask] = extended_jacobian(constraint, part) / cached_row_scale(problem.chain, constraint)[:, None]
+            residuals[mask] = residual(constraint, part)
+            if isinstance(constraint, Optimal):
+                criterion[mask] = constraint.criterion.value(part)
+            continue
+        speeds, residuals[mask], criterion[mask], *measures, tips[mask], error[mask], relative[mask] = (
+            compiled.diagnose(theta[mask], target[mask], x_dot[mask])
+        )
+        for key, values in zip(m, measures, strict=True):
+            m[key][mask] = values
+        theta_dot[mask & exact] = speeds[exact[mask]]
+    solve = exact & numpy
+    if np.any(solve):
         rhs = np.zeros(theta.shape)
         rhs[:, :2] = x_dot / problem.chain.reach
-        theta_dot[exact] = robust_solve(J_e[exact], rhs[exact])
-    m = {"sigma_min_J": sigma_min_J(J_e[:, :2]), "sigma_min_Je": sigma_min(J_e), "det_Je": determinant(J_e)}
+        theta_dot[solve] = robust_solve(J_e[solve], rhs[solve])
+    if np.any(numpy):
+        J_n = J_e[numpy]
+        m["sigma_min_J"][numpy], m["sigma_min_Je"][numpy] = sigma_min_J(J_n[:, :2]), sigma_min(J_n)
+        m["det_Je"][numpy] = determinant(J_n)
+    if np.any(numpy):  # the kernel measured tip and verdict measures for its samples only
+        tips = Kinematics(problem.chain, theta).tip
+        error = np.linalg.norm(tips - target, axis=-1)
     first = problem.constraints[problem.active]
     has_self_motion = problem.chain.n > 2
     extremum = (
@@ -62,17 +87,18 @@ def assemble(
         t=t,
         theta=theta,
         theta_dot=theta_dot,
-        tip=kin.tip,
+        tip=tips,
         target=target,
-        tracking_error=np.linalg.norm(kin.tip - target, axis=-1),
+        tracking_error=error,
         residual=residuals,
         criterion=criterion,
-        has_criterion=any(isinstance(problem.constraints[name], Optimal) for name in set(labels.tolist())),
+        has_criterion=any(isinstance(problem.constraints[order[code]], Optimal) for code in used),
         sigma_min_J=m["sigma_min_J"],
         sigma_min_Je=m["sigma_min_Je"],
         det_Je=m["det_Je"],
-        constraint=np.array([order.index(name) for name in labels.tolist()], dtype=int),
+        constraint=labels,
         constraint_names=order,
         events=tuple(events),
         extremum=extremum,
+        relative_residual=None if np.any(numpy) else relative,
     )

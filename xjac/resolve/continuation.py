@@ -24,6 +24,7 @@ from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.paths import Geometry
 from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.redundancy.kernel import Compiled
 from xjac.redundancy.scale import cached_row_scale
 from xjac.roots import brent_minimize, brent_root
 
@@ -76,6 +77,7 @@ class Branch:
     chain: Chain
     constraint: Constraint
     geometry: Geometry
+    compiled: Compiled | None = None  # the compiled kernel for this constraint (kernel.py), when in use
     scale: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -92,10 +94,13 @@ class Branch:
 
     def evaluate(self, z: FloatArray) -> tuple[FloatArray, FloatArray]:
         """H(z) (n,) and DH(z) (n, n + 1) from one shared Kinematics (rows scaled)."""
-        kin = Kinematics(self.chain, z[:-1])
         u = np.array(z[-1])
         column = np.zeros((self.chain.n, 1))
         column[:2, 0] = -self.geometry.tangent(u) / self.scale[:2]
+        if self.compiled is not None:
+            F, J_e = self.compiled.system(z[:-1], self.geometry.point(u))
+            return F, np.hstack([J_e, column])
+        kin = Kinematics(self.chain, z[:-1])
         return self.residual(kin, u), np.hstack([self.jacobian(kin), column])
 
     def node(self, z: FloatArray, previous_tangent: FloatArray, D: FloatArray | None = None) -> Node:

@@ -17,6 +17,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.paths import PathSegment
 from xjac.problem import Problem
 from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
+from xjac.resolve.fast import kernel_for
 from xjac.resolve.passage import damped_passage
 from xjac.resolve.piece import Piece
 from xjac.resolve.sampling import correct, predict
@@ -109,7 +110,7 @@ def follow_segment(
     """Plan the samples t of one moving segment from theta (at parameter u_from)."""
     settings = problem.settings
     stop = settings.on_singularity == "stop"
-    branch = Branch(problem.chain, problem.constraint, segment.geometry)
+    branch = Branch(problem.chain, problem.constraint, segment.geometry, kernel_for(problem, problem.constraint))
     u, du = segment.parameter(t)
     piece, done = Piece(), 0
     start_error = float(np.max(np.abs(branch.residual(Kinematics(problem.chain, theta), np.array(u_from)))))

@@ -89,8 +89,19 @@ def _with_missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> Run
 
 def judged(problem: Problem, run: Run) -> Run:
     """The run with its violations (verdict.py) and events no later than its last sample."""
-    names = [run.constraint_names[i] for i in run.constraint]
-    found = violations(problem, run.method, run.t, run.theta, run.target, names, run.events, run.approaches)
+    measured = None if run.relative_residual is None else (run.tracking_error, run.relative_residual)
+    found = violations(
+        problem,
+        run.method,
+        run.t,
+        run.theta,
+        run.target,
+        run.constraint,
+        run.constraint_names,
+        run.events,
+        run.approaches,
+        measured,
+    )
     found = sorted(
         found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
         key=lambda v: (v.first_time, v.kind, v.where),

@@ -29,25 +29,25 @@ def _det(problem: Problem, constraint: Constraint, theta: FloatArray) -> float:
 def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[SingularityHit]:
     """Crossings of det J_e = 0 between samples that no reported hit accounts for."""
     known = [e.time for e in run.singularities]
-    names = [run.constraint_names[i] for i in run.constraint]
+    names, labels = run.constraint_names, run.constraint
     sign = np.sign(run.det_Je)
     out = []
     for k in np.flatnonzero(sign[:-1] * sign[1:] < 0):
         t0, t1 = float(run.t[k]), float(run.t[k + 1])
-        if not (exact[k] and exact[k + 1]) or names[k] != names[k + 1]:
+        if not (exact[k] and exact[k + 1]) or labels[k] != labels[k + 1]:
             continue
         if any(t0 - (t1 - t0) <= time <= t1 + (t1 - t0) for time in known):  # within a sample of a hit
             continue
-        constraint = problem.constraints[names[k]]
+        constraint = problem.constraints[names[labels[k]]]
         score = functools.partial(_det, problem, constraint)
         time, theta = bisect_in_time(problem, constraint, t0, t1, run.theta[k], run.theta[k + 1], score, 1e-10)
         kin = Kinematics(problem.chain, theta)
-        m = measures(problem.constraints[names[k]], kin)
+        m = measures(problem.constraints[names[labels[k]]], kin)
         s_j, s_e = float(m["sigma_min_J"]), float(m["sigma_min_Je"])
         kind = kind_of(s_j, problem.settings.singularity_threshold)
         passed = problem.settings.on_singularity != "stop"
         hit = singularity_hit(
-            time, kind, "crossing", theta, kin.tip, s_j, s_e, names[k], passed, "found between samples"
+            time, kind, "crossing", theta, kin.tip, s_j, s_e, names[labels[k]], passed, "found between samples"
         )
         out.append(hit)
     return out

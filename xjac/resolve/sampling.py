@@ -51,8 +51,10 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
     The first iterations are chord steps with J_e from the prediction (the prediction is close,
     so they converge fast and save re-evaluating J_e); J_e is refreshed if a sample lags.
     """
-    theta = theta.copy()
     target = branch.geometry.point(u)
+    if branch.compiled is not None:  # the same iteration per sample, compiled (kernel.py)
+        return branch.compiled.correct(theta, target, NEWTON_GOAL, NEWTON_ITERATIONS)
+    theta = theta.copy()
     error = np.full(u.size, np.inf)
     J_e: FloatArray | None = None
     previous = error

@@ -24,6 +24,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
 from xjac.redundancy.scale import cached_row_scale
+from xjac.resolve.fast import kernel_for
 
 
 def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tuple[float, float]]:
@@ -57,17 +58,32 @@ def _violation(
     return Violation(kind, float(t[first]), float(t[worst]), float(amount[worst]), int(bad.sum()), where, limit)
 
 
-def relative_residual(problem: Problem, theta: FloatArray, names: Sequence[str]) -> FloatArray:
-    """max_i |G_i| / scale_i of each sample's own constraint, shape (k,)."""
-    out = np.zeros(len(theta))
-    labels = np.asarray(names)
-    for name in sorted(set(labels.tolist())):
-        mask = labels == name
-        constraint = problem.constraints[name]
+def relative_residual(problem: Problem, theta: FloatArray, labels: np.ndarray, order: Sequence[str]) -> FloatArray:
+    """max_i |G_i| / scale_i of each sample's own constraint (labels index order), shape (k,)."""
+    return _measured(problem, theta, np.zeros((len(theta), 2)), labels, order, True)[1]
+
+
+def _measured(
+    problem: Problem, theta: FloatArray, target: FloatArray, labels: np.ndarray, order: Sequence[str], exact: bool
+) -> tuple[FloatArray, FloatArray]:
+    """|f - x| and (exact: the extended Jacobian's constraint) max_i |G_i| / scale_i per sample, by
+    the compiled kernel where the plan uses it, else batched numpy."""
+    error, relative = np.zeros(len(theta)), np.zeros(len(theta))
+    left = np.ones(len(theta), dtype=bool)
+    for code in np.unique(labels).tolist() if exact else []:
+        mask = labels == code
+        constraint = problem.constraints[order[code]]
+        compiled = kernel_for(problem, constraint)
+        if compiled is not None:
+            error[mask], relative[mask] = compiled.check(theta[mask], target[mask])
+            left &= ~mask
+            continue
         G = constraint.value(Kinematics(problem.chain, theta[mask]))
         if G.shape[-1]:  # n = 2 has no constraint components
-            out[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[2:]), axis=-1)
-    return out
+            relative[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[2:]), axis=-1)
+    if np.any(left):
+        error[left] = np.linalg.norm(Kinematics(problem.chain, theta[left]).tip - target[left], axis=-1)
+    return error, relative
 
 
 def violations(
@@ -76,31 +92,32 @@ def violations(
     t: FloatArray,
     theta: FloatArray,
     target: FloatArray,
-    names: Sequence[str],
+    labels: np.ndarray,
+    order: Sequence[str],
     events: Sequence[Event],
     found_approaches: tuple[Approach, ...] | None = None,
+    measured: tuple[FloatArray, FloatArray] | None = None,
 ) -> list[Violation]:
     """Every requirement of the task that the samples break (empty: the trajectory is acceptable).
 
-    `found_approaches` are the obstacles' approaches over these samples when the caller has them
-    (the planner measures clearance once per plan); otherwise they are measured here."""
+    Sample k was planned on constraint order[labels[k]]. `found_approaches` are the obstacles'
+    approaches over these samples, and `measured` their |f - x| and max_i |G_i| / scale_i, when
+    the caller has them (the planner measures each once per plan); otherwise they are measured here."""
     if t.size == 0:
         return []
     tolerance = problem.settings.tolerance
     out: list[Violation | None] = []
-    tip = Kinematics(problem.chain, theta).tip
-    error = np.linalg.norm(tip - target, axis=-1)
+    exact = method == "extended_jacobian"
+    error, relative = measured if measured is not None else _measured(problem, theta, target, labels, order, exact)
     limit = tolerance * problem.chain.reach
     out.append(_violation("tracking", error > limit, t, error, "tip", limit))
-    if method == "extended_jacobian":
-        relative = relative_residual(problem, theta, names)
+    if exact:
         free = np.zeros(t.size, dtype=bool)
         spacing = float(np.min(np.diff(t))) if t.size > 1 else 0.0
         for start, end in excused_intervals(events, spacing):
             free |= (t >= start - 0.5 * spacing) & (t <= end + 0.5 * spacing)
-        labels = np.asarray(names)
-        for name in sorted(set(labels.tolist())):
-            bad = (relative > tolerance) & ~free & (labels == name)
+        for name, code in sorted((order[code], code) for code in np.unique(labels).tolist()):
+            bad = (relative > tolerance) & ~free & (labels == code)
             out.append(_violation("constraint", bad, t, relative, f"constraint {name}", tolerance))
     if problem.obstacles:
         if found_approaches is None:

@@ -12,7 +12,16 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
-from xjac.problem import MAX_TOLERANCE, MIN_TOLERANCE, TOLERANCE_RANGE, Method, OnEvent, SwitchPolicy, TimingMode
+from xjac.problem import (
+    MAX_TOLERANCE,
+    MIN_TOLERANCE,
+    TOLERANCE_RANGE,
+    KernelChoice,
+    Method,
+    OnEvent,
+    SwitchPolicy,
+    TimingMode,
+)
 from xjac.problem import Settings as ProblemSettings
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -260,6 +269,7 @@ class Settings(Spec):
     tip_feedback: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = DEFAULT.tip_feedback
     tip_projection: bool = DEFAULT.tip_projection
     clearance_margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] = DEFAULT.clearance_margin
+    kernel: KernelChoice = DEFAULT.kernel
 
     @field_validator("tolerance")
     @classmethod

@@ -1,0 +1,183 @@
+"""The compiled kernel (numba) against the numpy path it replaces: the same F, J_e, diagnostics and
+verdict measures on random chains, constraints and configurations (singular ones included), the same
+plans on the example tasks, and a clean error or fallback without numba."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import xjac
+from tests.conftest import TASKS, configurations
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
+from xjac.redundancy import kernel
+from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough, extended_jacobian
+from xjac.redundancy.criteria import (
+    JointCentering,
+    JointLimitMargin,
+    LinkLineDistance,
+    Manipulability,
+    ObstacleClearance,
+    Sin2,
+    WeightedSum,
+)
+from xjac.redundancy.scale import cached_row_scale
+
+pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast extra) is not installed")
+
+
+def criteria(n: int) -> st.SearchStrategy[object]:
+    vector = st.lists(st.floats(-1.5, 1.5), min_size=n, max_size=n).map(np.array)
+    width = st.lists(st.floats(0.2, 3.0), min_size=n, max_size=n).map(np.array)
+    point = st.tuples(st.floats(-2, 2), st.floats(-2, 2)).map(np.array)
+    simple = st.one_of(
+        st.just(Sin2()),
+        st.builds(JointCentering, vector, width),
+        st.just(JointLimitMargin(np.full(n, -3.5), np.full(n, 3.5))),
+        st.builds(LinkLineDistance, st.integers(1, n), point),
+    )
+    summed = st.lists(st.tuples(st.floats(0.1, 2.0), simple), min_size=1, max_size=3).map(
+        lambda terms: WeightedSum(tuple(terms))
+    )
+    return st.one_of(simple, summed)
+
+
+@st.composite
+def cases(draw: st.DrawFn) -> tuple[Chain, object, np.ndarray]:
+    n = draw(st.integers(3, 6))
+    chain = Chain(np.array(draw(st.lists(st.floats(0.3, 2.0), min_size=n, max_size=n))))
+    options = [Optimal(draw(criteria(n)), draw(st.sampled_from(["maximize", "minimize"])))]
+    if n == 3:
+        options += [JointEquality((2, 3)), JointEquality((1, 3)), TipNormalThrough(np.array([2.5, 0.3]))]
+    constraint = draw(st.sampled_from(options))
+    theta = draw(configurations(n, 4))
+    return chain, constraint, theta
+
+
+def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
+    assert np.all(np.isfinite(a)) and a.shape == b.shape
+    assert np.max(np.abs(a - b), initial=0.0) <= 1e-10 * max(scale, float(np.max(np.abs(b), initial=0.0)), 1.0)
+
+
+@settings(max_examples=150, deadline=None)
+@given(cases())
+def test_kernel_matches_the_numpy_formulas(case: tuple[Chain, object, np.ndarray]) -> None:
+    chain, constraint, theta = case
+    compiled = kernel.compiled_for(chain, constraint, cached_row_scale(chain, constraint), "compiled", 1)
+    assert compiled is not None
+    scale = cached_row_scale(chain, constraint)
+    kin = Kinematics(chain, theta)
+    target = np.tile([0.3, -0.2], (len(theta), 1))
+    F = np.concatenate([kin.tip - target, constraint.value(kin)], axis=-1) / scale  # type: ignore[attr-defined]
+    J_e = extended_jacobian(constraint, kin) / scale[:, None]  # type: ignore[arg-type]
+    # where J loses rank (every link in line) its null space grows: the null basis (cross product or
+    # QR) and the Lagrange multipliers are decided by round-off, in numpy and in the kernel alike;
+    # there both must be finite, not equal
+    defined = sigma_min_J(kin.J) > 1e-6 * chain.reach
+    # beyond three links the null basis is the QR's, whose Householder signs round-off decides where a
+    # pivot is near 0 (LAPACK and the kernel may differ there): the bases then differ by a rotation
+    # inside the null space, which leaves the zero set, |G|, det J_e and theta' unchanged, so beyond
+    # three links only those are compared
+    rows = slice(None) if chain.n == 3 else slice(0, 2)
+    for k in range(len(theta)):
+        F_k, J_k = compiled.system(theta[k], target[k])
+        assert np.all(np.isfinite(F_k)) and np.all(np.isfinite(J_k))
+        if defined[k]:
+            _close(F_k[rows], F[k, rows])
+            _close(J_k[rows], J_e[k, rows])
+            _close(np.linalg.norm(F_k[2:] * scale[2:]), np.linalg.norm(F[k, 2:] * scale[2:]))
+    theta, target, kin, F, J_e = (
+        theta[defined],
+        target[defined],
+        Kinematics(chain, theta[defined]),
+        F[defined],
+        J_e[defined],
+    )
+    if len(theta) == 0:
+        return
+    velocity = np.tile([0.4, 0.1], (len(theta), 1))
+    speeds, residual, criterion, s_j, s_e, det, tip, error, relative = compiled.diagnose(theta, target, velocity)
+    rhs = np.zeros(theta.shape)
+    rhs[:, :2] = velocity / chain.reach
+    regular = np.abs(determinant(J_e)) > 1e-6  # theta' = J_e^-1 [x'; 0] is only stable away from det = 0
+    _close(speeds[regular], robust_solve(J_e, rhs)[regular], float(np.max(np.abs(speeds), initial=1.0)))
+    _close(residual, np.linalg.norm(constraint.value(kin), axis=-1))  # type: ignore[attr-defined]
+    if isinstance(constraint, Optimal):
+        _close(criterion, constraint.criterion.value(kin))
+    _close(s_j, sigma_min_J(J_e[:, :2]))
+    _close(det, determinant(J_e))
+    _close(tip, kin.tip)
+    _close(error, np.linalg.norm(kin.tip - target, axis=-1))
+    checked = compiled.check(theta, target)
+    _close(checked[0], error)
+    _close(checked[1], relative)
+    if chain.n == 3:  # per-row scales make these depend on the basis beyond three links (see above)
+        _close(s_e, sigma_min(J_e))
+        _close(relative, np.max(np.abs(F[:, 2:]), axis=-1))
+
+
+def test_constraints_the_kernel_does_not_know_take_the_numpy_path() -> None:
+    chain = Chain(np.ones(3))
+    unknown = [
+        Optimal(Manipulability()),
+        Optimal(ObstacleClearance(np.array([1.0, 1.0]), 0.2, (1, 2, 3))),
+        Optimal(WeightedSum(((1.0, Sin2()), (1.0, Manipulability())))),
+    ]
+    for constraint in unknown:
+        assert kernel.encode(constraint, chain) is None
+        assert kernel.compiled_for(chain, constraint, np.ones(3), "compiled", 10**6) is None
+    assert kernel.compiled_for(chain, Optimal(Sin2()), np.ones(3), "numpy", 10**6) is None
+    assert kernel.compiled_for(chain, Optimal(Sin2()), np.ones(3), "auto", kernel.AUTO_SAMPLES - 1) is None
+    assert kernel.compiled_for(chain, Optimal(Sin2()), np.ones(3), "auto", kernel.AUTO_SAMPLES) is not None
+
+
+EXAMPLES = ["ex3_1_manipulability", "ex3_2_singular", "ex3_1_closed_chain", "four_link_line", "switch_singular"]
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_compiled_and_numpy_plans_agree(name: str) -> None:
+    problem = xjac.load_task(TASKS / f"{name}.yaml")
+    runs = [xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy")]
+    a, b = runs
+    assert a.status == b.status and a.samples == b.samples
+    assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
+    assert [type(e).__name__ for e in a.events] == [type(e).__name__ for e in b.events]
+    assert all(abs(x.time - y.time) < 1e-7 for x, y in zip(a.events, b.events, strict=True))
+    tolerance = problem.settings.tolerance
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-9
+    assert np.max(np.abs(a.tracking_error - b.tracking_error)) < tolerance * problem.chain.reach
+    assert np.max(np.abs(a.sigma_min_Je - b.sigma_min_Je)) < 1e-8
+    exact = np.abs(a.det_Je) > 1e-3  # joint speeds blow up at det J_e = 0 on both paths alike
+    assert np.max(np.abs(a.theta_dot - b.theta_dot)[exact]) < 1e-7
+
+
+def _plan_without_numba(tmp_path, kernel_choice: str) -> subprocess.CompletedProcess[str]:  # noqa: ANN001
+    task = (TASKS / "ex3_1_manipulability.yaml").read_text() + f"  kernel: {kernel_choice}\n"
+    path = tmp_path / "task.yaml"
+    path.write_text(task)
+    script = (
+        "import sys; sys.modules['numba'] = None\n"  # Python's mark for a package that cannot be imported
+        "from cli.main import main; sys.argv = ['xjac', 'plan', sys.argv[1], '--json']; main()\n"
+    )
+    return subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True, text=True, cwd=tmp_path)
+
+
+def test_without_numba_compiled_is_a_clear_error_and_auto_plans_with_numpy(tmp_path) -> None:  # noqa: ANN001
+    assert "kernel:" not in (TASKS / "ex3_1_manipulability.yaml").read_text()
+    top_level = [line for line in (TASKS / "ex3_1_manipulability.yaml").read_text().splitlines() if line[:1].isalpha()]
+    assert top_level[-1] == "settings:"  # so the appended line lands in the settings block
+    refused = _plan_without_numba(tmp_path, "compiled")
+    assert refused.returncode == 4, refused.stderr
+    assert "settings.kernel" in refused.stderr and "xjac[fast]" in refused.stderr and "Traceback" not in refused.stderr
+    planned = _plan_without_numba(tmp_path, "auto")
+    assert planned.returncode == 0, planned.stderr
+    assert json.loads(planned.stdout)["verdict"] == "ok"
