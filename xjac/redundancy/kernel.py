@@ -520,6 +520,87 @@ def check(links, theta, targets, scale, kind, codes, weights, ints, vectors):  #
     return tip_error, relative
 
 
+def solve(A, b):  # noqa: ANN001, ANN201
+    """linalg.robust_solve for one square system (continuation's corrector)."""
+    n = b.size
+    x = np.empty(n)
+    _robust_solve(A, b, x, np.empty((n, n)), np.empty(n, dtype=np.int64))
+    return x
+
+
+def node_measures(D, previous):  # noqa: ANN001, ANN201
+    """continuation.Branch.node's numbers from DH (n, n + 1): the unit tangent solving
+    [DH; previous] t = e_last, and det J_e, sigma_min(J), sigma_min(J_e) of J_e = DH[:, :n]."""
+    n = D.shape[0]
+    A = np.empty((n + 1, n + 1))
+    for i in range(n):
+        for c in range(n + 1):
+            A[i, c] = D[i, c]
+    for c in range(n + 1):
+        A[n, c] = previous[c]
+    rhs = np.zeros(n + 1)
+    rhs[n] = 1.0
+    tangent = np.empty(n + 1)
+    _robust_solve(A, rhs, tangent, np.empty((n + 1, n + 1)), np.empty(n + 1, dtype=np.int64))
+    size = 0.0
+    for c in range(n + 1):
+        size += tangent[c] * tangent[c]
+    size = math.sqrt(size)
+    for c in range(n + 1):
+        tangent[c] /= size
+    Je = np.empty((n, n))
+    for i in range(n):
+        for c in range(n):
+            Je[i, c] = D[i, c]
+    if n == 3:
+        det = _det3(Je[0, 0], Je[0, 1], Je[0, 2], Je[1, 0], Je[1, 1], Je[1, 2], Je[2, 0], Je[2, 1], Je[2, 2])
+        smin_Je = _sigma_min_3(Je)
+    else:
+        det = _lu_solve(Je, np.zeros(n), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64))
+        smin_Je = np.linalg.svd(Je)[1][-1]
+    m00 = m01 = m11 = 0.0
+    for c in range(n):
+        m00 += Je[0, c] * Je[0, c]
+        m01 += Je[0, c] * Je[1, c]
+        m11 += Je[1, c] * Je[1, c]
+    trace, det2 = m00 + m11, m00 * m11 - m01 * m01
+    disc = math.sqrt(max(0.25 * trace * trace - det2, 0.0))
+    return tangent, det, math.sqrt(max(0.5 * trace - disc, 0.0)), smin_Je
+
+
+def predict(knots, values, slopes, steep, u):  # noqa: ANN001, ANN201
+    """sampling.predict, compiled: cubic Hermite interpolation of theta at u (k,) between the nodes
+    (linear in intervals next to a fold, where d theta / du is unbounded)."""
+    count, m = u.size, knots.size
+    n = values.shape[1]
+    out = np.empty((count, n))
+    i = 0
+    for k in range(count):
+        if m == 1:
+            for c in range(n):
+                out[k, c] = values[0, c]
+            continue
+        # searchsorted(knots, u, side="right") - 1, clipped to [0, m - 2]; u is mostly increasing
+        if i > m - 2 or knots[i] > u[k]:
+            i = 0
+        while i < m - 2 and knots[i + 1] <= u[k]:
+            i += 1
+        h = knots[i + 1] - knots[i]
+        s = (u[k] - knots[i]) / (h if h > 0 else 1.0)
+        s = min(max(s, 0.0), 1.0)
+        if steep[i] or steep[i + 1]:
+            for c in range(n):
+                out[k, c] = (1 - s) * values[i, c] + s * values[i + 1, c]
+            continue
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        for c in range(n):
+            out[k, c] = (
+                h00 * values[i, c] + h10 * h * slopes[i, c] + h01 * values[i + 1, c] + h11 * h * slopes[i + 1, c]
+            )
+    return out
+
+
 def system(links, theta, target, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
     """F (n,) and J_e (n, n), rows scaled, at one configuration (continuation's evaluation)."""
     n = theta.size
@@ -541,7 +622,7 @@ _COMPILED = (
     "_det3",
     "_sigma_min_3",
 )
-_ENTRY = ("correct", "diagnose", "check", "system")
+_ENTRY = ("correct", "diagnose", "check", "system", "solve", "node_measures", "predict")
 _STATE: dict[str, Any] = {}
 
 
@@ -625,6 +706,29 @@ class Compiled:
             np.ascontiguousarray(theta, dtype=float),
             np.ascontiguousarray(targets, dtype=float),
             *self._args(),
+        )
+
+    def solve(self, A: FloatArray, b: FloatArray) -> FloatArray:
+        """linalg.robust_solve for one square system."""
+        return self.entries["solve"](np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(b, dtype=float))
+
+    def node_measures(self, D: FloatArray, previous: FloatArray) -> tuple[FloatArray, float, float, float]:
+        """Unit tangent, det J_e, sigma_min(J), sigma_min(J_e) of a continuation node."""
+        tangent, det, s_j, s_e = self.entries["node_measures"](
+            np.ascontiguousarray(D, dtype=float), np.ascontiguousarray(previous, dtype=float)
+        )
+        return tangent, float(det), float(s_j), float(s_e)
+
+    def predict(
+        self, knots: FloatArray, values: FloatArray, slopes: FloatArray, steep: np.ndarray, u: FloatArray
+    ) -> FloatArray:
+        """Hermite prediction between continuation nodes (sampling.predict)."""
+        return self.entries["predict"](
+            np.ascontiguousarray(knots, dtype=float),
+            np.ascontiguousarray(values, dtype=float),
+            np.ascontiguousarray(slopes, dtype=float),
+            np.ascontiguousarray(steep, dtype=np.bool_),
+            np.ascontiguousarray(u, dtype=float),
         )
 
     def system(self, theta: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:

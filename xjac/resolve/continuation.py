@@ -107,6 +107,9 @@ class Branch:
         """A Node at converged z; its tangent is oriented along `previous_tangent`."""
         if D is None:
             D = self.evaluate(z)[1]
+        if self.compiled is not None:
+            tangent, det, s_j, s_e = self.compiled.node_measures(D, previous_tangent)
+            return Node(z[:-1].copy(), float(z[-1]), tangent, det, s_j, s_e)
         rhs = np.zeros(z.size)
         rhs[-1] = 1.0
         tangent = robust_solve(np.vstack([D, previous_tangent]), rhs)
@@ -134,7 +137,8 @@ class Branch:
             F = np.append(H, direction @ (z - anchor) - arc)
             if np.max(np.abs(F)) < CORRECTOR_TOLERANCE:
                 return z, D
-            step = robust_solve(np.vstack([D, direction]), -F)
+            system = np.vstack([D, direction])
+            step = robust_solve(system, -F) if self.compiled is None else self.compiled.solve(system, -F)
             if not np.all(np.isfinite(step)) or np.max(np.abs(step)) > 0.5:
                 return None
             z = z + step

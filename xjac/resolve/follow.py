@@ -92,7 +92,7 @@ def on_branch(branch: Branch, nodes: list[Node], u: FloatArray) -> tuple[FloatAr
     """Samples at parameters u on the branch continuation traced: Hermite prediction, batched Newton;
     a sample that Newton moved more than JUMP from its prediction is re-reached by marching along the
     branch from the node before it (it may have landed on another preimage), then corrected."""
-    predicted = predict(nodes, u)
+    predicted = predict(nodes, u, branch.compiled)
     thetas, error = correct(branch, predicted, u)
     knots = np.array([node.u for node in nodes])
     for k in np.flatnonzero(np.max(np.abs(thetas - predicted), axis=-1) > JUMP):

@@ -16,13 +16,14 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import robust_solve
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
+from xjac.redundancy.kernel import Compiled
 from xjac.resolve.continuation import Branch, Node
 
 NEWTON_GOAL = 1e-13  # on the row-scaled residual (scale.py), relative to the chain's size
 NEWTON_ITERATIONS = 25
 
 
-def predict(nodes: list[Node], u: FloatArray) -> FloatArray:
+def predict(nodes: list[Node], u: FloatArray, compiled: Compiled | None = None) -> FloatArray:
     # hand-written, not scipy CubicHermiteSpline: knots may repeat or turn back at a fold, and
     # intervals next to a fold fall back to linear pieces, which the spline cannot do
     """Cubic Hermite interpolation of theta at parameters u (k,) within the nodes' range."""
@@ -31,6 +32,8 @@ def predict(nodes: list[Node], u: FloatArray) -> FloatArray:
     tangents = np.array([node.tangent for node in nodes])
     steep = np.abs(tangents[:, -1]) < 1e-3  # near a fold: d theta / du unbounded
     slopes = tangents[:, :-1] / np.where(steep, 1.0, tangents[:, -1])[:, None]
+    if compiled is not None and bool(np.all(np.diff(knots) >= 0)):  # its interval search assumes sorted knots
+        return compiled.predict(knots, values, slopes, steep, u)
     if len(nodes) == 1:
         return np.broadcast_to(values[0], (u.size, values.shape[1])).copy()
     i = np.clip(np.searchsorted(knots, u, side="right") - 1, 0, len(nodes) - 2)
