@@ -34,6 +34,8 @@ TERM_SIN2, TERM_CENTERING, TERM_LIMITS, TERM_LINK_LINE = 1, 2, 3, 4
 TINY = 1e-300
 ROBUST_FLOOR = 1e-12  # linalg.robust_solve's floor
 SHIFT = 1e-4  # [rad] correct: the largest correction of one sample that shifts the next prediction
+CHUNK = 1024  # samples per parallel chunk of the batch kernels (fixed, so answers do not depend on cores)
+prange = range  # numba.prange once compiled (load)
 
 
 @dataclass(frozen=True, eq=False)
@@ -404,16 +406,42 @@ def correct(links, theta0, targets, scale, kind, codes, weights, ints, vectors, 
     branch, so each sample starts from its prediction shifted by the correction Newton made to the
     sample before (when that was below SHIFT): about 1e-10 from the solution instead of 1e-7, which
     saves an iteration. The answer is the same solution, to Newton's accuracy."""
-    count, n = theta0.shape
+    count = theta0.shape[0]
     theta = theta0.copy()
     error = np.empty(count)
+    for chunk in prange((count + CHUNK - 1) // CHUNK):  # in parallel, of a fixed size: the same answers anywhere
+        lo = chunk * CHUNK
+        _correct_range(
+            lo,
+            min(count, lo + CHUNK),
+            links,
+            theta0,
+            theta,
+            error,
+            targets,
+            scale,
+            kind,
+            codes,
+            weights,
+            ints,
+            vectors,
+            goal,
+            iterations,
+        )
+    return theta, error
+
+
+def _correct_range(
+    lo, hi, links, theta0, theta, error, targets, scale, kind, codes, weights, ints, vectors, goal, iterations
+):  # noqa: ANN001, ANN202, E501
+    n = theta0.shape[1]
     p = np.empty((n + 1, 2))
     grad, hess = np.empty(n), np.empty((n, n))
     J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
     F, Je, step = np.empty(n), np.empty((n, n)), np.empty(n)
     LU, piv, rhs = np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty(n)
     shift = np.zeros(n)
-    for k in range(count):
+    for k in range(lo, hi):
         x = theta[k]
         for i in range(n):
             x[i] += shift[i]
@@ -453,7 +481,6 @@ def correct(links, theta0, targets, scale, kind, codes, weights, ints, vectors, 
         if not (error[k] < goal and size < SHIFT):
             for i in range(n):
                 shift[i] = 0.0
-    return theta, error
 
 
 def diagnose(links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
@@ -464,12 +491,24 @@ def diagnose(links, theta, targets, velocity, scale, kind, codes, weights, ints,
     theta_dot, tip = np.empty((count, n)), np.empty((count, 2))
     residual, criterion, tip_error, relative = np.empty(count), np.empty(count), np.empty(count), np.empty(count)
     smin_J, smin_Je, det_Je = np.empty(count), np.empty(count), np.empty(count)
+    out = (theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative)
+    for chunk in prange((count + CHUNK - 1) // CHUNK):
+        lo = chunk * CHUNK
+        _diagnose_range(
+            lo, min(count, lo + CHUNK), links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors, out
+        )
+    return out
+
+
+def _diagnose_range(lo, hi, links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors, out):  # noqa: ANN001, ANN202, E501
+    theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative = out
+    n = theta.shape[1]
     p = np.empty((n + 1, 2))
     grad, hess = np.empty(n), np.empty((n, n))
     J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
     F, Je, x = np.empty(n), np.empty((n, n)), np.empty(n)
     LU, piv, rhs = np.empty((n, n)), np.empty(n, dtype=np.int64), np.zeros(n)
-    for k in range(count):
+    for k in range(lo, hi):
         g = _system(
             links, theta[k], targets[k], scale, kind, codes, weights, ints, vectors, F, Je, True, p, grad, hess, J, N
         )
@@ -497,18 +536,39 @@ def diagnose(links, theta, targets, velocity, scale, kind, codes, weights, ints,
         disc = math.sqrt(max(0.25 * trace * trace - det2, 0.0))
         smin_J[k] = math.sqrt(max(0.5 * trace - disc, 0.0))
         smin_Je[k] = _sigma_min_3(Je) if n == 3 else np.linalg.svd(Je)[1][-1]
-    return theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative
 
 
 def check(links, theta, targets, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
     """The verdict's per-sample measures: |f - x| and max_i |G_i| / scale_i."""
-    count, n = theta.shape
+    count = theta.shape[0]
     tip_error, relative = np.empty(count), np.empty(count)
+    for chunk in prange((count + CHUNK - 1) // CHUNK):
+        lo = chunk * CHUNK
+        _check_range(
+            lo,
+            min(count, lo + CHUNK),
+            links,
+            theta,
+            targets,
+            scale,
+            kind,
+            codes,
+            weights,
+            ints,
+            vectors,
+            tip_error,
+            relative,
+        )
+    return tip_error, relative
+
+
+def _check_range(lo, hi, links, theta, targets, scale, kind, codes, weights, ints, vectors, tip_error, relative):  # noqa: ANN001, ANN202, E501
+    n = theta.shape[1]
     p = np.empty((n + 1, 2))
     grad, hess = np.empty(n), np.empty((n, n))
     J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
     F, Je = np.empty(n), np.empty((n, n))
-    for k in range(count):
+    for k in range(lo, hi):
         _system(
             links, theta[k], targets[k], scale, kind, codes, weights, ints, vectors, F, Je, False, p, grad, hess, J, N
         )
@@ -517,7 +577,6 @@ def check(links, theta, targets, scale, kind, codes, weights, ints, vectors):  #
         for i in range(2, n):
             worst = max(worst, abs(F[i]))
         relative[k] = worst
-    return tip_error, relative
 
 
 def solve(A, b):  # noqa: ANN001, ANN201
@@ -622,6 +681,8 @@ _COMPILED = (
     "_det3",
     "_sigma_min_3",
 )
+_RANGES = ("_correct_range", "_diagnose_range", "_check_range")
+_PARALLEL = ("correct", "diagnose", "check")
 _ENTRY = ("correct", "diagnose", "check", "system", "solve", "node_measures", "predict")
 _STATE: dict[str, Any] = {}
 
@@ -649,8 +710,11 @@ def load() -> dict[str, Any] | None:
         # inlined into the entry points: calls between compiled functions passing a dozen arrays cost
         # as much as the arithmetic (measured: inlining halves the time per sample)
         module[name] = numba.njit(inline="always")(module[name])
-    for name in _ENTRY:
+    for name in _RANGES:
         module[name] = numba.njit(cache=True, nogil=True)(module[name])
+    module["prange"] = numba.prange
+    for name in _ENTRY:  # the batch kernels run their chunks on every core (numba threads)
+        module[name] = numba.njit(cache=True, nogil=True, parallel=name in _PARALLEL)(module[name])
     _STATE["entries"] = {name: module[name] for name in _ENTRY}
     return _STATE["entries"]
 

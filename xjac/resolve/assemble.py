@@ -39,18 +39,20 @@ def assemble(
     else:
         labels = np.array([index[name] for name in names[: t.size]], dtype=int)
     n = problem.chain.n
-    J_e = np.zeros((t.size, n, n))  # rows scaled (scale.py): units-free measures, same solutions
+    J_e: FloatArray | None = None  # rows scaled (scale.py): units-free measures; the numpy path's only
     residuals, criterion = np.zeros(t.size), np.zeros(t.size)
     m = {key: np.zeros(t.size) for key in ("sigma_min_J", "sigma_min_Je", "det_Je")}
     numpy = np.zeros(t.size, dtype=bool)
     tips, error, relative = np.zeros((t.size, 2)), np.zeros(t.size), np.zeros(t.size)
-    used = np.unique(labels).tolist()
+    used = [int(labels[0])] if labels.size and bool(np.all(labels == labels[0])) else np.unique(labels).tolist()
     for code in used:
         mask = labels == code
         constraint = problem.constraints[order[code]]
         compiled = kernel_for(problem, constraint)
         if compiled is None:
             numpy |= mask
+            if J_e is None:
+                J_e = np.zeros((t.size, n, n))
             part = Kinematics(problem.chain, theta[mask])
             J_e[mask] = extended_jacobian(constraint, part) / cached_row_scale(problem.chain, constraint)[:, None]
             residuals[mask] = residual(constraint, part)
@@ -64,11 +66,11 @@ def assemble(
             m[key][mask] = values
         theta_dot[mask & exact] = speeds[exact[mask]]
     solve = exact & numpy
-    if np.any(solve):
+    if J_e is not None and np.any(solve):
         rhs = np.zeros(theta.shape)
         rhs[:, :2] = x_dot / problem.chain.reach
         theta_dot[solve] = robust_solve(J_e[solve], rhs[solve])
-    if np.any(numpy):
+    if J_e is not None:
         J_n = J_e[numpy]
         m["sigma_min_J"][numpy], m["sigma_min_Je"][numpy] = sigma_min_J(J_n[:, :2]), sigma_min(J_n)
         m["det_Je"][numpy] = determinant(J_n)
