@@ -170,7 +170,7 @@ def test_not_mcap_and_foreign_logs_are_clear_errors(tmp_path: Path) -> None:
 
 
 def _long_task(tmp_path: Path) -> Path:
-    text = (TASKS / "ex3_1_manipulability.yaml").read_text().replace("rate: 200", "rate: 40000")
+    text = (TASKS / "ex3_1_manipulability.yaml").read_text().replace("rate: 200", "rate: 200000")
     return write(tmp_path, "long.yaml", text)
 
 

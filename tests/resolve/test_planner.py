@@ -174,10 +174,11 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     branch = Branch(p.chain, p.constraint, p.path.segments[0].geometry)
     traced = trace(branch, start_node(branch, theta, 0.0), 1e-3, True)
     u = np.linspace(0.0, traced.nodes[-1].u, 40)
-    reference, _ = on_branch(branch, traced.nodes, u)
+    still = np.zeros((u.size, 2))  # x'(t) at the samples: only the kernel's diagnostics use it
+    reference, _, _ = on_branch(branch, traced.nodes, u, still)
     sparse = [traced.nodes[0], traced.nodes[-1]]
     plain, _ = correct(branch, predict(sparse, u), u)
     assert np.max(np.abs(plain - reference)) > 1.0  # the jump this guards against
-    fixed, error = on_branch(branch, sparse, u)
+    fixed, error, _ = on_branch(branch, sparse, u, still)
     np.testing.assert_allclose(fixed, reference, atol=1e-9)
     assert np.max(error) < 1e-12

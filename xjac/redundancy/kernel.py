@@ -398,17 +398,31 @@ def _sigma_min_3(A):  # noqa: ANN001, ANN202
     return abs(det) / math.sqrt(max(largest * middle, TINY))
 
 
-def correct(links, theta0, targets, scale, kind, codes, weights, ints, vectors, goal, iterations):  # noqa: ANN001, ANN201
+def correct(links, theta0, targets, velocity, measure, scale, kind, codes, weights, ints, vectors, goal, iterations):  # noqa: ANN001, ANN201, E501
     """sampling.correct per sample: chord steps with the first J_e for up to three iterations, then
     Newton (J_e refreshed at once when a step gains less than a factor 1000); steps capped at 0.5.
+    With `measure`, every step is a full Newton step and J_e at the converged configuration also
+    gives the sample's diagnostics (diagnose's, returned third; empty arrays otherwise).
 
     The predictions (Hermite interpolation between continuation nodes) err smoothly along the
     branch, so each sample starts from its prediction shifted by the correction Newton made to the
     sample before (when that was below SHIFT): about 1e-10 from the solution instead of 1e-7, which
     saves an iteration. The answer is the same solution, to Newton's accuracy."""
-    count = theta0.shape[0]
+    count, n = theta0.shape
     theta = theta0.copy()
     error = np.empty(count)
+    rows = count if measure else 0
+    out = (
+        np.empty((rows, n)),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty((rows, 2)),
+        np.empty(rows),
+        np.empty(rows),
+    )
     for chunk in prange((count + CHUNK - 1) // CHUNK):  # in parallel, of a fixed size: the same answers anywhere
         lo = chunk * CHUNK
         _correct_range(
@@ -419,6 +433,9 @@ def correct(links, theta0, targets, scale, kind, codes, weights, ints, vectors, 
             theta,
             error,
             targets,
+            velocity,
+            measure,
+            out,
             scale,
             kind,
             codes,
@@ -428,11 +445,28 @@ def correct(links, theta0, targets, scale, kind, codes, weights, ints, vectors, 
             goal,
             iterations,
         )
-    return theta, error
+    return theta, error, out
 
 
 def _correct_range(
-    lo, hi, links, theta0, theta, error, targets, scale, kind, codes, weights, ints, vectors, goal, iterations
+    lo,
+    hi,
+    links,
+    theta0,
+    theta,
+    error,
+    targets,
+    velocity,
+    measure,
+    out,
+    scale,
+    kind,
+    codes,
+    weights,
+    ints,
+    vectors,
+    goal,
+    iterations,
 ):  # noqa: ANN001, ANN202, E501
     n = theta0.shape[1]
     p = np.empty((n + 1, 2))
@@ -440,6 +474,7 @@ def _correct_range(
     J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
     F, Je, step = np.empty(n), np.empty((n, n)), np.empty(n)
     LU, piv, rhs = np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty(n)
+    speed, speed_rhs = np.empty(n), np.zeros(n)
     shift = np.zeros(n)
     for k in range(lo, hi):
         x = theta[k]
@@ -448,11 +483,14 @@ def _correct_range(
         previous = np.inf
         have = False
         iteration = 0
+        g = 0.0
+        current = False  # F (and, measuring, J_e) were evaluated at x as it is now
         while iteration < iterations:
-            refresh = not have or iteration >= 3
-            _system(
+            refresh = measure or not have or iteration >= 3
+            g = _system(
                 links, x, targets[k], scale, kind, codes, weights, ints, vectors, F, Je, refresh, p, grad, hess, J, N
             )
+            current = True
             have = have or refresh
             worst = 0.0
             for i in range(n):
@@ -472,8 +510,15 @@ def _correct_range(
             factor = min(1.0, 0.5 / max(math.sqrt(size), TINY))
             for i in range(n):
                 x[i] += step[i] * factor
+            current = False
             previous = worst
             iteration += 1
+        if measure:
+            if not current:  # out of iterations after a step: measure where the sample ended
+                g = _system(
+                    links, x, targets[k], scale, kind, codes, weights, ints, vectors, F, Je, True, p, grad, hess, J, N
+                )
+            _record(k, g, F, Je, p, velocity, scale, out, speed, LU, piv, speed_rhs)
         size = 0.0
         for i in range(n):
             shift[i] = x[i] - theta0[k, i]
@@ -500,8 +545,37 @@ def diagnose(links, theta, targets, velocity, scale, kind, codes, weights, ints,
     return out
 
 
-def _diagnose_range(lo, hi, links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors, out):  # noqa: ANN001, ANN202, E501
+def _record(k, g, F, Je, p, velocity, scale, out, x, LU, piv, rhs):  # noqa: ANN001, ANN202
+    """Sample k's diagnostics into `out` from F and J_e (rows scaled) at its configuration."""
     theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative = out
+    n = F.size
+    criterion[k] = g
+    tip[k, 0], tip[k, 1] = p[n, 0], p[n, 1]
+    tip_error[k] = math.hypot(F[0] * scale[0], F[1] * scale[1])
+    s = 0.0
+    worst = 0.0
+    for i in range(2, n):
+        s += (F[i] * scale[i]) ** 2
+        worst = max(worst, abs(F[i]))
+    residual[k] = math.sqrt(s)
+    relative[k] = worst
+    rhs[0] = velocity[k, 0] / scale[0]
+    rhs[1] = velocity[k, 1] / scale[1]
+    det_Je[k] = _robust_solve(Je, rhs, x, LU, piv)
+    for i in range(n):
+        theta_dot[k, i] = x[i]
+    m00 = m01 = m11 = 0.0
+    for c in range(n):
+        m00 += Je[0, c] * Je[0, c]
+        m01 += Je[0, c] * Je[1, c]
+        m11 += Je[1, c] * Je[1, c]
+    trace, det2 = m00 + m11, m00 * m11 - m01 * m01
+    disc = math.sqrt(max(0.25 * trace * trace - det2, 0.0))
+    smin_J[k] = math.sqrt(max(0.5 * trace - disc, 0.0))
+    smin_Je[k] = _sigma_min_3(Je) if n == 3 else np.linalg.svd(Je)[1][-1]
+
+
+def _diagnose_range(lo, hi, links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors, out):  # noqa: ANN001, ANN202, E501
     n = theta.shape[1]
     p = np.empty((n + 1, 2))
     grad, hess = np.empty(n), np.empty((n, n))
@@ -512,30 +586,7 @@ def _diagnose_range(lo, hi, links, theta, targets, velocity, scale, kind, codes,
         g = _system(
             links, theta[k], targets[k], scale, kind, codes, weights, ints, vectors, F, Je, True, p, grad, hess, J, N
         )
-        criterion[k] = g
-        tip[k, 0], tip[k, 1] = p[n, 0], p[n, 1]
-        tip_error[k] = math.hypot(F[0] * scale[0], F[1] * scale[1])
-        s = 0.0
-        worst = 0.0
-        for i in range(2, n):
-            s += (F[i] * scale[i]) ** 2
-            worst = max(worst, abs(F[i]))
-        residual[k] = math.sqrt(s)
-        relative[k] = worst
-        rhs[0] = velocity[k, 0] / scale[0]
-        rhs[1] = velocity[k, 1] / scale[1]
-        det_Je[k] = _robust_solve(Je, rhs, x, LU, piv)
-        for i in range(n):
-            theta_dot[k, i] = x[i]
-        m00 = m01 = m11 = 0.0
-        for c in range(n):
-            m00 += Je[0, c] * Je[0, c]
-            m01 += Je[0, c] * Je[1, c]
-            m11 += Je[1, c] * Je[1, c]
-        trace, det2 = m00 + m11, m00 * m11 - m01 * m01
-        disc = math.sqrt(max(0.25 * trace * trace - det2, 0.0))
-        smin_J[k] = math.sqrt(max(0.5 * trace - disc, 0.0))
-        smin_Je[k] = _sigma_min_3(Je) if n == 3 else np.linalg.svd(Je)[1][-1]
+        _record(k, g, F, Je, p, velocity, scale, out, x, LU, piv, rhs)
 
 
 def check(links, theta, targets, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
@@ -680,6 +731,7 @@ _COMPILED = (
     "_robust_solve",
     "_det3",
     "_sigma_min_3",
+    "_record",
 )
 _RANGES = ("_correct_range", "_diagnose_range", "_check_range")
 _PARALLEL = ("correct", "diagnose", "check")
@@ -739,18 +791,24 @@ class Compiled:
         return (self.scale, c.kind, c.codes, c.weights, c.ints, c.vectors)
 
     def correct(
-        self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int
-    ) -> tuple[FloatArray, FloatArray]:
+        self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
+        """Newton per sample (sampling.correct); with the reference velocity, also every sample's
+        diagnostics at its converged configuration (as `diagnose` returns them), else None."""
         scale, *code = self._args()
-        return self.entries["correct"](
+        measure = velocity is not None
+        theta, error, out = self.entries["correct"](
             self.links,
             np.ascontiguousarray(theta, dtype=float),
             np.ascontiguousarray(targets, dtype=float),
+            np.ascontiguousarray(velocity if measure else np.zeros((0, 2)), dtype=float),
+            measure,
             scale,
             *code,
             goal,
             iterations,
         )
+        return theta, error, (out if measure else None)
 
     def diagnose(self, theta: FloatArray, targets: FloatArray, velocity: FloatArray) -> tuple[FloatArray, ...]:
         """theta', |G|, g, sigma_min(J), sigma_min(J_e), det J_e (J_e rows scaled), the tip,

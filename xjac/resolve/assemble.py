@@ -45,7 +45,14 @@ def assemble(
     numpy = np.zeros(t.size, dtype=bool)
     tips, error, relative = np.zeros((t.size, 2)), np.zeros(t.size), np.zeros(t.size)
     used = [int(labels[0])] if labels.size and bool(np.all(labels == labels[0])) else np.unique(labels).tolist()
-    for code in used:
+    measured = piece.all_measured()  # the kernel's diagnostics from Newton's last step, when it ran alone
+    single = problem.constraints[order[used[0]]] if len(used) == 1 else None
+    if measured is not None and single is not None and kernel_for(problem, single) is not None:
+        speeds, residuals, criterion, *measures, tips, error, relative = measured
+        m = dict(zip(m, measures, strict=True))
+        theta_dot[exact] = speeds[exact]
+    todo = [] if measured is not None and single is not None and kernel_for(problem, single) is not None else used
+    for code in todo:
         mask = labels == code
         constraint = problem.constraints[order[code]]
         compiled = kernel_for(problem, constraint)

@@ -20,7 +20,7 @@ from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trac
 from xjac.resolve.fast import kernel_for
 from xjac.resolve.passage import damped_passage
 from xjac.resolve.piece import Piece
-from xjac.resolve.sampling import correct, predict
+from xjac.resolve.sampling import correct, correct_measured, predict
 from xjac.singularities.measures import kind_of
 
 
@@ -88,20 +88,26 @@ def passage_event(problem: Problem, start: float, end: float, landed: bool) -> P
 JUMP = 0.05  # [rad] a corrected sample this far from its Hermite prediction may be on another preimage
 
 
-def on_branch(branch: Branch, nodes: list[Node], u: FloatArray) -> tuple[FloatArray, FloatArray]:
+def on_branch(
+    branch: Branch, nodes: list[Node], u: FloatArray, velocity: FloatArray
+) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
     """Samples at parameters u on the branch continuation traced: Hermite prediction, batched Newton;
     a sample that Newton moved more than JUMP from its prediction is re-reached by marching along the
-    branch from the node before it (it may have landed on another preimage), then corrected."""
+    branch from the node before it (it may have landed on another preimage), then corrected. With the
+    compiled kernel, also the samples' diagnostics (`velocity` is x' at them; sampling.correct_measured)."""
     predicted = predict(nodes, u, branch.compiled)
-    thetas, error = correct(branch, predicted, u)
+    thetas, error, measured = correct_measured(branch, predicted, u, velocity)
     knots = np.array([node.u for node in nodes])
     for k in np.flatnonzero(np.max(np.abs(thetas - predicted), axis=-1) > JUMP):
         before = nodes[max(int(np.searchsorted(knots, u[k], side="right")) - 1, 0)]
         reached = march(branch, before, float(u[k]))
         if reached is not None:
-            fixed, fixed_error = correct(branch, reached[None, :], u[k : k + 1])
+            fixed, fixed_error, again = correct_measured(branch, reached[None, :], u[k : k + 1], velocity[k : k + 1])
             thetas[k], error[k] = fixed[0], fixed_error[0]
-    return thetas, error
+            if measured is not None and again is not None:
+                for mine, its in zip(measured, again, strict=True):
+                    mine[k] = its[0]
+    return thetas, error, measured
 
 
 def follow_segment(
@@ -142,9 +148,10 @@ def follow_segment(
             count = u.size - done
         if count:
             chosen = slice(done, done + count)
-            thetas, error = on_branch(branch, found.nodes, u[chosen])
+            velocity = segment.geometry.tangent(u[chosen]) * du[chosen, None]  # x'(t), as TipPath.reference
+            thetas, error, measured = on_branch(branch, found.nodes, u[chosen], velocity)
             good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
-            piece.add(thetas[:good])
+            piece.add(thetas[:good], None, None if measured is None else tuple(part[:good] for part in measured))
             if good < count:
                 time = float(t[done + good])
                 piece.events.append(newton_lost_event(time, float(error[good]), settings.tolerance))

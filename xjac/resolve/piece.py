@@ -19,18 +19,31 @@ class Piece:
     exact: list[FloatArray] = field(default_factory=list)  # True: theta' = J_e^-1 [x'; 0] later
     events: list[Event] = field(default_factory=list)
     stopped: bool = False
+    #: per chunk, the compiled kernel's diagnostics of its samples (kernel.diagnose's tuple), or None
+    measured: list[tuple[FloatArray, ...] | None] = field(default_factory=list)
 
-    def add(self, theta: FloatArray, theta_dot: FloatArray | None = None) -> None:
+    def add(
+        self, theta: FloatArray, theta_dot: FloatArray | None = None, measured: tuple[FloatArray, ...] | None = None
+    ) -> None:
         """Append samples; without theta_dot they are on the branch (exact velocities later)."""
         self.theta.append(theta)
         self.theta_dot.append(np.zeros_like(theta) if theta_dot is None else theta_dot)
         self.exact.append(np.full(len(theta), theta_dot is None))
+        self.measured.append(measured)
 
     def extend(self, other: Piece) -> None:
         self.theta += other.theta
         self.theta_dot += other.theta_dot
         self.exact += other.exact
         self.events += other.events
+        self.measured += other.measured
+
+    def all_measured(self) -> tuple[FloatArray, ...] | None:
+        """Every sample's kernel diagnostics in one tuple of arrays, when every chunk has them."""
+        if not self.measured or any(part is None for part in self.measured):
+            return None
+        parts = [part for part in self.measured if part is not None]
+        return tuple(np.concatenate([part[i] for part in parts]) for i in range(len(parts[0])))
 
     @property
     def count(self) -> int:
@@ -45,4 +58,6 @@ class Piece:
         """The first `keep` samples, the events up to t_last (to 1e-12 s), marked stopped or not."""
         theta, theta_dot, exact = np.vstack(self.theta), np.vstack(self.theta_dot), np.concatenate(self.exact)
         events = [e for e in self.events if e.time <= t_last + 1e-12]
-        return Piece([theta[:keep]], [theta_dot[:keep]], [exact[:keep]], events, stopped)
+        measured = self.all_measured()
+        kept = None if measured is None else tuple(part[:keep] for part in measured)
+        return Piece([theta[:keep]], [theta_dot[:keep]], [exact[:keep]], events, stopped, [kept])

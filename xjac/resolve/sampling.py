@@ -56,7 +56,7 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
     """
     target = branch.geometry.point(u)
     if branch.compiled is not None:  # the same iteration per sample, compiled (kernel.py)
-        return branch.compiled.correct(theta, target, NEWTON_GOAL, NEWTON_ITERATIONS)
+        return branch.compiled.correct(theta, target, NEWTON_GOAL, NEWTON_ITERATIONS)[:2]
     theta = theta.copy()
     error = np.full(u.size, np.inf)
     J_e: FloatArray | None = None
@@ -79,6 +79,16 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
         theta[todo] += step * np.minimum(1.0, 0.5 / np.maximum(size, 1e-300))
         previous = error.copy()
     return theta, error
+
+
+def correct_measured(
+    branch: Branch, theta: FloatArray, u: FloatArray, velocity: FloatArray
+) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
+    """`correct`, and with the compiled kernel also each sample's diagnostics at its converged
+    configuration (kernel.diagnose's tuple; `velocity` is x'(t) at the samples), else None."""
+    if branch.compiled is None:
+        return (*correct(branch, theta, u), None)
+    return branch.compiled.correct(theta, branch.geometry.point(u), NEWTON_GOAL, NEWTON_ITERATIONS, velocity)
 
 
 def bisect_in_time(
