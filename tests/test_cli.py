@@ -44,7 +44,7 @@ def test_plan_through_clirunner_writes_a_log_and_one_json_document(tmp_path: Pat
     assert log["library"].startswith("xjac ")
     states = log["topics"]["/joint_states"]
     assert len(states) == 351 and states[0][0] == 0  # the log-time base is 0
-    assert states[-1][1]["name"] == ["joint1", "joint2", "joint3"]
+    assert [joint["name"] for joint in states[-1][1]["joints"]] == ["joint1", "joint2", "joint3"]
     assert len(log["topics"]["/xjac/state"]) == 351
     media, text = log["attachments"]["task.yaml"]
     assert media == "application/yaml" and text == (TASKS / "ex3_2_class4_obstacle.yaml").read_bytes()

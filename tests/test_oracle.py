@@ -78,7 +78,7 @@ def planned(tmp_path: Path, task: dict[str, Any]) -> tuple[int, dict[str, Any], 
     with open(out, "rb") as stream:  # the log, read with the mcap library itself
         for _, _channel, message in make_reader(stream).iter_messages(topics=["/joint_states"]):
             t.append(message.log_time * 1e-9)
-            theta.append(json.loads(message.data)["position"])
+            theta.append([joint["position"] for joint in json.loads(message.data)["joints"]])
     return result.exit_code, report, np.array(t), np.array(theta)
 
 

@@ -16,16 +16,19 @@ from xjac.recording.layout import layout, named_paths
 @pytest.mark.parametrize("name", ["ex3_2_singular", "four_link_line", "two_posts_circle"])
 def test_every_named_topic_and_path_exists_in_a_log_of_that_chain(name: str) -> None:
     messages = json_messages(SAMPLE_RUNS / f"{name}.mcap")
-    n = len(messages["/joint_states"][0]["position"])
+    n = len(messages["/joint_states"][0]["joints"])
     topics, paths = named_paths(layout(n))
     assert topics <= set(messages), topics - set(messages)
-    for topic, field, index in paths:
+    for topic, field, index, item in paths:
         sample = messages[topic][0]
         assert field in sample, (topic, field)
         if index is not None:
             assert index < len(sample[field]), (topic, field, index)
+            if item is not None:
+                assert item in sample[field][index], (topic, field, index, item)
     # a three-link layout names no fourth joint, and the 3D panel uses the current key
-    assert all(index is None or index < n for _, _, index in paths)
+    assert all(index is None or index < n for _, _, index, _ in paths)
+    assert any(item == "position" for _, _, _, item in paths)  # joint angles plotted from foxglove.JointStates
     assert "axisSize" in json.dumps(layout(n)) and "axisScale" not in json.dumps(layout(n))
 
 

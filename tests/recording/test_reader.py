@@ -160,13 +160,17 @@ def test_malformed_joint_samples_are_skipped_and_counted(tmp_path: Path, positio
         if topic != "/joint_states" or hit["done"]:
             return payload
         hit["done"] = True
+        first = payload["joints"][0]
         if position == "missing":
-            payload.pop("position")
+            first.pop("position")
             return payload
         if isinstance(position, float) and not (position == position and abs(position) < 1e300):
-            text = json.dumps(payload).replace(str(payload["position"][0]), "NaN" if position != position else "1e400")
+            text = json.dumps(payload).replace(str(first["position"]), "NaN" if position != position else "1e400")
             return text.encode()
-        payload["position"] = position
+        if position == [0.1]:  # a joint too few
+            payload["joints"] = payload["joints"][1:]
+            return payload
+        first["position"] = position
         return payload
 
     code, output, report = analyze(rewrite(tmp_path / "joints.mcap", message=message))
@@ -308,3 +312,33 @@ def test_crc_of_an_attachment_is_what_the_writer_stores() -> None:
     length = int.from_bytes(data[at + 1 : at + 9], "little")
     body = data[at + 9 : at + 9 + length]
     assert int.from_bytes(body[-4:], "little") == zlib.crc32(body[:-4])
+
+
+def test_a_log_written_before_foxglove_joint_states_is_still_read(tmp_path: Path) -> None:
+    """Logs of earlier xjac versions carry /joint_states as flat arrays (xjac.JointState): analyze
+    reads those too, with the same samples and verdict."""
+
+    def flat(topic: str, payload: dict[str, Any]) -> Any:
+        if topic != "/joint_states":
+            return payload
+        joints = payload.pop("joints")
+        payload["name"] = [j["name"] for j in joints]
+        payload["position"] = [j["position"] for j in joints]
+        payload["velocity"] = [j["velocity"] for j in joints]
+        return payload
+
+    code, _, report = analyze(rewrite(tmp_path / "flat.mcap", message=flat))
+    _, _, original = analyze(SOURCE)
+    assert code == 0 and report is not None and original is not None
+    assert report["samples"] == original["samples"] and report["losses"] == [] and report["verdict"] == "ok"
+    assert report["max_tracking_error"] == original["max_tracking_error"]
+
+
+def test_joint_states_with_wrong_or_missing_names_are_malformed(tmp_path: Path) -> None:
+    def renamed(topic: str, payload: dict[str, Any]) -> Any:
+        if topic == "/joint_states" and payload["timestamp"]["sec"] == 0 and payload["timestamp"]["nsec"] == 0:
+            payload["joints"] = list(reversed(payload["joints"]))  # joint3, joint2, joint1: not in order
+        return payload
+
+    code, _, report = analyze(rewrite(tmp_path / "renamed.mcap", message=renamed))
+    assert code == 3 and report is not None and any("malformed" in loss for loss in report["losses"])

@@ -34,7 +34,15 @@ def _plan(tmp_path: Path, task: str, *options: str) -> tuple[Path, Path]:
 def test_every_message_of_every_topic_deserializes_and_equals_the_json_log(tmp_path: Path, task: str) -> None:
     log, bag = _plan(tmp_path, task)
     store = get_typestore(Stores.ROS2_HUMBLE)
-    states = json_messages(log)["/joint_states"]
+    states = [  # foxglove.JointStates, flattened to the arrays sensor_msgs/JointState has
+        {
+            "timestamp": m["timestamp"],
+            "name": [j["name"] for j in m["joints"]],
+            "position": [j["position"] for j in m["joints"]],
+            "velocity": [j["velocity"] for j in m["joints"]],
+        }
+        for m in json_messages(log)["/joint_states"]
+    ]
     got: dict[str, list] = {}
     with Reader(bag) as reader:
         topics = {c.topic: c for c in reader.connections}

@@ -262,9 +262,10 @@ def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_pay
         ns = int(round(run.t[k] * 1e9))
         joint = {
             "timestamp": stamp(ns),
-            "name": names,
-            "position": run.theta[k].tolist(),
-            "velocity": run.theta_dot[k].tolist(),
+            "joints": [
+                {"name": name, "position": float(run.theta[k, i]), "velocity": float(run.theta_dot[k, i])}
+                for i, name in enumerate(names)
+            ],
         }
         state = {
             "timestamp": stamp(ns),

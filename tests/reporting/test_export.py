@@ -28,11 +28,11 @@ def test_csv_npz_and_parquet_equal_the_log(tmp_path: Path, name: str) -> None:
     log = SAMPLE_RUNS / f"{name}.mcap"
     logged = json_messages(log)
     joints, states = logged["/joint_states"], logged["/xjac/state"]
-    n = len(joints[0]["position"])
+    n = len(joints[0]["joints"])
     expected = {
         "time": [m["timestamp"]["sec"] + m["timestamp"]["nsec"] * 1e-9 for m in joints],
-        **{f"joint{k + 1}": [m["position"][k] for m in joints] for k in range(n)},
-        **{f"joint{k + 1}_velocity": [m["velocity"][k] for m in joints] for k in range(n)},
+        **{f"joint{k + 1}": [m["joints"][k]["position"] for m in joints] for k in range(n)},
+        **{f"joint{k + 1}_velocity": [m["joints"][k]["velocity"] for m in joints] for k in range(n)},
         "tip_x": [m["tip"][0] for m in states],
         "residual": [m["constraint_residual"] for m in states],
         "sigma_min_Je": [m["sigma_min_Je"] for m in states],

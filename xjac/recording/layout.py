@@ -12,7 +12,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-PATH = re.compile(r"^(/[A-Za-z0-9_/]+)\.([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+PATH = re.compile(r"^(/[A-Za-z0-9_/]+)\.([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?(?:\.([A-Za-z_][A-Za-z0-9_]*))?$")
 
 
 def _plot(title: str, paths: list[tuple[str, str]]) -> dict[str, Any]:
@@ -74,8 +74,8 @@ def layout(n: int) -> dict[str, Any]:
             },
         },
     }
-    joints = [(f"/joint_states.position[{k}]", f"theta{k + 1} [rad]") for k in range(n)]
-    speeds = [(f"/joint_states.velocity[{k}]", f"theta{k + 1}' [rad/s]") for k in range(n)]
+    joints = [(f"/joint_states.joints[{k}].position", f"theta{k + 1} [rad]") for k in range(n)]
+    speeds = [(f"/joint_states.joints[{k}].velocity", f"theta{k + 1}' [rad/s]") for k in range(n)]
     measures = [
         ("/xjac/state.sigma_min_J", "sigma_min(J)"),
         ("/xjac/state.sigma_min_Je", "sigma_min(J_e)"),
@@ -116,10 +116,10 @@ def layout(n: int) -> dict[str, Any]:
     }
 
 
-def named_paths(document: dict[str, Any]) -> tuple[set[str], list[tuple[str, str, int | None]]]:
-    """(every topic a layout names, every message path as (topic, field, index))."""
+def named_paths(document: dict[str, Any]) -> tuple[set[str], list[tuple[str, str, int | None, str | None]]]:
+    """(every topic a layout names, every message path as (topic, field, index, field of the item))."""
     topics: set[str] = set()
-    paths: list[tuple[str, str, int | None]] = []
+    paths: list[tuple[str, str, int | None, str | None]] = []
     for config in document["configById"].values():
         topics |= set(config.get("topics", {}))
         if "topicToRender" in config:
@@ -131,7 +131,7 @@ def named_paths(document: dict[str, Any]) -> tuple[set[str], list[tuple[str, str
             found = PATH.match(path["value"])
             if found is None:
                 raise ValueError(f"not a message path: {path['value']!r}")
-            topic, field, index = found.group(1), found.group(2), found.group(3)
+            topic, field, index, item = found.group(1), found.group(2), found.group(3), found.group(4)
             topics.add(topic)
-            paths.append((topic, field, None if index is None else int(index)))
+            paths.append((topic, field, None if index is None else int(index), item))
     return topics, paths

@@ -37,11 +37,22 @@ def _object(title: str, description: str, properties: dict[str, Any]) -> dict[st
     }
 
 
-JOINT_STATE = _object(
-    "xjac.JointState",
-    "Joint angles [rad] and velocities [rad/s] at one sample; names joint1..jointn.",
-    {"timestamp": TIME, "name": STRINGS, "position": NUMBERS, "velocity": NUMBERS},
-)
+JOINT = {
+    "title": "foxglove.JointState",
+    "description": "The state of a single joint (revolute or prismatic).",
+    "type": "object",
+    "properties": {"name": {"type": "string"}, "position": {"type": "number"}, "velocity": {"type": "number"}},
+    "required": ["name", "position", "velocity"],
+}
+#: Foxglove's own foxglove.JointStates (its 3D panel moves a URDF's joints by name from it): joints
+#: joint1..jointn with angle [rad] and velocity [rad/s] (accelerations, when timed: /xjac/accelerations)
+JOINT_STATE = {
+    "title": "foxglove.JointStates",
+    "description": "The state of a set of joints at a given time.",
+    "type": "object",
+    "properties": {"timestamp": TIME, "joints": {"type": "array", "items": JOINT}},
+    "required": ["timestamp", "joints"],
+}
 
 ROBOT_DESCRIPTION = _object(
     "xjac.RobotDescription",

@@ -94,9 +94,8 @@ class _SampleEncoder:
         names = json.dumps([f"joint{i + 1}" for i in range(n)], separators=(",", ":"))
         self.labels = [json.dumps(name) for name in run.constraint_names]
         floats = ",".join(["@r_"] * n)
-        self.joints = self._template(
-            '{"timestamp":@ts,"name":' + names + ',"position":[' + floats + '],"velocity":[' + floats + "]}"
-        )
+        joints = ",".join(f'{{"name":"joint{k + 1}","position":@r_,"velocity":@r_}}' for k in range(n))
+        self.joints = self._template('{"timestamp":@ts,"joints":[' + joints + "]}")  # foxglove.JointStates
         has = "true" if run.has_criterion else "false"
         self.state = self._template(
             '{"timestamp":@ts,"tip":[@r_,@r_],"target":[@r_,@r_],"tracking_error":@r_,"constraint":@s_,'
@@ -145,7 +144,7 @@ class _SampleEncoder:
         run = self.run
         part = slice(start, stop)
         ns = np.round(run.t[part] * 1e9).astype(np.int64).tolist()
-        joints = np.hstack([run.theta[part], run.theta_dot[part]]).tolist()
+        joints = np.stack([run.theta[part], run.theta_dot[part]], axis=-1).reshape(stop - start, -1).tolist()
         numbers = np.column_stack(
             [run.tip[part], run.target[part], run.tracking_error[part], run.residual[part], run.criterion[part]]
             + [run.sigma_min_J[part], run.sigma_min_Je[part], run.det_Je[part]]

@@ -76,6 +76,19 @@ def _vector(value: Any, size: int) -> list[float] | None:
     return numbers
 
 
+def _joint_field(message: dict[str, Any], key: str, n: int) -> list[float] | None:
+    """Joint `key` (position or velocity) of joints 1..n from a foxglove.JointStates message (joints
+    named joint1..jointn in order), or from the flat arrays of logs written before it (xjac.JointState)."""
+    joints = message.get("joints")
+    if joints is None:
+        return _vector(message.get(key), n)
+    if not isinstance(joints, list) or len(joints) != n:
+        return None
+    if not all(isinstance(j, dict) and j.get("name") == f"joint{k + 1}" for k, j in enumerate(joints)):
+        return None
+    return _vector([j.get(key) for j in joints], n)
+
+
 def trajectory(log: RecordedLog, n: int) -> Trajectory:
     """Joint samples with the state samples logged at the same times; malformed ones are dropped
     (and counted in log.losses), never trusted."""
@@ -91,7 +104,7 @@ def trajectory(log: RecordedLog, n: int) -> Trajectory:
         state = states.get(time)
         if state is None:
             continue
-        row = (_vector(m.get("position"), n), _vector(m.get("velocity"), n), _vector(state.get("target"), 2))
+        row = (_joint_field(m, "position", n), _joint_field(m, "velocity", n), _vector(state.get("target"), 2))
         name = state.get("constraint")
         if any(part is None for part in row) or not isinstance(name, str):
             malformed += 1
