@@ -17,6 +17,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -89,6 +90,35 @@ def example_plan_seconds() -> dict[str, float]:
     return out
 
 
+KERNEL_LOAD = """
+import time
+from dataclasses import replace
+from bench.__main__ import reference_problem
+from xjac.resolve.planner import plan
+p = reference_problem()
+p = replace(p, settings=replace(p.settings, kernel="compiled"))
+begin = time.perf_counter(); plan(p); first = time.perf_counter() - begin
+begin = time.perf_counter(); plan(p); again = time.perf_counter() - begin
+print(first - again)
+"""
+
+
+def kernel_load_seconds() -> float | None:
+    """What a process pays once to import numba and load the cached kernel (median of 3 processes)."""
+    if not available():
+        return None
+    root = str(Path(__file__).resolve().parent.parent)
+    times = [
+        float(
+            subprocess.run(
+                [sys.executable, "-c", KERNEL_LOAD], capture_output=True, text=True, cwd=root, check=True
+            ).stdout
+        )
+        for _ in range(3)
+    ]
+    return statistics.median(times)
+
+
 def _median_seconds(job, repeats: int = 5) -> float:  # noqa: ANN001
     times = []
     for _ in range(repeats):
@@ -143,6 +173,14 @@ def scaling() -> dict[str, float]:
         "initial_auto_n20_s": auto_s,
         "obstacles100_over_none": crowded_s / none_s,
     }
+
+
+def _break_even(numpy_s: float, compiled_s: float | None) -> dict[str, float | None]:
+    load = kernel_load_seconds() if compiled_s is not None else None
+    if load is None or compiled_s is None or numpy_s <= compiled_s:
+        return {"kernel_load_s": load}
+    saved_per_sample = (numpy_s - compiled_s) / SAMPLES
+    return {"kernel_load_s": load, "kernel_break_even_samples": load / saved_per_sample}
 
 
 def _examples() -> dict[str, object]:
@@ -215,6 +253,7 @@ def main() -> None:
         "solve_ivp_over_xjac_numpy": ivp_s / numpy_s,
         "numpy_over_compiled": numpy_s / xjac_s,
         "compiled_matches_numpy": float(np.max(np.abs(run.theta - run_numpy.theta))),
+        **_break_even(numpy_s, xjac_s if compiled is not None else None),
         "spread_xjac_numpy_s": [min(numpy_times), max(numpy_times)],
         "solve_ivp_tip_error": float(np.max(np.linalg.norm([three_bar_tip(th) for th in ivp] - target, axis=-1))),
         "solve_ivp_constraint_residual": float(max(abs(sin2_condition(th)[0]) for th in ivp)),

@@ -19,7 +19,7 @@ METHODS: tuple[str, ...] = get_args(Method)
 OnEvent = Literal["stop", "continue"]  # what the plan does at a singularity, collision, joint limit
 SwitchPolicy = Literal["wait", "transition", "refuse"]
 #: auto: the compiled kernel (numba, the `fast` extra) for plans of kernel.AUTO_SAMPLES samples or more,
-#: where it repays loading it (about 0.4 s a process); numpy: always the batched numpy path.
+#: where it repays loading it (about 0.6 s a process); numpy: always the batched numpy path.
 KernelChoice = Literal["auto", "numpy", "compiled"]
 POLICIES: tuple[str, ...] = get_args(SwitchPolicy)
 #: settings.tolerance is relative (scale.py). Below MIN_TOLERANCE round-off in the kinematics

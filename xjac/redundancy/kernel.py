@@ -2,7 +2,7 @@
 diagnostics, one sample at a time in compiled loops (numba), for the constraints it knows.
 
 The functions below are plain Python written in the subset numba compiles; `load()` compiles them
-(cached on disk: a second process loads them in about 0.1 s instead of compiling) and returns None
+(about 50 s, once: cached on disk, a later process loads them in about 0.6 s with numba's import) and returns None
 when numba is not installed, in which case the planner keeps its batched numpy path. Both paths
 compute the same quantities by the same formulas (constraints.py, criteria.py, linalg.py): a test
 plans with both and compares them within the planner's accuracy.
@@ -772,9 +772,9 @@ def load() -> dict[str, Any] | None:
 
 
 #: settings.kernel auto: the kernel for plans of at least this many samples. Importing numba and
-#: loading the cached kernels costs about 0.4 s a process; the kernel saves about 6 us a sample on the
-#: bench's three-bar, so it repays itself from about 50,000 samples (bench: kernel_break_even_samples).
-AUTO_SAMPLES = 50_000
+#: loading the cached kernels costs about 0.6 s a process (measured); on the bench's three-bar the
+#: kernel saves about 4 us a sample against batched numpy, so it repays itself from about 150,000.
+AUTO_SAMPLES = 150_000
 
 
 @dataclass(frozen=True, eq=False)
