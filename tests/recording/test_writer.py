@@ -170,8 +170,10 @@ def test_not_mcap_and_foreign_logs_are_clear_errors(tmp_path: Path) -> None:
 
 
 def _long_task(tmp_path: Path) -> Path:
+    """650,000 samples: long enough to interrupt while the log is written. The numpy kernel, so that
+    the first run on a fresh clone does not spend its time compiling the numba one instead."""
     text = (TASKS / "ex3_1_manipulability.yaml").read_text().replace("rate: 200", "rate: 200000")
-    return write(tmp_path, "long.yaml", text)
+    return write(tmp_path, "long.yaml", text + "  kernel: numpy\n")
 
 
 def _partials(folder: Path) -> list[Path]:
@@ -187,14 +189,19 @@ def test_an_interrupted_run_leaves_no_final_file_and_keeps_an_existing_one(tmp_p
     process = subprocess.Popen(
         [SCRIPT, "plan", str(_long_task(tmp_path)), "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
-    deadline = time.time() + 60
-    while not _partials(tmp_path) and time.time() < deadline and process.poll() is None:
-        time.sleep(0.01)
-    assert _partials(tmp_path), "the run finished before it could be interrupted"
-    [partial] = _partials(tmp_path)
-    time.sleep(0.3)
-    process.send_signal(sig)
-    _, stderr = process.communicate(timeout=60)
+    try:
+        deadline = time.time() + 60
+        while not _partials(tmp_path) and time.time() < deadline and process.poll() is None:
+            time.sleep(0.01)
+        assert _partials(tmp_path), "the run finished before it could be interrupted"
+        [partial] = _partials(tmp_path)
+        time.sleep(0.3)
+        process.send_signal(sig)
+        _, stderr = process.communicate(timeout=60)
+    finally:  # never leave the planner running into the next test
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
     assert out.read_bytes() == b"the previous log"
     assert b"Traceback" not in stderr
     if sig != signal.SIGKILL:  # every signal a process can catch unwinds and removes its partial file

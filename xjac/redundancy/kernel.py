@@ -220,10 +220,27 @@ def _null_basis(J, N):  # noqa: ANN001, ANN202
         N[i, n - 3] *= flip
 
 
-def _system(
-    links, theta, target, scale, kind, codes, weights, ints, vectors, F, Je, want_jacobian, p, grad, hess, J, N
-):  # noqa: ANN001, ANN202, E501
-    """F = [tip - target; G] / scale and, when asked, J_e = [J; dG/dtheta] / scale (rows); returns g."""
+def _work(n):  # noqa: ANN001, ANN202
+    """Scratch arrays of one sample's evaluation and solve: p, grad, Hess, J, N, F, J_e, LU, pivots."""
+    return (
+        np.empty((n + 1, 2)),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((2, n)),
+        np.empty((n, max(n - 2, 1))),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((n, n)),
+        np.empty(n, dtype=np.int64),
+    )
+
+
+def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
+    """F = [tip - target; G] / scale and, when asked, J_e = [J; dG/dtheta] / scale (rows), into the
+    work arrays (their F and J_e); returns g. `c` is the encoded constraint (links, scale, kind,
+    codes, weights, ints, vectors)."""
+    links, scale, kind, codes, weights, ints, vectors = c
+    p, grad, hess, J, N, F, Je, _, _ = work
     n = theta.size
     _positions(links, theta, p)
     F[0] = (p[n, 0] - target[0]) / scale[0]
@@ -373,6 +390,18 @@ def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):  # noqa: ANN001, ANN202
     return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
 
 
+def _sigma_min_J(A):  # noqa: ANN001, ANN202
+    """linalg.sigma_min_J of the first two rows of A (the tip rows of J_e), from their 2 x 2 Gram."""
+    m00 = m01 = m11 = 0.0
+    for c in range(A.shape[1]):
+        m00 += A[0, c] * A[0, c]
+        m01 += A[0, c] * A[1, c]
+        m11 += A[1, c] * A[1, c]
+    trace, det = m00 + m11, m00 * m11 - m01 * m01
+    disc = math.sqrt(max(0.25 * trace * trace - det, 0.0))
+    return math.sqrt(max(0.5 * trace - disc, 0.0))
+
+
 def _sigma_min_3(A):  # noqa: ANN001, ANN202
     """linalg.sigma_min_square's closed form for one 3 x 3 matrix (the SVD near rank 1), in scalars."""
     g00 = A[0, 0] * A[0, 0] + A[1, 0] * A[1, 0] + A[2, 0] * A[2, 0]
@@ -398,7 +427,7 @@ def _sigma_min_3(A):  # noqa: ANN001, ANN202
     return abs(det) / math.sqrt(max(largest * middle, TINY))
 
 
-def correct(links, theta0, targets, velocity, measure, scale, kind, codes, weights, ints, vectors, goal, iterations):  # noqa: ANN001, ANN201, E501
+def correct(c, theta0, targets, velocity, measure, goal, iterations):  # noqa: ANN001, ANN201
     """sampling.correct per sample: chord steps with the first J_e for up to three iterations, then
     Newton (J_e refreshed at once when a step gains less than a factor 1000); steps capped at 0.5.
     With `measure`, every step is a full Newton step and J_e at the converged configuration also
@@ -426,55 +455,16 @@ def correct(links, theta0, targets, velocity, measure, scale, kind, codes, weigh
     for chunk in prange((count + CHUNK - 1) // CHUNK):  # in parallel, of a fixed size: the same answers anywhere
         lo = chunk * CHUNK
         _correct_range(
-            lo,
-            min(count, lo + CHUNK),
-            links,
-            theta0,
-            theta,
-            error,
-            targets,
-            velocity,
-            measure,
-            out,
-            scale,
-            kind,
-            codes,
-            weights,
-            ints,
-            vectors,
-            goal,
-            iterations,
+            c, lo, min(count, lo + CHUNK), theta0, theta, error, targets, velocity, measure, out, goal, iterations
         )
     return theta, error, out
 
 
-def _correct_range(
-    lo,
-    hi,
-    links,
-    theta0,
-    theta,
-    error,
-    targets,
-    velocity,
-    measure,
-    out,
-    scale,
-    kind,
-    codes,
-    weights,
-    ints,
-    vectors,
-    goal,
-    iterations,
-):  # noqa: ANN001, ANN202, E501
+def _correct_range(c, lo, hi, theta0, theta, error, targets, velocity, measure, out, goal, iterations):  # noqa: ANN001, ANN202, E501
     n = theta0.shape[1]
-    p = np.empty((n + 1, 2))
-    grad, hess = np.empty(n), np.empty((n, n))
-    J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
-    F, Je, step = np.empty(n), np.empty((n, n)), np.empty(n)
-    LU, piv, rhs = np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty(n)
-    speed, speed_rhs = np.empty(n), np.zeros(n)
+    work = _work(n)
+    F, Je, LU, piv = work[5], work[6], work[7], work[8]
+    step, rhs, speed, speed_rhs = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
     shift = np.zeros(n)
     for k in range(lo, hi):
         x = theta[k]
@@ -487,9 +477,7 @@ def _correct_range(
         current = False  # F (and, measuring, J_e) were evaluated at x as it is now
         while iteration < iterations:
             refresh = measure or not have or iteration >= 3
-            g = _system(
-                links, x, targets[k], scale, kind, codes, weights, ints, vectors, F, Je, refresh, p, grad, hess, J, N
-            )
+            g = _system(c, x, targets[k], refresh, work)
             current = True
             have = have or refresh
             worst = 0.0
@@ -515,10 +503,8 @@ def _correct_range(
             iteration += 1
         if measure:
             if not current:  # out of iterations after a step: measure where the sample ended
-                g = _system(
-                    links, x, targets[k], scale, kind, codes, weights, ints, vectors, F, Je, True, p, grad, hess, J, N
-                )
-            _record(k, g, F, Je, p, velocity, scale, out, speed, LU, piv, speed_rhs)
+                g = _system(c, x, targets[k], True, work)
+            _record(k, g, c, work, velocity, out, speed, speed_rhs)
         size = 0.0
         for i in range(n):
             shift[i] = x[i] - theta0[k, i]
@@ -528,7 +514,7 @@ def _correct_range(
                 shift[i] = 0.0
 
 
-def diagnose(links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
+def diagnose(c, theta, targets, velocity):  # noqa: ANN001, ANN201
     """assemble's per-sample quantities: theta' = J_e^-1 [x'; 0] (rows scaled), |G|, g,
     sigma_min(J), sigma_min(J_e) and det J_e of the row-scaled J_e; the tip, |f - x| and
     max_i |G_i| / scale_i (the verdict's measures)."""
@@ -539,14 +525,15 @@ def diagnose(links, theta, targets, velocity, scale, kind, codes, weights, ints,
     out = (theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative)
     for chunk in prange((count + CHUNK - 1) // CHUNK):
         lo = chunk * CHUNK
-        _diagnose_range(
-            lo, min(count, lo + CHUNK), links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors, out
-        )
+        _diagnose_range(c, lo, min(count, lo + CHUNK), theta, targets, velocity, out)
     return out
 
 
-def _record(k, g, F, Je, p, velocity, scale, out, x, LU, piv, rhs):  # noqa: ANN001, ANN202
-    """Sample k's diagnostics into `out` from F and J_e (rows scaled) at its configuration."""
+def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
+    """Sample k's diagnostics into `out` from the work arrays' F and J_e (rows scaled) at its
+    configuration; x and rhs (zero past its first two entries) are scratch."""
+    scale = c[1]
+    p, F, Je, LU, piv = work[0], work[5], work[6], work[7], work[8]
     theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative = out
     n = F.size
     criterion[k] = g
@@ -564,65 +551,36 @@ def _record(k, g, F, Je, p, velocity, scale, out, x, LU, piv, rhs):  # noqa: ANN
     det_Je[k] = _robust_solve(Je, rhs, x, LU, piv)
     for i in range(n):
         theta_dot[k, i] = x[i]
-    m00 = m01 = m11 = 0.0
-    for c in range(n):
-        m00 += Je[0, c] * Je[0, c]
-        m01 += Je[0, c] * Je[1, c]
-        m11 += Je[1, c] * Je[1, c]
-    trace, det2 = m00 + m11, m00 * m11 - m01 * m01
-    disc = math.sqrt(max(0.25 * trace * trace - det2, 0.0))
-    smin_J[k] = math.sqrt(max(0.5 * trace - disc, 0.0))
+    smin_J[k] = _sigma_min_J(Je)
     smin_Je[k] = _sigma_min_3(Je) if n == 3 else np.linalg.svd(Je)[1][-1]
 
 
-def _diagnose_range(lo, hi, links, theta, targets, velocity, scale, kind, codes, weights, ints, vectors, out):  # noqa: ANN001, ANN202, E501
+def _diagnose_range(c, lo, hi, theta, targets, velocity, out):  # noqa: ANN001, ANN202
     n = theta.shape[1]
-    p = np.empty((n + 1, 2))
-    grad, hess = np.empty(n), np.empty((n, n))
-    J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
-    F, Je, x = np.empty(n), np.empty((n, n)), np.empty(n)
-    LU, piv, rhs = np.empty((n, n)), np.empty(n, dtype=np.int64), np.zeros(n)
+    work = _work(n)
+    x, rhs = np.empty(n), np.zeros(n)
     for k in range(lo, hi):
-        g = _system(
-            links, theta[k], targets[k], scale, kind, codes, weights, ints, vectors, F, Je, True, p, grad, hess, J, N
-        )
-        _record(k, g, F, Je, p, velocity, scale, out, x, LU, piv, rhs)
+        g = _system(c, theta[k], targets[k], True, work)
+        _record(k, g, c, work, velocity, out, x, rhs)
 
 
-def check(links, theta, targets, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
+def check(c, theta, targets):  # noqa: ANN001, ANN201
     """The verdict's per-sample measures: |f - x| and max_i |G_i| / scale_i."""
     count = theta.shape[0]
     tip_error, relative = np.empty(count), np.empty(count)
     for chunk in prange((count + CHUNK - 1) // CHUNK):
         lo = chunk * CHUNK
-        _check_range(
-            lo,
-            min(count, lo + CHUNK),
-            links,
-            theta,
-            targets,
-            scale,
-            kind,
-            codes,
-            weights,
-            ints,
-            vectors,
-            tip_error,
-            relative,
-        )
+        _check_range(c, lo, min(count, lo + CHUNK), theta, targets, tip_error, relative)
     return tip_error, relative
 
 
-def _check_range(lo, hi, links, theta, targets, scale, kind, codes, weights, ints, vectors, tip_error, relative):  # noqa: ANN001, ANN202, E501
+def _check_range(c, lo, hi, theta, targets, tip_error, relative):  # noqa: ANN001, ANN202
     n = theta.shape[1]
-    p = np.empty((n + 1, 2))
-    grad, hess = np.empty(n), np.empty((n, n))
-    J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
-    F, Je = np.empty(n), np.empty((n, n))
+    scale = c[1]
+    work = _work(n)
+    F = work[5]
     for k in range(lo, hi):
-        _system(
-            links, theta[k], targets[k], scale, kind, codes, weights, ints, vectors, F, Je, False, p, grad, hess, J, N
-        )
+        _system(c, theta[k], targets[k], False, work)
         tip_error[k] = math.hypot(F[0] * scale[0], F[1] * scale[1])
         worst = 0.0
         for i in range(2, n):
@@ -668,14 +626,7 @@ def node_measures(D, previous):  # noqa: ANN001, ANN201
     else:
         det = _lu_solve(Je, np.zeros(n), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64))
         smin_Je = np.linalg.svd(Je)[1][-1]
-    m00 = m01 = m11 = 0.0
-    for c in range(n):
-        m00 += Je[0, c] * Je[0, c]
-        m01 += Je[0, c] * Je[1, c]
-        m11 += Je[1, c] * Je[1, c]
-    trace, det2 = m00 + m11, m00 * m11 - m01 * m01
-    disc = math.sqrt(max(0.25 * trace * trace - det2, 0.0))
-    return tangent, det, math.sqrt(max(0.5 * trace - disc, 0.0)), smin_Je
+    return tangent, det, _sigma_min_J(Je), smin_Je
 
 
 def predict(knots, values, slopes, steep, u):  # noqa: ANN001, ANN201
@@ -711,15 +662,11 @@ def predict(knots, values, slopes, steep, u):  # noqa: ANN001, ANN201
     return out
 
 
-def system(links, theta, target, scale, kind, codes, weights, ints, vectors):  # noqa: ANN001, ANN201
+def system(c, theta, target):  # noqa: ANN001, ANN201
     """F (n,) and J_e (n, n), rows scaled, at one configuration (continuation's evaluation)."""
-    n = theta.size
-    p = np.empty((n + 1, 2))
-    grad, hess = np.empty(n), np.empty((n, n))
-    J, N = np.empty((2, n)), np.empty((n, max(n - 2, 1)))
-    F, Je = np.empty(n), np.empty((n, n))
-    _system(links, theta, target, scale, kind, codes, weights, ints, vectors, F, Je, True, p, grad, hess, J, N)
-    return F, Je
+    work = _work(theta.size)
+    _system(c, theta, target, True, work)
+    return work[5], work[6]
 
 
 _COMPILED = (
@@ -731,7 +678,9 @@ _COMPILED = (
     "_robust_solve",
     "_det3",
     "_sigma_min_3",
+    "_sigma_min_J",
     "_record",
+    "_work",
 )
 _RANGES = ("_correct_range", "_diagnose_range", "_check_range")
 _PARALLEL = ("correct", "diagnose", "check")
@@ -777,6 +726,10 @@ def load() -> dict[str, Any] | None:
 AUTO_SAMPLES = 150_000
 
 
+def _floats(values: FloatArray) -> FloatArray:
+    return np.ascontiguousarray(values, dtype=float)
+
+
 @dataclass(frozen=True, eq=False)
 class Compiled:
     """The compiled kernel bound to one chain, constraint and row scale."""
@@ -787,24 +740,22 @@ class Compiled:
     scale: FloatArray
 
     def _args(self) -> tuple[Any, ...]:
+        """The constraint as the kernel functions take it: (links, scale, kind, codes, weights, ints, vectors)."""
         c = self.code
-        return (self.scale, c.kind, c.codes, c.weights, c.ints, c.vectors)
+        return (self.links, self.scale, c.kind, c.codes, c.weights, c.ints, c.vectors)
 
     def correct(
         self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
         """Newton per sample (sampling.correct); with the reference velocity, also every sample's
         diagnostics at its converged configuration (as `diagnose` returns them), else None."""
-        scale, *code = self._args()
         measure = velocity is not None
         theta, error, out = self.entries["correct"](
-            self.links,
-            np.ascontiguousarray(theta, dtype=float),
-            np.ascontiguousarray(targets, dtype=float),
-            np.ascontiguousarray(velocity if measure else np.zeros((0, 2)), dtype=float),
+            self._args(),
+            _floats(theta),
+            _floats(targets),
+            _floats(np.zeros((0, 2)) if velocity is None else velocity),
             measure,
-            scale,
-            *code,
             goal,
             iterations,
         )
@@ -813,32 +764,19 @@ class Compiled:
     def diagnose(self, theta: FloatArray, targets: FloatArray, velocity: FloatArray) -> tuple[FloatArray, ...]:
         """theta', |G|, g, sigma_min(J), sigma_min(J_e), det J_e (J_e rows scaled), the tip,
         |f - x| and max_i |G_i| / scale_i per sample."""
-        return self.entries["diagnose"](
-            self.links,
-            np.ascontiguousarray(theta, dtype=float),
-            np.ascontiguousarray(targets, dtype=float),
-            np.ascontiguousarray(velocity, dtype=float),
-            *self._args(),
-        )
+        return self.entries["diagnose"](self._args(), _floats(theta), _floats(targets), _floats(velocity))
 
     def check(self, theta: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
         """|f - x| and max_i |G_i| / scale_i per sample (the verdict's measures)."""
-        return self.entries["check"](
-            self.links,
-            np.ascontiguousarray(theta, dtype=float),
-            np.ascontiguousarray(targets, dtype=float),
-            *self._args(),
-        )
+        return self.entries["check"](self._args(), _floats(theta), _floats(targets))
 
     def solve(self, A: FloatArray, b: FloatArray) -> FloatArray:
         """linalg.robust_solve for one square system."""
-        return self.entries["solve"](np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(b, dtype=float))
+        return self.entries["solve"](_floats(A), _floats(b))
 
     def node_measures(self, D: FloatArray, previous: FloatArray) -> tuple[FloatArray, float, float, float]:
         """Unit tangent, det J_e, sigma_min(J), sigma_min(J_e) of a continuation node."""
-        tangent, det, s_j, s_e = self.entries["node_measures"](
-            np.ascontiguousarray(D, dtype=float), np.ascontiguousarray(previous, dtype=float)
-        )
+        tangent, det, s_j, s_e = self.entries["node_measures"](_floats(D), _floats(previous))
         return tangent, float(det), float(s_j), float(s_e)
 
     def predict(
@@ -846,21 +784,16 @@ class Compiled:
     ) -> FloatArray:
         """Hermite prediction between continuation nodes (sampling.predict)."""
         return self.entries["predict"](
-            np.ascontiguousarray(knots, dtype=float),
-            np.ascontiguousarray(values, dtype=float),
-            np.ascontiguousarray(slopes, dtype=float),
+            _floats(knots),
+            _floats(values),
+            _floats(slopes),
             np.ascontiguousarray(steep, dtype=np.bool_),
-            np.ascontiguousarray(u, dtype=float),
+            _floats(u),
         )
 
     def system(self, theta: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
         """F (n,) and J_e (n, n), rows scaled, at one configuration."""
-        return self.entries["system"](
-            self.links,
-            np.ascontiguousarray(theta, dtype=float),
-            np.ascontiguousarray(target, dtype=float),
-            *self._args(),
-        )
+        return self.entries["system"](self._args(), _floats(theta), _floats(target))
 
 
 def compiled_for(chain: Chain, constraint: object, scale: FloatArray, choice: str, samples: int) -> Compiled | None:
