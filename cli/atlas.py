@@ -10,6 +10,11 @@ import typer
 from cli.common import emit_json, exit_codes, option_error, require_extra, say, task_for_plot, write_lines
 
 
+def _count(value: float) -> int | None:
+    """A preimage count for JSON: None out of reach (nan)."""
+    return None if value != value else int(value)
+
+
 def atlas(
     task: Annotated[Path, typer.Argument(help="A task file (a three-bar).", show_default=False)],
     constraint: Annotated[
@@ -20,7 +25,8 @@ def atlas(
     plot: Annotated[Path | None, typer.Option("--plot", help="Also write a PNG of the atlas.")] = None,
 ) -> None:
     """Before planning: how many configurations each workspace point has on G = 0, where that number
-    changes (algorithmic singularities and kinematic boundaries), and where the task's path crosses them.
+    changes (algorithmic singularities and kinematic boundaries, traced as curves with their sheets and
+    the counts either side), and where the task's path crosses them.
 
     Exit codes: 0 written; 2 --plot without matplotlib; 4 invalid task, not a three-bar with one
     constraint equation, or an output that cannot be written.
@@ -31,7 +37,8 @@ def atlas(
         import numpy as np
 
         from xjac.section4.atlas import atlas as make_atlas
-        from xjac.section4.atlas import path_crossings
+        from xjac.section4.atlas import path_crossings, preimage_counts
+        from xjac.section4.curves import critical_curves
 
         problem = task_for_plot(task, plot)
         name = constraint or problem.active
@@ -44,6 +51,9 @@ def atlas(
         t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
         tips, _ = problem.path.reference(t)
         crossings = path_crossings(problem.chain, chosen, t, tips, result.kinematic_radii)
+        curves = critical_curves(problem.chain, chosen)
+        offset = 1e-3 * problem.chain.reach
+        sides = [curve.sides(lambda points: preimage_counts(problem.chain, chosen, points), offset) for curve in curves]
         values, cells = np.unique(result.counts[~np.isnan(result.counts)], return_counts=True)
         document = {
             "task": str(task),
@@ -56,11 +66,22 @@ def atlas(
                 for p, k in zip(result.critical, result.kinds, strict=True)
             ],
             "path_crossings": [vars(c) | {"tip": list(c.tip)} for c in crossings],
+            "critical_curves": [
+                {
+                    "kind": curve.kind,
+                    "closed": curve.closed,
+                    "sheets": sorted(set(curve.sheets)),
+                    "preimages_either_side": None if side is None else [_count(v) for v in side],
+                    "tips": curve.tips[:: max(1, len(curve.tips) // 200)].tolist(),
+                    "joints": curve.joints[:: max(1, len(curve.joints) // 200)].tolist(),
+                }
+                for curve, side in zip(curves, sides, strict=True)
+            ],
         }
         if plot is not None:
             from xjac.reporting.atlas_plot import write_atlas_plot
 
-            write_atlas_plot(result, problem, tips, crossings, plot)
+            write_atlas_plot(result, problem, tips, crossings, plot, curves)
         if json_out:
             emit_json(document)
         else:
@@ -69,6 +90,12 @@ def atlas(
                 + [
                     f"  path crosses a critical curve at t = {c.time:.4f} s, tip ({c.tip[0]:.4f}, {c.tip[1]:.4f}): {c.kind}, {c.before:g} -> {c.after:g} preimages"
                     for c in crossings
+                ]
+                + [
+                    f"  {curve.kind} critical curve on sheets {', '.join(sorted(set(curve.sheets)))}"
+                    + ("" if side is None else f": {_count(side[0])} | {_count(side[1])} preimages either side")
+                    + ("" if side is not None else ": the tip stands still along it")
+                    for curve, side in zip(curves, sides, strict=True)
                 ]
             )
         say(f"{task}: atlas of {name} on a {grid} x {grid} grid, {len(crossings)} path crossing(s)")

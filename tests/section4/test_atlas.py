@@ -13,6 +13,8 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import TASKS, UNIT3
+from xjac.arrays import wrap
+from xjac.kinematics.cache import Kinematics
 from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough
 from xjac.redundancy.criteria import Sin2
 from xjac.resolve.planner import plan
@@ -83,6 +85,9 @@ angle = st.floats(-np.pi, np.pi)
 # 1e-5 inside the kinematic radius 1, where the loops join: 360 samples per loop counted 3 (an odd
 # count is impossible on closed loops); recounted on a finer loop it is 4
 @example(EQUAL, 0.99999, 3.0)
+# the self-motion races past a near-singular configuration there: `preimages` skipped the sign
+# change of G across that long step as if it were a gap, and found 10 of the 12 (the atlas: 12)
+@example(Optimal(Sin2(), "maximize"), 0.999, 0.0)
 def test_counts_are_even_and_agree_with_sheets_where_locally_constant(constraint, r, a) -> None:  # noqa: ANN001
     point = r * np.array([np.cos(a), np.sin(a)])
     around = point + 0.01 * np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]])
@@ -111,3 +116,69 @@ def test_the_command_writes_json_and_refuses_a_four_link_task(tmp_path) -> None:
     assert done.returncode == 4
     [line] = done.stderr.strip().splitlines()
     assert "three-bar" in line
+
+
+# --- critical curves traced by continuation (section4/curves.py) -----------------------------------
+
+
+def _on_the_curve(chain, constraint, curve) -> None:  # noqa: ANN001
+    from xjac.section4.curves import _residual
+
+    assert np.max(np.abs(_residual(chain, constraint, curve.joints))) < 1e-9  # G = 0 and det J_e = 0
+    np.testing.assert_allclose(Kinematics(chain, curve.joints).tip, curve.tips, atol=1e-12)
+    step = np.max(np.abs(wrap(np.diff(curve.joints, axis=0))), axis=-1)
+    assert np.all(step < 0.05)  # a polyline of short steps, not points scattered over G = 0
+
+
+def test_the_theta2_equals_theta3_curves_are_the_papers() -> None:
+    """Unit three-bar, theta2 = theta3: the count drops from 4 to 2 across |x| = 1 (a kinematic
+    circle), the outer boundary |x| = 3 is kinematic, and the base is an algorithmic singularity."""
+    from xjac.section4.curves import critical_curves
+
+    curves = critical_curves(UNIT3, EQUAL)
+    radii = {}
+    for curve in curves:
+        _on_the_curve(UNIT3, EQUAL, curve)
+        r = np.linalg.norm(curve.tips, axis=-1)
+        assert np.ptp(r) < 1e-9  # each is a circle about the base (or the base itself)
+        radii.setdefault(round(float(r[0]), 6), set()).add(curve.kind)
+    assert radii == {0.0: {"algorithmic"}, 1.0: {"kinematic"}, 3.0: {"kinematic"}}
+    [inner] = [c for c in curves if abs(np.linalg.norm(c.tips[0]) - 1.0) < 1e-6]
+    assert sorted(inner.sides(lambda p: preimage_counts(UNIT3, EQUAL, p), 3e-3)) == [2.0, 4.0]
+
+
+def test_the_fold_example_3_2_plans_into_lies_on_a_traced_curve() -> None:
+    from xjac.section4.curves import critical_curves
+
+    _, problem, _ = load_task(TASKS / "ex3_2_singular.yaml")
+    constraint = problem.constraints[problem.active]
+    curves = critical_curves(problem.chain, constraint)
+    for curve in curves:
+        _on_the_curve(problem.chain, constraint, curve)
+    [hit] = plan(problem).singularities
+    nearest = min(curves, key=lambda c: c.distance(np.array(hit.tip)))
+    assert nearest.distance(np.array(hit.tip)) < 1e-3 and nearest.kind == "algorithmic"
+    assert any(curve.sides(lambda p: preimage_counts(problem.chain, constraint, p), 3e-3) for curve in curves)
+
+
+@settings(max_examples=6, deadline=None)
+@given(constraints)
+def test_every_traced_point_is_on_g_and_det_je_zero(constraint) -> None:  # noqa: ANN001
+    from xjac.section4.curves import critical_curves
+
+    for curve in critical_curves(UNIT3, constraint):
+        _on_the_curve(UNIT3, constraint, curve)
+        assert set(curve.sheets) <= {"I", "II", "III", "IV", "A", "B", "C", "D"}
+        assert len(curve.kinds) == len(curve.joints)
+
+
+def test_the_atlas_command_reports_the_curves(tmp_path) -> None:  # noqa: ANN001
+    done = subprocess.run(
+        [shutil.which("xjac"), "atlas", str(TASKS / "ex3_2_singular.yaml"), "--json", "--grid", "30"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    curves = json.loads(done.stdout)["critical_curves"]
+    assert curves and all(c["kind"] in ("algorithmic", "kinematic") and len(c["tips"]) > 10 for c in curves)
+    assert any(c["preimages_either_side"] == [2, 0] or c["preimages_either_side"] == [0, 2] for c in curves)

@@ -3,6 +3,7 @@ obstacles, the path and its predicted crossings (matplotlib, the plot extra)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -11,10 +12,16 @@ from xjac.arrays import FloatArray
 from xjac.problem import Problem
 from xjac.reporting.plot import save_png
 from xjac.section4.atlas import Atlas, Crossing
+from xjac.section4.curves import CriticalCurve
 
 
 def write_atlas_plot(
-    result: Atlas, problem: Problem, tips: FloatArray, crossings: list[Crossing], output: Path
+    result: Atlas,
+    problem: Problem,
+    tips: FloatArray,
+    crossings: list[Crossing],
+    output: Path,
+    curves: Sequence[CriticalCurve] = (),
 ) -> None:
     import matplotlib
 
@@ -32,6 +39,11 @@ def write_atlas_plot(
         space.add_patch(plt.Circle((0, 0), radius, fill=False, ls=":", color="white", lw=0.8))
     for disk in problem.obstacles:
         space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="tab:red", alpha=0.5))
+    for k, curve in enumerate(curves):  # traced by continuation (section4/curves.py)
+        colour = "red" if curve.kind == "algorithmic" else "white"
+        loop = np.vstack([curve.tips, curve.tips[:1]]) if curve.closed else curve.tips
+        label = f"traced {curve.kind} curves" if k == [c.kind for c in curves].index(curve.kind) else None
+        space.plot(loop[:, 0], loop[:, 1], "-", color=colour, lw=1.2, label=label)
     space.plot(tips[:, 0], tips[:, 1], "-", color="orange", lw=2, label="path")
     for crossing in crossings:
         space.plot(*crossing.tip, "x", color="magenta", ms=10, mew=2)

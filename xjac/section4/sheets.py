@@ -107,11 +107,16 @@ def _roots(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: flo
         G = constraint.value(Kinematics(chain, curve))[:, 0]
         nxt = np.roll(np.arange(len(curve)), -1)
         step = np.max(np.abs(wrap(curve[nxt] - curve)), axis=-1)
-        change = (np.sign(G) != np.sign(G[nxt])) & (step < 0.5)  # not across a gap in the curve
+        change = np.sign(G) != np.sign(G[nxt])
         for k in np.flatnonzero(change | (G == 0)):
             a, b = abs(G[k]), abs(G[nxt[k]])
             s = a / (a + b) if a + b > 0 else 0.0
             guesses.append(curve[k] + s * wrap(curve[nxt[k]] - curve[k]))
+            if step[k] >= 0.5:
+                # a long step: across a gap in the curve, or where the self-motion races past a
+                # near-singular configuration (a root hides there: found by the atlas property
+                # test at |x| = 0.999); Newton from both ends decides, and only true roots are kept
+                guesses += [curve[k], curve[nxt[k]]]
     if not guesses:
         return np.zeros((0, 3))
     if len(guesses) > CONTINUUM + 8:  # G vanishes along the self-motion: a family, not isolated points
