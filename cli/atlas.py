@@ -38,7 +38,7 @@ def atlas(
 
         from xjac.section4.atlas import atlas as make_atlas
         from xjac.section4.atlas import path_crossings, preimage_counts
-        from xjac.section4.curves import critical_curves
+        from xjac.section4.curves import critical_curves, path_meetings
 
         problem = task_for_plot(task, plot)
         name = constraint or problem.active
@@ -52,6 +52,7 @@ def atlas(
         tips, _ = problem.path.reference(t)
         crossings = path_crossings(problem.chain, chosen, t, tips, result.kinematic_radii)
         curves = critical_curves(problem.chain, chosen)
+        meetings = path_meetings(curves, t, tips, 1e-6 * problem.chain.reach)
         offset = 1e-3 * problem.chain.reach
         sides = [curve.sides(lambda points: preimage_counts(problem.chain, chosen, points), offset) for curve in curves]
         values, cells = np.unique(result.counts[~np.isnan(result.counts)], return_counts=True)
@@ -66,6 +67,7 @@ def atlas(
                 for p, k in zip(result.critical, result.kinds, strict=True)
             ],
             "path_crossings": [vars(c) | {"tip": list(c.tip)} for c in crossings],
+            "curve_crossings": [vars(m) | {"tip": list(m.tip)} for m in meetings],
             "critical_curves": [
                 {
                     "kind": curve.kind,
@@ -81,7 +83,7 @@ def atlas(
         if plot is not None:
             from xjac.reporting.atlas_plot import write_atlas_plot
 
-            write_atlas_plot(result, problem, tips, crossings, plot, curves)
+            write_atlas_plot(result, problem, tips, crossings, plot, curves, meetings)
         if json_out:
             emit_json(document)
         else:
@@ -90,6 +92,10 @@ def atlas(
                 + [
                     f"  path crosses a critical curve at t = {c.time:.4f} s, tip ({c.tip[0]:.4f}, {c.tip[1]:.4f}): {c.kind}, {c.before:g} -> {c.after:g} preimages"
                     for c in crossings
+                ]
+                + [
+                    f"  path meets a traced {m.kind} curve at t = {m.time:.6f} s, tip ({m.tip[0]:.4f}, {m.tip[1]:.4f})"
+                    for m in meetings
                 ]
                 + [
                     f"  {curve.kind} critical curve on sheets {', '.join(sorted(set(curve.sheets)))}"

@@ -182,3 +182,18 @@ def test_the_atlas_command_reports_the_curves(tmp_path) -> None:  # noqa: ANN001
     curves = json.loads(done.stdout)["critical_curves"]
     assert curves and all(c["kind"] in ("algorithmic", "kinematic") and len(c["tips"]) > 10 for c in curves)
     assert any(c["preimages_either_side"] == [2, 0] or c["preimages_either_side"] == [0, 2] for c in curves)
+
+
+@pytest.mark.parametrize(("task", "within"), [("ex3_2_singular.yaml", 1e-3), ("ex3_1_closed_chain.yaml", 1e-6)])
+def test_the_path_meets_the_traced_curves_where_the_plan_hits(task: str, within: float) -> None:
+    """Example 3.2's fold, and Example 3.1's base (sheets cross there with 2 preimages on either side,
+    so no count change predicts it): both from the traced curves, before planning."""
+    from xjac.section4.curves import critical_curves, path_meetings
+
+    _, problem, _ = load_task(TASKS / task)
+    constraint = problem.constraints[problem.active]
+    t = np.linspace(0.0, problem.path.duration, 1301)
+    tips, _ = problem.path.reference(t)
+    meetings = path_meetings(critical_curves(problem.chain, constraint), t, tips, 1e-6 * problem.chain.reach)
+    hits = plan(problem).singularities
+    assert hits and all(min(abs(m.time - hit.time) for m in meetings) < within for hit in hits)

@@ -12,7 +12,7 @@ from xjac.arrays import FloatArray
 from xjac.problem import Problem
 from xjac.reporting.plot import save_png
 from xjac.section4.atlas import Atlas, Crossing
-from xjac.section4.curves import CriticalCurve
+from xjac.section4.curves import CriticalCurve, PathMeeting
 
 
 def write_atlas_plot(
@@ -22,6 +22,7 @@ def write_atlas_plot(
     crossings: list[Crossing],
     output: Path,
     curves: Sequence[CriticalCurve] = (),
+    meetings: Sequence[PathMeeting] = (),
 ) -> None:
     import matplotlib
 
@@ -47,8 +48,13 @@ def write_atlas_plot(
     space.plot(tips[:, 0], tips[:, 1], "-", color="orange", lw=2, label="path")
     for crossing in crossings:
         space.plot(*crossing.tip, "x", color="magenta", ms=10, mew=2)
+    for meeting in meetings:  # where the path meets a traced curve (also where the count does not change)
+        space.plot(*meeting.tip, "o", mfc="none", color="cyan", ms=9, mew=1.5)
     space.set_aspect("equal")
-    space.set_title(f"{problem.name}: atlas of its constraint (x: predicted crossings)", fontsize=9)
+    space.set_title(
+        f"{problem.name}: atlas of its constraint (x: count changes on the path, o: the path meets a traced curve)",
+        fontsize=9,
+    )
     space.legend(fontsize=7, loc="lower left")
     figure.tight_layout()
     save_png(figure, output)

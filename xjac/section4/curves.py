@@ -194,3 +194,56 @@ def critical_curves(chain: Chain, constraint: Constraint) -> list[CriticalCurve]
             )
         )
     return found
+
+
+@dataclass(frozen=True)
+class PathMeeting:
+    """Where the tip path meets a traced critical curve: time on the path, tip, the curve's kind."""
+
+    time: float
+    tip: tuple[float, float]
+    kind: str
+
+
+def path_meetings(curves: list[CriticalCurve], t: FloatArray, tips: FloatArray, tolerance: float) -> list[PathMeeting]:
+    """Every meeting of the sampled path (t (m,), tips (m, 2)) with the curves' workspace polylines:
+    proper crossings of a path chord and a curve segment, and passes within `tolerance` of a curve
+    over a single workspace point (the tip stands still along it, such as the base for theta2 =
+    theta3: sheets cross there without the count changing)."""
+    out = []
+    a, b = tips[:-1], tips[1:]
+    d = b - a
+    for curve in curves:
+        q0 = curve.tips if curve.closed else curve.tips[:-1]
+        q1 = np.roll(curve.tips, -1, axis=0) if curve.closed else curve.tips[1:]
+        e = q1 - q0
+        if float(np.max(np.linalg.norm(curve.tips - curve.tips[0], axis=-1))) <= tolerance:  # a point
+            point = curve.tips[0]
+            s = np.clip(np.sum((point - a) * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1), 1e-300), 0.0, 1.0)
+            gap = np.linalg.norm(a + s[:, None] * d - point, axis=-1)
+            for k in np.flatnonzero(gap <= tolerance)[:1]:
+                time = float(t[k] + s[k] * (t[k + 1] - t[k]))
+                out.append(PathMeeting(time, (float(point[0]), float(point[1])), curve.kind))
+            continue
+        # chord a + s d against segment q0 + r e: solve s d - r e = q0 - a for every pair
+        cross = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+        w = q0[None, :, :] - a[:, None, :]
+        ok = np.abs(cross) > 1e-300
+        safe = np.where(ok, cross, 1.0)
+        s = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / safe
+        r = (w[..., 0] * d[:, None, 1] - w[..., 1] * d[:, None, 0]) / safe
+        hit = ok & (s >= 0) & (s < 1) & (r >= 0) & (r < 1)
+        for k, j in zip(*np.nonzero(hit), strict=True):
+            tip = a[k] + s[k, j] * d[k]
+            kind = curve.kinds[int(j)]
+            out.append(PathMeeting(float(t[k] + s[k, j] * (t[k + 1] - t[k])), (float(tip[0]), float(tip[1])), kind))
+    unique: list[PathMeeting] = []
+    for meeting in sorted(out, key=lambda m: m.time):  # two curves over one point meet the path once there
+        last = unique[-1] if unique else None
+        if (
+            last is None
+            or abs(meeting.time - last.time) > 1e-9
+            or max(map(abs, np.subtract(meeting.tip, last.tip))) > tolerance
+        ):
+            unique.append(meeting)
+    return unique
