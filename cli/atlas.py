@@ -73,6 +73,7 @@ def atlas(
                     "kind": curve.kind,
                     "closed": curve.closed,
                     "sheets": sorted(set(curve.sheets)),
+                    "sheets_either_side": sorted({"|".join(sorted(pair)) for pair in curve.either_side}),
                     "preimages_either_side": None if side is None else [_count(v) for v in side],
                     "tips": curve.tips[:: max(1, len(curve.tips) // 200)].tolist(),
                     "joints": curve.joints[:: max(1, len(curve.joints) // 200)].tolist(),
@@ -98,7 +99,11 @@ def atlas(
                     for m in meetings
                 ]
                 + [
-                    f"  {curve.kind} critical curve on sheets {', '.join(sorted(set(curve.sheets)))}"
+                    f"  {curve.kind} critical curve between sheets "
+                    + ", ".join(
+                        sorted({" | ".join(sorted(pair)) for pair in curve.either_side if pair[0] != pair[1]})
+                        or ["(none)"]
+                    )
                     + ("" if side is None else f": {_count(side[0])} | {_count(side[1])} preimages either side")
                     + ("" if side is not None else ": the tip stands still along it")
                     for curve, side in zip(curves, sides, strict=True)

@@ -158,6 +158,12 @@ def test_the_fold_example_3_2_plans_into_lies_on_a_traced_curve() -> None:
     [hit] = plan(problem).singularities
     nearest = min(curves, key=lambda c: c.distance(np.array(hit.tip)))
     assert nearest.distance(np.array(hit.tip)) < 1e-3 and nearest.kind == "algorithmic"
+    # the paper: Example 3.2's algorithmic singularities are where G = 0 and sin theta2 = 0 (away from
+    # the tip standing on the point p itself, where G vanishes for every orientation of the last link)
+    algorithmic = np.array(nearest.kinds) == "algorithmic"
+    assert np.max(np.abs(np.sin(nearest.joints[algorithmic, 1]))) < 1e-9
+    # a fold is a boundary between sheets: the labels either side of it differ somewhere along it
+    assert any(left != right for left, right in nearest.either_side)
     assert any(curve.sides(lambda p: preimage_counts(problem.chain, constraint, p), 3e-3) for curve in curves)
 
 

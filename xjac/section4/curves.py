@@ -44,6 +44,9 @@ class CriticalCurve:
     sheets: tuple[str, ...]
     kinds: tuple[str, ...]  # per point: algorithmic | kinematic
     closed: bool
+    #: per point, Figure 5's labels of G = 0 just either side of the curve (a fold lies on a boundary
+    #: between sheets: its own label is the one of the boundary's side round-off picks)
+    either_side: tuple[tuple[str, str], ...] = ()
 
     @property
     def kind(self) -> str:
@@ -159,6 +162,21 @@ def _follow(chain: Chain, constraint: Constraint, start: FloatArray, direction: 
     return points, False
 
 
+def _either_side(
+    chain: Chain, constraint: Constraint, joints: FloatArray, offset: float = 1e-4
+) -> tuple[tuple[str, str], ...]:
+    """The sheet labels a small step off the curve reaches on either side, within G = 0: along the
+    surface normal to the curve (the gradient of G crossed with the curve's tangent)."""
+    D = _jacobian(chain, constraint, joints)
+    tangent = np.cross(D[:, 0], D[:, 1])
+    across = np.cross(D[:, 0], tangent)
+    across /= np.maximum(np.linalg.norm(across, axis=-1, keepdims=True), 1e-300)
+    return tuple(
+        (sheet_label(constraint, theta + offset * a), sheet_label(constraint, theta - offset * a))
+        for theta, a in zip(joints, across, strict=True)
+    )
+
+
 def _near(points: FloatArray, theta: FloatArray, distance: float) -> bool:
     return bool(points.size) and float(np.min(np.max(np.abs(wrap(points - theta)), axis=-1))) < distance
 
@@ -184,6 +202,7 @@ def critical_curves(chain: Chain, constraint: Constraint) -> list[CriticalCurve]
         traced = np.vstack([traced, wrap(joints)])
         kin = Kinematics(chain, joints)
         small = sigma_min_J(kin.J) < KINEMATIC * chain.reach
+        either = _either_side(chain, constraint, joints)
         found.append(
             CriticalCurve(
                 joints=joints,
@@ -191,6 +210,7 @@ def critical_curves(chain: Chain, constraint: Constraint) -> list[CriticalCurve]
                 sheets=tuple(sheet_label(constraint, theta) for theta in joints),
                 kinds=tuple("kinematic" if s else "algorithmic" for s in small),
                 closed=closed,
+                either_side=either,
             )
         )
     return found
