@@ -177,8 +177,20 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     still = np.zeros((u.size, 2))  # x'(t) at the samples: only the kernel's diagnostics use it
     reference, _, _ = on_branch(branch, traced.nodes, u, still)
     sparse = [traced.nodes[0], traced.nodes[-1]]
-    plain, _ = correct(branch, predict(sparse, u), u)
+    # the plain cubic between the two nodes (no linear fallback): Newton from it jumps
+    a, b = sparse
+    h = b.u - a.u
+    s = ((u - a.u) / h)[:, None]
+    slope_a, slope_b = a.tangent[:-1] / a.tangent[-1], b.tangent[:-1] / b.tangent[-1]
+    cubic = (
+        (2 * s**3 - 3 * s**2 + 1) * a.theta
+        + (s**3 - 2 * s**2 + s) * h * slope_a
+        + (-2 * s**3 + 3 * s**2) * b.theta
+        + (s**3 - s**2) * h * slope_b
+    )
+    plain, _ = correct(branch, cubic, u)
     assert np.max(np.abs(plain - reference)) > 1.0  # the jump this guards against
+    assert predict(sparse, u).shape == cubic.shape
     fixed, error, _ = on_branch(branch, sparse, u, still)
     np.testing.assert_allclose(fixed, reference, atol=1e-9)
     assert np.max(error) < 1e-12

@@ -137,16 +137,38 @@ def robust_solve(A: FloatArray, b: FloatArray, floor: float = 1e-12) -> FloatArr
     x = np.zeros(b.shape)
     good = ~ill
     if np.any(good):
-        x[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
+        try:
+            x[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            # LU met an exactly zero pivot that the determinant, written out, missed by round-off
+            # (a start exactly at a kinematic singularity; found by tests/redundancy/test_kernel.py):
+            # those systems are ill after all
+            exact = np.array([_lu_singular(a) for a in A[good]])
+            good_index = np.flatnonzero(good)
+            ill[good_index[exact]] = True
+            good[good_index[exact]] = False
+            if np.any(good):
+                x[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
     if np.any(ill):
         x[ill] = damped_solve(A[ill], b[ill], np.sqrt(floor))
     return x
+
+
+def _lu_singular(A: FloatArray) -> bool:
+    try:
+        np.linalg.solve(A, np.zeros(A.shape[-1]))
+    except np.linalg.LinAlgError:
+        return True
+    return False
 
 
 def _robust_solve_one(A: FloatArray, b: FloatArray, floor: float) -> FloatArray:
     """robust_solve for a single system, without the batch machinery (it dominates there)."""
     scale = float(np.prod(np.sqrt((A * A).sum(axis=1))))
     if abs(float(np.linalg.det(A))) > floor * max(scale, 1e-300):
-        return np.asarray(np.linalg.solve(A, b), dtype=float)
+        try:
+            return np.asarray(np.linalg.solve(A, b), dtype=float)
+        except np.linalg.LinAlgError:  # an exactly zero pivot the determinant missed: ill after all
+            pass
     gram = A @ A.T + floor * np.eye(A.shape[0])
     return np.asarray(A.T @ np.linalg.solve(gram, b), dtype=float)

@@ -629,9 +629,9 @@ def node_measures(D, previous):  # noqa: ANN001, ANN201
     return tangent, det, _sigma_min_J(Je), smin_Je
 
 
-def predict(knots, values, slopes, steep, u):  # noqa: ANN001, ANN201
-    """sampling.predict, compiled: cubic Hermite interpolation of theta at u (k,) between the nodes
-    (linear in intervals next to a fold, where d theta / du is unbounded)."""
+def predict(knots, values, slopes, linear, u):  # noqa: ANN001, ANN201
+    """sampling.predict, compiled: cubic Hermite interpolation of theta at u (k,) between the nodes,
+    linear in the intervals `linear` marks (next to a fold, where d theta / du is unbounded)."""
     count, m = u.size, knots.size
     n = values.shape[1]
     out = np.empty((count, n))
@@ -649,7 +649,7 @@ def predict(knots, values, slopes, steep, u):  # noqa: ANN001, ANN201
         h = knots[i + 1] - knots[i]
         s = (u[k] - knots[i]) / (h if h > 0 else 1.0)
         s = min(max(s, 0.0), 1.0)
-        if steep[i] or steep[i + 1]:
+        if linear[i]:
             for c in range(n):
                 out[k, c] = (1 - s) * values[i, c] + s * values[i + 1, c]
             continue
@@ -780,14 +780,14 @@ class Compiled:
         return tangent, float(det), float(s_j), float(s_e)
 
     def predict(
-        self, knots: FloatArray, values: FloatArray, slopes: FloatArray, steep: np.ndarray, u: FloatArray
+        self, knots: FloatArray, values: FloatArray, slopes: FloatArray, linear: np.ndarray, u: FloatArray
     ) -> FloatArray:
         """Hermite prediction between continuation nodes (sampling.predict)."""
         return self.entries["predict"](
             _floats(knots),
             _floats(values),
             _floats(slopes),
-            np.ascontiguousarray(steep, dtype=np.bool_),
+            np.ascontiguousarray(linear, dtype=np.bool_),
             _floats(u),
         )
 

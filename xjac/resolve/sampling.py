@@ -32,8 +32,15 @@ def predict(nodes: list[Node], u: FloatArray, compiled: Compiled | None = None) 
     tangents = np.array([node.tangent for node in nodes])
     steep = np.abs(tangents[:, -1]) < 1e-3  # near a fold: d theta / du unbounded
     slopes = tangents[:, :-1] / np.where(steep, 1.0, tangents[:, -1])[:, None]
+    # an interval is interpolated linearly next to a steep node, and also where a node's slope would
+    # carry the cubic far beyond the chord (a node close to a fold but not steep by the 1e-3 test:
+    # its cubic overshot onto another preimage within JUMP of it; found by tests/redundancy/test_kernel.py)
+    h_all = np.diff(knots)[:, None]
+    chord = np.max(np.abs(np.diff(values, axis=0)), axis=-1)
+    reach = np.maximum(np.max(np.abs(h_all * slopes[:-1]), axis=-1), np.max(np.abs(h_all * slopes[1:]), axis=-1))
+    linear_interval = steep[:-1] | steep[1:] | (reach > 3.0 * chord + 1e-9)
     if compiled is not None and bool(np.all(np.diff(knots) >= 0)):  # its interval search assumes sorted knots
-        return compiled.predict(knots, values, slopes, steep, u)
+        return compiled.predict(knots, values, slopes, np.append(linear_interval, False), u)
     if len(nodes) == 1:
         return np.broadcast_to(values[0], (u.size, values.shape[1])).copy()
     i = np.clip(np.searchsorted(knots, u, side="right") - 1, 0, len(nodes) - 2)
@@ -44,7 +51,7 @@ def predict(nodes: list[Node], u: FloatArray, compiled: Compiled | None = None) 
     h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
     cubic = h00 * values[i] + h10 * h * slopes[i] + h01 * values[i + 1] + h11 * h * slopes[i + 1]
     linear = (1 - s) * values[i] + s * values[i + 1]
-    use_linear = (steep[i] | steep[i + 1])[:, None]
+    use_linear = linear_interval[i][:, None]
     return np.where(use_linear, linear, cubic)
 
 
