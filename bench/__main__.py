@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.baseline import euler_pinv_loop, sin2_condition, solve_ivp_extended, three_bar_tip
+from bench.writer import process_ratio
 from xjac.kinematics.chain import Chain
 from xjac.paths import Line, PathSegment, TipPath, sample_times
 from xjac.problem import Initial, Problem, Settings
@@ -265,6 +266,7 @@ def main() -> None:
         "baseline_tip_error": float(np.linalg.norm(three_bar_tip(theta[-1]) - target[-1])),
         "xjac_help_s": help_seconds(),
         **_examples(),
+        **process_ratio(100_000),
         **scaling(),
         "python": sys.version.split()[0],
         "numpy": np.__version__,

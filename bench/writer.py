@@ -1,42 +1,98 @@
-"""The log writer against the plan it records, timed in one process: `python -m bench.writer`.
+"""The log writer against the plan it records: `python -m bench.writer [SAMPLES]`.
 
-Plans the reference task (unit three-bar, line, sin2) at SAMPLES output samples, then writes its
-log (the real streaming writer, to a temporary file), alternating plan-only and plan-plus-write
-REPEATS times. Prints one JSON object per repeat and a last summary line with medians, the ratio
-(plan + log) / plan, and the peak resident memory of the process.
+Two measures of the reference task (unit three-bar, line, sin2) at SAMPLES output samples:
+- whole process, as issue 12 states its target: `xjac plan TASK -o LOG` against `xjac plan TASK
+  --no-log`, alternating, medians of REPEATS (`process_plan_and_log_over_plan`), with the peak
+  resident memory of the largest child;
+- in one process: `plan()` against `plan()` plus `write_run` (`ratio_plan_and_log_over_plan`),
+  which leaves out start-up and so is the harsher ratio.
+Prints one JSON object per repeat and a last summary line.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import resource
+import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
-from bench.__main__ import reference_problem
-from xjac.paths import Line, PathSegment, TipPath
-from xjac.problem import Settings
+from xjac.problem import Problem
 from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
+from xjac.task.build import load_task
 
-SAMPLES = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
+SAMPLES = 100_000  # the default; `python -m bench.writer N` plans N
 REPEATS = 3
 RATE = 1000.0
 
 
-def problem():  # noqa: ANN201
-    base = reference_problem()
-    line = Line(base.path.segments[0].geometry.start, base.path.segments[0].geometry.end)
-    duration = (SAMPLES - 1) / RATE
-    return replace(base, path=TipPath((PathSegment(line, 0.0, duration, "min_jerk"),)), settings=Settings(rate=RATE))
+TASK = """name: bench_reference
+mechanism: {{links: [1.0, 1.0, 1.0]}}
+path:
+  start: [2.0, 0.5]
+  profile: min_jerk
+  segments:
+    - {{line: {{to: [0.5, 2.0]}}, duration: {duration!r}}}
+initial: {{joints: [-0.7663012599474617, 1.011279923074326, 1.011279923074326]}}
+redundancy:
+  method: extended_jacobian
+  constraints: {{manip: {{optimal: {{criterion: {{sin2: {{}}}}, goal: maximize}}}}}}
+  active: manip
+settings: {{rate: {rate!r}}}
+"""
+
+
+def task_text(samples: int) -> str:
+    return TASK.format(duration=(samples - 1) / RATE, rate=RATE)
+
+
+def problem(samples: int = SAMPLES) -> Problem:
+    """The reference task at `samples` samples, loaded from its YAML text as `xjac plan` loads it."""
+    with tempfile.TemporaryDirectory() as folder:
+        task = Path(folder) / "reference.yaml"
+        task.write_text(task_text(samples))
+        return load_task(task)[1]
+
+
+def process_ratio(samples: int, repeats: int = 5) -> dict[str, float]:
+    """Whole `xjac plan` processes with and without the log, alternating; bytecode caching on."""
+    script = shutil.which("xjac")
+    if script is None:
+        return {}
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    with tempfile.TemporaryDirectory() as folder:
+        task = Path(folder) / "reference.yaml"
+        task.write_text(task_text(samples))
+        log = str(Path(folder) / "reference.mcap")
+        without, with_log = [script, "plan", str(task), "--no-log"], [script, "plan", str(task), "-o", log]
+        subprocess.run(with_log, capture_output=True, env=env, check=True)  # writes the bytecode cache
+        plain, logged = [], []
+        for _ in range(repeats):
+            for command, times in ((without, plain), (with_log, logged)):
+                begin = time.perf_counter()
+                subprocess.run(command, capture_output=True, env=env, check=True)
+                times.append(time.perf_counter() - begin)
+    a, b = statistics.median(plain), statistics.median(logged)
+    return {
+        "process_samples": samples,
+        "process_plan_s": a,
+        "process_plan_and_log_s": b,
+        "process_plan_and_log_over_plan": b / a,
+        "spread_process_plan_s": [min(plain), max(plain)],
+        "spread_process_plan_and_log_s": [min(logged), max(logged)],
+        "process_peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0,
+    }
 
 
 def main() -> None:
-    p = problem()
+    samples = int(sys.argv[1]) if len(sys.argv) > 1 else SAMPLES
+    p = problem(samples)
     plan_only, with_log = [], []
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "bench.mcap"
@@ -55,13 +111,14 @@ def main() -> None:
     print(
         json.dumps(
             {
-                "samples": SAMPLES,
+                "samples": samples,
                 "repeats": REPEATS,
                 "plan_s": a,
                 "plan_and_log_s": b,
                 "ratio_plan_and_log_over_plan": b / a,
                 "log_bytes": size,
                 "peak_rss_mb": peak,
+                **process_ratio(samples),
             }
         )
     )

@@ -1,4 +1,4 @@
-"""`xjac plan TASK.yaml [-o OUT.mcap] [--json] [--ros2] [--method M] [--max-samples N]`."""
+"""`xjac plan TASK.yaml [-o OUT.mcap | --no-log] [--json] [--ros2] [--method M] [--max-samples N]`."""
 
 from __future__ import annotations
 
@@ -21,6 +21,9 @@ def plan(
             "-o", "--output", help="MCAP log to write (default: the task's stem + .mcap, here).", show_default=False
         ),
     ] = None,
+    no_log: Annotated[
+        bool, typer.Option("--no-log", metavar="", help="Plan and report only; write no log (not with -o or --ros2).")
+    ] = False,
     json_out: Annotated[
         bool, typer.Option("--json", metavar="", help="Print the report as one JSON document.")
     ] = False,
@@ -54,6 +57,10 @@ def plan(
     collision, joint limit, lost branch) or has violations, all listed; 4 invalid task or output
     path; 2 usage (bad option, missing extra); 1 bug; 130 Ctrl-C; 143 SIGTERM; 129 SIGHUP.
     """
+    if no_log and (output is not None or ros2):
+        raise typer.BadParameter(
+            "a log is not written with --no-log: drop -o/--ros2 or --no-log", param_hint="--no-log"
+        )
     if ros2:
         require_extra("mcap_ros2", "ros2")
     offset = _stamp_ns(stamp)
@@ -85,9 +92,10 @@ def plan(
                     f"{max_samples} (about 1 KB of memory each while planning); lower the rate or raise --max-samples"
                 ]
             )
-        target = output if output is not None else Path(task.stem + ".mcap")
-        check_output(target, (task,))
-        if ros2:
+        target = None if no_log else output if output is not None else Path(task.stem + ".mcap")
+        if target is not None:
+            check_output(target, (task,))
+        if ros2 and target is not None:
             from xjac.recording.ros2 import ros2_path
 
             check_output(ros2_path(target), (task,))
@@ -97,14 +105,15 @@ def plan(
         except PlanningError as error:
             raise InputError([f"{locate(task, error.field)}: {error}"]) from None
         settings = spec.settings.model_dump(mode="json")
-        with progress(f"writing {target}"):
-            write_run(run, target, text, resolved(spec, problem.name), settings, problem)
-        if ros2:
+        if target is not None:
+            with progress(f"writing {target}"):
+                write_run(run, target, text, resolved(spec, problem.name), settings, problem)
+        if ros2 and target is not None:
             from xjac.recording.ros2 import ros2_path, write_ros2
 
             write_ros2(run, problem, ros2_path(target), offset)
             say(f"  ROS 2 log written to {ros2_path(target)}")
-        report = plan_report(run, str(task), str(target), problem)
+        report = plan_report(run, str(task), None if target is None else str(target), problem)
         for line in summary_lines(report):
             say(line)
         if json_out:

@@ -77,6 +77,22 @@ def test_default_output_is_the_task_stem_in_the_current_folder(tmp_path: Path, m
     assert result.stdout == ""  # without --json stdout stays empty: the summary went to stderr
 
 
+def test_no_log_plans_and_reports_but_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    task = str(TASKS / "ex3_1_closed_chain.yaml")
+    result = runner.invoke(app, ["plan", task, "--no-log", "--json"])
+    assert result.exit_code == 3  # the verdict is the same with or without the log
+    report = json.loads(result.stdout)
+    assert report["output"] is None and report["singularities"][0]["kind"] == "algorithmic"
+    assert list(tmp_path.iterdir()) == []
+    with_log = json.loads(runner.invoke(app, ["plan", task, "-o", str(tmp_path / "a.mcap"), "--json"]).stdout)
+    assert {**with_log, "output": None} == report
+    for extra in (["-o", "x.mcap"], ["--ros2"]):
+        result = runner.invoke(app, ["plan", task, "--no-log", *extra])
+        assert result.exit_code == 2 and "--no-log" in result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap"]
+
+
 def test_check_prints_the_resolved_task_and_schema_prints_json_schema() -> None:
     result = runner.invoke(app, ["check", str(TASKS / "ex3_1_manipulability.yaml"), "--json"])
     assert result.exit_code == 0

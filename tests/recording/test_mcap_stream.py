@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 
+import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
@@ -34,7 +35,7 @@ def _reference(messages, chunk_size, attachments, metadata) -> bytes:  # noqa: A
     return out.getvalue()
 
 
-def _ours(messages, chunk_size, attachments, metadata) -> bytes:  # noqa: ANN001
+def _ours(messages, chunk_size, attachments, metadata, cuts=()) -> bytes:  # noqa: ANN001
     out = io.BytesIO()
     writer = StreamWriter(out, chunk_size)
     writer.start(library="test")
@@ -47,8 +48,17 @@ def _ours(messages, chunk_size, attachments, metadata) -> bytes:  # noqa: ANN001
             writer.register_channel(f"/t{k}", "json", writer.register_schema(f"s{k}", "jsonschema", b"{}"))
             for k in range(3)
         ]
-        for sequence, (channel, time, data) in enumerate(messages):
-            writer.add_message(ids[channel], time, data, sequence)
+        if cuts:  # in blocks cut at the given places, through add_block
+            sequence = 0
+            bounds = [0, *sorted({min(c, len(messages)) for c in cuts}), len(messages)]
+            for a, b in zip(bounds, bounds[1:], strict=False):
+                block = messages[a:b]
+                channels = np.array([ids[c] for c, _, _ in block], dtype=int)
+                times = np.array([t for _, t, _ in block], dtype=np.uint64)
+                sequence = writer.add_block(channels, times, [d for _, _, d in block], sequence)
+        else:
+            for sequence, (channel, time, data) in enumerate(messages):
+                writer.add_message(ids[channel], time, data, sequence)
     finally:
         writer.finish()
     return out.getvalue()
@@ -58,15 +68,19 @@ def _ours(messages, chunk_size, attachments, metadata) -> bytes:  # noqa: ANN001
 @given(
     st.lists(message, max_size=200),
     st.sampled_from([1, 64, 1024, 64 * 1024]),
+    st.lists(st.integers(0, 200), max_size=6),
     st.lists(st.tuples(st.text(max_size=8), st.binary(max_size=64)), max_size=2),
     st.lists(
         st.tuples(st.text(max_size=8), st.dictionaries(st.text(max_size=4), st.text(max_size=4), max_size=3)),
         max_size=2,
     ),
 )
-def test_same_bytes_as_the_mcap_writer(messages, chunk_size, attachments, metadata) -> None:  # noqa: ANN001
+def test_same_bytes_as_the_mcap_writer(messages, chunk_size, cuts, attachments, metadata) -> None:  # noqa: ANN001
+    """Message by message, and in blocks cut anywhere (add_block, the writer's path): mcap's bytes."""
     ours = _ours(messages, chunk_size, attachments, metadata)
-    assert ours == _reference(messages, chunk_size, attachments, metadata)
+    reference = _reference(messages, chunk_size, attachments, metadata)
+    assert ours == reference
+    assert _ours(messages, chunk_size, attachments, metadata, cuts or [len(messages)]) == reference
     # and the mcap reader, checking every CRC, reads back what went in
     read = [
         (m.log_time, m.data)

@@ -6,7 +6,8 @@ cost 95 % of `xjac plan -o`. This writer produces the same bytes (tests/recordin
 writes the same records through both and compares the files) for the options xjac uses: zstd
 chunks of `chunk_size`, data-section and summary CRCs, every index, schemas and channels repeated in
 the summary, statistics and summary offsets. Records other than messages are written by mcap's own
-record classes; a message is one `struct.pack` appended to the chunk's bytearray.
+record classes; messages come in blocks whose record heads, chunk boundaries and index entries are
+computed on arrays (`add_block`).
 """
 
 from __future__ import annotations
@@ -35,17 +36,30 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
+from numpy.typing import NDArray
+
+IntArray = NDArray[np.integer]
 
 MAGIC = struct.pack("<8B", 137, 77, 67, 65, 80, 48, 13, 10)
 MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log time, publish time
 
 
+HEAD = np.dtype(
+    [
+        ("opcode", "u1"),
+        ("length", "<u8"),
+        ("channel", "<u2"),
+        ("sequence", "<u4"),
+        ("log_time", "<u8"),
+        ("publish_time", "<u8"),
+    ]
+)  # MESSAGE_HEAD as a packed structured dtype
 INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, entries length
 
 
-def message_index(channel: int, entries: list[int]) -> bytes:
-    """A MessageIndex record from flat (time, offset) pairs, as mcap.records.MessageIndex writes it."""
-    body = np.asarray(entries, dtype="<u8").tobytes()
+def message_index(channel: int, entries: list[IntArray]) -> bytes:
+    """A MessageIndex record from (time, offset) pair arrays, as mcap.records.MessageIndex writes it."""
+    body = np.concatenate(entries).astype("<u8").tobytes()
     return INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + len(body), channel, len(body)) + body
 
 
@@ -59,7 +73,7 @@ class StreamWriter:
         self.chunk = bytearray()
         self.chunk_start_time = self.chunk_end_time = 0
         self.chunk_messages = 0
-        self.chunk_indices: dict[int, list[int]] = {}  # per channel: time, offset, time, offset, ...
+        self.chunk_indices: dict[int, list[IntArray]] = {}  # per channel: (k, 2) arrays of time, offset
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.counts: dict[int, int] = {}
@@ -124,38 +138,72 @@ class StreamWriter:
 
     def add_message(self, channel: int, time: int, data: bytes, sequence: int) -> None:
         """One message (publish time = log time) into the current chunk."""
-        self.add_messages([(channel, time, data)], sequence)
+        self.add_block(np.array([channel]), np.array([time]), [data], sequence)
 
     def add_messages(self, messages: Iterable[tuple[int, int, bytes]], sequence: int = 0) -> int:
-        """Messages (channel, time, data) in order, numbered from `sequence`; returns the next number.
+        """Messages (channel, time, data) in order, numbered from `sequence`; returns the next number."""
+        items = list(messages)
+        if not items:
+            return sequence
+        channels, times, payloads = zip(*items, strict=True)
+        return self.add_block(np.array(channels), np.array(times, dtype=np.uint64), list(payloads), sequence)
 
-        The loop keeps its state in locals (attribute lookups and calls per message were most of
-        the cost) and settles it into the writer at each chunk's end."""
-        pack, limit = MESSAGE_HEAD.pack, self.chunk_size
-        counts = self.counts
-        for channel, time, data in messages:
-            if self.message_count == 0 or time < self.start_time:
-                self.start_time = time
-            if time > self.end_time:
-                self.end_time = time
-            counts[channel] = counts.get(channel, 0) + 1
-            self.message_count += 1
-            if self.chunk_messages == 0 or time < self.chunk_start_time:
-                self.chunk_start_time = time
-            if time > self.chunk_end_time:
-                self.chunk_end_time = time
-            entries = self.chunk_indices.get(channel)
-            if entries is None:
-                entries = self.chunk_indices[channel] = []
-            entries.append(time)
-            entries.append(len(self.chunk))
-            self.chunk_messages += 1
-            self.chunk += pack(Opcode.MESSAGE, 22 + len(data), channel, sequence, time, time)
-            self.chunk += data
-            sequence += 1
-            if len(self.chunk) > limit:
+    def add_block(self, channels: IntArray, times: IntArray, payloads: list[bytes], sequence: int = 0) -> int:
+        """Messages in order: channels[i], log (= publish) times[i] [ns], payloads[i]; numbered from
+        `sequence`; returns the next number.
+
+        The per-message work is done on arrays: record heads packed by one numpy structured array,
+        chunk boundaries found by a search on the cumulative record sizes (a chunk ends after the
+        message that takes it past `chunk_size`, as mcap's Writer ends it), index entries and
+        statistics by masks; a chunk's records are joined once."""
+        m = len(payloads)
+        if m == 0:
+            return sequence
+        channels = np.asarray(channels, dtype=np.uint16)
+        times = np.asarray(times, dtype=np.uint64)
+        lengths = np.fromiter(map(len, payloads), dtype=np.int64, count=m)
+        heads = np.empty(m, dtype=HEAD)
+        heads["opcode"] = Opcode.MESSAGE
+        heads["length"] = lengths + (MESSAGE_HEAD.size - 9)
+        heads["channel"] = channels
+        heads["sequence"] = np.arange(sequence, sequence + m, dtype=np.int64) % 2**32
+        heads["log_time"] = heads["publish_time"] = times
+        raw = heads.tobytes()
+        size = MESSAGE_HEAD.size
+        ends = np.cumsum(lengths + size)
+        a = 0
+        while a < m:
+            prior = int(ends[a - 1]) if a else 0
+            base = len(self.chunk)
+            b = min(m, max(a, int(np.searchsorted(ends, prior + self.chunk_size - base, side="right"))) + 1)
+            self._account(channels[a:b], times[a:b], base + ends[a:b] - (lengths[a:b] + size) - prior)
+            parts: list[bytes | memoryview] = [b""] * (2 * (b - a))
+            view = memoryview(raw)
+            parts[0::2] = [view[i * size : (i + 1) * size] for i in range(a, b)]
+            parts[1::2] = payloads[a:b]
+            self.chunk += b"".join(parts)
+            if len(self.chunk) > self.chunk_size:
                 self._finish_chunk()
-        return sequence
+            a = b
+        return sequence + m
+
+    def _account(self, channels: IntArray, times: IntArray, offsets: IntArray) -> None:
+        """Statistics and the current chunk's index entries for messages just added to it."""
+        first, last = int(times.min()), int(times.max())
+        if self.message_count == 0 or first < self.start_time:
+            self.start_time = first
+        self.end_time = max(self.end_time, last)
+        if self.chunk_messages == 0 or first < self.chunk_start_time:
+            self.chunk_start_time = first
+        self.chunk_end_time = max(self.chunk_end_time, last)
+        self.message_count += len(times)
+        self.chunk_messages += len(times)
+        present, where = np.unique(channels, return_index=True)
+        for channel in present[np.argsort(where)].tolist():  # in order of first appearance, as mcap
+            mask = channels == channel
+            self.counts[channel] = self.counts.get(channel, 0) + int(np.count_nonzero(mask))
+            pairs = np.column_stack([times[mask], offsets[mask].astype(np.uint64)])
+            self.chunk_indices.setdefault(channel, []).append(pairs)
 
     def _maybe_finish_chunk(self) -> None:
         if len(self.chunk) > self.chunk_size:

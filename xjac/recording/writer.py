@@ -10,11 +10,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
 from xjac.problem import Problem
+from xjac.recording.json_text import Template, columns, float_texts
 from xjac.recording.mcap_stream import StreamWriter
 from xjac.recording.scene import hit_marker, static_scene
 from xjac.recording.schemas import (
@@ -70,102 +72,88 @@ def _event_message(event: Event, ns: int) -> dict[str, Any]:
     }
 
 
-def _numbers(row: list[float]) -> str:
-    """A JSON array of finite floats, exactly as json.dumps writes it (float.__repr__)."""
-    return ",".join(map(repr, row))
-
-
-def _ts(ns: int) -> str:
-    return f'{{"sec":{ns // 1_000_000_000},"nsec":{ns % 1_000_000_000}}}'
-
-
 class _SampleEncoder:
     """Per-sample payloads (/joint_states, /xjac/state, /tf) encoded straight from the arrays.
 
     The bytes are exactly those json.dumps(..., separators=(",", ":")) writes for the payload
     dicts (tests/recording/test_writer.py checks it against scene.transforms and the dict forms):
-    floats by repr, through one str.format per message from a template made once, so the
-    per-sample Python work is three format calls; nothing is held for the whole run.
+    floats as repr writes them, a block of samples at a time (json_text.float_texts), joined into
+    messages by templates made once (json_text.Template); nothing is held for the whole run.
     """
 
     def __init__(self, run: Run, links: FloatArray) -> None:
         self.run = run
         n = run.theta.shape[1]
         names = json.dumps([f"joint{i + 1}" for i in range(n)], separators=(",", ":"))
-        self.labels = [json.dumps(name) for name in run.constraint_names]
-        floats = ",".join(["@r_"] * n)
-        joints = ",".join(f'{{"name":"joint{k + 1}","position":@r_,"velocity":@r_}}' for k in range(n))
-        self.joints = self._template('{"timestamp":@ts,"joints":[' + joints + "]}")  # foxglove.JointStates
+        self.labels = [json.dumps(name).encode() for name in run.constraint_names]
+        joints = ",".join(f'{{"name":"joint{k + 1}","position":@,"velocity":@}}' for k in range(n))
+        self.joints = Template('{"timestamp":@,"joints":[' + joints + "]}")  # foxglove.JointStates
         has = "true" if run.has_criterion else "false"
-        self.state = self._template(
-            '{"timestamp":@ts,"tip":[@r_,@r_],"target":[@r_,@r_],"tracking_error":@r_,"constraint":@s_,'
-            '"constraint_residual":@r_,"criterion":@r_,"has_criterion":' + has + ',"sigma_min_J":@r_,'
-            '"sigma_min_Je":@r_,"det_Je":@r_}'
+        self.state = Template(
+            '{"timestamp":@,"tip":[@,@],"target":[@,@],"tracking_error":@,"constraint":@,'
+            '"constraint_residual":@,"criterion":@,"has_criterion":' + has + ',"sigma_min_J":@,'
+            '"sigma_min_Je":@,"det_Je":@}'
         )
         offsets = [0.0] + [float(v) for v in links]
         parents = ["base"] + [f"link{k + 1}" for k in range(n)]
         children = [f"link{k + 1}" for k in range(n)] + ["tip"]
         identity = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
         frames = [
-            '{"timestamp":@ts,"parent_frame_id":"world","child_frame_id":"base",'
+            '{"timestamp":@,"parent_frame_id":"world","child_frame_id":"base",'
             '"translation":{"x":0.0,"y":0.0,"z":0.0},"rotation":' + identity + "}"
         ]
         for k in range(n):
             frames.append(
-                '{"timestamp":@ts,"parent_frame_id":"' + parents[k] + '","child_frame_id":"' + children[k] + '",'
-                '"translation":{"x":'
-                + repr(offsets[k])
-                + ',"y":0.0,"z":0.0},"rotation":{"x":0.0,"y":0.0,"z":@r_,"w":@r_}}'
+                '{"timestamp":@,"parent_frame_id":"' + parents[k] + '","child_frame_id":"' + children[k] + '",'
+                '"translation":{"x":' + repr(offsets[k]) + ',"y":0.0,"z":0.0},"rotation":{"x":0.0,"y":0.0,"z":@,"w":@}}'
             )
         frames.append(
-            '{"timestamp":@ts,"parent_frame_id":"' + parents[-1] + '","child_frame_id":"tip",'
+            '{"timestamp":@,"parent_frame_id":"' + parents[-1] + '","child_frame_id":"tip",'
             '"translation":{"x":' + repr(offsets[-1]) + ',"y":0.0,"z":0.0},"rotation":' + identity + "}"
         )
-        self.accelerations = self._template('{"timestamp":@ts,"name":' + names + ',"acceleration":[' + floats + "]}")
-        self.frames = self._template('{"transforms":[' + ",".join(frames) + "]}")
+        self.accelerations = Template(
+            '{"timestamp":@,"name":' + names + ',"acceleration":[' + ",".join(["@"] * n) + "]}"
+        )
+        self.frames = Template('{"transforms":[' + ",".join(frames) + "]}")
+        self.frame_count = len(frames)
 
-    @staticmethod
-    def _template(text: str) -> str:
-        """JSON with holes `@ts` (the timestamp), `@r_` (a float, by repr), `@s_` (a string) as a
-        str.format template: braces doubled, holes numbered from 1 (0 is the timestamp)."""
-        out, index = [], 1
-        for k, piece in enumerate(text.split("@")):
-            if k:
-                hole, piece = piece[:2], piece[2:]
-                if hole == "ts":
-                    out.append("{0}")
-                else:
-                    out.append(f"{{{index}!r}}" if hole == "r_" else f"{{{index}}}")
-                    index += 1
-            out.append(piece.replace("{", "{{").replace("}", "}}"))
-        return "".join(out)
-
-    def chunk(self, start: int, stop: int) -> Iterator[tuple[int, str, bytes]]:
+    def chunk(self, start: int, stop: int) -> tuple[list[str], list[list[bytes]]]:
+        """The per-sample topics and, for each, its payloads for samples start..stop-1."""
         run = self.run
         part = slice(start, stop)
+        n = run.theta.shape[1]
         ns = np.round(run.t[part] * 1e9).astype(np.int64).tolist()
-        joints = np.stack([run.theta[part], run.theta_dot[part]], axis=-1).reshape(stop - start, -1).tolist()
-        numbers = np.column_stack(
-            [run.tip[part], run.target[part], run.tracking_error[part], run.residual[part], run.criterion[part]]
-            + [run.sigma_min_J[part], run.sigma_min_Je[part], run.det_Je[part]]
-        ).tolist()
+        stamps = [f'{{"sec":{t // 1_000_000_000},"nsec":{t % 1_000_000_000}}}'.encode() for t in ns]
+        joints = columns(float_texts(np.stack([run.theta[part], run.theta_dot[part]], axis=-1)), 2 * n)
+        state = columns(
+            float_texts(
+                np.column_stack(
+                    [run.tip[part], run.target[part], run.tracking_error[part], run.residual[part], run.criterion[part]]
+                    + [run.sigma_min_J[part], run.sigma_min_Je[part], run.det_Je[part]]
+                )
+            ),
+            10,
+        )
         labels = [self.labels[c] for c in run.constraint[part].tolist()]
         half = (run.theta[part] / 2.0).ravel().tolist()  # exact: a power of two
-        rotation = np.empty((stop - start, run.theta.shape[1], 2))
+        rotation = np.empty((stop - start, n, 2))
         rotation[..., 0] = np.reshape(list(map(math.sin, half)), rotation.shape[:2])
         rotation[..., 1] = np.reshape(list(map(math.cos, half)), rotation.shape[:2])
-        rotations = rotation.reshape(stop - start, -1).tolist()
-        joints_format, state_format, frames_format = self.joints.format, self.state.format, self.frames.format
-        ddot = None if run.theta_ddot is None else run.theta_ddot[part].tolist()
-        ddot_format = self.accelerations.format
-        for k, time_ns in enumerate(ns):
-            ts = f'{{"sec":{time_ns // 1_000_000_000},"nsec":{time_ns % 1_000_000_000}}}'
-            yield time_ns, "/joint_states", joints_format(ts, *joints[k]).encode()
-            if ddot is not None:
-                yield time_ns, "/xjac/accelerations", ddot_format(ts, *ddot[k]).encode()
-            row = numbers[k]
-            yield time_ns, "/xjac/state", state_format(ts, *row[:5], labels[k], *row[5:]).encode()
-            yield time_ns, "/tf", frames_format(ts, *rotations[k]).encode()
+        frames = columns(float_texts(rotation), 2 * n)
+        topics = ["/joint_states"]
+        payloads = [self.joints.fill([stamps, *joints])]
+        if run.theta_ddot is not None:
+            topics.append("/xjac/accelerations")
+            payloads.append(self.accelerations.fill([stamps, *columns(float_texts(run.theta_ddot[part]), n)]))
+        topics += ["/xjac/state", "/tf"]
+        payloads.append(self.state.fill([stamps, *state[:5], labels, *state[5:]]))
+        frame_holes: list[list[bytes]] = []
+        for k in range(self.frame_count):  # each frame's stamp, and z, w for a link's rotation
+            frame_holes.append(stamps)
+            if 0 < k <= n:
+                frame_holes += frames[2 * (k - 1) : 2 * k]
+        payloads.append(self.frames.fill(frame_holes))
+        return topics, payloads
 
 
 def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
@@ -204,24 +192,47 @@ def _dumps(payload: Any) -> bytes:
     return json.dumps(payload, separators=(",", ":"), allow_nan=False).encode()
 
 
-def records(run: Run, problem: Problem) -> Iterator[tuple[int, str, bytes]]:
-    """Every message of the log in log-time order, streamed: per-sample records are encoded in blocks
-    of BLOCK samples; the sparse ones are merged in where their time falls (after the samples of the
-    same time, as a stable sort of all records by time would place them)."""
+Block = tuple[list[str], NDArray[np.int64], list[bytes]]
+
+
+def blocks(run: Run, problem: Problem) -> Iterator[Block]:
+    """Every message of the log in log-time order, streamed in blocks of BLOCK samples: (topics,
+    times [ns], payloads), one entry per message. A sample's records come in its topics' order; a
+    sparse record follows every sample of its time or earlier (where a stable sort of all records by
+    time would place it)."""
     encoder = _SampleEncoder(run, problem.chain.links)
     sparse = _sparse_records(run, problem)
+    all_ns = np.round(run.t * 1e9).astype(np.int64)
+    after = np.searchsorted(all_ns, np.array([r[0] for r in sparse], dtype=np.int64), side="right").tolist()
     j = 0
     for start in range(0, run.samples, BLOCK):
-        for time_ns, topic, data in encoder.chunk(start, min(start + BLOCK, run.samples)):
-            while j < len(sparse) and sparse[j][0] < time_ns:
-                yield sparse[j]
-                j += 1
-            yield time_ns, topic, data
-            if topic == "/tf":  # the sample's last record: sparse records of the same time follow it
-                while j < len(sparse) and sparse[j][0] == time_ns:
-                    yield sparse[j]
-                    j += 1
-    yield from sparse[j:]
+        stop = min(start + BLOCK, run.samples)
+        topics, payloads = encoder.chunk(start, stop)
+        width, count = len(topics), stop - start
+        names, times, data = topics * count, np.repeat(all_ns[start:stop], width), [b""] * (width * count)
+        for k, column in enumerate(payloads):
+            data[k::width] = column
+        inserts = []
+        while j < len(sparse) and (after[j] <= stop or stop == run.samples):
+            inserts.append((width * (after[j] - start), sparse[j]))
+            j += 1
+        if inserts:
+            times_list = times.tolist()
+            for where, (time_ns, topic, payload) in reversed(inserts):  # later first: earlier places hold
+                where = max(where, 0)  # a record before the first sample of the run
+                names.insert(where, topic)
+                times_list.insert(where, time_ns)
+                data.insert(where, payload)
+            times = np.array(times_list, dtype=np.int64)
+        yield names, times, data
+    if run.samples == 0 and sparse:
+        yield [r[1] for r in sparse], np.array([r[0] for r in sparse], dtype=np.int64), [r[2] for r in sparse]
+
+
+def records(run: Run, problem: Problem) -> Iterator[tuple[int, str, bytes]]:
+    """The log's messages one by one, (time [ns], topic, payload), in log-time order."""
+    for names, times, data in blocks(run, problem):
+        yield from zip(times.tolist(), names, data, strict=True)
 
 
 def write_run(
@@ -275,6 +286,9 @@ def write_run(
             for topic, schema in present.items():
                 schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
                 channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
-            writer.add_messages((channels[topic], ns, data) for ns, topic, data in records(run, problem))
+            sequence = 0
+            for names, times, data in blocks(run, problem):
+                ids = np.array([channels[topic] for topic in names], dtype=np.uint16)
+                sequence = writer.add_block(ids, times, data, sequence)
         finally:
             writer.finish()
