@@ -28,3 +28,4 @@ xjac animate sample_runs/ex3_2_class4_obstacle.mcap -o sample_runs/ex3_2_class4_
 xjac sweep tasks/sweeps/class4_position.yaml -o sample_runs/sweep_class4_position.csv --workers 2 --plot sample_runs/sweep_class4_position.png
 xjac layout sample_runs/ex3_2_singular.mcap -o sample_runs/xjac.foxglove-layout.json
 xjac atlas tasks/ex3_2_singular.yaml --plot sample_runs/ex3_2_singular.atlas.png > /dev/null && echo "ex3_2_singular.atlas.png: written"
+xjac analyze sample_runs/tray_level.mcap --plot sample_runs/tray_level.png > /dev/null && echo "tray_level.png: written"

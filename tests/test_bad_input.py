@@ -51,6 +51,10 @@ CASES = {
     "not_a_mapping": (1, 1, "(file)", "expected a mapping"),
     "not_utf8": (9, 1, "(file)", "not UTF-8"),
     "cannot_plan_start": (4, 10, "initial.auto", "no configuration puts the tip"),
+    "orientation_three_links": (6, 16, "path.orientation", "at least 4 links"),
+    "orientation_without_start_angle": (5, 3, "path.orientation", "unless initial.joints is given"),
+    "orientation_wrist_out_of_reach": (8, 60, "path.segments.0.orientation", "puts the wrist (joint 4)"),
+    "orientation_bad_angle": (8, 65, "path.segments.0.orientation.to", 'a string like "90 deg"'),
 }
 LINE = re.compile(
     r'^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<field>(?:"(?:[^"\\]|\\.)*"|[^\s"])+): (?P<message>.+)$'

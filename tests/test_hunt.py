@@ -84,19 +84,22 @@ def tasks(draw: st.DrawFn) -> dict[str, Any]:
         criterion = {"centering": {"joint_centering": {}}}.get(kind, {kind: {}})
         return {"optimal": {"criterion": criterion, "goal": "minimize" if kind == "centering" else "maximize"}}
 
+    oriented = n >= 4 and draw(st.booleans())  # a tip orientation task: redundancy n - 3
+    free = n - 3 if oriented else n - 2
+
     def constraint() -> dict[str, Any]:
-        if n == 3:
+        if free == 1:
             return one_equation()
         if draw(st.booleans()):
             kind = draw(st.sampled_from(["sin2", "manipulability"]))
             return {"optimal": {"criterion": {kind: {}}}}
-        parts = [one_equation() for _ in range(n - 2)]
+        parts = [one_equation() for _ in range(free)]
         parts = [p for p in parts if "optimal" not in p] or [
-            {"joint_equality": {"joints": [k + 1, k + 2]}} for k in range(n - 2)
+            {"joint_equality": {"joints": [k + 1, k + 2]}} for k in range(free)
         ]
-        while len(parts) < n - 2:
+        while len(parts) < free:
             parts.append({"joint_equality": {"joints": [len(parts) + 1, len(parts) + 2]}})
-        return {"stack": parts[: n - 2]}
+        return {"stack": parts[:free]}
 
     names = ["a", "b", "c"][: draw(st.integers(1, 3))]
     task: dict[str, Any] = {
@@ -111,6 +114,12 @@ def tasks(draw: st.DrawFn) -> dict[str, Any]:
             "switch_policy": draw(st.sampled_from(["wait", "transition", "refuse"])),
         },
     }
+    if oriented:  # the last link pointing roughly away from the base, turned on some segments
+        start = task["path"]["start"]
+        task["path"]["orientation"] = math.atan2(start[1], start[0]) + draw(st.floats(-0.5, 0.5))
+        for segment in segments:
+            if draw(st.booleans()):
+                segment["orientation"] = draw(st.sampled_from(["hold", {"to": draw(st.floats(-math.pi, math.pi))}]))
     if len(names) > 1:
         rules = []
         for _ in range(draw(st.integers(1, 3))):

@@ -3,6 +3,9 @@
 A segment's geometry is independent of its timing, so the planner follows the geometry in u
 (continuation does not care how fast the tip moves) and samples it at any times afterwards:
 x(t) = c(u(t)), x'(t) = c'(u) du/dt with u(t) = s((t - t0) / duration) for the profile s.
+
+With a tip orientation (Oriented), c(u) has a third component: the last link's absolute angle,
+interpolated linearly in u between the segment's two angles, so it is timed by the same profile.
 """
 
 from __future__ import annotations
@@ -127,6 +130,32 @@ class Hold:
 
 
 @dataclass(frozen=True, eq=False)
+class Oriented:
+    """A tip geometry and the last link's absolute angle along it, from `start_angle` to
+    `end_angle` [rad], linear in u: c(u) = (geometry(u), start + u (end - start))."""
+
+    geometry: Geometry
+    start_angle: float
+    end_angle: float
+
+    def point(self, u: FloatArray) -> FloatArray:
+        u = np.asarray(u, dtype=float)
+        angle = self.start_angle + u * (self.end_angle - self.start_angle)
+        return np.concatenate([self.geometry.point(u), angle[..., None]], axis=-1)
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        turn = np.full(np.shape(u) + (1,), self.end_angle - self.start_angle)
+        return np.concatenate([self.geometry.tangent(u), turn], axis=-1)
+
+    @property
+    def moves(self) -> bool:
+        """False where the task stands still (a hold, without a turn of the orientation)."""
+        if isinstance(self.geometry, Oriented):
+            return self.geometry.moves
+        return not isinstance(self.geometry, Hold) or self.end_angle != self.start_angle
+
+
+@dataclass(frozen=True, eq=False)
 class PathSegment:
     """One geometry, timed: it starts at `t0` [s] and lasts `duration` [s]."""
 
@@ -180,11 +209,16 @@ class TipPath:
         starts = np.array([s.t0 for s in self.segments])
         return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
 
+    @property
+    def m(self) -> int:
+        """The task's dimension: 2 (tip position), 3 (and orientation)."""
+        return int(self.start.shape[-1])
+
     def reference(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Tip position x(t) (..., 2) and velocity x'(t) (..., 2) at times t [s]."""
+        """Task x(t) (..., m) and velocity x'(t) (..., m) at times t [s]."""
         t = np.asarray(t, dtype=float)
         index = self.segment_of(t)
-        x, v = np.zeros(t.shape + (2,)), np.zeros(t.shape + (2,))
+        x, v = np.zeros(t.shape + (self.m,)), np.zeros(t.shape + (self.m,))
         for k, segment in enumerate(self.segments):
             mask = index == k
             if np.any(mask):

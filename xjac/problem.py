@@ -160,11 +160,13 @@ class Problem:
             raise ModelError(f"redundancy.active: no constraint named {self.active!r} ({known})")
         _one_of("redundancy.method", self.method, METHODS)
         size = self.constraint.size(self.chain)
-        if size != self.chain.n - 2:
+        if size != self.chain.redundancy:
             raise ModelError(
                 f"redundancy.constraints.{self.active}: has {size} equation(s), the chain's "
-                f"redundancy is {self.chain.n - 2}"
+                f"redundancy is {self.chain.redundancy}"
             )
+        if self.path.m != self.chain.m:
+            raise ModelError(f"path: a {self.path.m}-dimensional task for a chain whose task has {self.chain.m} rows")
 
     @property
     def constraint(self) -> Constraint:

@@ -60,7 +60,11 @@ def test_float_texts_at_the_notation_boundaries() -> None:
 
 @settings(max_examples=200, deadline=None)
 @given(
-    st.lists(st.text(alphabet=st.characters(blacklist_characters="@"), max_size=6), min_size=1, max_size=6),
+    st.lists(
+        st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="@"), max_size=6),
+        min_size=1,
+        max_size=6,
+    ),
     st.integers(0, 20),
     st.data(),
 )

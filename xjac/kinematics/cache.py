@@ -7,7 +7,15 @@ from collections.abc import Callable
 import numpy as np
 
 from xjac.arrays import FloatArray, frozen
-from xjac.kinematics.chain import Chain, hessian_from_lever, joint_positions, max_index, null_basis, rotate90
+from xjac.kinematics.chain import (
+    Chain,
+    hessian_from_lever,
+    joint_positions,
+    null_basis,
+    rotate90,
+    third_from_lever,
+    with_orientation_rows,
+)
 from xjac.kinematics.linalg import inverse_jjt
 
 
@@ -35,8 +43,16 @@ class Kinematics:
         return self._get("positions", lambda: joint_positions(self.chain, self.theta))
 
     @property
-    def tip(self) -> FloatArray:
+    def position(self) -> FloatArray:
+        """The tip position p_n, shape (..., 2)."""
         return self.positions[..., -1, :]
+
+    @property
+    def tip(self) -> FloatArray:
+        """The task vector: p_n, and with orientation the last link's angle, shape (..., m)."""
+        if not self.chain.orientation:
+            return self.position
+        return self._get("tip", lambda: np.concatenate([self.position, self.theta.sum(axis=-1)[..., None]], axis=-1))
 
     @property
     def lever(self) -> FloatArray:
@@ -44,25 +60,38 @@ class Kinematics:
         return self._get("lever", lambda: self.positions[..., -1:, :] - self.positions[..., :-1, :])
 
     @property
+    def Jp(self) -> FloatArray:
+        """The position Jacobian df/dtheta, shape (..., 2, n)."""
+        return self._get("Jp", lambda: np.swapaxes(rotate90(self.lever), -1, -2))
+
+    @property
     def J(self) -> FloatArray:
-        return self._get("J", lambda: np.swapaxes(rotate90(self.lever), -1, -2))
+        """The task Jacobian, shape (..., m, n)."""
+        return self._get("J", lambda: with_orientation_rows(self.chain, self.Jp, 1))
+
+    @property
+    def Hp(self) -> FloatArray:
+        """d2f / dtheta2 of the tip position, shape (..., 2, n, n)."""
+        return self._get("Hp", lambda: hessian_from_lever(self.lever))
 
     @property
     def H(self) -> FloatArray:
-        """d2f / dtheta2, shape (..., 2, n, n)."""
-        return self._get("H", lambda: hessian_from_lever(self.lever))
+        """d2 task / dtheta2, shape (..., m, n, n)."""
+        return self._get("H", lambda: with_orientation_rows(self.chain, self.Hp, 2))
+
+    @property
+    def Tp(self) -> FloatArray:
+        """d3f / dtheta3 of the tip position, shape (..., 2, n, n, n)."""
+        return self._get("Tp", lambda: third_from_lever(self.lever))
 
     @property
     def T(self) -> FloatArray:
-        """d3f / dtheta3, shape (..., 2, n, n, n)."""
-        return self._get(
-            "T",
-            lambda: np.moveaxis(-rotate90(self.lever[..., max_index(self.chain.n, 3), :]), -1, -4),
-        )
+        """d3 task / dtheta3, shape (..., m, n, n, n)."""
+        return self._get("T", lambda: with_orientation_rows(self.chain, self.Tp, 3))
 
     @property
     def N(self) -> FloatArray:
-        """Oriented orthonormal null basis of J, shape (..., n, n - 2)."""
+        """Oriented orthonormal null basis of J, shape (..., n, n - m)."""
         return self._get("N", lambda: null_basis(self.J))
 
     @property

@@ -9,6 +9,10 @@ the tip is f(theta) = p_n and
     d2f/dk dl        = R^2 (p_n - p_{max(k,l)-1}) = -(p_n - p_{max(k,l)-1})
     d3f/dk dl dq     = R^3 (p_n - p_{max(k,l,q)-1})
 
+With `orientation`, the task is m = 3-dimensional: (f(theta), phi_n), the tip and the absolute
+angle of the last link; its Jacobian gains a row of ones and its higher derivatives a zero row.
+Without it the task is the tip alone (m = 2). The redundancy is n - m.
+
 All functions take theta of shape (..., n) and broadcast over the leading axes.
 Indices in code are 0-based; everything a user sees numbers joints and links from 1.
 """
@@ -28,9 +32,11 @@ from xjac.kinematics.linalg import TINY
 
 @dataclass(frozen=True, eq=False)
 class Chain:
-    """A planar chain with link lengths `links` (r_1..r_n, each > 0, n >= 2)."""
+    """A planar chain with link lengths `links` (r_1..r_n, each > 0, n >= 2); with `orientation`,
+    its task includes the last link's absolute angle (n >= 3 then)."""
 
     links: FloatArray
+    orientation: bool = False
 
     def __post_init__(self) -> None:
         links = np.asarray(self.links, dtype=float)
@@ -38,7 +44,24 @@ class Chain:
             raise ModelError(f"links: need at least two link lengths, got {links.size}")
         if not np.all(np.isfinite(links)) or np.any(links <= 0):
             raise ModelError(f"links: every length must be finite and > 0, got {links.tolist()}")
+        if self.orientation and links.size < 3:
+            raise ModelError(f"orientation: a tip position and orientation need at least three links, got {links.size}")
         object.__setattr__(self, "links", frozen(links))
+
+    @property
+    def m(self) -> int:
+        """Task dimension: 2 (tip position) or 3 (tip position and orientation)."""
+        return 3 if self.orientation else 2
+
+    @property
+    def redundancy(self) -> int:
+        """n - m, the dimension of the self-motion."""
+        return self.n - self.m
+
+    @property
+    def task_scale(self) -> FloatArray:
+        """Scale of each task row: the reach for position [length], 1 for orientation [rad]."""
+        return np.array([self.reach] * 2 + [1.0] * (self.m - 2))
 
     @property
     def n(self) -> int:
@@ -79,6 +102,34 @@ def fk(chain: Chain, theta: FloatArray) -> FloatArray:
     return joint_positions(chain, theta)[..., -1, :]
 
 
+def task_value(chain: Chain, theta: FloatArray) -> FloatArray:
+    """The task vector: the tip, and with orientation the last link's angle, shape (..., m)."""
+    tip = fk(chain, theta)
+    if not chain.orientation:
+        return tip
+    return np.concatenate([tip, np.sum(np.asarray(theta, dtype=float), axis=-1)[..., None]], axis=-1)
+
+
+def task_error(chain: Chain, tip: FloatArray, target: FloatArray) -> FloatArray:
+    """|task - target| in lengths: an orientation error of e rad counts as e * reach (the arc the
+    reach sweeps), so one tolerance relative to the reach bounds position and orientation alike."""
+    difference = np.asarray(tip, dtype=float) - target
+    if chain.orientation:
+        difference = difference * np.array([1.0, 1.0, chain.reach])
+    return np.asarray(np.linalg.norm(difference, axis=-1), dtype=float)
+
+
+def with_orientation_rows(chain: Chain, position: FloatArray, order: int) -> FloatArray:
+    """A position derivative (..., 2, n, ...) with the orientation row appended when the task has
+    one: ones for the Jacobian (order 1), zeros for higher orders."""
+    if not chain.orientation:
+        return position
+    row = np.ones if order == 1 else np.zeros
+    return np.concatenate(
+        [position, row(position.shape[: -1 - order] + (1,) + position.shape[-order:])], axis=-1 - order
+    )
+
+
 def rotate90(v: FloatArray) -> FloatArray:
     """R v, the rotation of (..., 2) vectors by +90 degrees."""
     out = np.empty(v.shape)
@@ -93,8 +144,8 @@ def tip_lever(chain: Chain, theta: FloatArray) -> FloatArray:
 
 
 def jacobian(chain: Chain, theta: FloatArray) -> FloatArray:
-    """Position Jacobian df/dtheta (eq. 3.1), shape (..., 2, n)."""
-    return np.swapaxes(rotate90(tip_lever(chain, theta)), -1, -2)
+    """Task Jacobian: df/dtheta (eq. 3.1), with the orientation row when the task has it, (..., m, n)."""
+    return with_orientation_rows(chain, np.swapaxes(rotate90(tip_lever(chain, theta)), -1, -2), 1)
 
 
 @functools.lru_cache(maxsize=64)
@@ -120,27 +171,32 @@ def hessian_from_lever(lever: FloatArray) -> FloatArray:
 
 
 def hessian(chain: Chain, theta: FloatArray) -> FloatArray:
-    """Second derivatives d2f_a / dtheta_k dtheta_l, shape (..., 2, n, n)."""
-    return hessian_from_lever(tip_lever(chain, theta))
+    """Second derivatives of the task, d2f_a / dtheta_k dtheta_l, shape (..., m, n, n)."""
+    return with_orientation_rows(chain, hessian_from_lever(tip_lever(chain, theta)), 2)
 
 
-def third_derivative(chain: Chain, theta: FloatArray) -> FloatArray:
-    """Third derivatives d3f_a / dtheta_k dtheta_l dtheta_q, shape (..., 2, n, n, n)."""
-    lever = tip_lever(chain, theta)
-    picked = -rotate90(lever[..., max_index(chain.n, 3), :])  # R^3 = -R
+def third_from_lever(lever: FloatArray) -> FloatArray:
+    """d3f_a / dtheta_k dtheta_l dtheta_q of the tip position from the levers, (..., 2, n, n, n)."""
+    picked = -rotate90(lever[..., max_index(lever.shape[-2], 3), :])  # R^3 = -R
     return np.moveaxis(picked, -1, -4)
 
 
-def null_basis(J: FloatArray) -> FloatArray:
-    """An oriented orthonormal basis N of the null space of J, shape (..., n, n - 2).
+def third_derivative(chain: Chain, theta: FloatArray) -> FloatArray:
+    """Third derivatives of the task, d3f_a / dtheta_k dtheta_l dtheta_q, shape (..., m, n, n, n)."""
+    return with_orientation_rows(chain, third_from_lever(tip_lever(chain, theta)), 3)
 
-    For n = 3 this is the cross product of the two rows of J, normalized: smooth wherever
-    J has full rank. For n > 3 it comes from a complete QR factorization of J^T, with its
+
+def null_basis(J: FloatArray) -> FloatArray:
+    """An oriented orthonormal basis N of the null space of an (..., m, n) J, shape (..., n, n - m).
+
+    For n = 3, m = 2 this is the cross product of the two rows of J, normalized: smooth wherever
+    J has full rank. Otherwise it comes from a complete QR factorization of J^T, with its
     last column flipped where needed so that det [J^T N] > 0; the basis then varies with
     theta only by a rotation inside the null space, which leaves the zero set of N^T grad g
     and the sign of det J_e unchanged.
     """
-    if J.shape[-1] == 3:
+    m = J.shape[-2]
+    if J.shape[-1] == 3 and m == 2:
         a, b = J[..., 0, :], J[..., 1, :]
         c = np.empty(a.shape)
         c[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
@@ -148,12 +204,15 @@ def null_basis(J: FloatArray) -> FloatArray:
         c[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
         norm = row_norms(c)[..., None]
         return (c / np.maximum(norm, TINY))[..., None]
-    if J.shape[-1] == 2:  # no redundancy: the null space of a full-rank J is {0}
-        return np.zeros(J.shape[:-2] + (2, 0))
+    if J.shape[-1] == m:  # no redundancy: the null space of a full-rank J is {0}
+        return np.zeros(J.shape[:-2] + (m, 0))
     q, r = np.linalg.qr(np.swapaxes(J, -1, -2), mode="complete")
-    sign = np.sign(np.linalg.det(q) * r[..., 0, 0] * r[..., 1, 1])
+    product = np.linalg.det(q)
+    for k in range(m):
+        product = product * r[..., k, k]
+    sign = np.sign(product)
     sign = np.where(sign == 0, 1.0, sign)
-    basis = q[..., :, 2:].copy()
+    basis = q[..., :, m:].copy()
     basis[..., :, -1] *= sign[..., None]
     return basis
 

@@ -15,7 +15,9 @@ TINY = 1e-300
 
 
 def jjt(J: FloatArray) -> FloatArray:
-    """J J^T, shape (..., 2, 2) (elementwise: batched tiny matmuls are slow in numpy)."""
+    """J J^T, shape (..., m, m) (for m = 2 elementwise: batched tiny matmuls are slow in numpy)."""
+    if J.shape[-2] != 2:
+        return np.asarray(J @ np.swapaxes(J, -1, -2), dtype=float)
     M = np.empty(J.shape[:-2] + (2, 2))
     M[..., 0, 0] = axis_sum(J[..., 0, :] * J[..., 0, :])
     M[..., 1, 1] = axis_sum(J[..., 1, :] * J[..., 1, :])
@@ -72,7 +74,9 @@ def sigma_min_square(A: FloatArray) -> FloatArray:
 
 
 def sigma_min_J(J: FloatArray) -> FloatArray:
-    """Smallest singular value of a (..., 2, n) Jacobian, closed form from J J^T."""
+    """Smallest singular value of a (..., m, n) Jacobian: for m = 2 in closed form from J J^T."""
+    if J.shape[-2] != 2:
+        return np.asarray(np.linalg.svd(J, compute_uv=False)[..., -1], dtype=float)
     M = jjt(J)
     trace = M[..., 0, 0] + M[..., 1, 1]
     det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
@@ -81,8 +85,13 @@ def sigma_min_J(J: FloatArray) -> FloatArray:
 
 
 def inverse_jjt(J: FloatArray) -> FloatArray:
-    """(J J^T)^-1 by the 2x2 formula, with the determinant floored so it never divides by 0."""
+    """(J J^T)^-1 by the 2x2 formula, with the determinant floored so it never divides by 0; for
+    m = 3 by LAPACK with the same relative floor as a ridge (finite at a kinematic singularity)."""
     M = jjt(J)
+    if J.shape[-2] != 2:
+        trace = np.trace(M, axis1=-2, axis2=-1)
+        ridge = np.maximum(1e-12 * trace, TINY)[..., None, None] * np.eye(M.shape[-1])
+        return np.asarray(np.linalg.inv(M + ridge), dtype=float)
     det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
     # Floor at a relative 1e-24 (condition number 1e12 of J): at a kinematic singularity the
     # inverse is then large but finite, and nothing built from it overflows.
@@ -95,7 +104,7 @@ def inverse_jjt(J: FloatArray) -> FloatArray:
 
 
 def pseudoinverse(J: FloatArray) -> FloatArray:
-    """Moore-Penrose inverse J^+ = J^T (J J^T)^-1 (eq. 3.2), shape (..., n, 2)."""
+    """Moore-Penrose inverse J^+ = J^T (J J^T)^-1 (eq. 3.2), shape (..., n, m)."""
     return np.swapaxes(J, -1, -2) @ inverse_jjt(J)
 
 

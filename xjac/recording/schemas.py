@@ -69,7 +69,8 @@ ACCELERATIONS = _object(
 STATE = _object(
     "xjac.State",
     "Planner state at one sample. criterion is 0 when the active constraint has no criterion "
-    "(has_criterion false). sigma_min_Je is the smallest singular value of J_e = [J; dG/dtheta].",
+    "(has_criterion false). sigma_min_Je is the smallest singular value of J_e = [J; dG/dtheta]. "
+    "tip and target are (x, y), or (x, y, orientation [rad]) for a task with a tip orientation.",
     {
         "timestamp": TIME,
         "tip": NUMBERS,

@@ -89,8 +89,10 @@ class _SampleEncoder:
         joints = ",".join(f'{{"name":"joint{k + 1}","position":@,"velocity":@}}' for k in range(n))
         self.joints = Template('{"timestamp":@,"joints":[' + joints + "]}")  # foxglove.JointStates
         has = "true" if run.has_criterion else "false"
+        task = ",".join(["@"] * run.tip.shape[1])  # the tip, and its orientation with one
+        self.width = run.tip.shape[1]
         self.state = Template(
-            '{"timestamp":@,"tip":[@,@],"target":[@,@],"tracking_error":@,"constraint":@,'
+            '{"timestamp":@,"tip":[' + task + '],"target":[' + task + '],"tracking_error":@,"constraint":@,'
             '"constraint_residual":@,"criterion":@,"has_criterion":' + has + ',"sigma_min_J":@,'
             '"sigma_min_Je":@,"det_Je":@}'
         )
@@ -132,7 +134,7 @@ class _SampleEncoder:
                     + [run.sigma_min_J[part], run.sigma_min_Je[part], run.det_Je[part]]
                 )
             ),
-            10,
+            2 * self.width + 6,
         )
         labels = [self.labels[c] for c in run.constraint[part].tolist()]
         half = (run.theta[part] / 2.0).ravel().tolist()  # exact: a power of two
@@ -146,7 +148,8 @@ class _SampleEncoder:
             topics.append("/xjac/accelerations")
             payloads.append(self.accelerations.fill([stamps, *columns(float_texts(run.theta_ddot[part]), n)]))
         topics += ["/xjac/state", "/tf"]
-        payloads.append(self.state.fill([stamps, *state[:5], labels, *state[5:]]))
+        cut = 2 * self.width + 1  # tip, target, tracking error; then the label
+        payloads.append(self.state.fill([stamps, *state[:cut], labels, *state[cut:]]))
         frame_holes: list[list[bytes]] = []
         for k in range(self.frame_count):  # each frame's stamp, and z, w for a link's rotation
             frame_holes.append(stamps)
@@ -160,7 +163,7 @@ def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     """The few records that are not per sample, in their order: the scene at t = 0, a marker at each
     hit, and each event on /xjac/events and /log."""
     links = problem.chain.links
-    points, _ = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))
+    points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
     obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
     description = urdf(problem.chain, problem.name, problem.joint_limits)
     out = [

@@ -1,7 +1,8 @@
 """Constraints G(theta) = 0 that resolve the redundancy: value and row dG/dtheta, batched.
 
-A constraint has `size(chain)` components; appended to the 2 x n Jacobian its rows make the
-extended Jacobian J_e = [J; dG/dtheta] (eq. 3.4), square when the components number n - 2.
+A constraint has `size(chain)` components; appended to the m x n task Jacobian (m = 2, or 3 with
+orientation) its rows make the extended Jacobian J_e = [J; dG/dtheta] (eq. 3.4), square when the
+components number n - m.
 Every method takes a Kinematics (chain.py), so one evaluation shares J and its derivatives.
 """
 
@@ -37,7 +38,7 @@ def residual(constraint: Constraint, kin: Kinematics) -> FloatArray:
 
 
 def extended_jacobian(constraint: Constraint, kin: Kinematics) -> FloatArray:
-    """J_e = [J; dG/dtheta] (eq. 3.4), shape (..., 2 + size, n)."""
+    """J_e = [J; dG/dtheta] (eq. 3.4), shape (..., m + size, n)."""
     return np.concatenate([kin.J, constraint.jacobian(kin)], axis=-2)
 
 
@@ -66,7 +67,7 @@ class Optimal:
     goal: Goal = "maximize"
 
     def size(self, chain: Chain) -> int:
-        return chain.n - 2
+        return chain.redundancy
 
     def value(self, kin: Kinematics) -> FloatArray:
         grad = self.criterion.gradient(kin)
@@ -154,7 +155,7 @@ class TipNormalThrough:
         return (kin.positions[..., -1, :] - kin.positions[..., -2, :]) / kin.chain.links[-1]
 
     def value(self, kin: Kinematics) -> FloatArray:
-        return np.einsum("...a,...a->...", self.point - kin.tip, self._u(kin))[..., None]
+        return np.einsum("...a,...a->...", self.point - kin.position, self._u(kin))[..., None]
 
     def jacobian(self, kin: Kinematics) -> FloatArray:
         u = self._u(kin)[..., None, :]

@@ -62,18 +62,19 @@ class Manipulability:
     """g = det(J J^T), Yoshikawa's manipulability index as Example 3.1 defines it.
 
     With M = J J^T and dM_l = dJ_l J^T + J dJ_l^T, g = M00 M11 - M01^2 differentiates by the
-    product rule; the Hessian uses the chain's third derivatives.
+    product rule; the Hessian uses the chain's third derivatives. J is the tip-position Jacobian
+    (with a tip-orientation task too: the position manipulability).
     """
 
     def value(self, kin: Kinematics) -> FloatArray:
-        return np.linalg.det(jjt(kin.J))
+        return np.linalg.det(jjt(kin.Jp))
 
     def _dM(self, J: FloatArray, dJ: FloatArray) -> FloatArray:
         # dJ: (..., 2, n, L) -> dM: (..., 2, 2, L)
         return np.einsum("...akl,...bk->...abl", dJ, J) + np.einsum("...ak,...bkl->...abl", J, dJ)
 
     def gradient(self, kin: Kinematics) -> FloatArray:
-        J, dJ = kin.J, kin.H
+        J, dJ = kin.Jp, kin.Hp
         M, dM = jjt(J), self._dM(J, dJ)
         return (
             dM[..., 0, 0, :] * M[..., 1, 1, None]
@@ -82,7 +83,7 @@ class Manipulability:
         )
 
     def hessian(self, kin: Kinematics) -> FloatArray:
-        J, dJ, ddJ = kin.J, kin.H, kin.T
+        J, dJ, ddJ = kin.Jp, kin.Hp, kin.Tp
         M, dM = jjt(J), self._dM(J, dJ)
         ddM = (
             np.einsum("...aklq,...bk->...ablq", ddJ, J)

@@ -802,7 +802,7 @@ def compiled_for(chain: Chain, constraint: object, scale: FloatArray, choice: st
     ModelError naming the extra."""
     if choice == "numpy" or (choice == "auto" and samples < AUTO_SAMPLES):
         return None
-    code = encode(constraint, chain)
+    code = None if chain.orientation else encode(constraint, chain)  # the kernel's task is the tip alone
     if code is None:
         return None
     entries = load()

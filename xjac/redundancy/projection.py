@@ -24,7 +24,7 @@ PATIENCE = 12  # multi-start: Newton iterations a seed may go without lowering i
 
 def _residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, kin: Kinematics) -> FloatArray:
     if constraint is None:
-        return (kin.tip - x0) / chain.reach
+        return (kin.tip - x0) / chain.task_scale
     return np.concatenate([kin.tip - x0, constraint.value(kin)], axis=-1) / cached_row_scale(chain, constraint)
 
 
@@ -70,7 +70,7 @@ def project(
         todo, F = todo[going], F[going]
         part = Kinematics(chain, theta[todo])
         if constraint is None:
-            step = damped_solve(part.J / chain.reach, -F, 1e-9)
+            step = damped_solve(part.J / chain.task_scale[:, None], -F, 1e-9)
         else:
             step = robust_solve(extended_jacobian(constraint, part) / cached_row_scale(chain, constraint)[:, None], -F)
         size = np.linalg.norm(step, axis=-1, keepdims=True)

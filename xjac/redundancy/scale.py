@@ -37,8 +37,8 @@ def constraint_scale(chain: Chain, constraint: object) -> FloatArray:
 
 
 def row_scale(chain: Chain, constraint: object) -> FloatArray:
-    """Scales of the rows of H and J_e: (reach, reach, s_1, ..., s_size), shape (2 + size,)."""
-    return np.concatenate([[chain.reach, chain.reach], constraint_scale(chain, constraint)])
+    """Scales of the rows of H and J_e: (reach, reach[, 1 for orientation], s_1, ..., s_size), (m + size,)."""
+    return np.concatenate([chain.task_scale, constraint_scale(chain, constraint)])
 
 
 _CACHE: dict[tuple[int, int], tuple[Chain, object, FloatArray]] = {}

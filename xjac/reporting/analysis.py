@@ -19,6 +19,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
 from xjac.events import Event, Passage, Switch
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import task_error
 from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
@@ -89,9 +90,9 @@ def _joint_field(message: dict[str, Any], key: str, n: int) -> list[float] | Non
     return _vector([j.get(key) for j in joints], n)
 
 
-def trajectory(log: RecordedLog, n: int) -> Trajectory:
+def trajectory(log: RecordedLog, n: int, width: int = 2) -> Trajectory:
     """Joint samples with the state samples logged at the same times; malformed ones are dropped
-    (and counted in log.losses), never trusted."""
+    (and counted in log.losses), never trusted. width is the task's dimension (3 with a tip orientation)."""
     joints = log.messages.get("/joint_states", [])
     if not joints:
         topics = ", ".join(sorted(log.messages)) or "none"
@@ -104,7 +105,7 @@ def trajectory(log: RecordedLog, n: int) -> Trajectory:
         state = states.get(time)
         if state is None:
             continue
-        row = (_joint_field(m, "position", n), _joint_field(m, "velocity", n), _vector(state.get("target"), 2))
+        row = (_joint_field(m, "position", n), _joint_field(m, "velocity", n), _vector(state.get("target"), width))
         name = state.get("constraint")
         if any(part is None for part in row) or not isinstance(name, str):
             malformed += 1
@@ -242,7 +243,7 @@ class Analysis:
 def analyze(log: RecordedLog) -> Analysis:
     """The report of a log; keys shared with `xjac plan --json` mean the same."""
     problem = problem_from_log(log)
-    run = trajectory(log, problem.chain.n)
+    run = trajectory(log, problem.chain.n, problem.chain.m)
     kin = Kinematics(problem.chain, run.theta)
     residuals = np.zeros(run.t.size)
     sigma_e = np.zeros(run.t.size)
@@ -277,7 +278,7 @@ def analyze(log: RecordedLog) -> Analysis:
         "method": method if method in METHODS else "unknown",
         "samples": int(run.t.size),
         "duration": float(run.t[-1] - run.t[0]),
-        "max_tracking_error": float(np.max(np.linalg.norm(kin.tip - run.target, axis=-1))),
+        "max_tracking_error": float(np.max(task_error(problem.chain, kin.tip, run.target))),
         "max_constraint_residual": float(np.max(residuals)),
         "min_sigma_min_J": _least(sigma_j, run.t),
         "min_sigma_min_Je": _least(sigma_e, run.t),

@@ -63,7 +63,7 @@ def render_frames(
 
     problem, run, sigma = analysis.problem, analysis.trajectory, analysis.sigma_min_Je
     positions = joint_positions(problem.chain, run.theta)  # (k, n + 1, 2)
-    reference, _ = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))
+    reference = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
     plt = pyplot()
     figure = plt.figure(figsize=(5.0, 6.0), dpi=64)
     grid = figure.add_gridspec(2, 1, height_ratios=[4, 1])
@@ -72,7 +72,7 @@ def render_frames(
     space.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="0.7"))
     for disk in problem.obstacles:
         space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="0.45", alpha=0.6))
-    reached = problem.path.reference(run.t)[0]
+    reached = problem.path.reference(run.t)[0][:, :2]
     space.plot(reference[:, 0], reference[:, 1], "--", color="0.6", lw=1)
     space.plot(reached[:, 0], reached[:, 1], "-", color="0.3", lw=1)
     every = np.vstack([positions.reshape(-1, 2), reference] + [d.center[None, :] for d in problem.obstacles])

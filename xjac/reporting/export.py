@@ -28,8 +28,9 @@ STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_
 
 def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     """Every column of the table, in order (numbers as float arrays, the constraint as strings)."""
-    n = problem_from_log(log).chain.n
-    run = trajectory(log, n)
+    chain = problem_from_log(log).chain
+    n, m = chain.n, chain.m
+    run = trajectory(log, n, m)
     states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
     rows = [states[int(round(time * 1e9))] for time in run.t]
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
@@ -40,11 +41,13 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     if run.theta_ddot is not None:
         for k in range(n):
             out[f"joint{k + 1}_acceleration"] = run.theta_ddot[:, k]
-    tips = np.array([_vector(state.get("tip"), 2) or [np.nan, np.nan] for state in rows], dtype=float)
+    tips = np.array([_vector(state.get("tip"), m) or [np.nan] * m for state in rows], dtype=float)
     if not np.all(np.isfinite(tips)):
         raise LogError(f"{log.path}: some state messages have no valid tip; nothing exported")
     out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
     out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
+    if m == 3:  # the task's orientation [rad]
+        out["tip_orientation"], out["target_orientation"] = tips[:, 2], run.target[:, 2]
     for key in STATE_COLUMNS:
         values = [_vector([state.get(key)], 1) for state in rows]
         if any(value is None for value in values):

@@ -78,7 +78,7 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     for k in np.linspace(0, run.t.size - 1, min(14, run.t.size)).astype(int):
         shade = 0.25 + 0.75 * k / max(run.t.size - 1, 1)
         space.plot(positions[k, :, 0], positions[k, :, 1], "-o", color=(0.2, 0.4, 0.85, shade), markersize=3)
-    whole, _ = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))
+    whole = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]  # the tip (no orientation)
     space.plot(whole[:, 0], whole[:, 1], "--", color="tab:green", lw=1, label="reference path (not reached: dashed)")
     space.plot(run.target[:, 0], run.target[:, 1], "-", color="tab:green", lw=2, label="reference, reached")
     space.plot(positions[:, -1, 0], positions[:, -1, 1], ":", color="k", lw=1, label="tip")

@@ -7,6 +7,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import task_error
 from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Optimal, extended_jacobian, residual
@@ -43,7 +44,7 @@ def assemble(
     residuals, criterion = np.zeros(t.size), np.zeros(t.size)
     m = {key: np.zeros(t.size) for key in ("sigma_min_J", "sigma_min_Je", "det_Je")}
     numpy = np.zeros(t.size, dtype=bool)
-    tips, error, relative = np.zeros((t.size, 2)), np.zeros(t.size), np.zeros(t.size)
+    tips, error, relative = np.zeros((t.size, problem.chain.m)), np.zeros(t.size), np.zeros(t.size)
     used = [int(labels[0])] if labels.size and bool(np.all(labels == labels[0])) else np.unique(labels).tolist()
     measured = piece.all_measured()  # the kernel's diagnostics from Newton's last step, when it ran alone
     single = problem.constraints[order[used[0]]] if len(used) == 1 else None
@@ -75,15 +76,15 @@ def assemble(
     solve = exact & numpy
     if J_e is not None and np.any(solve):
         rhs = np.zeros(theta.shape)
-        rhs[:, :2] = x_dot / problem.chain.reach
+        rhs[:, : problem.chain.m] = x_dot / problem.chain.task_scale
         theta_dot[solve] = robust_solve(J_e[solve], rhs[solve])
     if J_e is not None:
         J_n = J_e[numpy]
-        m["sigma_min_J"][numpy], m["sigma_min_Je"][numpy] = sigma_min_J(J_n[:, :2]), sigma_min(J_n)
+        m["sigma_min_J"][numpy], m["sigma_min_Je"][numpy] = sigma_min_J(J_n[:, : problem.chain.m]), sigma_min(J_n)
         m["det_Je"][numpy] = determinant(J_n)
     if np.any(numpy):  # the kernel measured tip and verdict measures for its samples only
         tips = Kinematics(problem.chain, theta).tip
-        error = np.linalg.norm(tips - target, axis=-1)
+        error = task_error(problem.chain, tips, target)
     first = problem.constraints[problem.active]
     has_self_motion = problem.chain.n > 2
     extremum = (

@@ -96,7 +96,8 @@ class Branch:
         """H(z) (n,) and DH(z) (n, n + 1) from one shared Kinematics (rows scaled)."""
         u = np.array(z[-1])
         column = np.zeros((self.chain.n, 1))
-        column[:2, 0] = -self.geometry.tangent(u) / self.scale[:2]
+        m = self.chain.m
+        column[:m, 0] = -self.geometry.tangent(u) / self.scale[:m]
         if self.compiled is not None:
             F, J_e = self.compiled.system(z[:-1], self.geometry.point(u))
             return F, np.hstack([J_e, column])
@@ -120,7 +121,7 @@ class Branch:
             u=float(z[-1]),
             tangent=tangent,
             det_Je=float(np.linalg.det(J_e)),
-            sigma_min_J=float(sigma_min_J(J_e[:2])),
+            sigma_min_J=float(sigma_min_J(J_e[: self.chain.m])),
             sigma_min_Je=float(sigma_min(J_e)),
         )
 

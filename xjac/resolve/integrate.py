@@ -64,7 +64,7 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
         if not len(thetas):
             thetas = theta[None, :]
     speeds = np.array([rate(float(tk), th) for tk, th in zip(t[: len(thetas)], thetas, strict=True)])
-    sigma = sigma_min_J(Kinematics(chain, thetas).J) / chain.reach
+    sigma = sigma_min_J(Kinematics(chain, thetas).J / chain.task_scale[:, None])
     singular = np.flatnonzero(sigma < settings.singularity_threshold)
     if singular.size:
         k = int(singular[0])

@@ -66,7 +66,7 @@ class Progress:
 def residual_of(constraint: Constraint, chain: Chain, theta: FloatArray) -> float:
     """max_i |G_i| / scale_i at one configuration (units-free, compared with settings.tolerance)."""
     G = constraint.value(Kinematics(chain, theta))
-    return float(np.max(np.abs(G / cached_row_scale(chain, constraint)[2:]), initial=0.0))
+    return float(np.max(np.abs(G / cached_row_scale(chain, constraint)[chain.m :]), initial=0.0))
 
 
 def switch_event(
@@ -96,7 +96,7 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
         )
         thetas = piece.joints(problem.chain.n)
         times = t[progress.k : progress.k + len(thetas)]
-        tips = Kinematics(problem.chain, thetas).tip if len(thetas) else np.zeros((0, 2))
+        tips = Kinematics(problem.chain, thetas).tip if len(thetas) else np.zeros((0, problem.chain.m))
         fire = first_firing(problem, progress.active, times, tips, thetas, progress.states)
         if fire is None:
             progress.keep(piece, len(thetas), progress.active)

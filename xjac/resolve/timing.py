@@ -64,7 +64,7 @@ def limits_of(timing: Timing, n: int) -> tuple[FloatArray, FloatArray]:
 
 def tip_speed(problem: Problem, theta: FloatArray, theta_dot: FloatArray) -> FloatArray:
     """|J theta'| at every sample."""
-    J = Kinematics(problem.chain, theta).J
+    J = Kinematics(problem.chain, theta).Jp  # the tip position: max_tip_speed is a linear speed
     return np.linalg.norm(np.einsum("kan,kn->ka", J, theta_dot), axis=-1)
 
 

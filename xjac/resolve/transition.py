@@ -46,7 +46,7 @@ def blend_measures(problem: Problem, blend: Blend, kin: Kinematics) -> tuple[flo
     """(sigma_min(J_e), sigma_min(J)) of the blended system, units-free like singularities.measures."""
     scale = blend.row_scale(problem.chain)
     J_b = np.vstack([kin.J, blend.jacobian(kin)]) / scale[:, None]
-    return float(sigma_min(J_b)), float(sigma_min_J(J_b[:2]))
+    return float(sigma_min(J_b)), float(sigma_min_J(J_b[: problem.chain.m]))
 
 
 def transition(

@@ -21,6 +21,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import task_error
 from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
 from xjac.redundancy.scale import cached_row_scale
@@ -60,7 +61,7 @@ def _violation(
 
 def relative_residual(problem: Problem, theta: FloatArray, labels: np.ndarray, order: Sequence[str]) -> FloatArray:
     """max_i |G_i| / scale_i of each sample's own constraint (labels index order), shape (k,)."""
-    return _measured(problem, theta, np.zeros((len(theta), 2)), labels, order, True)[1]
+    return _measured(problem, theta, np.zeros((len(theta), problem.chain.m)), labels, order, True)[1]
 
 
 def _measured(
@@ -80,9 +81,9 @@ def _measured(
             continue
         G = constraint.value(Kinematics(problem.chain, theta[mask]))
         if G.shape[-1]:  # n = 2 has no constraint components
-            relative[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[2:]), axis=-1)
+            relative[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[problem.chain.m :]), axis=-1)
     if np.any(left):
-        error[left] = np.linalg.norm(Kinematics(problem.chain, theta[left]).tip - target[left], axis=-1)
+        error[left] = task_error(problem.chain, Kinematics(problem.chain, theta[left]).tip, target[left])
     return error, relative
 
 

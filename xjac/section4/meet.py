@@ -48,7 +48,7 @@ class Meeting:
 def _system(chain: Chain, a: Constraint, b: Constraint, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
     """[G_A; G_B] and its Jacobian, each row divided by its scale (scale.py: units-free)."""
     kin = Kinematics(chain, theta)
-    scale = np.concatenate([cached_row_scale(chain, a)[2:], cached_row_scale(chain, b)[2:]])
+    scale = np.concatenate([cached_row_scale(chain, a)[chain.m :], cached_row_scale(chain, b)[chain.m :]])
     F = np.concatenate([a.value(kin), b.value(kin)], axis=-1) / scale
     D = np.concatenate([a.jacobian(kin), b.jacobian(kin)], axis=-2) / scale[:, None]
     return F, D

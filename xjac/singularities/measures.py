@@ -29,14 +29,14 @@ def measures(constraint: Constraint, kin: Kinematics) -> dict[str, FloatArray]:
     scale = cached_row_scale(kin.chain, constraint)
     J_e = extended_jacobian(constraint, kin) / scale[:, None]
     return {
-        "sigma_min_J": sigma_min_J(J_e[..., :2, :]),
+        "sigma_min_J": sigma_min_J(J_e[..., : kin.chain.m, :]),
         "sigma_min_Je": sigma_min(J_e),
         "det_Je": determinant(J_e),
     }
 
 
 def reduced_constraint_matrix(constraint: Constraint, kin: Kinematics) -> FloatArray:
-    """B = (dG/dtheta) N, the (n-2) x (n-2) matrix of Theorem 3.2 (eq. 3.6 with P -> N)."""
+    """B = (dG/dtheta) N, the (n-m) x (n-m) matrix of Theorem 3.2 (eq. 3.6 with P -> N)."""
     return constraint.jacobian(kin) @ kin.N
 
 

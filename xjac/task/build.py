@@ -12,7 +12,7 @@ from xjac.errors import InputError
 from xjac.kinematics.chain import Chain, fk
 from xjac.obstacles.classes import links_impeded
 from xjac.obstacles.disks import Disk
-from xjac.paths import Arc, Hold, Line, PathSegment, TipPath, Waypoints
+from xjac.paths import Arc, Hold, Line, Oriented, PathSegment, TipPath, Waypoints
 from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
@@ -140,8 +140,8 @@ def _check_reach(points: np.ndarray, chain: Chain, loc: Location, checks: Checks
 
 
 def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> TipPath:
-    segments, t0, here = [], 0.0, start
-    _check_reach(start[None, :], chain, ("path", "start") if task.path.start else ("initial", "joints"), checks)
+    segments, t0, here, angle = [], 0.0, start[:2], float(start[2]) if chain.orientation else 0.0
+    _check_reach(start[None, :2], chain, ("path", "start") if task.path.start else ("initial", "joints"), checks)
     for k, s in enumerate(task.path.segments):
         loc: Location = ("path", "segments", k, s.kind)
         if s.line is not None:
@@ -162,10 +162,36 @@ def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> T
         else:
             geometry = Hold(here)
         _check_reach(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, loc, checks)
+        here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
+        if chain.orientation:
+            end = s.orientation.to if s.orientation is not None and s.orientation.to is not None else angle
+            geometry = Oriented(geometry, angle, end)
+            _check_wrist(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, ("path", "segments", k), checks)
+            angle = end
         segments.append(PathSegment(geometry, t0, s.duration, s.profile or task.path.profile))
         t0 += s.duration
-        here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
     return TipPath(tuple(segments))
+
+
+def _first_orientation(task: spec.Task) -> Location:
+    k = next(k for k, s in enumerate(task.path.segments) if s.orientation is not None)
+    return ("path", "segments", k, "orientation")
+
+
+def _check_wrist(task: np.ndarray, chain: Chain, loc: Location, checks: Checks) -> None:
+    """With an orientation the wrist p - r_n (cos psi, sin psi) must be in reach of links 1..n-1."""
+    wrist = task[:, :2] - chain.links[-1] * np.stack([np.cos(task[:, 2]), np.sin(task[:, 2])], axis=-1)
+    inner = chain.links[:-1]
+    outer, core = float(inner.sum()), float(max(0.0, 2.0 * inner.max() - inner.sum()))
+    radius = np.hypot(wrist[:, 0], wrist[:, 1])
+    bad = np.flatnonzero((radius > outer * (1 + 1e-9)) | (radius < core * (1 - 1e-9)))
+    if bad.size:
+        p, psi = task[bad[0], :2], task[bad[0], 2]
+        checks.add(
+            loc + ("orientation",),
+            f"the tip at ({p[0]:.4g}, {p[1]:.4g}) with orientation {psi:.4g} rad puts the wrist (joint {chain.n}) "
+            f"{radius[bad[0]]:.4g} from the base, outside links 1..{chain.n - 1}' reach [{core:.4g}, {outer:.4g}]",
+        )
 
 
 def _limits(task: spec.Task, chain: Chain, checks: Checks) -> Any:
@@ -229,10 +255,10 @@ def _redundancy(
             size = c.size(chain)
         except Exception:  # reported above with its own field path
             continue
-        if size != chain.n - 2:
+        if size != chain.redundancy:
             checks.add(
                 ("redundancy", "constraints", name),
-                f"gives {size} equation(s); this chain's redundancy is n - 2 = {chain.n - 2} (use stack for more)",
+                f"gives {size} equation(s); this chain's redundancy is n - {chain.m} = {chain.redundancy} (use stack for more)",
             )
     names = list(built)
     active = task.redundancy.active or names[0]
@@ -312,7 +338,16 @@ def _timing(task: spec.Task, chain: Chain, checks: Checks) -> Timing | None:
 def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Problem:
     """The Problem a task describes; every cross-field problem raises one marked line."""
     checks = Checks(source, marked)
-    chain = Chain(np.array(task.mechanism.links, dtype=float))
+    oriented = task.path.orientation is not None or any(s.orientation is not None for s in task.path.segments)
+    if oriented and len(task.mechanism.links) < 4:
+        where = ("path", "orientation") if task.path.orientation is not None else _first_orientation(task)
+        checks.add(
+            where,
+            f"a tip orientation takes a third task row: it needs at least 4 links (n - 3 >= 1), "
+            f"this chain has {len(task.mechanism.links)} (no redundancy left to resolve)",
+        )
+        checks.raise_if_any()
+    chain = Chain(np.array(task.mechanism.links, dtype=float), orientation=oriented)
     _check_proportions(chain, checks)
     if task.initial.joints is None and not task.initial.auto and "auto" in task.initial.model_fields_set:
         checks.add(("initial", "auto"), "auto: false needs initial.joints (or write auto: true to solve the start)")
@@ -322,6 +357,12 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
         checks.add(("path", "start"), "required unless initial.joints is given (where the tip starts)")
         checks.raise_if_any()
     start = np.array(task.path.start) if task.path.start is not None else fk(chain, np.array(task.initial.joints))
+    if oriented:
+        if task.path.orientation is None and task.initial.joints is None:
+            checks.add(("path", "orientation"), "required with a segment orientation unless initial.joints is given")
+            checks.raise_if_any()
+        psi = task.path.orientation if task.path.orientation is not None else float(sum(task.initial.joints or []))
+        start = np.append(start, psi)
     path = _path(task, chain, start, checks)
     obstacles = _obstacles(task, checks)
     built, active = _redundancy(task, chain, limits, checks, obstacles)

@@ -98,6 +98,19 @@ class HoldSpec(Spec):
     pass
 
 
+class OrientationTo(Spec):
+    to: Angle | None = None  # None: hold the angle the segment starts with
+
+
+def _orientation(value: object) -> object:
+    """A segment's orientation as written: `hold`, or `{to: angle}`."""
+    if value == "hold":
+        return {}
+    if isinstance(value, str):
+        raise ValueError(f"expected hold or {{to: angle}} (got {value!r})")
+    return value
+
+
 class Segment(Spec):
     line: LineSpec | None = None
     arc: ArcSpec | None = None
@@ -105,6 +118,9 @@ class Segment(Spec):
     hold: HoldSpec | None = None
     duration: Positive
     profile: Literal["linear", "min_jerk"] | None = None
+    #: the last link's absolute angle over the segment: `{to: angle}` (linear in the path parameter,
+    #: timed by the profile) or `hold`; a task with any orientation is a 3-dimensional task (n >= 4)
+    orientation: Annotated[OrientationTo, BeforeValidator(_orientation)] | None = None
 
     @model_validator(mode="after")
     def _one_geometry(self) -> Segment:
@@ -120,6 +136,9 @@ class Segment(Spec):
 
 class PathSpec(Spec):
     start: Point | None = None
+    #: the last link's absolute angle theta_1 + ... + theta_n at the start [rad]; default with a
+    #: segment orientation: that of initial.joints
+    orientation: Angle | None = None
     profile: Literal["linear", "min_jerk"] = "min_jerk"
     segments: Annotated[list[Segment], Field(min_length=1)]
 
