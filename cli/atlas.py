@@ -16,11 +16,18 @@ def _count(value: float) -> int | None:
 
 
 def atlas(
-    task: Annotated[Path, typer.Argument(help="A task file (a three-bar).", show_default=False)],
+    task: Annotated[
+        Path, typer.Argument(help="A task file (a three-bar, or four links with two equations).", show_default=False)
+    ],
     constraint: Annotated[
         str | None, typer.Option("--constraint", help="The constraint [default: the active one].")
     ] = None,
-    grid: Annotated[int, typer.Option("--grid", min=10, max=400, help="Grid points per side of the workspace.")] = 80,
+    grid: Annotated[
+        int | None,
+        typer.Option(
+            "--grid", min=10, max=400, help="Grid points per side of the workspace [default: 80; 40 for four links]."
+        ),
+    ] = None,
     json_out: Annotated[bool, typer.Option("--json", metavar="", help="Print the atlas as one JSON document.")] = False,
     plot: Annotated[Path | None, typer.Option("--plot", help="Also write a PNG of the atlas.")] = None,
 ) -> None:
@@ -29,13 +36,14 @@ def atlas(
     the counts either side), and where the task's path crosses them.
 
     Exit codes: 0 written; 2 --plot without matplotlib; 4 invalid task, not a three-bar with one
-    constraint equation, or an output that cannot be written.
+    constraint equation or four links with two, or an output that cannot be written.
     """
     if plot is not None:
         require_extra("matplotlib", "plot")
     with exit_codes():
         import numpy as np
 
+        from xjac.resolve.predict import on_start_branch, start_branch
         from xjac.section4.atlas import atlas as make_atlas
         from xjac.section4.atlas import path_crossings, preimage_counts
         from xjac.section4.curves import critical_curves, path_meetings
@@ -47,12 +55,14 @@ def atlas(
                 "--constraint", f"no constraint named {name!r} (defined: {', '.join(problem.constraints)})"
             )
         chosen = problem.constraints[name]
+        grid = grid or (80 if problem.chain.n == 3 else 40)
         result = make_atlas(problem.chain, chosen, grid)
         t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
         tips, _ = problem.path.reference(t)
         crossings = path_crossings(problem.chain, chosen, t, tips, result.kinematic_radii)
         curves = critical_curves(problem.chain, chosen)
         meetings = path_meetings(curves, t, tips, 1e-6 * problem.chain.reach)
+        on_branch = on_start_branch(meetings, curves, t, start_branch(problem, name, t, tips))
         offset = 1e-3 * problem.chain.reach
         sides = [curve.sides(lambda points: preimage_counts(problem.chain, chosen, points), offset) for curve in curves]
         values, cells = np.unique(result.counts[~np.isnan(result.counts)], return_counts=True)
@@ -67,7 +77,15 @@ def atlas(
                 for p, k in zip(result.critical, result.kinds, strict=True)
             ],
             "path_crossings": [vars(c) | {"tip": list(c.tip)} for c in crossings],
-            "curve_crossings": [vars(m) | {"tip": list(m.tip)} for m in meetings],
+            "curve_crossings": [
+                vars(m) | {"tip": list(m.tip), "joints": list(m.joints), "on_start_branch": on}
+                for m, on in zip(meetings, on_branch, strict=True)
+            ],
+            "predicted_hits": [
+                {"time": m.time, "tip": list(m.tip), "kind": m.kind, "sheet": m.sheet}
+                for m, on in zip(meetings, on_branch, strict=True)
+                if on
+            ],
             "critical_curves": [
                 {
                     "kind": curve.kind,
@@ -96,7 +114,10 @@ def atlas(
                 ]
                 + [
                     f"  path meets a traced {m.kind} curve at t = {m.time:.6f} s, tip ({m.tip[0]:.4f}, {m.tip[1]:.4f})"
-                    for m in meetings
+                    + (f" on sheet {m.sheet}" if m.sheet else "")
+                    + (" (joints " + ", ".join(f"{v:.3f}" for v in m.joints) + ")" if m.joints else "")
+                    + (": on the start's branch, a predicted hit" if on else ": another branch")
+                    for m, on in zip(meetings, on_branch, strict=True)
                 ]
                 + [
                     f"  {curve.kind} critical curve between sheets "

@@ -29,3 +29,4 @@ xjac sweep tasks/sweeps/class4_position.yaml -o sample_runs/sweep_class4_positio
 xjac layout sample_runs/ex3_2_singular.mcap -o sample_runs/xjac.foxglove-layout.json
 xjac atlas tasks/ex3_2_singular.yaml --plot sample_runs/ex3_2_singular.atlas.png > /dev/null && echo "ex3_2_singular.atlas.png: written"
 xjac analyze sample_runs/tray_level.mcap --plot sample_runs/tray_level.png > /dev/null && echo "tray_level.png: written"
+xjac atlas tasks/four_link_atlas.yaml --plot sample_runs/four_link_atlas.atlas.png > /dev/null && echo "four_link_atlas.atlas.png: written"

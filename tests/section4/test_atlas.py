@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 from tests.conftest import TASKS, UNIT3
 from xjac.arrays import wrap
 from xjac.kinematics.cache import Kinematics
-from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough
+from xjac.kinematics.chain import Chain
+from xjac.redundancy.constraints import JointEquality, Optimal, Stack, TipNormalThrough
 from xjac.redundancy.criteria import Sin2
 from xjac.resolve.planner import plan
 from xjac.section4.atlas import atlas, kinematic_radii, path_crossings, preimage_counts
@@ -101,7 +102,7 @@ def test_counts_are_even_and_agree_with_sheets_where_locally_constant(constraint
     assert len(found) == counts[0]
 
 
-def test_the_command_writes_json_and_refuses_a_four_link_task(tmp_path) -> None:  # noqa: ANN001
+def test_the_command_writes_json_and_refuses_a_task_without_a_two_dimensional_g(tmp_path) -> None:  # noqa: ANN001
     xjac = shutil.which("xjac")
     assert xjac
     done = subprocess.run(
@@ -111,11 +112,14 @@ def test_the_command_writes_json_and_refuses_a_four_link_task(tmp_path) -> None:
     )
     document = json.loads(done.stdout)
     assert done.returncode == 0 and document["constraint"] == "avoid_post" and document["path_crossings"]
+    [hit] = document["predicted_hits"]  # of two fold meetings, the one on the start's branch
+    assert hit["kind"] == "algorithmic" and abs(hit["time"] - 1.5628) < 1e-3
+    assert [c["on_start_branch"] for c in document["curve_crossings"]] == [False, True]
     assert {"2", "4"} <= set(document["cells_by_preimages"])
-    done = subprocess.run([xjac, "atlas", str(TASKS / "four_link_line.yaml")], capture_output=True, text=True)
-    assert done.returncode == 4
+    done = subprocess.run([xjac, "atlas", str(TASKS / "tray_level.yaml")], capture_output=True, text=True)
+    assert done.returncode == 4  # a tip orientation task: G = 0 is one-dimensional over (x, y, psi)
     [line] = done.stderr.strip().splitlines()
-    assert "three-bar" in line
+    assert "three-bar" in line and "four-link chain with two" in line
 
 
 # --- critical curves traced by continuation (section4/curves.py) -----------------------------------
@@ -203,3 +207,105 @@ def test_the_path_meets_the_traced_curves_where_the_plan_hits(task: str, within:
     meetings = path_meetings(critical_curves(problem.chain, constraint), t, tips, 1e-6 * problem.chain.reach)
     hits = plan(problem).singularities
     assert hits and all(min(abs(m.time - hit.time) for m in meetings) < within for hit in hits)
+
+
+# --- four links with two constraint equations ------------------------------------------------------
+
+UNIT4 = Chain(np.ones(4))
+EVEN = Stack((JointEquality((2, 3)), JointEquality((3, 4))))
+
+
+def _fold_radius() -> float:
+    """theta2 = theta3 = theta4 = alpha: |x| = |sin 2 alpha / sin(alpha / 2)|, whose largest value
+    for alpha in (pi/2, pi) is the fold between six preimages and two."""
+    alpha = np.linspace(np.pi / 2, np.pi, 2_000_001)
+    return float(np.max(np.abs(np.sin(2 * alpha) / np.sin(alpha / 2))))
+
+
+def _even_bend_count(radius: float) -> int:
+    """Preimages of the even bend at distance `radius`: the alpha in (-pi, pi] with |x(alpha)| = r."""
+    alpha = np.linspace(-np.pi, np.pi, 400_001)[1:]
+    values = np.abs(np.sin(2 * alpha) / np.sin(np.where(alpha == 0, 1.0, alpha / 2))) - radius
+    values[np.abs(alpha) < 1e-12] = 4.0 - radius
+    return int(np.sum(np.sign(values) != np.sign(np.roll(values, -1))))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.05, 3.95), st.floats(-np.pi, np.pi), st.sampled_from([1.0, 1e-3, 250.0]))
+def test_four_links_even_bend_counts_are_the_closed_form_ones(radius: float, bearing: float, unit: float) -> None:
+    assume(abs(radius - _fold_radius()) > 0.01)
+    chain = Chain(np.full(4, unit))
+    point = unit * radius * np.array([[np.cos(bearing), np.sin(bearing)]])
+    assert preimage_counts(chain, EVEN, point)[0] == _even_bend_count(radius)
+    assert _even_bend_count(radius) == (6 if radius < _fold_radius() else 2)
+
+
+def test_four_links_even_bend_curves_are_the_fold_the_base_and_the_outer_boundary() -> None:
+    from xjac.section4.curves import critical_curves
+
+    curves = critical_curves(UNIT4, EVEN)
+    for curve in curves:
+        _on_the_curve(UNIT4, EVEN, curve)
+    radii = [np.linalg.norm(curve.tips, axis=-1) for curve in curves]
+    fold = [c for c, r in zip(curves, radii, strict=True) if np.allclose(r, _fold_radius(), atol=1e-9)]
+    base = [c for c, r in zip(curves, radii, strict=True) if np.max(r) < 1e-9]
+    outer = [c for c, r in zip(curves, radii, strict=True) if np.allclose(r, 4.0, atol=1e-9)]
+    assert len(fold) + len(base) + len(outer) == len(curves)
+    assert fold and all(c.kind == "algorithmic" and c.closed for c in fold)  # J has full rank on the fold
+    assert base and all(c.kind == "algorithmic" for c in base)
+    assert outer and all(c.kind == "kinematic" for c in outer)
+    assert {c.sheets[0] for c in fold} == {"+++", "---"}  # the bend's sign: one fold each way
+    result = atlas(UNIT4, EVEN, 24)
+    assert set(np.unique(result.counts[np.isfinite(result.counts)])) == {2.0, 6.0}
+    assert kinematic_radii(UNIT4) == (0.0, 2.0, 4.0)
+
+
+def test_four_links_the_plan_stops_where_the_atlas_says() -> None:
+    """tasks/four_link_atlas.yaml: out through the fold from the curled branch; the traced fold meets
+    the path where the planner hits its algorithmic singularity, on the same sheet and branch."""
+    from xjac.section4.curves import critical_curves, path_meetings
+
+    _, problem, _ = load_task(TASKS / "four_link_atlas.yaml")
+    constraint = problem.constraints[problem.active]
+    t = np.linspace(0.0, problem.path.duration, 2001)
+    tips, _ = problem.path.reference(t)
+    meetings = path_meetings(critical_curves(problem.chain, constraint), t, tips, 1e-6 * problem.chain.reach)
+    crossings = path_crossings(problem.chain, constraint, t, tips, kinematic_radii(problem.chain))
+    [hit] = plan(problem).singularities
+    assert hit.hit_kind == "algorithmic"
+    near = [m for m in meetings if abs(m.time - hit.time) < 1e-3]
+    assert near and any(np.max(np.abs(wrap(np.array(m.joints) - np.array(hit.joints)))) < 0.05 for m in near)
+    assert [(c.before, c.after) for c in crossings] == [(6.0, 2.0)] and abs(crossings[0].time - hit.time) < 2e-3
+
+
+@pytest.mark.parametrize(
+    ("task", "within"),
+    [
+        ("ex3_2_singular.yaml", 1e-3),
+        ("ex3_1_closed_chain.yaml", 1e-6),
+        ("four_link_atlas.yaml", 1e-3),
+        ("ex3_1_manipulability.yaml", 0.0),  # it meets four fold curves, all on other branches
+    ],
+)
+def test_the_hits_predicted_on_the_start_branch_are_the_plans(task: str, within: float) -> None:
+    """Of all the path's meetings with traced curves, those on the branch the plan starts on: the
+    first of them is where the plan (on_singularity: stop) stops; with none, the plan has no hit."""
+    from xjac.resolve.predict import on_start_branch, start_branch
+    from xjac.section4.curves import critical_curves, path_meetings
+
+    _, problem, _ = load_task(TASKS / task)
+    constraint = problem.constraints[problem.active]
+    t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
+    tips, _ = problem.path.reference(t)
+    curves = critical_curves(problem.chain, constraint)
+    meetings = path_meetings(curves, t, tips, 1e-6 * problem.chain.reach)
+    on = on_start_branch(meetings, curves, t, start_branch(problem, problem.active, t, tips))
+    predicted = [m for m, yes in zip(meetings, on, strict=True) if yes]
+    hits = plan(problem).singularities
+    assert problem.settings.on_singularity == "stop" or not hits
+    if task == "ex3_1_manipulability.yaml":
+        assert meetings and not predicted and not hits
+        return
+    assert predicted and len(hits) == 1
+    assert abs(predicted[0].time - hits[0].time) < within
+    assert len(predicted) < len(meetings)  # each example meets another branch's curve too

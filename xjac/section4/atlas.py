@@ -7,11 +7,21 @@ phi3: the wrist w = x - r3 (cos phi3, sin phi3) and the two elbow branches of li
 it. Where the wrist is out of reach of links 1 and 2 the branches end and join; each closed loop is
 one branch's run followed by the other's, backwards. The preimages are the sign changes of G around
 the loops, counted for every grid point at once (G is evaluated in batches over points and phi3).
+
+For a four-link chain with two constraint equations G = 0 is again two-dimensional, and the
+self-motion of a tip point a surface, parametrized by the last two links' directions (phi3, phi4)
+and the elbow of links 1 and 2. Its preimages are found by Newton on [f - x; G] = 0 from a grid of
+SEEDS4 x SEEDS4 x 2 seeds on that surface (twice: angles wrapped two ways), batched over points, and told apart to 1e-6 rad. The
+surface is closed, so the count of a regular point is even (a map from a closed surface to the plane
+has degree 0): an odd count is counted again from four times the seeds, and left unresolved (nan)
+if still odd. A multi-start can miss a root whose basin no seed reaches, so these counts are lower
+bounds, unlike the three-bar's, which are exact up to the loop sampling.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import product
 
 import numpy as np
 
@@ -19,9 +29,14 @@ from xjac.arrays import FloatArray, wrap
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
-from xjac.redundancy.constraints import Constraint
+from xjac.kinematics.linalg import robust_solve
+from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.redundancy.scale import cached_row_scale
 
 SWEEP = 360  # phi3 samples per self-motion loop
+SEEDS4 = 8  # four links: seeds per absolute angle phi3, phi4 (4 SEEDS4^2 per point: elbows, wraps)
+BATCH4 = 24  # four links: workspace points per batched Newton
+SAME = 1e-6  # [rad] four links: two converged preimages closer than this are one
 BATCH = 256  # workspace points per batched evaluation of G
 JUMP = 50.0  # a step over pi and over JUMP times G's median step is a jump, not a root
 
@@ -39,9 +54,22 @@ class Atlas:
 
 
 def kinematic_radii(chain: Chain) -> tuple[float, ...]:
-    """The tip distances where J is singular for a three-bar: the links all in line."""
-    r1, r2, r3 = (float(v) for v in chain.links)
-    return tuple(sorted({abs(r1 + s2 * r2 + s3 * r3) for s2 in (1, -1) for s3 in (1, -1)}))
+    """The tip distances where J is singular: every link in line, |r1 +- r2 +- ... +- rn|."""
+    first, rest = float(chain.links[0]), [float(v) for v in chain.links[1:]]
+    radii = {
+        abs(first + sum(s * r for s, r in zip(signs, rest, strict=True)))
+        for signs in product((1, -1), repeat=len(rest))
+    }
+    return tuple(sorted(radii))
+
+
+def supported(chain: Chain, constraint: Constraint) -> None:
+    """The atlas needs a two-dimensional G = 0 over the two-dimensional workspace."""
+    if chain.orientation or chain.n not in (3, 4) or constraint.size(chain) != chain.n - 2:
+        raise ModelError(
+            "atlas: needs a three-bar with one constraint equation or a four-link chain with two "
+            "(a two-dimensional G = 0 over the tip's workspace)"
+        )
 
 
 def _loops(chain: Chain, points: FloatArray, sweep: int = SWEEP) -> tuple[FloatArray, FloatArray]:
@@ -99,8 +127,9 @@ def _count(G_up: FloatArray, G_down: FloatArray, ok: np.ndarray) -> float:
 def preimage_counts(chain: Chain, constraint: Constraint, points: FloatArray) -> FloatArray:
     """The number of configurations with the tip at each point and G = 0, (m,); nan out of reach, or
     where the count cannot be resolved (a point on a critical curve, where loops join)."""
-    if chain.n != 3 or constraint.size(chain) != 1:
-        raise ModelError("atlas: needs a three-bar with one constraint equation (a two-dimensional G = 0)")
+    supported(chain, constraint)
+    if chain.n == 4:
+        return _counts4(chain, constraint, points)
     out = _counts(chain, constraint, points, SWEEP)
     # G is continuous around closed loops, so a count is even; an odd one means the loop sampling did
     # not resolve the point (within a sample of a critical curve, where loops join): counted again on
@@ -120,6 +149,78 @@ def _counts(chain: Chain, constraint: Constraint, points: FloatArray, sweep: int
         G = constraint.value(Kinematics(chain, theta.reshape(-1, 3)))[:, 0].reshape(theta.shape[:3])
         for j in range(len(part)):
             out[begin + j] = _count(G[j, 0], G[j, 1], ok[j])
+    return out
+
+
+def _seeds4(chain: Chain, points: FloatArray, per_axis: int) -> FloatArray:
+    """Seeds on the self-motion surfaces of four-link tips: (m, 4 per_axis^2, 4), the wrist clipped
+    into reach of links 1 and 2 where it is out (a seed need not be on the surface); each with its
+    angles in (-pi, pi] and again in (0, 2 pi], so that an angle-valued constraint such as
+    theta_i = theta_j has a seed near each of its roots on either side of the wrap."""
+    r1, r2, r3, r4 = (float(v) for v in chain.links)
+    axis = np.linspace(-np.pi, np.pi, per_axis, endpoint=False) + np.pi / per_axis
+    phi3, phi4 = (a.ravel() for a in np.meshgrid(axis, axis, indexing="ij"))
+    wrist = points[:, None, :] - r3 * np.stack([np.cos(phi3), np.sin(phi3)], axis=-1)[None]
+    wrist = wrist - r4 * np.stack([np.cos(phi4), np.sin(phi4)], axis=-1)[None]
+    cos_t2 = np.clip((np.sum(wrist * wrist, axis=-1) - r1 * r1 - r2 * r2) / (2 * r1 * r2), -1.0, 1.0)
+    out = []
+    for elbow in (1.0, -1.0):
+        t2 = elbow * np.arccos(cos_t2)
+        t1 = np.arctan2(wrist[..., 1], wrist[..., 0]) - np.arctan2(r2 * np.sin(t2), r1 + r2 * np.cos(t2))
+        t3 = phi3[None] - t1 - t2
+        t4 = np.broadcast_to(phi4[None] - phi3[None], t1.shape)
+        seeds = wrap(np.stack([t1, t2, t3, t4], axis=-1))
+        out += [seeds, wrap(seeds - np.pi) + np.pi]
+    return np.concatenate(out, axis=1)
+
+
+def _newton4(chain: Chain, constraint: Constraint, targets: FloatArray, theta: FloatArray) -> FloatArray:
+    """Newton on [f - x; G] = 0 (rows scaled) for seeds theta (k, 4) with their own tips x (k, 2);
+    returns each seed's max |F| after at most 40 steps, and moves theta in place."""
+    scale = cached_row_scale(chain, constraint)
+    error = np.full(len(theta), np.inf)
+    todo = np.arange(len(theta))
+    for _ in range(40):
+        kin = Kinematics(chain, theta[todo])
+        F = np.concatenate([kin.tip - targets[todo], constraint.value(kin)], axis=-1) / scale
+        error[todo] = np.max(np.abs(F), axis=-1)
+        going = error[todo] > 1e-12
+        if not np.any(going):
+            break
+        todo, F = todo[going], F[going]
+        part = Kinematics(chain, theta[todo])
+        step = robust_solve(extended_jacobian(constraint, part) / scale[:, None], -F)
+        size = np.linalg.norm(step, axis=-1, keepdims=True)
+        theta[todo] += step * np.minimum(1.0, 0.5 / np.maximum(size, 1e-300))
+    kin = Kinematics(chain, theta)
+    F = np.concatenate([kin.tip - targets, constraint.value(kin)], axis=-1) / scale
+    return np.asarray(np.max(np.abs(F), axis=-1), dtype=float)
+
+
+def _distinct(solutions: FloatArray) -> int:
+    """How many of the configurations (k, 4) differ by more than SAME (wrapped)."""
+    kept: list[FloatArray] = []
+    for theta in wrap(solutions):
+        if not any(float(np.max(np.abs(wrap(theta - other)))) < SAME for other in kept):
+            kept.append(theta)
+    return len(kept)
+
+
+def _counts4(chain: Chain, constraint: Constraint, points: FloatArray, per_axis: int = SEEDS4) -> FloatArray:
+    out = np.full(len(points), np.nan)
+    for begin in range(0, len(points), BATCH4):
+        part = points[begin : begin + BATCH4]
+        seeds = _seeds4(chain, part, per_axis)
+        theta = seeds.reshape(-1, 4).copy()
+        targets = np.repeat(part, seeds.shape[1], axis=0)
+        error = _newton4(chain, constraint, targets, theta).reshape(seeds.shape[:2])
+        theta = theta.reshape(seeds.shape)
+        for j in range(len(part)):
+            out[begin + j] = float(_distinct(theta[j][error[j] < 1e-10]))
+    odd = np.flatnonzero(out % 2 == 1)
+    if odd.size and per_axis == SEEDS4:
+        again = _counts4(chain, constraint, points[odd], 2 * per_axis)
+        out[odd] = np.where(again % 2 == 0, again, np.nan)
     return out
 
 

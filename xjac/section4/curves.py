@@ -1,8 +1,9 @@
-"""The critical curves of a constraint on the three-bar, traced by continuation: where J_e is singular
-on G = 0 (Definition 3.1), as polylines in joint space and in the workspace.
+"""The critical curves of a constraint, traced by continuation: where J_e is singular on G = 0
+(Definition 3.1), as polylines in joint space and in the workspace: for the three-bar with one
+constraint equation, and for a four-link chain with two.
 
-On the surface G = 0 (two-dimensional in the three joints), det J_e = 0 is a curve: the common zeros
-of H(theta) = [G(theta) / s; det J_e(theta)] (J_e row-scaled, scale.py). Seeds from a fixed grid of
+On the surface G = 0 (two-dimensional in the n joints), det J_e = 0 is a curve: the common zeros
+of H(theta) = [G(theta) / s; det J_e(theta)] (n - 1 equations; J_e row-scaled, scale.py). Seeds from a fixed grid of
 joint configurations are put on it by minimum-norm Newton, and each is followed both ways by
 pseudo-arclength continuation (predictor along the null vector of DH, Newton corrector on
 [H; t . (theta - anchor) - h]) until it closes on itself, leaves the joint box or stops converging.
@@ -20,12 +21,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from xjac.arrays import FloatArray, wrap
-from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import determinant, sigma_min_J
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
+from xjac.section4.atlas import supported
 from xjac.section4.sheets import sheet_label
 
 STEP = 0.02  # [rad] arclength per continuation step in joint space
@@ -37,7 +38,7 @@ KINEMATIC = 1e-6  # relative sigma_min(J) below which a point is a kinematic sin
 
 @dataclass(frozen=True, eq=False)
 class CriticalCurve:
-    """One traced curve: joints (k, 3), tips (k, 2), and per point its sheet and kind."""
+    """One traced curve: joints (k, n), tips (k, 2), and per point its sheet and kind."""
 
     joints: FloatArray
     tips: FloatArray
@@ -76,24 +77,27 @@ class CriticalCurve:
 
 
 def _residual(chain: Chain, constraint: Constraint, theta: FloatArray) -> FloatArray:
-    """H (k, 2): G / s and det of the row-scaled J_e, for configurations (k, 3)."""
+    """H (k, n - 1): G / s and det of the row-scaled J_e, for configurations (k, n)."""
     kin = Kinematics(chain, theta)
     scale = cached_row_scale(chain, constraint)
-    G = constraint.value(kin)[:, 0] / scale[2]
-    return np.stack([G, determinant(extended_jacobian(constraint, kin) / scale[:, None])], axis=-1)
+    G = constraint.value(kin) / scale[2:]
+    return np.concatenate([G, determinant(extended_jacobian(constraint, kin) / scale[:, None])[:, None]], axis=-1)
 
 
 def _jacobian(chain: Chain, constraint: Constraint, theta: FloatArray, h: float = 1e-6) -> FloatArray:
-    """DH (k, 2, 3): the G row exact, the det J_e row by central differences."""
+    """DH (k, n - 1, n): the G rows analytic (for an optimality condition at n = 4, the derivative
+    with its null-space frame held: the same null space on G = 0), the det J_e row by central
+    differences."""
     kin = Kinematics(chain, theta)
     scale = cached_row_scale(chain, constraint)
-    out = np.empty(theta.shape[:1] + (2, 3))
-    out[:, 0, :] = constraint.jacobian(kin)[:, 0, :] / scale[2]
-    for k in range(3):
-        step = np.zeros(3)
+    n = chain.n
+    out = np.empty(theta.shape[:1] + (n - 1, n))
+    out[:, :-1, :] = constraint.jacobian(kin) / scale[2:, None]
+    for k in range(n):
+        step = np.zeros(n)
         step[k] = h
-        out[:, 1, k] = (
-            _residual(chain, constraint, theta + step)[:, 1] - _residual(chain, constraint, theta - step)[:, 1]
+        out[:, -1, k] = (
+            _residual(chain, constraint, theta + step)[:, -1] - _residual(chain, constraint, theta - step)[:, -1]
         ) / (2 * h)
     return out
 
@@ -106,7 +110,7 @@ def _onto(
     for _ in range(iterations):
         H = _residual(chain, constraint, theta)
         D = _jacobian(chain, constraint, theta)
-        gram = D @ np.swapaxes(D, -1, -2) + 1e-14 * np.eye(2)
+        gram = D @ np.swapaxes(D, -1, -2) + 1e-14 * np.eye(D.shape[-2])
         step = -np.einsum("kij,ki->kj", D, np.linalg.solve(gram, H[..., None])[..., 0])
         size = np.linalg.norm(step, axis=-1, keepdims=True)
         theta = theta + step * np.minimum(1.0, 0.3 / np.maximum(size, 1e-300))
@@ -114,7 +118,9 @@ def _onto(
 
 
 def _tangent(D: FloatArray, previous: FloatArray | None) -> FloatArray:
-    t = np.cross(D[0], D[1])
+    """The null vector of DH (n - 1, n): its signed maximal minors (the cross product for n = 3)."""
+    n = D.shape[-1]
+    t = np.array([(-1) ** k * np.linalg.det(np.delete(D, k, axis=-1)) for k in range(n)])
     t /= max(float(np.linalg.norm(t)), 1e-300)
     if previous is not None and float(t @ previous) < 0:
         t = -t
@@ -168,8 +174,14 @@ def _either_side(
     """The sheet labels a small step off the curve reaches on either side, within G = 0: along the
     surface normal to the curve (the gradient of G crossed with the curve's tangent)."""
     D = _jacobian(chain, constraint, joints)
-    tangent = np.cross(D[:, 0], D[:, 1])
-    across = np.cross(D[:, 0], tangent)
+    tangent = np.stack([_tangent(d, None) for d in D])
+    if chain.n == 3:
+        across = np.cross(D[:, 0], tangent)
+    else:  # within the null space Z of dG (n x 2), the direction normal to the curve
+        q = np.linalg.qr(np.swapaxes(D[:, :-1], -1, -2), mode="complete")[0]
+        Z = q[:, :, chain.n - 2 :]
+        c = np.einsum("kni,kn->ki", Z, tangent)
+        across = np.einsum("kni,ki->kn", Z, np.stack([-c[:, 1], c[:, 0]], axis=-1))
     across /= np.maximum(np.linalg.norm(across, axis=-1, keepdims=True), 1e-300)
     return tuple(
         (sheet_label(constraint, theta + offset * a), sheet_label(constraint, theta - offset * a))
@@ -183,13 +195,13 @@ def _near(points: FloatArray, theta: FloatArray, distance: float) -> bool:
 
 def critical_curves(chain: Chain, constraint: Constraint) -> list[CriticalCurve]:
     """Every critical curve the seeds reach (a fixed grid: the same curves on every machine)."""
-    if chain.n != 3 or constraint.size(chain) != 1:
-        raise ModelError("critical curves: need a three-bar with one constraint equation (a two-dimensional G = 0)")
+    supported(chain, constraint)
+    n = chain.n
     axis = np.linspace(-np.pi, np.pi, SEEDS, endpoint=False) + np.pi / SEEDS
-    seeds = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    seeds = np.stack(np.meshgrid(*([axis] * n), indexing="ij"), axis=-1).reshape(-1, n)
     on, error = _onto(chain, constraint, seeds)
     found: list[CriticalCurve] = []
-    traced = np.zeros((0, 3))
+    traced = np.zeros((0, n))
     for start in wrap(on[error < 1e-9]):
         if _near(traced, start, 3 * STEP):
             continue
@@ -223,6 +235,11 @@ class PathMeeting:
     time: float
     tip: tuple[float, float]
     kind: str
+    sheet: str = ""  # the curve's sheet label where the path meets it
+    #: the configuration on the curve there (the branch that meets it); () where the tip stands still
+    #: along the curve (every configuration of the curve is over that one point)
+    joints: tuple[float, ...] = ()
+    curve: int = -1  # index of the curve in the list given to path_meetings
 
 
 def path_meetings(curves: list[CriticalCurve], t: FloatArray, tips: FloatArray, tolerance: float) -> list[PathMeeting]:
@@ -233,7 +250,7 @@ def path_meetings(curves: list[CriticalCurve], t: FloatArray, tips: FloatArray, 
     out = []
     a, b = tips[:-1], tips[1:]
     d = b - a
-    for curve in curves:
+    for index, curve in enumerate(curves):
         q0 = curve.tips if curve.closed else curve.tips[:-1]
         q1 = np.roll(curve.tips, -1, axis=0) if curve.closed else curve.tips[1:]
         e = q1 - q0
@@ -243,7 +260,8 @@ def path_meetings(curves: list[CriticalCurve], t: FloatArray, tips: FloatArray, 
             gap = np.linalg.norm(a + s[:, None] * d - point, axis=-1)
             for k in np.flatnonzero(gap <= tolerance)[:1]:
                 time = float(t[k] + s[k] * (t[k + 1] - t[k]))
-                out.append(PathMeeting(time, (float(point[0]), float(point[1])), curve.kind))
+                where = (float(point[0]), float(point[1]))
+                out.append(PathMeeting(time, where, curve.kind, curve.sheets[0], (), index))
             continue
         # chord a + s d against segment q0 + r e: solve s d - r e = q0 - a for every pair
         cross = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
@@ -255,8 +273,9 @@ def path_meetings(curves: list[CriticalCurve], t: FloatArray, tips: FloatArray, 
         hit = ok & (s >= 0) & (s < 1) & (r >= 0) & (r < 1)
         for k, j in zip(*np.nonzero(hit), strict=True):
             tip = a[k] + s[k, j] * d[k]
-            kind = curve.kinds[int(j)]
-            out.append(PathMeeting(float(t[k] + s[k, j] * (t[k + 1] - t[k])), (float(tip[0]), float(tip[1])), kind))
+            kind, sheet, joints = curve.kinds[int(j)], curve.sheets[int(j)], tuple(map(float, curve.joints[int(j)]))
+            time = float(t[k] + s[k, j] * (t[k + 1] - t[k]))
+            out.append(PathMeeting(time, (float(tip[0]), float(tip[1])), kind, sheet, joints, index))
     unique: list[PathMeeting] = []
     for meeting in sorted(out, key=lambda m: m.time):  # two curves over one point meet the path once there
         last = unique[-1] if unique else None
@@ -264,6 +283,7 @@ def path_meetings(curves: list[CriticalCurve], t: FloatArray, tips: FloatArray, 
             last is None
             or abs(meeting.time - last.time) > 1e-9
             or max(map(abs, np.subtract(meeting.tip, last.tip))) > tolerance
+            or meeting.sheet != last.sheet
         ):
             unique.append(meeting)
     return unique

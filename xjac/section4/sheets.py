@@ -37,7 +37,8 @@ class Preimage:
 
 
 def sheet_label(constraint: Constraint, theta: FloatArray) -> str:
-    """Figure 5's labels: I-IV by theta2 for joint_equality, A-D by (theta2, theta3) otherwise.
+    """Figure 5's labels: I-IV by theta2 for joint_equality, A-D by (theta2, theta3) otherwise; for
+    more than three joints the signs of theta2..thetan (such as "+-+").
 
     I: -pi <= theta2 <= -2pi/3, II: -2pi/3 <= theta2 <= 0, III: 0 <= theta2 <= 2pi/3,
     IV: 2pi/3 <= theta2 <= pi. A: theta2 <= 0, theta3 <= theta2; B: theta2 <= 0, theta3 >= theta2;
@@ -46,6 +47,8 @@ def sheet_label(constraint: Constraint, theta: FloatArray) -> str:
     t = wrap(np.asarray(theta, dtype=float))
     if t.size < 3:
         return ""
+    if t.size > 3:  # beyond the paper's three-bar: the signs of theta2..thetan (elbow up/down each)
+        return "".join("+" if v >= 0 else "-" for v in t[1:])
     t2, t3 = float(t[1]), float(t[2])
     if isinstance(constraint, JointEquality):
         edges = (-2 * np.pi / 3, 0.0, 2 * np.pi / 3)
