@@ -54,3 +54,18 @@ def test_regression_subnormal_matrices_give_finite_measures_without_warnings() -
     A[0, 0, 0] = 0.0
     assert np.all(np.isfinite(determinant(A))) and np.all(np.isfinite(sigma_min_square(A)))
     assert np.all(sigma_min_square(A) < 1e-300)
+
+
+def test_damped_solve_never_raises_when_the_damping_is_lost_in_round_off() -> None:
+    """A rank-one A with a damping of 1e-9: A A^T + 1e-18 I is exactly singular in floating point
+    (found by the kernel's random-plan test at a start with every link in line)."""
+    from xjac.kinematics.linalg import damped_solve
+
+    A = np.array([[1.0, 0.5, 0.25], [2.0, 1.0, 0.5]])
+    b = np.array([1.0, 2.0])  # consistent: x = A^T (A A^T)^+ b solves it exactly
+    with np.errstate(all="raise"):
+        x = damped_solve(A, b, 1e-9)
+    assert np.all(np.isfinite(x))
+    np.testing.assert_allclose(A @ x, b, atol=1e-6)
+    batch = damped_solve(np.stack([A, np.eye(2, 3)]), np.stack([b, b]), 1e-9)
+    np.testing.assert_allclose(batch[1], [1.0, 2.0, 0.0], atol=1e-12)

@@ -122,11 +122,19 @@ def sigma_min(matrix: FloatArray) -> FloatArray:
 
 
 def damped_solve(A: FloatArray, b: FloatArray, damping: float | FloatArray) -> FloatArray:
-    """x = A^T (A A^T + damping^2 I)^-1 b for (..., m, n) A and (..., m) b; never singular."""
+    """x = A^T (A A^T + damping^2 I)^-1 b for (..., m, n) A and (..., m) b; never singular: a damping
+    lost in round-off against A A^T (1e-9 against a rank-deficient gram of order 1, found by the
+    kernel's random-plan test) is raised to eps times the gram's trace where LAPACK meets a zero pivot."""
     m = A.shape[-2]
     damping = np.asarray(damping, dtype=float)
     gram = A @ np.swapaxes(A, -1, -2) + (damping**2)[..., None, None] * np.eye(m)
-    return np.einsum("...km,...k->...m", A, np.linalg.solve(gram, b[..., None])[..., 0])
+    try:
+        solved = np.linalg.solve(gram, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        trace = np.trace(gram, axis1=-2, axis2=-1)
+        floor = np.finfo(float).eps * np.maximum(trace, TINY)
+        solved = np.linalg.solve(gram + floor[..., None, None] * np.eye(m), b[..., None])[..., 0]
+    return np.einsum("...km,...k->...m", A, solved)
 
 
 def robust_solve(A: FloatArray, b: FloatArray, floor: float = 1e-12) -> FloatArray:
