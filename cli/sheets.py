@@ -33,6 +33,8 @@ def sheets(
         x, y = _numbers(at, "--at", 2)
         radius = float(np.hypot(x, y)) if np.isfinite([x, y]).all() else np.inf
         chain = problem.chain
+        if chain.orientation:
+            raise option_error("--at", "the task has a tip orientation: sheets are for tip-position tasks (m = 2)")
         if not (chain.core * (1 - 1e-12) <= radius <= chain.reach * (1 + 1e-12)):
             raise option_error(
                 "--at",

@@ -139,3 +139,14 @@ def test_random_oriented_tasks_keep_the_verdict_rule(tmp_path: Path, task: dict)
         assert np.max(np.linalg.norm(tips[:, :2] - targets[:, :2], axis=1)) <= 1e-9 * reach
     else:
         assert report["status"] == "stopped" or report["violations"]
+
+
+def test_the_two_row_tools_refuse_an_orientation_task_in_one_line() -> None:
+    for command in (
+        ["sheets", str(TASKS / "tray_level.yaml"), "--at", "1.5,1.0"],
+        ["atlas", str(TASKS / "tray_level.yaml")],
+    ):
+        result = runner.invoke(app, command)
+        assert result.exit_code == 4 and "Traceback" not in result.output
+        [line] = result.stderr.strip().splitlines()
+        assert "orientation" in line or "four-link chain with two" in line
