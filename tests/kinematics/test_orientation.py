@@ -12,9 +12,8 @@ from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain, hessian, jacobian, task_error, task_value, third_derivative
 from xjac.kinematics.linalg import sigma_min_J
-from xjac.redundancy.constraints import JointEquality, Optimal, Stack, extended_jacobian
-from xjac.redundancy.criteria import JointCentering, Manipulability, ObstacleClearance, Sin2
-from xjac.singularities.measures import reduced_constraint_matrix
+from xjac.redundancy.constraints import Optimal
+from xjac.redundancy.criteria import JointCentering, Manipulability, ObstacleClearance
 
 ORIENTED = [
     Chain(np.array([1.0, 0.8, 0.6, 0.4]), orientation=True),
@@ -63,39 +62,6 @@ def test_the_null_basis_of_the_task_jacobian(k: int, data: st.DataObject) -> Non
     )
     frame = np.concatenate([np.swapaxes(kin.J, -1, -2), N], axis=-1)
     assert np.all(np.linalg.det(frame[full]) > 0)  # oriented: det [J^T N] > 0
-
-
-def _constraints(chain: Chain) -> list:
-    if chain.redundancy == 1:
-        return [
-            Optimal(JointCentering(np.zeros(chain.n), np.ones(chain.n)), "minimize"),
-            Optimal(Manipulability()),
-            JointEquality((2, 3)),
-        ]
-    return [
-        Optimal(JointCentering(np.full(chain.n, 0.3), np.ones(chain.n)), "minimize"),
-        Optimal(Sin2()),
-        Stack(tuple(JointEquality((i + 1, i + 2)) for i in range(chain.redundancy))),
-    ]
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, len(ORIENTED) - 1), st.data())
-def test_theorem_3_2_with_a_tip_orientation(k: int, data: st.DataObject) -> None:
-    """det J_e = det B sqrt(det J J^T), B = (dG/dtheta) N, with the 3 x n task Jacobian."""
-    chain = ORIENTED[k]
-    theta = data.draw(configurations(chain.n, 4))
-    kin = Kinematics(chain, theta)
-    full = sigma_min_J(kin.J) > 1e-4
-    if not np.any(full):
-        return
-    kin = Kinematics(chain, theta[full])
-    for constraint in _constraints(chain):
-        J_e = extended_jacobian(constraint, kin)
-        assert J_e.shape[-2:] == (chain.n, chain.n)
-        B = reduced_constraint_matrix(constraint, kin)
-        gram = np.linalg.det(kin.J @ np.swapaxes(kin.J, -1, -2))
-        np.testing.assert_allclose(np.linalg.det(J_e), np.linalg.det(B) * np.sqrt(gram), atol=1e-9, rtol=1e-9)
 
 
 @settings(max_examples=60, deadline=None)

@@ -9,14 +9,28 @@ from hypothesis import strategies as st
 
 from tests.conftest import CHAINS, TASKS, UNIT3, configurations
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import sigma_min_J
-from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough, extended_jacobian
-from xjac.redundancy.criteria import LinkLineDistance, Sin2
+from xjac.redundancy.constraints import JointEquality, Optimal, Stack, TipNormalThrough, extended_jacobian
+from xjac.redundancy.criteria import JointCentering, LinkLineDistance, Sin2
 from xjac.redundancy.projection import project
 from xjac.singularities.measures import kind_of, measures, reduced_constraint_matrix
 
+#: with a tip orientation (m = 3): the 3 x n task Jacobian in J_e and in N
+ORIENTED = [
+    Chain(np.array([1.0, 0.8, 0.6, 0.4]), orientation=True),
+    Chain(np.array([0.5, 1.2, 0.9, 0.7, 0.3]), orientation=True),
+    Chain(np.full(6, 0.3), orientation=True),
+]
+ALL_CHAINS = CHAINS + ORIENTED
 
-def constraints_for(n: int) -> list:
+
+def constraints_for(n: int, chain: Chain | None = None) -> list:
+    if chain is not None and chain.orientation:
+        free = chain.redundancy
+        stack = Stack(tuple(JointEquality((i + 1, i + 2)) for i in range(free)))
+        centering = Optimal(JointCentering(np.full(n, 0.3), np.ones(n)), "minimize")
+        return [centering, Optimal(Sin2()), JointEquality((2, 3)) if free == 1 else stack]
     if n == 3:
         return [
             Optimal(Sin2()),
@@ -27,21 +41,22 @@ def constraints_for(n: int) -> list:
     return [Optimal(Sin2())]
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, len(CHAINS) - 1), st.data())
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, len(ALL_CHAINS) - 1), st.data())
 def test_theorem_3_2_det_Je_factors_through_the_reduced_matrix(k: int, data: st.DataObject) -> None:
     # With J of full rank, [J; dG] [J^+ N] = [[I, 0], [A, B]] (eq. 3.6), and det [J^+ N] =
     # 1 / sqrt(det J J^T) for the oriented orthonormal N, so
     #     det J_e = det B * sqrt(det J J^T):
-    # J_e is singular exactly when B = (dG/dtheta) N is (Theorem 3.2).
-    chain = CHAINS[k]
+    # J_e is singular exactly when B = (dG/dtheta) N is (Theorem 3.2); with a tip orientation the
+    # same holds for the 3 x n task Jacobian (m = 3).
+    chain = ALL_CHAINS[k]
     theta = data.draw(configurations(chain.n, 4))
     kin = Kinematics(chain, theta)
     full_rank = sigma_min_J(kin.J) > 1e-4
     if not np.any(full_rank):
         return
     kin = Kinematics(chain, theta[full_rank])
-    for constraint in constraints_for(chain.n):
+    for constraint in constraints_for(chain.n, chain):
         J_e = extended_jacobian(constraint, kin)
         B = reduced_constraint_matrix(constraint, kin)
         gram = np.linalg.det(kin.J @ np.swapaxes(kin.J, -1, -2))
