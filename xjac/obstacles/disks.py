@@ -124,17 +124,25 @@ def _least_over_links(
     5 times faster than the (K, m, n) table with its reductions over the short link axis."""
     p = joint_positions(chain, theta)
     cx, cy = centers[:, 0], centers[:, 1]
-    best = np.full((len(theta), len(radii)), np.inf)
-    which = np.zeros(best.shape, dtype=int)
-    for k in range(chain.n):
+    shape = (len(theta), len(radii))
+    best = np.full(shape, np.inf)
+    which = np.zeros(shape, dtype=int)
+    wx, wy, s, scratch = np.empty(shape), np.empty(shape), np.empty(shape), np.empty(shape)
+    for k in range(chain.n):  # the same arithmetic as written out, in place (no temporaries)
         ax, ay = p[:, k, 0:1], p[:, k, 1:2]
         dx, dy = p[:, k + 1, 0:1] - ax, p[:, k + 1, 1:2] - ay
-        wx, wy = cx - ax, cy - ay
-        s = np.clip((wx * dx + wy * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
-        ex, ey = wx - s * dx, wy - s * dy
-        d2 = ex * ex + ey * ey
-        closer = d2 < best
-        best = np.where(closer, d2, best)
+        np.subtract(cx, ax, out=wx)
+        np.subtract(cy, ay, out=wy)
+        np.multiply(wx, dx, out=s)
+        s += np.multiply(wy, dy, out=scratch)
+        s /= np.maximum(dx * dx + dy * dy, 1e-300)
+        np.clip(s, 0.0, 1.0, out=s)
+        wx -= np.multiply(s, dx, out=scratch)  # now e = w - s d
+        wy -= np.multiply(s, dy, out=scratch)
+        np.multiply(wx, wx, out=s)  # now d^2
+        s += np.multiply(wy, wy, out=scratch)
+        closer = s < best
+        np.minimum(best, s, out=best)
         which[closer] = k
     return np.sqrt(best) - radii, which
 
