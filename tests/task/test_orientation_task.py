@@ -135,7 +135,9 @@ def test_random_oriented_tasks_keep_the_verdict_rule(tmp_path: Path, task: dict)
     assert np.all(np.isfinite(joints)) and np.all(np.isfinite(tips))
     reach = sum(task["mechanism"]["links"])
     if result.exit_code == 0:
-        assert np.max(np.abs(joints.sum(axis=1) - targets[:, 2])) * reach <= 1e-9 * reach
+        turned = (joints.sum(axis=1) - targets[:, 2] + np.pi) % (2 * np.pi) - np.pi  # whole turns are one angle
+        assert np.max(np.abs(turned)) <= 1e-9
+        assert np.max(np.abs(tips[:, 2] - targets[:, 2])) <= 1e-9  # logged as the angle nearest the target
         assert np.max(np.linalg.norm(tips[:, :2] - targets[:, :2], axis=1)) <= 1e-9 * reach
     else:
         assert report["status"] == "stopped" or report["violations"]
@@ -150,3 +152,29 @@ def test_the_two_row_tools_refuse_an_orientation_task_in_one_line() -> None:
         assert result.exit_code == 4 and "Traceback" not in result.output
         [line] = result.stderr.strip().splitlines()
         assert "orientation" in line or "four-link chain with two" in line
+
+
+def test_found_a_start_wrapped_joint_by_joint_is_a_whole_turn_off_its_orientation(tmp_path: Path) -> None:
+    """The hunt's find: the start solve wraps each joint to (-pi, pi], which moved the sum of the
+    joints by -2 pi; compared unwrapped, the orientation was 2 pi off, the plan stopped at t = 0 and
+    the switching path left its sample without a constraint label (the log writer then failed)."""
+    task = {
+        "name": "hunt",
+        "mechanism": {"links": [0.5, 1.0, 0.25, 1.0]},
+        "path": {"start": [0.5, 0.0], "orientation": 0.0, "segments": [{"hold": {}, "duration": 1.0}]},
+        "initial": {"auto": True},
+        "redundancy": {
+            "constraints": {
+                "a": {"optimal": {"criterion": {"sin2": {}}, "goal": "maximize"}},
+                "b": {"optimal": {"criterion": {"sin2": {}}, "goal": "maximize"}},
+            }
+        },
+        "settings": {"rate": 50, "on_singularity": "stop", "switch_policy": "wait"},
+        "switching": [{"from": "a", "to": "b", "when": {"after": 0.0}}],
+    }
+    path = tmp_path / "wrapped.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    result = runner.invoke(app, ["plan", str(path), "-o", str(tmp_path / "wrapped.mcap"), "--json"])
+    assert result.exit_code == 0, result.output
+    joints, tips, targets = _log(tmp_path / "wrapped.mcap")
+    assert len(joints) == 51 and np.max(np.abs(tips[:, 2] - targets[:, 2])) < 1e-9

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from xjac.arrays import FloatArray, frozen, row_norms
+from xjac.arrays import FloatArray, frozen, row_norms, wrap
 from xjac.errors import ModelError
 from xjac.kinematics.linalg import TINY
 
@@ -110,10 +110,21 @@ def task_value(chain: Chain, theta: FloatArray) -> FloatArray:
     return np.concatenate([tip, np.sum(np.asarray(theta, dtype=float), axis=-1)[..., None]], axis=-1)
 
 
+def task_difference(chain: Chain, value: FloatArray, target: FloatArray) -> FloatArray:
+    """task - target, the orientation's difference wrapped to (-pi, pi]: joints that differ by whole
+    turns are one configuration, so their orientations are one angle (found by the hunt: a start
+    wrapped joint by joint was 2 pi off its orientation)."""
+    difference = np.asarray(value, dtype=float) - target
+    if chain.orientation:
+        difference = np.array(difference, copy=True)
+        difference[..., 2] = wrap(difference[..., 2])
+    return difference
+
+
 def task_error(chain: Chain, tip: FloatArray, target: FloatArray) -> FloatArray:
     """|task - target| in lengths: an orientation error of e rad counts as e * reach (the arc the
     reach sweeps), so one tolerance relative to the reach bounds position and orientation alike."""
-    difference = np.asarray(tip, dtype=float) - target
+    difference = task_difference(chain, tip, target)
     if chain.orientation:
         difference = difference * np.array([1.0, 1.0, chain.reach])
     return np.asarray(np.linalg.norm(difference, axis=-1), dtype=float)

@@ -13,7 +13,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.chain import Chain, task_difference
 from xjac.kinematics.linalg import damped_solve, robust_solve
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
@@ -24,8 +24,9 @@ PATIENCE = 12  # multi-start: Newton iterations a seed may go without lowering i
 
 def _residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, kin: Kinematics) -> FloatArray:
     if constraint is None:
-        return (kin.tip - x0) / chain.task_scale
-    return np.concatenate([kin.tip - x0, constraint.value(kin)], axis=-1) / cached_row_scale(chain, constraint)
+        return task_difference(chain, kin.tip, x0) / chain.task_scale
+    F = np.concatenate([task_difference(chain, kin.tip, x0), constraint.value(kin)], axis=-1)
+    return F / cached_row_scale(chain, constraint)
 
 
 def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:

@@ -7,7 +7,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import task_error
+from xjac.kinematics.chain import task_difference, task_error
 from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Optimal, extended_jacobian, residual
@@ -38,7 +38,10 @@ def assemble(
     if names is None:
         labels = np.full(t.size, index[problem.active], dtype=int)
     else:
-        labels = np.array([index[name] for name in names[: t.size]], dtype=int)
+        # a plan lost at its first sample under a switching rule kept the start with no name (found
+        # by the hunt): samples without one are the active constraint's until a name is known
+        named = [index[name] for name in names[: t.size]]
+        labels = np.array(named + [named[-1] if named else index[problem.active]] * (t.size - len(named)), dtype=int)
     n = problem.chain.n
     J_e: FloatArray | None = None  # rows scaled (scale.py): units-free measures; the numpy path's only
     residuals, criterion = np.zeros(t.size), np.zeros(t.size)
@@ -85,6 +88,8 @@ def assemble(
     if np.any(numpy):  # the kernel measured tip and verdict measures for its samples only
         tips = Kinematics(problem.chain, theta).tip
         error = task_error(problem.chain, tips, target)
+    if problem.chain.orientation:  # the orientation as the angle nearest its target (whole turns apart)
+        tips = target + task_difference(problem.chain, tips, target)
     first = problem.constraints[problem.active]
     has_self_motion = problem.chain.n > 2
     extremum = (

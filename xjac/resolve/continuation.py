@@ -20,7 +20,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.chain import Chain, task_difference
 from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.paths import Geometry
 from xjac.redundancy.constraints import Constraint, extended_jacobian
@@ -85,7 +85,9 @@ class Branch:
 
     def residual(self, kin: Kinematics, u: FloatArray) -> FloatArray:
         """[f - c(u); G] / scale, shape (..., n)."""
-        H = np.concatenate([kin.tip - self.geometry.point(u), self.constraint.value(kin)], axis=-1)
+        H = np.concatenate(
+            [task_difference(self.chain, kin.tip, self.geometry.point(u)), self.constraint.value(kin)], axis=-1
+        )
         return H / self.scale
 
     def jacobian(self, kin: Kinematics) -> FloatArray:

@@ -13,6 +13,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Lost, SingularityHit, singularity_hit
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import task_difference
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.problem import Problem
 from xjac.resolve.methods import VELOCITIES
@@ -42,7 +43,9 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
             raise _Budget
         kin = Kinematics(chain, theta_now)
         target, speed = problem.path.reference(np.array([time]))
-        return velocity(constraint, settings, kin, speed[0] + settings.tip_feedback * (target[0] - kin.tip))
+        return velocity(
+            constraint, settings, kin, speed[0] - settings.tip_feedback * task_difference(chain, kin.tip, target[0])
+        )
 
     piece = Piece()
     try:

@@ -25,10 +25,10 @@ def condition(problem: Problem, rule: SwitchRule, t: FloatArray, tips: FloatArra
         return np.min(clearances(problem.chain, theta, disks), axis=(1, 2)) < trigger.distance
     assert trigger.center is not None
     if trigger.region == "circle":
-        inside = np.linalg.norm(tips - trigger.center, axis=-1) < trigger.radius
+        inside = np.linalg.norm(tips[:, :2] - trigger.center, axis=-1) < trigger.radius  # the tip's position
     else:
         assert trigger.normal is not None
-        inside = (tips - trigger.center) @ trigger.normal >= 0.0
+        inside = (tips[:, :2] - trigger.center) @ trigger.normal >= 0.0
     return inside if trigger.kind == "enter" else ~inside
 
 
