@@ -129,6 +129,17 @@ def _median_seconds(job, repeats: int = 5) -> float:  # noqa: ANN001
     return statistics.median(times)
 
 
+def _interleaved(first, second, repeats: int = 7) -> tuple[float, float]:  # noqa: ANN001
+    """Medians of two jobs timed alternately (machine noise hits both alike)."""
+    a, b = [], []
+    for _ in range(repeats):
+        for job, times in ((first, a), (second, b)):
+            begin = time.perf_counter()
+            job()
+            times.append(time.perf_counter() - begin)
+    return statistics.median(a), statistics.median(b)
+
+
 def scaling() -> dict[str, float]:
     """Per-sample cost at n = 20 against n = 3, 100 obstacles against none, initial.auto at n = 20."""
     from dataclasses import replace
@@ -156,8 +167,7 @@ def scaling() -> dict[str, float]:
 
     n3, n20 = chain_problem(3), chain_problem(20)
     plan(n3), plan(n20)
-    per_3 = _median_seconds(lambda: plan(n3)) / 1000
-    per_20 = _median_seconds(lambda: plan(n20)) / 1000
+    per_3, per_20 = (seconds / 1000 for seconds in _interleaved(lambda: plan(n3), lambda: plan(n20)))
     auto = replace(n20, initial=Initial(guess=None))
     auto_s = _median_seconds(lambda: plan(replace(auto, path=replace(n20.path))), 1)
     base = reference_problem()
@@ -165,8 +175,7 @@ def scaling() -> dict[str, float]:
     far = [Disk(f"d{k}", np.array([8.0 + rng.uniform(0, 5), rng.uniform(-5, 5)]), 0.1) for k in range(100)]
     crowded = replace(base, obstacles=tuple(far))
     plan(crowded)
-    none_s = _median_seconds(lambda: plan(base))
-    crowded_s = _median_seconds(lambda: plan(crowded))
+    none_s, crowded_s = _interleaved(lambda: plan(base), lambda: plan(crowded))
     return {
         "per_sample_n3_s": per_3,
         "per_sample_n20_s": per_20,
@@ -237,6 +246,7 @@ def main() -> None:
         )
     if compiled is None:  # without the `fast` extra, the numpy path is xjac
         xjac_times, run = numpy_times, run_numpy
+    scaled = scaling()  # in-process ratios first, before the subprocess-heavy measures below
     xjac_s, baseline_s = statistics.median(xjac_times), statistics.median(baseline_times)
     ivp_s, numpy_s = statistics.median(ivp_times), statistics.median(numpy_times)
     summary = {
@@ -267,7 +277,7 @@ def main() -> None:
         "xjac_help_s": help_seconds(),
         **_examples(),
         **process_ratio(100_000),
-        **scaling(),
+        **scaled,
         "python": sys.version.split()[0],
         "numpy": np.__version__,
     }

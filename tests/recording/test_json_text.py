@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from xjac.recording.json_text import Template, columns, float_texts
+from xjac.recording.json_text import Template, _orjson, columns, float_texts, trusted
 
 orjson = pytest.importorskip("orjson")  # in the test extra; the fast extra brings it to users
 
@@ -92,3 +92,18 @@ def test_a_filled_template_is_the_json_of_the_values() -> None:
     out = Template('{"a":@,"b":[@]}').fill(columns(float_texts(values), 2))
     assert [json.loads(m) for m in out] == [{"a": 1e-5, "b": [2.0]}, {"a": -0.0, "b": [1e300]}]
     assert out[0] == json.dumps({"a": 1e-5, "b": [2.0]}, separators=(",", ":")).encode()
+
+
+def test_the_installed_orjson_is_trusted_and_a_differently_formatting_one_is_not() -> None:
+    """The fast path is really taken here (so the tests above test it), and an engine whose text
+    differs from repr's, such as one writing 1.0 as "1", is refused before it writes a log."""
+    assert _orjson() is orjson and trusted(orjson)
+
+    class Terse:  # a stand-in for a JSON library that formats floats its own way
+        OPT_SERIALIZE_NUMPY = 0
+
+        @staticmethod
+        def dumps(values: np.ndarray, option: int = 0) -> bytes:
+            return ("[" + ",".join(f"{v:g}" for v in values) + "]").encode()
+
+    assert not trusted(Terse)  # type: ignore[arg-type]

@@ -23,13 +23,26 @@ HOLE = "@"  # marks a hole in a template's text; the texts here hold no other "@
 _ENGINE: list[ModuleType | None] = []
 
 
+#: numbers whose text orjson must write exactly as repr does before it is trusted (a release that
+#: formats differently, such as "1" for 1.0, falls back to repr: slower, the same bytes)
+PROBES = (0.0, -0.0, 1.0, -2.5, 0.1, 1e-4, 0.00012345, 123456.0, 1e15, 1234567890123456.0, 9.99e15, 2.0**52 + 1, 1 / 3)
+
+
 def _orjson() -> ModuleType | None:
     if not _ENGINE:
         try:
-            _ENGINE.append(importlib.import_module("orjson"))
+            engine: ModuleType | None = importlib.import_module("orjson")
         except ImportError:  # the fast extra is absent: repr for every float, the same bytes
-            _ENGINE.append(None)
+            engine = None
+        _ENGINE.append(engine if engine is not None and trusted(engine) else None)
     return _ENGINE[0]
+
+
+def trusted(engine: ModuleType) -> bool:
+    """Does `engine` (orjson) write the PROBES exactly as repr does?"""
+    probes = np.array(PROBES)
+    text = engine.dumps(probes, option=engine.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
+    return bool(text == [repr(float(v)).encode() for v in probes])
 
 
 def float_texts(values: FloatArray, engine: ModuleType | None = None, use_engine: bool = True) -> list[bytes]:
