@@ -41,9 +41,11 @@ def atlas(
     if plot is not None:
         require_extra("matplotlib", "plot")
     with exit_codes():
+        from dataclasses import replace
+
         import numpy as np
 
-        from xjac.resolve.predict import on_start_branch, start_branch
+        from xjac.resolve.predict import on_start_branch, predicted_hits, start_branch
         from xjac.section4.atlas import atlas as make_atlas
         from xjac.section4.atlas import path_crossings, preimage_counts
         from xjac.section4.curves import critical_curves, path_meetings
@@ -62,7 +64,9 @@ def atlas(
         crossings = path_crossings(problem.chain, chosen, t, tips, result.kinematic_radii)
         curves = critical_curves(problem.chain, chosen)
         meetings = path_meetings(curves, t, tips, 1e-6 * problem.chain.reach)
-        on_branch = on_start_branch(meetings, curves, t, start_branch(problem, name, t, tips))
+        branch = start_branch(problem, name, t, tips)
+        on_branch = on_start_branch(meetings, curves, t, branch)
+        predicted = predicted_hits(replace(problem, active=name), meetings, on_branch, t, branch)
         offset = 1e-3 * problem.chain.reach
         sides = [curve.sides(lambda points: preimage_counts(problem.chain, chosen, points), offset) for curve in curves]
         values, cells = np.unique(result.counts[~np.isnan(result.counts)], return_counts=True)
@@ -82,9 +86,8 @@ def atlas(
                 for m, on in zip(meetings, on_branch, strict=True)
             ],
             "predicted_hits": [
-                {"time": m.time, "tip": list(m.tip), "kind": m.kind, "sheet": m.sheet}
-                for m, on in zip(meetings, on_branch, strict=True)
-                if on
+                {"time": m.time, "tip": list(m.tip), "kind": m.kind, "sheet": m.sheet, "joints": list(m.joints)}
+                for m in predicted
             ],
             "critical_curves": [
                 {
@@ -108,6 +111,10 @@ def atlas(
         else:
             write_lines(
                 [f"{name}: preimages per workspace cell {document['cells_by_preimages']}"]
+                + [
+                    f"  predicted hit on the start's branch at t = {m.time:.4f} s, tip ({m.tip[0]:.4f}, {m.tip[1]:.4f}): {m.kind}"
+                    for m in predicted
+                ]
                 + [
                     f"  path crosses a critical curve at t = {c.time:.4f} s, tip ({c.tip[0]:.4f}, {c.tip[1]:.4f}): {c.kind}, {c.before:g} -> {c.after:g} preimages"
                     for c in crossings

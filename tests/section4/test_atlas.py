@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import TASKS, UNIT3
 from xjac.arrays import wrap
+from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.redundancy.constraints import JointEquality, Optimal, Stack, TipNormalThrough
@@ -309,3 +310,65 @@ def test_the_hits_predicted_on_the_start_branch_are_the_plans(task: str, within:
     assert predicted and len(hits) == 1
     assert abs(predicted[0].time - hits[0].time) < within
     assert len(predicted) < len(meetings)  # each example meets another branch's curve too
+
+
+PREDICTED = {"eq": EQUAL, "tnt": TipNormalThrough(np.array([2.5, 0.0])), "sin2": Optimal(Sin2())}
+_CURVES: dict[str, list] = {}
+
+
+def _predicted_against_planned(name: str, r0: float, a0: float, r1: float, a1: float, guess: list[float]) -> None:
+    from xjac.paths import Line, PathSegment, TipPath
+    from xjac.problem import Initial, Problem, Settings
+    from xjac.resolve.predict import on_start_branch, predicted_hits, start_branch
+    from xjac.section4.curves import critical_curves, path_meetings
+
+    constraint = PREDICTED[name]
+    x0, x1 = r0 * np.array([np.cos(a0), np.sin(a0)]), r1 * np.array([np.cos(a1), np.sin(a1)])
+    problem = Problem(
+        name="predicted",
+        chain=UNIT3,
+        path=TipPath((PathSegment(Line(x0, x1), 0.0, 2.0, "linear"),)),
+        constraints={"c": constraint},
+        active="c",
+        initial=Initial(guess=np.array(guess)),
+        settings=Settings(rate=100.0, on_singularity="stop"),
+    )
+    try:
+        hits = plan(problem).singularities
+    except PlanningError:  # no start on this constraint: nothing to predict either
+        return
+    t = np.linspace(0.0, 2.0, 800)
+    tips, _ = problem.path.reference(t)
+    curves = _CURVES.setdefault(name, critical_curves(UNIT3, constraint))
+    meetings = path_meetings(curves, t, tips, 1e-6 * UNIT3.reach)
+    branch = start_branch(problem, "c", t, tips)
+    predicted = predicted_hits(problem, meetings, on_start_branch(meetings, curves, t, branch), t, branch)
+    assert bool(predicted) == bool(hits), (predicted, hits)
+    if hits:
+        assert abs(predicted[0].time - hits[0].time) < 5e-3
+        assert predicted[0].kind == hits[0].hit_kind
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(
+    st.sampled_from(sorted(PREDICTED)),
+    st.floats(0.3, 2.8),
+    st.floats(-3.1, 3.1),
+    st.floats(0.3, 2.8),
+    st.floats(-3.1, 3.1),
+    st.lists(st.floats(-3, 3), min_size=3, max_size=3),
+)
+# the planner's trace jumped onto the other branch where the line passes 6 mm from the base (theta1
+# turns by pi there) and reported the sign change of det J_e across the jump as a crossing: the
+# distance test in continuation._reject
+@example("eq", 0.7046859355570665, 0.7046859355570665, 1.5, -2.4486384694682894, [-0.2316, 2.0590, -2.3512])
+# two branches 0.04 rad apart where sigma_min(J_e) = 0.006: the trace jumped between them (steps
+# are now at most 2 sigma_min(J_e) long there)
+@example("sin2", 1.7855414168834456, 0.0, 1.7855414168834456, 2.4386736827952493, [2.4387, 2.4387, 1.7855])
+# a kinematic singularity on an optimality condition, which continuation cannot trace (N is
+# undefined there): predicted by where the start's branch ends
+@example("sin2", 0.9492073648408521, 0.0, 1.9436863757138312, 0.0, [-1.203e-07, -2.7550, -2.0995])
+def test_the_atlas_predicts_the_first_hit_of_random_plans(name, r0, a0, r1, a1, guess) -> None:  # noqa: ANN001
+    """Random lines, constraints and start branches on the unit three-bar: the first hit the atlas
+    predicts on the start's branch is the plan's first hit (kind, time to 5e-3 s), or neither has one."""
+    _predicted_against_planned(name, r0, a0, r1, a1, guess)

@@ -68,26 +68,35 @@ class Approach:
     margin_first: int = -1  # the first of them (-1 when none)
 
 
+TIE = 1e-9  # of the reach: clearances this close to the least are a tie, and the first sample wins
 CHUNK = 4096  # samples per pass: (CHUNK, obstacles, links) arrays stay in cache-sized blocks
 
 
 def approaches(
     chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...], chunk: int = CHUNK, margin: float = 0.0
 ) -> tuple[Approach, ...]:
-    """Every obstacle's Approach, from one chunked pass over the samples (memory bounded by CHUNK)."""
+    """Every obstacle's Approach, from one chunked pass over the samples (memory bounded by CHUNK).
+
+    The closest approach is the first sample within TIE (1e-9 of the reach) of the least clearance:
+    a link sliding past a disk at constant distance has a plateau whose exact minimum round-off
+    places anywhere along it (a sample run's closest approach moved by 0.24 s with joints equal
+    to 7e-12)."""
     m = len(disks)
     best, best_at, best_link = np.full(m, np.inf), np.zeros(m, int), np.zeros(m, int)
     count, first_at, first_value, first_link = np.zeros(m, int), np.full(m, -1), np.zeros(m), np.zeros(m, int)
     close, close_at = np.zeros(m, int), np.full(m, -1)
+    tie = TIE * chain.reach
     centers = np.array([disk.center for disk in disks]).reshape(m, 2)
     radii = np.array([disk.radius for disk in disks])
     for begin in range(0, len(theta), chunk):
         per, link = _least_over_links(chain, theta[begin : begin + chunk], centers, radii)  # (K, m)
         rows = np.arange(m)
-        k = per.argmin(axis=0)
-        better = per[k, rows] < best
-        best, best_at = np.where(better, per[k, rows], best), np.where(better, begin + k, best_at)
+        least = per.min(axis=0)
+        k = np.argmax(per <= least + tie, axis=0)  # the first sample of this chunk within TIE of its least
+        better = least < best - tie
+        best_at = np.where(better, begin + k, best_at)
         best_link = np.where(better, link[k, rows] + 1, best_link)
+        best = np.where(better, least, np.minimum(best, least))
         negative = per < 0.0
         count += negative.sum(axis=0)
         first = negative.argmax(axis=0)

@@ -29,6 +29,16 @@ from xjac.redundancy.scale import cached_row_scale
 from xjac.roots import brent_minimize, brent_root
 
 MAX_STEP = 0.25  # arclength in (theta [rad], u) space
+#: near a singular J_e two branches can pass as close as sigma_min(J_e) (an imperfect crossing); steps
+#: no longer than NEAR_STEP sigma_min(J_e) (down to NEAR_FLOOR, and not inside a stretch below the
+#: singularity threshold, where folds and crossings are stepped over and located) keep the trace on its
+#: own branch (the atlas prediction's property test found a trace that
+#: jumped 0.04 rad onto the other branch where sigma_min(J_e) was 0.006, and reported a crossing)
+NEAR_STEP = 2.0
+NEAR_FLOOR = 1e-3
+#: ... and only where J itself is well conditioned (sigma_min(J), row-scaled, at least this): at a
+#: kinematic fold D H loses rank, and short steps there stall where long ones step over and locate it
+NEAR_ALGORITHMIC = 0.1
 MIN_STEP = 1e-9
 CORRECTOR_TOLERANCE = 1e-12  # on the row-scaled residual (scale.py): units-free, above round-off
 ARC_TOLERANCE = 1e-14
@@ -313,8 +323,20 @@ def march(branch: Branch, node: Node, u_target: float, step: float = 0.02) -> Fl
     return None
 
 
-def _reject(node: Node, new: Node) -> bool:
-    return bool(new.tangent @ node.tangent < 0.9)
+#: a corrected node farther than this many step lengths from its prediction may be on another branch
+DRIFT = 0.5
+
+
+def _reject(node: Node, new: Node, h: float | None) -> bool:
+    """A step to retry shorter: the tangent turned by more than 26 degrees, or the corrector moved
+    the node more than DRIFT h from its prediction (Allgower and Georg's distance test). Without the
+    second, a step over a stretch where the branch turns fast (a line passing 6 mm from the base of
+    the closed chain, where theta1 turns by pi) landed on the other branch nearby, and the sign
+    change of det J_e across the jump was reported as a crossing (found by the atlas prediction's
+    property test)."""
+    if new.tangent @ node.tangent < 0.9:
+        return True
+    return h is not None and float(np.linalg.norm(new.z - (node.z + h * node.tangent))) > DRIFT * h
 
 
 def _lost(result: Trace, node: Node, threshold: float, why: str) -> Trace:
@@ -344,12 +366,14 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
             return _lost(result, node, threshold, f"more than {MAX_NODES} continuation steps on one segment")
         landing = node.tangent[-1] > 0 and node.u + h * node.tangent[-1] >= 1.0
         found = _final_step(branch, node) if landing else None
+        predicted = None  # the final step lands on u = 1 from its own prediction: no drift test
         if found is None:
             if landing:
                 h = 0.5 * (1.0 - node.u) / node.tangent[-1]
             found = branch.correct(node.z + h * node.tangent, node.z, node.tangent, h)
+            predicted = h
         new = None if found is None else branch.node(found[0], node.tangent, found[1])
-        if new is None or _reject(node, new):
+        if new is None or _reject(node, new, predicted):
             h *= 0.5
             if h < MIN_STEP:
                 return _lost(result, node, threshold, "the corrector failed at every step size down to 1e-9")
@@ -405,4 +429,6 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
         result.nodes.append(new)
         node = new
         h = min(1.5 * h, MAX_STEP)
+        if not below and new.sigma_min_J >= NEAR_ALGORITHMIC:  # near an algorithmic near-crossing only
+            h = min(h, max(NEAR_STEP * new.sigma_min_Je, NEAR_FLOOR))
     return result
