@@ -368,6 +368,9 @@ def _predicted_against_planned(name: str, r0: float, a0: float, r1: float, a1: f
 # a kinematic singularity on an optimality condition, which continuation cannot trace (N is
 # undefined there): predicted by where the start's branch ends
 @example("sin2", 0.9492073648408521, 0.0, 1.9436863757138312, 0.0, [-1.203e-07, -2.7550, -2.0995])
+# a start already within the singularity threshold (the tip at radius 0.99999 of the unit three-bar):
+# the planner does not count that stretch as a hit, and the prediction does not either
+@example("sin2", 0.99999, -2.7414626223487915, 2.063158299320554, 0.8950336917239952, [0.8137, -2.9341, 0.0])
 def test_the_atlas_predicts_the_first_hit_of_random_plans(name, r0, a0, r1, a1, guess) -> None:  # noqa: ANN001
     """Random lines, constraints and start branches on the unit three-bar: the first hit the atlas
     predicts on the start's branch is the plan's first hit (kind, time to 5e-3 s), or neither has one."""

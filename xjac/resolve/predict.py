@@ -92,7 +92,8 @@ def near_passes(problem: Problem, t: FloatArray, branch: Branch) -> list[PathMee
     measured = measures(problem.constraint, kin)
     threshold = problem.settings.singularity_threshold
     low = measured["sigma_min_Je"] < threshold
-    starts = np.flatnonzero(low & ~np.concatenate([[False], low[:-1]]))
+    # as the planner's trace: a stretch the start is already in is not a hit (found by the property test)
+    starts = np.flatnonzero(low & ~np.concatenate([[True], low[:-1]]))
     out = []
     for k in starts.tolist():
         kind = "kinematic" if measured["sigma_min_J"][k] < threshold else "algorithmic"
