@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -73,6 +76,15 @@ def json_messages(log: Path) -> dict[str, list[dict]]:
         for _, channel, message in make_reader(stream, validate_crcs=True).iter_messages():
             out.setdefault(channel.topic, []).append(json.loads(message.data))
     return out
+
+
+#: the installed console script (next to this interpreter when the venv's bin is not on PATH)
+SCRIPT = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
+
+
+def run_xjac(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+    """`xjac ARGS...` through the installed console script, as a shell runs it (text output)."""
+    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=timeout)
 
 
 def write(tmp_path: Path, name: str, text: str) -> Path:

@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
-from tests.conftest import TASKS
+from tests.conftest import TASKS, run_xjac
 
 runner = CliRunner()
 
@@ -104,19 +101,13 @@ def test_check_prints_the_resolved_task_and_schema_prints_json_schema() -> None:
 
 
 def test_the_installed_console_script(tmp_path: Path) -> None:
-    script = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
     out = tmp_path / "m.mcap"
-    done = subprocess.run(
-        [script, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = run_xjac("plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--json")
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["status"] == "completed"
     assert "ex3_1_manipulability: completed" in done.stderr
     assert len(read_mcap(out)["topics"]["/joint_states"]) == 651
-    done = subprocess.run([script, "--help"], capture_output=True, text=True, timeout=60)
+    done = run_xjac("--help", timeout=60)
     assert done.returncode == 0 and "plan" in done.stdout
 
 

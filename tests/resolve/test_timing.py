@@ -12,7 +12,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import TASKS, UNIT3
+from tests.conftest import TASKS, UNIT3, run_xjac
 from xjac.paths import Hold, Line, PathSegment, TipPath
 from xjac.problem import Initial, Problem, Settings, Timing
 from xjac.redundancy.constraints import Optimal
@@ -130,7 +130,7 @@ def test_retime_without_both_limits_is_one_marked_line(tmp_path: Path) -> None:
     text = (TASKS / "switch_timed.yaml").read_text()
     task = tmp_path / "half.yaml"
     task.write_text(text.replace("  max_joint_acceleration: 8.0\n", "  mode: retime\n"))
-    done = subprocess.run([shutil.which("xjac") or "xjac", "plan", str(task)], capture_output=True, text=True)
+    done = run_xjac("plan", str(task))
     assert done.returncode == 4
     [line] = done.stderr.strip().splitlines()
     assert "timing.mode: retime needs both" in line

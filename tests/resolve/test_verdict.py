@@ -14,7 +14,7 @@ import yaml
 from typer.testing import CliRunner
 
 from cli.main import app
-from tests.conftest import TASKS, write
+from tests.conftest import TASKS, run_xjac, write
 from xjac.resolve.planner import plan
 from xjac.task.build import load_task
 
@@ -249,13 +249,11 @@ def test_clearance_margin_makes_a_near_pass_a_violation(tmp_path: Path) -> None:
     """The two-post circle clears its posts by 0.144: fine with no margin, a `clearance` violation
     (exit 3, not a collision) with settings.clearance_margin: 0.2."""
     import json
-    import shutil
-    import subprocess
 
     text = (TASKS / "two_posts_circle.yaml").read_text()
     task = tmp_path / "margin.yaml"
     task.write_text(text.replace("  on_singularity: continue", "  on_singularity: continue\n  clearance_margin: 0.2"))
-    done = subprocess.run([shutil.which("xjac") or "xjac", "plan", str(task), "--json"], capture_output=True, text=True)
+    done = run_xjac("plan", str(task), "--json")
     report = json.loads(done.stdout)
     assert done.returncode == 3 and report["verdict"] == "violations"
     [found] = report["violations"]

@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +13,7 @@ from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from cli.main import app
-from tests.conftest import TASKS
+from tests.conftest import TASKS, run_xjac
 
 runner = CliRunner()
 
@@ -36,14 +33,8 @@ def _log(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def test_a_four_link_arm_keeps_a_tray_level_along_a_line_then_turns_it(tmp_path: Path) -> None:
-    script = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
     out = tmp_path / "tray.mcap"
-    done = subprocess.run(
-        [script, "plan", str(TASKS / "tray_level.yaml"), "-o", str(out), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = run_xjac("plan", str(TASKS / "tray_level.yaml"), "-o", str(out), "--json")
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert report["verdict"] == "ok" and report["samples"] == 301
