@@ -26,13 +26,14 @@ def sheets(
     with exit_codes():
         import numpy as np
 
+        from xjac.kinematics.chain import planar_only
         from xjac.section4.sheets import Continuum, preimages
         from xjac.task.build import load_task
 
         _, problem, _ = load_task(task)
         x, y = _numbers(at, "--at", 2)
         radius = float(np.hypot(x, y)) if np.isfinite([x, y]).all() else np.inf
-        chain = problem.chain
+        chain = planar_only(problem.chain, "xjac sheets")
         if chain.orientation:
             raise option_error("--at", "the task has a tip orientation: sheets are for tip-position tasks (m = 2)")
         if not (chain.core * (1 - 1e-12) <= radius <= chain.reach * (1 + 1e-12)):
@@ -48,9 +49,7 @@ def sheets(
         if problem.constraints[name].size(problem.chain) != problem.chain.n - 2:
             raise option_error("--constraint", f"{name!r} does not resolve the redundancy")
         try:
-            found = preimages(
-                problem.chain, problem.constraints[name], np.array([x, y]), problem.settings.tolerance * 1e-1
-            )
+            found = preimages(chain, problem.constraints[name], np.array([x, y]), problem.settings.tolerance * 1e-1)
         except Continuum as family:
             document = {
                 "point": [x, y],

@@ -9,7 +9,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.obstacles.disks import Disk
 from xjac.paths import TipPath
 from xjac.redundancy.constraints import Constraint
@@ -142,7 +142,7 @@ class Problem:
     """Everything `plan` needs: chain, tip path, named constraints, method and settings."""
 
     name: str
-    chain: Chain
+    chain: ChainModel
     path: TipPath
     constraints: dict[str, Constraint]
     active: str

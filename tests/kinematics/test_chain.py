@@ -10,8 +10,9 @@ from hypothesis import strategies as st
 from tests.conftest import CHAINS, UNIT3, central_difference, configurations
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import fk, hessian, jacobian, null_basis, third_derivative
+from xjac.kinematics.chain import fk, hessian, jacobian, third_derivative
 from xjac.kinematics.linalg import sigma_min_J, sigma_min_square
+from xjac.kinematics.nullspace import null_basis
 
 chain_index = st.integers(0, len(CHAINS) - 1)
 

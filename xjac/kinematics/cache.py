@@ -4,34 +4,28 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
-
 from xjac.arrays import FloatArray, frozen
-from xjac.kinematics.chain import (
-    Chain,
-    hessian_from_lever,
-    joint_positions,
-    null_basis,
-    rotate90,
-    third_from_lever,
-    with_orientation_rows,
-)
 from xjac.kinematics.linalg import inverse_jjt
+from xjac.kinematics.model import ChainModel
+from xjac.kinematics.nullspace import null_basis
 
 
 class Kinematics:
-    """Everything about configurations theta (..., n) of a chain, each part computed once.
+    """Everything about configurations theta (..., n) of any chain (model.ChainModel), each part
+    computed once.
 
     Criteria and constraints take a Kinematics so that one evaluation of G and dG/dtheta
-    shares the joint positions, Jacobian and Hessian instead of recomputing them.
+    shares the joint positions, Jacobian and Hessian instead of recomputing them. The chain
+    computes each part (its hooks `positions_of`, `jacobian_of`, ...); this class only caches.
     """
 
-    def __init__(self, chain: Chain, theta: FloatArray) -> None:
+    def __init__(self, chain: ChainModel, theta: FloatArray) -> None:
         self.chain = chain
         self.theta = frozen(theta)
         self._cache: dict[str, FloatArray] = {}
 
-    def _get(self, key: str, make: Callable[[], FloatArray]) -> FloatArray:
+    def memo(self, key: str, make: Callable[[], FloatArray]) -> FloatArray:
+        """The value cached under `key`, made once (chains keep their intermediates here)."""
         value = self._cache.get(key)
         if value is None:
             value = self._cache[key] = make()
@@ -39,61 +33,54 @@ class Kinematics:
 
     @property
     def positions(self) -> FloatArray:
-        """p_0 .. p_n, shape (..., n + 1, 2)."""
-        return self._get("positions", lambda: joint_positions(self.chain, self.theta))
+        """p_0 .. p_n, shape (..., n + 1, dimension)."""
+        return self.memo("positions", lambda: self.chain.positions_of(self))
 
     @property
     def position(self) -> FloatArray:
-        """The tip position p_n, shape (..., 2)."""
+        """The tip position p_n, shape (..., dimension)."""
         return self.positions[..., -1, :]
 
     @property
     def tip(self) -> FloatArray:
-        """The task vector: p_n, and with orientation the last link's angle, shape (..., m)."""
-        if not self.chain.orientation:
-            return self.position
-        return self._get("tip", lambda: np.concatenate([self.position, self.theta.sum(axis=-1)[..., None]], axis=-1))
-
-    @property
-    def lever(self) -> FloatArray:
-        """p_n - p_{k-1}, shape (..., n, 2)."""
-        return self._get("lever", lambda: self.positions[..., -1:, :] - self.positions[..., :-1, :])
-
-    @property
-    def Jp(self) -> FloatArray:
-        """The position Jacobian df/dtheta, shape (..., 2, n)."""
-        return self._get("Jp", lambda: np.swapaxes(rotate90(self.lever), -1, -2))
+        """The task vector, shape (..., m)."""
+        return self.memo("tip", lambda: self.chain.tip_of(self))
 
     @property
     def J(self) -> FloatArray:
         """The task Jacobian, shape (..., m, n)."""
-        return self._get("J", lambda: with_orientation_rows(self.chain, self.Jp, 1))
-
-    @property
-    def Hp(self) -> FloatArray:
-        """d2f / dtheta2 of the tip position, shape (..., 2, n, n)."""
-        return self._get("Hp", lambda: hessian_from_lever(self.lever))
+        return self.memo("J", lambda: self.chain.jacobian_of(self))
 
     @property
     def H(self) -> FloatArray:
-        """d2 task / dtheta2, shape (..., m, n, n)."""
-        return self._get("H", lambda: with_orientation_rows(self.chain, self.Hp, 2))
-
-    @property
-    def Tp(self) -> FloatArray:
-        """d3f / dtheta3 of the tip position, shape (..., 2, n, n, n)."""
-        return self._get("Tp", lambda: third_from_lever(self.lever))
+        """dJ[a, k] / dtheta_l, shape (..., m, n, n) (the task's Hessian where the task is a function)."""
+        return self.memo("H", lambda: self.chain.hessian_of(self))
 
     @property
     def T(self) -> FloatArray:
-        """d3 task / dtheta3, shape (..., m, n, n, n)."""
-        return self._get("T", lambda: with_orientation_rows(self.chain, self.Tp, 3))
+        """d2J[a, k] / dtheta_l dtheta_q, shape (..., m, n, n, n)."""
+        return self.memo("T", lambda: self.chain.third_of(self))
+
+    @property
+    def Jp(self) -> FloatArray:
+        """The tip-position rows of J, shape (..., dimension, n)."""
+        return self.J[..., : self.chain.dimension, :]
+
+    @property
+    def Hp(self) -> FloatArray:
+        """The tip-position rows of H, shape (..., dimension, n, n)."""
+        return self.H[..., : self.chain.dimension, :, :]
+
+    @property
+    def Tp(self) -> FloatArray:
+        """The tip-position rows of T, shape (..., dimension, n, n, n)."""
+        return self.T[..., : self.chain.dimension, :, :, :]
 
     @property
     def N(self) -> FloatArray:
         """Oriented orthonormal null basis of J, shape (..., n, n - m)."""
-        return self._get("N", lambda: null_basis(self.J))
+        return self.memo("N", lambda: null_basis(self.J))
 
     @property
     def JJt_inverse(self) -> FloatArray:
-        return self._get("JJt_inverse", lambda: inverse_jjt(self.J))
+        return self.memo("JJt_inverse", lambda: inverse_jjt(self.J))

@@ -21,13 +21,17 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from xjac.arrays import FloatArray, frozen, row_norms, wrap
+from xjac.arrays import FloatArray, frozen, wrap
 from xjac.errors import ModelError
-from xjac.kinematics.linalg import TINY
+from xjac.kinematics.model import ChainModel
+
+if TYPE_CHECKING:
+    from xjac.kinematics.cache import Kinematics
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,14 +78,57 @@ class Chain:
         return float(self.links.sum())
 
     @property
+    def dimension(self) -> int:
+        """The plane: 2."""
+        return 2
+
+    @property
+    def angular_task(self) -> bool:
+        """Whether the task has an angle row (one that wraps): with `orientation`."""
+        return self.orientation
+
+    @property
+    def link_lengths(self) -> FloatArray:
+        """r_1 .. r_n."""
+        return self.links
+
+    def joint_positions(self, theta: FloatArray) -> FloatArray:
+        return joint_positions(self, theta)
+
+    def task_value(self, theta: FloatArray) -> FloatArray:
+        return task_value(self, theta)
+
+    def task_difference(self, value: FloatArray, target: FloatArray) -> FloatArray:
+        return task_difference(self, value, target)
+
+    def task_error(self, value: FloatArray, target: FloatArray) -> FloatArray:
+        return task_error(self, value, target)
+
+    # Kinematics hooks (model.ChainModel): the closed forms share the levers p_n - p_{k-1}.
+    def positions_of(self, kin: Kinematics) -> FloatArray:
+        return joint_positions(self, kin.theta)
+
+    def tip_of(self, kin: Kinematics) -> FloatArray:
+        if not self.orientation:
+            return kin.position
+        return np.concatenate([kin.position, kin.theta.sum(axis=-1)[..., None]], axis=-1)
+
+    def _lever(self, kin: Kinematics) -> FloatArray:
+        return kin.memo("lever", lambda: kin.positions[..., -1:, :] - kin.positions[..., :-1, :])
+
+    def jacobian_of(self, kin: Kinematics) -> FloatArray:
+        return with_orientation_rows(self, np.swapaxes(rotate90(self._lever(kin)), -1, -2), 1)
+
+    def hessian_of(self, kin: Kinematics) -> FloatArray:
+        return with_orientation_rows(self, hessian_from_lever(self._lever(kin)), 2)
+
+    def third_of(self, kin: Kinematics) -> FloatArray:
+        return with_orientation_rows(self, third_from_lever(self._lever(kin)), 3)
+
+    @property
     def core(self) -> float:
         """Radius of the unreachable disk around the base: max(0, 2 max r_i - sum r_i)."""
         return float(max(0.0, 2.0 * self.links.max() - self.links.sum()))
-
-
-def link_angles(theta: FloatArray) -> FloatArray:
-    """Absolute link directions phi_i = theta_1 + ... + theta_i [rad], shape (..., n)."""
-    return np.cumsum(theta, axis=-1)
 
 
 def joint_positions(chain: Chain, theta: FloatArray) -> FloatArray:
@@ -197,52 +244,8 @@ def third_derivative(chain: Chain, theta: FloatArray) -> FloatArray:
     return with_orientation_rows(chain, third_from_lever(tip_lever(chain, theta)), 3)
 
 
-def null_basis(J: FloatArray) -> FloatArray:
-    """An oriented orthonormal basis N of the null space of an (..., m, n) J, shape (..., n, n - m).
-
-    For n = 3, m = 2 this is the cross product of the two rows of J, normalized: smooth wherever
-    J has full rank. Otherwise it comes from a complete QR factorization of J^T, with its
-    last column flipped where needed so that det [J^T N] > 0; the basis then varies with
-    theta only by a rotation inside the null space, which leaves the zero set of N^T grad g
-    and the sign of det J_e unchanged.
-    """
-    m = J.shape[-2]
-    if J.shape[-1] == 3 and m == 2:
-        a, b = J[..., 0, :], J[..., 1, :]
-        c = np.empty(a.shape)
-        c[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-        c[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-        c[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-        norm = row_norms(c)[..., None]
-        return (c / np.maximum(norm, TINY))[..., None]
-    if J.shape[-1] == m:  # no redundancy: the null space of a full-rank J is {0}
-        return np.zeros(J.shape[:-2] + (m, 0))
-    q, r = np.linalg.qr(np.swapaxes(J, -1, -2), mode="complete")
-    product = np.linalg.det(q)
-    for k in range(m):
-        product = product * r[..., k, k]
-    sign = np.sign(product)
-    sign = np.where(sign == 0, 1.0, sign)
-    basis = q[..., :, m:].copy()
-    basis[..., :, -1] *= sign[..., None]
-    return basis
-
-
-def position_derivatives(positions: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """d p_i / d theta and d2 p_i / d theta2 for every joint position p_0..p_n.
-
-    With 0-based joint l turning every p_i with i > l about p_l:
-        d p_i / d theta_l             = R (p_i - p_l)                 (i > l, else 0)
-        d2 p_i / d theta_l d theta_m  = -(p_i - p_max(l,m))           (i > max(l, m), else 0)
-    Shapes (..., n + 1, 2, n) and (..., n + 1, 2, n, n).
-    """
-    count = positions.shape[-2]
-    n = count - 1
-    first = np.zeros(positions.shape[:-2] + (count, 2, n))
-    second = np.zeros(positions.shape[:-2] + (count, 2, n, n))
-    for i in range(1, count):
-        for q in range(i):
-            first[..., i, :, q] = rotate90(positions[..., i, :] - positions[..., q, :])
-            for m in range(i):
-                second[..., i, :, q, m] = -(positions[..., i, :] - positions[..., max(q, m), :])
-    return first, second
+def planar_only(chain: ChainModel, what: str) -> Chain:
+    """`chain` as a planar Chain, or a ModelError saying that `what` works for planar chains only."""
+    if not isinstance(chain, Chain):
+        raise ModelError(f"{what}: works for planar chains (mechanism.links) only")
+    return chain

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from xjac.arrays import FloatArray, frozen
-from xjac.kinematics.chain import Chain, joint_positions
+from xjac.kinematics.model import ChainModel
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,9 +39,9 @@ def segment_point_distance(a: FloatArray, b: FloatArray, point: FloatArray) -> F
     return np.asarray(np.sqrt(ex * ex + ey * ey))
 
 
-def clearances(chain: Chain, theta: FloatArray, disks: tuple[Disk, ...]) -> FloatArray:
+def clearances(chain: ChainModel, theta: FloatArray, disks: tuple[Disk, ...]) -> FloatArray:
     """Clearance of every link to every disk, shape (..., obstacles, links)."""
-    p = joint_positions(chain, theta)  # (..., n + 1, 2)
+    p = chain.joint_positions(theta)  # (..., n + 1, 2)
     if not disks:
         return np.zeros(theta.shape[:-1] + (0, chain.n))
     centers = np.array([disk.center for disk in disks])  # (m, 2)
@@ -73,7 +73,12 @@ CHUNK = 4096  # samples per pass: (CHUNK, obstacles, links) arrays stay in cache
 
 
 def approaches(
-    chain: Chain, t: FloatArray, theta: FloatArray, disks: tuple[Disk, ...], chunk: int = CHUNK, margin: float = 0.0
+    chain: ChainModel,
+    t: FloatArray,
+    theta: FloatArray,
+    disks: tuple[Disk, ...],
+    chunk: int = CHUNK,
+    margin: float = 0.0,
 ) -> tuple[Approach, ...]:
     """Every obstacle's Approach, from one chunked pass over the samples (memory bounded by CHUNK).
 
@@ -125,13 +130,13 @@ def approaches(
 
 
 def _least_over_links(
-    chain: Chain, theta: FloatArray, centers: FloatArray, radii: FloatArray
+    chain: ChainModel, theta: FloatArray, centers: FloatArray, radii: FloatArray
 ) -> tuple[FloatArray, np.ndarray]:
     """Per sample and obstacle: the least clearance over the links and which link (0-based), (K, m).
 
     A loop over links on (K, m) arrays with squared distances (one square root at the end): measured
     5 times faster than the (K, m, n) table with its reductions over the short link axis."""
-    p = joint_positions(chain, theta)
+    p = chain.joint_positions(theta)
     cx, cy = centers[:, 0], centers[:, 1]
     shape = (len(theta), len(radii))
     best = np.full(shape, np.inf)

@@ -19,6 +19,7 @@ import numpy as np
 
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
+from xjac.kinematics.chain import planar_only
 from xjac.problem import Problem
 from xjac.recording.urdf import urdf
 from xjac.run import Run
@@ -147,7 +148,7 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
         raise XjacError("--ros2 needs mcap-ros2-support: pip install 'xjac[ros2]'") from None
     names = [f"joint{i + 1}" for i in range(run.theta.shape[1])]
     times = (np.round(run.t * 1e9).astype(np.int64) + stamp).tolist()
-    links = problem.chain.links.tolist()
+    links = planar_only(problem.chain, "--ros2").links.tolist()
     accelerations = run.theta_ddot if run.theta_ddot is not None else _differences(run)
     with atomic_output(output) as stream:
         writer = Writer(stream)
@@ -167,7 +168,7 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
             )
             writer._channel_ids["/robot_description"] = channel  # noqa: SLF001
             first = times[0] if times else stamp
-            description = urdf(problem.chain, problem.name, problem.joint_limits)
+            description = urdf(planar_only(problem.chain, "--ros2"), problem.name, problem.joint_limits)
             writer.write_message("/robot_description", schemas["string"], {"data": description}, first, first)
             writer.write_message(
                 "/joint_trajectory", schemas["trajectory"], _trajectory(run, names, accelerations, first), first, first

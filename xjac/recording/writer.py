@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
+from xjac.kinematics.chain import planar_only
 from xjac.problem import Problem
 from xjac.recording.json_text import Template, columns, float_texts
 from xjac.recording.mcap_stream import StreamWriter
@@ -162,10 +163,10 @@ class _SampleEncoder:
 def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     """The few records that are not per sample, in their order: the scene at t = 0, a marker at each
     hit, and each event on /xjac/events and /log."""
-    links = problem.chain.links
+    links = planar_only(problem.chain, "the log").links
     points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
     obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
-    description = urdf(problem.chain, problem.name, problem.joint_limits)
+    description = urdf(planar_only(problem.chain, "the log"), problem.name, problem.joint_limits)
     out = [
         (0, "/scene", _dumps(static_scene(links, obstacles, points))),
         (0, "/robot_description", _dumps({"data": description})),
@@ -203,7 +204,7 @@ def blocks(run: Run, problem: Problem) -> Iterator[Block]:
     times [ns], payloads), one entry per message. A sample's records come in its topics' order; a
     sparse record follows every sample of its time or earlier (where a stable sort of all records by
     time would place it)."""
-    encoder = _SampleEncoder(run, problem.chain.links)
+    encoder = _SampleEncoder(run, planar_only(problem.chain, "the log").links)
     sparse = _sparse_records(run, problem)
     all_ns = np.round(run.t * 1e9).astype(np.int64)
     after = np.searchsorted(all_ns, np.array([r[0] for r in sparse], dtype=np.int64), side="right").tolist()
@@ -270,7 +271,7 @@ def write_run(
             writer.add_attachment(ATTACHMENT_TASK, "application/yaml", task_bytes)
             resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
             writer.add_attachment(ATTACHMENT_RESOLVED, "application/json", resolved)
-            description = urdf(problem.chain, problem.name, problem.joint_limits).encode()
+            description = urdf(planar_only(problem.chain, "the log"), problem.name, problem.joint_limits).encode()
             writer.add_attachment(ATTACHMENT_URDF, "application/xml", description)
             writer.add_metadata(
                 METADATA_NAME,

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.scale import cached_row_scale
 
@@ -19,7 +19,7 @@ class Blend:
     b: Constraint
     s: float
 
-    def size(self, chain: Chain) -> int:
+    def size(self, chain: ChainModel) -> int:
         return self.a.size(chain)
 
     def value(self, kin: Kinematics) -> FloatArray:
@@ -28,7 +28,7 @@ class Blend:
     def jacobian(self, kin: Kinematics) -> FloatArray:
         return (1 - self.s) * self.a.jacobian(kin) + self.s * self.b.jacobian(kin)
 
-    def row_scale(self, chain: Chain) -> FloatArray:
+    def row_scale(self, chain: ChainModel) -> FloatArray:
         """Scales of [f - x; G_blend]: the reach, and the blend of the two constraints' scales."""
         a, b = cached_row_scale(chain, self.a), cached_row_scale(chain, self.b)
         return (1 - self.s) * a + self.s * b

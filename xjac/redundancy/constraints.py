@@ -16,7 +16,7 @@ import numpy as np
 from xjac.arrays import FloatArray, axis_sum
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.redundancy.criteria import Criterion
 
 Goal = Literal["maximize", "minimize"]
@@ -25,7 +25,7 @@ Goal = Literal["maximize", "minimize"]
 class Constraint(Protocol):
     """What the planner needs of a constraint."""
 
-    def size(self, chain: Chain) -> int: ...
+    def size(self, chain: ChainModel) -> int: ...
 
     def value(self, kin: Kinematics) -> FloatArray: ...
 
@@ -66,7 +66,7 @@ class Optimal:
     criterion: Criterion
     goal: Goal = "maximize"
 
-    def size(self, chain: Chain) -> int:
+    def size(self, chain: ChainModel) -> int:
         return chain.redundancy
 
     def value(self, kin: Kinematics) -> FloatArray:
@@ -77,14 +77,12 @@ class Optimal:
 
     def jacobian(self, kin: Kinematics) -> FloatArray:
         # Elementwise products and sums instead of einsum: much faster on many tiny matrices.
-        J_grad = axis_sum(kin.J * self.criterion.gradient(kin)[..., None, :])  # (..., 2)
-        q = axis_sum(kin.JJt_inverse * J_grad[..., None, :])  # (..., 2)
+        J_grad = axis_sum(kin.J * self.criterion.gradient(kin)[..., None, :])  # (..., m)
+        q = axis_sum(kin.JJt_inverse * J_grad[..., None, :])  # (..., m)
         H = kin.H
-        lagrangian = (
-            self.criterion.hessian(kin)
-            - q[..., 0, None, None] * H[..., 0, :, :]
-            - q[..., 1, None, None] * H[..., 1, :, :]
-        )
+        lagrangian = self.criterion.hessian(kin)
+        for a in range(kin.chain.m):
+            lagrangian = lagrangian - q[..., a, None, None] * H[..., a, :, :]
         if kin.chain.n <= SMALL:
             return axis_sum(kin.N[..., :, :, None] * lagrangian[..., :, None, :], -3)
         return np.swapaxes(kin.N, -1, -2) @ lagrangian  # (..., n-2, n): matmul wins beyond SMALL links
@@ -118,7 +116,7 @@ class JointEquality:
         if min(i, j) < 1:
             raise ModelError(f"joint_equality.joints: joints are numbered from 1, got {i}, {j}")
 
-    def size(self, chain: Chain) -> int:
+    def size(self, chain: ChainModel) -> int:
         if max(self.joints) > chain.n:
             raise ModelError(f"joint_equality.joints: {list(self.joints)} outside 1..{chain.n}")
         return 1
@@ -148,11 +146,11 @@ class TipNormalThrough:
     def __post_init__(self) -> None:
         object.__setattr__(self, "point", np.asarray(self.point, dtype=float).reshape(2))
 
-    def size(self, chain: Chain) -> int:
+    def size(self, chain: ChainModel) -> int:
         return 1
 
     def _u(self, kin: Kinematics) -> FloatArray:
-        return (kin.positions[..., -1, :] - kin.positions[..., -2, :]) / kin.chain.links[-1]
+        return (kin.positions[..., -1, :] - kin.positions[..., -2, :]) / kin.chain.link_lengths[-1]
 
     def value(self, kin: Kinematics) -> FloatArray:
         return np.einsum("...a,...a->...", self.point - kin.position, self._u(kin))[..., None]
@@ -170,7 +168,7 @@ class Stack:
 
     parts: tuple[Constraint, ...]
 
-    def size(self, chain: Chain) -> int:
+    def size(self, chain: ChainModel) -> int:
         return sum(part.size(chain) for part in self.parts)
 
     def value(self, kin: Kinematics) -> FloatArray:

@@ -130,7 +130,7 @@ class LinkLineDistance:
             raise ModelError(f"link_line_distance.link: {self.link} is not a link of {kin.chain.n}")
         k = self.link
         p = kin.positions
-        u = (p[..., k, :] - p[..., k - 1, :]) / kin.chain.links[k - 1]
+        u = (p[..., k, :] - p[..., k - 1, :]) / kin.chain.link_lengths[k - 1]
         offsets = self.point - p[..., :k, :]  # p - p_{l-1}, l = 1..k: (..., k, 2)
         return u, offsets, _cross(u, offsets[..., k - 1, :])
 

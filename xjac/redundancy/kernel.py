@@ -26,6 +26,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough
 from xjac.redundancy.criteria import JointCentering, JointLimitMargin, LinkLineDistance, Sin2, WeightedSum
 
@@ -796,13 +797,17 @@ class Compiled:
         return self.entries["system"](self._args(), _floats(theta), _floats(target))
 
 
-def compiled_for(chain: Chain, constraint: object, scale: FloatArray, choice: str, samples: int) -> Compiled | None:
+def compiled_for(
+    chain: ChainModel, constraint: object, scale: FloatArray, choice: str, samples: int
+) -> Compiled | None:
     """The kernel for this constraint when settings.kernel (`choice`) and the plan's size ask for it
     and the kernel knows the constraint; None for the numpy path. `compiled` without numba is a
     ModelError naming the extra."""
     if choice == "numpy" or (choice == "auto" and samples < AUTO_SAMPLES):
         return None
-    code = None if chain.orientation else encode(constraint, chain)  # the kernel's task is the tip alone
+    if not isinstance(chain, Chain) or chain.orientation:  # the kernel's task is a planar tip alone
+        return None
+    code = encode(constraint, chain)
     if code is None:
         return None
     entries = load()

@@ -13,8 +13,8 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain, task_difference
 from xjac.kinematics.linalg import damped_solve, robust_solve
+from xjac.kinematics.model import ChainModel
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
 
@@ -22,14 +22,14 @@ MAX_NEWTON_STEP = 0.5  # [rad]
 PATIENCE = 12  # multi-start: Newton iterations a seed may go without lowering its best residual
 
 
-def _residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, kin: Kinematics) -> FloatArray:
+def _residual(chain: ChainModel, constraint: Constraint | None, x0: FloatArray, kin: Kinematics) -> FloatArray:
     if constraint is None:
-        return task_difference(chain, kin.tip, x0) / chain.task_scale
-    F = np.concatenate([task_difference(chain, kin.tip, x0), constraint.value(kin)], axis=-1)
+        return chain.task_difference(kin.tip, x0) / chain.task_scale
+    F = np.concatenate([chain.task_difference(kin.tip, x0), constraint.value(kin)], axis=-1)
     return F / cached_row_scale(chain, constraint)
 
 
-def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:
+def start_residual(chain: ChainModel, constraint: Constraint | None, x0: FloatArray, theta: FloatArray) -> FloatArray:
     """F(theta) = [f(theta) - x0; G(theta)] with its rows scaled (scale.py), (..., m).
 
     G is left out when constraint is None; the tip rows are divided by the reach."""
@@ -37,7 +37,7 @@ def start_residual(chain: Chain, constraint: Constraint | None, x0: FloatArray, 
 
 
 def project(
-    chain: Chain,
+    chain: ChainModel,
     constraint: Constraint | None,
     x0: FloatArray,
     theta: FloatArray,

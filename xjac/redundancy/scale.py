@@ -17,7 +17,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 
 PROBE_COUNT = 32  # fixed configurations on which a constraint's gradient scale is measured
 
@@ -27,7 +27,7 @@ def probe_configurations(n: int) -> FloatArray:
     return np.random.default_rng(12345).uniform(-np.pi, np.pi, (PROBE_COUNT, n))
 
 
-def constraint_scale(chain: Chain, constraint: object) -> FloatArray:
+def constraint_scale(chain: ChainModel, constraint: object) -> FloatArray:
     """Per-component scale of G: median |dG_i/dtheta| over the probe configurations, (size,)."""
     kin = Kinematics(chain, probe_configurations(chain.n))
     rows = constraint.jacobian(kin)  # type: ignore[attr-defined]  # (k, size, n)
@@ -36,22 +36,22 @@ def constraint_scale(chain: Chain, constraint: object) -> FloatArray:
     return np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
 
 
-def row_scale(chain: Chain, constraint: object) -> FloatArray:
+def row_scale(chain: ChainModel, constraint: object) -> FloatArray:
     """Scales of the rows of H and J_e: (reach, reach[, 1 for orientation], s_1, ..., s_size), (m + size,)."""
     return np.concatenate([chain.task_scale, constraint_scale(chain, constraint)])
 
 
-_CACHE: dict[tuple[int, int], tuple[Chain, object, FloatArray]] = {}
+_CACHE: dict[tuple[int, int], tuple[ChainModel, object, FloatArray]] = {}
 
 
 @runtime_checkable
 class OwnScale(Protocol):
     """A constraint that knows its row scales (a transition's blend: the blend of its two ends')."""
 
-    def row_scale(self, chain: Chain) -> FloatArray: ...
+    def row_scale(self, chain: ChainModel) -> FloatArray: ...
 
 
-def cached_row_scale(chain: Chain, constraint: object) -> FloatArray:
+def cached_row_scale(chain: ChainModel, constraint: object) -> FloatArray:
     """row_scale, computed once per (chain, constraint) object pair (they are immutable)."""
     if isinstance(constraint, OwnScale):
         return constraint.row_scale(chain)

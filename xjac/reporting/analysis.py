@@ -19,7 +19,8 @@ from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
 from xjac.events import Event, Passage, Switch
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import task_error
+from xjac.kinematics.chain import planar_only
+from xjac.kinematics.model import ChainModel
 from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
@@ -43,6 +44,11 @@ class Trajectory:
     target: FloatArray
     constraint: list[str]
     theta_ddot: FloatArray | None = None  # when the log has /xjac/accelerations for every sample
+
+
+def mechanism_of(chain: ChainModel) -> dict[str, Any]:
+    """The report's mechanism: the link lengths of a planar chain."""
+    return {"links": planar_only(chain, "xjac analyze").links.tolist()}
 
 
 def problem_from_log(log: RecordedLog) -> Problem:
@@ -273,12 +279,12 @@ def analyze(log: RecordedLog) -> Analysis:
         "schema_version": SCHEMA_VERSION,
         "log": str(log.path),
         "name": problem.name,
-        "mechanism": {"links": problem.chain.links.tolist()},
+        "mechanism": mechanism_of(problem.chain),
         "status": status if status in ("completed", "stopped") else "unknown",
         "method": method if method in METHODS else "unknown",
         "samples": int(run.t.size),
         "duration": float(run.t[-1] - run.t[0]),
-        "max_tracking_error": float(np.max(task_error(problem.chain, kin.tip, run.target))),
+        "max_tracking_error": float(np.max(problem.chain.task_error(kin.tip, run.target))),
         "max_constraint_residual": float(np.max(residuals)),
         "min_sigma_min_J": _least(sigma_j, run.t),
         "min_sigma_min_Je": _least(sigma_e, run.t),

@@ -20,7 +20,6 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
-from xjac.kinematics.chain import joint_positions
 from xjac.reporting.analysis import Analysis
 from xjac.reporting.plot import pyplot
 
@@ -41,7 +40,7 @@ def frame_times(t: FloatArray, fps: float, speed: float) -> FloatArray:
 def _markers(analysis: Analysis) -> list[tuple[float, FloatArray, str, str]]:
     """(time, tip position, colour, label) of everything worth a marker, from the report."""
     report, run = analysis.report, analysis.trajectory
-    tips = joint_positions(analysis.problem.chain, run.theta)[:, -1, :]
+    tips = analysis.problem.chain.joint_positions(run.theta)[:, -1, :]
 
     def tip_at(time: float) -> FloatArray:
         return tips[min(int(np.searchsorted(run.t, time)), len(tips) - 1)]
@@ -62,7 +61,7 @@ def render_frames(
     from PIL import Image
 
     problem, run, sigma = analysis.problem, analysis.trajectory, analysis.sigma_min_Je
-    positions = joint_positions(problem.chain, run.theta)  # (k, n + 1, 2)
+    positions = problem.chain.joint_positions(run.theta)  # (k, n + 1, 2)
     reference = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
     plt = pyplot()
     figure = plt.figure(figsize=(5.0, 6.0), dpi=64)

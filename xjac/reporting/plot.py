@@ -9,7 +9,6 @@ import numpy as np
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import joint_positions
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.obstacles.disks import clearances
 from xjac.reporting.analysis import Analysis
@@ -74,7 +73,7 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     figure = plt.figure(figsize=(14, 7), dpi=100)
     grid = figure.add_gridspec(4, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
-    positions = joint_positions(problem.chain, run.theta)
+    positions = problem.chain.joint_positions(run.theta)
     for k in np.linspace(0, run.t.size - 1, min(14, run.t.size)).astype(int):
         shade = 0.25 + 0.75 * k / max(run.t.size - 1, 1)
         space.plot(positions[k, :, 0], positions[k, :, 1], "-o", color=(0.2, 0.4, 0.85, shade), markersize=3)

@@ -7,7 +7,6 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import task_difference, task_error
 from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Optimal, extended_jacobian, residual
@@ -87,9 +86,9 @@ def assemble(
         m["det_Je"][numpy] = determinant(J_n)
     if np.any(numpy):  # the kernel measured tip and verdict measures for its samples only
         tips = Kinematics(problem.chain, theta).tip
-        error = task_error(problem.chain, tips, target)
-    if problem.chain.orientation:  # the orientation as the angle nearest its target (whole turns apart)
-        tips = target + task_difference(problem.chain, tips, target)
+        error = problem.chain.task_error(tips, target)
+    if problem.chain.angular_task:  # the orientation as the angle nearest its target (whole turns apart)
+        tips = target + problem.chain.task_difference(tips, target)
     first = problem.constraints[problem.active]
     has_self_motion = problem.chain.n > 2
     extremum = (

@@ -20,8 +20,8 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain, task_difference
 from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
+from xjac.kinematics.model import ChainModel
 from xjac.paths import Geometry
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.kernel import Compiled
@@ -84,7 +84,7 @@ class Trace:
 class Branch:
     """The system H = 0 of one segment, its rows divided by `scale` (scale.py: units-free)."""
 
-    chain: Chain
+    chain: ChainModel
     constraint: Constraint
     geometry: Geometry
     compiled: Compiled | None = None  # the compiled kernel for this constraint (kernel.py), when in use
@@ -96,7 +96,7 @@ class Branch:
     def residual(self, kin: Kinematics, u: FloatArray) -> FloatArray:
         """[f - c(u); G] / scale, shape (..., n)."""
         H = np.concatenate(
-            [task_difference(self.chain, kin.tip, self.geometry.point(u)), self.constraint.value(kin)], axis=-1
+            [self.chain.task_difference(kin.tip, self.geometry.point(u)), self.constraint.value(kin)], axis=-1
         )
         return H / self.scale
 

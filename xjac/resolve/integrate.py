@@ -13,7 +13,6 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Lost, SingularityHit, singularity_hit
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import task_difference
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.problem import Problem
 from xjac.resolve.methods import VELOCITIES
@@ -44,7 +43,7 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
         kin = Kinematics(chain, theta_now)
         target, speed = problem.path.reference(np.array([time]))
         return velocity(
-            constraint, settings, kin, speed[0] - settings.tip_feedback * task_difference(chain, kin.tip, target[0])
+            constraint, settings, kin, speed[0] - settings.tip_feedback * chain.task_difference(kin.tip, target[0])
         )
 
     piece = Piece()

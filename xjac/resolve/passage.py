@@ -14,8 +14,8 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import null_projector
+from xjac.kinematics.model import ChainModel
 from xjac.paths import PathSegment
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
@@ -28,17 +28,19 @@ TIP_GOAL = 1e-10  # project() stops at 1e-3 of it: 1e-13 of the reach
 SWEEP_STEP = 0.02  # [rad] along the self-motion when looking for the nearest sheet
 
 
-def _self_motion_step(chain: Chain, theta: FloatArray, target: FloatArray, step: FloatArray) -> FloatArray:
+def _self_motion_step(chain: ChainModel, theta: FloatArray, target: FloatArray, step: FloatArray) -> FloatArray:
     """theta + step, then the tip projected back onto `target` (minimum-norm Newton)."""
     return project_tip(chain, theta + step, target)
 
 
-def project_tip(chain: Chain, theta: FloatArray, target: FloatArray) -> FloatArray:
+def project_tip(chain: ChainModel, theta: FloatArray, target: FloatArray) -> FloatArray:
     """Minimum-norm Newton onto f(theta) = target, to a row-scaled 1e-13 (the one projection)."""
     return project(chain, None, target, theta, TIP_GOAL)[0]
 
 
-def _direction_to_nearest_zero(chain: Chain, constraint: Constraint, theta: FloatArray, target: FloatArray) -> float:
+def _direction_to_nearest_zero(
+    chain: ChainModel, constraint: Constraint, theta: FloatArray, target: FloatArray
+) -> float:
     """+1 or -1: the way along the self-motion (r = 1) to the nearest sign change of G, 0 if none."""
     best, best_way = np.inf, 0.0
     for way in (1.0, -1.0):

@@ -13,7 +13,6 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import task_difference
 from xjac.kinematics.linalg import robust_solve
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
@@ -72,7 +71,7 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
     todo = np.arange(u.size)
     for iteration in range(NEWTON_ITERATIONS):
         kin = Kinematics(branch.chain, theta[todo])
-        difference = task_difference(branch.chain, kin.tip, target[todo])
+        difference = branch.chain.task_difference(kin.tip, target[todo])
         F = np.concatenate([difference, branch.constraint.value(kin)], axis=-1) / branch.scale
         error[todo] = np.abs(F).max(axis=-1)
         lagging = error[todo] >= NEWTON_GOAL

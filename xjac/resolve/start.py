@@ -13,6 +13,7 @@ from xjac.errors import PlanningError
 from xjac.events import Event, StartProjected, StartSolved, vector
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint, Optimal
 from xjac.redundancy.projection import PATIENCE, project, seeds, start_residual
@@ -20,7 +21,7 @@ from xjac.section4.sheets import Continuum, preimages
 
 
 def nearest_solution(
-    chain: Chain, constraint: Constraint, x0: FloatArray, theta: FloatArray, tolerance: float
+    chain: ChainModel, constraint: Constraint, x0: FloatArray, theta: FloatArray, tolerance: float
 ) -> FloatArray | None:
     """The configuration with f = x0 and G = 0 nearest theta (angles compared wrapped), or None."""
     candidates, error = project(chain, constraint, x0, np.vstack([theta, seeds(chain.n, None)]), tolerance)
@@ -62,7 +63,7 @@ BATCH = 250  # random seeds per batch
 
 
 def multi_start(
-    chain: Chain, constraint: Constraint | None, x0: FloatArray, starts: FloatArray, tolerance: float
+    chain: ChainModel, constraint: Constraint | None, x0: FloatArray, starts: FloatArray, tolerance: float
 ) -> tuple[FloatArray, FloatArray]:
     """Newton from every start onto f = x0, G = 0; (configurations, residuals).
 
@@ -112,7 +113,7 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
         )
         return theta, [StartProjected(0.0, message, vector(given), vector(theta), correction, miss)]
     guess, sheet = problem.initial.guess, problem.initial.sheet
-    if chain.n == 3 and constraint is not None and constraint.size(chain) == 1:
+    if isinstance(chain, Chain) and chain.n == 3 and constraint is not None and constraint.size(chain) == 1:
         try:
             found = preimages(chain, constraint, x0, 1e-3 * settings.tolerance)
             if sheet is not None:

@@ -21,7 +21,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Switch, Transition, vector
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.problem import Problem, SwitchRule
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.scale import cached_row_scale
@@ -63,7 +63,7 @@ class Progress:
         self.names += [name] * count
 
 
-def residual_of(constraint: Constraint, chain: Chain, theta: FloatArray) -> float:
+def residual_of(constraint: Constraint, chain: ChainModel, theta: FloatArray) -> float:
     """max_i |G_i| / scale_i at one configuration (units-free, compared with settings.tolerance)."""
     G = constraint.value(Kinematics(chain, theta))
     return float(np.max(np.abs(G / cached_row_scale(chain, constraint)[chain.m :]), initial=0.0))

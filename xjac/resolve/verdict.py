@@ -21,7 +21,6 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import task_error
 from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
 from xjac.redundancy.scale import cached_row_scale
@@ -83,7 +82,7 @@ def _measured(
         if G.shape[-1]:  # n = 2 has no constraint components
             relative[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[problem.chain.m :]), axis=-1)
     if np.any(left):
-        error[left] = task_error(problem.chain, Kinematics(problem.chain, theta[left]).tip, target[left])
+        error[left] = problem.chain.task_error(Kinematics(problem.chain, theta[left]).tip, target[left])
     return error, relative
 
 

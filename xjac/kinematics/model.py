@@ -1,0 +1,98 @@
+"""The chain interface: what every numerics module may ask of a chain, planar or spatial.
+
+A chain maps joint values theta (..., n) [rad, or length for a prismatic joint] to a task vector
+x = f(theta) (..., m): the tip position (the first `dimension` rows) and, when the task has one,
+an orientation. Everything above `kinematics/` asks these questions only, through a `Kinematics`
+(cache.py), which computes each part once per configuration batch:
+
+    positions  p_0 .. p_n, shape (..., n + 1, dimension): the points that bound the links
+               (p_{k-1} to p_k is link k; p_n is the tip), what clearance is measured from
+    tip        the task vector, (..., m)
+    J, H, T    dx/dtheta (..., m, n) and its derivatives dJ[a, k]/dtheta_l (..., m, n, n) and
+               d2J[a, k]/dtheta_l dtheta_q (..., m, n, n, n)
+
+Two implementations fill it: `chain.Chain` (planar, closed forms) and `spatial.SpatialChain`
+(product of exponentials from a URDF). `tests/kinematics/test_model.py` runs the same checks
+(finite differences, shapes, the planner on a line) over both kinds.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol
+
+from xjac.arrays import FloatArray
+
+if TYPE_CHECKING:
+    from xjac.kinematics.cache import Kinematics
+
+
+class ChainModel(Protocol):
+    """A serial chain as the planner sees it."""
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        ...
+
+    @property
+    def m(self) -> int:
+        """Task dimension (rows of J)."""
+        ...
+
+    @property
+    def dimension(self) -> int:
+        """Dimension of the space the links move in: 2 (planar) or 3 (spatial)."""
+        ...
+
+    @property
+    def redundancy(self) -> int:
+        """n - m, the dimension of the self-motion."""
+        ...
+
+    @property
+    def angular_task(self) -> bool:
+        """Whether a task row is an angle that wraps (task_difference wraps it)."""
+        ...
+
+    @property
+    def reach(self) -> float:
+        """An upper bound on the tip's distance from the first joint [length]."""
+        ...
+
+    @property
+    def task_scale(self) -> FloatArray:
+        """Scale of each task row: the reach for position rows, 1 for orientation rows, (m,)."""
+        ...
+
+    @property
+    def link_lengths(self) -> FloatArray:
+        """|p_k - p_{k-1}| for k = 1..n, constant over theta, (n,)."""
+        ...
+
+    def joint_positions(self, theta: FloatArray) -> FloatArray:
+        """p_0 .. p_n, shape (..., n + 1, dimension)."""
+        ...
+
+    def task_value(self, theta: FloatArray) -> FloatArray:
+        """The task vector x = f(theta), shape (..., m)."""
+        ...
+
+    def task_difference(self, value: FloatArray, target: FloatArray) -> FloatArray:
+        """value - target in the task's own coordinates (angles wrapped), shape (..., m)."""
+        ...
+
+    def task_error(self, value: FloatArray, target: FloatArray) -> FloatArray:
+        """|value - target| in lengths (orientation rows weighted by the reach), shape (...)."""
+        ...
+
+    # The hooks a Kinematics calls, each at most once per batch (the chain may keep its
+    # intermediates in kin.memo).
+    def positions_of(self, kin: Kinematics) -> FloatArray: ...
+
+    def tip_of(self, kin: Kinematics) -> FloatArray: ...
+
+    def jacobian_of(self, kin: Kinematics) -> FloatArray: ...
+
+    def hessian_of(self, kin: Kinematics) -> FloatArray: ...
+
+    def third_of(self, kin: Kinematics) -> FloatArray: ...
