@@ -25,7 +25,7 @@ from pathlib import Path
 from xjac.problem import Problem
 from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 SAMPLES = 100_000  # the default; `python -m bench.writer N` plans N
 REPEATS = 3
@@ -57,7 +57,7 @@ def problem(samples: int = SAMPLES) -> Problem:
     with tempfile.TemporaryDirectory() as folder:
         task = Path(folder) / "reference.yaml"
         task.write_text(task_text(samples))
-        return load_task(task)[1]
+        return load_task(task).problem
 
 
 def process_ratio(samples: int, repeats: int = 5) -> dict[str, float]:

@@ -20,10 +20,10 @@ def check(
     with exit_codes():
         import yaml
 
-        from xjac.task.build import load_task, resolved
+        from xjac.task.entry import load_task
 
-        spec, problem, _ = load_task(task)
-        document = resolved(spec, problem.name)
+        loaded = load_task(task)
+        problem, document = loaded.problem, loaded.resolved()
         if json_out:
             emit_json(document)
         else:

@@ -140,8 +140,8 @@ def task_for_plot(task: Path, plot: Path | None) -> Any:
     """The task's Problem, after checking that the --plot output (if any) can be written: the shared
     start of the commands that read a task and may draw it (call inside exit_codes())."""
     from xjac.atomic import check_output
-    from xjac.task.build import load_task
+    from xjac.task.entry import load_task
 
     if plot is not None:
         check_output(plot, (task,))
-    return load_task(task)[1]
+    return load_task(task).problem

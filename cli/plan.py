@@ -69,10 +69,10 @@ def plan(
         from xjac.recording.writer import write_run
         from xjac.reporting.report import plan_report, summary_lines
         from xjac.resolve.planner import plan as run_plan
-        from xjac.task.build import load_task, resolved
-        from xjac.task.load import locate
+        from xjac.task.entry import load_task
 
-        spec, problem, text = load_task(task)
+        loaded = load_task(task)
+        problem = loaded.problem
         if method is not None:
             from dataclasses import replace
 
@@ -83,11 +83,11 @@ def plan(
             problem = replace(problem, method=method)  # type: ignore[arg-type]  # checked above
         if problem.timing is not None and problem.timing.mode == "retime":
             require_extra("toppra", "timing")  # exit 2 before any work, with the install command
-        samples = int(problem.path.duration * problem.settings.rate) + 1
+        samples = problem.sample_count
         if samples > max_samples:
             raise InputError(
                 [
-                    f"{locate(task, ('settings', 'rate'))}: settings.rate: {samples} samples "
+                    f"{loaded.locate(('settings', 'rate'))}: settings.rate: {samples} samples "
                     f"({problem.path.duration:g} s at {problem.settings.rate:g}/s) is more than --max-samples "
                     f"{max_samples} (about 1 KB of memory each while planning); lower the rate or raise --max-samples"
                 ]
@@ -103,11 +103,10 @@ def plan(
             with progress(f"planning {problem.name}"):
                 run = run_plan(problem)
         except PlanningError as error:
-            raise InputError([f"{locate(task, error.field)}: {error}"]) from None
-        settings = spec.settings.model_dump(mode="json")
+            raise InputError([f"{loaded.locate(error.field)}: {error}"]) from None
         if target is not None:
             with progress(f"writing {target}"):
-                write_run(run, target, text, resolved(spec, problem.name), settings, problem)
+                write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
         if ros2 and target is not None:
             from xjac.recording.ros2 import ros2_path, write_ros2
 

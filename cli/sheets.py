@@ -28,9 +28,9 @@ def sheets(
 
         from xjac.kinematics.chain import planar_only
         from xjac.section4.sheets import Continuum, preimages
-        from xjac.task.build import load_task
+        from xjac.task.entry import load_task
 
-        _, problem, _ = load_task(task)
+        problem = load_task(task).problem
         x, y = _numbers(at, "--at", 2)
         radius = float(np.hypot(x, y)) if np.isfinite([x, y]).all() else np.inf
         chain = planar_only(problem.chain, "xjac sheets")

@@ -13,11 +13,11 @@ from xjac.kinematics.cache import Kinematics
 from xjac.problem import Initial, Settings
 from xjac.redundancy.constraints import TipNormalThrough
 from xjac.resolve.planner import plan
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 
 def problem_of(path: Path, **changes):  # noqa: ANN003, ANN201
-    _, problem, _ = load_task(path)
+    problem = load_task(path).problem
     return replace(problem, **changes) if changes else problem
 
 

@@ -58,9 +58,9 @@ def __getattr__(name: str) -> Any:
 
 def load_task(path: str | Path) -> Problem:
     """The planning problem of a task file, validated (xjac.errors.InputError says where it is wrong)."""
-    from xjac.task.build import load_task as load
+    from xjac.task.entry import load_task as load
 
-    return load(Path(path))[1]
+    return load(Path(path)).problem
 
 
 def analyze(path: str | Path) -> Analysis:

@@ -62,7 +62,7 @@ class Line:
         return self.start + np.asarray(u)[..., None] * (self.end - self.start)
 
     def tangent(self, u: FloatArray) -> FloatArray:
-        return np.broadcast_to(self.end - self.start, np.shape(u) + (2,)).copy()
+        return np.broadcast_to(self.end - self.start, np.shape(u) + self.start.shape).copy()
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,6 +82,38 @@ class Arc:
     def tangent(self, u: FloatArray) -> FloatArray:
         rel = self.point(u) - self.center
         return self.angle * np.stack([-rel[..., 1], rel[..., 0]], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class SpatialArc:
+    """Circular arc in three-space from `start` about the line through `center` along the unit
+    `axis`, sweeping the signed `angle` [rad] (right-handed about the axis). With d = start - c
+    split into d_par = (d . a) a and d_perp = d - d_par:
+        c(u)  = c + d_par + cos(angle u) d_perp + sin(angle u) (a x d_perp)
+        c'(u) = angle (a x (c(u) - c))."""
+
+    start: FloatArray
+    center: FloatArray
+    axis: FloatArray
+    angle: float
+
+    def __post_init__(self) -> None:
+        axis = np.asarray(self.axis, dtype=float)
+        norm = float(np.linalg.norm(axis))
+        if not norm > 0:
+            raise ModelError("arc.axis: must not be the zero vector")
+        object.__setattr__(self, "axis", axis / norm)
+
+    def point(self, u: FloatArray) -> FloatArray:
+        a = self.angle * np.asarray(u)
+        d = self.start - self.center
+        along = float(d @ self.axis) * self.axis
+        perp = d - along
+        side = np.cross(self.axis, perp)
+        return self.center + along + np.cos(a)[..., None] * perp + np.sin(a)[..., None] * side
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        return self.angle * np.cross(self.axis, self.point(u) - self.center)
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,10 +155,10 @@ class Hold:
     start: FloatArray
 
     def point(self, u: FloatArray) -> FloatArray:
-        return np.broadcast_to(self.start, np.shape(u) + (2,)).copy()
+        return np.broadcast_to(self.start, np.shape(u) + self.start.shape).copy()
 
     def tangent(self, u: FloatArray) -> FloatArray:
-        return np.zeros(np.shape(u) + (2,))
+        return np.zeros(np.shape(u) + self.start.shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,7 +243,7 @@ class TipPath:
 
     @property
     def m(self) -> int:
-        """The task's dimension: 2 (tip position), 3 (and orientation)."""
+        """The task's dimension: 2 (planar tip), 3 (planar tip and orientation, or a spatial tip)."""
         return int(self.start.shape[-1])
 
     def reference(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -226,6 +258,12 @@ class TipPath:
                 x[mask] = segment.geometry.point(u)
                 v[mask] = segment.geometry.tangent(u) * du[..., None]
         return x, v
+
+
+def sample_count(duration: float, rate: float) -> int:
+    """len(sample_times(duration, rate)), without building the times: the one formula for it."""
+    count = int(np.floor(duration * rate + 1e-9))
+    return count + 1 + int(duration - count / rate > 1e-9)
 
 
 def sample_times(duration: float, rate: float) -> FloatArray:

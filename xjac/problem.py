@@ -11,7 +11,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.kinematics.model import ChainModel
 from xjac.obstacles.disks import Disk
-from xjac.paths import TipPath
+from xjac.paths import TipPath, sample_count
 from xjac.redundancy.constraints import Constraint
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
@@ -171,6 +171,11 @@ class Problem:
     @property
     def constraint(self) -> Constraint:
         return self.constraints[self.active]
+
+    @property
+    def sample_count(self) -> int:
+        """How many samples the plan has: the path's duration at settings.rate, its end included."""
+        return sample_count(self.path.duration, self.settings.rate)
 
 
 def _one_of(field: str, value: object, choices: tuple[str, ...]) -> None:

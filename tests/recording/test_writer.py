@@ -257,9 +257,9 @@ def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_pay
     from xjac.recording.schemas import stamp
     from xjac.recording.writer import records
     from xjac.resolve.planner import plan
-    from xjac.task.build import load_task
+    from xjac.task.entry import load_task
 
-    _, problem, _ = load_task(TASKS / "switch_avoid_then_manip.yaml")
+    problem = load_task(TASKS / "switch_avoid_then_manip.yaml").problem
     run = plan(problem)
     by_topic: dict[str, list[bytes]] = {}
     for _, topic, data in records(run, problem):

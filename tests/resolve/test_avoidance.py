@@ -16,7 +16,7 @@ from xjac.obstacles.classes import paper_class
 from xjac.obstacles.disks import clearances
 from xjac.problem import Initial
 from xjac.resolve.planner import plan
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 AVOID = sorted(TASKS.glob("avoid_class*.yaml"))
 runner = CliRunner()
@@ -24,7 +24,7 @@ runner = CliRunner()
 
 @pytest.mark.parametrize("path", AVOID, ids=lambda p: p.stem)
 def test_extended_jacobian_clears_the_obstacle_the_pseudoinverse_hits(path: Path) -> None:
-    _, problem, _ = load_task(path)
+    problem = load_task(path).problem
     [disk] = problem.obstacles
     klass = {"1": "I", "2": "II", "3": "III", "4": "IV"}[path.stem[-1]]
     assert paper_class(problem.chain, float(np.hypot(*disk.center)), disk.radius) == klass
@@ -74,7 +74,7 @@ def test_avoidance_that_is_impossible_is_said_so(tmp_path: Path) -> None:
         .replace("center: [1.5, 0.4], radius: 0.2", "center: [0.8, 0.84], radius: 0.2")
     )
     task = write(tmp_path, "through.yaml", text)
-    run = plan(load_task(task)[1])
+    run = plan(load_task(task).problem)
     unavoidable = [e for e in run.events if e.kind == "unavoidable"]
     assert unavoidable and "tip path itself" in unavoidable[0].message
 

@@ -13,11 +13,11 @@ from xjac.kinematics.cache import Kinematics
 from xjac.problem import Initial
 from xjac.resolve.planner import plan
 from xjac.run import PER_SAMPLE
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 
 def problem(name: str, **changes):  # noqa: ANN003, ANN201
-    _, p, _ = load_task(TASKS / name)
+    p = load_task(TASKS / name).problem
     return replace(p, **changes) if changes else p
 
 
@@ -117,7 +117,7 @@ def test_continue_past_a_fold_keeps_the_tip_exact_and_reports_the_residual() -> 
 
 def test_no_nan_or_infinity_in_any_run() -> None:
     for path in sorted(TASKS.glob("*.yaml")):
-        _, p, _ = load_task(path)
+        p = load_task(path).problem
         for policy in ("stop", "continue"):
             run = plan(replace(p, settings=replace(p.settings, on_singularity=policy)))
             for name in PER_SAMPLE:  # every per-sample array of a Run (theta_ddot only when timed)

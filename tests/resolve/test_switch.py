@@ -9,11 +9,11 @@ import pytest
 
 from tests.conftest import TASKS
 from xjac.resolve.planner import plan
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 
 def problem(name: str):  # noqa: ANN201
-    return load_task(TASKS / name)[1]
+    return load_task(TASKS / name).problem
 
 
 def test_switches_on_the_meeting_curve_keep_the_joints_continuous() -> None:
@@ -70,8 +70,8 @@ def test_triggers_after_and_clearance_below(tmp_path) -> None:  # noqa: ANN001
     )
     path = tmp_path / "t.yaml"
     path.write_text(text)
-    run = plan(load_task(path)[1])
-    p = load_task(path)[1]
+    run = plan(load_task(path).problem)
+    p = load_task(path).problem
     switches = [e for e in run.events if e.kind == "switch"]
     assert len(switches) == 2 and switches[0].time >= 1.0
     from xjac.obstacles.disks import clearances
@@ -96,7 +96,7 @@ def test_half_plane_trigger_and_its_validation(tmp_path) -> None:  # noqa: ANN00
     )
     path = tmp_path / "h.yaml"
     path.write_text(text)
-    run = plan(load_task(path)[1])
+    run = plan(load_task(path).problem)
     [first, *_] = [e for e in run.events if e.kind == "switch"]
     assert first.data["tip"][0] <= 1.2 + 1e-9  # taken after the tip crossed x = 1.2
     bad = tmp_path / "zero.yaml"

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from cli.main import app
 from tests.conftest import TASKS, run_xjac, write
 from xjac.resolve.planner import plan
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 runner = CliRunner()
 
@@ -131,9 +131,9 @@ def test_a_three_constraint_transition_cycle_never_leaves_the_path_silently(tmp_
 @pytest.mark.parametrize("factor", [1e-3, 1.0, 400.0, 1000.0, 1e6])
 def test_the_plan_does_not_depend_on_the_length_unit(tmp_path: Path, factor: float) -> None:
     for name in ("ex3_2_singular.yaml", "ex3_2_class4_obstacle.yaml"):
-        base = plan(load_task(TASKS / name)[1])
+        base = plan(load_task(TASKS / name).problem)
         task = write(tmp_path, name, _scaled((TASKS / name).read_text(), factor))
-        run = plan(load_task(task)[1])
+        run = plan(load_task(task).problem)
         assert (run.status, run.samples, len(run.singularities)) == (base.status, base.samples, len(base.singularities))
         np.testing.assert_allclose(run.theta, base.theta, atol=1e-7)
         np.testing.assert_allclose(run.tip / factor, base.tip, atol=1e-9)

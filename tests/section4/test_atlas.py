@@ -22,7 +22,7 @@ from xjac.redundancy.criteria import Sin2
 from xjac.resolve.planner import plan
 from xjac.section4.atlas import atlas, kinematic_radii, path_crossings, preimage_counts
 from xjac.section4.sheets import Continuum, preimages
-from xjac.task.build import load_task
+from xjac.task.entry import load_task
 
 EQUAL = JointEquality((2, 3))
 
@@ -39,7 +39,7 @@ def test_theta2_equals_theta3_has_four_preimages_near_the_base_and_two_farther_o
     ("task", "constraint"), [("ex3_1_closed_chain.yaml", "equal23"), ("ex3_2_singular.yaml", "avoid_post")]
 )
 def test_the_planners_hits_are_predicted_crossings(task: str, constraint: str) -> None:
-    _, problem, _ = load_task(TASKS / task)
+    problem = load_task(TASKS / task).problem
     run = plan(problem)
     t = np.linspace(0.0, problem.path.duration, 801)
     tips, _ = problem.path.reference(t)
@@ -60,7 +60,7 @@ def test_for_theta2_equals_theta3_the_base_is_where_the_sheets_meet() -> None:
     around = 0.05 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])
     assert preimage_counts(UNIT3, EQUAL, around).tolist() == [4.0] * 4
     assert preimage_counts(UNIT3, EQUAL, np.zeros((1, 2)))[0] != 4.0  # G = 0 all around the loop there
-    _, problem, _ = load_task(TASKS / "ex3_1_closed_chain.yaml")
+    problem = load_task(TASKS / "ex3_1_closed_chain.yaml").problem
     t = np.linspace(0.0, problem.path.duration, 401)  # t = 1 s, the base, is a sample
     tips, _ = problem.path.reference(t)
     crossings = path_crossings(problem.chain, EQUAL, t, tips, kinematic_radii(problem.chain))
@@ -155,7 +155,7 @@ def test_the_theta2_equals_theta3_curves_are_the_papers() -> None:
 def test_the_fold_example_3_2_plans_into_lies_on_a_traced_curve() -> None:
     from xjac.section4.curves import critical_curves
 
-    _, problem, _ = load_task(TASKS / "ex3_2_singular.yaml")
+    problem = load_task(TASKS / "ex3_2_singular.yaml").problem
     constraint = problem.constraints[problem.active]
     curves = critical_curves(problem.chain, constraint)
     for curve in curves:
@@ -201,7 +201,7 @@ def test_the_path_meets_the_traced_curves_where_the_plan_hits(task: str, within:
     so no count change predicts it): both from the traced curves, before planning."""
     from xjac.section4.curves import critical_curves, path_meetings
 
-    _, problem, _ = load_task(TASKS / task)
+    problem = load_task(TASKS / task).problem
     constraint = problem.constraints[problem.active]
     t = np.linspace(0.0, problem.path.duration, 1301)
     tips, _ = problem.path.reference(t)
@@ -266,7 +266,7 @@ def test_four_links_the_plan_stops_where_the_atlas_says() -> None:
     the path where the planner hits its algorithmic singularity, on the same sheet and branch."""
     from xjac.section4.curves import critical_curves, path_meetings
 
-    _, problem, _ = load_task(TASKS / "four_link_atlas.yaml")
+    problem = load_task(TASKS / "four_link_atlas.yaml").problem
     constraint = problem.constraints[problem.active]
     t = np.linspace(0.0, problem.path.duration, 2001)
     tips, _ = problem.path.reference(t)
@@ -294,7 +294,7 @@ def test_the_hits_predicted_on_the_start_branch_are_the_plans(task: str, within:
     from xjac.resolve.predict import on_start_branch, start_branch
     from xjac.section4.curves import critical_curves, path_meetings
 
-    _, problem, _ = load_task(TASKS / task)
+    problem = load_task(TASKS / task).problem
     constraint = problem.constraints[problem.active]
     t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
     tips, _ = problem.path.reference(t)

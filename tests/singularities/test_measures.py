@@ -123,9 +123,9 @@ def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypa
     from xjac.resolve.continuation import Branch, start_node, trace
     from xjac.resolve.planner import plan
     from xjac.resolve.start import solve_start
-    from xjac.task.build import load_task
+    from xjac.task.entry import load_task
 
-    _, problem, _ = load_task(TASKS / "ex3_1_manipulability.yaml")
+    problem = load_task(TASKS / "ex3_1_manipulability.yaml").problem
     theta, _ = solve_start(problem)
     branch = Branch(problem.chain, problem.constraint, problem.path.segments[0].geometry)
     monkeypatch.setattr(continuation, "MAX_NODES", 3)

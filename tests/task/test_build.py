@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from pathlib import Path
 from typing import Any, get_args, get_origin
 
@@ -18,7 +19,7 @@ from xjac.recording.reader import read_log
 from xjac.reporting.report import plan_report
 from xjac.resolve.planner import plan
 from xjac.task import spec
-from xjac.task.build import load_task, resolved
+from xjac.task.entry import load_task
 
 TASK_FILES = sorted(TASKS.glob("*.yaml"))
 REQUIRED = [
@@ -36,13 +37,15 @@ def test_the_required_examples_exist() -> None:
 
 @pytest.mark.parametrize("path", TASK_FILES, ids=lambda p: p.stem)
 def test_every_task_loads_and_its_resolved_form_loads_to_the_same_task(path: Path, tmp_path: Path) -> None:
-    task, problem, _ = load_task(path)
-    document = resolved(task, problem.name)
+    loaded = load_task(path)
+    problem, document = loaded.problem, loaded.resolved()
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")  # a spatial task's URDF, relative to it
     again_path = tmp_path / "resolved.yaml"
     again_path.write_text(yaml.safe_dump(document, sort_keys=False))
-    again, again_problem, _ = load_task(again_path)
-    assert resolved(again, again_problem.name) == document
-    np.testing.assert_array_equal(again_problem.chain.links, problem.chain.links)
+    again = load_task(again_path)
+    again_problem = again.problem
+    assert again.resolved() == document
+    np.testing.assert_array_equal(again_problem.chain.link_lengths, problem.chain.link_lengths)
     assert again_problem.path.duration == problem.path.duration and again_problem.active == problem.active
 
 
@@ -143,7 +146,8 @@ def test_sample_runs_are_current(report: Path) -> None:
 
     name, _, variant = report.stem.partition(".")
     committed = json.loads(report.read_text())
-    _, problem, text = load_task(TASKS / f"{name}.yaml")
+    loaded = load_task(TASKS / f"{name}.yaml")
+    problem, text = loaded.problem, loaded.text
     if variant == "pinv":
         problem = replace(problem, method="pseudoinverse")
     fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{report.stem}.mcap", problem)

@@ -27,7 +27,7 @@ from typing import Any, BinaryIO
 import numpy as np
 
 from xjac.errors import LogError
-from xjac.recording.schemas import ATTACHMENT_RESOLVED, ATTACHMENT_TASK, METADATA_NAME
+from xjac.recording.schemas import ATTACHMENT_MECHANISM, ATTACHMENT_RESOLVED, ATTACHMENT_TASK, METADATA_NAME
 
 MAGIC = b"\x89MCAP0\r\n"
 ATTACHMENT_OPCODE = 0x09
@@ -44,6 +44,7 @@ class RecordedLog:
     library: str = ""
     task_text: str = ""
     task_bytes: bytes | None = None
+    mechanism_urdf: bytes | None = None  # a spatial task's URDF (attachment mechanism.urdf)
     resolved: dict[str, Any] = field(default_factory=dict)
     metadata: dict[str, str] = field(default_factory=dict)
     messages: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
@@ -65,6 +66,8 @@ class RecordedLog:
         if name == ATTACHMENT_TASK:
             self.task_bytes = data
             self.task_text = data.decode("utf-8", errors="replace")
+        elif name == ATTACHMENT_MECHANISM:
+            self.mechanism_urdf = data
         elif name == ATTACHMENT_RESOLVED:
             document = parse_json(data)
             if isinstance(document, dict):

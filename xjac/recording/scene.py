@@ -182,8 +182,8 @@ def static_scene(
     return {"deletions": [], "entities": entities}
 
 
-def hit_marker(index: int, ns: int, tip: list[float], label: str, size: float) -> dict[str, Any]:
-    """A marker where a singularity was hit."""
+def hit_marker(index: int, ns: int, tip: list[float], label: str, size: float, z: float = 0.0) -> dict[str, Any]:
+    """A marker where a singularity was hit: at the tip (x, y) and height z (a spatial tip's third coordinate)."""
     return {
         "deletions": [],
         "entities": [
@@ -193,9 +193,59 @@ def hit_marker(index: int, ns: int, tip: list[float], label: str, size: float) -
                 f"singularity/{index}",
                 False,
                 spheres=[
-                    {"pose": _pose(tip[0], tip[1], 0.0), "size": _vector(size, size, size), "color": dict(HIT_COLOR)}
+                    {"pose": _pose(tip[0], tip[1], z), "size": _vector(size, size, size), "color": dict(HIT_COLOR)}
                 ],
-                texts=[_label(tip[0], tip[1], size, HIT_COLOR, label)],
+                texts=[_label(tip[0], tip[1], z + size, HIT_COLOR, label)],
             )
         ],
     }
+
+
+def _z_onto(v: FloatArray) -> dict[str, float]:
+    """The quaternion turning z onto the direction of v (a cylinder's axis)."""
+    length = float(np.linalg.norm(v))
+    if length <= 0:
+        return dict(IDENTITY)
+    x, y, z = (float(c) / length for c in v)
+    axis, s = np.array([-y, x, 0.0]), math.hypot(x, y)
+    if s < 1e-12:  # along +z or -z
+        return dict(IDENTITY) if z > 0 else {"x": 1.0, "y": 0.0, "z": 0.0, "w": 0.0}
+    half = math.atan2(s, z) / 2.0
+    axis = axis / s
+    return {"x": float(axis[0] * math.sin(half)), "y": float(axis[1] * math.sin(half)), "z": 0.0, "w": math.cos(half)}
+
+
+def spatial_scene(segments: list[FloatArray], path_points: FloatArray) -> dict[str, Any]:
+    """A spatial arm (link k a cylinder in its frame, from its joint to `segments[k]`, the next joint
+    in link k's frame) and the reference path in three-space, at t = 0."""
+    lengths = [float(np.linalg.norm(v)) for v in segments]
+    width = 0.04 * max(max(lengths), 1e-3)
+    entities = []
+    for k, end in enumerate(segments):
+        cylinders = []
+        if lengths[k] > 0:
+            cylinders.append(
+                {
+                    "pose": _pose(float(end[0]) / 2.0, float(end[1]) / 2.0, float(end[2]) / 2.0, _z_onto(end)),
+                    "size": _vector(width, width, lengths[k]),
+                    "bottom_scale": 1.0,
+                    "top_scale": 1.0,
+                    "color": dict(LINK_COLOR),
+                }
+            )
+        joint = {"pose": _pose(), "size": _vector(1.6 * width, 1.6 * width, 1.6 * width), "color": dict(JOINT_COLOR)}
+        entities.append(_entity(0, f"link{k + 1}", f"link{k + 1}", True, cylinders=cylinders, spheres=[joint]))
+    tip = {"pose": _pose(), "size": _vector(1.2 * width, 1.2 * width, 1.2 * width), "color": dict(PATH_COLOR)}
+    entities.append(_entity(0, "tip", "tip", True, spheres=[tip]))
+    line = {
+        "type": 0,
+        "pose": _pose(),
+        "thickness": 2.0,
+        "scale_invariant": True,
+        "points": [_vector(x, y, z) for x, y, z in path_points.tolist()],
+        "color": dict(PATH_COLOR),
+        "colors": [],
+        "indices": [],
+    }
+    entities.append(_entity(0, "world", "reference_path", False, lines=[line]))
+    return {"deletions": [], "entities": entities}

@@ -287,6 +287,8 @@ OPTIONAL_TOPICS: dict[str, dict[str, Any]] = {"/xjac/accelerations": ACCELERATIO
 ATTACHMENT_TASK = "task.yaml"
 ATTACHMENT_RESOLVED = "task.resolved.json"
 ATTACHMENT_URDF = "robot.urdf"
+#: a spatial task's own URDF (mechanism.urdf), so the log alone rebuilds its chain
+ATTACHMENT_MECHANISM = "mechanism.urdf"
 METADATA_NAME = "xjac"
 
 

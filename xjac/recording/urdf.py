@@ -1,10 +1,18 @@
-"""A URDF of the planar chain: links as boxes along x, revolute joints about z named joint1..jointn
-(the names /joint_states uses), frames base -> link1 -> ... -> linkn -> tip as /tf has them."""
+"""A URDF of the chain as the log has it: frames base -> link1 -> ... -> linkn -> tip as /tf has them,
+joints named joint1..jointn (the names /joint_states uses). Planar: links as boxes along x, revolute
+joints about z; spatial: each link a cylinder from its joint to the next, the chain's own joint
+origins and axes."""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from xjac.arrays import FloatArray
-from xjac.kinematics.chain import Chain
+from xjac.kinematics.chain import Chain, planar_only
+from xjac.kinematics.model import ChainModel
+from xjac.kinematics.spatial import SpatialChain
 
 WIDTH = 0.05  # of each link's box, as a fraction of the longest link
 
@@ -47,3 +55,72 @@ def urdf(chain: Chain, name: str, joint_limits: FloatArray | None = None) -> str
     )
     parts.append("</robot>\n")
     return "\n".join(parts)
+
+
+def _rpy(R: FloatArray) -> tuple[float, float, float]:
+    """URDF roll-pitch-yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = math.asin(max(-1.0, min(1.0, -float(R[2, 0]))))
+    if abs(float(R[2, 0])) < 1.0 - 1e-12:
+        return math.atan2(float(R[2, 1]), float(R[2, 2])), pitch, math.atan2(float(R[1, 0]), float(R[0, 0]))
+    return 0.0, pitch, math.atan2(-float(R[0, 1]), float(R[1, 1]))  # gimbal lock: roll folded into yaw
+
+
+def _along(v: FloatArray) -> tuple[float, float, float]:
+    """rpy turning z onto the direction of v (a cylinder's axis)."""
+    length = float(np.linalg.norm(v))
+    if length <= 0:
+        return 0.0, 0.0, 0.0
+    x, y, z = (float(c) / length for c in v)
+    return 0.0, math.atan2(math.hypot(x, y), z), math.atan2(y, x)
+
+
+def _triple(values: tuple[float, ...] | FloatArray) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None = None) -> str:
+    """The robot description of a spatial chain as /tf has its frames (base, link1..linkn, tip;
+    joints joint1..jointn as /joint_states names them): each link a cylinder from its joint to the
+    next joint (or the tip). Unbounded limits are written as continuous joints."""
+    points = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
+    width = max(WIDTH * float(max(np.linalg.norm(p) for p in points)), 1e-3)
+    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', '  <link name="base"/>']
+    for k in range(1, chain.n + 1):
+        end = points[k - 1]
+        length = float(np.linalg.norm(end))
+        visual = ""
+        if length > 0:
+            visual = (
+                f'\n    <visual>\n      <origin xyz="{_triple(end / 2)}" rpy="{_triple(_along(end))}"/>\n'
+                f'      <geometry><cylinder radius="{width!r}" length="{length!r}"/></geometry>\n'
+                f'      <material name="link"><color rgba="0.2 0.45 0.8 1"/></material>\n    </visual>\n  '
+            )
+        parts.append(f'  <link name="link{k}">{visual}</link>')
+        origin = chain.origins[k - 1]
+        kind = "prismatic" if chain.prismatic[k - 1] else "revolute"
+        limit = ""
+        if joint_limits is not None and np.all(np.isfinite(joint_limits[k - 1])):
+            low, high = (float(v) for v in joint_limits[k - 1])
+            limit = f'\n    <limit lower="{low!r}" upper="{high!r}" effort="0" velocity="0"/>'
+        elif kind == "revolute":
+            kind = "continuous"
+        parent = "base" if k == 1 else f"link{k - 1}"
+        parts.append(
+            f'  <joint name="joint{k}" type="{kind}">\n    <parent link="{parent}"/>\n    <child link="link{k}"/>\n'
+            f'    <origin xyz="{_triple(origin[:3, 3])}" rpy="{_triple(_rpy(origin[:3, :3]))}"/>\n'
+            f'    <axis xyz="{_triple(chain.axes[k - 1])}"/>{limit}\n  </joint>'
+        )
+    parts.append('  <link name="tip"/>')
+    parts.append(
+        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{chain.n}"/>\n    <child link="tip"/>\n'
+        f'    <origin xyz="{_triple(chain.tip[:3, 3])}" rpy="{_triple(_rpy(chain.tip[:3, :3]))}"/>\n  </joint>'
+    )
+    parts.append("</robot>\n")
+    return "\n".join(parts)
+
+
+def robot_description(chain: ChainModel, name: str, joint_limits: FloatArray | None = None) -> str:
+    """The URDF of a chain of either kind, its frames and joint names as the log's /tf and /joint_states."""
+    if isinstance(chain, SpatialChain):
+        return spatial_urdf(chain, name, joint_limits)
+    return urdf(planar_only(chain, "the robot description"), name, joint_limits)

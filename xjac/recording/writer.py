@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -16,11 +15,14 @@ from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
 from xjac.kinematics.chain import planar_only
+from xjac.kinematics.spatial import SpatialChain
 from xjac.problem import Problem
+from xjac.recording.frames import FrameModel, frame_model
 from xjac.recording.json_text import Template, columns, float_texts
 from xjac.recording.mcap_stream import StreamWriter
-from xjac.recording.scene import hit_marker, static_scene
+from xjac.recording.scene import hit_marker, spatial_scene, static_scene
 from xjac.recording.schemas import (
+    ATTACHMENT_MECHANISM,
     ATTACHMENT_RESOLVED,
     ATTACHMENT_TASK,
     ATTACHMENT_URDF,
@@ -32,7 +34,7 @@ from xjac.recording.schemas import (
     schema_bytes,
     stamp,
 )
-from xjac.recording.urdf import urdf
+from xjac.recording.urdf import robot_description
 from xjac.run import Run
 from xjac.version import __version__
 
@@ -82,7 +84,7 @@ class _SampleEncoder:
     messages by templates made once (json_text.Template); nothing is held for the whole run.
     """
 
-    def __init__(self, run: Run, links: FloatArray) -> None:
+    def __init__(self, run: Run, frame_model: FrameModel) -> None:
         self.run = run
         n = run.theta.shape[1]
         names = json.dumps([f"joint{i + 1}" for i in range(n)], separators=(",", ":"))
@@ -97,28 +99,11 @@ class _SampleEncoder:
             '"constraint_residual":@,"criterion":@,"has_criterion":' + has + ',"sigma_min_J":@,'
             '"sigma_min_Je":@,"det_Je":@}'
         )
-        offsets = [0.0] + [float(v) for v in links]
-        parents = ["base"] + [f"link{k + 1}" for k in range(n)]
-        children = [f"link{k + 1}" for k in range(n)] + ["tip"]
-        identity = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
-        frames = [
-            '{"timestamp":@,"parent_frame_id":"world","child_frame_id":"base",'
-            '"translation":{"x":0.0,"y":0.0,"z":0.0},"rotation":' + identity + "}"
-        ]
-        for k in range(n):
-            frames.append(
-                '{"timestamp":@,"parent_frame_id":"' + parents[k] + '","child_frame_id":"' + children[k] + '",'
-                '"translation":{"x":' + repr(offsets[k]) + ',"y":0.0,"z":0.0},"rotation":{"x":0.0,"y":0.0,"z":@,"w":@}}'
-            )
-        frames.append(
-            '{"timestamp":@,"parent_frame_id":"' + parents[-1] + '","child_frame_id":"tip",'
-            '"translation":{"x":' + repr(offsets[-1]) + ',"y":0.0,"z":0.0},"rotation":' + identity + "}"
-        )
         self.accelerations = Template(
             '{"timestamp":@,"name":' + names + ',"acceleration":[' + ",".join(["@"] * n) + "]}"
         )
-        self.frames = Template('{"transforms":[' + ",".join(frames) + "]}")
-        self.frame_count = len(frames)
+        self.frame_model = frame_model
+        self.frames = Template('{"transforms":[' + ",".join(frame_model.templates) + "]}")
 
     def chunk(self, start: int, stop: int) -> tuple[list[str], list[list[bytes]]]:
         """The per-sample topics and, for each, its payloads for samples start..stop-1."""
@@ -138,11 +123,6 @@ class _SampleEncoder:
             2 * self.width + 6,
         )
         labels = [self.labels[c] for c in run.constraint[part].tolist()]
-        half = (run.theta[part] / 2.0).ravel().tolist()  # exact: a power of two
-        rotation = np.empty((stop - start, n, 2))
-        rotation[..., 0] = np.reshape(list(map(math.sin, half)), rotation.shape[:2])
-        rotation[..., 1] = np.reshape(list(map(math.cos, half)), rotation.shape[:2])
-        frames = columns(float_texts(rotation), 2 * n)
         topics = ["/joint_states"]
         payloads = [self.joints.fill([stamps, *joints])]
         if run.theta_ddot is not None:
@@ -151,31 +131,36 @@ class _SampleEncoder:
         topics += ["/xjac/state", "/tf"]
         cut = 2 * self.width + 1  # tip, target, tracking error; then the label
         payloads.append(self.state.fill([stamps, *state[:cut], labels, *state[cut:]]))
-        frame_holes: list[list[bytes]] = []
-        for k in range(self.frame_count):  # each frame's stamp, and z, w for a link's rotation
-            frame_holes.append(stamps)
-            if 0 < k <= n:
-                frame_holes += frames[2 * (k - 1) : 2 * k]
-        payloads.append(self.frames.fill(frame_holes))
+        payloads.append(self.frames.fill(self.frame_model.holes(run.theta[part], stamps)))
         return topics, payloads
+
+
+def _scene(problem: Problem, points: FloatArray) -> dict[str, Any]:
+    """The /scene at t = 0: the arm, the obstacles and the reference path."""
+    chain = problem.chain
+    if isinstance(chain, SpatialChain):
+        ends = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
+        return spatial_scene(ends, points[:, :3])
+    obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
+    return static_scene(planar_only(chain, "the log").links, obstacles, points[:, :2])
 
 
 def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     """The few records that are not per sample, in their order: the scene at t = 0, a marker at each
     hit, and each event on /xjac/events and /log."""
-    links = planar_only(problem.chain, "the log").links
-    points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
-    obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
-    description = urdf(planar_only(problem.chain, "the log"), problem.name, problem.joint_limits)
+    points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0]
+    description = robot_description(problem.chain, problem.name, problem.joint_limits)
     out = [
-        (0, "/scene", _dumps(static_scene(links, obstacles, points))),
+        (0, "/scene", _dumps(_scene(problem, points))),
         (0, "/robot_description", _dumps({"data": description})),
     ]
-    size = 0.08 * float(np.max(links))
+    size = 0.08 * float(np.max(problem.chain.link_lengths))
+    spatial = problem.chain.dimension == 3
     for k, hit in enumerate(run.singularities):
         time_ns = int(round(hit.time * 1e9))
         label = f"{hit.hit_kind} t={hit.time:.4f}s"
-        out.append((time_ns, "/scene", _dumps(hit_marker(k, time_ns, list(hit.tip), label, size))))
+        z = float(hit.tip[2]) if spatial else 0.0
+        out.append((time_ns, "/scene", _dumps(hit_marker(k, time_ns, list(hit.tip), label, size, z))))
     for event in run.events:
         ns = int(round(event.time * 1e9))
         out.append((ns, "/xjac/events", _dumps(_event_message(event, ns))))
@@ -204,7 +189,7 @@ def blocks(run: Run, problem: Problem) -> Iterator[Block]:
     times [ns], payloads), one entry per message. A sample's records come in its topics' order; a
     sparse record follows every sample of its time or earlier (where a stable sort of all records by
     time would place it)."""
-    encoder = _SampleEncoder(run, planar_only(problem.chain, "the log").links)
+    encoder = _SampleEncoder(run, frame_model(problem.chain))
     sparse = _sparse_records(run, problem)
     all_ns = np.round(run.t * 1e9).astype(np.int64)
     after = np.searchsorted(all_ns, np.array([r[0] for r in sparse], dtype=np.int64), side="right").tolist()
@@ -246,8 +231,9 @@ def write_run(
     resolved_task: dict[str, Any],
     settings: dict[str, Any],
     problem: Problem,
+    mechanism_urdf: bytes | None = None,
 ) -> None:
-    """Write the log, streamed; `output` appears only when complete (an existing file is never damaged)."""
+    """Write the log, streamed (with a spatial task's own URDF attached as mechanism.urdf); `output` appears only when complete (an existing file is never damaged)."""
     task_bytes = task_text.encode() if isinstance(task_text, str) else task_text
     arrays = (
         run.theta,
@@ -271,8 +257,10 @@ def write_run(
             writer.add_attachment(ATTACHMENT_TASK, "application/yaml", task_bytes)
             resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
             writer.add_attachment(ATTACHMENT_RESOLVED, "application/json", resolved)
-            description = urdf(planar_only(problem.chain, "the log"), problem.name, problem.joint_limits).encode()
+            description = robot_description(problem.chain, problem.name, problem.joint_limits).encode()
             writer.add_attachment(ATTACHMENT_URDF, "application/xml", description)
+            if mechanism_urdf is not None:
+                writer.add_attachment(ATTACHMENT_MECHANISM, "application/xml", mechanism_urdf)
             writer.add_metadata(
                 METADATA_NAME,
                 {

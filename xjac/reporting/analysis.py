@@ -21,6 +21,7 @@ from xjac.events import Event, Passage, Switch
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import planar_only
 from xjac.kinematics.model import ChainModel
+from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
@@ -31,7 +32,9 @@ from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
 from xjac.task import spec
 from xjac.task.build import build
+from xjac.task.entry import is_spatial
 from xjac.task.load import Marked, read_yaml, validate
+from xjac.task.spatial import build_spatial
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +50,9 @@ class Trajectory:
 
 
 def mechanism_of(chain: ChainModel) -> dict[str, Any]:
-    """The report's mechanism: the link lengths of a planar chain."""
+    """The report's mechanism: the link lengths of a planar chain; a spatial chain's joints."""
+    if isinstance(chain, SpatialChain):
+        return {"joints": list(chain.names), "link_lengths": chain.link_lengths.tolist()}
     return {"links": planar_only(chain, "xjac analyze").links.tolist()}
 
 
@@ -63,6 +68,12 @@ def problem_from_log(log: RecordedLog) -> Problem:
             marked = read_yaml(Path(source), log.task_bytes)
         else:
             raise LogError(f"{log.path}: no task attachment (task.resolved.json or task.yaml): not an xjac log?")
+        if is_spatial(marked):
+            if log.mechanism_urdf is None:
+                raise LogError(f"{log.path}: a spatial task without its URDF attachment (mechanism.urdf)")
+            spatial = validate(spec.SpatialTask, marked, source)
+            name = spatial.name or log.path.stem
+            return build_spatial(spatial, name, None, source, log.path.parent, log.mechanism_urdf)[0]
         task = validate(spec.Task, marked, source)
         return build(task, task.name or log.path.stem, None, source)
     except InputError as error:
@@ -299,10 +310,16 @@ def analyze(log: RecordedLog) -> Analysis:
     return Analysis(report, problem, run, sigma_e, residuals)
 
 
+def _mechanism_text(mechanism: dict[str, Any]) -> str:
+    if "links" in mechanism:
+        return f"links {mechanism['links']}"
+    return f"{len(mechanism['joints'])} joints (URDF)"
+
+
 def table_lines(report: dict[str, Any]) -> list[str]:
     """A compact human table of the report."""
     rows = [
-        ("task", f"{report['name']}  links {report['mechanism']['links']}"),
+        ("task", f"{report['name']}  {_mechanism_text(report['mechanism'])}"),
         ("method / status", f"{report['method']} / {report['status']}"),
         ("samples / duration", f"{report['samples']} / {report['duration']:.3f} s"),
         ("max tracking error", f"{report['max_tracking_error']:.3g}"),

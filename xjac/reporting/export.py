@@ -2,7 +2,8 @@
 
 Columns (documented in the README): time [s]; joint1..jointn [rad]; joint1_velocity.. [rad/s];
 joint1_acceleration.. [rad/s^2] when the log has them (a run timed under limits); tip_x, tip_y,
-target_x, target_y; tracking_error; residual (|G| of the active constraint); sigma_min_J,
+target_x, target_y (and tip_z, target_z of a spatial tip, or tip_orientation, target_orientation of
+a planar task with an orientation); tracking_error; residual (|G| of the active constraint); sigma_min_J,
 sigma_min_Je (units-free, as the planner reports them); det_Je; constraint (the active constraint's
 name). Floats are written by repr in CSV, so a reader gets back exactly the logged values.
 """
@@ -46,7 +47,9 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         raise LogError(f"{log.path}: some state messages have no valid tip; nothing exported")
     out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
     out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
-    if m == 3:  # the task's orientation [rad]
+    if chain.dimension == 3:  # a spatial tip's height
+        out["tip_z"], out["target_z"] = tips[:, 2], run.target[:, 2]
+    elif m == 3:  # the planar task's orientation [rad]
         out["tip_orientation"], out["target_orientation"] = tips[:, 2], run.target[:, 2]
     for key in STATE_COLUMNS:
         values = [_vector([state.get(key)], 1) for state in rows]

@@ -8,12 +8,7 @@ from xjac.redundancy.kernel import Compiled, compiled_for
 from xjac.redundancy.scale import cached_row_scale
 
 
-def plan_samples(problem: Problem) -> int:
-    """The number of output samples of the whole plan (what settings.kernel auto weighs)."""
-    return int(problem.path.duration * problem.settings.rate) + 1
-
-
 def kernel_for(problem: Problem, constraint: Constraint) -> Compiled | None:
     """The compiled kernel for `constraint` in this plan, or None for the numpy path."""
     scale = cached_row_scale(problem.chain, constraint)
-    return compiled_for(problem.chain, constraint, scale, problem.settings.kernel, plan_samples(problem))
+    return compiled_for(problem.chain, constraint, scale, problem.settings.kernel, problem.sample_count)

@@ -10,6 +10,7 @@ import numpy as np
 
 from xjac.errors import InputError
 from xjac.kinematics.chain import Chain, fk
+from xjac.kinematics.model import ChainModel
 from xjac.obstacles.classes import links_impeded
 from xjac.obstacles.disks import Disk
 from xjac.paths import Arc, Hold, Line, Oriented, PathSegment, TipPath, Waypoints
@@ -17,7 +18,7 @@ from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
 from xjac.task import spec
-from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, remember, validate
+from xjac.task.load import Location, Marked, _Problems, read_yaml, validate
 
 REACH_SAMPLES = 257
 
@@ -42,7 +43,7 @@ def _obstacle_clearance(
 
 
 def _criterion(
-    c: spec.Criterion, chain: Chain, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
+    c: spec.Criterion, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
 ) -> Any:
     if c.sin2 is not None:
         return K.Sin2()
@@ -60,7 +61,10 @@ def _criterion(
         return K.JointLimitMargin(bounds[:, 0], bounds[:, 1])
     if c.manipulability is not None:
         return K.Manipulability()
-    if c.obstacle_clearance is not None:
+    if (c.obstacle_clearance is not None or c.link_line_distance is not None) and not isinstance(chain, Chain):
+        checks.add(loc + (c.kind,), f"{c.kind} is a criterion for planar chains (mechanism.links) only")
+        return K.Sin2()
+    if c.obstacle_clearance is not None and isinstance(chain, Chain):
         return _obstacle_clearance(c.obstacle_clearance, chain, disks, loc + ("obstacle_clearance",), checks)
     if c.link_line_distance is not None:
         if c.link_line_distance.link > chain.n:
@@ -72,9 +76,10 @@ def _criterion(
         return K.LinkLineDistance(c.link_line_distance.link, np.array(c.link_line_distance.point))
     spec_c = c.joint_centering
     assert spec_c is not None
-    low_high = np.array(limits) if limits is not None else None
-    center = np.zeros(chain.n) if low_high is None else low_high.mean(axis=1)
-    width = np.full(chain.n, np.pi) if low_high is None else 0.5 * (low_high[:, 1] - low_high[:, 0])
+    low_high = np.array(limits, dtype=float) if limits is not None else np.tile([-np.pi, np.pi], (chain.n, 1))
+    bounded = np.all(np.isfinite(low_high), axis=1)  # a continuous joint (URDF) has no middle: 0 and pi
+    center = np.where(bounded, low_high.mean(axis=1, where=bounded[:, None]), 0.0)
+    width = np.where(bounded, 0.5 * (low_high[:, 1] - low_high[:, 0]), np.pi)
     for name, given in (("center", spec_c.center), ("width", spec_c.width)):
         if given is not None and len(given) != chain.n:
             checks.add(loc + ("joint_centering", name), f"needs {chain.n} values, one per joint (got {len(given)})")
@@ -85,7 +90,7 @@ def _criterion(
 
 
 def _constraint(
-    c: spec.Constraint, chain: Chain, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
+    c: spec.Constraint, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
 ) -> Any:
     if c.optimal is not None:
         criterion = _criterion(c.optimal.criterion, chain, limits, loc + ("optimal", "criterion"), checks, disks)
@@ -100,6 +105,9 @@ def _constraint(
             checks.add(where, f"joints are numbered 1..{chain.n} (got [{i}, {j}])")
             i, j = 1, 2
         return C.JointEquality((i, j))
+    if c.tip_normal_through is not None and not isinstance(chain, Chain):
+        checks.add(loc + ("tip_normal_through",), "tip_normal_through is for planar chains (mechanism.links) only")
+        return C.JointEquality((1, 2))
     if c.tip_normal_through is not None:
         return C.TipNormalThrough(np.array(c.tip_normal_through.point))
     assert c.stack is not None
@@ -207,7 +215,7 @@ def _limits(task: spec.Task, chain: Chain, checks: Checks) -> Any:
     return limits
 
 
-def _initial(task: spec.Task, chain: Chain, limits: Any, checks: Checks) -> Initial:
+def _initial(task: spec.Task | spec.SpatialTask, chain: ChainModel, limits: Any, checks: Checks) -> Initial:
     joints, guess = task.initial.joints, task.initial.guess
     for name, value in (("joints", joints), ("guess", guess)):
         if value is not None and len(value) != chain.n:
@@ -244,11 +252,16 @@ def _obstacles(task: spec.Task, checks: Checks) -> tuple[Disk, ...]:
 
 
 def _redundancy(
-    task: spec.Task, chain: Chain, limits: Any, checks: Checks, disks: tuple[Disk, ...]
+    redundancy: spec.Redundancy,
+    switching: list[spec.SwitchRule],
+    chain: ChainModel,
+    limits: Any,
+    checks: Checks,
+    disks: tuple[Disk, ...],
 ) -> tuple[dict[str, Any], str]:
     built = {
         name: _constraint(c, chain, limits, ("redundancy", "constraints", name), checks, disks)
-        for name, c in task.redundancy.constraints.items()
+        for name, c in redundancy.constraints.items()
     }
     for name, c in built.items():
         try:
@@ -261,13 +274,13 @@ def _redundancy(
                 f"gives {size} equation(s); this chain's redundancy is n - {chain.m} = {chain.redundancy} (use stack for more)",
             )
     names = list(built)
-    active = task.redundancy.active or names[0]
+    active = redundancy.active or names[0]
     if active not in built:
         checks.add(("redundancy", "active"), f"no constraint named {active!r} (defined: {', '.join(names)})")
         active = names[0]
-    if task.redundancy.method == "gradient_projection" and not isinstance(built[active], C.Optimal):
+    if redundancy.method == "gradient_projection" and not isinstance(built[active], C.Optimal):
         checks.add(("redundancy", "method"), "gradient_projection needs an optimal constraint to take grad g from")
-    for i, rule in enumerate(task.switching):
+    for i, rule in enumerate(switching):
         if rule.from_ == rule.to:
             checks.add(
                 ("switching", i, "to"), f"a rule must switch to another constraint (from and to are both {rule.to!r})"
@@ -310,7 +323,7 @@ def _rule(rule: spec.SwitchRule, disks: tuple[Disk, ...], loc: Location, checks:
     return SwitchRule(rule.from_, rule.to, trigger, rule.policy)
 
 
-def _timing(task: spec.Task, chain: Chain, checks: Checks) -> Timing | None:
+def _timing(task: spec.Task | spec.SpatialTask, chain: ChainModel, checks: Checks) -> Timing | None:
     """The timing limits: a number for every joint or one per joint; retime unless told to check."""
     given = task.timing
     if given is None:
@@ -365,7 +378,7 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
         start = np.append(start, psi)
     path = _path(task, chain, start, checks)
     obstacles = _obstacles(task, checks)
-    built, active = _redundancy(task, chain, limits, checks, obstacles)
+    built, active = _redundancy(task.redundancy, task.switching, chain, limits, checks, obstacles)
     checks.raise_if_any()
     settings = Settings(**task.settings.model_dump())
     rules = tuple(_rule(rule, obstacles, ("switching", i), checks) for i, rule in enumerate(task.switching))
@@ -399,17 +412,7 @@ def load_obstacles(path: Path) -> tuple[Chain, tuple[Disk, ...]]:
     return chain, disks
 
 
-def load_task(path: Path) -> tuple[spec.Task, Problem, str]:
-    """Read (once), validate and build a task file: (Task, Problem, the file's text)."""
-    raw = read_source(path)
-    marked = read_yaml(path, raw)
-    remember(path, marked)
-    task = validate(spec.Task, marked, str(path))
-    problem = build(task, task.name or path.stem, marked, str(path))
-    return task, problem, raw.decode("utf-8")
-
-
-def resolved(task: spec.Task, name: str) -> dict[str, Any]:
+def resolved(task: spec.Task | spec.SpatialTask, name: str) -> dict[str, Any]:
     """The task with every default filled in, as plain data (loads back to the same Task)."""
     data = task.model_dump(mode="json", by_alias=True, exclude_none=True)
     data["name"] = task.name or name
@@ -420,4 +423,4 @@ def resolved(task: spec.Task, name: str) -> dict[str, Any]:
     return data
 
 
-__all__ = ["InputError", "build", "load_task", "resolved"]
+__all__ = ["InputError", "build", "resolved"]

@@ -360,22 +360,6 @@ def _message(model: type[BaseModel], error: Any) -> str:
     return f"{message} (got {shown!r})"
 
 
-_LAST_READ: dict[str, Marked] = {}
-
-
-def remember(path: Path, marked: Marked) -> None:
-    """Keep the marks of the file just loaded, so `locate` never reads it again (it may be a pipe)."""
-    _LAST_READ.clear()
-    _LAST_READ[str(path)] = marked
-
-
-def locate(path: Path, loc: Location) -> str:
-    """`FILE:LINE:COL` of a field (of its nearest ancestor present in the file)."""
-    marked = _LAST_READ.get(str(path))
-    line, column = marked.mark(loc) if marked is not None else (1, 1)
-    return f"{path}:{line}:{column}"
-
-
 def validate(model: type[BaseModel], marked: Marked, source: str) -> Any:
     """Validate marked data into `model`; every pydantic error becomes one marked line."""
     try:

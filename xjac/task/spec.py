@@ -333,3 +333,69 @@ class ObstaclesFile(Spec):
     name: str | None = None
     mechanism: Mechanism
     obstacles: list[Obstacle] = []
+
+
+# Spatial tasks: a chain from a URDF and a tip path in three-space (task/spatial.py builds them).
+Point3 = tuple[Finite, Finite, Finite]
+
+
+class SpatialMechanism(Spec):
+    """`urdf` (relative to the task file), the `tip` link, optionally the `base` link (default
+    the URDF's root) and `joint_limits` that narrow the URDF's."""
+
+    urdf: Annotated[str, Field(min_length=1)]
+    tip: Annotated[str, Field(min_length=1)]
+    base: str | None = None
+    joint_limits: list[tuple[Finite, Finite]] | None = None
+
+
+class SpatialLineSpec(Spec):
+    to: Point3
+
+
+class SpatialArcSpec(Spec):
+    center: Point3
+    axis: Point3
+    angle: Angle
+
+
+class SpatialWaypointsSpec(Spec):
+    points: Annotated[list[Point3], Field(min_length=1)]
+
+
+class SpatialSegment(Spec):
+    line: SpatialLineSpec | None = None
+    arc: SpatialArcSpec | None = None
+    waypoints: SpatialWaypointsSpec | None = None
+    hold: HoldSpec | None = None
+    duration: Positive
+    profile: Literal["linear", "min_jerk"] | None = None
+
+    @model_validator(mode="after")
+    def _one_geometry(self) -> SpatialSegment:
+        chosen = [k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None]
+        if len(chosen) != 1:
+            raise ValueError(f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None)
+
+
+class SpatialPath(Spec):
+    #: what the tip task is: `position` (m = 3)
+    frame: Literal["position"] = "position"
+    start: Point3 | None = None
+    profile: Literal["linear", "min_jerk"] = "min_jerk"
+    segments: Annotated[list[SpatialSegment], Field(min_length=1)]
+
+
+class SpatialTask(Spec):
+    name: str | None = None
+    mechanism: SpatialMechanism
+    path: SpatialPath
+    initial: InitialSpec = InitialSpec()
+    redundancy: Redundancy
+    settings: Settings = Settings()
+    timing: TimingSpec | None = None

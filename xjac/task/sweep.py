@@ -26,7 +26,7 @@ from xjac.errors import InputError
 from xjac.problem import Problem
 from xjac.task import spec
 from xjac.task.build import build, resolved
-from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, remember, validate
+from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, validate
 
 FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
 MAX_VARIANTS = 1_000_000
@@ -116,7 +116,6 @@ def _exists(data: Any, loc: Location) -> bool:
 def load_sweep(path: Path) -> Sweep:
     """Read and check a sweep file and its base task; InputError lines point into the sweep file."""
     marked = read_yaml(path, read_source(path))
-    remember(path, marked)
     sweep = validate(SweepFile, marked, str(path))
     problems = _Problems(str(path), marked)
     base = (path.parent / sweep.base).resolve()

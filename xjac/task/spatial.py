@@ -1,0 +1,143 @@
+"""Spatial task (validated YAML with `mechanism.urdf`) -> Problem: the chain from the URDF, the tip
+path in three-space, the constraints, limits and timing, each problem a marked line.
+
+Joint limits come from the URDF (`mechanism.joint_limits` may narrow them, never widen them);
+with `timing`, the URDF's velocity limits are the default `max_joint_velocity`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from xjac.kinematics.spatial import SpatialChain
+from xjac.paths import Hold, Line, PathSegment, SpatialArc, TipPath, Waypoints
+from xjac.problem import Problem, Settings, Timing
+from xjac.task import spec
+from xjac.task.build import REACH_SAMPLES, Checks, _initial, _redundancy, _timing
+from xjac.task.load import Location, Marked
+from xjac.task.urdf_read import read_urdf
+
+
+def _limits(task: spec.SpatialTask, urdf: np.ndarray, checks: Checks) -> np.ndarray:
+    given = task.mechanism.joint_limits
+    if given is None:
+        return urdf
+    if len(given) != len(urdf):
+        checks.add(("mechanism", "joint_limits"), f"needs {len(urdf)} pairs, one per joint (got {len(given)})")
+        return urdf
+    narrowed = np.array(given, dtype=float)
+    for i, ((low, high), (u_low, u_high)) in enumerate(zip(narrowed, urdf, strict=True)):
+        if not low < high:
+            checks.add(("mechanism", "joint_limits", i), f"low must be < high (got [{low:g}, {high:g}])")
+        elif low < u_low or high > u_high:
+            checks.add(
+                ("mechanism", "joint_limits", i),
+                f"[{low:g}, {high:g}] widens the URDF's limits [{u_low:g}, {u_high:g}] (they may only narrow them)",
+            )
+    return narrowed
+
+
+def _check_reach(points: np.ndarray, chain: SpatialChain, base: np.ndarray, loc: Location, checks: Checks) -> None:
+    """Every point must lie within the reach of the first joint (a necessary condition)."""
+    radius = np.linalg.norm(points - base, axis=-1)
+    bad = np.flatnonzero(radius > chain.reach * (1 + 1e-12))
+    if bad.size:
+        p = points[bad[0]]
+        checks.add(
+            loc,
+            f"reaches ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}), {radius[bad[0]]:.4g} from the first joint, beyond "
+            f"the reach {chain.reach:.4g} (expected points the arm can reach)",
+        )
+
+
+def _geometry(s: spec.SpatialSegment, here: np.ndarray, chain: SpatialChain, loc: Location, checks: Checks) -> Any:
+    if s.line is not None:
+        return Line(here, np.array(s.line.to, dtype=float))
+    if s.arc is not None:
+        axis = np.array(s.arc.axis, dtype=float)
+        if not np.linalg.norm(axis) > 0:
+            checks.add(loc + ("axis",), "must not be the zero vector")
+            return Hold(here)
+        return SpatialArc(here, np.array(s.arc.center, dtype=float), axis, s.arc.angle)
+    if s.waypoints is not None:
+        points = np.array(s.waypoints.points, dtype=float)
+        if np.any(np.linalg.norm(np.diff(np.vstack([here, points]), axis=0), axis=1) <= 1e-9 * chain.reach):
+            checks.add(
+                loc + ("points",),
+                "consecutive points (and the first point and the segment start) must differ "
+                f"(by more than 1e-9 x the reach, {1e-9 * chain.reach:.3g})",
+            )
+            return Hold(here)
+        return Waypoints(here, points)
+    return Hold(here)
+
+
+def _path(task: spec.SpatialTask, chain: SpatialChain, start: np.ndarray, checks: Checks) -> TipPath:
+    base = chain.joint_positions(np.zeros(chain.n))[0]
+    where: Location = ("path", "start") if task.path.start is not None else ("initial", "joints")
+    _check_reach(start[None, :], chain, base, where, checks)
+    segments, t0, here = [], 0.0, start
+    for k, s in enumerate(task.path.segments):
+        loc: Location = ("path", "segments", k, s.kind)
+        geometry = _geometry(s, here, chain, loc, checks)
+        _check_reach(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, base, loc, checks)
+        here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
+        segments.append(PathSegment(geometry, t0, s.duration, s.profile or task.path.profile))
+        t0 += s.duration
+    return TipPath(tuple(segments))
+
+
+def _timing_with_urdf(task: spec.SpatialTask, velocity: np.ndarray, chain: SpatialChain, checks: Checks) -> Any:
+    """The task's timing, its joint speed limits defaulting to the URDF's (where it gives them)."""
+    if task.timing is not None and task.timing.max_joint_velocity is None and np.all(np.isfinite(velocity)):
+        task = task.model_copy(update={"timing": task.timing.model_copy(update={"max_joint_velocity": list(velocity)})})
+    return _timing(task, chain, checks)
+
+
+def build_spatial(
+    task: spec.SpatialTask, name: str, marked: Marked | None, source: str, folder: Path, urdf: bytes | None = None
+) -> tuple[Problem, bytes]:
+    """The Problem a spatial task describes and its URDF's bytes; the URDF is `urdf` when given (a
+    log's attachment), else read relative to `folder` (the task file's)."""
+    checks = Checks(source, marked)
+    where = folder / task.mechanism.urdf
+    if urdf is None and not where.is_file():
+        checks.add(("mechanism", "urdf"), f"no such URDF file {str(where)!r} (the path is relative to the task file)")
+        checks.raise_if_any()
+    loaded = read_urdf(where, task.mechanism.tip, task.mechanism.base, urdf)
+    chain = loaded.chain
+    if chain.n <= chain.m:
+        checks.add(
+            ("mechanism", "tip"),
+            f"the chain to {task.mechanism.tip!r} has {chain.n} moving joint(s): a {chain.m}-dimensional task needs "
+            f"more than {chain.m} to have a redundancy to resolve",
+        )
+        checks.raise_if_any()
+    limits = _limits(task, loaded.limits, checks)
+    initial = _initial(task, chain, limits.tolist(), checks)
+    if task.path.start is None and task.initial.joints is None:
+        checks.add(("path", "start"), "required unless initial.joints is given (where the tip starts)")
+    checks.raise_if_any()
+    joints = np.array(task.initial.joints or np.zeros(chain.n), dtype=float)
+    start = np.array(task.path.start, dtype=float) if task.path.start is not None else chain.task_value(joints)
+    path = _path(task, chain, start, checks)
+    built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, ())
+    checks.raise_if_any()
+    timing: Timing | None = _timing_with_urdf(task, loaded.velocity, chain, checks)
+    checks.raise_if_any()
+    problem = Problem(
+        name=name,
+        chain=chain,
+        path=path,
+        constraints=built,
+        active=active,
+        method=task.redundancy.method,
+        initial=initial,
+        settings=Settings(**task.settings.model_dump()),
+        timing=timing,
+        joint_limits=limits,
+    )
+    return problem, loaded.source

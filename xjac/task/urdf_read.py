@@ -1,0 +1,183 @@
+"""A serial chain from a URDF file: the only place URDF XML is read.
+
+Read with lxml (the parser yourdfpy uses) directly rather than through yourdfpy: its element tree
+keeps each element's line (`sourceline`), so every problem points into the URDF as FILE:LINE, and
+the parser is set up safe: no entity expansion, no DTD, no network, no huge trees. Files have the
+same size limit as task files (load.MAX_BYTES).
+
+The chain runs from `base` (default: the root link, the one link that is no joint's child) to
+`tip` through the joints between them: revolute, continuous and prismatic joints move; fixed
+joints fold into the next joint's origin (or the tip offset). Mimic, floating and planar joints
+on the path are refused, as is a tip the base does not lead to.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from lxml import etree
+
+from xjac.arrays import FloatArray
+from xjac.errors import InputError, ModelError
+from xjac.kinematics.spatial import SpatialChain, rotation
+from xjac.task.load import MAX_BYTES, read_source
+
+MOVING = ("revolute", "continuous", "prismatic")
+KNOWN = (*MOVING, "fixed", "floating", "planar")
+#: The travel assumed for a prismatic joint without limits when bounding the reach [length].
+UNLIMITED = 1e3
+
+
+@dataclass(frozen=True, eq=False)
+class UrdfChain:
+    """The chain, its joints' position limits (n, 2) (continuous: +-inf) and velocity limits
+    (n,) (inf where the URDF gives none or 0), and the robot's name."""
+
+    chain: SpatialChain
+    limits: FloatArray
+    velocity: FloatArray
+    robot: str
+    source: bytes
+
+
+def _numbers(element: etree._Element | None, name: str, count: int, where: str, default: str) -> FloatArray:
+    text = default if element is None else element.get(name, default)
+    try:
+        values = [float(v) for v in text.split()]
+    except ValueError:
+        raise InputError([f"{where}: {name}: expected {count} numbers (got {text!r})"]) from None
+    if len(values) != count or not all(math.isfinite(v) and abs(v) < 1e12 for v in values):
+        raise InputError([f"{where}: {name}: expected {count} finite numbers (got {text!r})"])
+    return np.array(values)
+
+
+def rpy_matrix(rpy: FloatArray) -> FloatArray:
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    roll, pitch, yaw = (float(v) for v in rpy)
+    x, y, z = (np.eye(3)[k] for k in range(3))
+    return rotation(z, np.array(yaw)) @ rotation(y, np.array(pitch)) @ rotation(x, np.array(roll))
+
+
+def _origin(joint: etree._Element, where: str) -> FloatArray:
+    element = joint.find("origin")
+    transform = np.eye(4)
+    transform[:3, 3] = _numbers(element, "xyz", 3, where, "0 0 0")
+    transform[:3, :3] = rpy_matrix(_numbers(element, "rpy", 3, where, "0 0 0"))
+    return transform
+
+
+def _parse(path: Path, raw: bytes) -> etree._Element:
+    if len(raw) > MAX_BYTES:
+        raise InputError([f"{path}:1: (file): {len(raw)} bytes is too large for a URDF (at most {MAX_BYTES})"])
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False)
+    try:
+        root = etree.fromstring(raw, parser)
+    except etree.XMLSyntaxError as error:
+        line = error.lineno or 1
+        raise InputError([f"{path}:{line}: (file): not well-formed XML ({error.msg})"]) from None
+    if root.tag != "robot":
+        raise InputError([f"{path}:{root.sourceline}: (file): the root element is <{root.tag}>, expected <robot>"])
+    return root
+
+
+def _joints(path: Path, root: etree._Element) -> tuple[dict[str, etree._Element], set[str]]:
+    """Each joint by its child link, and every link's name."""
+    links = {link.get("name", "") for link in root.findall("link")}
+    by_child: dict[str, etree._Element] = {}
+    for joint in root.findall("joint"):
+        where = f"{path}:{joint.sourceline}"
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None or not parent.get("link") or not child.get("link"):
+            raise InputError([f"{where}: joint {joint.get('name')!r}: needs <parent link=...> and <child link=...>"])
+        if joint.get("type") not in KNOWN:
+            raise InputError([f"{where}: joint {joint.get('name')!r}: unknown type {joint.get('type')!r}"])
+        name = child.get("link", "")
+        if name in by_child:
+            raise InputError([f"{where}: link {name!r} is the child of two joints (a URDF is a tree)"])
+        by_child[name] = joint
+    return by_child, links
+
+
+def _path_to(path: Path, by_child: dict[str, etree._Element], links: set[str], base: str | None, tip: str) -> list:
+    """The joints from base to tip, base first."""
+    for name, what in ((tip, "tip"), (base, "base")):
+        if name is not None and name not in links:
+            known = ", ".join(sorted(links)[:12])
+            raise InputError([f"{path}:1: mechanism.{what}: no link named {name!r} in the URDF (links: {known})"])
+    chain, here, seen = [], tip, set()
+    while here in by_child and here != base:
+        if here in seen:
+            raise InputError([f"{path}:{by_child[here].sourceline}: the joints form a loop through {here!r}"])
+        seen.add(here)
+        joint = by_child[here]
+        chain.append(joint)
+        here = joint.find("parent").get("link")
+    if base is not None and here != base:
+        raise InputError([f"{path}:1: mechanism.tip: link {tip!r} does not lie below the base {base!r}"])
+    return chain[::-1]
+
+
+def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None = None) -> UrdfChain:
+    """The serial chain from base to tip (from `raw` when given, else read from `path`); InputError
+    lines point into the URDF."""
+    raw = read_source(path) if raw is None else raw
+    root = _parse(path, raw)
+    by_child, links = _joints(path, root)
+    joints = _path_to(path, by_child, links, base, tip)
+    origins, axes, prismatic, names, limits, velocity = [], [], [], [], [], []
+    pending = np.eye(4)  # fixed joints folded so far
+    for joint in joints:
+        where, kind, name = f"{path}:{joint.sourceline}", joint.get("type"), joint.get("name", "")
+        if kind in ("floating", "planar"):
+            raise InputError([f"{where}: joint {name!r}: a {kind} joint is not a serial chain's joint"])
+        if joint.find("mimic") is not None:
+            raise InputError([f"{where}: joint {name!r}: mimic joints are not supported (each joint moves freely)"])
+        if kind == "fixed":
+            pending = pending @ _origin(joint, where)
+            continue
+        origins.append(pending @ _origin(joint, where))
+        pending = np.eye(4)
+        axis = _numbers(joint.find("axis"), "xyz", 3, where, "1 0 0")
+        if not np.linalg.norm(axis) > 1e-9:
+            raise InputError([f"{where}: joint {name!r}: axis: must not be the zero vector"])
+        axes.append(axis)
+        prismatic.append(kind == "prismatic")
+        names.append(name)
+        limits.append(_limits(joint, kind, where))
+        velocity.append(_velocity(joint, where))
+    if not axes:
+        raise InputError([f"{path}:1: mechanism.tip: no moving joint between the base and {tip!r}"])
+    bounds = np.array(limits)
+    slide = [max(abs(lo), abs(hi)) if np.isfinite([lo, hi]).all() else UNLIMITED for lo, hi in bounds[prismatic]]
+    try:
+        chain = SpatialChain(
+            np.array(origins), np.array(axes), tuple(prismatic), pending, tuple(names), max(slide, default=0.0)
+        )
+    except ModelError as error:
+        raise InputError([f"{path}:1: {error}"]) from None
+    return UrdfChain(chain, bounds, np.array(velocity), root.get("name", path.stem), raw)
+
+
+def _limits(joint: etree._Element, kind: str | None, where: str) -> tuple[float, float]:
+    if kind == "continuous":
+        return (-math.inf, math.inf)
+    limit = joint.find("limit")
+    if limit is None:
+        raise InputError([f"{where}: joint {joint.get('name')!r}: a {kind} joint needs <limit lower upper>"])
+    low, high = _numbers(limit, "lower", 1, where, "0")[0], _numbers(limit, "upper", 1, where, "0")[0]
+    if not low <= high:
+        raise InputError([f"{where}: joint {joint.get('name')!r}: limit lower {low:g} > upper {high:g}"])
+    if low == high:
+        raise InputError(
+            [f"{where}: joint {joint.get('name')!r}: limit lower = upper = {low:g} (the joint cannot move)"]
+        )
+    return (float(low), float(high))
+
+
+def _velocity(joint: etree._Element, where: str) -> float:
+    limit = joint.find("limit")
+    value = 0.0 if limit is None else float(_numbers(limit, "velocity", 1, where, "0")[0])
+    return value if value > 0 else math.inf
