@@ -69,6 +69,11 @@ class SingularityHit(Event):
     KEYS: ClassVar[dict[str, str]] = {"hit_kind": "kind"}
 
 
+def point_text(tip: np.ndarray, dimension: int = 2) -> str:
+    """(x, y) or (x, y, z) of a tip, to 4 decimals, as messages give it."""
+    return "(" + ", ".join(f"{float(v):.4f}" for v in tip[:dimension]) + ")"
+
+
 def singularity_hit(
     time: float,
     hit_kind: Kind,
@@ -80,12 +85,13 @@ def singularity_hit(
     constraint: str,
     passed: bool,
     where: str = "",
+    dimension: int = 2,
 ) -> SingularityHit:
-    """The one builder of a hit; `where` adds context to the message ("found between samples")."""
-    x, y = float(tip[0]), float(tip[1])
+    """The one builder of a hit; `where` adds context to the message ("found between samples");
+    `dimension` is how many of the tip's coordinates are a position (the message gives those)."""
     detail = f"{shape}, {where}" if where else shape
     message = (
-        f"{hit_kind} singularity ({detail}) at t = {time:.6f} s, tip ({x:.4f}, {y:.4f}), "
+        f"{hit_kind} singularity ({detail}) at t = {time:.6f} s, tip {point_text(tip, dimension)}, "
         f"sigma_min(J) = {sigma_min_J:.3g}, sigma_min(J_e) = {sigma_min_Je:.3g}, constraint {constraint}"
         + ("; passed" if passed else "; stopped")
     )

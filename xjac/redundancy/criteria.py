@@ -33,6 +33,15 @@ class Criterion(Protocol):
     def hessian(self, kin: Kinematics) -> FloatArray: ...
 
 
+def _det3(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
+    """det [a; b; c] = a . (b x c) of row vectors (..., 3), broadcast."""
+    return (
+        a[..., 0] * (b[..., 1] * c[..., 2] - b[..., 2] * c[..., 1])
+        + a[..., 1] * (b[..., 2] * c[..., 0] - b[..., 0] * c[..., 2])
+        + a[..., 2] * (b[..., 0] * c[..., 1] - b[..., 1] * c[..., 0])
+    )
+
+
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
@@ -63,17 +72,53 @@ class Manipulability:
 
     With M = J J^T and dM_l = dJ_l J^T + J dJ_l^T, g = M00 M11 - M01^2 differentiates by the
     product rule; the Hessian uses the chain's third derivatives. J is the tip-position Jacobian
-    (with a tip-orientation task too: the position manipulability).
+    (with a tip-orientation task too: the position manipulability). For a spatial tip (M 3 x 3)
+    det M is differentiated row by row (it is multilinear in the rows): exact at singular M too.
     """
 
     def value(self, kin: Kinematics) -> FloatArray:
         return np.linalg.det(jjt(kin.Jp))
+
+    def _rows3(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """M (..., 3, 3), dM (..., 3, 3, n), ddM (..., 3, 3, n, n) of a spatial tip's Jacobian."""
+        J, dJ, ddJ = kin.Jp, kin.Hp, kin.Tp
+        M, dM = jjt(J), self._dM(J, dJ)
+        ddM = (
+            np.einsum("...aklq,...bk->...ablq", ddJ, J)
+            + np.einsum("...akl,...bkq->...ablq", dJ, dJ)
+            + np.einsum("...akq,...bkl->...ablq", dJ, dJ)
+            + np.einsum("...ak,...bklq->...ablq", J, ddJ)
+        )
+        return M, dM, ddM
+
+    def _gradient3(self, kin: Kinematics) -> FloatArray:
+        """d det M / dtheta_l for 3 x 3 M: one row at a time replaced by its derivative (det is
+        multilinear in the rows), exact wherever M is, singular or not."""
+        M, dM, _ = self._rows3(kin)
+        rows = [M[..., r, None, :] for r in range(3)]  # (..., 1, 3) against (..., n, 3) derivatives
+        d = [np.moveaxis(dM[..., r, :, :], -1, -2) for r in range(3)]
+        return _det3(d[0], rows[1], rows[2]) + _det3(rows[0], d[1], rows[2]) + _det3(rows[0], rows[1], d[2])
+
+    def _hessian3(self, kin: Kinematics) -> FloatArray:
+        M, dM, ddM = self._rows3(kin)
+        row = [M[..., r, None, None, :] for r in range(3)]  # (..., 1, 1, 3)
+        d_l = [np.moveaxis(dM[..., r, :, :], -1, -2)[..., :, None, :] for r in range(3)]  # (..., n, 1, 3)
+        d_q = [np.moveaxis(dM[..., r, :, :], -1, -2)[..., None, :, :] for r in range(3)]  # (..., 1, n, 3)
+        dd = [np.moveaxis(ddM[..., r, :, :, :], -3, -1) for r in range(3)]  # (..., n, n, 3)
+        out = _det3(dd[0], row[1], row[2]) + _det3(row[0], dd[1], row[2]) + _det3(row[0], row[1], dd[2])
+        for r, s in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 2), (2, 1)):
+            parts = list(row)
+            parts[r], parts[s] = d_l[r], d_q[s]
+            out = out + _det3(*parts)
+        return out
 
     def _dM(self, J: FloatArray, dJ: FloatArray) -> FloatArray:
         # dJ: (..., 2, n, L) -> dM: (..., 2, 2, L)
         return np.einsum("...akl,...bk->...abl", dJ, J) + np.einsum("...ak,...bkl->...abl", J, dJ)
 
     def gradient(self, kin: Kinematics) -> FloatArray:
+        if kin.chain.dimension == 3:
+            return self._gradient3(kin)
         J, dJ = kin.Jp, kin.Hp
         M, dM = jjt(J), self._dM(J, dJ)
         return (
@@ -83,6 +128,8 @@ class Manipulability:
         )
 
     def hessian(self, kin: Kinematics) -> FloatArray:
+        if kin.chain.dimension == 3:
+            return self._hessian3(kin)
         J, dJ, ddJ = kin.Jp, kin.Hp, kin.Tp
         M, dM = jjt(J), self._dM(J, dJ)
         ddM = (

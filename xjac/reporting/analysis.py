@@ -17,7 +17,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
-from xjac.events import Event, Passage, Switch
+from xjac.events import Event, Passage, Switch, point_text
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import planar_only
 from xjac.kinematics.model import ChainModel
@@ -334,12 +334,13 @@ def table_lines(report: dict[str, Any]) -> list[str]:
         ),
         ("max joint speed", "  ".join(f"{v:.3g}" for v in report["max_joint_speed"]) + " rad/s"),
     ]
+    dimension = 3 if "joints" in report["mechanism"] else 2  # a spatial chain's tip has a height
     for hit in report["singularities"]:
         rows.append(
             (
                 "singularity",
                 f"{hit['kind']} ({hit['shape']}) at t = {hit['time']:.6f} s, "
-                f"tip ({hit['tip'][0]:.4f}, {hit['tip'][1]:.4f}), {'passed' if hit['passed'] else 'stopped'}",
+                f"tip {point_text(hit['tip'], dimension)}, {'passed' if hit['passed'] else 'stopped'}",
             )
         )
     for switch in report["switches"]:

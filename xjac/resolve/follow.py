@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Lost, Passage, Shape, SingularityHit, singularity_hit, vector
+from xjac.events import Lost, Passage, Shape, SingularityHit, point_text, singularity_hit, vector
 from xjac.kinematics.cache import Kinematics
 from xjac.paths import PathSegment
 from xjac.problem import Problem
@@ -32,7 +32,16 @@ def singularity_event(problem: Problem, segment: PathSegment, hit: Hit, passed: 
     shape: Shape = "fold" if hit.fold else ("crossing" if hit.exact else "near")
     tip = Kinematics(problem.chain, node.theta).tip
     return singularity_hit(
-        time, kind, shape, node.theta, tip, node.sigma_min_J, node.sigma_min_Je, problem.active, passed
+        time,
+        kind,
+        shape,
+        node.theta,
+        tip,
+        node.sigma_min_J,
+        node.sigma_min_Je,
+        problem.active,
+        passed,
+        dimension=problem.chain.dimension,
     )
 
 
@@ -42,7 +51,7 @@ def lost_event(problem: Problem, segment: PathSegment, node: Node, why: str) -> 
     tip = Kinematics(problem.chain, node.theta).tip
     return Lost(
         time,
-        f"the branch of {problem.active} was lost at t = {time:.6f} s, tip ({tip[0]:.4f}, {tip[1]:.4f}): {why} "
+        f"the branch of {problem.active} was lost at t = {time:.6f} s, tip {point_text(tip, problem.chain.dimension)}: {why} "
         f"(relative sigma_min(J_e) = {node.sigma_min_Je:.3g}); the plan stops here",
         joints=vector(node.theta),
         tip=vector(tip),

@@ -126,4 +126,6 @@ def kinematic_event(problem: Problem, time: float, theta: FloatArray, sigma: flo
     kin = Kinematics(problem.chain, theta)
     sigma_e = float(measures(problem.constraint, kin)["sigma_min_Je"])
     passed = problem.settings.on_singularity != "stop"
-    return singularity_hit(time, "kinematic", "near", theta, kin.tip, sigma, sigma_e, problem.active, passed)
+    return singularity_hit(
+        time, "kinematic", "near", theta, kin.tip, sigma, sigma_e, problem.active, passed, dimension=kin.chain.dimension
+    )

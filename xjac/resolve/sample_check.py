@@ -47,7 +47,17 @@ def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Sing
         kind = kind_of(s_j, problem.settings.singularity_threshold)
         passed = problem.settings.on_singularity != "stop"
         hit = singularity_hit(
-            time, kind, "crossing", theta, kin.tip, s_j, s_e, names[labels[k]], passed, "found between samples"
+            time,
+            kind,
+            "crossing",
+            theta,
+            kin.tip,
+            s_j,
+            s_e,
+            names[labels[k]],
+            passed,
+            "found between samples",
+            kin.chain.dimension,
         )
         out.append(hit)
     return out

@@ -112,4 +112,6 @@ def _hit(problem: Problem, blend: Blend, kin: Kinematics, time: float, s: float)
     passed = problem.settings.on_singularity != "stop"
     kind = kind_of(sigma_j, threshold)
     where = f"during the transition, blend {s:.3f}"
-    return singularity_hit(time, kind, "near", kin.theta, kin.tip, sigma_j, sigma, "transition", passed, where)
+    return singularity_hit(
+        time, kind, "near", kin.theta, kin.tip, sigma_j, sigma, "transition", passed, where, kin.chain.dimension
+    )

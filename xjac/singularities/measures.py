@@ -10,9 +10,12 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
+
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import determinant, sigma_min, sigma_min_J
+from xjac.kinematics.model import ChainModel
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
 
@@ -43,3 +46,34 @@ def reduced_constraint_matrix(constraint: Constraint, kin: Kinematics) -> FloatA
 def kind_of(sigma_min_J_value: float, threshold: float) -> Kind:
     """A hit is kinematic when J itself is (near) singular there, algorithmic otherwise."""
     return "kinematic" if sigma_min_J_value < threshold else "algorithmic"
+
+
+#: sigma_min(J_e) (units-free) below this at every configuration tried: rank-deficient everywhere
+DEGENERATE = 1e-10
+DEGENERATE_SEEDS = 64
+
+
+def everywhere_singular(constraint: Constraint, chain: ChainModel, limits: FloatArray | None) -> float | None:
+    """The largest units-free sigma_min(J_e) over DEGENERATE_SEEDS random configurations (inside the
+    joint limits where they are finite, else in [-pi, pi]) when it stays below DEGENERATE there: a
+    constraint that leaves J_e singular at every configuration (two identical equations, a criterion
+    blind to some self-motion, a zero-weight sum) does not resolve the redundancy anywhere. None when
+    some configuration is regular (the usual case)."""
+    rng = np.random.default_rng(0)
+    low, high = np.full(chain.n, -np.pi), np.full(chain.n, np.pi)
+    if limits is not None:
+        finite = np.all(np.isfinite(limits), axis=1)
+        low, high = np.where(finite, limits[:, 0], low), np.where(finite, limits[:, 1], high)
+    theta = rng.uniform(low, high, (DEGENERATE_SEEDS, chain.n))
+    with np.errstate(all="ignore"):
+        J_e = extended_jacobian(constraint, Kinematics(chain, theta))
+        # one scale for every constraint row (their largest norm anywhere), not the per-row scales
+        # of the planner: a row that is round-off everywhere must stay small, not be blown up to 1
+        rows = np.sqrt(np.sum(J_e[..., chain.m :, :] ** 2, axis=-1))
+        largest = float(np.max(np.where(np.isfinite(rows), rows, 0.0)))
+        if not largest > 0:
+            return 0.0
+        scale = np.concatenate([chain.task_scale, np.full(J_e.shape[-2] - chain.m, largest)])
+        values = sigma_min(J_e / scale[:, None])
+    best = float(np.max(np.where(np.isfinite(values), values, 0.0)))
+    return best if best < DEGENERATE else None

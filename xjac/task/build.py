@@ -17,6 +17,7 @@ from xjac.paths import Arc, Hold, Line, Oriented, PathSegment, TipPath, Waypoint
 from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
+from xjac.singularities.measures import DEGENERATE_SEEDS, everywhere_singular
 from xjac.task import spec
 from xjac.task.load import Location, Marked, _Problems, read_yaml, validate
 
@@ -272,6 +273,17 @@ def _redundancy(
             checks.add(
                 ("redundancy", "constraints", name),
                 f"gives {size} equation(s); this chain's redundancy is n - {chain.m} = {chain.redundancy} (use stack for more)",
+            )
+    for name, c in built.items():
+        if checks.lines or chain.redundancy < 1 or c.size(chain) != chain.redundancy:
+            continue  # a constraint built around an error reported above is not judged again
+        worst = everywhere_singular(c, chain, None if limits is None else np.array(limits, dtype=float))
+        if worst is not None:
+            checks.add(
+                ("redundancy", "constraints", name),
+                f"leaves J_e singular at every configuration tried (sigma_min(J_e) <= {worst:.2g} at "
+                f"{DEGENERATE_SEEDS} random ones): its equations do not resolve the redundancy (repeated or "
+                "cancelling equations, a zero weight, or a criterion no self-motion changes)",
             )
     names = list(built)
     active = redundancy.active or names[0]
