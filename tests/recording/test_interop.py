@@ -50,6 +50,17 @@ def test_a_fresh_log_with_every_kind_of_event_validates(tmp_path: Path) -> None:
     assert code == 0 and result["failures"] == []
 
 
+@pytest.mark.parametrize("name", ["panda_line", "iiwa_arc"])
+def test_a_spatial_log_validates_in_node(name: str, tmp_path: Path) -> None:
+    """A URDF arm's log: full 3-D transforms, the generated robot description and 3-D scene entities
+    pass Foxglove's schemas as Node's reader sees them."""
+    out = tmp_path / f"{name}.mcap"
+    assert CliRunner().invoke(app, ["plan", str(TASKS / f"{name}.yaml"), "-o", str(out)]).exit_code == 0
+    code, [result] = validate(out)
+    assert code == 0 and result["failures"] == []
+    assert result["messages"]["/joint_states"] == result["messages"]["/tf"] > 100
+
+
 def test_the_validator_catches_a_message_foxglove_would_reject(tmp_path: Path) -> None:
     # A foxglove.Log message without its required `line`: the check can fail, and does.
     from mcap.writer import Writer
