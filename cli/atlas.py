@@ -45,6 +45,7 @@ def atlas(
 
         import numpy as np
 
+        from xjac.kinematics.chain import planar_only
         from xjac.resolve.predict import on_start_branch, predicted_hits, start_branch
         from xjac.section4.atlas import atlas as make_atlas
         from xjac.section4.atlas import path_crossings, preimage_counts
@@ -58,7 +59,7 @@ def atlas(
             )
         chosen = problem.constraints[name]
         grid = grid or (80 if problem.chain.n == 3 else 40)
-        result = make_atlas(problem.chain, chosen, grid)
+        result = make_atlas(planar_only(problem.chain, "xjac atlas"), chosen, grid)
         t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
         tips, _ = problem.path.reference(t)
         crossings = path_crossings(problem.chain, chosen, t, tips, result.kinematic_radii)

@@ -27,6 +27,9 @@ from typer.testing import CliRunner
 from cli.main import app
 
 runner = CliRunner()
+pytestmark = pytest.mark.slow  # a property family: `pytest -m "not slow"` leaves it out
+
+
 WATCHDOG = 180  # [s] per example
 EXAMPLES = int(os.environ.get("HUNT_EXAMPLES", "25"))
 

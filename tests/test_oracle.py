@@ -23,6 +23,9 @@ from tests.reference import ReferenceTask, run_reference
 from tests.test_hunt import watchdog
 
 runner = CliRunner()
+pytestmark = pytest.mark.slow  # a property family: `pytest -m "not slow"` leaves it out
+
+
 EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "8"))
 
 

@@ -98,6 +98,7 @@ def _pinocchio_q(model: object, theta: np.ndarray) -> np.ndarray:
     return np.array(q)
 
 
+@pytest.mark.slow
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(random_urdfs(), st.integers(0, 2**32 - 1))
 def test_random_chains_match_pinocchio_and_their_derivatives_match_differences(

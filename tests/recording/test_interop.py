@@ -4,6 +4,7 @@ message validated against its embedded schema and Foxglove's own (@foxglove/sche
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -15,6 +16,11 @@ from cli.main import app
 from tests.conftest import ROOT, SAMPLE_RUNS, TASKS
 
 INTEROP = ROOT / "tests" / "interop"
+NODE_READY = shutil.which("node") is not None and (INTEROP / "node_modules" / "@mcap" / "core").is_dir()
+#: .ci/run sets XJAC_REQUIRE_INTEROP=1: there a missing reader fails these tests instead of skipping them
+NODE_READY = NODE_READY or os.environ.get("XJAC_REQUIRE_INTEROP") == "1"
+#: the Node reader's tests skip, saying why, where `npm ci` has not been run in tests/interop
+#: (.ci/run runs it, so CI always runs them)
 
 
 def validate(*paths: Path) -> tuple[int, list[dict]]:
@@ -28,6 +34,8 @@ def validate(*paths: Path) -> tuple[int, list[dict]]:
     return done.returncode, [json.loads(line) for line in done.stdout.splitlines() if line.strip()]
 
 
+@pytest.mark.interop
+@pytest.mark.skipif(not NODE_READY, reason="needs Node.js and `npm ci` in tests/interop (the independent MCAP reader)")
 def test_every_sample_run_validates_in_node() -> None:
     code, results = validate(SAMPLE_RUNS)
     assert code == 0, results
@@ -37,6 +45,8 @@ def test_every_sample_run_validates_in_node() -> None:
         assert result["messages"]["/joint_states"] == result["messages"]["/tf"] > 0
 
 
+@pytest.mark.interop
+@pytest.mark.skipif(not NODE_READY, reason="needs Node.js and `npm ci` in tests/interop (the independent MCAP reader)")
 def test_a_fresh_log_with_every_kind_of_event_validates(tmp_path: Path) -> None:
     out = tmp_path / "fresh.mcap"
     task = tmp_path / "continue.yaml"
@@ -50,6 +60,8 @@ def test_a_fresh_log_with_every_kind_of_event_validates(tmp_path: Path) -> None:
     assert code == 0 and result["failures"] == []
 
 
+@pytest.mark.interop
+@pytest.mark.skipif(not NODE_READY, reason="needs Node.js and `npm ci` in tests/interop (the independent MCAP reader)")
 @pytest.mark.parametrize("name", ["panda_line", "iiwa_arc"])
 def test_a_spatial_log_validates_in_node(name: str, tmp_path: Path) -> None:
     """A URDF arm's log: full 3-D transforms, the generated robot description and 3-D scene entities
@@ -61,6 +73,8 @@ def test_a_spatial_log_validates_in_node(name: str, tmp_path: Path) -> None:
     assert result["messages"]["/joint_states"] == result["messages"]["/tf"] > 100
 
 
+@pytest.mark.interop
+@pytest.mark.skipif(not NODE_READY, reason="needs Node.js and `npm ci` in tests/interop (the independent MCAP reader)")
 def test_the_validator_catches_a_message_foxglove_would_reject(tmp_path: Path) -> None:
     # A foxglove.Log message without its required `line`: the check can fail, and does.
     from mcap.writer import Writer

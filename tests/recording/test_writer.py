@@ -17,6 +17,7 @@ from typer.testing import CliRunner
 
 from cli.main import app
 from tests.conftest import SAMPLE_RUNS, TASKS, write
+from xjac.recording.writer import CHUNK_SIZE
 
 runner = CliRunner()
 SCRIPT = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
@@ -176,6 +177,13 @@ def _long_task(tmp_path: Path) -> Path:
     return write(tmp_path, "long.yaml", text + "  kernel: numpy\n")
 
 
+def _size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except FileNotFoundError:
+        return 0
+
+
 def _partials(folder: Path) -> list[Path]:
     return sorted(folder.glob(".long.mcap.*.partial"))
 
@@ -195,7 +203,10 @@ def test_an_interrupted_run_leaves_no_final_file_and_keeps_an_existing_one(tmp_p
             time.sleep(0.01)
         assert _partials(tmp_path), "the run finished before it could be interrupted"
         [partial] = _partials(tmp_path)
-        time.sleep(0.3)
+        # the event, not a delay: the log is being written once its first chunk is on disk
+        while _size(partial) < CHUNK_SIZE and time.time() < deadline and process.poll() is None:
+            time.sleep(0.01)
+        assert process.poll() is None, "the run finished before it could be interrupted"
         process.send_signal(sig)
         _, stderr = process.communicate(timeout=60)
     finally:  # never leave the planner running into the next test

@@ -240,6 +240,7 @@ CENTERED3 = JointCentering(np.zeros(3), np.ones(3))
 # tip projection's Gram matrix J J^T + 1e-18 I was exactly singular in floating point (LinAlgError)
 @example(_line_problem([0.5, 1.0, 1.0, 1.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.5], Sin2(), "min_jerk", "continue"))
 # a fold located 3.4e-6 s apart by the two numerics (sigma_min(J) about 0.02 there)
+@pytest.mark.slow
 @example(_line_problem([1.0, 0.5, 1.0], [2.0, 2.0, -2.0], [0.5, -0.5], CENTERED3, "min_jerk", "stop"))
 def test_random_plans_agree_between_the_kernel_and_numpy(problem) -> None:  # noqa: ANN001
     """Random chains, starts, lines and criteria, planned with either numerics: the same trajectory

@@ -63,6 +63,7 @@ def test_csv_npz_and_parquet_equal_the_log(tmp_path: Path, name: str) -> None:
             np.testing.assert_allclose(table[key], values, rtol=0, atol=1e-12 if key == "time" else 0, err_msg=key)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.floats(0.05, 0.95), st.sampled_from(["csv", "npz"]))
 def test_a_damaged_log_exports_what_it_holds_or_nothing(tmp_path: Path, fraction: float, suffix: str) -> None:

@@ -115,6 +115,7 @@ def test_continue_past_a_fold_keeps_the_tip_exact_and_reports_the_residual() -> 
     assert np.max(steps) < base.settings.passage_speed / base.settings.rate * 1.5 + 0.05
 
 
+@pytest.mark.slow
 def test_no_nan_or_infinity_in_any_run() -> None:
     for path in sorted(TASKS.glob("*.yaml")):
         p = load_task(path).problem

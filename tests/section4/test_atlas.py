@@ -172,6 +172,7 @@ def test_the_fold_example_3_2_plans_into_lies_on_a_traced_curve() -> None:
     assert any(curve.sides(lambda p: preimage_counts(problem.chain, constraint, p), 3e-3) for curve in curves)
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None)
 @given(constraints)
 def test_every_traced_point_is_on_g_and_det_je_zero(constraint) -> None:  # noqa: ANN001
@@ -241,6 +242,7 @@ def test_four_links_even_bend_counts_are_the_closed_form_ones(radius: float, bea
     assert _even_bend_count(radius) == (6 if radius < _fold_radius() else 2)
 
 
+@pytest.mark.slow
 def test_four_links_even_bend_curves_are_the_fold_the_base_and_the_outer_boundary() -> None:
     from xjac.section4.curves import critical_curves
 
@@ -261,6 +263,7 @@ def test_four_links_even_bend_curves_are_the_fold_the_base_and_the_outer_boundar
     assert kinematic_radii(UNIT4) == (0.0, 2.0, 4.0)
 
 
+@pytest.mark.slow
 def test_four_links_the_plan_stops_where_the_atlas_says() -> None:
     """tasks/four_link_atlas.yaml: out through the fold from the curled branch; the traced fold meets
     the path where the planner hits its algorithmic singularity, on the same sheet and branch."""
@@ -370,6 +373,7 @@ def _predicted_against_planned(name: str, r0: float, a0: float, r1: float, a1: f
 @example("sin2", 0.9492073648408521, 0.0, 1.9436863757138312, 0.0, [-1.203e-07, -2.7550, -2.0995])
 # a start already within the singularity threshold (the tip at radius 0.99999 of the unit three-bar):
 # the planner does not count that stretch as a hit, and the prediction does not either
+@pytest.mark.slow
 @example("sin2", 0.99999, -2.7414626223487915, 2.063158299320554, 0.8950336917239952, [0.8137, -2.9341, 0.0])
 def test_the_atlas_predicts_the_first_hit_of_random_plans(name, r0, a0, r1, a1, guess) -> None:  # noqa: ANN001
     """Random lines, constraints and start branches on the unit three-bar: the first hit the atlas

@@ -32,8 +32,7 @@ from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
 from xjac.task import spec
 from xjac.task.build import build
-from xjac.task.entry import is_spatial
-from xjac.task.load import Marked, read_yaml, validate
+from xjac.task.load import Marked, is_spatial, read_yaml, validate
 from xjac.task.spatial import build_spatial
 
 

@@ -61,7 +61,7 @@ def render_frames(
     from PIL import Image
 
     problem, run, sigma = analysis.problem, analysis.trajectory, analysis.sigma_min_Je
-    positions = problem.chain.joint_positions(run.theta)  # (k, n + 1, 2)
+    positions = problem.chain.joint_positions(run.theta)[..., :2]  # (k, n + 1, 2): a spatial arm's top view
     reference = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
     plt = pyplot()
     figure = plt.figure(figsize=(5.0, 6.0), dpi=64)

@@ -73,7 +73,7 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     figure = plt.figure(figsize=(14, 7), dpi=100)
     grid = figure.add_gridspec(4, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
-    positions = problem.chain.joint_positions(run.theta)
+    positions = problem.chain.joint_positions(run.theta)[..., :2]  # a spatial arm: its top view (x, y)
     for k in np.linspace(0, run.t.size - 1, min(14, run.t.size)).astype(int):
         shade = 0.25 + 0.75 * k / max(run.t.size - 1, 1)
         space.plot(positions[k, :, 0], positions[k, :, 1], "-o", color=(0.2, 0.4, 0.85, shade), markersize=3)
@@ -93,7 +93,8 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     space.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="gray"))
     space.set_aspect("equal")
     _fitted(space, np.vstack([positions.reshape(-1, 2), whole]), reach)
-    space.set_title(f"{report['name']} ({report['method']}, {report['status']}, verdict {report['verdict']})")
+    view = ", top view" if problem.chain.dimension == 3 else ""
+    space.set_title(f"{report['name']} ({report['method']}, {report['status']}, verdict {report['verdict']}{view})")
     handles, labels = space.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
     space.legend(unique.values(), unique.keys(), loc="lower left", fontsize=7)

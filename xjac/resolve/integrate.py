@@ -27,7 +27,7 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
     """Other methods: their textbook velocity law, integrated to the planner's accuracy.
 
     By default the law alone (theta' = J^+ x' for pseudoinverse, J^T (J J^T + lambda^2 I)^-1 x' for
-    damped least squares, ...), integrated by DOP853 (rtol 1e-10) at the sample times, so a user
+    damped least squares, ...), integrated by DOP853 (rtol 1e-12, atol 1e-13) at the sample times, so a user
     comparing methods gets the method the name says. `settings.tip_feedback` (k [1/s]) adds the
     closed-loop term k (x - f(theta)) to x'; `settings.tip_projection` projects the tip back onto the
     path after every sample (RK4 between samples). Both are recorded in the log's settings.

@@ -19,7 +19,7 @@ from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
 from xjac.singularities.measures import DEGENERATE_SEEDS, everywhere_singular
 from xjac.task import spec
-from xjac.task.load import Location, Marked, _Problems, read_yaml, validate
+from xjac.task.load import Location, Marked, _Problems, is_spatial, read_yaml, validate
 
 REACH_SAMPLES = 257
 
@@ -415,6 +415,10 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
 def load_obstacles(path: Path) -> tuple[Chain, tuple[Disk, ...]]:
     """The chain and obstacles of a task file or an obstacles file, validated like a task."""
     marked = read_yaml(path)
+    if is_spatial(marked):
+        checks = Checks(str(path), marked)
+        checks.add(("mechanism", "urdf"), "xjac classify classifies disks for planar chains (mechanism.links) only")
+        checks.raise_if_any()
     model = spec.Task if isinstance(marked.data, dict) and "path" in marked.data else spec.ObstaclesFile
     document = validate(model, marked, str(path))
     checks = Checks(str(path), marked)

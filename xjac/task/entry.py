@@ -16,7 +16,7 @@ from typing import Any
 from xjac.problem import Problem
 from xjac.task import spec
 from xjac.task.build import build, resolved
-from xjac.task.load import Location, Marked, read_source, read_yaml, validate
+from xjac.task.load import Location, Marked, is_spatial, read_source, read_yaml, validate
 from xjac.task.spatial import build_spatial
 
 
@@ -44,12 +44,6 @@ class LoadedTask:
     def settings(self) -> dict[str, Any]:
         """The task's settings as JSON data (the log's metadata)."""
         return self.spec.settings.model_dump(mode="json")
-
-
-def is_spatial(marked: Marked) -> bool:
-    """Whether the file's mechanism is a URDF (a spatial task)."""
-    mechanism = marked.data.get("mechanism") if isinstance(marked.data, dict) else None
-    return isinstance(mechanism, dict) and "urdf" in mechanism
 
 
 def load_task(path: Path) -> LoadedTask:

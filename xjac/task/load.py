@@ -360,6 +360,12 @@ def _message(model: type[BaseModel], error: Any) -> str:
     return f"{message} (got {shown!r})"
 
 
+def is_spatial(marked: Marked) -> bool:
+    """Whether the file's mechanism names a URDF (a spatial task)."""
+    mechanism = marked.data.get("mechanism") if isinstance(marked.data, dict) else None
+    return isinstance(mechanism, dict) and "urdf" in mechanism
+
+
 def validate(model: type[BaseModel], marked: Marked, source: str) -> Any:
     """Validate marked data into `model`; every pydantic error becomes one marked line."""
     try:
