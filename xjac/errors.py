@@ -6,7 +6,6 @@ Exit codes (one mapping, used by the CLI): 0 ok, 1 bug, 2 usage, 3 finished with
 
 from __future__ import annotations
 
-EXIT_OK = 0
 EXIT_BUG = 1
 EXIT_USAGE = 2
 EXIT_WARNINGS = 3

@@ -275,19 +275,3 @@ class ViolationFound(Event):
     @property
     def data(self) -> dict[str, object]:
         return self.violation.as_dict()
-
-
-@dataclass(frozen=True)
-class Recorded(Event):
-    """An event read back from a log whose kind this reader does not interpret further."""
-
-    recorded_kind: str
-    payload: tuple[tuple[str, object], ...] = ()
-
-    @property
-    def kind(self) -> str:
-        return self.recorded_kind
-
-    @property
-    def data(self) -> dict[str, object]:
-        return dict(self.payload)

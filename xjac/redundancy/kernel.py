@@ -19,7 +19,7 @@ import importlib.util
 import math
 import sys
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -731,6 +731,32 @@ def _floats(values: FloatArray) -> FloatArray:
     return np.ascontiguousarray(values, dtype=float)
 
 
+class Diagnostics(NamedTuple):
+    """What the compiled kernel measures per sample at its converged configurations (k samples):
+    the numbers the Run carries, named instead of a bare tuple."""
+
+    theta_dot: FloatArray  # (k, n) theta' = J_e^-1 [x'; 0] [rad/s]
+    residual: FloatArray  # (k,) |G|
+    criterion: FloatArray  # (k,) g (0 without a criterion)
+    sigma_min_J: FloatArray  # (k,) units-free
+    sigma_min_Je: FloatArray  # (k,) units-free (J_e rows scaled)
+    det_Je: FloatArray  # (k,) of the scaled J_e
+    tip: FloatArray  # (k, 2)
+    tip_error: FloatArray  # (k,) |f - x|
+    relative_residual: FloatArray  # (k,) max_i |G_i| / scale_i
+
+    def taken(self, keep: int | np.ndarray) -> Diagnostics:
+        """The first `keep` samples (an int), or those a boolean mask selects."""
+        if isinstance(keep, int):
+            return Diagnostics(*(part[:keep] for part in self))
+        return Diagnostics(*(part[keep] for part in self))
+
+    @staticmethod
+    def joined(parts: list[Diagnostics]) -> Diagnostics:
+        """Chunks of samples end to end."""
+        return Diagnostics(*(np.concatenate([part[i] for part in parts]) for i in range(len(Diagnostics._fields))))
+
+
 @dataclass(frozen=True, eq=False)
 class Compiled:
     """The compiled kernel bound to one chain, constraint and row scale."""
@@ -747,7 +773,7 @@ class Compiled:
 
     def correct(
         self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None
-    ) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
+    ) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
         """Newton per sample (sampling.correct); with the reference velocity, also every sample's
         diagnostics at its converged configuration (as `diagnose` returns them), else None."""
         measure = velocity is not None
@@ -760,12 +786,11 @@ class Compiled:
             goal,
             iterations,
         )
-        return theta, error, (out if measure else None)
+        return theta, error, (Diagnostics(*out) if measure else None)
 
-    def diagnose(self, theta: FloatArray, targets: FloatArray, velocity: FloatArray) -> tuple[FloatArray, ...]:
-        """theta', |G|, g, sigma_min(J), sigma_min(J_e), det J_e (J_e rows scaled), the tip,
-        |f - x| and max_i |G_i| / scale_i per sample."""
-        return self.entries["diagnose"](self._args(), _floats(theta), _floats(targets), _floats(velocity))
+    def diagnose(self, theta: FloatArray, targets: FloatArray, velocity: FloatArray) -> Diagnostics:
+        """Every sample's Diagnostics at the given configurations."""
+        return Diagnostics(*self.entries["diagnose"](self._args(), _floats(theta), _floats(targets), _floats(velocity)))
 
     def check(self, theta: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
         """|f - x| and max_i |G_i| / scale_i per sample (the verdict's measures)."""

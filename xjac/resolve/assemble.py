@@ -51,9 +51,15 @@ def assemble(
     measured = piece.all_measured()  # the kernel's diagnostics from Newton's last step, when it ran alone
     single = problem.constraints[order[used[0]]] if len(used) == 1 else None
     if measured is not None and single is not None and kernel_for(problem, single) is not None:
-        speeds, residuals, criterion, *measures, tips, error, relative = measured
-        m = dict(zip(m, measures, strict=True))
-        theta_dot[exact] = speeds[exact]
+        residuals, criterion, tips, error, relative = (
+            measured.residual,
+            measured.criterion,
+            measured.tip,
+            measured.tip_error,
+            measured.relative_residual,
+        )
+        m = {"sigma_min_J": measured.sigma_min_J, "sigma_min_Je": measured.sigma_min_Je, "det_Je": measured.det_Je}
+        theta_dot[exact] = measured.theta_dot[exact]
     todo = [] if measured is not None and single is not None and kernel_for(problem, single) is not None else used
     for code in todo:
         mask = labels == code
@@ -69,12 +75,12 @@ def assemble(
             if isinstance(constraint, Optimal):
                 criterion[mask] = constraint.criterion.value(part)
             continue
-        speeds, residuals[mask], criterion[mask], *measures, tips[mask], error[mask], relative[mask] = (
-            compiled.diagnose(theta[mask], target[mask], x_dot[mask])
-        )
-        for key, values in zip(m, measures, strict=True):
-            m[key][mask] = values
-        theta_dot[mask & exact] = speeds[exact[mask]]
+        found = compiled.diagnose(theta[mask], target[mask], x_dot[mask])
+        residuals[mask], criterion[mask], tips[mask] = found.residual, found.criterion, found.tip
+        error[mask], relative[mask] = found.tip_error, found.relative_residual
+        for key in m:
+            m[key][mask] = getattr(found, key)
+        theta_dot[mask & exact] = found.theta_dot[exact[mask]]
     solve = exact & numpy
     if J_e is not None and np.any(solve):
         rhs = np.zeros(theta.shape)

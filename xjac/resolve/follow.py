@@ -16,6 +16,7 @@ from xjac.events import Lost, Passage, Shape, SingularityHit, point_text, singul
 from xjac.kinematics.cache import Kinematics
 from xjac.paths import PathSegment
 from xjac.problem import Problem
+from xjac.redundancy.kernel import Diagnostics
 from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
 from xjac.resolve.fast import kernel_for
 from xjac.resolve.passage import damped_passage
@@ -99,7 +100,7 @@ JUMP = 0.05  # [rad] a corrected sample this far from its Hermite prediction may
 
 def on_branch(
     branch: Branch, nodes: list[Node], u: FloatArray, velocity: FloatArray
-) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
+) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
     """Samples at parameters u on the branch continuation traced: Hermite prediction, batched Newton;
     a sample that Newton moved more than JUMP from its prediction is re-reached by marching along the
     branch from the node before it (it may have landed on another preimage), then corrected. With the
@@ -160,7 +161,7 @@ def follow_segment(
             velocity = segment.geometry.tangent(u[chosen]) * du[chosen, None]  # x'(t), as TipPath.reference
             thetas, error, measured = on_branch(branch, found.nodes, u[chosen], velocity)
             good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
-            piece.add(thetas[:good], None, None if measured is None else tuple(part[:good] for part in measured))
+            piece.add(thetas[:good], None, None if measured is None else measured.taken(good))
             if good < count:
                 time = float(t[done + good])
                 piece.events.append(newton_lost_event(time, float(error[good]), settings.tolerance))

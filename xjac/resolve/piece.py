@@ -8,6 +8,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event
+from xjac.redundancy.kernel import Diagnostics
 
 
 @dataclass(eq=False)
@@ -19,12 +20,10 @@ class Piece:
     exact: list[FloatArray] = field(default_factory=list)  # True: theta' = J_e^-1 [x'; 0] later
     events: list[Event] = field(default_factory=list)
     stopped: bool = False
-    #: per chunk, the compiled kernel's diagnostics of its samples (kernel.diagnose's tuple), or None
-    measured: list[tuple[FloatArray, ...] | None] = field(default_factory=list)
+    #: per chunk, the compiled kernel's diagnostics of its samples, or None (the numpy path)
+    measured: list[Diagnostics | None] = field(default_factory=list)
 
-    def add(
-        self, theta: FloatArray, theta_dot: FloatArray | None = None, measured: tuple[FloatArray, ...] | None = None
-    ) -> None:
+    def add(self, theta: FloatArray, theta_dot: FloatArray | None = None, measured: Diagnostics | None = None) -> None:
         """Append samples; without theta_dot they are on the branch (exact velocities later)."""
         self.theta.append(theta)
         self.theta_dot.append(np.zeros_like(theta) if theta_dot is None else theta_dot)
@@ -38,12 +37,11 @@ class Piece:
         self.events += other.events
         self.measured += other.measured
 
-    def all_measured(self) -> tuple[FloatArray, ...] | None:
-        """Every sample's kernel diagnostics in one tuple of arrays, when every chunk has them."""
+    def all_measured(self) -> Diagnostics | None:
+        """Every sample's kernel diagnostics, when every chunk has them."""
         if not self.measured or any(part is None for part in self.measured):
             return None
-        parts = [part for part in self.measured if part is not None]
-        return tuple(np.concatenate([part[i] for part in parts]) for i in range(len(parts[0])))
+        return Diagnostics.joined([part for part in self.measured if part is not None])
 
     @property
     def count(self) -> int:
@@ -59,5 +57,5 @@ class Piece:
         theta, theta_dot, exact = np.vstack(self.theta), np.vstack(self.theta_dot), np.concatenate(self.exact)
         events = [e for e in self.events if e.time <= t_last + 1e-12]
         measured = self.all_measured()
-        kept = None if measured is None else tuple(part[:keep] for part in measured)
+        kept = None if measured is None else measured.taken(keep)
         return Piece([theta[:keep]], [theta_dot[:keep]], [exact[:keep]], events, stopped, [kept])

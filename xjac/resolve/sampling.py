@@ -16,7 +16,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import robust_solve
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
-from xjac.redundancy.kernel import Compiled
+from xjac.redundancy.kernel import Compiled, Diagnostics
 from xjac.resolve.continuation import Branch, Node
 
 NEWTON_GOAL = 1e-13  # on the row-scaled residual (scale.py), relative to the chain's size
@@ -91,9 +91,9 @@ def correct(branch: Branch, theta: FloatArray, u: FloatArray) -> tuple[FloatArra
 
 def correct_measured(
     branch: Branch, theta: FloatArray, u: FloatArray, velocity: FloatArray
-) -> tuple[FloatArray, FloatArray, tuple[FloatArray, ...] | None]:
+) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
     """`correct`, and with the compiled kernel also each sample's diagnostics at its converged
-    configuration (kernel.diagnose's tuple; `velocity` is x'(t) at the samples), else None."""
+    configuration (kernel.Diagnostics; `velocity` is x'(t) at the samples), else None."""
     if branch.compiled is None:
         return (*correct(branch, theta, u), None)
     return branch.compiled.correct(theta, branch.geometry.point(u), NEWTON_GOAL, NEWTON_ITERATIONS, velocity)

@@ -20,17 +20,6 @@ from xjac.redundancy.projection import PATIENCE, project, seeds, start_residual
 from xjac.section4.sheets import Continuum, preimages
 
 
-def nearest_solution(
-    chain: ChainModel, constraint: Constraint, x0: FloatArray, theta: FloatArray, tolerance: float
-) -> FloatArray | None:
-    """The configuration with f = x0 and G = 0 nearest theta (angles compared wrapped), or None."""
-    candidates, error = project(chain, constraint, x0, np.vstack([theta, seeds(chain.n, None)]), tolerance)
-    candidates = candidates[error <= tolerance]
-    if candidates.size == 0:
-        return None
-    return candidates[np.argmin(np.linalg.norm(wrap(candidates - theta), axis=-1))]
-
-
 def choose(problem: Problem, candidates: FloatArray, guess: FloatArray | None) -> FloatArray:
     """Pick one solution: nearest the guess; else the best criterion on the goal's extremum."""
     if guess is not None:
