@@ -17,6 +17,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
+from xjac.kinematics.spatial import rotation_matrix, rotation_vector
 
 Profile = Literal["linear", "min_jerk"]
 
@@ -188,6 +189,31 @@ class Oriented:
 
 
 @dataclass(frozen=True, eq=False)
+class Posed:
+    """A tip geometry in three-space and the tool's orientation along it, by slerp from `start`
+    to `end` (rotation matrices) in u: R(u) = exp(u w) R_start with w = log(R_end R_start^T), so
+    c(u) = (geometry(u), log R(u)) and c'(u) = (geometry'(u), w), w the world-frame angular
+    velocity per unit u (what the angular rows of J give)."""
+
+    geometry: Geometry
+    start: FloatArray  # (3, 3)
+    end: FloatArray  # (3, 3)
+
+    @property
+    def turn(self) -> FloatArray:
+        return rotation_vector(self.end @ self.start.T)
+
+    def point(self, u: FloatArray) -> FloatArray:
+        u = np.asarray(u, dtype=float)
+        rotations = rotation_matrix(u[..., None] * self.turn) @ self.start
+        return np.concatenate([self.geometry.point(u), rotation_vector(rotations)], axis=-1)
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        turn = np.broadcast_to(self.turn, np.shape(u) + (3,))
+        return np.concatenate([self.geometry.tangent(u), turn], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
 class PathSegment:
     """One geometry, timed: it starts at `t0` [s] and lasts `duration` [s]."""
 
@@ -243,7 +269,7 @@ class TipPath:
 
     @property
     def m(self) -> int:
-        """The task's dimension: 2 (planar tip), 3 (planar tip and orientation, or a spatial tip)."""
+        """The task's dimension: 2 (planar tip), 3 (planar tip and orientation, or a spatial tip), 6 (a pose)."""
         return int(self.start.shape[-1])
 
     def reference(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:

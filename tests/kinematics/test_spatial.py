@@ -8,6 +8,7 @@ kinematics. Pinocchio is a test dependency only.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 from tests.conftest import TASKS, central_difference
 from xjac.errors import InputError
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.spatial import rotation_matrix, rotation_vector
 from xjac.task.urdf_read import read_urdf
 
 pin = pytest.importorskip("pinocchio")
@@ -124,6 +126,15 @@ def test_random_chains_match_pinocchio_and_their_derivatives_match_differences(
     np.testing.assert_allclose(kin.J, central_difference(chain.task_value, theta), atol=1e-8)
     np.testing.assert_allclose(kin.H, central_difference(lambda t: Kinematics(chain, t).J, theta), atol=1e-8)
     np.testing.assert_allclose(kin.T, central_difference(lambda t: Kinematics(chain, t).H, theta), atol=1e-8)
+    # the pose task (m = 6): the angular rows against Pinocchio, the whole J against the SO(3) log map
+    posed = replace(chain, frame="pose")
+    kin6 = Kinematics(posed, theta)
+    np.testing.assert_allclose(kin6.J, J, atol=1e-12)
+    np.testing.assert_allclose(rotation_matrix(kin6.tip[3:]), data.oMf[frame].rotation, atol=1e-12)
+    moved = central_difference(lambda t: posed.task_difference(posed.task_value(t), kin6.tip), theta)
+    np.testing.assert_allclose(kin6.J, moved, atol=1e-8)
+    np.testing.assert_allclose(kin6.H, central_difference(lambda t: Kinematics(posed, t).J, theta), atol=1e-8)
+    np.testing.assert_allclose(kin6.T, central_difference(lambda t: Kinematics(posed, t).H, theta), atol=1e-8)
 
 
 @pytest.mark.parametrize(("robot", "tip"), ROBOTS)
@@ -142,6 +153,8 @@ def test_jacobian_derivatives_match_pinocchio_time_variation(robot: str, tip: st
         pin.updateFramePlacements(model, data)
         dJ = np.array(pin.getFrameJacobianTimeVariation(model, data, frame, pin.LOCAL_WORLD_ALIGNED))
         np.testing.assert_allclose(np.einsum("akl,l->ak", Kinematics(chain, q).H, v), dJ[:3], atol=1e-12)
+        posed = Kinematics(replace(chain, frame="pose"), q)  # the angular rows too (m = 6)
+        np.testing.assert_allclose(np.einsum("akl,l->ak", posed.H, v), dJ, atol=1e-12)
 
 
 BAD_URDFS = {
@@ -215,3 +228,19 @@ def test_damaged_urdf_bytes_are_refused_or_read_never_crash(raw: bytes) -> None:
             read_urdf(Path("x.urdf"), "iiwa_link_ee", raw=data)
         except InputError as error:
             assert error.lines()[0].startswith("x.urdf:")
+
+
+@given(st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3))
+@settings(max_examples=300, deadline=None)
+@example([math.pi, 0.0, 0.0])
+@example([0.0, 0.0, 0.0])
+@example([1e-9, -2e-9, 0.0])
+def test_the_log_map_inverts_the_exponential(vector: list[float]) -> None:
+    """rotation_vector(rotation_matrix(v)) = v for |v| < pi (and the same rotation at |v| = pi)."""
+    v = np.array(vector)
+    R = rotation_matrix(v)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-14)
+    back = rotation_vector(R)
+    np.testing.assert_allclose(rotation_matrix(back), R, atol=1e-12)
+    if np.linalg.norm(v) < math.pi - 1e-6:
+        np.testing.assert_allclose(back, v, atol=1e-12)

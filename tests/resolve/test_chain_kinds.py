@@ -43,18 +43,20 @@ def _planar_reference(links: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray,
     return tip, J
 
 
-def _spatial_reference(urdf: Path, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _spatial_reference(urdf: Path, theta: np.ndarray, rows: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tip positions, tool rotations and the first `rows` rows of the world-aligned J, by Pinocchio."""
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     frame = model.getFrameId("tip", pin.FrameType.BODY)
-    tips, Js = [], []
+    tips, rotations, Js = [], [], []
     for q in theta:
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         tips.append(np.array(data.oMf[frame].translation))
+        rotations.append(np.array(data.oMf[frame].rotation))
         J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
-        Js.append(np.asarray(J).reshape(6, -1)[:3])
-    return np.array(tips), np.array(Js)
+        Js.append(np.asarray(J).reshape(6, -1)[:rows])
+    return np.array(tips), np.array(rotations), np.array(Js)
 
 
 def _centering_gradient(theta: np.ndarray, center: np.ndarray, width: np.ndarray) -> np.ndarray:
@@ -101,16 +103,18 @@ def tasks(draw: st.DrawFn, kind: str) -> tuple[str, str | None, int]:
         urdf = None
         dimension = 2
     else:
-        n = draw(st.integers(4, 7))
+        n = draw(st.integers(4, 7) if kind == "spatial" else st.integers(7, 8))
         urdf = _urdf(n, draw)
         mechanism = "  urdf: robot.urdf\n  tip: tip\n"
         dimension = 3
     joints = [round(draw(st.floats(-2.0, 2.0)), 3) for _ in range(n)]
     step = [round(draw(st.floats(-0.15, 0.15)), 3) for _ in range(dimension)]
-    frame = "  frame: position\n" if kind == "spatial" else ""
+    frame = {"planar": "", "spatial": "  frame: position\n", "pose": "  frame: pose\n"}[kind]
+    turn = round(draw(st.floats(-0.3, 0.3)), 3)
+    orientation = f"      orientation: {{to: {{rpy: [0, 0, {turn}]}}}}\n" if kind == "pose" else ""
     text = (
         f"name: random_{kind}\nmechanism:\n{mechanism}path:\n{frame}  segments:\n"
-        f"    - line: {{by: {step}}}\n      duration: 1.0\n"
+        f"    - line: {{by: {step}}}\n      duration: 1.0\n{orientation}"
         f"initial:\n  joints: {joints}\n"
         "redundancy:\n  constraints:\n    centred:\n      optimal:\n"
         "        criterion: {joint_centering: {}}\n        goal: minimize\n"
@@ -139,11 +143,21 @@ def _resolve_step(path: Path) -> None:
         tip = _planar_reference(np.array(task["mechanism"]["links"]), joints)[0]
     else:
         tip = _spatial_reference(path.parent / "robot.urdf", joints[None, :])[0][0]
+        if task["path"].get("frame") == "pose":  # the turn is about the start orientation's own frame
+            start = _spatial_reference(path.parent / "robot.urdf", joints[None, :])[1][0]
+            yaw = task["path"]["segments"][0]["orientation"]["to"]["rpy"][2]
+            end = start @ np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+            task["path"]["segments"][0]["orientation"]["to"] = {"rpy": _rpy(end)}
     task["path"]["segments"][0]["line"]["to"] = (tip + step).tolist()
     path.write_text(yaml.safe_dump(task))
 
 
-@pytest.mark.parametrize("kind", ["planar", "spatial"])
+def _rpy(R: np.ndarray) -> list[float]:
+    """URDF roll-pitch-yaw of a rotation matrix (away from pitch +-90 deg)."""
+    return [float(np.arctan2(R[2, 1], R[2, 2])), float(np.arcsin(-R[2, 0])), float(np.arctan2(R[1, 0], R[0, 0]))]
+
+
+@pytest.mark.parametrize("kind", ["planar", "spatial", "pose"])
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_exit_0_only_when_the_tip_is_on_its_path_and_G_is_zero_at_every_sample(
@@ -162,17 +176,24 @@ def test_exit_0_only_when_the_tip_is_on_its_path_and_G_is_zero_at_every_sample(
     except XjacError:
         return  # a start that cannot be projected: a marked error, not a silent answer
     assert np.all(np.isfinite(run.theta)) and np.all(np.isfinite(run.tip))
+    angle_error = np.zeros(run.t.size)
     if urdf is None:
         links = np.array(problem.chain.link_lengths)
         tips, J = _planar_reference(links, run.theta)
     else:
-        tips, J = _spatial_reference(tmp_path / "robot.urdf", run.theta)
-    tip_error = np.linalg.norm(tips - run.target, axis=-1) / problem.chain.reach
+        tips, rotations, J = _spatial_reference(tmp_path / "robot.urdf", run.theta, problem.chain.m)
+        if kind == "pose":
+            from xjac.kinematics.spatial import rotation_matrix, rotation_vector
+
+            turns = rotations @ np.swapaxes(rotation_matrix(run.target[:, 3:]), -1, -2)
+            angle_error = np.linalg.norm(rotation_vector(turns), axis=-1)
+    tip_error = np.linalg.norm(tips - run.target[:, : tips.shape[-1]], axis=-1) / problem.chain.reach
     criterion = problem.constraint.criterion  # type: ignore[attr-defined]
     projected = _projected(J, _centering_gradient(run.theta, criterion.center, criterion.width))
     if run.acceptable:
         assert run.status == "completed"
         assert np.max(tip_error) <= 10 * problem.settings.tolerance, np.max(tip_error)
+        assert np.max(angle_error) <= 10 * problem.settings.tolerance, np.max(angle_error)
         assert np.max(projected) <= 1e-6, np.max(projected)
     else:
         assert run.singularities or run.violations or run.status != "completed"

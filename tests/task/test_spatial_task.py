@@ -20,7 +20,7 @@ from xjac.errors import XjacError
 from xjac.recording.reader import read_log
 from xjac.task.entry import load_task
 
-SPATIAL_TASKS = ["panda_line", "iiwa_arc"]
+SPATIAL_TASKS = ["panda_line", "iiwa_arc", "panda_pose"]
 
 
 @pytest.fixture
@@ -50,6 +50,7 @@ def test_plan_analyze_export_a_spatial_task_from_the_log_alone(name: str, tmp_pa
     assert len(rows) == report["samples"]
     assert {"tip_z", "target_z", "joint7"} <= set(rows[0])
     assert "tip_orientation" not in rows[0]
+    assert ("tip_rx" in rows[0]) == (name == "panda_pose")
 
 
 def test_a_spatial_log_carries_its_urdf_and_full_transforms(tmp_path: Path) -> None:
@@ -81,11 +82,38 @@ def test_a_spatial_log_carries_its_urdf_and_full_transforms(tmp_path: Path) -> N
     assert loaded.problem.chain.n == 7
 
 
+def test_the_pose_example_holds_position_and_orientation_against_pinocchio() -> None:
+    """tasks/panda_pose.yaml: at every sample Pinocchio's tool frame is at the reference position and
+    within 1e-9 rad of the slerp reference orientation (the gripper pointing down, then turning)."""
+    pin = pytest.importorskip("pinocchio")
+    from xjac.kinematics.spatial import rotation_matrix, rotation_vector
+    from xjac.resolve.planner import plan
+
+    loaded = load_task(TASKS / "panda_pose.yaml")
+    run = plan(loaded.problem)
+    assert run.acceptable
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("panda_hand_tcp")
+    worst_position, worst_angle = 0.0, 0.0
+    for q, target in zip(run.theta, run.target, strict=True):
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        placement = data.oMf[frame]
+        worst_position = max(worst_position, float(np.linalg.norm(placement.translation - target[:3])))
+        turn = rotation_vector(placement.rotation @ rotation_matrix(target[3:]).T)
+        worst_angle = max(worst_angle, float(np.linalg.norm(turn)))
+    assert worst_position <= 1e-9 and worst_angle <= 1e-9
+    down = rotation_matrix(run.target[0, 3:])
+    np.testing.assert_allclose(down[:, 2], [0.0, 0.0, -1.0], atol=1e-12)  # rpy [180 deg, 0, 0]: z points down
+    last = rotation_matrix(run.target[-1, 3:])
+    assert np.degrees(np.arccos(np.clip(last[:, 0] @ down[:, 0], -1, 1))) == pytest.approx(45.0, abs=1e-9)
+
+
 BAD = {
     "missing urdf": (lambda t: t["mechanism"].update(urdf="robots/none.urdf"), "mechanism.urdf: no such URDF file"),
     "unknown tip": (lambda t: t["mechanism"].update(tip="hand"), "no link named 'hand'"),
     "too few joints": (lambda t: t["mechanism"].update(tip="panda_link3"), "3 moving joint(s)"),
-    "pose frame": (lambda t: t["path"].update(frame="pose"), "path.frame"),
     "planar criterion": (
         lambda t: t["redundancy"]["constraints"]["centred"]["optimal"].update(
             criterion={"link_line_distance": {"link": 2, "point": [0.0, 0.0]}}
@@ -99,6 +127,26 @@ BAD = {
     "2-D point": (lambda t: t["path"]["segments"][0]["line"].update(to=[0.4, 0.2]), "path.segments.0.line.to"),
     "out of reach": (lambda t: t["path"]["segments"][0]["line"].update(to=[3.0, 0.0, 0.3]), "beyond the reach"),
     "start joints count": (lambda t: t["initial"].update(joints=[0.0] * 6), "needs 7 angles"),
+    "orientation without pose": (
+        lambda t: t["path"]["segments"][0].update(orientation={"to": {"rpy": [0, 0, 0.3]}}),
+        "an orientation needs path.frame: pose",
+    ),
+    "zero quaternion": (
+        lambda t: t["path"].update(frame="pose", orientation={"quaternion": [0, 0, 0, 0]}),
+        "must not be the zero quaternion",
+    ),
+    "both orientation forms": (
+        lambda t: t["path"].update(frame="pose", orientation={"quaternion": [0, 0, 0, 1], "rpy": [0, 0, 0]}),
+        "set exactly one of: quaternion, rpy",
+    ),
+    "pose on a 6-joint chain": (
+        lambda t: (
+            t["mechanism"].update(tip="panda_link6")
+            or t["path"].update(frame="pose")
+            or t["initial"].update(joints=[0.0, -0.3, 0.0, -2.2, 0.0, 2.0])
+        ),
+        "6 moving joint(s): a 6-dimensional task",
+    ),
     "zero arc axis": (
         lambda t: t["path"]["segments"].insert(
             0, {"arc": {"center": [0, 0, 0.4], "axis": [0, 0, 0], "angle": 1.0}, "duration": 1}

@@ -36,6 +36,9 @@ if TYPE_CHECKING:
     from xjac.kinematics.cache import Kinematics
 
 
+FRAMES = ("position", "pose")
+
+
 def rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
     """Rodrigues: rotations by `angle` (...,) about the unit `axis` (3,), shape (..., 3, 3)."""
     x, y, z = (float(v) for v in axis)
@@ -46,6 +49,56 @@ def rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
     out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = y * x * v + z * s, c + y * y * v, y * z * v - x * s
     out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = z * x * v - y * s, z * y * v + x * s, c + z * z * v
     return out
+
+
+def quaternions(R: FloatArray) -> FloatArray:
+    """Unit quaternions (x, y, z, w) of rotation matrices (..., 3, 3), w >= 0 (Shepperd's method:
+    the largest of the four squares decides, so no division by a small number)."""
+    R = np.asarray(R, dtype=float)
+    trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    squares = np.stack(
+        [1 + 2 * R[..., 0, 0] - trace, 1 + 2 * R[..., 1, 1] - trace, 1 + 2 * R[..., 2, 2] - trace, 1 + trace], -1
+    )
+    pick = np.argmax(squares, axis=-1)
+    big = 0.5 * np.sqrt(np.maximum(np.take_along_axis(squares, pick[..., None], -1)[..., 0], 1e-300))
+    s = 0.25 / big
+    x, y, z, w = (np.empty(R.shape[:-2]) for _ in range(4))
+    cases = (
+        (big, (R[..., 0, 1] + R[..., 1, 0]) * s, (R[..., 0, 2] + R[..., 2, 0]) * s, (R[..., 2, 1] - R[..., 1, 2]) * s),
+        ((R[..., 0, 1] + R[..., 1, 0]) * s, big, (R[..., 1, 2] + R[..., 2, 1]) * s, (R[..., 0, 2] - R[..., 2, 0]) * s),
+        ((R[..., 0, 2] + R[..., 2, 0]) * s, (R[..., 1, 2] + R[..., 2, 1]) * s, big, (R[..., 1, 0] - R[..., 0, 1]) * s),
+        ((R[..., 2, 1] - R[..., 1, 2]) * s, (R[..., 0, 2] - R[..., 2, 0]) * s, (R[..., 1, 0] - R[..., 0, 1]) * s, big),
+    )
+    for k, (cx, cy, cz, cw) in enumerate(cases):
+        mask = pick == k
+        x[mask], y[mask], z[mask], w[mask] = cx[mask], cy[mask], cz[mask], cw[mask]
+    q = np.stack([x, y, z, w], axis=-1)
+    return np.where(q[..., 3:] < 0, -q, q)
+
+
+def rotation_vector(R: FloatArray) -> FloatArray:
+    """The SO(3) log map: the rotation vector (axis times angle, angle in [0, pi]) of rotation
+    matrices (..., 3, 3), shape (..., 3); smooth except at angle pi, where the axis's sign is free."""
+    q = quaternions(R)
+    vector = q[..., :3]
+    norm = np.sqrt(np.sum(vector * vector, axis=-1))
+    angle = 2.0 * np.arctan2(norm, q[..., 3])
+    # angle / sin(angle / 2) -> 2 as the angle -> 0: the series keeps full precision there
+    factor = np.where(norm > 1e-8, angle / np.maximum(norm, 1e-300), 2.0 + norm * norm / 3.0)
+    return vector * factor[..., None]
+
+
+def rotation_matrix(v: FloatArray) -> FloatArray:
+    """The SO(3) exponential of rotation vectors (..., 3), shape (..., 3, 3) (Rodrigues)."""
+    v = np.asarray(v, dtype=float)
+    angle = np.sqrt(np.sum(v * v, axis=-1))
+    small = angle < 1e-8
+    a = np.where(small, 1.0 - angle * angle / 6.0, np.sin(angle) / np.where(small, 1.0, angle))
+    b = np.where(small, 0.5 - angle * angle / 24.0, (1.0 - np.cos(angle)) / np.where(small, 1.0, angle * angle))
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
 
 
 def cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -70,6 +123,7 @@ class SpatialChain:
     tip: FloatArray
     names: tuple[str, ...] = ()
     slide_bound: float = 0.0
+    frame: str = "position"  # the task: the tip's position (m = 3), or its pose (m = 6)
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))
@@ -90,6 +144,8 @@ class SpatialChain:
         object.__setattr__(self, "names", tuple(self.names) or tuple(f"joint{k + 1}" for k in range(n)))
         if len(self.names) != n:
             raise ModelError("mechanism: one name per joint")
+        if self.frame not in FRAMES:
+            raise ModelError(f"path.frame: {self.frame!r} is not one of {', '.join(FRAMES)}")
 
     @property
     def n(self) -> int:
@@ -97,8 +153,8 @@ class SpatialChain:
 
     @property
     def m(self) -> int:
-        """The task is the tip position: 3 rows."""
-        return 3
+        """Task rows: 3 (the tip's position) or 6 (and its orientation)."""
+        return 3 if self.frame == "position" else 6
 
     @property
     def dimension(self) -> int:
@@ -126,7 +182,8 @@ class SpatialChain:
 
     @property
     def task_scale(self) -> FloatArray:
-        return np.full(3, self.reach)
+        """The reach for position rows [length], 1 for orientation rows [rad]."""
+        return np.array([self.reach] * 3 + [1.0] * (self.m - 3))
 
     def frames(self, theta: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """World joint origins q (..., n, 3), axes w (..., n, 3) and the tip frame (..., 4, 4)."""
@@ -169,13 +226,30 @@ class SpatialChain:
         return np.concatenate([q, frame[..., None, :3, 3]], axis=-2)
 
     def task_value(self, theta: FloatArray) -> FloatArray:
-        return self.frames(theta)[2][..., :3, 3]
+        """The tip position, and with a pose its rotation vector (the SO(3) log of its frame), (..., m)."""
+        frame = self.frames(theta)[2]
+        return self._task(frame[..., :3, 3], frame[..., :3, :3])
+
+    def _task(self, position: FloatArray, rotation: FloatArray) -> FloatArray:
+        if self.frame == "position":
+            return position
+        return np.concatenate([position, rotation_vector(rotation)], axis=-1)
 
     def task_difference(self, value: FloatArray, target: FloatArray) -> FloatArray:
-        return np.asarray(value, dtype=float) - target
+        """value - target: positions subtracted, orientations by log(R_value R_target^T) (the world-
+        frame rotation from target to value, whose rate is the angular velocity J's rows give)."""
+        value, target = np.asarray(value, dtype=float), np.asarray(target, dtype=float)
+        if self.frame == "position":
+            return value - target
+        turn = rotation_matrix(value[..., 3:]) @ np.swapaxes(rotation_matrix(target[..., 3:]), -1, -2)
+        return np.concatenate([value[..., :3] - target[..., :3], rotation_vector(turn)], axis=-1)
 
     def task_error(self, value: FloatArray, target: FloatArray) -> FloatArray:
-        return np.asarray(np.linalg.norm(self.task_difference(value, target), axis=-1), dtype=float)
+        """|value - target| in lengths: an orientation error of e rad counts as e * reach."""
+        difference = self.task_difference(value, target)
+        if self.frame == "pose":
+            difference = difference * np.array([1.0] * 3 + [self.reach] * 3)
+        return np.asarray(np.linalg.norm(difference, axis=-1), dtype=float)
 
     # Kinematics hooks (model.ChainModel): one pass over the joints serves q, w and the tip.
     def _packed(self, kin: Kinematics) -> FloatArray:
@@ -183,7 +257,7 @@ class SpatialChain:
 
         def make() -> FloatArray:
             q, w, frame = self.frames(kin.theta)
-            return np.concatenate([q, w, frame[..., None, :3, 3]], axis=-2)
+            return np.concatenate([q, w, frame[..., None, :3, 3], np.swapaxes(frame[..., :3, :3], -1, -2)], axis=-2)
 
         return kin.memo("spatial_frames", make)
 
@@ -193,10 +267,14 @@ class SpatialChain:
 
     def positions_of(self, kin: Kinematics) -> FloatArray:
         packed = self._packed(kin)
-        return np.concatenate([packed[..., : self.n, :], packed[..., -1:, :]], axis=-2)
+        n = self.n
+        return np.concatenate([packed[..., :n, :], packed[..., 2 * n : 2 * n + 1, :]], axis=-2)
 
     def tip_of(self, kin: Kinematics) -> FloatArray:
-        return kin.position
+        if self.frame == "position":
+            return kin.position
+        rotation = np.swapaxes(self._packed(kin)[..., 2 * self.n + 1 :, :], -1, -2)  # stored transposed
+        return self._task(kin.position, rotation)
 
     def jacobian_of(self, kin: Kinematics) -> FloatArray:
         q, w = self._frames(kin)
@@ -204,7 +282,11 @@ class SpatialChain:
         for k in range(self.n):
             if self.prismatic[k]:
                 columns[..., k, :] = w[..., k, :]
-        return np.swapaxes(columns, -1, -2)
+        J = np.swapaxes(columns, -1, -2)
+        if self.frame == "position":
+            return J
+        turning = w * self._revolute()[:, None]  # the angular velocity a joint gives: w_k, or 0 sliding
+        return np.concatenate([J, np.swapaxes(turning, -1, -2)], axis=-2)
 
     def _revolute(self) -> FloatArray:
         return np.array([0.0 if p else 1.0 for p in self.prismatic])
@@ -214,13 +296,37 @@ class SpatialChain:
         J = np.swapaxes(kin.J, -1, -2)  # (..., n, 3): J_k
         idx = np.arange(self.n)
         a, b = np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)  # (n, n)
-        H = cross(w[..., a, :], J[..., b, :]) * self._revolute()[a][..., None]  # (..., k, l, 3)
+        H = cross(w[..., a, :], J[..., b, :3]) * self._revolute()[a][..., None]  # (..., k, l, 3)
+        H = np.moveaxis(H, -1, -3)
+        if self.frame == "position":
+            return H
+        return np.concatenate([H, self._angular_hessian(w)], axis=-3)
+
+    def _angular_hessian(self, w: FloatArray) -> FloatArray:
+        """d w_k / dtheta_l of the angular rows (w_k for a revolute k): w_l x w_k for a revolute l
+        before k, else 0, shape (..., 3, n, n) (not symmetric: angular velocity is no gradient)."""
+        idx = np.arange(self.n)
+        revolute = self._revolute()
+        before = (idx[None, :] < idx[:, None]) * revolute[:, None] * revolute[None, :]  # (k, l): l < k
+        H = cross(w[..., None, :, :], w[..., :, None, :]) * before[..., None]  # (..., k, l, 3): w_l x w_k
         return np.moveaxis(H, -1, -3)
+
+    def _angular_third(self, w: FloatArray) -> FloatArray:
+        """d2 w_k / dtheta_l dtheta_q of the angular rows, shape (..., 3, n, n, n)."""
+        idx = np.arange(self.n)
+        revolute = self._revolute()
+        k, other, q = np.meshgrid(idx, idx, idx, indexing="ij")
+        turns = ((other < k) * revolute[k] * revolute[other])[..., None]
+        # d(w_l x w_k)/dtheta_q = (dw_l/dq) x w_k + w_l x (dw_k/dq), dw_j/dq = w_q x w_j for q < j
+        dw_l = cross(w[..., q, :], w[..., other, :]) * ((q < other) * revolute[q])[..., None]
+        dw_k = cross(w[..., q, :], w[..., k, :]) * ((q < k) * revolute[q])[..., None]
+        T = turns * (cross(dw_l, w[..., k, :]) + cross(w[..., other, :], dw_k))
+        return np.moveaxis(T, -1, -4)
 
     def third_of(self, kin: Kinematics) -> FloatArray:
         _, w = self._frames(kin)
-        J = np.swapaxes(kin.J, -1, -2)  # (..., n, 3)
-        H = np.moveaxis(kin.H, -3, -1)  # (..., k, l, 3): dJ_k / dtheta_l
+        J = np.swapaxes(kin.J[..., :3, :], -1, -2)  # (..., n, 3): the position columns
+        H = np.moveaxis(kin.H[..., :3, :, :], -3, -1)  # (..., k, l, 3): dJ_k / dtheta_l
         idx = np.arange(self.n)
         k, other, q = np.meshgrid(idx, idx, idx, indexing="ij")
         a, b = np.minimum(k, other), np.maximum(k, other)
@@ -228,4 +334,7 @@ class SpatialChain:
         turns = ((q < a) * revolute[q] * revolute[a])[..., None]  # (n, n, n, 1)
         dw = cross(w[..., q, :], w[..., a, :])  # d w_a / d theta_q where it turns
         T = turns * cross(dw, J[..., b, :]) + revolute[a][..., None] * cross(w[..., a, :], H[..., b, q, :])
-        return np.moveaxis(T, -1, -4)
+        T = np.moveaxis(T, -1, -4)
+        if self.frame == "position":
+            return T
+        return np.concatenate([T, self._angular_third(w)], axis=-4)

@@ -20,7 +20,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.model import ChainModel
-from xjac.kinematics.spatial import SpatialChain
+from xjac.kinematics.spatial import SpatialChain, quaternions
 from xjac.recording.json_text import columns, float_texts
 
 IDENTITY = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
@@ -28,31 +28,6 @@ BASE = (
     '{"timestamp":@,"parent_frame_id":"world","child_frame_id":"base",'
     '"translation":{"x":0.0,"y":0.0,"z":0.0},"rotation":' + IDENTITY + "}"
 )
-
-
-def quaternions(R: FloatArray) -> FloatArray:
-    """Unit quaternions (x, y, z, w) of rotation matrices (..., 3, 3), w >= 0 (Shepperd's method:
-    the largest of the four squares decides, so no division by a small number)."""
-    R = np.asarray(R, dtype=float)
-    trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
-    squares = np.stack(
-        [1 + 2 * R[..., 0, 0] - trace, 1 + 2 * R[..., 1, 1] - trace, 1 + 2 * R[..., 2, 2] - trace, 1 + trace], -1
-    )
-    pick = np.argmax(squares, axis=-1)
-    big = 0.5 * np.sqrt(np.maximum(np.take_along_axis(squares, pick[..., None], -1)[..., 0], 1e-300))
-    s = 0.25 / big
-    x, y, z, w = (np.empty(R.shape[:-2]) for _ in range(4))
-    cases = (
-        (big, (R[..., 0, 1] + R[..., 1, 0]) * s, (R[..., 0, 2] + R[..., 2, 0]) * s, (R[..., 2, 1] - R[..., 1, 2]) * s),
-        ((R[..., 0, 1] + R[..., 1, 0]) * s, big, (R[..., 1, 2] + R[..., 2, 1]) * s, (R[..., 0, 2] - R[..., 2, 0]) * s),
-        ((R[..., 0, 2] + R[..., 2, 0]) * s, (R[..., 1, 2] + R[..., 2, 1]) * s, big, (R[..., 1, 0] - R[..., 0, 1]) * s),
-        ((R[..., 2, 1] - R[..., 1, 2]) * s, (R[..., 0, 2] - R[..., 2, 0]) * s, (R[..., 1, 0] - R[..., 0, 1]) * s, big),
-    )
-    for k, (cx, cy, cz, cw) in enumerate(cases):
-        mask = pick == k
-        x[mask], y[mask], z[mask], w[mask] = cx[mask], cy[mask], cz[mask], cw[mask]
-    q = np.stack([x, y, z, w], axis=-1)
-    return np.where(q[..., 3:] < 0, -q, q)
 
 
 def _frame(parent: str, child: str, translation: str, rotation: str) -> str:

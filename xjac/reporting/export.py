@@ -2,8 +2,8 @@
 
 Columns (documented in the README): time [s]; joint1..jointn [rad]; joint1_velocity.. [rad/s];
 joint1_acceleration.. [rad/s^2] when the log has them (a run timed under limits); tip_x, tip_y,
-target_x, target_y (and tip_z, target_z of a spatial tip, or tip_orientation, target_orientation of
-a planar task with an orientation); tracking_error; residual (|G| of the active constraint); sigma_min_J,
+target_x, target_y (and tip_z, target_z of a spatial tip, with tip_rx.. target_rz, the rotation
+vector of a pose; or tip_orientation, target_orientation of a planar task with an orientation); tracking_error; residual (|G| of the active constraint); sigma_min_J,
 sigma_min_Je (units-free, as the planner reports them); det_Je; constraint (the active constraint's
 name). Floats are written by repr in CSV, so a reader gets back exactly the logged values.
 """
@@ -47,8 +47,10 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         raise LogError(f"{log.path}: some state messages have no valid tip; nothing exported")
     out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
     out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
-    if chain.dimension == 3:  # a spatial tip's height
+    if chain.dimension == 3:  # a spatial tip's height, and a pose's rotation vector [rad]
         out["tip_z"], out["target_z"] = tips[:, 2], run.target[:, 2]
+        for k, axis in enumerate("xyz" if m == 6 else ""):
+            out[f"tip_r{axis}"], out[f"target_r{axis}"] = tips[:, 3 + k], run.target[:, 3 + k]
     elif m == 3:  # the planar task's orientation [rad]
         out["tip_orientation"], out["target_orientation"] = tips[:, 2], run.target[:, 2]
     for key in STATE_COLUMNS:

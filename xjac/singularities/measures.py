@@ -53,12 +53,16 @@ DEGENERATE = 1e-10
 DEGENERATE_SEEDS = 64
 
 
-def everywhere_singular(constraint: Constraint, chain: ChainModel, limits: FloatArray | None) -> float | None:
+def everywhere_singular(
+    constraint: Constraint, chain: ChainModel, limits: FloatArray | None
+) -> tuple[float, bool] | None:
     """The largest units-free sigma_min(J_e) over DEGENERATE_SEEDS random configurations (inside the
     joint limits where they are finite, else in [-pi, pi]) when it stays below DEGENERATE there: a
     constraint that leaves J_e singular at every configuration (two identical equations, a criterion
-    blind to some self-motion, a zero-weight sum) does not resolve the redundancy anywhere. None when
-    some configuration is regular (the usual case)."""
+    blind to some self-motion, a zero-weight sum) does not resolve the redundancy anywhere; with it,
+    whether J itself is rank-deficient at every one of them too (the chain's fault: coincident or
+    parallel joint axes give the tip fewer directions than the task has rows). None when some
+    configuration is regular (the usual case)."""
     rng = np.random.default_rng(0)
     low, high = np.full(chain.n, -np.pi), np.full(chain.n, np.pi)
     if limits is not None:
@@ -71,9 +75,11 @@ def everywhere_singular(constraint: Constraint, chain: ChainModel, limits: Float
         # of the planner: a row that is round-off everywhere must stay small, not be blown up to 1
         rows = np.sqrt(np.sum(J_e[..., chain.m :, :] ** 2, axis=-1))
         largest = float(np.max(np.where(np.isfinite(rows), rows, 0.0)))
+        J_sigma = sigma_min_J(J_e[..., : chain.m, :] / chain.task_scale[:, None])
+        chain_fault = bool(np.max(np.where(np.isfinite(J_sigma), J_sigma, 0.0)) < DEGENERATE)
         if not largest > 0:
-            return 0.0
+            return 0.0, chain_fault
         scale = np.concatenate([chain.task_scale, np.full(J_e.shape[-2] - chain.m, largest)])
         values = sigma_min(J_e / scale[:, None])
     best = float(np.max(np.where(np.isfinite(values), values, 0.0)))
-    return best if best < DEGENERATE else None
+    return (best, chain_fault) if best < DEGENERATE else None

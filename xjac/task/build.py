@@ -277,14 +277,23 @@ def _redundancy(
     for name, c in built.items():
         if checks.lines or chain.redundancy < 1 or c.size(chain) != chain.redundancy:
             continue  # a constraint built around an error reported above is not judged again
-        worst = everywhere_singular(c, chain, None if limits is None else np.array(limits, dtype=float))
-        if worst is not None:
+        found = everywhere_singular(c, chain, None if limits is None else np.array(limits, dtype=float))
+        if found is None:
+            continue
+        worst, chain_fault = found
+        if chain_fault:
             checks.add(
-                ("redundancy", "constraints", name),
-                f"leaves J_e singular at every configuration tried (sigma_min(J_e) <= {worst:.2g} at "
-                f"{DEGENERATE_SEEDS} random ones): its equations do not resolve the redundancy (repeated or "
-                "cancelling equations, a zero weight, or a criterion no self-motion changes)",
+                ("mechanism",),
+                f"J is rank-deficient at every configuration tried ({DEGENERATE_SEEDS} random ones): the tip has "
+                f"fewer independent directions than the task's {chain.m} rows (coincident or parallel joint axes)",
             )
+            break
+        checks.add(
+            ("redundancy", "constraints", name),
+            f"leaves J_e singular at every configuration tried (sigma_min(J_e) <= {worst:.2g} at "
+            f"{DEGENERATE_SEEDS} random ones): its equations do not resolve the redundancy (repeated or "
+            "cancelling equations, a zero weight, or a criterion no self-motion changes)",
+        )
     names = list(built)
     active = redundancy.active or names[0]
     if active not in built:

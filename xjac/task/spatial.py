@@ -7,18 +7,19 @@ with `timing`, the URDF's velocity limits are the default `max_joint_velocity`.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from xjac.kinematics.spatial import SpatialChain
-from xjac.paths import Hold, Line, PathSegment, SpatialArc, TipPath, Waypoints
+from xjac.kinematics.spatial import SpatialChain, rotation_matrix
+from xjac.paths import Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
 from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
 from xjac.task.build import REACH_SAMPLES, Checks, _initial, _redundancy, _timing
 from xjac.task.load import Location, Marked
-from xjac.task.urdf_read import read_urdf
+from xjac.task.urdf_read import read_urdf, rpy_matrix
 
 
 def _limits(task: spec.SpatialTask, urdf: np.ndarray, checks: Checks) -> np.ndarray:
@@ -75,16 +76,43 @@ def _geometry(s: spec.SpatialSegment, here: np.ndarray, chain: SpatialChain, loc
     return Hold(here)
 
 
-def _path(task: spec.SpatialTask, chain: SpatialChain, start: np.ndarray, checks: Checks) -> TipPath:
+def orientation_matrix(given: spec.OrientationSpec, loc: Location, checks: Checks) -> np.ndarray:
+    """The rotation matrix an orientation field means (identity, with a marked problem, when none)."""
+    if given.rpy is not None:
+        return rpy_matrix(np.array(given.rpy, dtype=float))
+    assert given.quaternion is not None
+    x, y, z, w = given.quaternion
+    norm = float(np.sqrt(x * x + y * y + z * z + w * w))
+    if not norm > 1e-9:
+        checks.add(loc + ("quaternion",), "must not be the zero quaternion (expected [x, y, z, w] of norm 1)")
+        return np.eye(3)
+    vector = np.array([x, y, z]) / norm
+    length = float(np.linalg.norm(vector))
+    axis = vector / length if length > 0 else np.zeros(3)
+    return rotation_matrix(2.0 * np.arctan2(length, w / norm) * axis)  # q and -q: the same rotation
+
+
+def _path(
+    task: spec.SpatialTask, chain: SpatialChain, start: np.ndarray, rotation: np.ndarray | None, checks: Checks
+) -> TipPath:
+    """The tip path; with a pose (rotation: the start orientation) each segment turns the tool by slerp."""
     base = chain.joint_positions(np.zeros(chain.n))[0]
     where: Location = ("path", "start") if task.path.start is not None else ("initial", "joints")
     _check_reach(start[None, :], chain, base, where, checks)
     segments, t0, here = [], 0.0, start
     for k, s in enumerate(task.path.segments):
         loc: Location = ("path", "segments", k, s.kind)
-        geometry = _geometry(s, here, chain, loc, checks)
+        geometry: Any = _geometry(s, here, chain, loc, checks)
         _check_reach(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, base, loc, checks)
         here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
+        if rotation is not None:
+            to = s.orientation.to if s.orientation is not None else None
+            end = (
+                rotation if to is None else orientation_matrix(to, ("path", "segments", k, "orientation", "to"), checks)
+            )
+            geometry, rotation = Posed(geometry, rotation, end), end
+        elif s.orientation is not None:
+            checks.add(("path", "segments", k, "orientation"), "an orientation needs path.frame: pose")
         segments.append(PathSegment(geometry, t0, s.duration, s.profile or task.path.profile))
         t0 += s.duration
     return TipPath(tuple(segments))
@@ -108,7 +136,7 @@ def build_spatial(
         checks.add(("mechanism", "urdf"), f"no such URDF file {str(where)!r} (the path is relative to the task file)")
         checks.raise_if_any()
     loaded = read_urdf(where, task.mechanism.tip, task.mechanism.base, urdf)
-    chain = loaded.chain
+    chain = replace(loaded.chain, frame=task.path.frame)
     if chain.n <= chain.m:
         checks.add(
             ("mechanism", "tip"),
@@ -122,8 +150,18 @@ def build_spatial(
         checks.add(("path", "start"), "required unless initial.joints is given (where the tip starts)")
     checks.raise_if_any()
     joints = np.array(task.initial.joints or np.zeros(chain.n), dtype=float)
-    start = np.array(task.path.start, dtype=float) if task.path.start is not None else chain.task_value(joints)
-    path = _path(task, chain, start, checks)
+    frame = chain.frames(joints)[2]
+    start = np.array(task.path.start, dtype=float) if task.path.start is not None else frame[:3, 3]
+    rotation = None
+    if task.path.frame == "pose":
+        if task.path.orientation is None and task.initial.joints is None:
+            checks.add(("path", "orientation"), "required with frame: pose unless initial.joints is given")
+            checks.raise_if_any()
+        given = task.path.orientation
+        rotation = frame[:3, :3] if given is None else orientation_matrix(given, ("path", "orientation"), checks)
+    elif task.path.orientation is not None:
+        checks.add(("path", "orientation"), "an orientation needs path.frame: pose")
+    path = _path(task, chain, start, rotation, checks)
     built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, ())
     checks.raise_if_any()
     timing: Timing | None = _timing_with_urdf(task, loaded.velocity, chain, checks)

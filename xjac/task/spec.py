@@ -363,6 +363,19 @@ class SpatialWaypointsSpec(Spec):
     points: Annotated[list[Point3], Field(min_length=1)]
 
 
+class OrientationSpec(OneOf):
+    """A tool orientation: a unit `quaternion` [x, y, z, w] (normalized when it is not), or
+    roll-pitch-yaw `rpy` [roll, pitch, yaw] as URDF means them (R = Rz(yaw) Ry(pitch) Rx(roll);
+    angles in radians or "N deg")."""
+
+    quaternion: tuple[Finite, Finite, Finite, Finite] | None = None
+    rpy: tuple[Angle, Angle, Angle] | None = None
+
+
+class SpatialOrientationTo(Spec):
+    to: OrientationSpec | None = None  # None: hold the orientation the segment starts with
+
+
 class SpatialSegment(Spec):
     line: SpatialLineSpec | None = None
     arc: SpatialArcSpec | None = None
@@ -370,6 +383,9 @@ class SpatialSegment(Spec):
     hold: HoldSpec | None = None
     duration: Positive
     profile: Literal["linear", "min_jerk"] | None = None
+    #: with path.frame pose: the tool's orientation over the segment, `hold` or `{to: ...}`,
+    #: interpolated by slerp in the segment's path parameter
+    orientation: Annotated[SpatialOrientationTo, BeforeValidator(_orientation)] | None = None
 
     @model_validator(mode="after")
     def _one_geometry(self) -> SpatialSegment:
@@ -384,9 +400,11 @@ class SpatialSegment(Spec):
 
 
 class SpatialPath(Spec):
-    #: what the tip task is: `position` (m = 3)
-    frame: Literal["position"] = "position"
+    #: what the tip task is: `position` (m = 3) or `pose` (position and orientation, m = 6)
+    frame: Literal["position", "pose"] = "position"
     start: Point3 | None = None
+    #: with frame pose, the orientation at the start; default: that of initial.joints
+    orientation: OrientationSpec | None = None
     profile: Literal["linear", "min_jerk"] = "min_jerk"
     segments: Annotated[list[SpatialSegment], Field(min_length=1)]
 
