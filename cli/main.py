@@ -12,6 +12,7 @@ from cli.animate import animate
 from cli.atlas import atlas
 from cli.check import check, schema
 from cli.classify import classify
+from cli.compare import compare
 from cli.export import export
 from cli.layout import layout
 from cli.meet import meet
@@ -22,7 +23,7 @@ from xjac.errors import Terminated
 
 app = typer.Typer(
     name="xjac",
-    help="Redundancy resolution for planar redundant arms by the extended Jacobian "
+    help="Redundancy resolution for redundant arms (planar chains and URDF arms) by the extended Jacobian "
     "(Baillieul, 'Avoiding obstacles and resolving kinematic redundancy').\n\n"
     "Exit codes: 0 ok (every requirement of the task holds), 1 bug, 2 usage, 3 a result with "
     "warnings or violations (listed), 4 invalid input or output path, 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP.",
@@ -49,7 +50,7 @@ def _options(
         ),
     ] = False,
 ) -> None:
-    """Redundancy resolution for planar redundant arms by the extended Jacobian."""
+    """Redundancy resolution for redundant arms by the extended Jacobian."""
 
 
 app.command()(plan)
@@ -64,6 +65,7 @@ app.command()(animate)
 app.command()(sweep)
 app.command()(layout)
 app.command()(atlas)
+app.command()(compare)
 
 
 def _terminate(signum: int, frame: object) -> None:

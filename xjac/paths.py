@@ -20,6 +20,7 @@ from xjac.errors import ModelError
 from xjac.kinematics.spatial import rotation_matrix, rotation_vector
 
 Profile = Literal["linear", "min_jerk"]
+LAP_CLOSURE = 1e-9  # relative to the reach: how near its start a closed path (a lap) must end
 
 
 def profile_value(profile: Profile, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -249,10 +250,18 @@ class TipPath:
     """Segments end to end; the tip reference x(t) and x'(t) at any array of times."""
 
     segments: tuple[PathSegment, ...]
+    laps: int = 1  # the segments are `laps` repetitions of one closed lap (laps_of builds them)
 
     def __post_init__(self) -> None:
         if not self.segments:
             raise ModelError("path.segments: need at least one segment")
+        if self.laps < 1 or len(self.segments) % self.laps:
+            raise ModelError(f"path.laps: {self.laps} laps of {len(self.segments)} segments")
+
+    @property
+    def lap_duration(self) -> float:
+        """How long one lap lasts [s] (the whole path when it has one lap)."""
+        return self.segments[len(self.segments) // self.laps - 1].t1
 
     @property
     def duration(self) -> float:
@@ -284,6 +293,16 @@ class TipPath:
                 x[mask] = segment.geometry.point(u)
                 v[mask] = segment.geometry.tangent(u) * du[..., None]
         return x, v
+
+
+def laps_of(lap: TipPath, laps: int) -> TipPath:
+    """`lap` repeated `laps` times end to end (the caller checks that it is closed)."""
+    segments = [
+        PathSegment(s.geometry, s.t0 + k * lap.duration, s.duration, s.profile)
+        for k in range(laps)
+        for s in lap.segments
+    ]
+    return TipPath(tuple(segments), laps)
 
 
 def sample_count(duration: float, rate: float) -> int:

@@ -11,7 +11,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.kinematics.model import ChainModel
 from xjac.obstacles.disks import Disk
-from xjac.paths import TipPath, sample_count
+from xjac.paths import LAP_CLOSURE, TipPath, sample_count
 from xjac.redundancy.constraints import Constraint
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
@@ -171,6 +171,12 @@ class Problem:
     @property
     def constraint(self) -> Constraint:
         return self.constraints[self.active]
+
+    @property
+    def closed(self) -> bool:
+        """Whether the path's reference ends where it starts (paths.LAP_CLOSURE x the reach)."""
+        end = np.asarray(self.path.segments[-1].geometry.point(np.array(1.0)), dtype=float)
+        return bool(self.chain.task_error(end, self.path.start) <= LAP_CLOSURE * self.chain.reach)
 
     @property
     def sample_count(self) -> int:

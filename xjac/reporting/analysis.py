@@ -26,6 +26,7 @@ from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
 from xjac.redundancy.constraints import residual
+from xjac.reporting.cyclicity import cyclicity, cyclicity_line
 from xjac.reporting.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
 from xjac.resolve.timing import timing_violations
 from xjac.resolve.verdict import violations
@@ -303,6 +304,7 @@ def analyze(log: RecordedLog) -> Analysis:
         "switches": _switches(log),
         **clearance_report(found_approaches),
         "losses": list(log.losses),
+        "cyclicity": cyclicity(problem, run.t, run.theta, events),
         **verdict_entries(status, found),
     }
     json.dumps(report, allow_nan=False)  # the report holds only finite numbers
@@ -360,6 +362,9 @@ def table_lines(report: dict[str, Any]) -> list[str]:
                 f"(link {obstacle['link']}, t = {obstacle['time']:.3f} s)",
             )
         )
+    cyclic = cyclicity_line(report["cyclicity"])
+    if cyclic is not None:
+        rows.append(("cyclicity", cyclic.split(": ", 1)[1]))
     for loss in report["losses"]:
         rows.append(("LOST", loss))
     for violation in report["violations"]:

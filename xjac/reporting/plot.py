@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -16,6 +17,17 @@ from xjac.reporting.analysis import Analysis
 
 class MissingExtra(XjacError):
     """matplotlib is not installed."""
+
+
+def _drift(axis: Any, cyclic: dict[str, Any]) -> None:
+    """The joint drift at each return to the start: to the start and over the last lap [rad]."""
+    returns = cyclic["returns"]
+    times = [r["time"] for r in returns]
+    axis.semilogy(times, [max(r["drift_to_start"], 1e-16) for r in returns], "o-", ms=3, label="drift to start")
+    axis.semilogy(times, [max(r["drift_to_previous"], 1e-16) for r in returns], "s:", ms=3, label="drift over the lap")
+    axis.axhline(cyclic["tolerance"], color="k", lw=0.8)
+    axis.set_ylabel("drift [rad]", fontsize=8)
+    axis.legend(fontsize=7, ncol=2)
 
 
 def pyplot():  # noqa: ANN201
@@ -71,7 +83,10 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     report, problem, run, sigma_e = analysis.report, analysis.problem, analysis.trajectory, analysis.sigma_min_Je
     plt = pyplot()
     figure = plt.figure(figsize=(14, 7), dpi=100)
-    grid = figure.add_gridspec(4, 2, width_ratios=[1.1, 1])
+    cyclic = report.get("cyclicity") or {}
+    drift_panel = bool(cyclic.get("returns"))
+    rows = 5 if drift_panel and problem.obstacles else 4  # without obstacles the drift takes their panel
+    grid = figure.add_gridspec(rows, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
     positions = problem.chain.joint_positions(run.theta)[..., :2]  # a spatial arm: its top view (x, y)
     for k in np.linspace(0, run.t.size - 1, min(14, run.t.size)).astype(int):
@@ -98,8 +113,8 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     handles, labels = space.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
     space.legend(unique.values(), unique.keys(), loc="lower left", fontsize=7)
-    panels = [figure.add_subplot(grid[k, 1]) for k in range(4)]
-    joints, speeds, clear, sigma = panels
+    panels = [figure.add_subplot(grid[k, 1]) for k in range(rows)]
+    joints, speeds, clear, sigma = panels[0], panels[1], panels[2], panels[-1]
     n = run.theta.shape[1]
     for j in range(n):
         joints.plot(run.t, run.theta[:, j], STYLES[j % 4], label=f"theta{j + 1}")
@@ -117,9 +132,12 @@ def write_plot(analysis: Analysis, output: Path) -> None:
             clear.plot(run.t, table[:, j], STYLES[j % 4], label=f"clearance {disk.name}")
         clear.axhline(problem.settings.clearance_margin, color="tab:red", lw=0.8)
         clear.legend(fontsize=7)
-    else:
+    elif not drift_panel:
         clear.text(0.5, 0.5, "no obstacles", ha="center", va="center", transform=clear.transAxes, fontsize=8)
-    clear.set_ylabel("clearance", fontsize=8)
+    if problem.obstacles or not drift_panel:
+        clear.set_ylabel("clearance", fontsize=8)
+    if drift_panel:
+        _drift(panels[3] if problem.obstacles else clear, cyclic)
     residual = np.array(analysis.residual) if analysis.residual is not None else np.zeros(run.t.size)
     sigma.semilogy(
         run.t, np.maximum(sigma_min_J(Kinematics(problem.chain, run.theta).J) / reach, 1e-16), "-", label="sigma_min(J)"

@@ -9,6 +9,7 @@ import numpy as np
 from xjac.events import SingularityHit, Switch, Violation
 from xjac.obstacles.disks import Approach
 from xjac.problem import Problem
+from xjac.reporting.cyclicity import cyclicity, cyclicity_line
 from xjac.run import Run
 
 SCHEMA_VERSION = 1
@@ -74,6 +75,7 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> di
         **clearance_report(run.approaches),
         "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
         "timing": run.timing.as_dict() if run.timing is not None else None,
+        "cyclicity": cyclicity(problem, run.t, run.theta, list(run.events)),
         **verdict_entries(run.status, run.violations),
     }
 
@@ -103,6 +105,9 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
         )
     for event in report["events"]:
         lines.append(f"  t = {event['time']:.6f} s: {event['message']}")
+    cyclic = cyclicity_line(report.get("cyclicity") or {})
+    if cyclic is not None:
+        lines.append(cyclic)
     lines.append(f"  verdict: {report['verdict']}" + (" (exit 3)" if report["verdict"] != "ok" else ""))
     if report["output"]:
         lines.append(f"  log written to {report['output']}")

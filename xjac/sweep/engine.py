@@ -62,7 +62,7 @@ def run_sweep(
     if todo:
         _plan_on_dask(sweep, todo, journal, rows, workers, scheduler, on_row, logs)
     table = [rows[variant.id] for variant in sweep.variants]
-    _write(table, ("id", *sweep.fields, *METRICS, *(("log",) if logs is not None else ())), output)
+    write_table(table, ("id", *sweep.fields, *METRICS, *(("log",) if logs is not None else ())), output)
     journal.unlink(missing_ok=True)
     return table
 
@@ -101,7 +101,8 @@ def _plan_on_dask(
             cluster.close()
 
 
-def _write(table: list[dict[str, Any]], columns: tuple[str, ...], output: Path) -> None:
+def write_table(table: list[dict[str, Any]], columns: tuple[str, ...], output: Path) -> None:
+    """Rows as CSV or Parquet by the output's suffix, written whole or not at all."""
     with atomic_output(output) as stream:
         if output.suffix.lower() == ".csv":
             _csv(table, columns, stream)

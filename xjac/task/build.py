@@ -13,7 +13,7 @@ from xjac.kinematics.chain import Chain, fk
 from xjac.kinematics.model import ChainModel
 from xjac.obstacles.classes import links_impeded
 from xjac.obstacles.disks import Disk
-from xjac.paths import Arc, Hold, Line, Oriented, PathSegment, TipPath, Waypoints
+from xjac.paths import LAP_CLOSURE, Arc, Hold, Line, Oriented, PathSegment, TipPath, Waypoints, laps_of
 from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
@@ -118,6 +118,31 @@ def _constraint(
 
 
 MAX_LINK_RATIO = 1e6
+
+
+def with_laps(path: TipPath, laps: int, chain: ChainModel, rate: float, checks: Checks) -> TipPath:
+    """The path repeated `laps` times; a lap must be closed (end where it starts, orientation too)
+    and last a whole number of samples, so that every return to the start is a sample."""
+    if laps == 1:
+        return path
+    end = np.asarray(path.segments[-1].geometry.point(np.array(1.0)), dtype=float)
+    gap = float(chain.task_error(end, path.start))
+    if gap > LAP_CLOSURE * chain.reach:
+        checks.add(
+            ("path", "laps"),
+            f"{laps} laps need a closed path: it ends {gap:.3g} from where it starts "
+            f"(at most {LAP_CLOSURE:g} x the reach, {LAP_CLOSURE * chain.reach:.3g})",
+        )
+        return path
+    per_lap = path.duration * rate
+    if abs(per_lap - round(per_lap)) > 1e-6:
+        checks.add(
+            ("path", "laps"),
+            f"a lap must last a whole number of samples, so that every return is a sample (a lap of "
+            f"{path.duration:g} s at {rate:g}/s is {per_lap:.6g} sample intervals)",
+        )
+        return path
+    return laps_of(path, laps)
 
 
 def _check_proportions(chain: Chain, checks: Checks) -> None:
@@ -397,7 +422,7 @@ def build(task: spec.Task, name: str, marked: Marked | None, source: str) -> Pro
             checks.raise_if_any()
         psi = task.path.orientation if task.path.orientation is not None else float(sum(task.initial.joints or []))
         start = np.append(start, psi)
-    path = _path(task, chain, start, checks)
+    path = with_laps(_path(task, chain, start, checks), task.path.laps, chain, task.settings.rate, checks)
     obstacles = _obstacles(task, checks)
     built, active = _redundancy(task.redundancy, task.switching, chain, limits, checks, obstacles)
     checks.raise_if_any()

@@ -17,7 +17,7 @@ from xjac.kinematics.spatial import SpatialChain, rotation_matrix
 from xjac.paths import Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
 from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
-from xjac.task.build import REACH_SAMPLES, Checks, _initial, _redundancy, _timing
+from xjac.task.build import REACH_SAMPLES, Checks, _initial, _redundancy, _timing, with_laps
 from xjac.task.load import Location, Marked
 from xjac.task.urdf_read import read_urdf, rpy_matrix
 
@@ -161,7 +161,7 @@ def build_spatial(
         rotation = frame[:3, :3] if given is None else orientation_matrix(given, ("path", "orientation"), checks)
     elif task.path.orientation is not None:
         checks.add(("path", "orientation"), "an orientation needs path.frame: pose")
-    path = _path(task, chain, start, rotation, checks)
+    path = with_laps(_path(task, chain, start, rotation, checks), task.path.laps, chain, task.settings.rate, checks)
     built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, ())
     checks.raise_if_any()
     timing: Timing | None = _timing_with_urdf(task, loaded.velocity, chain, checks)

@@ -46,6 +46,7 @@ Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Point = tuple[Finite, Finite]
 JointIndex = Annotated[int, Field(ge=1)]
 DEFAULT = ProblemSettings()
+MAX_LAPS = 100_000  # path.laps; the sample count (--max-samples) bounds a run long before this
 
 
 class Spec(BaseModel):
@@ -141,6 +142,8 @@ class PathSpec(Spec):
     orientation: Angle | None = None
     profile: Literal["linear", "min_jerk"] = "min_jerk"
     segments: Annotated[list[Segment], Field(min_length=1)]
+    #: the segments repeated this many times (a closed path: it must end where it starts)
+    laps: Annotated[int, Field(ge=1, le=MAX_LAPS)] = 1
 
 
 class InitialSpec(Spec):
@@ -407,6 +410,7 @@ class SpatialPath(Spec):
     orientation: OrientationSpec | None = None
     profile: Literal["linear", "min_jerk"] = "min_jerk"
     segments: Annotated[list[SpatialSegment], Field(min_length=1)]
+    laps: Annotated[int, Field(ge=1, le=MAX_LAPS)] = 1
 
 
 class SpatialTask(Spec):
