@@ -19,6 +19,7 @@ nav:
   - Commands: commands.md
   - Task format: task-format.md
   - Spatial arms: spatial.md
+  - Laps and compare: compare.md
   - The planner: planner.md
   - The log: log.md
   - The atlas: atlas.md

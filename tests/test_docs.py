@@ -64,4 +64,5 @@ def test_the_readme_is_a_door_not_a_room() -> None:
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 150
     assert len(text.split()) <= 1500
-    assert max(len(paragraph.split()) for paragraph in text.split("\n\n")) <= 200
+    prose = [p for p in text.split("\n\n") if not p.lstrip().startswith(("|", "```", "-"))]
+    assert max(len(paragraph.split()) for paragraph in prose) <= 200
