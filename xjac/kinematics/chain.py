@@ -21,17 +21,13 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray, frozen, wrap
 from xjac.errors import ModelError
-from xjac.kinematics.model import ChainModel
-
-if TYPE_CHECKING:
-    from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.model import Cache, ChainModel
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,24 +101,24 @@ class Chain:
         return task_error(self, value, target)
 
     # Kinematics hooks (model.ChainModel): the closed forms share the levers p_n - p_{k-1}.
-    def positions_of(self, kin: Kinematics) -> FloatArray:
+    def positions_of(self, kin: Cache) -> FloatArray:
         return joint_positions(self, kin.theta)
 
-    def tip_of(self, kin: Kinematics) -> FloatArray:
+    def tip_of(self, kin: Cache) -> FloatArray:
         if not self.orientation:
             return kin.position
         return np.concatenate([kin.position, kin.theta.sum(axis=-1)[..., None]], axis=-1)
 
-    def _lever(self, kin: Kinematics) -> FloatArray:
+    def _lever(self, kin: Cache) -> FloatArray:
         return kin.memo("lever", lambda: kin.positions[..., -1:, :] - kin.positions[..., :-1, :])
 
-    def jacobian_of(self, kin: Kinematics) -> FloatArray:
+    def jacobian_of(self, kin: Cache) -> FloatArray:
         return with_orientation_rows(self, np.swapaxes(rotate90(self._lever(kin)), -1, -2), 1)
 
-    def hessian_of(self, kin: Kinematics) -> FloatArray:
+    def hessian_of(self, kin: Cache) -> FloatArray:
         return with_orientation_rows(self, hessian_from_lever(self._lever(kin)), 2)
 
-    def third_of(self, kin: Kinematics) -> FloatArray:
+    def third_of(self, kin: Cache) -> FloatArray:
         return with_orientation_rows(self, third_from_lever(self._lever(kin)), 3)
 
     @property

@@ -18,12 +18,30 @@ Two implementations fill it: `chain.Chain` (planar, closed forms) and `spatial.S
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from collections.abc import Callable
+from typing import Protocol
 
 from xjac.arrays import FloatArray
 
-if TYPE_CHECKING:
-    from xjac.kinematics.cache import Kinematics
+
+class Cache(Protocol):
+    """What a chain's hooks may use of the Kinematics that calls them (cache.Kinematics is one)."""
+
+    theta: FloatArray
+
+    def memo(self, key: str, make: Callable[[], FloatArray]) -> FloatArray: ...
+
+    @property
+    def positions(self) -> FloatArray: ...
+
+    @property
+    def position(self) -> FloatArray: ...
+
+    @property
+    def J(self) -> FloatArray: ...
+
+    @property
+    def H(self) -> FloatArray: ...
 
 
 class ChainModel(Protocol):
@@ -87,12 +105,12 @@ class ChainModel(Protocol):
 
     # The hooks a Kinematics calls, each at most once per batch (the chain may keep its
     # intermediates in kin.memo).
-    def positions_of(self, kin: Kinematics) -> FloatArray: ...
+    def positions_of(self, kin: Cache) -> FloatArray: ...
 
-    def tip_of(self, kin: Kinematics) -> FloatArray: ...
+    def tip_of(self, kin: Cache) -> FloatArray: ...
 
-    def jacobian_of(self, kin: Kinematics) -> FloatArray: ...
+    def jacobian_of(self, kin: Cache) -> FloatArray: ...
 
-    def hessian_of(self, kin: Kinematics) -> FloatArray: ...
+    def hessian_of(self, kin: Cache) -> FloatArray: ...
 
-    def third_of(self, kin: Kinematics) -> FloatArray: ...
+    def third_of(self, kin: Cache) -> FloatArray: ...

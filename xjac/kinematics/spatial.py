@@ -25,16 +25,12 @@ and random chains, and dJ and d2J against central differences.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
-
-if TYPE_CHECKING:
-    from xjac.kinematics.cache import Kinematics
-
+from xjac.kinematics.model import Cache
 
 FRAMES = ("position", "pose")
 
@@ -252,7 +248,7 @@ class SpatialChain:
         return np.asarray(np.linalg.norm(difference, axis=-1), dtype=float)
 
     # Kinematics hooks (model.ChainModel): one pass over the joints serves q, w and the tip.
-    def _packed(self, kin: Kinematics) -> FloatArray:
+    def _packed(self, kin: Cache) -> FloatArray:
         """q_1..q_n, w_1..w_n and the tip in one array (..., 2n + 1, 3), made once per batch."""
 
         def make() -> FloatArray:
@@ -261,22 +257,22 @@ class SpatialChain:
 
         return kin.memo("spatial_frames", make)
 
-    def _frames(self, kin: Kinematics) -> tuple[FloatArray, FloatArray]:
+    def _frames(self, kin: Cache) -> tuple[FloatArray, FloatArray]:
         packed = self._packed(kin)
         return packed[..., : self.n, :], packed[..., self.n : 2 * self.n, :]
 
-    def positions_of(self, kin: Kinematics) -> FloatArray:
+    def positions_of(self, kin: Cache) -> FloatArray:
         packed = self._packed(kin)
         n = self.n
         return np.concatenate([packed[..., :n, :], packed[..., 2 * n : 2 * n + 1, :]], axis=-2)
 
-    def tip_of(self, kin: Kinematics) -> FloatArray:
+    def tip_of(self, kin: Cache) -> FloatArray:
         if self.frame == "position":
             return kin.position
         rotation = np.swapaxes(self._packed(kin)[..., 2 * self.n + 1 :, :], -1, -2)  # stored transposed
         return self._task(kin.position, rotation)
 
-    def jacobian_of(self, kin: Kinematics) -> FloatArray:
+    def jacobian_of(self, kin: Cache) -> FloatArray:
         q, w = self._frames(kin)
         columns = cross(w, kin.position[..., None, :] - q)  # (..., n, 3)
         for k in range(self.n):
@@ -291,7 +287,7 @@ class SpatialChain:
     def _revolute(self) -> FloatArray:
         return np.array([0.0 if p else 1.0 for p in self.prismatic])
 
-    def hessian_of(self, kin: Kinematics) -> FloatArray:
+    def hessian_of(self, kin: Cache) -> FloatArray:
         _, w = self._frames(kin)
         J = np.swapaxes(kin.J, -1, -2)  # (..., n, 3): J_k
         idx = np.arange(self.n)
@@ -323,7 +319,7 @@ class SpatialChain:
         T = turns * (cross(dw_l, w[..., k, :]) + cross(w[..., other, :], dw_k))
         return np.moveaxis(T, -1, -4)
 
-    def third_of(self, kin: Kinematics) -> FloatArray:
+    def third_of(self, kin: Cache) -> FloatArray:
         _, w = self._frames(kin)
         J = np.swapaxes(kin.J[..., :3, :], -1, -2)  # (..., n, 3): the position columns
         H = np.moveaxis(kin.H[..., :3, :, :], -3, -1)  # (..., k, l, 3): dJ_k / dtheta_l

@@ -22,6 +22,7 @@ from xjac.errors import InputError
 from xjac.problem import METHODS, Initial, Problem
 from xjac.redundancy.constraints import Optimal
 from xjac.reporting.cyclicity import cyclicity
+from xjac.reporting.plot import pyplot, save_png
 from xjac.resolve.planner import plan
 from xjac.resolve.start import solve_start
 from xjac.run import Run
@@ -216,8 +217,6 @@ def table_lines(comparison: Comparison) -> list[str]:
 
 def write_plot(comparison: Comparison, problem: Problem, output: Path) -> None:
     """Joint paths of every method overlaid (one panel per joint) beside the drift at each return."""
-    from xjac.reporting.plot import pyplot, save_png
-
     plt = pyplot()
     runs = [(row["method"], run) for row, run in zip(comparison.rows, comparison.runs, strict=True) if run is not None]
     n = len(comparison.start)
