@@ -10,7 +10,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.kinematics.model import ChainModel
-from xjac.obstacles.disks import Disk
+from xjac.obstacles.disks import Obstacles
 from xjac.paths import LAP_CLOSURE, TipPath, sample_count
 from xjac.redundancy.constraints import Constraint
 
@@ -149,7 +149,7 @@ class Problem:
     method: Method = "extended_jacobian"
     initial: Initial = field(default_factory=Initial)
     settings: Settings = field(default_factory=Settings)
-    obstacles: tuple[Disk, ...] = ()
+    obstacles: Obstacles = ()  # disks for a planar chain, solids (obstacles/solids.py) for a spatial one
     switching: tuple[SwitchRule, ...] = ()
     joint_limits: FloatArray | None = None  # (n, 2) [rad]: low, high per joint
     timing: Timing | None = None  # joint speed and acceleration limits (resolve/timing.py)

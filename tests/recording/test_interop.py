@@ -62,7 +62,7 @@ def test_a_fresh_log_with_every_kind_of_event_validates(tmp_path: Path) -> None:
 
 @pytest.mark.interop
 @pytest.mark.skipif(not NODE_READY, reason="needs Node.js and `npm ci` in tests/interop (the independent MCAP reader)")
-@pytest.mark.parametrize("name", ["panda_line", "iiwa_arc"])
+@pytest.mark.parametrize("name", ["panda_line", "iiwa_arc", "panda_post"])
 def test_a_spatial_log_validates_in_node(name: str, tmp_path: Path) -> None:
     """A URDF arm's log: full 3-D transforms, the generated robot description and 3-D scene entities
     pass Foxglove's schemas as Node's reader sees them."""

@@ -120,6 +120,7 @@ class SpatialChain:
     names: tuple[str, ...] = ()
     slide_bound: float = 0.0
     frame: str = "position"  # the task: the tip's position (m = 3), or its pose (m = 6)
+    link_radius: FloatArray | None = None  # (n,) each link's capsule radius [length]; None: 0
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))
@@ -140,6 +141,10 @@ class SpatialChain:
         object.__setattr__(self, "names", tuple(self.names) or tuple(f"joint{k + 1}" for k in range(n)))
         if len(self.names) != n:
             raise ModelError("mechanism: one name per joint")
+        radius = np.zeros(n) if self.link_radius is None else np.broadcast_to(np.asarray(self.link_radius, float), n)
+        if not (np.all(np.isfinite(radius)) and np.all(radius >= 0)):
+            raise ModelError("mechanism.link_radius: every radius must be finite and >= 0")
+        object.__setattr__(self, "link_radius", frozen(radius))
         if self.frame not in FRAMES:
             raise ModelError(f"path.frame: {self.frame!r} is not one of {', '.join(FRAMES)}")
 
@@ -257,7 +262,8 @@ class SpatialChain:
 
         return kin.memo("spatial_frames", make)
 
-    def _frames(self, kin: Cache) -> tuple[FloatArray, FloatArray]:
+    def joint_frames(self, kin: Cache) -> tuple[FloatArray, FloatArray]:
+        """World joint origins q and axes w of a batch, each (..., n, 3), computed once per batch."""
         packed = self._packed(kin)
         return packed[..., : self.n, :], packed[..., self.n : 2 * self.n, :]
 
@@ -273,7 +279,7 @@ class SpatialChain:
         return self._task(kin.position, rotation)
 
     def jacobian_of(self, kin: Cache) -> FloatArray:
-        q, w = self._frames(kin)
+        q, w = self.joint_frames(kin)
         columns = cross(w, kin.position[..., None, :] - q)  # (..., n, 3)
         for k in range(self.n):
             if self.prismatic[k]:
@@ -288,7 +294,7 @@ class SpatialChain:
         return np.array([0.0 if p else 1.0 for p in self.prismatic])
 
     def hessian_of(self, kin: Cache) -> FloatArray:
-        _, w = self._frames(kin)
+        _, w = self.joint_frames(kin)
         J = np.swapaxes(kin.J, -1, -2)  # (..., n, 3): J_k
         idx = np.arange(self.n)
         a, b = np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)  # (n, n)
@@ -320,7 +326,7 @@ class SpatialChain:
         return np.moveaxis(T, -1, -4)
 
     def third_of(self, kin: Cache) -> FloatArray:
-        _, w = self._frames(kin)
+        _, w = self.joint_frames(kin)
         J = np.swapaxes(kin.J[..., :3, :], -1, -2)  # (..., n, 3): the position columns
         H = np.moveaxis(kin.H[..., :3, :, :], -3, -1)  # (..., k, l, 3): dJ_k / dtheta_l
         idx = np.arange(self.n)

@@ -13,6 +13,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray, frozen
 from xjac.kinematics.model import ChainModel
+from xjac.obstacles.solids import Cylinder, Solid, Sphere, least_over_links, link_clearances, point_inside
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,6 +29,28 @@ class Disk:
         object.__setattr__(self, "radius", float(self.radius))
 
 
+#: a task's obstacles: disks (a planar chain) or solids (a spatial chain), never both
+Obstacles = tuple[Disk, ...] | tuple[Solid, ...]
+
+
+def disks_of(obstacles: Obstacles) -> tuple[Disk, ...]:
+    return tuple(o for o in obstacles if isinstance(o, Disk))
+
+
+def solids_of(obstacles: Obstacles) -> tuple[Solid, ...]:
+    return tuple(o for o in obstacles if not isinstance(o, Disk))
+
+
+def top_view(obstacles: Obstacles) -> list[tuple[str, tuple[float, float], float]]:
+    """(name, centre (x, y), radius) of what a plot of the plane (or a spatial arm's top view) can
+    draw as a circle: disks, spheres, and cylinders whose axis is vertical."""
+    out = []
+    for o in obstacles:
+        if isinstance(o, Disk) or isinstance(o, Sphere) or (isinstance(o, Cylinder) and abs(float(o.axis[2])) > 0.999):
+            out.append((o.name, (float(o.center[0]), float(o.center[1])), float(o.radius)))
+    return out
+
+
 def segment_point_distance(a: FloatArray, b: FloatArray, point: FloatArray) -> FloatArray:
     """Distance from `point` (..., 2) to the segments a b (..., 2), broadcast (written out per
     coordinate: reductions over an axis of length 2 are slower than the two terms)."""
@@ -39,8 +62,11 @@ def segment_point_distance(a: FloatArray, b: FloatArray, point: FloatArray) -> F
     return np.asarray(np.sqrt(ex * ex + ey * ey))
 
 
-def clearances(chain: ChainModel, theta: FloatArray, disks: tuple[Disk, ...]) -> FloatArray:
-    """Clearance of every link to every disk, shape (..., obstacles, links)."""
+def clearances(chain: ChainModel, theta: FloatArray, disks: Obstacles) -> FloatArray:
+    """Clearance of every link to every obstacle (disks, or solids of a spatial chain), shape (..., obstacles, links)."""
+    if disks and not isinstance(disks[0], Disk):
+        return link_clearances(chain, theta, solids_of(disks))
+    disks = disks_of(disks)
     p = chain.joint_positions(theta)  # (..., n + 1, 2)
     if not disks:
         return np.zeros(theta.shape[:-1] + (0, chain.n))
@@ -76,7 +102,7 @@ def approaches(
     chain: ChainModel,
     t: FloatArray,
     theta: FloatArray,
-    disks: tuple[Disk, ...],
+    disks: Obstacles,
     chunk: int = CHUNK,
     margin: float = 0.0,
 ) -> tuple[Approach, ...]:
@@ -91,10 +117,16 @@ def approaches(
     count, first_at, first_value, first_link = np.zeros(m, int), np.full(m, -1), np.zeros(m), np.zeros(m, int)
     close, close_at = np.zeros(m, int), np.full(m, -1)
     tie = TIE * chain.reach
-    centers = np.array([disk.center for disk in disks]).reshape(m, 2)
-    radii = np.array([disk.radius for disk in disks])
+    planar = not disks or isinstance(disks[0], Disk)
+    centers = np.array([disk.center for disk in disks_of(disks)]).reshape(m, 2) if planar else np.zeros((m, 2))
+    radii = np.array([disk.radius for disk in disks_of(disks)]) if planar else np.zeros(m)
     for begin in range(0, len(theta), chunk):
-        per, link = _least_over_links(chain, theta[begin : begin + chunk], centers, radii)  # (K, m)
+        part = theta[begin : begin + chunk]
+        per, link = (
+            _least_over_links(chain, part, centers, radii)
+            if planar
+            else least_over_links(chain, part, solids_of(disks))
+        )  # (K, m)
         rows = np.arange(m)
         least = per.min(axis=0)
         k = np.argmax(per <= least + tie, axis=0)  # the first sample of this chunk within TIE of its least
@@ -172,10 +204,13 @@ def first_collision(found: tuple[Approach, ...]) -> tuple[int, int, int] | None:
     return sample, obstacle, link
 
 
-def tip_inside(points: FloatArray, disks: tuple[Disk, ...]) -> tuple[int, int] | None:
-    """(sample, obstacle) of the first tip reference point inside a disk, or None."""
-    if not disks or len(points) == 0:
+def tip_inside(points: FloatArray, obstacles: Obstacles) -> tuple[int, int] | None:
+    """(sample, obstacle) of the first tip reference point inside an obstacle, or None."""
+    if not obstacles or len(points) == 0:
         return None
+    if not isinstance(obstacles[0], Disk):
+        return point_inside(points[:, :3], solids_of(obstacles))
+    disks = disks_of(obstacles)
     centers = np.array([disk.center for disk in disks])
     radii = np.array([disk.radius for disk in disks])
     for begin in range(0, len(points), CHUNK):

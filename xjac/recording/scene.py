@@ -215,9 +215,55 @@ def _z_onto(v: FloatArray) -> dict[str, float]:
     return {"x": float(axis[0] * math.sin(half)), "y": float(axis[1] * math.sin(half)), "z": 0.0, "w": math.cos(half)}
 
 
-def spatial_scene(segments: list[FloatArray], path_points: FloatArray) -> dict[str, Any]:
+def _solid_entity(solid: Any, width: float) -> dict[str, Any]:
+    """A sphere, a capsule (a cylinder with spherical ends) or a cylinder (an infinite one drawn LONG
+    long) as a world-fixed entity, labelled."""
+    color = dict(OBSTACLE_COLOR)
+    anchor = _anchor(solid)
+    label = [_label(float(anchor[0]), float(anchor[1]), float(anchor[2]), color, solid.name)]
+    if hasattr(solid, "axis"):  # a cylinder
+        length = float(solid.length) if np.isfinite(solid.length) else LONG
+        cylinder = {
+            "pose": _at(solid.center, _z_onto(solid.axis)),
+            "size": _vector(2 * solid.radius, 2 * solid.radius, length),
+            "bottom_scale": 1.0,
+            "top_scale": 1.0,
+            "color": color,
+        }
+        return _entity(0, "world", f"obstacle/{solid.name}", False, cylinders=[cylinder], texts=label)
+    if hasattr(solid, "a"):  # a capsule
+        middle, along = (solid.a + solid.b) / 2.0, solid.b - solid.a
+        ends = [
+            {"pose": _at(end), "size": _vector(2 * solid.radius, 2 * solid.radius, 2 * solid.radius), "color": color}
+            for end in (solid.a, solid.b)
+        ]
+        body = {
+            "pose": _at(middle, _z_onto(along)),
+            "size": _vector(2 * solid.radius, 2 * solid.radius, float(np.linalg.norm(along))),
+            "bottom_scale": 1.0,
+            "top_scale": 1.0,
+            "color": color,
+        }
+        return _entity(0, "world", f"obstacle/{solid.name}", False, cylinders=[body], spheres=ends, texts=label)
+    size = 2 * solid.radius
+    ball = {"pose": _at(solid.center), "size": _vector(size, size, size), "color": color}
+    return _entity(0, "world", f"obstacle/{solid.name}", False, spheres=[ball], texts=label)
+
+
+def _anchor(solid: Any) -> FloatArray:
+    return np.asarray(solid.center if hasattr(solid, "center") else (solid.a + solid.b) / 2.0, dtype=float)
+
+
+LONG = 4.0  # [length] how long an infinite cylinder is drawn
+
+
+def _at(point: FloatArray, orientation: dict[str, float] = IDENTITY) -> dict[str, Any]:
+    return _pose(float(point[0]), float(point[1]), float(point[2]), orientation)
+
+
+def spatial_scene(segments: list[FloatArray], path_points: FloatArray, solids: tuple[Any, ...] = ()) -> dict[str, Any]:
     """A spatial arm (link k a cylinder in its frame, from its joint to `segments[k]`, the next joint
-    in link k's frame) and the reference path in three-space, at t = 0."""
+    in link k's frame), its obstacles and the reference path in three-space, at t = 0."""
     lengths = [float(np.linalg.norm(v)) for v in segments]
     width = 0.04 * max(max(lengths), 1e-3)
     entities = []
@@ -248,4 +294,5 @@ def spatial_scene(segments: list[FloatArray], path_points: FloatArray) -> dict[s
         "indices": [],
     }
     entities.append(_entity(0, "world", "reference_path", False, lines=[line]))
+    entities += [_solid_entity(solid, width) for solid in solids]
     return {"deletions": [], "entities": entities}

@@ -16,6 +16,7 @@ from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
 from xjac.kinematics.chain import planar_only
 from xjac.kinematics.spatial import SpatialChain
+from xjac.obstacles.disks import disks_of, solids_of
 from xjac.problem import Problem
 from xjac.recording.frames import FrameModel, frame_model
 from xjac.recording.json_text import Template, columns, float_texts
@@ -140,8 +141,8 @@ def _scene(problem: Problem, points: FloatArray) -> dict[str, Any]:
     chain = problem.chain
     if isinstance(chain, SpatialChain):
         ends = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
-        return spatial_scene(ends, points[:, :3])
-    obstacles = [(d.name, d.center, d.radius) for d in problem.obstacles]
+        return spatial_scene(ends, points[:, :3], solids_of(problem.obstacles))
+    obstacles = [(d.name, d.center, d.radius) for d in disks_of(problem.obstacles)]
     return static_scene(planar_only(chain, "the log").links, obstacles, points[:, :2])
 
 

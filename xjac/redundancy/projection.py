@@ -15,7 +15,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import damped_solve, robust_solve
 from xjac.kinematics.model import ChainModel
-from xjac.redundancy.constraints import Constraint, extended_jacobian
+from xjac.redundancy.constraints import Constraint, Optimal, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
 
 MAX_NEWTON_STEP = 0.5  # [rad]
@@ -77,6 +77,31 @@ def project(
         size = np.linalg.norm(step, axis=-1, keepdims=True)
         theta[todo] += step * np.minimum(1.0, MAX_NEWTON_STEP / np.maximum(size, 1e-300))
     return theta.reshape(shape), error.reshape(shape[:-1])
+
+
+CLIMB_STEPS = 400  # steps of the self-motion climb before Newton (climb)
+CLIMB_STEP = 0.05  # [rad] the largest joint step of one climb step
+
+
+def climb(chain: ChainModel, constraint: Optimal, x0: FloatArray, theta: FloatArray, tolerance: float) -> FloatArray:
+    """Configurations (k, n) moved along the self-motion of f = x0 towards the criterion's optimum:
+    steps of at most CLIMB_STEP along +-(I - J^+ J) grad g, each put back on f = x0 by Newton. Where
+    Newton on [f - x0; G] does not converge from a seed (a 7-joint arm far from the optimum), it
+    converges from the end of this climb."""
+    sign = 1.0 if constraint.goal == "maximize" else -1.0
+    theta = project(chain, None, x0, np.array(theta, dtype=float), tolerance)[0]
+    for _ in range(CLIMB_STEPS):
+        kin = Kinematics(chain, theta)
+        N = kin.N
+        grad = constraint.criterion.gradient(kin)
+        step = sign * np.einsum("...ij,...kj,...k->...i", N, N, grad)  # N N^T grad g
+        size = np.max(np.abs(step), axis=-1, keepdims=True)
+        if np.all(size < 1e-9):
+            break
+        theta = project(
+            chain, None, x0, theta + step * np.minimum(1.0, CLIMB_STEP / np.maximum(size, 1e-300)), tolerance
+        )[0]
+    return theta
 
 
 def seeds(n: int, guess: FloatArray | None) -> FloatArray:

@@ -20,6 +20,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
+from xjac.obstacles.disks import top_view
 from xjac.reporting.analysis import Analysis
 from xjac.reporting.plot import pyplot
 
@@ -69,12 +70,13 @@ def render_frames(
     space, strip = figure.add_subplot(grid[0]), figure.add_subplot(grid[1])
     reach = problem.chain.reach
     space.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="0.7"))
-    for disk in problem.obstacles:
-        space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="0.45", alpha=0.6))
+    shown = top_view(problem.obstacles)
+    for _, center, radius in shown:
+        space.add_patch(plt.Circle(center, radius, color="0.45", alpha=0.6))
     reached = problem.path.reference(run.t)[0][:, :2]
     space.plot(reference[:, 0], reference[:, 1], "--", color="0.6", lw=1)
     space.plot(reached[:, 0], reached[:, 1], "-", color="0.3", lw=1)
-    every = np.vstack([positions.reshape(-1, 2), reference] + [d.center[None, :] for d in problem.obstacles])
+    every = np.vstack([positions.reshape(-1, 2), reference] + [np.array(center)[None, :] for _, center, _ in shown])
     low, high = every.min(axis=0), every.max(axis=0)
     middle, half = 0.5 * (low + high), 0.55 * max(float(np.max(high - low)), 0.2 * reach)
     space.set_xlim(middle[0] - half, middle[0] + half)

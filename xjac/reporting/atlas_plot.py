@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from xjac.arrays import FloatArray
+from xjac.obstacles.disks import disks_of
 from xjac.problem import Problem
 from xjac.reporting.plot import save_png
 from xjac.section4.atlas import Atlas, Crossing
@@ -38,7 +39,7 @@ def write_atlas_plot(
         space.plot(chosen[:, 0], chosen[:, 1], marker, color=colour, ms=3, ls="none", label=f"{kind} critical cells")
     for radius in result.kinematic_radii:
         space.add_patch(plt.Circle((0, 0), radius, fill=False, ls=":", color="white", lw=0.8))
-    for disk in problem.obstacles:
+    for disk in disks_of(problem.obstacles):
         space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="tab:red", alpha=0.5))
     for k, curve in enumerate(curves):  # traced by continuation (section4/curves.py)
         colour = "red" if curve.kind == "algorithmic" else "white"

@@ -11,7 +11,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
-from xjac.obstacles.disks import clearances
+from xjac.obstacles.disks import clearances, top_view
 from xjac.reporting.analysis import Analysis
 
 
@@ -96,9 +96,9 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     space.plot(whole[:, 0], whole[:, 1], "--", color="tab:green", lw=1, label="reference path (not reached: dashed)")
     space.plot(run.target[:, 0], run.target[:, 1], "-", color="tab:green", lw=2, label="reference, reached")
     space.plot(positions[:, -1, 0], positions[:, -1, 1], ":", color="k", lw=1, label="tip")
-    for disk in problem.obstacles:
-        space.add_patch(plt.Circle(tuple(disk.center), disk.radius, color="tab:red", alpha=0.5))
-        space.annotate(disk.name, tuple(disk.center), ha="center")
+    for name, center, radius in top_view(problem.obstacles):
+        space.add_patch(plt.Circle(center, radius, color="tab:red", alpha=0.5))
+        space.annotate(name, center, ha="center")
     events = _events(report, run)
     tips = positions[:, -1, :]
     for time, colour, label in events:

@@ -16,7 +16,7 @@ from xjac.kinematics.chain import Chain
 from xjac.kinematics.model import ChainModel
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint, Optimal
-from xjac.redundancy.projection import PATIENCE, project, seeds, start_residual
+from xjac.redundancy.projection import PATIENCE, climb, project, seeds, start_residual
 from xjac.section4.sheets import Continuum, preimages
 
 
@@ -47,6 +47,7 @@ def _first_of_best(candidates: FloatArray, score: FloatArray) -> FloatArray:
     return tied[np.lexsort(np.round(tied, 9).T)[0]]
 
 
+CLIMB_SEEDS = 8  # the best seeds a climb starts from when Newton found no optimum
 ENOUGH = 16  # solutions: a multi-start over random seeds stops after the batch that found this many
 BATCH = 250  # random seeds per batch
 
@@ -113,6 +114,16 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
             theta, error = project(chain, constraint, x0, family.examples, settings.tolerance)
     else:
         theta, error = multi_start(chain, constraint, x0, seeds(chain.n, guess), settings.tolerance)
+    if not np.any(error <= settings.tolerance) and isinstance(constraint, Optimal) and chain.n > 3:
+        # Newton found no optimum from the seeds: climb the self-motion from the best few, then Newton
+        best = (
+            theta[np.argsort(error)[:CLIMB_SEEDS]]
+            if guess is None
+            else np.vstack([guess, theta[np.argsort(error)[:3]]])
+        )
+        theta, error = project(
+            chain, constraint, x0, climb(chain, constraint, x0, best, settings.tolerance), settings.tolerance
+        )
     ok = error <= settings.tolerance
     if sheet is not None and not np.any(ok):
         raise PlanningError(

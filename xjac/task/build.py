@@ -11,12 +11,15 @@ import numpy as np
 from xjac.errors import InputError
 from xjac.kinematics.chain import Chain, fk
 from xjac.kinematics.model import ChainModel
+from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.classes import links_impeded
-from xjac.obstacles.disks import Disk
+from xjac.obstacles.disks import Disk, Obstacles, disks_of, solids_of
+from xjac.obstacles.solids import Cylinder, Solid, Sphere
 from xjac.paths import LAP_CLOSURE, Arc, Hold, Line, Oriented, PathSegment, TipPath, Waypoints, laps_of
 from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
+from xjac.redundancy.spatial_clearance import SpatialClearance
 from xjac.singularities.measures import DEGENERATE_SEEDS, everywhere_singular
 from xjac.task import spec
 from xjac.task.load import Location, Marked, _Problems, is_spatial, read_yaml, validate
@@ -43,8 +46,34 @@ def _obstacle_clearance(
     return K.ObstacleClearance(disk.center, disk.radius, links, c.nodes)
 
 
+def _spatial_clearance(
+    c: spec.ObstacleClearanceSpec, chain: SpatialChain, solids: tuple[Solid, ...], loc: Location, checks: Checks
+) -> Any:
+    """obstacle_clearance of a URDF arm: log distance of each listed link's nodes to the solid's
+    core (a sphere's centre, a cylinder's axis, a capsule's segment); default links: every link of
+    nonzero length."""
+    named = {solid.name: solid for solid in solids}
+    if c.obstacle not in named:
+        checks.add(loc + ("obstacle",), f"no obstacle named {c.obstacle!r} (defined: {', '.join(named) or 'none'})")
+        return K.Sin2()
+    if any(chain.prismatic):
+        checks.add(loc, "for a chain of revolute joints only (this URDF chain has a prismatic joint)")
+        return K.Sin2()
+    lengths = chain.link_lengths
+    links = tuple(c.links) if c.links else tuple(int(k) + 1 for k in np.flatnonzero(lengths > 1e-9 * chain.reach))
+    if not links or max(links) > chain.n:
+        checks.add(loc + ("links",), f"links must lie in 1..{chain.n} (got {list(links)})")
+        return K.Sin2()
+    solid = named[c.obstacle]
+    if isinstance(solid, Sphere):
+        return SpatialClearance("point", solid.center, np.zeros(3), links, c.nodes)
+    if isinstance(solid, Cylinder):
+        return SpatialClearance("line", solid.center, solid.axis, links, c.nodes)
+    return SpatialClearance("segment", solid.a, solid.b, links, c.nodes)
+
+
 def _criterion(
-    c: spec.Criterion, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
+    c: spec.Criterion, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: Obstacles = ()
 ) -> Any:
     if c.sin2 is not None:
         return K.Sin2()
@@ -62,11 +91,13 @@ def _criterion(
         return K.JointLimitMargin(bounds[:, 0], bounds[:, 1])
     if c.manipulability is not None:
         return K.Manipulability()
+    if c.obstacle_clearance is not None and isinstance(chain, SpatialChain):
+        return _spatial_clearance(c.obstacle_clearance, chain, solids_of(disks), loc + ("obstacle_clearance",), checks)
     if (c.obstacle_clearance is not None or c.link_line_distance is not None) and not isinstance(chain, Chain):
         checks.add(loc + (c.kind,), f"{c.kind} is a criterion for planar chains (mechanism.links) only")
         return K.Sin2()
     if c.obstacle_clearance is not None and isinstance(chain, Chain):
-        return _obstacle_clearance(c.obstacle_clearance, chain, disks, loc + ("obstacle_clearance",), checks)
+        return _obstacle_clearance(c.obstacle_clearance, chain, disks_of(disks), loc + ("obstacle_clearance",), checks)
     if c.link_line_distance is not None:
         if c.link_line_distance.link > chain.n:
             checks.add(
@@ -91,7 +122,7 @@ def _criterion(
 
 
 def _constraint(
-    c: spec.Constraint, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: tuple[Disk, ...] = ()
+    c: spec.Constraint, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: Obstacles = ()
 ) -> Any:
     if c.optimal is not None:
         criterion = _criterion(c.optimal.criterion, chain, limits, loc + ("optimal", "criterion"), checks, disks)
@@ -283,7 +314,7 @@ def _redundancy(
     chain: ChainModel,
     limits: Any,
     checks: Checks,
-    disks: tuple[Disk, ...],
+    disks: Obstacles,
 ) -> tuple[dict[str, Any], str]:
     built = {
         name: _constraint(c, chain, limits, ("redundancy", "constraints", name), checks, disks)

@@ -7,6 +7,7 @@ with `timing`, the URDF's velocity limits are the default `max_joint_velocity`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from xjac.kinematics.spatial import SpatialChain, rotation_matrix
+from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere
 from xjac.paths import Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
 from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
@@ -125,6 +127,50 @@ def _timing_with_urdf(task: spec.SpatialTask, velocity: np.ndarray, chain: Spati
     return _timing(task, chain, checks)
 
 
+def _link_radius(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> np.ndarray:
+    given = task.mechanism.link_radius
+    if isinstance(given, list) and len(given) != chain.n:
+        checks.add(("mechanism", "link_radius"), f"needs {chain.n} values, one per link (got {len(given)})")
+        return np.zeros(chain.n)
+    return np.broadcast_to(np.array(given, dtype=float), chain.n).copy()
+
+
+def _solid(o: spec.SpatialObstacle, name: str) -> Solid:
+    if o.sphere is not None:
+        return Sphere(name, np.array(o.sphere.center), o.sphere.radius)
+    if o.capsule is not None:
+        return Capsule(name, np.array(o.capsule.a), np.array(o.capsule.b), o.capsule.radius)
+    assert o.cylinder is not None
+    c = o.cylinder
+    return Cylinder(name, np.array(c.center), np.array(c.axis), c.radius, math.inf if c.length is None else c.length)
+
+
+def _solids(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> tuple[Solid, ...]:
+    """The task's obstacles; one that covers the first joint (the base) is refused, as disks are."""
+    base = chain.joint_positions(np.zeros(chain.n))[0]
+    solids: list[Solid] = []
+    for i, o in enumerate(task.obstacles):
+        name = o.name or f"obstacle{i + 1}"
+        if name in {s.name for s in solids}:
+            checks.add(
+                ("obstacles", i, "name"), f"duplicate obstacle name {name!r} (criteria refer to obstacles by name)"
+            )
+        if o.capsule is not None and np.linalg.norm(np.subtract(o.capsule.b, o.capsule.a)) <= 0:
+            checks.add(("obstacles", i, "capsule"), "a and b must differ (a capsule of one point is a sphere)")
+            continue
+        if o.cylinder is not None and not np.linalg.norm(o.cylinder.axis) > 0:
+            checks.add(("obstacles", i, "cylinder", "axis"), "must not be the zero vector")
+            continue
+        solid = _solid(o, name)
+        depth = float(solid.segment_clearance(base, base))
+        if depth < 0:
+            checks.add(
+                ("obstacles", i), f"covers the base (the first joint at {base.round(6).tolist()}, {-depth:.4g} inside)"
+            )
+        solids.append(solid)
+    return tuple(solids)
+
+
 def build_spatial(
     task: spec.SpatialTask, name: str, marked: Marked | None, source: str, folder: Path, urdf: bytes | None = None
 ) -> tuple[Problem, bytes]:
@@ -162,7 +208,9 @@ def build_spatial(
     elif task.path.orientation is not None:
         checks.add(("path", "orientation"), "an orientation needs path.frame: pose")
     path = with_laps(_path(task, chain, start, rotation, checks), task.path.laps, chain, task.settings.rate, checks)
-    built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, ())
+    chain = replace(chain, link_radius=_link_radius(task, chain, checks))
+    solids = _solids(task, chain, checks)
+    built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, solids)
     checks.raise_if_any()
     timing: Timing | None = _timing_with_urdf(task, loaded.velocity, chain, checks)
     checks.raise_if_any()
@@ -177,5 +225,6 @@ def build_spatial(
         settings=Settings(**task.settings.model_dump()),
         timing=timing,
         joint_limits=limits,
+        obstacles=solids,
     )
     return problem, loaded.source

@@ -43,6 +43,7 @@ def _angle(value: object) -> object:
 #: An angle field: radians, or "N deg" / "N rad" (the resolved task shows radians).
 Angle = Annotated[float, BeforeValidator(_angle), Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Point = tuple[Finite, Finite]
 JointIndex = Annotated[int, Field(ge=1)]
 DEFAULT = ProblemSettings()
@@ -350,6 +351,42 @@ class SpatialMechanism(Spec):
     tip: Annotated[str, Field(min_length=1)]
     base: str | None = None
     joint_limits: list[tuple[Finite, Finite]] | None = None
+    #: each link is a capsule of this radius around the segment between its joints (one value, or one per link)
+    link_radius: NonNegative | list[NonNegative] = 0.0
+
+
+class SphereSpec(Spec):
+    center: Point3
+    radius: Positive
+
+
+class CapsuleSpec(Spec):
+    a: Point3
+    b: Point3
+    radius: Positive
+
+
+class CylinderSpec(Spec):
+    center: Point3
+    axis: Point3
+    radius: Positive
+    length: Positive | None = None  # None: infinite
+
+
+class SpatialObstacle(Spec):
+    """A named solid: exactly one of sphere, capsule, cylinder."""
+
+    name: str | None = None
+    sphere: SphereSpec | None = None
+    capsule: CapsuleSpec | None = None
+    cylinder: CylinderSpec | None = None
+
+    @model_validator(mode="after")
+    def _one_solid(self) -> SpatialObstacle:
+        chosen = [k for k in ("sphere", "capsule", "cylinder") if getattr(self, k) is not None]
+        if len(chosen) != 1:
+            raise ValueError(f"set exactly one of: sphere, capsule, cylinder (got {', '.join(chosen) or 'none'})")
+        return self
 
 
 class SpatialLineSpec(Spec):
@@ -416,6 +453,7 @@ class SpatialPath(Spec):
 class SpatialTask(Spec):
     name: str | None = None
     mechanism: SpatialMechanism
+    obstacles: list[SpatialObstacle] = []
     path: SpatialPath
     initial: InitialSpec = InitialSpec()
     redundancy: Redundancy

@@ -1,0 +1,125 @@
+"""Clearance of capsule links to spheres, capsules and cylinders, against coal (the FCL library
+Pinocchio uses), and the spatial obstacle_clearance criterion's derivatives against differences."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import TASKS, central_difference
+from xjac.kinematics.cache import Kinematics
+from xjac.obstacles.solids import Capsule, Cylinder, Sphere, segment_segment_distance
+from xjac.redundancy.spatial_clearance import SpatialClearance
+from xjac.task.urdf_read import read_urdf
+
+coal = pytest.importorskip("coal")
+
+point = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).map(np.array)
+
+
+def _frame_z(axis: np.ndarray) -> np.ndarray:
+    z = axis / np.linalg.norm(axis)
+    x = np.cross(z, [1.0, 0.0, 0.0])
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _coal_capsule(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[object, object]:
+    return coal.Capsule(radius, float(np.linalg.norm(b - a))), coal.Transform3s(_frame_z(b - a), (a + b) / 2)
+
+
+def _coal_distance(shape: object, placement: object, a: np.ndarray, b: np.ndarray, radius: float) -> float:
+    link, where = _coal_capsule(a, b, radius)
+    request = coal.DistanceRequest()
+    request.gjk_tolerance, request.gjk_max_iterations = 1e-14, 1000
+    return float(coal.distance(shape, placement, link, where, request, coal.DistanceResult()))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    point,
+    point,
+    st.floats(0.01, 0.2),
+    st.sampled_from(["sphere", "capsule", "cylinder", "long cylinder"]),
+    point,
+    point,
+    st.floats(0.05, 0.5),
+    st.floats(0.1, 2.0),
+)
+@example(np.zeros(3), np.array([1.0, 0, 0]), 0.05, "cylinder", np.array([0.5, 0.5, 0]), np.array([0, 0, 1.0]), 0.1, 1.0)
+def test_link_clearance_matches_coal(
+    a: np.ndarray,
+    b: np.ndarray,
+    link_radius: float,
+    kind: str,
+    c: np.ndarray,
+    d: np.ndarray,
+    radius: float,
+    length: float,
+) -> None:
+    if np.linalg.norm(b - a) < 1e-3 or np.linalg.norm(d) < 1e-3 or np.linalg.norm(d - c) < 1e-3:
+        return
+    if kind == "sphere":
+        solid, shape, where = Sphere("s", c, radius), coal.Sphere(radius), coal.Transform3s(np.eye(3), c)
+    elif kind == "capsule":
+        solid = Capsule("k", c, d, radius)
+        shape, where = _coal_capsule(c, d, radius)
+    else:
+        span = length if kind == "cylinder" else 1e4  # an infinite cylinder against a very long one
+        solid = Cylinder("c", c, d, radius, length if kind == "cylinder" else math.inf)
+        shape, where = coal.Cylinder(radius, span), coal.Transform3s(_frame_z(d), c)
+    ours = float(solid.segment_clearance(a, b)) - link_radius
+    theirs = _coal_distance(shape, where, a, b, link_radius)
+    if ours > 1e-6 and theirs > 1e-6:
+        assert ours == pytest.approx(theirs, abs=1e-9 if kind != "long cylinder" else 1e-7)
+    else:  # touching or overlapping: both say so
+        assert ours < 1e-6 and theirs < 1e-6, (ours, theirs)
+
+
+def test_segment_distance_of_parallel_and_degenerate_segments() -> None:
+    a, b = np.array([0.0, 0, 0]), np.array([1.0, 0, 0])
+    assert segment_segment_distance(a, b, a + [0, 1, 0], b + [0, 1, 0]) == pytest.approx(1.0)
+    assert segment_segment_distance(a, b, np.array([2.0, 0, 0]), np.array([3.0, 0, 0])) == pytest.approx(1.0)
+    assert segment_segment_distance(a, a, np.array([0.0, 2, 0]), np.array([0.0, 2, 0])) == pytest.approx(2.0)
+
+
+PANDA = read_urdf(TASKS / "robots" / "panda.urdf", "panda_hand_tcp").chain
+CORES = {
+    "point": (np.array([0.4, 0.1, 0.3]), np.zeros(3)),
+    "line": (np.array([0.4, 0.1, 0.3]), np.array([0.0, 0.2, 1.0])),
+    "segment": (np.array([0.4, 0.1, 0.1]), np.array([0.5, 0.2, 0.6])),
+}
+
+
+@pytest.mark.parametrize("core", CORES)
+@settings(max_examples=40, deadline=None)
+@given(theta=st.lists(st.floats(-2.5, 2.5), min_size=7, max_size=7).map(np.array))
+def test_spatial_clearance_derivatives_match_differences(core: str, theta: np.ndarray) -> None:
+    a, b = CORES[core]
+    criterion = SpatialClearance(core, a, b, (2, 3, 4, 5, 7))
+    kin = Kinematics(PANDA, theta)
+    value = lambda t: criterion.value(Kinematics(PANDA, t))  # noqa: E731
+    gradient = lambda t: criterion.gradient(Kinematics(PANDA, t))  # noqa: E731
+    g, H = criterion.gradient(kin), criterion.hessian(kin)
+    scale = 1.0 + np.max(np.abs(H))
+    np.testing.assert_allclose(g, central_difference(value, theta), atol=1e-6 * (1 + np.max(np.abs(g))))
+    if core != "segment":  # the capsule's rho is C1: its Hessian jumps where the closest point passes an end
+        np.testing.assert_allclose(H, central_difference(gradient, theta), atol=1e-5 * scale)
+    np.testing.assert_allclose(H, np.swapaxes(H, -1, -2), atol=1e-9 * scale)
+    batch = criterion.gradient(Kinematics(PANDA, np.stack([theta, theta])))
+    np.testing.assert_allclose(batch[1], g, atol=1e-12 * (1 + np.max(np.abs(g))))
+
+
+def test_spatial_clearance_refuses_a_planar_chain() -> None:
+    from xjac.errors import ModelError
+    from xjac.kinematics.chain import Chain
+
+    criterion = SpatialClearance("point", np.zeros(3), np.zeros(3), (1,))
+    with pytest.raises(ModelError):
+        criterion.value(Kinematics(Chain(np.ones(3)), np.zeros(3)))

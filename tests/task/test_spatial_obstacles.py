@@ -1,0 +1,154 @@
+"""Obstacles for URDF arms end to end: the verdict says exit 0 only when no link capsule touches any
+solid, checked from the log alone by an independent computation (Pinocchio's joint placements and
+coal's distances); a pseudoinverse run through a sphere is exit 3 with its collision listed."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from tests.conftest import TASKS, run_xjac, write
+from xjac.recording.reader import read_log
+
+pin = pytest.importorskip("pinocchio")
+coal = pytest.importorskip("coal")
+
+
+@pytest.fixture
+def folder(tmp_path: Path) -> Path:
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    return tmp_path
+
+
+def _frame_z(axis: np.ndarray) -> np.ndarray:
+    z = axis / np.linalg.norm(axis)
+    x = np.cross(z, [1.0, 0.0, 0.0])
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> float:
+    """min over samples, links and solids of coal's distance, joints from the log, links as
+    capsules between Pinocchio's joint placements (and the tip frame)."""
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    frame = model.getFrameId(tip)
+    radius = float(task["mechanism"]["link_radius"])
+    request = coal.DistanceRequest()
+    request.gjk_tolerance = 1e-12
+    shapes = []
+    for obstacle in task["obstacles"]:
+        if "sphere" in obstacle:
+            s = obstacle["sphere"]
+            shapes.append((coal.Sphere(s["radius"]), coal.Transform3s(np.eye(3), np.array(s["center"], float))))
+        else:
+            c = obstacle["cylinder"]
+            shapes.append(
+                (
+                    coal.Cylinder(c["radius"], c["length"]),
+                    coal.Transform3s(_frame_z(np.array(c["axis"], float)), np.array(c["center"], float)),
+                )
+            )
+    least = np.inf
+    for message in read_log(log).messages["/joint_states"]:
+        q = np.array([joint["position"] for joint in message["joints"]])
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        points = [data.oMi[i].translation for i in range(1, model.njoints)] + [data.oMf[frame].translation]
+        for a, b in zip(points[:-1], points[1:], strict=True):
+            length = float(np.linalg.norm(b - a))
+            if length < 1e-9:
+                link, where = coal.Sphere(radius), coal.Transform3s(np.eye(3), a)
+            else:
+                link, where = coal.Capsule(radius, length), coal.Transform3s(_frame_z(b - a), (a + b) / 2)
+            for shape, placement in shapes:
+                least = min(least, coal.distance(shape, placement, link, where, request, coal.DistanceResult()))
+    return float(least)
+
+
+def test_the_post_example_keeps_clear_as_coal_says(tmp_path: Path) -> None:
+    log = tmp_path / "post.mcap"
+    done = run_xjac("plan", str(TASKS / "panda_post.yaml"), "-o", str(log), "--json", timeout=300)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    task = yaml.safe_load((TASKS / "panda_post.yaml").read_text())
+    independent = _least_clearance_from_log(log, task, TASKS / "robots" / "panda.urdf", "panda_hand_tcp")
+    assert independent > 0
+    assert report["obstacles"][0]["min_clearance"] == pytest.approx(independent, abs=1e-6)
+    analyzed = json.loads(run_xjac("analyze", str(log), "--json").stdout)
+    assert analyzed["obstacles"][0]["min_clearance"] == pytest.approx(independent, abs=1e-6)
+
+
+def test_a_pseudoinverse_run_through_a_sphere_is_exit_3_with_its_collision(folder: Path) -> None:
+    """A sphere placed on the link path the pseudoinverse takes along the Panda line: it collides,
+    the report lists the collision, coal confirms the overlap from the log."""
+    task = yaml.safe_load((TASKS / "panda_line.yaml").read_text())
+    task["mechanism"]["link_radius"] = 0.03
+    clean = write(folder, "clean.yaml", yaml.safe_dump(task, sort_keys=False))
+    log = folder / "clean.mcap"
+    assert run_xjac("plan", str(clean), "-o", str(log), "--method", "pseudoinverse").returncode == 0
+    from xjac.task.entry import load_task
+
+    chain = load_task(clean).problem.chain
+    joints = read_log(log).messages["/joint_states"]
+    middle = np.array([joint["position"] for joint in joints[len(joints) // 2]["joints"]])
+    points = chain.joint_positions(middle)
+    center = (points[3] + points[4]) / 2  # the middle of the forearm at mid-path
+    task["obstacles"] = [{"name": "ball", "sphere": {"center": center.tolist(), "radius": 0.03}}]
+    blocked = write(folder, "blocked.yaml", yaml.safe_dump(task, sort_keys=False))
+    out = folder / "blocked.mcap"
+    done = run_xjac("plan", str(blocked), "-o", str(out), "--json", "--method", "pseudoinverse")
+    assert done.returncode == 3, done.stderr
+    report = json.loads(done.stdout)
+    assert report["collision"] and report["obstacles"][0]["min_clearance"] < 0
+    assert any(v["kind"] == "collision" for v in report["violations"])
+    assert _least_clearance_from_log(out, task, folder / "robots" / "panda.urdf", "panda_hand_tcp") < 0
+
+
+BAD = {
+    "covers the base": ({"name": "b", "sphere": {"center": [0.0, 0.0, 0.3], "radius": 0.1}}, "covers the base"),
+    "a one-point capsule": (
+        {"name": "c", "capsule": {"a": [0.5, 0, 0], "b": [0.5, 0, 0], "radius": 0.1}},
+        "a and b must differ",
+    ),
+    "two solids in one": (
+        {
+            "name": "d",
+            "sphere": {"center": [0.5, 0, 0], "radius": 0.1},
+            "capsule": {"a": [0, 0, 0], "b": [1, 0, 0], "radius": 0.1},
+        },
+        "set exactly one of: sphere, capsule, cylinder",
+    ),
+    "a zero cylinder axis": (
+        {"name": "e", "cylinder": {"center": [0.5, 0, 0], "axis": [0, 0, 0], "radius": 0.1}},
+        "must not be the zero vector",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_spatial_obstacles_are_one_marked_line(case: str, folder: Path) -> None:
+    task = yaml.safe_load((TASKS / "panda_line.yaml").read_text())
+    obstacle, expected = BAD[case]
+    task["obstacles"] = [obstacle]
+    path = write(folder, "task.yaml", yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log")
+    assert done.returncode == 4 and expected in done.stderr, done.stderr
+    assert done.stderr.startswith(f"{path}:") and "Traceback" not in done.stderr
+
+
+def test_the_criterion_names_an_obstacle_the_task_has(folder: Path) -> None:
+    task = yaml.safe_load((TASKS / "panda_post.yaml").read_text())
+    task["redundancy"]["constraints"]["clear"]["optimal"]["criterion"]["sum"][0]["obstacle_clearance"]["obstacle"] = (
+        "wall"
+    )
+    path = write(folder, "task.yaml", yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log")
+    assert done.returncode == 4 and "no obstacle named 'wall'" in done.stderr
