@@ -64,6 +64,10 @@ class SingularityHit(Event):
     sigma_min_Je: float
     constraint: str
     passed: bool
+    #: Definition 3.1 at an algorithmic hit: whether (3.7) 0 = A x' + B v has a solution for the path's
+    #: own x' (the path can go on smoothly) and its least-squares residual; None at a kinematic hit
+    smooth: bool | None = None
+    smooth_residual: float | None = None
 
     KIND: ClassVar[str] = "singularity"
     KEYS: ClassVar[dict[str, str]] = {"hit_kind": "kind"}
@@ -86,6 +90,7 @@ def singularity_hit(
     passed: bool,
     where: str = "",
     dimension: int = 2,
+    smooth: tuple[bool, float] | None = None,
 ) -> SingularityHit:
     """The one builder of a hit; `where` adds context to the message ("found between samples");
     `dimension` is how many of the tip's coordinates are a position (the message gives those)."""
@@ -93,6 +98,7 @@ def singularity_hit(
     message = (
         f"{hit_kind} singularity ({detail}) at t = {time:.6f} s, tip {point_text(tip, dimension)}, "
         f"sigma_min(J) = {sigma_min_J:.3g}, sigma_min(J_e) = {sigma_min_Je:.3g}, constraint {constraint}"
+        + ("" if smooth is None else _smooth_text(*smooth))
         + ("; passed" if passed else "; stopped")
     )
     return SingularityHit(
@@ -106,7 +112,15 @@ def singularity_hit(
         float(sigma_min_Je),
         constraint,
         bool(passed),
+        None if smooth is None else bool(smooth[0]),
+        None if smooth is None else float(smooth[1]),
     )
+
+
+def _smooth_text(solvable: bool, residual: float) -> str:
+    if solvable:
+        return f"; (3.7) is solvable for the path's x' (residual {residual:.2g}): the path can go on smoothly"
+    return f"; (3.7) has no solution for the path's x' (residual {residual:.2g}): the branch folds here"
 
 
 @dataclass(frozen=True)

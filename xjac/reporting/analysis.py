@@ -167,13 +167,22 @@ def _accelerations(log: RecordedLog, t: FloatArray, n: int) -> FloatArray | None
     return np.array(rows, dtype=float)
 
 
-def _singularities(log: RecordedLog, n: int) -> list[dict[str, Any]]:
+def _smooth(m: dict[str, Any]) -> tuple[bool | None, float | None]:
+    """Definition 3.1's test of a logged hit, from its detail (None where it is absent or malformed)."""
+    detail = parse_json(str(m.get("detail", "")).encode()) if isinstance(m.get("detail"), str) else None
+    if not isinstance(detail, dict) or not isinstance(detail.get("smooth"), bool):
+        return None, None
+    residual = _vector([detail.get("smooth_residual")], 1)
+    return detail["smooth"], None if residual is None else residual[0]
+
+
+def _singularities(log: RecordedLog, n: int, m_task: int = 2) -> list[dict[str, Any]]:
     out, malformed = [], 0
     for m in log.messages.get("/xjac/events", []):
         if m.get("kind") != "singularity":
             continue
         numbers = _vector([m.get("time"), m.get("sigma_min_J"), m.get("sigma_min_Je")], 3)
-        joints, tip = _vector(m.get("joints"), n), _vector(m.get("tip"), 2)
+        joints, tip = _vector(m.get("joints"), n), _vector(m.get("tip"), m_task)
         texts = [m.get(key) for key in ("singularity_kind", "shape", "constraint")]
         if numbers is None or joints is None or tip is None or not all(isinstance(v, str) for v in texts):
             malformed += 1
@@ -189,6 +198,8 @@ def _singularities(log: RecordedLog, n: int) -> list[dict[str, Any]]:
                 "sigma_min_Je": numbers[2],
                 "constraint": texts[2],
                 "passed": m.get("passed") is True,
+                "smooth": _smooth(m)[0],
+                "smooth_residual": _smooth(m)[1],
             }
         )
     if malformed:
@@ -300,7 +311,7 @@ def analyze(log: RecordedLog) -> Analysis:
         "min_sigma_min_J": _least(sigma_j, run.t),
         "min_sigma_min_Je": _least(sigma_e, run.t),
         "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
-        "singularities": _singularities(log, problem.chain.n),
+        "singularities": _singularities(log, problem.chain.n, problem.chain.m),
         "switches": _switches(log),
         **clearance_report(found_approaches),
         "losses": list(log.losses),

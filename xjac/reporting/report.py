@@ -26,6 +26,8 @@ def _singularity(event: SingularityHit) -> dict[str, Any]:
         "sigma_min_Je": event.sigma_min_Je,
         "constraint": event.constraint,
         "passed": event.passed,
+        "smooth": event.smooth,
+        "smooth_residual": event.smooth_residual,
     }
 
 

@@ -22,7 +22,7 @@ from xjac.resolve.fast import kernel_for
 from xjac.resolve.passage import damped_passage
 from xjac.resolve.piece import Piece
 from xjac.resolve.sampling import correct, correct_measured, predict
-from xjac.singularities.measures import kind_of
+from xjac.singularities.measures import continuation_test, kind_of
 
 
 def singularity_event(problem: Problem, segment: PathSegment, hit: Hit, passed: bool) -> SingularityHit:
@@ -31,18 +31,23 @@ def singularity_event(problem: Problem, segment: PathSegment, hit: Hit, passed: 
     kind = kind_of(node.sigma_min_J, problem.settings.singularity_threshold)
     time = segment.time_of(min(max(node.u, 0.0), 1.0))
     shape: Shape = "fold" if hit.fold else ("crossing" if hit.exact else "near")
-    tip = Kinematics(problem.chain, node.theta).tip
+    kin = Kinematics(problem.chain, node.theta[None, :])
+    smooth = None
+    if kind == "algorithmic":
+        x_dot = segment.geometry.tangent(np.array(min(max(node.u, 0.0), 1.0)))
+        smooth = continuation_test(problem.constraint, kin, x_dot, problem.settings.singularity_threshold)
     return singularity_hit(
         time,
         kind,
         shape,
         node.theta,
-        tip,
+        kin.tip[0],
         node.sigma_min_J,
         node.sigma_min_Je,
         problem.active,
         passed,
         dimension=problem.chain.dimension,
+        smooth=smooth,
     )
 
 

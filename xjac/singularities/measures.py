@@ -38,6 +38,33 @@ def measures(constraint: Constraint, kin: Kinematics) -> dict[str, FloatArray]:
     }
 
 
+#: (3.7) is solvable when A x' lies in the range of B to this relative residual
+SMOOTH_RESIDUAL = 1e-6
+
+
+def continuation_test(
+    constraint: Constraint, kin: Kinematics, x_dot: FloatArray, threshold: float
+) -> tuple[bool, float]:
+    """Definition 3.1 at one algorithmic singular configuration kin.theta (1, n): can the path go on
+    smoothly there? Differentiating G(theta) = 0 along J theta' = x' with theta' = J^+ x' + N v gives
+    (3.7) 0 = A x' + B v, A = (dG/dtheta) J^+, B = (dG/dtheta) N (Theorem 3.2's matrix). It is solvable
+    for the path's own x' when A x' lies in the range of B: its directions with singular values above
+    `threshold` x |dG/dtheta| (the singular one is left out: at the hit it is zero). Returns
+    (solvable, residual): the least-squares residual |A x' - B v*| relative to |dG/dtheta| |J^+| |x'|;
+    solvable when it is at most SMOOTH_RESIDUAL (the tip crossing Example 3.1's base), else a fold."""
+    D = constraint.jacobian(kin)[0]
+    J, N = kin.J[0], kin.N[0]
+    J_plus = np.linalg.pinv(J)
+    A, B = D @ J_plus, D @ N
+    r = A @ x_dot
+    U, s, _ = np.linalg.svd(B)
+    kept = U[:, : int(np.sum(s > threshold * max(float(np.linalg.norm(D)), 1e-300)))]  # |N| = 1: B's scale is |D|
+    off = r - kept @ (kept.T @ r)
+    scale = float(np.linalg.norm(D) * np.linalg.norm(J_plus) * np.linalg.norm(x_dot))
+    residual = float(np.linalg.norm(off) / scale) if scale > 0 else 0.0
+    return residual <= SMOOTH_RESIDUAL, residual
+
+
 def reduced_constraint_matrix(constraint: Constraint, kin: Kinematics) -> FloatArray:
     """B = (dG/dtheta) N, the (n-m) x (n-m) matrix of Theorem 3.2 (eq. 3.6 with P -> N)."""
     return constraint.jacobian(kin) @ kin.N
