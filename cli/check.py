@@ -37,8 +37,6 @@ def check(
 def schema() -> None:
     """Print the JSON Schema of the task file format (for editors)."""
     with exit_codes():
-        from xjac.task.spec import Task
+        from xjac.task.spec import task_schema
 
-        document = Task.model_json_schema(by_alias=True)
-        document["title"] = "xjac task file"
-        sys.stdout.write(json.dumps(document, indent=2) + "\n")
+        sys.stdout.write(json.dumps(task_schema(), indent=2) + "\n")

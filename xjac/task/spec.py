@@ -41,7 +41,7 @@ def _angle(value: object) -> object:
 
 
 #: An angle field: radians, or "N deg" / "N rad" (the resolved task shows radians).
-Angle = Annotated[float, BeforeValidator(_angle), Field(allow_inf_nan=False)]
+Angle = Annotated[float, BeforeValidator(_angle), Field(allow_inf_nan=False, json_schema_extra={"x-xjac": "angle"})]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Point = tuple[Finite, Finite]
@@ -122,7 +122,9 @@ class Segment(Spec):
     profile: Literal["linear", "min_jerk"] | None = None
     #: the last link's absolute angle over the segment: `{to: angle}` (linear in the path parameter,
     #: timed by the profile) or `hold`; a task with any orientation is a 3-dimensional task (n >= 4)
-    orientation: Annotated[OrientationTo, BeforeValidator(_orientation)] | None = None
+    orientation: (
+        Annotated[OrientationTo, BeforeValidator(_orientation), Field(json_schema_extra={"x-xjac": "hold"})] | None
+    ) = None
 
     @model_validator(mode="after")
     def _one_geometry(self) -> Segment:
@@ -425,7 +427,10 @@ class SpatialSegment(Spec):
     profile: Literal["linear", "min_jerk"] | None = None
     #: with path.frame pose: the tool's orientation over the segment, `hold` or `{to: ...}`,
     #: interpolated by slerp in the segment's path parameter
-    orientation: Annotated[SpatialOrientationTo, BeforeValidator(_orientation)] | None = None
+    orientation: (
+        Annotated[SpatialOrientationTo, BeforeValidator(_orientation), Field(json_schema_extra={"x-xjac": "hold"})]
+        | None
+    ) = None
 
     @model_validator(mode="after")
     def _one_geometry(self) -> SpatialSegment:
@@ -459,3 +464,34 @@ class SpatialTask(Spec):
     redundancy: Redundancy
     settings: Settings = Settings()
     timing: TimingSpec | None = None
+
+
+def task_schema() -> dict[str, object]:
+    """The JSON Schema of a task file, planar (Task) or spatial (SpatialTask), as editors take it:
+    angles accept "N deg" / "N rad" strings and segment orientations the string `hold`, as the
+    validators do (pydantic's own schema sees only the validated types)."""
+    from pydantic import TypeAdapter
+
+    document: dict[str, object] = TypeAdapter(Task | SpatialTask).json_schema(by_alias=True)
+
+    def patch(node: object) -> object:
+        if isinstance(node, dict):
+            node = {key: patch(value) for key, value in node.items()}
+            mark = node.pop("x-xjac", None)
+            if mark == "angle":
+                text = {"type": "string", "pattern": ANGLE.pattern}
+                return {
+                    "anyOf": [{k: v for k, v in node.items() if k != "title"}, text],
+                    **({"title": node["title"]} if "title" in node else {}),
+                }
+            if mark == "hold":
+                return {"anyOf": [{"const": "hold"}, node]}
+            return node
+        if isinstance(node, list):
+            return [patch(item) for item in node]
+        return node
+
+    patched = patch(document)
+    assert isinstance(patched, dict)
+    patched["title"] = "xjac task file"
+    return patched
