@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from cli.common import exit_codes, require_extra, say
+from xjac.errors import EXIT_WARNINGS
 
 
 def export(
@@ -18,7 +19,8 @@ def export(
 ) -> None:
     """Write a log's samples as a table, one row per sample (columns: README, "Exporting").
 
-    Exit codes: 0 written; 2 .parquet without pyarrow (the install command is printed); 4 not a log,
+    Exit codes: 0 written; 3 written from a damaged log (what was lost is listed) or one whose tips
+    contradict its joints (the table carries the joints' own tips); 2 .parquet without pyarrow (the install command is printed); 4 not a log,
     a damaged log with nothing usable, or an output that cannot be written (nothing is left behind).
     """
     if output.suffix.lower() == ".parquet":
@@ -34,3 +36,5 @@ def export(
         for loss in recorded.losses:
             say(f"{log}: {loss}")
         say(f"{output}: {rows} rows")
+    if recorded.losses:  # written, but from a damaged or contradictory log: as analyze says, exit 3
+        raise typer.Exit(EXIT_WARNINGS)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 import subprocess
 from pathlib import Path
@@ -73,14 +74,15 @@ def test_a_damaged_log_exports_what_it_holds_or_nothing(tmp_path: Path, fraction
     output = tmp_path / f"cut.{suffix}"
     output.unlink(missing_ok=True)
     done = _export(log, output)
-    assert done.returncode in (0, 4), done.stderr
+    assert done.returncode in (0, 3, 4), done.stderr
     assert "Traceback" not in done.stderr
     if done.returncode == 4:
         assert not output.exists()
         [line] = done.stderr.strip().splitlines()
         assert str(log) in line
-    else:
+    else:  # written; exit 3 exactly when something was lost (as analyze says)
         assert output.exists()
+        assert (done.returncode == 3) == ("damaged" in done.stderr or "lost" in done.stderr), done.stderr
 
 
 def test_an_unknown_table_format_is_one_marked_line(tmp_path: Path) -> None:
@@ -88,3 +90,64 @@ def test_an_unknown_table_format_is_one_marked_line(tmp_path: Path) -> None:
     assert done.returncode == 4
     [line] = done.stderr.strip().splitlines()
     assert line.startswith("(command line):1:1: -o:") and not (tmp_path / "out.xlsx").exists()
+
+
+def _forged(source: Path, target: Path, shift: float) -> None:
+    """A copy of a log with joint 1 shifted by `shift` rad in every /joint_states message (the tip and
+    tracking error left as logged), written by mcap's own writer with the original attachments."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(source, "rb") as stream, open(target, "wb") as out:
+        reader = make_reader(stream)
+        writer = Writer(out)
+        writer.start(library="forger")
+        for attachment in reader.iter_attachments():
+            writer.add_attachment(
+                attachment.log_time, attachment.create_time, attachment.name, attachment.media_type, attachment.data
+            )
+        for metadata in reader.iter_metadata():
+            writer.add_metadata(metadata.name, metadata.metadata)
+        schemas, channels = {}, {}
+        for schema, channel, message in reader.iter_messages():
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id]
+                )
+            data = message.data
+            if channel.topic == "/joint_states":
+                payload = json.loads(data)
+                payload["joints"][0]["position"] += shift
+                data = json.dumps(payload).encode()
+            writer.add_message(channels[channel.id], message.log_time, data, message.publish_time, message.sequence)
+        writer.finish()
+
+
+def test_a_forged_log_exports_the_joints_own_tips_and_exits_3(tmp_path: Path) -> None:
+    forged = tmp_path / "forged.mcap"
+    _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", forged, 0.3)
+    table = tmp_path / "forged.csv"
+    done = _export(forged, table)
+    assert done.returncode == 3, done.stderr
+    assert "contradicts the logged joints" in done.stderr
+    import numpy as np
+
+    from xjac.kinematics.chain import Chain, fk
+
+    with table.open() as stream:
+        rows = list(csv.DictReader(stream))
+    joints = np.array([[float(r[f"joint{k}"]) for k in (1, 2, 3)] for r in rows])
+    tips = np.array([[float(r["tip_x"]), float(r["tip_y"])] for r in rows])
+    np.testing.assert_allclose(tips, fk(Chain(np.ones(3)), joints), atol=1e-12)  # consistent with the joints
+    targets = np.array([[float(r["target_x"]), float(r["target_y"])] for r in rows])
+    errors = np.array([float(r["tracking_error"]) for r in rows])
+    np.testing.assert_allclose(errors, np.linalg.norm(tips - targets, axis=1), atol=1e-12)
+
+
+def test_an_honest_log_exports_exactly_and_exits_0(tmp_path: Path) -> None:
+    copy = tmp_path / "honest.mcap"
+    _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", copy, 0.0)
+    done = _export(copy, tmp_path / "honest.csv")
+    assert done.returncode == 0, done.stderr

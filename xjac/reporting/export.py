@@ -20,6 +20,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
+from xjac.kinematics.model import ChainModel
 from xjac.recording.reader import RecordedLog
 from xjac.reporting.analysis import _vector, problem_from_log, trajectory
 
@@ -45,6 +46,7 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     tips = np.array([_vector(state.get("tip"), m) or [np.nan] * m for state in rows], dtype=float)
     if not np.all(np.isfinite(tips)):
         raise LogError(f"{log.path}: some state messages have no valid tip; nothing exported")
+    tips = _checked_tips(log, chain, run.t, run.theta, tips)
     out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
     out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
     if chain.dimension == 3:  # a spatial tip's height, and a pose's rotation vector [rad]
@@ -58,8 +60,40 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         if any(value is None for value in values):
             raise LogError(f"{log.path}: some state messages have no valid {key}; nothing exported")
         out["residual" if key == "constraint_residual" else key] = np.array([v[0] for v in values], dtype=float)  # type: ignore[index]
+    recomputed = chain.task_error(tips, run.target)  # the tracking error of the tips the table carries
+    off = np.abs(recomputed - out["tracking_error"]) > CONSISTENT * chain.reach
+    if np.any(off):
+        log.losses.append(
+            f"/xjac/state: the logged tracking error contradicts the tip and target at {int(np.sum(off))} samples; "
+            "the table carries the recomputed one"
+        )
+        out["tracking_error"] = np.where(off, recomputed, out["tracking_error"])
     out["constraint"] = np.array(run.constraint, dtype=str)
     return out
+
+
+#: relative to the reach: a logged tip farther than this from the joints' own tip contradicts them
+CONSISTENT = 1e-9
+
+
+def _checked_tips(
+    log: RecordedLog, chain: ChainModel, t: FloatArray, theta: FloatArray, tips: FloatArray
+) -> FloatArray:
+    """The logged tips where they agree with the logged joints (to CONSISTENT x the reach, so an
+    honest log exports exactly what it holds); where they contradict them (a forged or damaged log),
+    a loss says so and the table carries the tips the joints give."""
+    fresh = np.asarray(chain.task_value(theta), dtype=float)
+    if chain.angular_task:  # a planar orientation: the angle nearest the logged one (whole turns apart)
+        fresh = tips + chain.task_difference(fresh, tips)
+    gap = chain.task_error(tips, fresh)
+    worst = int(np.argmax(gap)) if gap.size else 0
+    if gap.size and gap[worst] > CONSISTENT * chain.reach:
+        log.losses.append(
+            f"/xjac/state: the logged tip contradicts the logged joints by {gap[worst]:.3g} at t = {t[worst]:.6f} s "
+            f"({int(np.sum(gap > CONSISTENT * chain.reach))} samples); the table carries the tip of the joints"
+        )
+    bad = gap > CONSISTENT * chain.reach
+    return np.where(bad[:, None], fresh, tips)
 
 
 def export(log: RecordedLog, output: Path) -> int:
