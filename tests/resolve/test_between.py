@@ -1,0 +1,108 @@
+"""The verdict holds between samples: a link that sweeps through an obstacle, or a joint that passes
+its limit, between two samples that are both fine is a violation (exit 3), never exit 0."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import UNIT3
+from xjac.errors import PlanningError
+from xjac.obstacles.disks import Disk
+from xjac.paths import Arc, Line, PathSegment, TipPath
+from xjac.problem import Initial, Problem, Settings
+from xjac.redundancy.constraints import Optimal
+from xjac.redundancy.criteria import Sin2
+from xjac.resolve.planner import plan
+
+
+def _sweep(rate: float, obstacles: tuple[Disk, ...] = (), limits: np.ndarray | None = None) -> Problem:
+    """The unit three-bar's tip half way round the base in one second (a wide sweep per sample)."""
+    path = TipPath((PathSegment(Arc(np.array([2.5, 0.0]), np.zeros(2), np.pi), 0.0, 1.0, "linear"),))
+    return Problem(
+        name="sweep",
+        chain=UNIT3,
+        path=path,
+        constraints={"c": Optimal(Sin2(), "maximize")},
+        active="c",
+        initial=Initial(guess=np.array([-0.7, 0.7, 0.7])),
+        settings=Settings(rate=rate, on_singularity="stop"),
+        obstacles=obstacles,
+        joint_limits=limits,
+    )
+
+
+def _on_the_path(run, time: float, link: int, radius: float) -> Disk:  # noqa: ANN001
+    """A disk centred on `link` (1-based) of the fine run at `time`."""
+    k = int(np.argmin(np.abs(run.t - time)))
+    p = UNIT3.joint_positions(run.theta[k])
+    return Disk("post", 0.5 * (p[link - 1] + p[link]), radius)
+
+
+def test_a_link_sweeping_through_a_disk_between_two_clear_samples_is_a_collision() -> None:
+    fine = plan(_sweep(200.0))
+    disk = _on_the_path(fine, 0.5, 2, 0.05)
+    coarse = plan(_sweep(1.0, (disk,)))  # samples at t = 0 and 1 only
+    assert coarse.t.tolist() == [0.0, 1.0]
+    assert all(a.min_clearance > 0 for a in coarse.approaches)  # both samples are clear
+    assert not coarse.acceptable
+    [found] = [v for v in coarse.violations if v.kind == "collision"]
+    assert "between samples" in found.where and found.worst_value < 0 and 0.0 < found.first_time < 1.0
+    assert abs(found.worst_time - 0.5) < 0.15
+
+
+def _in_and_out(rate: float, limits: np.ndarray | None = None) -> Problem:
+    """The tip straight in towards the base and back out: the elbow bends, then straightens."""
+    out, back = np.array([2.5, 0.3]), np.array([1.2, 0.3])
+    path = TipPath(
+        (PathSegment(Line(out, back), 0.0, 1.0, "min_jerk"), PathSegment(Line(back, out), 1.0, 1.0, "min_jerk"))
+    )
+    return Problem(
+        name="in_and_out",
+        chain=UNIT3,
+        path=path,
+        constraints={"c": Optimal(Sin2(), "maximize")},
+        active="c",
+        initial=Initial(guess=np.array([-0.7, 0.7, 0.7])),
+        settings=Settings(rate=rate, on_singularity="stop"),
+        joint_limits=limits,
+    )
+
+
+def test_a_joint_passing_its_limit_between_samples_is_a_violation() -> None:
+    fine = plan(_in_and_out(200.0))
+    bend = fine.theta[:, 1]
+    assert 0 < int(np.argmax(np.abs(bend))) < len(bend) - 1  # joint 2 bends most in the middle
+    peak = float(bend[np.argmax(np.abs(bend))])
+    limits = np.tile([-3.0, 3.0], (3, 1))
+    limits[1] = [-3.0, 0.5 * (bend[0] + peak)] if peak > 0 else [0.5 * (bend[0] + peak), 3.0]
+    assert plan(_in_and_out(200.0, limits)).violations  # the fine plan sees it at its samples
+    coarse = plan(_in_and_out(0.5, limits))  # samples at t = 0 and 2 only: both inside the limits
+    assert coarse.t.tolist() == [0.0, 2.0]
+    assert np.all((coarse.theta >= limits[:, 0]) & (coarse.theta <= limits[:, 1]))
+    assert not coarse.acceptable
+    assert any(v.kind == "joint_limit" and "between samples" in v.where for v in coarse.violations)
+
+
+def test_a_clear_sweep_stays_exit_0() -> None:
+    """No false alarm: a disk well away from the sweep leaves the verdict ok at any rate."""
+    far = Disk("far", np.array([-2.9, -0.1]), 0.05)
+    for rate in (1.0, 7.0, 50.0):
+        assert plan(_sweep(rate, (far,))).acceptable
+
+
+@pytest.mark.slow
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.05, 0.95), st.integers(1, 3), st.floats(0.01, 0.1), st.sampled_from([1.0, 2.0, 3.0, 5.0]))
+def test_exit_0_never_passes_a_disk_the_path_runs_through(time: float, link: int, radius: float, rate: float) -> None:
+    """A disk on the plan's own path (a link's middle at a random time of the fine plan): the coarse
+    plan of the same task touches it, so it is never acceptable, whatever its samples show."""
+    fine = plan(_sweep(200.0))
+    disk = _on_the_path(fine, time, link, radius)
+    try:
+        coarse = plan(_sweep(rate, (disk,)))
+    except PlanningError:
+        return  # the start touches it: refused as unavoidable, never exit 0
+    assert not coarse.acceptable, [v.message for v in coarse.violations]
