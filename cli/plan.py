@@ -116,7 +116,7 @@ def plan(
 
             write_ros2(run, problem, ros2_path(target), offset)
             say(f"  ROS 2 log written to {ros2_path(target)}")
-        report = plan_report(run, str(task), None if target is None else str(target), problem)
+        report = plan_report(run, str(task), None if target is None else str(target), problem).as_dict()
         for line in summary_lines(report):
             say(line)
         if json_out:

@@ -150,7 +150,7 @@ def test_sample_runs_are_current(report: Path) -> None:
     problem, text = loaded.problem, loaded.text
     if variant == "pinv":
         problem = replace(problem, method="pseudoinverse")
-    fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{report.stem}.mcap", problem)
+    fresh = plan_report(plan(problem), f"tasks/{name}.yaml", f"sample_runs/{report.stem}.mcap", problem).as_dict()
     settings = problem.settings
     _same_promises(
         committed, fresh, settings.tolerance, settings.singularity_threshold, settings.rate, problem.chain.reach

@@ -27,7 +27,7 @@ from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
 from xjac.redundancy.constraints import residual
 from xjac.reporting.cyclicity import cyclicity, cyclicity_line
-from xjac.reporting.report import SCHEMA_VERSION, clearance_report, switch_entry, verdict_entries
+from xjac.reporting.report import SCHEMA_VERSION, Least, as_document, clearance_report, switch_entry, verdict_entries
 from xjac.resolve.timing import timing_violations
 from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
@@ -257,15 +257,52 @@ def _least(values: FloatArray, t: FloatArray) -> dict[str, float]:
     return {"value": float(values[k]), "time": float(t[k])}
 
 
+@dataclass(frozen=True)
+class AnalysisReport:
+    """`xjac analyze`'s report, from the log alone; as_dict() is its --json document (keys shared
+    with `xjac plan --json` mean the same)."""
+
+    schema_version: int
+    log: str
+    name: str
+    mechanism: dict[str, Any]
+    status: str
+    method: str
+    samples: int
+    duration: float
+    max_tracking_error: float
+    max_constraint_residual: float
+    min_sigma_min_J: Least
+    min_sigma_min_Je: Least
+    max_joint_speed: tuple[float, ...]
+    singularities: tuple[dict[str, Any], ...]
+    switches: tuple[dict[str, Any], ...]
+    min_clearance: float | None
+    collision: bool
+    obstacles: tuple[dict[str, Any], ...]
+    losses: tuple[str, ...]
+    cyclicity: dict[str, Any]
+    verdict: str
+    violations: tuple[dict[str, Any], ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return as_document(self)
+
+
 @dataclass(frozen=True, eq=False)
 class Analysis:
     """The report and what it was computed from (for plots)."""
 
-    report: dict[str, Any]
+    summary: AnalysisReport
     problem: Problem
     trajectory: Trajectory
     sigma_min_Je: FloatArray
     residual: FloatArray | None = None  # |G| of the active constraint at every sample
+
+    @property
+    def report(self) -> dict[str, Any]:
+        """The --json document."""
+        return self.summary.as_dict()
 
 
 def analyze(log: RecordedLog) -> Analysis:
@@ -297,28 +334,32 @@ def analyze(log: RecordedLog) -> Analysis:
         found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
         key=lambda v: (v.first_time, v.kind, v.where),
     )
-    report: dict[str, Any] = {
-        "schema_version": SCHEMA_VERSION,
-        "log": str(log.path),
-        "name": problem.name,
-        "mechanism": mechanism_of(problem.chain),
-        "status": status if status in ("completed", "stopped") else "unknown",
-        "method": method if method in METHODS else "unknown",
-        "samples": int(run.t.size),
-        "duration": float(run.t[-1] - run.t[0]),
-        "max_tracking_error": float(np.max(problem.chain.task_error(kin.tip, run.target))),
-        "max_constraint_residual": float(np.max(residuals)),
-        "min_sigma_min_J": _least(sigma_j, run.t),
-        "min_sigma_min_Je": _least(sigma_e, run.t),
-        "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
-        "singularities": _singularities(log, problem.chain.n, problem.chain.m),
-        "switches": _switches(log),
-        **clearance_report(found_approaches),
-        "losses": list(log.losses),
-        "cyclicity": cyclicity(problem, run.t, run.theta, events),
-        **verdict_entries(status, found),
-    }
-    json.dumps(report, allow_nan=False)  # the report holds only finite numbers
+    clearance, verdict = clearance_report(found_approaches), verdict_entries(status, found)
+    report = AnalysisReport(
+        schema_version=SCHEMA_VERSION,
+        log=str(log.path),
+        name=problem.name,
+        mechanism=mechanism_of(problem.chain),
+        status=status if status in ("completed", "stopped") else "unknown",
+        method=method if method in METHODS else "unknown",
+        samples=int(run.t.size),
+        duration=float(run.t[-1] - run.t[0]),
+        max_tracking_error=float(np.max(problem.chain.task_error(kin.tip, run.target))),
+        max_constraint_residual=float(np.max(residuals)),
+        min_sigma_min_J=Least(**_least(sigma_j, run.t)),
+        min_sigma_min_Je=Least(**_least(sigma_e, run.t)),
+        max_joint_speed=tuple(float(v) for v in np.max(np.abs(run.theta_dot), axis=0)),
+        singularities=tuple(_singularities(log, problem.chain.n, problem.chain.m)),
+        switches=tuple(_switches(log)),
+        min_clearance=clearance["min_clearance"],
+        collision=clearance["collision"],
+        obstacles=tuple(clearance["obstacles"]),
+        losses=tuple(log.losses),
+        cyclicity=cyclicity(problem, run.t, run.theta, events),
+        verdict=verdict["verdict"],
+        violations=tuple(verdict["violations"]),
+    )
+    json.dumps(report.as_dict(), allow_nan=False)  # the report holds only finite numbers
     return Analysis(report, problem, run, sigma_e, residuals)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -13,6 +14,68 @@ from xjac.reporting.cyclicity import cyclicity, cyclicity_line
 from xjac.run import Run
 
 SCHEMA_VERSION = 1
+
+
+def _plain(value: Any) -> Any:
+    """JSON data: tuples as lists (recursively), everything else as it is."""
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+@dataclass(frozen=True)
+class Least:
+    """The least value of a measure over the samples and when [s] it is reached."""
+
+    value: float
+    time: float
+
+
+@dataclass(frozen=True)
+class PlanReport:
+    """`xjac plan`'s report; as_dict() is its --json document (keys shared with `xjac analyze` mean
+    the same there). Entries whose shape varies by event kind stay JSON mappings."""
+
+    schema_version: int
+    task: str
+    name: str
+    output: str | None
+    status: str
+    method: str
+    samples: int
+    duration: float
+    start: tuple[float, ...]
+    start_extremum: str | None
+    max_tracking_error: float
+    max_constraint_residual: float
+    min_sigma_min_J: Least
+    min_sigma_min_Je: Least
+    max_joint_speed: tuple[float, ...]
+    singularities: tuple[dict[str, Any], ...]
+    switches: tuple[dict[str, Any], ...]
+    min_clearance: float | None
+    collision: bool
+    obstacles: tuple[dict[str, Any], ...]
+    events: tuple[dict[str, Any], ...]
+    timing: dict[str, Any] | None
+    cyclicity: dict[str, Any]
+    verdict: str
+    violations: tuple[dict[str, Any], ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return as_document(self)
+
+
+def as_document(report: Any) -> dict[str, Any]:
+    """A report dataclass as its JSON document: its fields in order, tuples as lists, Least as
+    {value, time}."""
+    out = {}
+    for item in fields(report):
+        value = getattr(report, item.name)
+        out[item.name] = {"value": value.value, "time": value.time} if isinstance(value, Least) else _plain(value)
+    return out
 
 
 def _singularity(event: SingularityHit) -> dict[str, Any]:
@@ -54,32 +117,37 @@ def clearance_report(found: tuple[Approach, ...]) -> dict[str, Any]:
     }
 
 
-def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> dict[str, Any]:
-    """The plan's summary; keys shared with `xjac analyze --json` mean the same there."""
-    return {
-        "schema_version": SCHEMA_VERSION,
-        "task": task,
-        "name": run.name,
-        "output": output,
-        "status": run.status,
-        "method": run.method,
-        "samples": run.samples,
-        "duration": run.duration,
-        "start": [float(v) for v in run.theta[0]],
-        "start_extremum": run.extremum,
-        "max_tracking_error": float(np.max(run.tracking_error)),
-        "max_constraint_residual": float(np.max(run.residual)),
-        "min_sigma_min_J": _least(run.sigma_min_J, run.t),
-        "min_sigma_min_Je": _least(run.sigma_min_Je, run.t),
-        "max_joint_speed": [float(v) for v in np.max(np.abs(run.theta_dot), axis=0)],
-        "singularities": [_singularity(event) for event in run.singularities],
-        "switches": [switch_entry(e.time, e.kind, e.data) for e in run.events if isinstance(e, Switch)],
-        **clearance_report(run.approaches),
-        "events": [{"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events],
-        "timing": run.timing.as_dict() if run.timing is not None else None,
-        "cyclicity": cyclicity(problem, run.t, run.theta, list(run.events)),
-        **verdict_entries(run.status, run.violations),
-    }
+def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> PlanReport:
+    """The plan's summary (PlanReport.as_dict: the --json document)."""
+    clearance = clearance_report(run.approaches)
+    verdict = verdict_entries(run.status, run.violations)
+    return PlanReport(
+        schema_version=SCHEMA_VERSION,
+        task=task,
+        name=run.name,
+        output=output,
+        status=run.status,
+        method=run.method,
+        samples=run.samples,
+        duration=run.duration,
+        start=tuple(float(v) for v in run.theta[0]),
+        start_extremum=run.extremum,
+        max_tracking_error=float(np.max(run.tracking_error)),
+        max_constraint_residual=float(np.max(run.residual)),
+        min_sigma_min_J=Least(**_least(run.sigma_min_J, run.t)),
+        min_sigma_min_Je=Least(**_least(run.sigma_min_Je, run.t)),
+        max_joint_speed=tuple(float(v) for v in np.max(np.abs(run.theta_dot), axis=0)),
+        singularities=tuple(_singularity(event) for event in run.singularities),
+        switches=tuple(switch_entry(e.time, e.kind, e.data) for e in run.events if isinstance(e, Switch)),
+        min_clearance=clearance["min_clearance"],
+        collision=clearance["collision"],
+        obstacles=tuple(clearance["obstacles"]),
+        events=tuple({"time": float(e.time), "kind": e.kind, "message": e.message} for e in run.events),
+        timing=run.timing.as_dict() if run.timing is not None else None,
+        cyclicity=cyclicity(problem, run.t, run.theta, list(run.events)),
+        verdict=verdict["verdict"],
+        violations=tuple(verdict["violations"]),
+    )
 
 
 def verdict_entries(status: str, found: tuple[Violation, ...] | list[Violation]) -> dict[str, Any]:
