@@ -97,3 +97,13 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
 @pytest.fixture
 def unit3() -> Chain:
     return UNIT3
+
+
+def frame_z(axis: np.ndarray) -> np.ndarray:
+    """A rotation whose z column is the unit `axis` (how coal and Foxglove place a cylinder or capsule)."""
+    z = axis / np.linalg.norm(axis)
+    x = np.cross(z, [1.0, 0.0, 0.0])
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])

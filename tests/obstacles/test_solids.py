@@ -10,7 +10,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import TASKS, central_difference
+from tests.conftest import TASKS, central_difference, frame_z
 from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.solids import Capsule, Cylinder, Sphere, segment_segment_distance
 from xjac.redundancy.spatial_clearance import SpatialClearance
@@ -21,17 +21,8 @@ coal = pytest.importorskip("coal")
 point = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).map(np.array)
 
 
-def _frame_z(axis: np.ndarray) -> np.ndarray:
-    z = axis / np.linalg.norm(axis)
-    x = np.cross(z, [1.0, 0.0, 0.0])
-    if np.linalg.norm(x) < 1e-6:
-        x = np.cross(z, [0.0, 1.0, 0.0])
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def _coal_capsule(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[object, object]:
-    return coal.Capsule(radius, float(np.linalg.norm(b - a))), coal.Transform3s(_frame_z(b - a), (a + b) / 2)
+    return coal.Capsule(radius, float(np.linalg.norm(b - a))), coal.Transform3s(frame_z(b - a), (a + b) / 2)
 
 
 def _coal_distance(shape: object, placement: object, a: np.ndarray, b: np.ndarray, radius: float) -> float:
@@ -73,7 +64,7 @@ def test_link_clearance_matches_coal(
     else:
         span = length if kind == "cylinder" else 1e4  # an infinite cylinder against a very long one
         solid = Cylinder("c", c, d, radius, length if kind == "cylinder" else math.inf)
-        shape, where = coal.Cylinder(radius, span), coal.Transform3s(_frame_z(d), c)
+        shape, where = coal.Cylinder(radius, span), coal.Transform3s(frame_z(d), c)
     ours = float(solid.segment_clearance(a, b)) - link_radius
     theirs = _coal_distance(shape, where, a, b, link_radius)
     if ours > 1e-6 and theirs > 1e-6:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import TASKS, run_xjac, write
+from tests.conftest import TASKS, frame_z, run_xjac, write
 from xjac.recording.reader import read_log
 
 pin = pytest.importorskip("pinocchio")
@@ -23,15 +23,6 @@ coal = pytest.importorskip("coal")
 def folder(tmp_path: Path) -> Path:
     shutil.copytree(TASKS / "robots", tmp_path / "robots")
     return tmp_path
-
-
-def _frame_z(axis: np.ndarray) -> np.ndarray:
-    z = axis / np.linalg.norm(axis)
-    x = np.cross(z, [1.0, 0.0, 0.0])
-    if np.linalg.norm(x) < 1e-6:
-        x = np.cross(z, [0.0, 1.0, 0.0])
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> float:
@@ -53,7 +44,7 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
             shapes.append(
                 (
                     coal.Cylinder(c["radius"], c["length"]),
-                    coal.Transform3s(_frame_z(np.array(c["axis"], float)), np.array(c["center"], float)),
+                    coal.Transform3s(frame_z(np.array(c["axis"], float)), np.array(c["center"], float)),
                 )
             )
     least = np.inf
@@ -67,7 +58,7 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
             if length < 1e-9:
                 link, where = coal.Sphere(radius), coal.Transform3s(np.eye(3), a)
             else:
-                link, where = coal.Capsule(radius, length), coal.Transform3s(_frame_z(b - a), (a + b) / 2)
+                link, where = coal.Capsule(radius, length), coal.Transform3s(frame_z(b - a), (a + b) / 2)
             for shape, placement in shapes:
                 least = min(least, coal.distance(shape, placement, link, where, request, coal.DistanceResult()))
     return float(least)

@@ -79,8 +79,8 @@ class Manipulability:
     def value(self, kin: Kinematics) -> FloatArray:
         return np.linalg.det(jjt(kin.Jp))
 
-    def _rows3(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """M (..., 3, 3), dM (..., 3, 3, n), ddM (..., 3, 3, n, n) of a spatial tip's Jacobian."""
+    def _rows(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """M = J J^T (..., d, d), dM (..., d, d, n), ddM (..., d, d, n, n) of the tip-position Jacobian."""
         J, dJ, ddJ = kin.Jp, kin.Hp, kin.Tp
         M, dM = jjt(J), self._dM(J, dJ)
         ddM = (
@@ -94,13 +94,13 @@ class Manipulability:
     def _gradient3(self, kin: Kinematics) -> FloatArray:
         """d det M / dtheta_l for 3 x 3 M: one row at a time replaced by its derivative (det is
         multilinear in the rows), exact wherever M is, singular or not."""
-        M, dM, _ = self._rows3(kin)
+        M, dM, _ = self._rows(kin)
         rows = [M[..., r, None, :] for r in range(3)]  # (..., 1, 3) against (..., n, 3) derivatives
         d = [np.moveaxis(dM[..., r, :, :], -1, -2) for r in range(3)]
         return _det3(d[0], rows[1], rows[2]) + _det3(rows[0], d[1], rows[2]) + _det3(rows[0], rows[1], d[2])
 
     def _hessian3(self, kin: Kinematics) -> FloatArray:
-        M, dM, ddM = self._rows3(kin)
+        M, dM, ddM = self._rows(kin)
         row = [M[..., r, None, None, :] for r in range(3)]  # (..., 1, 1, 3)
         d_l = [np.moveaxis(dM[..., r, :, :], -1, -2)[..., :, None, :] for r in range(3)]  # (..., n, 1, 3)
         d_q = [np.moveaxis(dM[..., r, :, :], -1, -2)[..., None, :, :] for r in range(3)]  # (..., 1, n, 3)
@@ -130,14 +130,7 @@ class Manipulability:
     def hessian(self, kin: Kinematics) -> FloatArray:
         if kin.chain.dimension == 3:
             return self._hessian3(kin)
-        J, dJ, ddJ = kin.Jp, kin.Hp, kin.Tp
-        M, dM = jjt(J), self._dM(J, dJ)
-        ddM = (
-            np.einsum("...aklq,...bk->...ablq", ddJ, J)
-            + np.einsum("...akl,...bkq->...ablq", dJ, dJ)
-            + np.einsum("...akq,...bkl->...ablq", dJ, dJ)
-            + np.einsum("...ak,...bklq->...ablq", J, ddJ)
-        )
+        M, dM, ddM = self._rows(kin)
 
         def outer(a: FloatArray, b: FloatArray) -> FloatArray:
             return a[..., :, None] * b[..., None, :]

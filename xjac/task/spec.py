@@ -113,7 +113,25 @@ def _orientation(value: object) -> object:
     return value
 
 
-class Segment(Spec):
+GEOMETRIES = ("line", "arc", "waypoints", "hold")
+
+
+class OneGeometry(Spec):
+    """A path segment: exactly one of line, arc, waypoints, hold (planar and spatial alike)."""
+
+    @model_validator(mode="after")
+    def _one_geometry(self) -> OneGeometry:
+        chosen = [k for k in GEOMETRIES if getattr(self, k) is not None]
+        if len(chosen) != 1:
+            raise ValueError(f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in GEOMETRIES if getattr(self, k) is not None)
+
+
+class Segment(OneGeometry):
     line: LineSpec | None = None
     arc: ArcSpec | None = None
     waypoints: WaypointsSpec | None = None
@@ -125,17 +143,6 @@ class Segment(Spec):
     orientation: (
         Annotated[OrientationTo, BeforeValidator(_orientation), Field(json_schema_extra={"x-xjac": "hold"})] | None
     ) = None
-
-    @model_validator(mode="after")
-    def _one_geometry(self) -> Segment:
-        chosen = [k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None]
-        if len(chosen) != 1:
-            raise ValueError(f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})")
-        return self
-
-    @property
-    def kind(self) -> str:
-        return next(k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None)
 
 
 class PathSpec(Spec):
@@ -418,7 +425,7 @@ class SpatialOrientationTo(Spec):
     to: OrientationSpec | None = None  # None: hold the orientation the segment starts with
 
 
-class SpatialSegment(Spec):
+class SpatialSegment(OneGeometry):
     line: SpatialLineSpec | None = None
     arc: SpatialArcSpec | None = None
     waypoints: SpatialWaypointsSpec | None = None
@@ -431,17 +438,6 @@ class SpatialSegment(Spec):
         Annotated[SpatialOrientationTo, BeforeValidator(_orientation), Field(json_schema_extra={"x-xjac": "hold"})]
         | None
     ) = None
-
-    @model_validator(mode="after")
-    def _one_geometry(self) -> SpatialSegment:
-        chosen = [k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None]
-        if len(chosen) != 1:
-            raise ValueError(f"set exactly one of: line, arc, waypoints, hold (got {', '.join(chosen) or 'none'})")
-        return self
-
-    @property
-    def kind(self) -> str:
-        return next(k for k in ("line", "arc", "waypoints", "hold") if getattr(self, k) is not None)
 
 
 class SpatialPath(Spec):
