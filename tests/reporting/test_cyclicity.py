@@ -118,10 +118,29 @@ def test_the_extended_jacobian_returns_after_100_laps_of_random_closed_paths(
 
 @pytest.mark.slow
 def test_the_panda_returns_after_100_laps(tmp_path: Path) -> None:
-    path = _variant(tmp_path, "panda_circle", {"path.laps": 100, "settings.rate": 20})
+    path = _variant(tmp_path, "panda_circle", {"path.laps": 100, "settings.rate": 10})
     problem = load_task(path).problem
     run = plan(problem)
     assert run.acceptable
     entry = cyclicity(problem, run.t, run.theta, list(run.events))
     assert len(entry["returns"]) == 100 and entry["max_drift"] < 1e-9 and entry["cyclic"]
     assert CYCLIC_TOLERANCE == 1e-8
+
+
+@pytest.mark.slow
+def test_the_iiwa_returns_after_100_laps(tmp_path: Path) -> None:
+    """The iiwa's flange around a small circle off its base axis, 100 laps, its four spare freedoms at
+    the manipulability-less-centering optimum: back to the start within 1e-9 rad."""
+    task = yaml.safe_load((TASKS / "iiwa_arc.yaml").read_text())
+    task["path"]["segments"] = [
+        {"arc": {"center": [0.5, 0.0, 0.5], "axis": [0, 0, 1], "angle": 6.283185307179586}, "duration": 1.0}
+    ]
+    task["path"].update(start=[0.6, 0.0, 0.5], laps=100, profile="linear")  # inside every joint's limits
+    task["settings"]["rate"] = 10
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    path = write(tmp_path, "iiwa_circle.yaml", yaml.safe_dump(task, sort_keys=False))
+    problem = load_task(path).problem
+    run = plan(problem)
+    assert run.acceptable, [v.message for v in run.violations]
+    entry = cyclicity(problem, run.t, run.theta, list(run.events))
+    assert len(entry["returns"]) == 100 and entry["max_drift"] < 1e-9 and entry["cyclic"]
