@@ -193,6 +193,18 @@ def _least_over_links(
     return np.sqrt(best) - radii, which
 
 
+def least_clearances(chain: ChainModel, theta: FloatArray, obstacles: Obstacles) -> FloatArray:
+    """Per sample and obstacle, the least clearance over the links, (K, m): the fast per-link pass
+    for disks, the solids' own for a spatial chain."""
+    if not obstacles:
+        return np.zeros((len(theta), 0))
+    if not isinstance(obstacles[0], Disk):
+        return least_over_links(chain, theta, solids_of(obstacles))[0]
+    disks = disks_of(obstacles)
+    centers = np.array([d.center for d in disks]).reshape(len(disks), 2)
+    return _least_over_links(chain, theta, centers, np.array([d.radius for d in disks]))[0]
+
+
 def first_collision(found: tuple[Approach, ...]) -> tuple[int, int, int] | None:
     """(sample, obstacle, link 1-based) of the first overlap over every obstacle, or None.
 

@@ -8,8 +8,8 @@ point of the chain moves farther than b from where it was at either end, with b 
                                                 when every joint moves one way in the interval)
     K L                                        (L: the length of the tip's reference path in the
                                                 interval; K: the most joint motion per tip motion
-                                                seen between samples, at least what any tip motion
-                                                needs, or KAPPA where the tip never moves)
+                                                seen in it and its neighbours, at least what any tip
+                                                motion needs, or KAPPA where the tip never moves)
 
 so the clearance anywhere in the interval is at least (c0 + c1 - b) / 2 (c0, c1 the clearances at
 its ends), and a joint's distance to its limits at least (d0 + d1 - b) / 2 with R_l = 1. The second
@@ -26,12 +26,13 @@ show clear.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Violation
-from xjac.obstacles.disks import clearances
+from xjac.obstacles.disks import clearances, least_clearances
 from xjac.problem import Problem
 from xjac.redundancy.projection import project
 
@@ -74,14 +75,19 @@ def tip_length(problem: Problem, t0: FloatArray, t1: FloatArray) -> FloatArray:
     return np.sum(steps, axis=-1)
 
 
-def motion_per_tip(problem: Problem, t: FloatArray, theta: FloatArray, weights: FloatArray) -> float:
-    """K: the most weighted joint motion per unit of tip path seen between samples (KAPPA if none)."""
-    moved = np.abs(np.diff(theta, axis=0)) @ weights
-    path = tip_length(problem, t[:-1], t[1:])
+def motion_per_tip(problem: Problem, moved: FloatArray, path: FloatArray, weights: FloatArray) -> FloatArray:
+    """K per interval: the most weighted joint motion per unit of tip path seen in it and in the
+    intervals either side, at least what any tip motion needs (the tip moves at most sum_l R_l
+    |dtheta_l|); KAPPA where the tip never moves in the run."""
     seen = path > 1e-9 * problem.chain.reach
-    # the tip moves at most sum_l R_l |dtheta_l|: no motion of the tip comes with less joint motion than this
+    if not np.any(seen):
+        return np.full(moved.shape, KAPPA)
     floor = 1.0 / float(np.max(chain_lengths(problem) / weights))
-    return max(float(np.max(moved[seen] / path[seen])), floor) if np.any(seen) else KAPPA
+    ratio = np.where(seen, moved / np.where(seen, path, 1.0), 0.0)
+    local = ratio.copy()
+    local[1:] = np.maximum(local[1:], ratio[:-1])
+    local[:-1] = np.maximum(local[:-1], ratio[1:])
+    return np.maximum(local, floor)
 
 
 def _refine(
@@ -115,40 +121,53 @@ def _refine(
     return None
 
 
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """How far the chain may move in each sample interval (one per weighting: links or joints)."""
+
+    weights: FloatArray  # (n,)
+    per_tip: FloatArray  # (k - 1,) K of each interval
+    moved: FloatArray  # (k - 1,) the bound b of each interval
+    reversing: np.ndarray  # (k - 1,) a joint turns back at one of its ends
+
+
+def motion(problem: Problem, theta: FloatArray, path: FloatArray, weights: FloatArray) -> Motion:
+    steps = np.diff(theta, axis=0)
+    chord = np.abs(steps) @ weights
+    per_tip = motion_per_tip(problem, chord, path, weights)
+    turns = np.any(steps[:-1] * steps[1:] < 0, axis=1)
+    reversing = np.zeros(len(chord), dtype=bool)
+    reversing[:-1] |= turns
+    reversing[1:] |= turns
+    return Motion(weights, per_tip, np.maximum(chord, per_tip * path), reversing)
+
+
 def _between(
     problem: Problem,
     t: FloatArray,
     theta: FloatArray,
     constraints: Sequence[object],
     margin: Margin,
-    weights: FloatArray,
+    bound: Motion,
     values: FloatArray | None = None,
 ) -> list[tuple[float, float]]:
     """Every interval's broken requirement (time, value) that its end samples do not show (`values`:
-    the margin at the samples, when the caller has it)."""
+    the margin at the samples, when the caller has it). An interval where a joint turns back at an
+    end is halved too wherever the margin is within twice the motion."""
     values = margin(theta) if values is None else values
-    steps = np.diff(theta, axis=0)
-    per_tip = motion_per_tip(problem, t, theta, weights)
-    moved = np.maximum(np.abs(steps) @ weights, per_tip * tip_length(problem, t[:-1], t[1:]))
-    # a joint that turns back near a sample breaks the monotone bound in the intervals either side:
-    # judge those by halving too wherever the margin is within twice the motion
-    turns = np.any(steps[:-1] * steps[1:] < 0, axis=1)
-    reversing = np.zeros(len(moved), dtype=bool)
-    reversing[:-1] |= turns
-    reversing[1:] |= turns
+    moved = bound.moved
     ends_hold = (values[:-1] >= 0) & (values[1:] >= 0)
-    suspect = np.flatnonzero(
-        ends_hold
-        & ((values[:-1] + values[1:] <= moved) | (reversing & (np.minimum(values[:-1], values[1:]) <= 2 * moved)))
-    )
+    tight = values[:-1] + values[1:] <= moved
+    turning = bound.reversing & (np.minimum(values[:-1], values[1:]) <= 2 * moved)
+    suspect = np.flatnonzero(ends_hold & (tight | turning))
     found = []
     for count, k in enumerate(suspect.tolist()):
         if count >= MAX_REFINED:
             found.append((float(t[k]), 0.5 * float(values[k] + values[k + 1] - moved[k])))
             continue
         hit = _refine(
-            problem, constraints[k], margin, weights, (float(t[k]), float(t[k + 1])), (theta[k], theta[k + 1]),
-            (float(values[k]), float(values[k + 1])), 0, per_tip,
+            problem, constraints[k], margin, bound.weights, (float(t[k]), float(t[k + 1])), (theta[k], theta[k + 1]),
+            (float(values[k]), float(values[k + 1])), 0, float(bound.per_tip[k]),
         )  # fmt: skip
         if hit is not None:
             found.append(hit)
@@ -162,8 +181,10 @@ def between_violations(
     if t.size < 2:
         return []
     constraints = [problem.constraints[order[int(code)]] for code in labels]
+    path = tip_length(problem, t[:-1], t[1:])  # measured once for every requirement
     out = []
-    table = clearances(problem.chain, theta, problem.obstacles).min(axis=-1) if problem.obstacles else None  # (K, m)
+    links = motion(problem, theta, path, chain_lengths(problem)) if problem.obstacles else None
+    table = least_clearances(problem.chain, theta, problem.obstacles) if problem.obstacles else None  # (K, m)
     for j, obstacle in enumerate(problem.obstacles):
 
         def clearance(configurations: FloatArray, j: int = j) -> FloatArray:
@@ -171,7 +192,8 @@ def between_violations(
             return clearances(problem.chain, configurations, one).min(axis=(-1, -2))
 
         assert table is not None
-        found = _between(problem, t, theta, constraints, clearance, chain_lengths(problem), table[:, j])
+        assert links is not None
+        found = _between(problem, t, theta, constraints, clearance, links, table[:, j])
         if found:
             worst = min(found, key=lambda hit: hit[1])
             where = f"obstacle {obstacle.name}, between samples"
@@ -182,7 +204,7 @@ def between_violations(
         def inside(configurations: FloatArray) -> FloatArray:
             return np.min(np.minimum(configurations - low, high - configurations), axis=-1)
 
-        found = _between(problem, t, theta, constraints, inside, np.ones(problem.chain.n))
+        found = _between(problem, t, theta, constraints, inside, motion(problem, theta, path, np.ones(problem.chain.n)))
         if found:
             worst = min(found, key=lambda hit: hit[1])
             out.append(Violation("joint_limit", found[0][0], worst[0], -worst[1], len(found), "between samples", 0.0))
