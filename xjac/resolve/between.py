@@ -178,7 +178,7 @@ def between_violations(
     problem: Problem, t: FloatArray, theta: FloatArray, labels: np.ndarray, order: Sequence[str]
 ) -> list[Violation]:
     """Collisions and joint-limit breaches between samples (none of them seen at a sample)."""
-    if t.size < 2:
+    if t.size < 2 or (not problem.obstacles and problem.joint_limits is None):
         return []
     constraints = [problem.constraints[order[int(code)]] for code in labels]
     path = tip_length(problem, t[:-1], t[1:])  # measured once for every requirement
