@@ -97,7 +97,10 @@ def test_check_prints_the_resolved_task_and_schema_prints_json_schema() -> None:
     assert resolved["settings"]["passage_speed"] == 2.0 and resolved["redundancy"]["active"] == "manip"
     result = runner.invoke(app, ["schema"])
     schema = json.loads(result.stdout)
-    assert "mechanism" in schema["properties"] and "mechanism" in schema["required"]
+    kinds = {ref["$ref"].rsplit("/", 1)[1] for ref in schema["anyOf"]}  # a planar or a URDF task
+    assert kinds == {"Task", "SpatialTask"}
+    for kind in kinds:
+        assert "mechanism" in schema["$defs"][kind]["properties"] and "mechanism" in schema["$defs"][kind]["required"]
 
 
 def test_the_installed_console_script(tmp_path: Path) -> None:

@@ -54,15 +54,25 @@ def chain_lengths(problem: Problem) -> FloatArray:
 
 
 def _middle(
-    problem: Problem, labels_constraint: object, t: float, theta0: FloatArray, theta1: FloatArray
+    problem: Problem,
+    method: str,
+    labels_constraint: object,
+    t: float,
+    theta0: FloatArray,
+    theta1: FloatArray,
+    reach: float,
 ) -> FloatArray:
-    """The plan's configuration at time t between two samples."""
+    """The plan's configuration at time t between two samples: for the extended Jacobian the point of
+    its branch (Newton onto f = x(t), G = 0 from the chord's middle, kept only if it lands within
+    `reach` [rad] of it: the most the joints can have moved in the interval, else another branch),
+    for the other methods (the run's `method`, whatever the task names) the chord's middle."""
     guess = 0.5 * (theta0 + theta1)
-    if problem.method != "extended_jacobian" or labels_constraint is None:
+    if method != "extended_jacobian" or labels_constraint is None:
         return guess
     target = problem.path.reference(np.array([t]))[0][0]
     fixed, error = project(problem.chain, labels_constraint, target, guess[None, :], problem.settings.tolerance)  # type: ignore[arg-type]
-    return fixed[0] if float(error[0]) <= 1e3 * problem.settings.tolerance else guess
+    near = float(np.max(np.abs(fixed[0] - guess))) <= reach + 0.1
+    return fixed[0] if float(error[0]) <= 1e3 * problem.settings.tolerance and near else guess
 
 
 def tip_length(problem: Problem, t0: FloatArray, t1: FloatArray) -> FloatArray:
@@ -92,6 +102,7 @@ def motion_per_tip(problem: Problem, moved: FloatArray, path: FloatArray, weight
 
 def _refine(
     problem: Problem,
+    method: str,
     constraint: object,
     margin: Margin,
     weights: FloatArray,
@@ -110,12 +121,12 @@ def _refine(
     if depth >= MAX_DEPTH:
         return 0.5 * (t0 + t1), 0.5 * (m0 + m1 - bound)  # unresolved: it may break here
     tm = 0.5 * (t0 + t1)
-    theta_m = _middle(problem, constraint, tm, theta0, theta1)
+    theta_m = _middle(problem, method, constraint, tm, theta0, theta1, bound / float(np.min(weights)))
     mm = float(margin(theta_m[None, :])[0])
     if mm < 0:
         return tm, mm
     for half in (((t0, tm), (theta0, theta_m), (m0, mm)), ((tm, t1), (theta_m, theta1), (mm, m1))):
-        found = _refine(problem, constraint, margin, weights, *half, depth + 1, per_tip)
+        found = _refine(problem, method, constraint, margin, weights, *half, depth + 1, per_tip)
         if found is not None:
             return found
     return None
@@ -144,6 +155,7 @@ def motion(problem: Problem, theta: FloatArray, path: FloatArray, weights: Float
 
 def _between(
     problem: Problem,
+    method: str,
     t: FloatArray,
     theta: FloatArray,
     constraints: Sequence[object],
@@ -166,7 +178,7 @@ def _between(
             found.append((float(t[k]), 0.5 * float(values[k] + values[k + 1] - moved[k])))
             continue
         hit = _refine(
-            problem, constraints[k], margin, bound.weights, (float(t[k]), float(t[k + 1])), (theta[k], theta[k + 1]),
+            problem, method, constraints[k], margin, bound.weights, (float(t[k]), float(t[k + 1])), (theta[k], theta[k + 1]),
             (float(values[k]), float(values[k + 1])), 0, float(bound.per_tip[k]),
         )  # fmt: skip
         if hit is not None:
@@ -175,7 +187,7 @@ def _between(
 
 
 def between_violations(
-    problem: Problem, t: FloatArray, theta: FloatArray, labels: np.ndarray, order: Sequence[str]
+    problem: Problem, method: str, t: FloatArray, theta: FloatArray, labels: np.ndarray, order: Sequence[str]
 ) -> list[Violation]:
     """Collisions and joint-limit breaches between samples (none of them seen at a sample)."""
     if t.size < 2 or (not problem.obstacles and problem.joint_limits is None):
@@ -193,7 +205,7 @@ def between_violations(
 
         assert table is not None
         assert links is not None
-        found = _between(problem, t, theta, constraints, clearance, links, table[:, j])
+        found = _between(problem, method, t, theta, constraints, clearance, links, table[:, j])
         if found:
             worst = min(found, key=lambda hit: hit[1])
             where = f"obstacle {obstacle.name}, between samples"
@@ -204,7 +216,9 @@ def between_violations(
         def inside(configurations: FloatArray) -> FloatArray:
             return np.min(np.minimum(configurations - low, high - configurations), axis=-1)
 
-        found = _between(problem, t, theta, constraints, inside, motion(problem, theta, path, np.ones(problem.chain.n)))
+        found = _between(
+            problem, method, t, theta, constraints, inside, motion(problem, theta, path, np.ones(problem.chain.n))
+        )
         if found:
             worst = min(found, key=lambda hit: hit[1])
             out.append(Violation("joint_limit", found[0][0], worst[0], -worst[1], len(found), "between samples", 0.0))

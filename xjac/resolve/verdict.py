@@ -133,7 +133,7 @@ def violations(
         outside = np.maximum(low - theta, theta - high)  # > 0 outside, (k, n)
         for i in range(problem.chain.n):
             out.append(_violation("joint_limit", outside[:, i] > 0.0, t, outside[:, i], f"joint {i + 1}", 0.0))
-    out += between_violations(problem, t, theta, labels, order)
+    out += between_violations(problem, method, t, theta, labels, order)
     return sorted((v for v in out if v is not None), key=lambda v: (v.first_time, v.kind, v.where))
 
 
