@@ -28,7 +28,10 @@ def _coal_capsule(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[object, 
 def _coal_distance(shape: object, placement: object, a: np.ndarray, b: np.ndarray, radius: float) -> float:
     link, where = _coal_capsule(a, b, radius)
     request = coal.DistanceRequest()
-    request.gjk_tolerance, request.gjk_max_iterations = 1e-14, 1000
+    # GJK at 1e-14 fails numerically on some cylinder-capsule pairs (a false overlap, or -DBL_MAX):
+    # of 16,647 clear random pairs, 81 were wrong by up to 0.36 where a dense sampling of the link
+    # agreed with ours to 1e-11; at 1e-10 none was off by more than 2.7e-10 (60,000 pairs).
+    request.gjk_tolerance, request.gjk_max_iterations = 1e-10, 1000
     return float(coal.distance(shape, placement, link, where, request, coal.DistanceResult()))
 
 
@@ -44,6 +47,26 @@ def _coal_distance(shape: object, placement: object, a: np.ndarray, b: np.ndarra
     st.floats(0.1, 2.0),
 )
 @example(np.zeros(3), np.array([1.0, 0, 0]), 0.05, "cylinder", np.array([0.5, 0.5, 0]), np.array([0, 0, 1.0]), 0.1, 1.0)
+@example(  # coal at gjk_tolerance 1e-14 answered -DBL_MAX here; ours and a dense sampling 0.16859
+    np.array([-0.17449029014143203, -0.9796310731387348, 0.1110009755976824]),
+    np.array([0.0232490863274053, 0.362778517071344, -0.9441608974782605]),
+    0.06701152827069486,
+    "cylinder",
+    np.array([0.7773153329544802, -0.07644847588919945, -0.2780463449649675]),
+    np.array([-0.4219837428614759, 0.6995557839077577, -0.46995560051672536]),
+    0.45074732896295466,
+    0.9926141857383397,
+)
+@example(  # coal at 1e-14 answered 0.0807; ours and a dense sampling 0.11145
+    np.array([0.5862109544998262, 0.0597069099168519, -0.730539255363527]),
+    np.array([0.933052897285598, -0.4112048285546348, 0.7777378380717432]),
+    0.048325507721949754,
+    "cylinder",
+    np.array([0.9140462711105881, 0.5805921742773295, -0.6972710642681883]),
+    np.array([-0.24495370180305853, 0.17932097308892292, 0.9907843120214974]),
+    0.4549792010564728,
+    1.3834955555239772,
+)
 def test_link_clearance_matches_coal(
     a: np.ndarray,
     b: np.ndarray,

@@ -33,7 +33,7 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
     frame = model.getFrameId(tip)
     radius = float(task["mechanism"]["link_radius"])
     request = coal.DistanceRequest()
-    request.gjk_tolerance = 1e-12
+    request.gjk_tolerance = 1e-10  # tighter makes GJK fail on some pairs (see test_solids)
     shapes = []
     for obstacle in task["obstacles"]:
         if "sphere" in obstacle:
