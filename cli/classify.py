@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
 
@@ -26,6 +27,48 @@ def _numbers(text: str, option: str, count: int | None) -> list[float]:
     return values
 
 
+def _table(rows: Sequence[tuple[str, ...]]) -> None:
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    for row in rows:
+        sys.stdout.write("  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip() + "\n")
+
+
+def _classify_urdf_task(file: Path, json_out: bool) -> None:
+    """A URDF task: planar triples and Figure 3's class of parallel cylinders; for every solid the
+    links the shell bound allows and those a search found touching (obstacles/spatial_classes.py)."""
+    from xjac.obstacles.disks import solids_of
+    from xjac.obstacles.spatial_classes import classify_spatial
+    from xjac.resolve.start import solve_start
+    from xjac.task.entry import load_task
+
+    problem = load_task(file).problem
+    start, _ = solve_start(problem)
+    report = classify_spatial(problem.chain, solids_of(problem.obstacles), start, problem.joint_limits)  # type: ignore[arg-type]
+    if json_out:
+        emit_json(report)
+        return
+    triples = ", ".join(
+        f"joints {t['joints'][0]}-{t['joints'][2]} (bars {', '.join(f'{b:.4g}' for b in t['bars'])})"
+        for t in report["triples"]
+    )
+    sys.stdout.write(f"{report['joints']} joints; planar triples: {triples or 'none'}\n")
+    rows = [("name", "kind", "class", "distance", "links", "touching", "recommended")]
+    for o in report["obstacles"]:
+        triple = o["triple"]
+        rows.append(
+            (
+                o["name"],
+                o["kind"],
+                o["class"] or "-",
+                f"{triple['distance']:.4g}" if triple else "-",
+                ",".join(map(str, o["links_possible"])) or "-",
+                ",".join(map(str, o["links_touching"])) or "-",
+                next(iter(o["recommended_criterion"]), "none"),
+            )
+        )
+    _table(rows)
+
+
 def classify(
     file: Annotated[
         Path | None, typer.Argument(help="A task file or an obstacles file (mechanism.links, obstacles).")
@@ -46,7 +89,11 @@ def classify(
         from xjac.obstacles.classes import classify as run_classify
         from xjac.obstacles.disks import Disk
         from xjac.task.build import load_obstacles
+        from xjac.task.entry import spatial_file
 
+        if file is not None and spatial_file(file):
+            _classify_urdf_task(file, json_out)
+            return
         if file is not None:
             chain, disks = load_obstacles(file)
         else:
@@ -83,9 +130,5 @@ def classify(
                     criterion,
                 )
             )
-        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
         sys.stdout.write(f"links {report['links']}\n")
-        for row in rows:
-            sys.stdout.write(
-                "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip() + "\n"
-            )
+        _table(rows)

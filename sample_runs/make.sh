@@ -20,7 +20,7 @@ for task in tasks/*.yaml; do
   name=$(basename "$task" .yaml)
   run "$name" "$name"
   case "$name" in
-    avoid_class*) run "$name" "$name.pinv" --method pseudoinverse ;;
+    avoid_class*|figure1_cylinder) run "$name" "$name.pinv" --method pseudoinverse ;;
   esac
 done
 python sample_runs/plot_timing.py && echo "switch_timed_speeds.png: written"
@@ -32,4 +32,7 @@ xjac analyze sample_runs/tray_level.mcap --plot sample_runs/tray_level.png > /de
 xjac atlas tasks/four_link_atlas.yaml --plot sample_runs/four_link_atlas.atlas.png > /dev/null && echo "four_link_atlas.atlas.png: written"
 for name in laps_ex3_1 panda_circle; do
   xjac compare "tasks/$name.yaml" -o "sample_runs/$name.compare.csv" --plot "sample_runs/$name.compare.png" > "sample_runs/$name.compare.txt" && echo "$name.compare: written"
+done
+for log in figure1_cylinder figure1_cylinder.pinv; do
+  xjac analyze "sample_runs/$log.mcap" --plot "sample_runs/$log.png" > /dev/null; echo "$log.png: written"
 done

@@ -24,7 +24,12 @@ from xjac.task.urdf_read import read_urdf
 
 pin = pytest.importorskip("pinocchio")
 
-ROBOTS = [("panda.urdf", "panda_hand_tcp"), ("iiwa14.urdf", "iiwa_link_ee")]
+ROBOTS = [
+    ("panda.urdf", "panda_hand_tcp"),
+    ("iiwa14.urdf", "iiwa_link_ee"),
+    ("figure1.urdf", "tool"),
+    ("figure1.urdf", "wrist_center"),
+]
 
 
 def pinocchio_pose_and_jacobian(urdf: Path, tip: str, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -31,7 +31,7 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     frame = model.getFrameId(tip)
-    radius = float(task["mechanism"]["link_radius"])
+    radius = float(task["mechanism"].get("link_radius", 0.0))
     request = coal.DistanceRequest()
     request.gjk_tolerance = 1e-10  # tighter makes GJK fail on some pairs (see test_solids)
     shapes = []
@@ -50,6 +50,7 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
     least = np.inf
     for message in read_log(log).messages["/joint_states"]:
         q = np.array([joint["position"] for joint in message["joints"]])
+        q = np.concatenate([q, np.zeros(model.nq - q.size)])  # joints past the tip frame do not move it
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         points = [data.oMi[i].translation for i in range(1, model.njoints)] + [data.oMf[frame].translation]

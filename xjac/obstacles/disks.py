@@ -41,13 +41,31 @@ def solids_of(obstacles: Obstacles) -> tuple[Solid, ...]:
     return tuple(o for o in obstacles if not isinstance(o, Disk))
 
 
-def top_view(obstacles: Obstacles) -> list[tuple[str, tuple[float, float], float]]:
-    """(name, centre (x, y), radius) of what a plot of the plane (or a spatial arm's top view) can
-    draw as a circle: disks, spheres, and cylinders whose axis is vertical."""
+#: the projections a plot of a spatial arm can take: the two coordinates it keeps
+VIEWS = {"top": (0, 1), "front": (0, 2), "side": (1, 2)}
+
+
+def best_view(points: FloatArray) -> str:
+    """The view of points (..., 3) in which their bounding box is largest: an arm moving in a
+    vertical plane is seen from the front or the side, not from above."""
+    flat = np.asarray(points, dtype=float).reshape(-1, 3)
+    spread = flat.max(axis=0) - flat.min(axis=0) if flat.size else np.zeros(3)
+    return max(VIEWS, key=lambda name: float(spread[VIEWS[name][0]] * spread[VIEWS[name][1]]) + 1e-12 * (name == "top"))
+
+
+def top_view(obstacles: Obstacles, view: str = "top") -> list[tuple[str, tuple[float, float], float]]:
+    """(name, centre in the view's coordinates, radius) of what a plot of the plane (or of a
+    spatial arm seen in `view`) can draw as a circle: disks, spheres, and cylinders whose axis is
+    along the line of sight."""
+    keep = VIEWS[view]
+    sight = 3 - sum(keep)  # the dropped coordinate
     out = []
     for o in obstacles:
-        if isinstance(o, Disk) or isinstance(o, Sphere) or (isinstance(o, Cylinder) and abs(float(o.axis[2])) > 0.999):
+        along = isinstance(o, Cylinder) and abs(float(o.axis[sight])) > 0.999
+        if isinstance(o, Disk):
             out.append((o.name, (float(o.center[0]), float(o.center[1])), float(o.radius)))
+        elif isinstance(o, Sphere | Cylinder) and (isinstance(o, Sphere) or along):
+            out.append((o.name, (float(o.center[keep[0]]), float(o.center[keep[1]])), float(o.radius)))
     return out
 
 

@@ -215,12 +215,12 @@ def _z_onto(v: FloatArray) -> dict[str, float]:
     return {"x": float(axis[0] * math.sin(half)), "y": float(axis[1] * math.sin(half)), "z": 0.0, "w": math.cos(half)}
 
 
-def _solid_entity(solid: Any, width: float) -> dict[str, Any]:
+def _solid_entity(solid: Any, width: float, text: str = "") -> dict[str, Any]:
     """A sphere, a capsule (a cylinder with spherical ends) or a cylinder (an infinite one drawn LONG
     long) as a world-fixed entity, labelled."""
     color = dict(OBSTACLE_COLOR)
     anchor = _anchor(solid)
-    label = [_label(float(anchor[0]), float(anchor[1]), float(anchor[2]), color, solid.name)]
+    label = [_label(float(anchor[0]), float(anchor[1]), float(anchor[2]), color, text or solid.name)]
     if hasattr(solid, "axis"):  # a cylinder
         length = float(solid.length) if np.isfinite(solid.length) else LONG
         cylinder = {
@@ -261,9 +261,15 @@ def _at(point: FloatArray, orientation: dict[str, float] = IDENTITY) -> dict[str
     return _pose(float(point[0]), float(point[1]), float(point[2]), orientation)
 
 
-def spatial_scene(segments: list[FloatArray], path_points: FloatArray, solids: tuple[Any, ...] = ()) -> dict[str, Any]:
+def spatial_scene(
+    segments: list[FloatArray],
+    path_points: FloatArray,
+    solids: tuple[Any, ...] = (),
+    labels: dict[str, str] | None = None,
+) -> dict[str, Any]:
     """A spatial arm (link k a cylinder in its frame, from its joint to `segments[k]`, the next joint
-    in link k's frame), its obstacles and the reference path in three-space, at t = 0."""
+    in link k's frame), its obstacles (labelled with `labels[name]`, else the name: a cylinder's
+    class across a planar triple) and the reference path in three-space, at t = 0."""
     lengths = [float(np.linalg.norm(v)) for v in segments]
     width = 0.04 * max(max(lengths), 1e-3)
     entities = []
@@ -294,5 +300,5 @@ def spatial_scene(segments: list[FloatArray], path_points: FloatArray, solids: t
         "indices": [],
     }
     entities.append(_entity(0, "world", "reference_path", False, lines=[line]))
-    entities += [_solid_entity(solid, width) for solid in solids]
+    entities += [_solid_entity(solid, width, (labels or {}).get(solid.name, "")) for solid in solids]
     return {"deletions": [], "entities": entities}

@@ -17,6 +17,7 @@ from xjac.events import Event, SingularityHit
 from xjac.kinematics.chain import planar_only
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import disks_of, solids_of
+from xjac.obstacles.spatial_classes import triple_labels
 from xjac.problem import Problem
 from xjac.recording.frames import FrameModel, frame_model
 from xjac.recording.json_text import Template, columns, float_texts
@@ -136,12 +137,14 @@ class _SampleEncoder:
         return topics, payloads
 
 
-def _scene(problem: Problem, points: FloatArray) -> dict[str, Any]:
-    """The /scene at t = 0: the arm, the obstacles and the reference path."""
+def _scene(problem: Problem, points: FloatArray, theta0: FloatArray) -> dict[str, Any]:
+    """The /scene at t = 0: the arm, the obstacles (a cylinder across a planar triple labelled with
+    its class at the start, theta0) and the reference path."""
     chain = problem.chain
     if isinstance(chain, SpatialChain):
         ends = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
-        return spatial_scene(ends, points[:, :3], solids_of(problem.obstacles))
+        solids = solids_of(problem.obstacles)
+        return spatial_scene(ends, points[:, :3], solids, triple_labels(chain, solids, theta0))
     obstacles = [(d.name, d.center, d.radius) for d in disks_of(problem.obstacles)]
     return static_scene(planar_only(chain, "the log").links, obstacles, points[:, :2])
 
@@ -152,7 +155,7 @@ def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0]
     description = robot_description(problem.chain, problem.name, problem.joint_limits)
     out = [
-        (0, "/scene", _dumps(_scene(problem, points))),
+        (0, "/scene", _dumps(_scene(problem, points, run.theta[0]))),
         (0, "/robot_description", _dumps({"data": description})),
     ]
     size = 0.08 * float(np.max(problem.chain.link_lengths))

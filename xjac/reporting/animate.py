@@ -20,7 +20,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
-from xjac.obstacles.disks import top_view
+from xjac.obstacles.disks import VIEWS, best_view, top_view
 from xjac.reporting.analysis import Analysis
 from xjac.reporting.plot import pyplot
 
@@ -62,18 +62,21 @@ def render_frames(
     from PIL import Image
 
     problem, run, sigma = analysis.problem, analysis.trajectory, analysis.sigma_min_Je
-    positions = problem.chain.joint_positions(run.theta)[..., :2]  # (k, n + 1, 2): a spatial arm's top view
-    reference = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]
+    spatial = problem.chain.joint_positions(run.theta)
+    view = best_view(spatial) if problem.chain.dimension == 3 else "top"  # a spatial arm: its widest view
+    keep = list(VIEWS[view])
+    positions = spatial[..., keep]  # (k, n + 1, 2)
+    reference = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, keep]
     plt = pyplot()
     figure = plt.figure(figsize=(5.0, 6.0), dpi=64)
     grid = figure.add_gridspec(2, 1, height_ratios=[4, 1])
     space, strip = figure.add_subplot(grid[0]), figure.add_subplot(grid[1])
     reach = problem.chain.reach
-    space.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="0.7"))
-    shown = top_view(problem.obstacles)
+    space.add_patch(plt.Circle(tuple(positions[0, 0]), reach, fill=False, ls=":", color="0.7"))
+    shown = top_view(problem.obstacles, view)
     for _, center, radius in shown:
         space.add_patch(plt.Circle(center, radius, color="0.45", alpha=0.6))
-    reached = problem.path.reference(run.t)[0][:, :2]
+    reached = problem.path.reference(run.t)[0][:, keep]
     space.plot(reference[:, 0], reference[:, 1], "--", color="0.6", lw=1)
     space.plot(reached[:, 0], reached[:, 1], "-", color="0.3", lw=1)
     every = np.vstack([positions.reshape(-1, 2), reference] + [np.array(center)[None, :] for _, center, _ in shown])
@@ -102,10 +105,12 @@ def render_frames(
             path_line.set_data(positions[: k + 1, -1, 0], positions[: k + 1, -1, 1])
         for j, (when, where, colour, name) in enumerate(markers):
             if when <= time + 1e-9 and j not in drawn:
-                space.plot(where[0], where[1], "x", color=colour, ms=10, mew=2)
-                space.annotate(name, where, fontsize=7, color=colour, xytext=(4, 4), textcoords="offset points")
+                space.plot(where[keep[0]], where[keep[1]], "x", color=colour, ms=10, mew=2)
+                space.annotate(name, where[keep], fontsize=7, color=colour, xytext=(4, 4), textcoords="offset points")
                 drawn.add(j)
-        label.set_text(f"{problem.name}   t = {run.t[k]:.3f} s")
+        label.set_text(
+            f"{problem.name}   t = {run.t[k]:.3f} s" + (f"  ({view} view)" if problem.chain.dimension == 3 else "")
+        )
         cursor.set_xdata([run.t[k], run.t[k]])
         figure.canvas.draw()
         rgba = np.asarray(figure.canvas.buffer_rgba())

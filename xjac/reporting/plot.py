@@ -11,7 +11,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
-from xjac.obstacles.disks import clearances, top_view
+from xjac.obstacles.disks import VIEWS, best_view, clearances, top_view
 from xjac.reporting.analysis import Analysis
 
 
@@ -88,15 +88,18 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     rows = 5 if drift_panel and problem.obstacles else 4  # without obstacles the drift takes their panel
     grid = figure.add_gridspec(rows, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
-    positions = problem.chain.joint_positions(run.theta)[..., :2]  # a spatial arm: its top view (x, y)
+    spatial = problem.chain.joint_positions(run.theta)
+    view = best_view(spatial) if problem.chain.dimension == 3 else "top"  # a spatial arm: its widest view
+    keep = list(VIEWS[view])
+    positions = spatial[..., keep]
     for k in np.linspace(0, run.t.size - 1, min(14, run.t.size)).astype(int):
         shade = 0.25 + 0.75 * k / max(run.t.size - 1, 1)
         space.plot(positions[k, :, 0], positions[k, :, 1], "-o", color=(0.2, 0.4, 0.85, shade), markersize=3)
-    whole = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, :2]  # the tip (no orientation)
+    whole = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, keep]  # the tip (no orientation)
     space.plot(whole[:, 0], whole[:, 1], "--", color="tab:green", lw=1, label="reference path (not reached: dashed)")
-    space.plot(run.target[:, 0], run.target[:, 1], "-", color="tab:green", lw=2, label="reference, reached")
+    space.plot(run.target[:, keep[0]], run.target[:, keep[1]], "-", color="tab:green", lw=2, label="reference, reached")
     space.plot(positions[:, -1, 0], positions[:, -1, 1], ":", color="k", lw=1, label="tip")
-    for name, center, radius in top_view(problem.obstacles):
+    for name, center, radius in top_view(problem.obstacles, view):
         space.add_patch(plt.Circle(center, radius, color="tab:red", alpha=0.5))
         space.annotate(name, center, ha="center")
     events = _events(report, run)
@@ -105,11 +108,13 @@ def write_plot(analysis: Analysis, output: Path) -> None:
         k = min(int(np.searchsorted(run.t, time)), len(tips) - 1)
         space.plot(*tips[k], "x", color=colour, markersize=12, mew=3, label=label)
     reach = problem.chain.reach
-    space.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="gray"))
+    space.add_patch(
+        plt.Circle(tuple(positions[0, 0]), reach, fill=False, ls=":", color="gray")
+    )  # about the first joint
     space.set_aspect("equal")
     _fitted(space, np.vstack([positions.reshape(-1, 2), whole]), reach)
-    view = ", top view" if problem.chain.dimension == 3 else ""
-    space.set_title(f"{report['name']} ({report['method']}, {report['status']}, verdict {report['verdict']}{view})")
+    seen = f", {view} view" if problem.chain.dimension == 3 else ""
+    space.set_title(f"{report['name']} ({report['method']}, {report['status']}, verdict {report['verdict']}{seen})")
     handles, labels = space.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
     space.legend(unique.values(), unique.keys(), loc="lower left", fontsize=7)

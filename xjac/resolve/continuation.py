@@ -39,6 +39,11 @@ NEAR_FLOOR = 1e-3
 #: ... and only where J itself is well conditioned (sigma_min(J), row-scaled, at least this): at a
 #: kinematic fold D H loses rank, and short steps there stall where long ones step over and locate it
 NEAR_ALGORITHMIC = 0.1
+#: ... or where the branch still advances in u (the tangent's u part above this), which no kinematic
+#: fold does: near a kinematic near-singularity two branches also pass close (the Figure 1 arm's
+#: class III example stepped 0.25 from one onto the other where sigma_min(J) was 0.01 and
+#: sigma_min(J_e) 0.02, and planned the other branch with exit 0: tests/task/test_figure1.py)
+NEAR_TURNING = 0.02
 MIN_STEP = 1e-9
 CORRECTOR_TOLERANCE = 1e-12  # on the row-scaled residual (scale.py): units-free, above round-off
 ARC_TOLERANCE = 1e-14
@@ -429,6 +434,6 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
         result.nodes.append(new)
         node = new
         h = min(1.5 * h, MAX_STEP)
-        if not below and new.sigma_min_J >= NEAR_ALGORITHMIC:  # near an algorithmic near-crossing only
+        if not below and (new.sigma_min_J >= NEAR_ALGORITHMIC or new.tangent[-1] > NEAR_TURNING):
             h = min(h, max(NEAR_STEP * new.sigma_min_Je, NEAR_FLOOR))
     return result

@@ -46,12 +46,12 @@ def collisions(problem: Problem, t: FloatArray, piece: Piece, found_approaches: 
     message = f"collision: link {link} overlaps obstacle {disk.name} at t = {time:.6f} s" + stopped_suffix(stop)
     piece.events.append(Collision(time, message, disk.name, int(link), vector(theta[sample])))
     if inside is None and not self_motion_can_clear(problem, target[sample]):
-        x, y = target[sample]
+        where = ", ".join(f"{v:.4f}" for v in target[sample][: problem.chain.dimension])
         piece.events.append(
             Unavoidable(
                 time,
                 f"avoidance is impossible at t = {time:.6f} s: no configuration with the tip at "
-                f"({x:.4f}, {y:.4f}) clears obstacle {disk.name}",
+                f"({where}) clears obstacle {disk.name}",
                 disk.name,
                 "self-motion",
             )

@@ -19,7 +19,7 @@ from xjac.paths import LAP_CLOSURE, Arc, Hold, Line, Oriented, PathSegment, TipP
 from xjac.problem import Initial, Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
-from xjac.redundancy.spatial_clearance import SpatialClearance
+from xjac.redundancy.spatial_clearance import AxisLineDistance, SpatialClearance
 from xjac.singularities.measures import DEGENERATE_SEEDS, everywhere_singular
 from xjac.task import spec
 from xjac.task.load import Location, Marked, _Problems, is_spatial, read_yaml, validate
@@ -72,6 +72,39 @@ def _spatial_clearance(
     return SpatialClearance("segment", solid.a, solid.b, links, c.nodes)
 
 
+def _link_line_distance(
+    c: spec.LinkLineDistanceSpec, chain: ChainModel, obstacles: Obstacles, loc: Location, checks: Checks
+) -> Any:
+    """Example 3.2's criterion: a point's (a disk's centre's) distance to the line of a link, for a
+    planar chain; for a URDF arm, a cylinder's axis's distance to it (class IV in three-space)."""
+    if c.link > chain.n:
+        checks.add(loc + ("link",), f"link {c.link} is not one of 1..{chain.n}")
+        return K.Sin2()
+    if isinstance(chain, SpatialChain):
+        cylinders = {s.name: s for s in solids_of(obstacles) if isinstance(s, Cylinder)}
+        if c.obstacle is None or c.obstacle not in cylinders:
+            given = "a point" if c.obstacle is None else f"{c.obstacle!r}"
+            checks.add(
+                loc + ("obstacle" if c.obstacle is not None else "point",),
+                f"a URDF arm keeps a link's line from a cylinder's axis: name a cylinder (got {given}; "
+                f"cylinders: {', '.join(cylinders) or 'none'})",
+            )
+            return K.Sin2()
+        if any(chain.prismatic) or chain.link_lengths[c.link - 1] <= 1e-9 * chain.reach:
+            checks.add(loc + ("link",), f"link {c.link} must be a link of nonzero length between revolute joints")
+            return K.Sin2()
+        cylinder = cylinders[c.obstacle]
+        return AxisLineDistance(c.link, cylinder.center, cylinder.axis)
+    point = c.point
+    if c.obstacle is not None:
+        named = {d.name: d for d in disks_of(obstacles)}
+        if c.obstacle not in named:
+            checks.add(loc + ("obstacle",), f"no obstacle named {c.obstacle!r} (defined: {', '.join(named) or 'none'})")
+            return K.Sin2()
+        point = tuple(named[c.obstacle].center)
+    return K.LinkLineDistance(c.link, np.array(point))
+
+
 def _criterion(
     c: spec.Criterion, chain: ChainModel, limits: Any, loc: Location, checks: Checks, disks: Obstacles = ()
 ) -> Any:
@@ -93,19 +126,13 @@ def _criterion(
         return K.Manipulability()
     if c.obstacle_clearance is not None and isinstance(chain, SpatialChain):
         return _spatial_clearance(c.obstacle_clearance, chain, solids_of(disks), loc + ("obstacle_clearance",), checks)
-    if (c.obstacle_clearance is not None or c.link_line_distance is not None) and not isinstance(chain, Chain):
-        checks.add(loc + (c.kind,), f"{c.kind} is a criterion for planar chains (mechanism.links) only")
+    if c.obstacle_clearance is not None and not isinstance(chain, Chain):
+        checks.add(loc + (c.kind,), f"{c.kind} is a criterion for planar chains and URDF arms only")
         return K.Sin2()
     if c.obstacle_clearance is not None and isinstance(chain, Chain):
         return _obstacle_clearance(c.obstacle_clearance, chain, disks_of(disks), loc + ("obstacle_clearance",), checks)
     if c.link_line_distance is not None:
-        if c.link_line_distance.link > chain.n:
-            checks.add(
-                loc + ("link_line_distance", "link"),
-                f"link {c.link_line_distance.link} is not one of 1..{chain.n}",
-            )
-            return K.Sin2()
-        return K.LinkLineDistance(c.link_line_distance.link, np.array(c.link_line_distance.point))
+        return _link_line_distance(c.link_line_distance, chain, disks, loc + ("link_line_distance",), checks)
     spec_c = c.joint_centering
     assert spec_c is not None
     low_high = np.array(limits, dtype=float) if limits is not None else np.tile([-np.pi, np.pi], (chain.n, 1))

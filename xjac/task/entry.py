@@ -58,3 +58,8 @@ def load_task(path: Path) -> LoadedTask:
     task = validate(spec.Task, marked, str(path))
     problem = build(task, task.name or path.stem, marked, str(path))
     return LoadedTask(path, raw.decode("utf-8"), task, problem, marked)
+
+
+def spatial_file(path: Path) -> bool:
+    """Whether the task file at `path` describes a URDF arm (its mechanism names a URDF)."""
+    return is_spatial(read_yaml(path, read_source(path)))

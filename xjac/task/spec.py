@@ -175,7 +175,16 @@ class Empty(Spec):
 
 class LinkLineDistanceSpec(Spec):
     link: JointIndex
-    point: Point
+    #: planar chains: the point whose distance to the link's line is kept (or `obstacle`, a disk's centre)
+    point: Point | None = None
+    #: an obstacle's name: a disk (its centre) for a planar chain, a cylinder (its axis) for a URDF arm
+    obstacle: str | None = None
+
+    @model_validator(mode="after")
+    def _point_or_obstacle(self) -> LinkLineDistanceSpec:
+        if (self.point is None) == (self.obstacle is None):
+            raise ValueError("set exactly one of: point, obstacle")
+        return self
 
 
 class JointCenteringSpec(Spec):
