@@ -36,12 +36,14 @@ def pinocchio_pose_and_jacobian(urdf: Path, tip: str, q: np.ndarray) -> tuple[np
     """Tip position, the 3 x n world-aligned position Jacobian, and the joint placements, by Pinocchio."""
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
+    n = q.size
+    q = np.concatenate([q, np.zeros(model.nq - n)])  # joints past the tip frame (figure1's wrist) do not move it
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
     frame = model.getFrameId(tip)
     J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
-    joints = np.array([data.oMi[i].translation for i in range(1, model.njoints)])
-    return np.array(data.oMf[frame].translation), np.array(J[:3]), joints
+    joints = np.array([data.oMi[i].translation for i in range(1, model.njoints)])[:n]
+    return np.array(data.oMf[frame].translation), np.array(J[:3, :n]), joints
 
 
 @pytest.mark.parametrize(("robot", "tip"), ROBOTS)

@@ -72,6 +72,8 @@ def test_classify_finds_the_triple_and_figure_3s_class(tmp_path: Path) -> None:
     assert bar["class"] == planar["class"] == "III"
     assert bar["triple"]["distance"] == pytest.approx(SCALE * planar["distance"], abs=1e-12)
     assert bar["triple"]["links_impeded"] == [k + 1 for k in planar["links_impeded"]]  # link 1 is the turret
+    # over joint 1's range the cylinder is parallel to the triple only where joint 1 is 0: the start
+    assert bar["triple"]["over_prior_joints"] == {"joints": [1], "samples": 4097, "parallel": 1, "classes": ["III"]}
     assert set(bar["links_touching"]) <= set(bar["links_possible"])
     assert set(bar["links_touching"]) == {3, 4}  # the search finds what the class says can touch
     assert bar["recommended_criterion"] == {"obstacle_clearance": {"obstacle": "bar", "links": [3, 4]}}

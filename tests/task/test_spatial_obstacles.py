@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 
 from tests.conftest import TASKS, frame_z, run_xjac, write
 from xjac.recording.reader import read_log
@@ -25,7 +27,7 @@ def folder(tmp_path: Path) -> Path:
     return tmp_path
 
 
-def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> float:
+def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str, radii: list[float] | None = None) -> float:
     """min over samples, links and solids of coal's distance, joints from the log, links as
     capsules between Pinocchio's joint placements (and the tip frame)."""
     model = pin.buildModelFromUrdf(str(urdf))
@@ -39,11 +41,17 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
         if "sphere" in obstacle:
             s = obstacle["sphere"]
             shapes.append((coal.Sphere(s["radius"]), coal.Transform3s(np.eye(3), np.array(s["center"], float))))
+        elif "capsule" in obstacle:
+            k = obstacle["capsule"]
+            a, b = np.array(k["a"], float), np.array(k["b"], float)
+            shapes.append(
+                (coal.Capsule(k["radius"], float(np.linalg.norm(b - a))), coal.Transform3s(frame_z(b - a), (a + b) / 2))
+            )
         else:
             c = obstacle["cylinder"]
             shapes.append(
                 (
-                    coal.Cylinder(c["radius"], c["length"]),
+                    coal.Cylinder(c["radius"], c.get("length", 1e4)),  # no length: infinite (a long stand-in)
                     coal.Transform3s(frame_z(np.array(c["axis"], float)), np.array(c["center"], float)),
                 )
             )
@@ -54,7 +62,9 @@ def _least_clearance_from_log(log: Path, task: dict, urdf: Path, tip: str) -> fl
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         points = [data.oMi[i].translation for i in range(1, model.njoints)] + [data.oMf[frame].translation]
-        for a, b in zip(points[:-1], points[1:], strict=True):
+        for k, (a, b) in enumerate(zip(points[:-1], points[1:], strict=True)):
+            if radii is not None:
+                radius = radii[k] if k < len(radii) else 0.0
             length = float(np.linalg.norm(b - a))
             if length < 1e-9:
                 link, where = coal.Sphere(radius), coal.Transform3s(np.eye(3), a)
@@ -144,3 +154,81 @@ def test_the_criterion_names_an_obstacle_the_task_has(folder: Path) -> None:
     path = write(folder, "task.yaml", yaml.safe_dump(task, sort_keys=False))
     done = run_xjac("plan", str(path), "--no-log")
     assert done.returncode == 4 and "no obstacle named 'wall'" in done.stderr
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    st.sampled_from(["sphere", "capsule", "cylinder"]),
+    st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=3),
+    st.floats(0.03, 0.15),
+    st.sampled_from(["extended_jacobian", "pseudoinverse"]),
+)
+def test_exit_0_only_when_coal_finds_every_link_clear(
+    tmp_path: Path, kind: str, offset: list[float], radius: float, method: str
+) -> None:
+    """Random solids near the Figure 1 arm's path, both methods: the exit code follows coal's
+    distances recomputed from the log (Pinocchio's joint placements, capsules of the link radius)."""
+    middle = np.array([0.45, 0.0, 0.55]) + np.array(offset)
+    if kind == "sphere":
+        solid = {"sphere": {"center": middle.tolist(), "radius": radius}}
+    elif kind == "capsule":
+        solid = {
+            "capsule": {"a": (middle - [0, 0.2, 0]).tolist(), "b": (middle + [0, 0.2, 0]).tolist(), "radius": radius}
+        }
+    else:
+        solid = {"cylinder": {"center": middle.tolist(), "axis": [0, 1, 0], "radius": radius, "length": 0.6}}
+    task = yaml.safe_load((TASKS / "figure1_cylinder.yaml").read_text())
+    task["mechanism"]["urdf"] = str(TASKS / "robots" / "figure1.urdf")
+    task["mechanism"]["link_radius"] = 0.02
+    task["obstacles"] = [{"name": "bar", **solid}]
+    task["redundancy"]["method"] = method
+    task["settings"]["on_collision"] = "continue"
+    path = tmp_path / "random.yaml"
+    path.write_text(yaml.safe_dump(task))
+    log = tmp_path / "random.mcap"
+    done = run_xjac("plan", str(path), "-o", str(log), "--json", timeout=300)
+    event(f"{method} exit {done.returncode}")
+    if done.returncode == 4:  # the solid covers the base or the start: refused with one marked line
+        assert len(done.stderr.strip().splitlines()) == 1
+        return
+    assert done.returncode in (0, 3), done.stderr
+    independent = _least_clearance_from_log(log, task, TASKS / "robots" / "figure1.urdf", "wrist_center")
+    report = json.loads(done.stdout)
+    if done.returncode == 0:
+        assert independent > -1e-9, independent
+    if independent < -1e-6:
+        assert done.returncode == 3
+        assert any(v["kind"] == "collision" for v in report["violations"])
+    if report["status"] == "completed":
+        assert report["obstacles"][0]["min_clearance"] == pytest.approx(independent, abs=1e-6)
+
+
+def test_the_urdf_collision_cylinders_give_the_link_radii(tmp_path: Path) -> None:
+    """Without mechanism.link_radius each link's capsule takes the radius of the collision cylinder
+    (or capsule) of the body its joint moves; the plan's clearance is coal's with those radii, and a
+    given link_radius overrides them."""
+    urdf = (TASKS / "robots" / "figure1.urdf").read_text()
+    urdf = urdf.replace(
+        '<link name="forearm"/>',
+        '<link name="forearm"><collision><geometry><cylinder radius="0.05" length="0.4"/></geometry></collision></link>',
+    ).replace(
+        '<link name="wrist_center"/>',
+        '<link name="wrist_center"><collision><geometry><capsule radius="0.03" length="0.1"/></geometry></collision></link>',
+    )
+    (tmp_path / "robot.urdf").write_text(urdf)
+    task = yaml.safe_load((TASKS / "figure1_cylinder.yaml").read_text())
+    task["mechanism"]["urdf"] = "robot.urdf"
+    path = tmp_path / "task.yaml"
+    path.write_text(yaml.safe_dump(task))
+    from xjac.task.entry import load_task
+
+    np.testing.assert_allclose(load_task(path).problem.chain.link_radius, [0.0, 0.0, 0.05, 0.03])
+    log = tmp_path / "run.mcap"
+    done = run_xjac("plan", str(path), "-o", str(log), "--json", timeout=300)
+    assert done.returncode == 0, done.stderr
+    independent = _least_clearance_from_log(log, task, tmp_path / "robot.urdf", "wrist_center", [0.0, 0.0, 0.05, 0.03])
+    assert json.loads(done.stdout)["obstacles"][0]["min_clearance"] == pytest.approx(independent, abs=1e-6)
+    task["mechanism"]["link_radius"] = 0.01
+    path.write_text(yaml.safe_dump(task))
+    np.testing.assert_allclose(load_task(path).problem.chain.link_radius, [0.01] * 4)

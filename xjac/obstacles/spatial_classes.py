@@ -11,8 +11,10 @@ from k + 2 to the next point of the chain (the next joint's origin, or the tip).
 plane in a disk; with the disk's centre at distance x (normal to the axis) from joint k's axis,
 `paper_class` of the three bars classifies it as Figure 3 does, the disk's radius grown by the
 largest link radius of the triple (the links are capsules). The class is for the pose the joints
-before the triple give at the task's start: those joints turn the triple's axis, so a plan that
-moves them may tilt the cylinder out of parallel (the class then no longer describes it).
+before the triple give at the task's start; over their range (a grid of PRIOR_SAMPLES values for one
+or two such joints, random ones for more) the report counts the values that keep the cylinder
+parallel and gives the classes there: those joints turn the triple's axis, so a plan that moves them
+may tilt the cylinder out of parallel (the class then no longer describes it).
 
 **Any chain and solid: a proven bound and a witness.** For revolute joints the distance between
 consecutive points of the chain is fixed, so every point of link k lies in the shell
@@ -96,6 +98,44 @@ def _triple_class(chain: SpatialChain, triple: Triple, solid: Cylinder, theta: F
         "spans": spans,
         "class": klass,
         "links_impeded": impeded if klass != "unreachable" else [],
+    }
+
+
+PRIOR_SAMPLES = 4096  # configurations of the joints before a triple, for the class over their range
+
+
+def _prior_grid(chain: SpatialChain, k: int, start: FloatArray, limits: FloatArray | None) -> FloatArray:
+    """Configurations (count, n) varying the joints before joint k+1 over their range (a grid for one
+    or two joints, else random), the others at `start`; the start itself first."""
+    box = _search_box(chain, limits)[:k]
+    if k == 0:
+        return start[None, :]
+    if k <= 2:
+        side = int(PRIOR_SAMPLES ** (1.0 / k))
+        axes = [np.linspace(low, high, side) for low, high in box]
+        values = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, k)
+    else:
+        values = box[:, 0] + (box[:, 1] - box[:, 0]) * np.random.default_rng(0).random((PRIOR_SAMPLES, k))
+    theta = np.repeat(start[None, :], values.shape[0] + 1, axis=0)
+    theta[1:, :k] = values
+    return theta
+
+
+def _over_prior(
+    chain: SpatialChain, triple: Triple, solid: Cylinder, start: FloatArray, limits: FloatArray | None
+) -> dict[str, Any]:
+    """The class over the range of the joints before the triple: how many of their sampled values
+    keep the cylinder parallel to the triple, and the classes there."""
+    k = triple.joints[0] - 1
+    grid = _prior_grid(chain, k, start, limits)
+    _, w, _ = chain.frames(grid)
+    parallel = np.linalg.norm(cross(w[:, k], np.broadcast_to(solid.axis, w[:, k].shape)), axis=-1) <= PARALLEL
+    classes = sorted({_triple_class(chain, triple, solid, theta)["class"] for theta in grid[parallel][:64]})  # type: ignore[index]
+    return {
+        "joints": list(range(1, k + 1)),
+        "samples": int(grid.shape[0]),
+        "parallel": int(parallel.sum()),
+        "classes": classes,
     }
 
 
@@ -228,6 +268,7 @@ def classify_spatial(
             for candidate in triples:
                 triple = _triple_class(chain, candidate, solid, start)
                 if triple is not None:
+                    triple["over_prior_joints"] = _over_prior(chain, candidate, solid, start, limits)
                     break
         possible = links_possible(chain, solid)
         found = witnesses(chain, solid, possible, limits)

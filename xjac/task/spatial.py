@@ -127,8 +127,12 @@ def _timing_with_urdf(task: spec.SpatialTask, velocity: np.ndarray, chain: Spati
     return _timing(task, chain, checks)
 
 
-def _link_radius(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> np.ndarray:
+def _link_radius(task: spec.SpatialTask, chain: SpatialChain, collision: Any, checks: Checks) -> np.ndarray:
+    """The task's link radii; without them, the URDF's collision cylinders' radii (0 where none)."""
     given = task.mechanism.link_radius
+    if given is None:
+        radius = np.zeros(chain.n) if collision is None else np.asarray(collision, dtype=float)
+        return np.where(np.isfinite(radius), radius, 0.0)
     if isinstance(given, list) and len(given) != chain.n:
         checks.add(("mechanism", "link_radius"), f"needs {chain.n} values, one per link (got {len(given)})")
         return np.zeros(chain.n)
@@ -208,7 +212,7 @@ def build_spatial(
     elif task.path.orientation is not None:
         checks.add(("path", "orientation"), "an orientation needs path.frame: pose")
     path = with_laps(_path(task, chain, start, rotation, checks), task.path.laps, chain, task.settings.rate, checks)
-    chain = replace(chain, link_radius=_link_radius(task, chain, checks))
+    chain = replace(chain, link_radius=_link_radius(task, chain, loaded.collision_radius, checks))
     solids = _solids(task, chain, checks)
     built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, solids)
     checks.raise_if_any()

@@ -370,7 +370,9 @@ class SpatialMechanism(Spec):
     base: str | None = None
     joint_limits: list[tuple[Finite, Finite]] | None = None
     #: each link is a capsule of this radius around the segment between its joints (one value, or one per link)
-    link_radius: NonNegative | list[NonNegative] = 0.0
+    #: each link's capsule radius (one value, or one per link); default: the radius of the URDF
+    #: link's collision cylinder or capsule where it has one, else 0
+    link_radius: NonNegative | list[NonNegative] | None = None
 
 
 class SphereSpec(Spec):

@@ -41,6 +41,9 @@ class UrdfChain:
     velocity: FloatArray
     robot: str
     source: bytes
+    #: (n,) the radius of the collision cylinder (or capsule) of the body each joint moves (its child
+    #: link and the links fixed to it), NaN where the URDF gives none
+    collision_radius: FloatArray | None = None
 
 
 def _numbers(element: etree._Element | None, name: str, count: int, where: str, default: str) -> FloatArray:
@@ -128,8 +131,18 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
     by_child, links = _joints(path, root)
     joints = _path_to(path, by_child, links, base, tip)
     origins, axes, prismatic, names, limits, velocity = [], [], [], [], [], []
+    bodies = {link.get("name"): link for link in root.findall("link")}
+    radius: list[float] = []
     pending = np.eye(4)  # fixed joints folded so far
     for joint in joints:
+        child = bodies.get(joint.find("child").get("link"))
+        found = _collision_radius(child, f"{path}:{joint.sourceline}")
+        if joint.get("type") == "fixed" and radius:  # a link fixed to the body the last joint moves
+            radius[-1] = (
+                found if math.isnan(radius[-1]) else max(radius[-1], found) if not math.isnan(found) else radius[-1]
+            )
+        elif joint.get("type") != "fixed":
+            radius.append(found)
         where, kind, name = f"{path}:{joint.sourceline}", joint.get("type"), joint.get("name", "")
         if kind in ("floating", "planar"):
             raise InputError([f"{where}: joint {name!r}: a {kind} joint is not a serial chain's joint"])
@@ -158,7 +171,21 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
         )
     except ModelError as error:
         raise InputError([f"{path}:1: {error}"]) from None
-    return UrdfChain(chain, bounds, np.array(velocity), root.get("name", path.stem), raw)
+    return UrdfChain(chain, bounds, np.array(velocity), root.get("name", path.stem), raw, np.array(radius))
+
+
+def _collision_radius(link: etree._Element | None, where: str) -> float:
+    """The largest radius of the link's collision cylinders and capsules, NaN when it has none."""
+    found = [math.nan]
+    for geometry in [] if link is None else link.iterfind("collision/geometry"):
+        for shape in ("cylinder", "capsule"):
+            element = geometry.find(shape)
+            if element is not None:
+                value = float(_numbers(element, "radius", 1, where, "0")[0])
+                if not (math.isfinite(value) and value >= 0):
+                    raise InputError([f"{where}: collision {shape} radius must be finite and >= 0 (got {value:g})"])
+                found.append(value)
+    return max(found[1:]) if len(found) > 1 else math.nan
 
 
 def _limits(joint: etree._Element, kind: str | None, where: str) -> tuple[float, float]:
