@@ -118,7 +118,7 @@ BAD = {
         lambda t: t["redundancy"]["constraints"]["centred"]["optimal"].update(
             criterion={"link_line_distance": {"link": 2, "point": [0.0, 0.0]}}
         ),
-        "for planar chains (mechanism.links) only",
+        "name a cylinder (got a point; cylinders: none)",
     ),
     "wider limits": (
         lambda t: t["mechanism"].update(joint_limits=[[-4.0, 4.0]] * 7),

@@ -132,6 +132,32 @@ class JointEquality:
         return np.broadcast_to(row, kin.theta.shape[:-1] + (1, kin.chain.n)).copy()
 
 
+@dataclass(frozen=True)
+class JointHeld:
+    """G = theta_k - value: joint k held at `value` (a locked joint, or a wrist kept at an angle)
+    while the others resolve the rest of the redundancy. Joint 1-based."""
+
+    joint: int
+    held: float
+
+    def __post_init__(self) -> None:
+        if self.joint < 1:
+            raise ModelError(f"joint_held.joint: joints are numbered from 1, got {self.joint}")
+
+    def size(self, chain: ChainModel) -> int:
+        if self.joint > chain.n:
+            raise ModelError(f"joint_held.joint: {self.joint} outside 1..{chain.n}")
+        return 1
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        return (kin.theta[..., self.joint - 1] - self.held)[..., None]
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        row = np.zeros(kin.chain.n)
+        row[self.joint - 1] = 1.0
+        return np.broadcast_to(row, kin.theta.shape[:-1] + (1, kin.chain.n)).copy()
+
+
 @dataclass(frozen=True, eq=False)
 class TipNormalThrough:
     """G = (p - tip) . u_n: the point p lies on the line through the tip normal to link n.

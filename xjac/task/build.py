@@ -164,6 +164,15 @@ def _constraint(
             checks.add(where, f"joints are numbered 1..{chain.n} (got [{i}, {j}])")
             i, j = 1, 2
         return C.JointEquality((i, j))
+    if c.joint_held is not None:
+        k, value = c.joint_held.joint, c.joint_held.value
+        if k > chain.n:
+            checks.add(loc + ("joint_held", "joint"), f"joints are numbered 1..{chain.n} (got {k})")
+            return C.JointEquality((1, 2))
+        if limits is not None and not limits[k - 1][0] <= value <= limits[k - 1][1]:
+            low, high = limits[k - 1]
+            checks.add(loc + ("joint_held", "value"), f"{value:g} lies outside joint {k}'s limits [{low:g}, {high:g}]")
+        return C.JointHeld(k, float(value))
     if c.tip_normal_through is not None and not isinstance(chain, Chain):
         checks.add(loc + ("tip_normal_through",), "tip_normal_through is for planar chains (mechanism.links) only")
         return C.JointEquality((1, 2))

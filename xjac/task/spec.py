@@ -239,6 +239,11 @@ class JointEqualitySpec(Spec):
     joints: tuple[JointIndex, JointIndex]
 
 
+class JointHeldSpec(Spec):
+    joint: JointIndex
+    value: Angle
+
+
 class TipNormalThroughSpec(Spec):
     point: Point
 
@@ -246,6 +251,7 @@ class TipNormalThroughSpec(Spec):
 class Constraint(OneOf):
     optimal: OptimalSpec | None = None
     joint_equality: JointEqualitySpec | None = None
+    joint_held: JointHeldSpec | None = None
     tip_normal_through: TipNormalThroughSpec | None = None
     stack: Annotated[list[Constraint], Field(min_length=1)] | None = None
 
