@@ -173,3 +173,17 @@ def test_an_unavoidable_collision_of_a_pose_task_is_reported_not_a_crash(tmp_pat
     report = json.loads(done.stdout)
     messages = [e["message"] for e in report["events"]]
     assert any("avoidance is impossible" in m and "(0.4" in m for m in messages), messages
+
+
+def test_the_pose_task_moves_the_triple_as_the_wrist_centre_task_does(tmp_path: Path) -> None:
+    """All seven joints on a pose (tool along the triple's axes): the self-motion is the triple's,
+    so joints 1-4 are figure1_cylinder's, joints 5 and 6 stay at pi/2, and joint 7 turns the tool
+    back by what the triple turns it (theta_2 + theta_3 + theta_4 + theta_7 constant)."""
+    code, report, joints = _plan(tmp_path, TASKS / "figure1_pose.yaml", "pose")
+    _, _, centre = _plan(tmp_path, TASKS / "figure1_cylinder.yaml", "centre")
+    assert code == 0, report["events"]
+    assert report["max_tracking_error"] < 1e-9 and report["max_constraint_residual"] < 1e-9
+    np.testing.assert_allclose(joints[:, :4], centre, atol=1e-9)
+    np.testing.assert_allclose(joints[:, 4:6], np.pi / 2, atol=1e-9)
+    turn = joints[:, 1] + joints[:, 2] + joints[:, 3] + joints[:, 6]
+    np.testing.assert_allclose(turn, turn[0], atol=1e-9)
