@@ -66,7 +66,9 @@ async function check(path, decompressHandlers) {
         }
       }
     }
-    for (const topic of REQUIRED_TOPICS) if (!counts[topic] && topic !== "/xjac/events") {
+    // a run without events (no hit, no start solve, no switch) has neither /xjac/events nor /log lines
+    const optional = (topic) => topic === "/xjac/events" || (topic === "/log" && !counts["/xjac/events"]);
+    for (const topic of REQUIRED_TOPICS) if (!counts[topic] && !optional(topic)) {
       failures.push(`missing topic ${topic}`);
     }
     const attachments = [];

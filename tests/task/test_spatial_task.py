@@ -53,32 +53,52 @@ def test_plan_analyze_export_a_spatial_task_from_the_log_alone(name: str, tmp_pa
     assert ("tip_rx" in rows[0]) == (name == "panda_pose")
 
 
+def _matrix(frame: dict) -> np.ndarray:
+    q = frame["rotation"]
+    x, y, z, w = q["x"], q["y"], q["z"], q["w"]
+    step = np.eye(4)
+    step[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    step[:3, 3] = [frame["translation"][a] for a in "xyz"]
+    return step
+
+
 def test_a_spatial_log_carries_its_urdf_and_full_transforms(tmp_path: Path) -> None:
+    """/tf names the URDF's own links from base to tip (fixed ones included) and /joint_states its
+    joints, so the URDF as given (attached, with its meshes) plays back from /tf; every frame composed
+    from /tf is where Pinocchio puts that link, and the log's robot description gives the same."""
+    pin = pytest.importorskip("pinocchio")
     log = tmp_path / "panda.mcap"
     assert run_xjac("plan", str(TASKS / "panda_line.yaml"), "-o", str(log)).returncode == 0
     recorded = read_log(log)
     assert recorded.mechanism_urdf == (TASKS / "robots" / "panda.urdf").read_bytes()
     frames = recorded.messages["/tf"][0]["transforms"]
-    assert [f["child_frame_id"] for f in frames] == ["base"] + [f"link{k}" for k in range(1, 8)] + ["tip"]
-    # the tip frame composed from the logged transforms is where the state says the tip is
+    links = [f"panda_link{k}" for k in range(9)] + ["panda_hand", "panda_hand_tcp"]
+    assert [f["child_frame_id"] for f in frames] == links
+    assert [f["parent_frame_id"] for f in frames] == ["world"] + links[:-1]
+    names = [j["name"] for j in recorded.messages["/joint_states"][0]["joints"]]
+    assert names == [f"panda_joint{k}" for k in range(1, 8)]
     loaded = load_task(TASKS / "panda_line.yaml")
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
+    description = pin.buildModelFromXML(recorded.messages["/robot_description"][0]["data"])
+    assert [model.names[i] for i in range(1, model.njoints)] == names
+    for k in (0, len(recorded.messages["/tf"]) // 2, -1):
+        q = np.array([j["position"] for j in recorded.messages["/joint_states"][k]["joints"]])
+        for which in (model, description):
+            data = which.createData()
+            pin.forwardKinematics(which, data, q)
+            pin.updateFramePlacements(which, data)
+            T = np.eye(4)
+            for frame in recorded.messages["/tf"][k]["transforms"]:
+                T = T @ _matrix(frame)
+                expected = data.oMf[which.getFrameId(frame["child_frame_id"])]
+                np.testing.assert_allclose(T[:3, 3], expected.translation, atol=1e-12)
+                np.testing.assert_allclose(T[:3, :3], expected.rotation, atol=1e-12)
     state = recorded.messages["/xjac/state"][-1]
-    last = recorded.messages["/tf"][-1]["transforms"]
-    T = np.eye(4)
-    for frame in last[1:]:
-        q = frame["rotation"]
-        x, y, z, w = q["x"], q["y"], q["z"], q["w"]
-        R = np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-            ]
-        )
-        step = np.eye(4)
-        step[:3, :3], step[:3, 3] = R, [frame["translation"][a] for a in "xyz"]
-        T = T @ step
-    np.testing.assert_allclose(T[:3, 3], state["tip"], atol=1e-12)
+    np.testing.assert_allclose(T[:3, 3], state["tip"], atol=1e-12)  # noqa: F821 (the last frame is the tip)
     assert loaded.problem.chain.n == 7
 
 
@@ -186,3 +206,42 @@ def test_damaged_spatial_task_files_never_give_a_traceback(folder: Path, cut: in
         load_task(path)
     except XjacError as error:
         assert error.lines()[0].startswith(str(path)), error.lines()[0]
+
+
+HOSTILE = """<?xml version="1.0"?>
+<robot name="r">
+  <link name="world"/><link name="a@b"/><link name="q&quot;uote"/><link name="&lt;tag&gt; &amp; é"/>
+  <link name="tool"/>
+  <joint name="j@1" type="revolute"><parent link="world"/><child link="a@b"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j&quot;2" type="revolute"><parent link="a@b"/><child link="q&quot;uote"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="q&quot;uote"/><child link="&lt;tag&gt; &amp; é"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j4" type="revolute"><parent link="&lt;tag&gt; &amp; é"/><child link="tool"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_hostile_urdf_names_reach_the_log_intact(tmp_path: Path) -> None:
+    """Link and joint names with the template's hole character, quotes, markup and a root named
+    world: /tf, /joint_states and the robot description keep them exactly, and analyze reads it."""
+    (tmp_path / "r.urdf").write_text(HOSTILE)
+    task = tmp_path / "task.yaml"
+    task.write_text(
+        "mechanism: {urdf: r.urdf, tip: tool}\npath:\n  frame: position\n  start: [0.9, 0.0, 0.1]\n"
+        "  segments:\n    - {line: {to: [0.8, 0.2, 0.2]}, duration: 1.0}\ninitial: {auto: true, guess: [0.1, 0.5, -0.5, 0.3]}\n"
+        "redundancy: {constraints: {c: {optimal: {criterion: {joint_centering: {}}, goal: minimize}}}}\n"
+    )
+    log = tmp_path / "r.mcap"
+    done = run_xjac("plan", str(task), "-o", str(log))
+    assert done.returncode == 0, done.stderr
+    recorded = read_log(log)
+    frames = recorded.messages["/tf"][0]["transforms"]
+    assert [f["child_frame_id"] for f in frames] == ["a@b", 'q"uote', "<tag> & é", "tool"]
+    assert frames[0]["parent_frame_id"] == "world"  # the root is world itself: no world -> world frame
+    assert [j["name"] for j in recorded.messages["/joint_states"][0]["joints"]] == ["j@1", 'j"2', "j3", "j4"]
+    assert 'name="j&quot;2"' in recorded.messages["/robot_description"][0]["data"]
+    analyzed = run_xjac("analyze", str(log), "--json")
+    assert analyzed.returncode == 0, analyzed.stderr

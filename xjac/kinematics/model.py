@@ -114,3 +114,9 @@ class ChainModel(Protocol):
     def hessian_of(self, kin: Cache) -> FloatArray: ...
 
     def third_of(self, kin: Cache) -> FloatArray: ...
+
+
+def joint_names(chain: ChainModel) -> tuple[str, ...]:
+    """The joints' names as /joint_states gives them: a URDF chain's own, else joint1..jointn."""
+    names = tuple(getattr(chain, "names", ()) or ())
+    return names if len(names) == chain.n else tuple(f"joint{k + 1}" for k in range(chain.n))

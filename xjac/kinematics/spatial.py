@@ -107,6 +107,16 @@ def cross(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 @dataclass(frozen=True, eq=False)
+class NamedFrame:
+    """A frame of the chain as the URDF names it: `offset` (4, 4) from the frame of link `after`
+    (0: the base; k: link k's frame, at joint k after its motion)."""
+
+    name: str
+    after: int
+    offset: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
 class SpatialChain:
     """A serial chain in three-space: `origins` (n, 4, 4) the joints' fixed transforms O_k,
     `axes` (n, 3) their unit axes, `prismatic` (n,) which ones slide, `tip` (4, 4) the fixed tip
@@ -121,6 +131,9 @@ class SpatialChain:
     slide_bound: float = 0.0
     frame: str = "position"  # the task: the tip's position (m = 3), or its pose (m = 6)
     link_radius: FloatArray | None = None  # (n,) each link's capsule radius [length]; None: 0
+    #: the URDF's links from base to tip in order (fixed ones included), as /tf names them; empty:
+    #: base, link1..linkn, tip
+    frames_named: tuple[NamedFrame, ...] = ()
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))
@@ -151,6 +164,19 @@ class SpatialChain:
     @property
     def n(self) -> int:
         return int(self.axes.shape[0])
+
+    @property
+    def named_frames(self) -> tuple[NamedFrame, ...]:
+        """The frames /tf publishes, base first, each after the one before it: the URDF's links on
+        the path (every moving joint's child link right after its parent), or base, link1..n, tip."""
+        if self.frames_named:
+            return self.frames_named
+        eye = np.eye(4)
+        return (
+            NamedFrame("base", 0, eye),
+            *(NamedFrame(f"link{k + 1}", k + 1, eye) for k in range(self.n)),
+            NamedFrame("tip", self.n, self.tip),
+        )
 
     @property
     def m(self) -> int:

@@ -6,14 +6,16 @@ entities move with /tf alone.
 
 - planar: link k turns by theta_k about z, offset along x by r_{k-1}: two numbers a frame per
   sample (the quaternion's z and w).
-- spatial: link k's transform is O_k exp(theta_k [a_k]) (kinematics/spatial.py): its translation
-  and quaternion, seven numbers a frame per sample; the tip's fixed offset E is written as a constant.
+- spatial: the URDF's own link names (the path from base to tip, fixed links included):
+  a moving joint's child is its URDF origin times exp(theta_k [a_k]) (kinematics/spatial.py), its
+  translation and quaternion, seven numbers a frame per sample; a fixed joint's child is constant.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +23,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.model import ChainModel
 from xjac.kinematics.spatial import SpatialChain, quaternions
-from xjac.recording.json_text import columns, float_texts
+from xjac.recording.json_text import columns, float_texts, json_name
 
 IDENTITY = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
 BASE = (
@@ -73,32 +75,61 @@ class PlanarFrames:
         return out + [stamps]
 
 
+def _constant(matrix: FloatArray) -> tuple[str, str]:
+    t, q = matrix[:3, 3], quaternions(matrix[:3, :3])
+    translation = '{"x":' + repr(float(t[0])) + ',"y":' + repr(float(t[1])) + ',"z":' + repr(float(t[2])) + "}"
+    rotation = "{" + ",".join(f'"{a}":{float(v)!r}' for a, v in zip("xyzw", q, strict=True)) + "}"
+    return translation, rotation
+
+
 @dataclass(frozen=True, eq=False)
 class SpatialFrames:
-    """Spatial links: each link's translation and quaternion, per sample; the tip offset constant."""
+    """Spatial links as the URDF names them (chain.named_frames): world -> the root link, then each
+    link relative to the one before it on the path. A moving joint's child is P^-1 O_k exp(theta_k
+    [a_k]) (P the previous frame's fixed offset, so P^-1 O_k is the URDF joint's own origin): its
+    translation and quaternion, seven numbers a frame per sample; a fixed joint's child is constant."""
 
     chain: SpatialChain
 
+    def _steps(self) -> list[tuple[str, str, int, Any]]:
+        """(parent, child, moving joint k (1-based, 0: fixed), the constant matrix) per frame."""
+        frames = self.chain.named_frames
+        out: list[tuple[str, str, int, Any]] = []
+        for before, here in zip(frames[:-1], frames[1:], strict=True):
+            inverse = np.linalg.inv(before.offset)
+            if here.after == before.after:
+                out.append((before.name, here.name, 0, inverse @ here.offset))
+            else:  # the moving joint here.after: its child link (offset I by construction)
+                out.append((before.name, here.name, here.after, inverse))
+        return out
+
     @property
     def templates(self) -> list[str]:
-        n = self.chain.n
-        parents, children = _names(n)
+        root = self.chain.named_frames[0].name
+        out = (
+            []
+            if root == "world"
+            else [BASE.replace('"child_frame_id":"base"', '"child_frame_id":"' + json_name(root) + '"')]
+        )
         moving = ('{"x":@,"y":@,"z":@}', '{"x":@,"y":@,"z":@,"w":@}')
-        out = [BASE] + [_frame(parents[k], children[k], *moving) for k in range(n)]
-        t, q = self.chain.tip[:3, 3], quaternions(self.chain.tip[:3, :3])
-        translation = '{"x":' + repr(float(t[0])) + ',"y":' + repr(float(t[1])) + ',"z":' + repr(float(t[2])) + "}"
-        rotation = "{" + ",".join(f'"{a}":{float(v)!r}' for a, v in zip("xyzw", q, strict=True)) + "}"
-        return out + [_frame(parents[-1], "tip", translation, rotation)]
+        for parent, child, k, matrix in self._steps():
+            out.append(_frame(json_name(parent), json_name(child), *(moving if k else _constant(matrix))))
+        return out
 
     def holes(self, theta: FloatArray, stamps: list[bytes]) -> list[list[bytes]]:
-        """Each frame's stamp, and for each link its translation (3) and quaternion (4)."""
-        n = self.chain.n
+        """Each frame's stamp, and for each moving joint's child its translation (3) and quaternion (4)."""
         t, R = self.chain.link_transforms(theta)
-        values = columns(float_texts(np.concatenate([t, quaternions(R)], axis=-1)), 7 * n)
-        out: list[list[bytes]] = [stamps]
-        for k in range(n):
-            out += [stamps, *values[7 * k : 7 * k + 7]]
-        return out + [stamps]
+        steps = self.chain.named_frames[0].name != "world"
+        out: list[list[bytes]] = [stamps] if steps else []
+        for _, _, k, matrix in self._steps():
+            if not k:
+                out.append(stamps)
+                continue
+            rotation = matrix[:3, :3] @ R[:, k - 1]
+            translation = t[:, k - 1] @ matrix[:3, :3].T + matrix[:3, 3]
+            values = columns(float_texts(np.concatenate([translation, quaternions(rotation)], axis=-1)), 7)
+            out += [stamps, *values]
+        return out
 
 
 FrameModel = PlanarFrames | SpatialFrames

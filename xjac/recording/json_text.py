@@ -12,6 +12,7 @@ repr over random doubles. `Template.fill` then joins a block of messages in one 
 from __future__ import annotations
 
 import importlib
+import json
 from collections.abc import Sequence
 from types import ModuleType
 
@@ -63,6 +64,12 @@ def float_texts(values: FloatArray, engine: ModuleType | None = None, use_engine
 def columns(fields: list[bytes], width: int) -> list[list[bytes]]:
     """Row-major fields of rows `width` wide, as `width` columns."""
     return [fields[j::width] for j in range(width)]
+
+
+def json_name(name: str) -> str:
+    """A name as the inside of a JSON string for a Template: escaped, and its HOLE characters
+    written as \\u0040 (a URDF may name a link anything)."""
+    return json.dumps(name)[1:-1].replace(HOLE, "\\u0040")
 
 
 class Template:

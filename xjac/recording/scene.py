@@ -266,10 +266,13 @@ def spatial_scene(
     path_points: FloatArray,
     solids: tuple[Any, ...] = (),
     labels: dict[str, str] | None = None,
+    frames: tuple[list[str], str] | None = None,
 ) -> dict[str, Any]:
     """A spatial arm (link k a cylinder in its frame, from its joint to `segments[k]`, the next joint
     in link k's frame), its obstacles (labelled with `labels[name]`, else the name: a cylinder's
-    class across a planar triple) and the reference path in three-space, at t = 0."""
+    class across a planar triple) and the reference path in three-space, at t = 0. `frames`: the
+    /tf names of each link's frame and of the tip's (default link1..linkn, tip)."""
+    links, tip_frame = frames if frames is not None else ([f"link{k + 1}" for k in range(len(segments))], "tip")
     lengths = [float(np.linalg.norm(v)) for v in segments]
     width = 0.04 * max(max(lengths), 1e-3)
     entities = []
@@ -286,9 +289,9 @@ def spatial_scene(
                 }
             )
         joint = {"pose": _pose(), "size": _vector(1.6 * width, 1.6 * width, 1.6 * width), "color": dict(JOINT_COLOR)}
-        entities.append(_entity(0, f"link{k + 1}", f"link{k + 1}", True, cylinders=cylinders, spheres=[joint]))
+        entities.append(_entity(0, links[k], f"link{k + 1}", True, cylinders=cylinders, spheres=[joint]))
     tip = {"pose": _pose(), "size": _vector(1.2 * width, 1.2 * width, 1.2 * width), "color": dict(PATH_COLOR)}
-    entities.append(_entity(0, "tip", "tip", True, spheres=[tip]))
+    entities.append(_entity(0, tip_frame, "tip", True, spheres=[tip]))
     line = {
         "type": 0,
         "pose": _pose(),

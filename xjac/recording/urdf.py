@@ -11,7 +11,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain, planar_only
-from xjac.kinematics.model import ChainModel
+from xjac.kinematics.model import ChainModel, joint_names
 from xjac.kinematics.spatial import SpatialChain
 
 WIDTH = 0.05  # of each link's box, as a fraction of the longest link
@@ -79,24 +79,37 @@ def _triple(values: tuple[float, ...] | FloatArray) -> str:
 
 
 def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None = None) -> str:
-    """The robot description of a spatial chain as /tf has its frames (base, link1..linkn, tip;
-    joints joint1..jointn as /joint_states names them): each link a cylinder from its joint to the
-    next joint (or the tip). Unbounded limits are written as continuous joints."""
+    """The robot description of a spatial chain as /tf has its frames (the URDF's links on the path
+    from base to tip, fixed ones included, or base, link1..linkn, tip; joints named as
+    /joint_states names them): each moving link a cylinder from its joint to the next joint (or the
+    tip). Unbounded limits are written as continuous joints."""
     points = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
     width = max(WIDTH * float(max(np.linalg.norm(p) for p in points)), 1e-3)
-    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', '  <link name="base"/>']
-    for k in range(1, chain.n + 1):
-        end = points[k - 1]
-        length = float(np.linalg.norm(end))
+    frames = chain.named_frames
+    names = joint_names(chain)
+    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', f"  <link name={quoteattr(frames[0].name)}/>"]
+    fixed = 0
+    for before, here in zip(frames[:-1], frames[1:], strict=True):
+        k = here.after
+        moving = k != before.after
         visual = ""
-        if length > 0:
+        end = points[k - 1] if moving else np.zeros(3)
+        length = float(np.linalg.norm(end))
+        if moving and length > 0:
             visual = (
                 f'\n    <visual>\n      <origin xyz="{_triple(end / 2)}" rpy="{_triple(_along(end))}"/>\n'
                 f'      <geometry><cylinder radius="{width!r}" length="{length!r}"/></geometry>\n'
                 f'      <material name="link"><color rgba="0.2 0.45 0.8 1"/></material>\n    </visual>\n  '
             )
-        parts.append(f'  <link name="link{k}">{visual}</link>')
-        origin = chain.origins[k - 1]
+        parts.append(f"  <link name={quoteattr(here.name)}>{visual}</link>")
+        inverse = np.linalg.inv(before.offset)
+        origin = inverse @ (chain.origins[k - 1] if moving else here.offset)
+        head = f"    <parent link={quoteattr(before.name)}/>\n    <child link={quoteattr(here.name)}/>\n"
+        place = f'    <origin xyz="{_triple(origin[:3, 3])}" rpy="{_triple(_rpy(origin[:3, :3]))}"/>'
+        if not moving:
+            fixed += 1
+            parts.append(f'  <joint name="xjac_fixed_{fixed}" type="fixed">\n{head}{place}\n  </joint>')
+            continue
         kind = "prismatic" if chain.prismatic[k - 1] else "revolute"
         limit = ""
         if joint_limits is not None and np.all(np.isfinite(joint_limits[k - 1])):
@@ -104,17 +117,10 @@ def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None
             limit = f'\n    <limit lower="{low!r}" upper="{high!r}" effort="0" velocity="0"/>'
         elif kind == "revolute":
             kind = "continuous"
-        parent = "base" if k == 1 else f"link{k - 1}"
         parts.append(
-            f'  <joint name="joint{k}" type="{kind}">\n    <parent link="{parent}"/>\n    <child link="link{k}"/>\n'
-            f'    <origin xyz="{_triple(origin[:3, 3])}" rpy="{_triple(_rpy(origin[:3, :3]))}"/>\n'
+            f'  <joint name={quoteattr(names[k - 1])} type="{kind}">\n{head}{place}\n'
             f'    <axis xyz="{_triple(chain.axes[k - 1])}"/>{limit}\n  </joint>'
         )
-    parts.append('  <link name="tip"/>')
-    parts.append(
-        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{chain.n}"/>\n    <child link="tip"/>\n'
-        f'    <origin xyz="{_triple(chain.tip[:3, 3])}" rpy="{_triple(_rpy(chain.tip[:3, :3]))}"/>\n  </joint>'
-    )
     parts.append("</robot>\n")
     return "\n".join(parts)
 

@@ -15,12 +15,13 @@ from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
 from xjac.kinematics.chain import planar_only
+from xjac.kinematics.model import joint_names
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import disks_of, solids_of
 from xjac.obstacles.spatial_classes import triple_labels
 from xjac.problem import Problem
 from xjac.recording.frames import FrameModel, frame_model
-from xjac.recording.json_text import Template, columns, float_texts
+from xjac.recording.json_text import Template, columns, float_texts, json_name
 from xjac.recording.mcap_stream import StreamWriter
 from xjac.recording.scene import hit_marker, spatial_scene, static_scene
 from xjac.recording.schemas import (
@@ -86,12 +87,12 @@ class _SampleEncoder:
     messages by templates made once (json_text.Template); nothing is held for the whole run.
     """
 
-    def __init__(self, run: Run, frame_model: FrameModel) -> None:
+    def __init__(self, run: Run, frame_model: FrameModel, joint_names: tuple[str, ...]) -> None:
         self.run = run
         n = run.theta.shape[1]
-        names = json.dumps([f"joint{i + 1}" for i in range(n)], separators=(",", ":"))
+        names = "[" + ",".join(f'"{json_name(name)}"' for name in joint_names) + "]"
         self.labels = [json.dumps(name).encode() for name in run.constraint_names]
-        joints = ",".join(f'{{"name":"joint{k + 1}","position":@,"velocity":@}}' for k in range(n))
+        joints = ",".join(f'{{"name":"{json_name(name)}","position":@,"velocity":@}}' for name in joint_names)
         self.joints = Template('{"timestamp":@,"joints":[' + joints + "]}")  # foxglove.JointStates
         has = "true" if run.has_criterion else "false"
         task = ",".join(["@"] * run.tip.shape[1])  # the tip, and its orientation with one
@@ -144,7 +145,10 @@ def _scene(problem: Problem, points: FloatArray, theta0: FloatArray) -> dict[str
     if isinstance(chain, SpatialChain):
         ends = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
         solids = solids_of(problem.obstacles)
-        return spatial_scene(ends, points[:, :3], solids, triple_labels(chain, solids, theta0))
+        named = chain.named_frames
+        links = [next(f.name for f in named if f.after == k + 1) for k in range(chain.n)]
+        frames = (links, named[-1].name)
+        return spatial_scene(ends, points[:, :3], solids, triple_labels(chain, solids, theta0), frames)
     obstacles = [(d.name, d.center, d.radius) for d in disks_of(problem.obstacles)]
     return static_scene(planar_only(chain, "the log").links, obstacles, points[:, :2])
 
@@ -193,7 +197,7 @@ def blocks(run: Run, problem: Problem) -> Iterator[Block]:
     times [ns], payloads), one entry per message. A sample's records come in its topics' order; a
     sparse record follows every sample of its time or earlier (where a stable sort of all records by
     time would place it)."""
-    encoder = _SampleEncoder(run, frame_model(problem.chain))
+    encoder = _SampleEncoder(run, frame_model(problem.chain), joint_names(problem.chain))
     sparse = _sparse_records(run, problem)
     all_ns = np.round(run.t * 1e9).astype(np.int64)
     after = np.searchsorted(all_ns, np.array([r[0] for r in sparse], dtype=np.int64), side="right").tolist()

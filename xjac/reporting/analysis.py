@@ -20,7 +20,7 @@ from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
 from xjac.events import Event, Passage, Switch, point_text
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import planar_only
-from xjac.kinematics.model import ChainModel
+from xjac.kinematics.model import ChainModel, joint_names
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
@@ -94,20 +94,22 @@ def _vector(value: Any, size: int) -> list[float] | None:
     return numbers
 
 
-def _joint_field(message: dict[str, Any], key: str, n: int) -> list[float] | None:
+def _joint_field(message: dict[str, Any], key: str, n: int, names: tuple[str, ...] = ()) -> list[float] | None:
     """Joint `key` (position or velocity) of joints 1..n from a foxglove.JointStates message (joints
-    named joint1..jointn in order), or from the flat arrays of logs written before it (xjac.JointState)."""
+    named as the chain names them, or joint1..jointn, in order), or from the flat arrays of logs
+    written before it (xjac.JointState)."""
     joints = message.get("joints")
     if joints is None:
         return _vector(message.get(key), n)
-    if not isinstance(joints, list) or len(joints) != n:
+    if not isinstance(joints, list) or len(joints) != n or not all(isinstance(j, dict) for j in joints):
         return None
-    if not all(isinstance(j, dict) and j.get("name") == f"joint{k + 1}" for k, j in enumerate(joints)):
+    given = [j.get("name") for j in joints]
+    if given != list(names) and given != [f"joint{k + 1}" for k in range(n)]:
         return None
     return _vector([j.get(key) for j in joints], n)
 
 
-def trajectory(log: RecordedLog, n: int, width: int = 2) -> Trajectory:
+def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] = ()) -> Trajectory:
     """Joint samples with the state samples logged at the same times; malformed ones are dropped
     (and counted in log.losses), never trusted. width is the task's dimension (3 with a tip orientation)."""
     joints = log.messages.get("/joint_states", [])
@@ -122,7 +124,11 @@ def trajectory(log: RecordedLog, n: int, width: int = 2) -> Trajectory:
         state = states.get(time)
         if state is None:
             continue
-        row = (_joint_field(m, "position", n), _joint_field(m, "velocity", n), _vector(state.get("target"), width))
+        row = (
+            _joint_field(m, "position", n, named),
+            _joint_field(m, "velocity", n, named),
+            _vector(state.get("target"), width),
+        )
         name = state.get("constraint")
         if any(part is None for part in row) or not isinstance(name, str):
             malformed += 1
@@ -308,7 +314,7 @@ class Analysis:
 def analyze(log: RecordedLog) -> Analysis:
     """The report of a log; keys shared with `xjac plan --json` mean the same."""
     problem = problem_from_log(log)
-    run = trajectory(log, problem.chain.n, problem.chain.m)
+    run = trajectory(log, problem.chain.n, problem.chain.m, joint_names(problem.chain))
     kin = Kinematics(problem.chain, run.theta)
     residuals = np.zeros(run.t.size)
     sigma_e = np.zeros(run.t.size)

@@ -20,7 +20,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
-from xjac.kinematics.model import ChainModel
+from xjac.kinematics.model import ChainModel, joint_names
 from xjac.recording.reader import RecordedLog
 from xjac.reporting.analysis import _vector, problem_from_log, trajectory
 
@@ -32,7 +32,7 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     """Every column of the table, in order (numbers as float arrays, the constraint as strings)."""
     chain = problem_from_log(log).chain
     n, m = chain.n, chain.m
-    run = trajectory(log, n, m)
+    run = trajectory(log, n, m, joint_names(chain))
     states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
     rows = [states[int(round(time * 1e9))] for time in run.t]
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}

@@ -22,7 +22,7 @@ from lxml import etree
 
 from xjac.arrays import FloatArray
 from xjac.errors import InputError, ModelError
-from xjac.kinematics.spatial import SpatialChain, rotation
+from xjac.kinematics.spatial import NamedFrame, SpatialChain, rotation
 from xjac.task.load import MAX_BYTES, read_source
 
 MOVING = ("revolute", "continuous", "prismatic")
@@ -130,8 +130,11 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
     root = _parse(path, raw)
     by_child, links = _joints(path, root)
     joints = _path_to(path, by_child, links, base, tip)
-    origins, axes, prismatic, names, limits, velocity = [], [], [], [], [], []
+    origins, prismatic, names, limits, velocity = [], [], [], [], []
+    axes: list[np.ndarray] = []
     bodies = {link.get("name"): link for link in root.findall("link")}
+    first = joints[0].find("parent").get("link") if joints else tip
+    named = [NamedFrame(first, 0, np.eye(4))]
     radius: list[float] = []
     pending = np.eye(4)  # fixed joints folded so far
     for joint in joints:
@@ -148,11 +151,14 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
             raise InputError([f"{where}: joint {name!r}: a {kind} joint is not a serial chain's joint"])
         if joint.find("mimic") is not None:
             raise InputError([f"{where}: joint {name!r}: mimic joints are not supported (each joint moves freely)"])
+        child_name = joint.find("child").get("link")
         if kind == "fixed":
             pending = pending @ _origin(joint, where)
+            named.append(NamedFrame(child_name, len(axes), pending.copy()))
             continue
         origins.append(pending @ _origin(joint, where))
         pending = np.eye(4)
+        named.append(NamedFrame(child_name, len(axes) + 1, np.eye(4)))
         axis = _numbers(joint.find("axis"), "xyz", 3, where, "1 0 0")
         if not np.linalg.norm(axis) > 1e-9:
             raise InputError([f"{where}: joint {name!r}: axis: must not be the zero vector"])
@@ -167,7 +173,13 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
     slide = [max(abs(lo), abs(hi)) if np.isfinite([lo, hi]).all() else UNLIMITED for lo, hi in bounds[prismatic]]
     try:
         chain = SpatialChain(
-            np.array(origins), np.array(axes), tuple(prismatic), pending, tuple(names), max(slide, default=0.0)
+            np.array(origins),
+            np.array(axes),
+            tuple(prismatic),
+            pending,
+            tuple(names),
+            max(slide, default=0.0),
+            frames_named=tuple(named),
         )
     except ModelError as error:
         raise InputError([f"{path}:1: {error}"]) from None
