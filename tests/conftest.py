@@ -107,3 +107,10 @@ def frame_z(axis: np.ndarray) -> np.ndarray:
         x = np.cross(z, [0.0, 1.0, 0.0])
     x /= np.linalg.norm(x)
     return np.column_stack([x, np.cross(z, x), z])
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The slow families first (a stable sort: the order within each group is kept), so that on
+    several workers (pytest-xdist) the run ends on short tests rather than waiting for a long one
+    begun last."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -156,9 +156,10 @@ def test_jacobian_derivatives_match_pinocchio_time_variation(robot: str, tip: st
     rng = np.random.default_rng(3)
     for _ in range(10):
         q, v = rng.uniform(-2, 2, chain.n), rng.normal(size=chain.n)
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        rest = np.zeros(model.nq - chain.n)  # joints past the tip frame (figure1's wrist) do not move it
+        pin.computeJointJacobiansTimeVariation(model, data, np.concatenate([q, rest]), np.concatenate([v, rest]))
         pin.updateFramePlacements(model, data)
-        dJ = np.array(pin.getFrameJacobianTimeVariation(model, data, frame, pin.LOCAL_WORLD_ALIGNED))
+        dJ = np.array(pin.getFrameJacobianTimeVariation(model, data, frame, pin.LOCAL_WORLD_ALIGNED))[:, : chain.n]
         np.testing.assert_allclose(np.einsum("akl,l->ak", Kinematics(chain, q).H, v), dJ[:3], atol=1e-12)
         posed = Kinematics(replace(chain, frame="pose"), q)  # the angular rows too (m = 6)
         np.testing.assert_allclose(np.einsum("akl,l->ak", posed.H, v), dJ, atol=1e-12)
