@@ -81,10 +81,6 @@ def plan(
             if method not in METHODS:
                 raise option_error("--method", f"{method!r} is not one of {', '.join(METHODS)}")
             problem = replace(problem, method=method)  # type: ignore[arg-type]  # checked above
-        if ros2:
-            from xjac.kinematics.chain import planar_only
-
-            planar_only(problem.chain, "--ros2")  # before any work: the pair is written together or not at all
         if problem.timing is not None and problem.timing.mode == "retime":
             require_extra("toppra", "timing")  # exit 2 before any work, with the install command
         samples = problem.sample_count

@@ -77,6 +77,33 @@ def test_every_message_of_every_topic_deserializes_and_equals_the_json_log(tmp_p
     assert all(len(p.accelerations) == n for p in trajectory.points)
 
 
+def test_a_urdf_arm_s_bag_has_the_urdf_names_and_the_json_log_s_frames(tmp_path: Path) -> None:
+    """--ros2 for a URDF arm: joint names as the URDF gives them (what a joint_trajectory_controller
+    for the real arm expects), and /tf frame for frame what the JSON log holds."""
+    log, bag = _plan(tmp_path, "panda_line.yaml")
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    logged = json_messages(log)
+    got: dict[str, list] = {}
+    with Reader(bag) as reader:
+        for connection, _, raw in reader.messages():
+            got.setdefault(connection.topic, []).append(store.deserialize_cdr(raw, connection.msgtype))
+    names = [f"panda_joint{k}" for k in range(1, 8)]
+    assert [list(m.name) for m in got["/joint_states"]] == [names] * len(logged["/joint_states"])
+    [trajectory] = got["/joint_trajectory"]
+    assert list(trajectory.joint_names) == names
+    [description] = got["/robot_description"]
+    robot = ElementTree.fromstring(description.data)
+    assert [j.get("name") for j in robot.iter("joint") if j.get("type") != "fixed"] == names
+    for ros, json_frames in zip(got["/tf"], logged["/tf"], strict=True):
+        frames = ros.transforms
+        assert [f.child_frame_id for f in frames] == [f["child_frame_id"] for f in json_frames["transforms"]]
+        assert [f.header.frame_id for f in frames] == [f["parent_frame_id"] for f in json_frames["transforms"]]
+        for ours, theirs in zip(frames, json_frames["transforms"], strict=True):
+            t, q = ours.transform.translation, ours.transform.rotation
+            np.testing.assert_allclose([t.x, t.y, t.z], [theirs["translation"][a] for a in "xyz"], atol=1e-15)
+            np.testing.assert_allclose([q.x, q.y, q.z, q.w], [theirs["rotation"][a] for a in "xyzw"], atol=1e-15)
+
+
 def test_wall_clock_stamps_and_a_bad_stamp(tmp_path: Path) -> None:
     _, bag = _plan(tmp_path, "four_link_line.yaml", "--stamp", "2026-01-01T00:00:00Z")
     store = get_typestore(Stores.ROS2_HUMBLE)

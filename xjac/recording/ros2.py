@@ -1,7 +1,8 @@
 """A ROS 2 companion bag in CDR (mcap-ros2-support), for `ros2 bag play` and a JointTrajectoryController.
 
 Topics: /joint_states (sensor_msgs/msg/JointState, every sample, empty frame_id as ROS leaves it),
-/tf (tf2_msgs/msg/TFMessage: world -> base -> link1 .. linkn -> tip, every sample),
+/tf (tf2_msgs/msg/TFMessage, every sample: planar, world -> base -> link1 .. linkn -> tip; a URDF
+arm, the URDF's own links and joint names, fixed links included, as the JSON log has them),
 /robot_description (std_msgs/msg/String: the chain's URDF, once, with the transient-local
 durability robot_state_publisher offers, recorded in the channel's QoS metadata), and
 /joint_trajectory (trajectory_msgs/msg/JointTrajectory: one message, every sample a point with
@@ -20,8 +21,11 @@ import numpy as np
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.kinematics.chain import planar_only
+from xjac.kinematics.model import joint_names
+from xjac.kinematics.spatial import SpatialChain, quaternions
 from xjac.problem import Problem
-from xjac.recording.urdf import urdf
+from xjac.recording.frames import SpatialFrames
+from xjac.recording.urdf import robot_description
 from xjac.run import Run
 
 TIME = """================================================================================
@@ -140,15 +144,55 @@ def _transforms(links: list[float], theta: list[float], stamp: dict[str, int]) -
     }
 
 
+def _spatial_transforms(
+    chain: SpatialChain, theta: np.ndarray
+) -> list[list[tuple[str, str, list[float], list[float]]]]:
+    """Per sample, (parent, child, translation, quaternion x y z w) of every /tf frame of a URDF arm,
+    as the JSON log has them (frames.SpatialFrames: the URDF's links, fixed ones included)."""
+    steps = SpatialFrames(chain)._steps()  # noqa: SLF001
+    t, R = chain.link_transforms(theta)
+    root = chain.named_frames[0].name
+    out = []
+    for s in range(theta.shape[0]):
+        row = [] if root == "world" else [("world", root, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])]
+        for parent, child, k, matrix in steps:
+            if k:
+                rotation = matrix[:3, :3] @ R[s, k - 1]
+                translation = matrix[:3, :3] @ t[s, k - 1] + matrix[:3, 3]
+            else:
+                rotation, translation = matrix[:3, :3], matrix[:3, 3]
+            row.append((parent, child, translation.tolist(), quaternions(rotation).tolist()))
+        out.append(row)
+    return out
+
+
+def _spatial_message(row: list[tuple[str, str, list[float], list[float]]], stamp: dict[str, int]) -> dict[str, Any]:
+    return {
+        "transforms": [
+            {
+                "header": {"stamp": stamp, "frame_id": parent},
+                "child_frame_id": child,
+                "transform": {
+                    "translation": dict(zip("xyz", translation, strict=True)),
+                    "rotation": dict(zip("xyzw", quaternion, strict=True)),
+                },
+            }
+            for parent, child, translation, quaternion in row
+        ]
+    }
+
+
 def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None:
     """Write the CDR bag crash-safely (the file appears only when complete)."""
     try:
         from mcap_ros2.writer import Writer
     except ImportError:
         raise XjacError("--ros2 needs mcap-ros2-support: pip install 'xjac[ros2]'") from None
-    names = [f"joint{i + 1}" for i in range(run.theta.shape[1])]
+    chain = problem.chain
+    names = list(joint_names(chain))
     times = (np.round(run.t * 1e9).astype(np.int64) + stamp).tolist()
-    links = planar_only(problem.chain, "--ros2").links.tolist()
+    spatial = _spatial_transforms(chain, run.theta) if isinstance(chain, SpatialChain) else None
+    links = [] if spatial is not None else planar_only(chain, "--ros2").links.tolist()
     accelerations = run.theta_ddot if run.theta_ddot is not None else _differences(run)
     with atomic_output(output) as stream:
         writer = Writer(stream)
@@ -168,7 +212,7 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
             )
             writer._channel_ids["/robot_description"] = channel  # noqa: SLF001
             first = times[0] if times else stamp
-            description = urdf(planar_only(problem.chain, "--ros2"), problem.name, problem.joint_limits)
+            description = robot_description(chain, problem.name, problem.joint_limits)
             writer.write_message("/robot_description", schemas["string"], {"data": description}, first, first)
             writer.write_message(
                 "/joint_trajectory", schemas["trajectory"], _trajectory(run, names, accelerations, first), first, first
@@ -183,7 +227,11 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
                     "effort": [],
                 }
                 writer.write_message("/joint_states", schemas["joints"], state, time_ns, time_ns)
-                transforms = _transforms(links, run.theta[k].tolist(), _stamp(time_ns))
+                transforms = (
+                    _spatial_message(spatial[k], _stamp(time_ns))
+                    if spatial is not None
+                    else _transforms(links, run.theta[k].tolist(), _stamp(time_ns))
+                )
                 writer.write_message("/tf", schemas["tf"], transforms, time_ns, time_ns)
         finally:
             writer.finish()
