@@ -245,3 +245,23 @@ def test_hostile_urdf_names_reach_the_log_intact(tmp_path: Path) -> None:
     assert 'name="j&quot;2"' in recorded.messages["/robot_description"][0]["data"]
     analyzed = run_xjac("analyze", str(log), "--json")
     assert analyzed.returncode == 0, analyzed.stderr
+
+
+def test_joint_centering_straightens_the_iiwa_s_elbow_a_kinematic_fold(tmp_path: Path) -> None:
+    """tasks/iiwa_elbow.yaml: centering drives joints 3-5 to 0, the straight elbow; the plan stops
+    at a kinematic fold there, and Pinocchio's Jacobian at the reported joints is singular too."""
+    pin = pytest.importorskip("pinocchio")
+    log = tmp_path / "elbow.mcap"
+    done = run_xjac("plan", str(TASKS / "iiwa_elbow.yaml"), "-o", str(log), "--json", timeout=300)
+    assert done.returncode == 3, done.stderr
+    report = json.loads(done.stdout)
+    [hit] = report["singularities"]
+    assert (hit["kind"], hit["shape"]) == ("kinematic", "fold")
+    assert hit["time"] == pytest.approx(0.8908, abs=1e-3)
+    np.testing.assert_allclose(hit["joints"][2:5], 0.0, atol=1e-3)
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "iiwa14.urdf"))
+    data = model.createData()
+    q = np.array(hit["joints"])
+    J = pin.computeFrameJacobian(model, data, q, model.getFrameId("iiwa_link_ee"), pin.LOCAL_WORLD_ALIGNED)
+    assert np.linalg.svd(J, compute_uv=False)[-1] < 1e-4
+    assert report["status"] == "stopped" and report["verdict"] == "stopped"
