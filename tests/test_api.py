@@ -29,3 +29,16 @@ def test_the_public_api_is_curated() -> None:
     assert {"load_task", "plan", "analyze", "Run", "Problem"} <= set(xjac.__all__)
     for name in xjac.__all__:
         assert getattr(xjac, name) is not None
+
+
+def test_the_package_docstring_s_example_runs(monkeypatch) -> None:  # noqa: ANN001
+    """Regression: the docstring loaded tasks/three_bar_line.yaml, which does not exist."""
+    import textwrap
+
+    import xjac
+
+    code = textwrap.dedent(str(xjac.__doc__).split("stay fast):", 1)[1])
+    monkeypatch.chdir(ROOT)
+    namespace: dict[str, object] = {}
+    exec(compile(code, "xjac.__doc__", "exec"), namespace)  # noqa: S102 (the docs' own example)
+    assert namespace["run"].acceptable  # type: ignore[attr-defined]

@@ -1,9 +1,10 @@
-"""xjac: redundancy resolution for planar redundant arms by the extended Jacobian (Baillieul).
+"""xjac: redundancy resolution for redundant arms (planar chains and URDF arms) by the extended
+Jacobian (Baillieul).
 
 The public API (each part is imported on first use, so `import xjac` and `xjac --help` stay fast):
 
     from xjac import load_task, plan
-    problem = load_task("tasks/three_bar_line.yaml")
+    problem = load_task("tasks/ex3_1_manipulability.yaml")
     run = plan(problem)
     print(run.status, run.acceptable, [hit.message for hit in run.singularities])
 """

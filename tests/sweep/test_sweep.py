@@ -83,6 +83,26 @@ def test_a_bad_axis_path_is_one_marked_line(tmp_path: Path) -> None:
     assert done.returncode == 4 and done.stderr.strip().splitlines() == lines and not (tmp_path / "x.csv").exists()
 
 
+def test_an_axis_may_not_overwrite_a_column_or_another_axis(tmp_path: Path) -> None:
+    """Regression: an axis on `id` ended in a traceback (KeyError: its values replaced the rows'
+    ids); two axes on one field silently kept the second's values. Both are one marked line each."""
+    path = _sweep(
+        tmp_path,
+        "  - {field: id, values: [1, 2]}\n"
+        '  - {field: "obstacles[0].radius", values: [0.1]}\n'
+        '  - {field: "obstacles[0].radius", values: [0.2]}\n',
+    )
+    with pytest.raises(InputError) as caught:
+        load_sweep(path)
+    lines = caught.value.lines()
+    assert len(lines) == 2
+    assert "'id' is a column of the sweep's table" in lines[0]
+    assert "swept twice (also at axes.1)" in lines[1] and lines[1].startswith(f"{path}:")
+    assert XJAC
+    done = subprocess.run([XJAC, "sweep", str(path), "-o", str(tmp_path / "x.csv")], capture_output=True, text=True)
+    assert done.returncode == 4 and "Traceback" not in done.stderr and not (tmp_path / "x.csv").exists()
+
+
 def test_the_console_script_runs_the_example_sweep(tmp_path: Path) -> None:
     assert XJAC
     out = tmp_path / "example.parquet"

@@ -14,25 +14,7 @@ from xjac.errors import InputError, XjacError
 from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
 from xjac.task.load import Marked
-from xjac.task.sweep import Variant, read_base, variant_problem, variant_record
-
-#: The columns after the variant's id and parameters, in order.
-METRICS = (
-    "status",
-    "exit_code",
-    "verdict",
-    "violations",
-    "hits",
-    "hit_kinds",
-    "first_hit_time",
-    "min_clearance",
-    "collision",
-    "max_tracking_error",
-    "max_joint_speed",
-    "duration",
-    "error",
-    "wall_time",
-)
+from xjac.task.sweep import METRICS, Variant, read_base, variant_problem, variant_record
 
 
 @functools.lru_cache(maxsize=8)

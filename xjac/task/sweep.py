@@ -30,6 +30,25 @@ from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, 
 
 FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
 MAX_VARIANTS = 1_000_000
+#: The table's columns after the variant's id and parameters, in order (xjac/sweep/rows.py).
+METRICS = (
+    "status",
+    "exit_code",
+    "verdict",
+    "violations",
+    "hits",
+    "hit_kinds",
+    "first_hit_time",
+    "min_clearance",
+    "collision",
+    "max_tracking_error",
+    "max_joint_speed",
+    "duration",
+    "error",
+    "wall_time",
+)
+#: Column names of the table an axis's field may not take (it would overwrite them).
+RESERVED = ("id", "log", *METRICS)
 
 
 class GridSpec(spec.Spec):
@@ -125,7 +144,18 @@ def load_sweep(path: Path) -> Sweep:
     base_marked = read_yaml(base, read_source(base))
     axes: list[tuple[Location, str]] = [(("axes", k), axis.field) for k, axis in enumerate(sweep.axes)]
     axes += [(("random", "ranges", name), name) for name in (sweep.random.ranges if sweep.random else {})]
+    seen: dict[str, Location] = {}
     for loc, text in axes:
+        if text in RESERVED:
+            problems.add(
+                loc, f"{text!r} is a column of the sweep's table (id, log and the results); sweep another field"
+            )
+            continue
+        if text in seen:
+            first = ".".join(map(str, seen[text]))
+            problems.add(loc, f"{text!r} is swept twice (also at {first}): one axis a field")
+            continue
+        seen[text] = loc
         try:
             where = field_location(text)
         except ValueError as error:
