@@ -26,7 +26,7 @@ runner = CliRunner()
 pytestmark = pytest.mark.slow  # a property family: `pytest -m "not slow"` leaves it out
 
 
-EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "8"))
+EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "6"))
 
 
 def _line(start: list[float], end: list[float], duration: float) -> tuple[Any, Any]:

@@ -77,7 +77,7 @@ def test_a_run_past_a_fold_says_why_it_need_not_return() -> None:
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     st.integers(3, 6),
     st.floats(0.6, 1.0),

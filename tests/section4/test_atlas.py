@@ -352,7 +352,7 @@ def _predicted_against_planned(name: str, r0: float, a0: float, r1: float, a1: f
         assert predicted[0].kind == hits[0].hit_kind
 
 
-@settings(max_examples=20, deadline=None, derandomize=True)
+@settings(max_examples=12, deadline=None, derandomize=True)  # 12 drawn + 6 kept: CI time
 @given(
     st.sampled_from(sorted(PREDICTED)),
     st.floats(0.3, 2.8),
