@@ -24,11 +24,11 @@ import numpy as np
 from bench.baseline import euler_pinv_loop, sin2_condition, solve_ivp_extended, three_bar_tip
 from bench.writer import process_ratio
 from xjac.kinematics.chain import Chain
+from xjac.numerics.kernel import available
 from xjac.paths import Line, PathSegment, TipPath, sample_times
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
-from xjac.redundancy.kernel import available
 from xjac.resolve.planner import plan
 
 REPEATS = 7

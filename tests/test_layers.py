@@ -18,7 +18,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("arrays", "atomic", "roots"),
     ("kinematics",),
     ("paths", "redundancy"),
-    ("singularities", "obstacles"),
+    ("numerics", "singularities", "obstacles"),
     ("section4", "events"),
     ("problem", "run"),
     ("resolve",),

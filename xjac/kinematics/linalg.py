@@ -158,7 +158,7 @@ def robust_solve(A: FloatArray, b: FloatArray, floor: float = 1e-12) -> FloatArr
             x[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
         except np.linalg.LinAlgError:
             # LU met an exactly zero pivot that the determinant, written out, missed by round-off
-            # (a start exactly at a kinematic singularity; found by tests/redundancy/test_kernel.py):
+            # (a start exactly at a kinematic singularity; found by tests/numerics/test_backends.py):
             # those systems are ill after all
             exact = np.array([_lu_singular(a) for a in A[good]])
             good_index = np.flatnonzero(good)

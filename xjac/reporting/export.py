@@ -59,7 +59,9 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         values = [_vector([state.get(key)], 1) for state in rows]
         if any(value is None for value in values):
             raise LogError(f"{log.path}: some state messages have no valid {key}; nothing exported")
-        out["residual" if key == "constraint_residual" else key] = np.array([v[0] for v in values], dtype=float)  # type: ignore[index]
+        out["residual" if key == "constraint_residual" else key] = np.array(
+            [float(v[0]) for v in values if v is not None]
+        )
     recomputed = chain.task_error(tips, run.target)  # the tracking error of the tips the table carries
     off = np.abs(recomputed - out["tracking_error"]) > CONSISTENT * chain.reach
     if np.any(off):

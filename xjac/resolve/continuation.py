@@ -20,11 +20,11 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.kinematics.model import ChainModel
+from xjac.numerics.backend import Backend
+from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.paths import Geometry
 from xjac.redundancy.constraints import Constraint, extended_jacobian
-from xjac.redundancy.kernel import Compiled
 from xjac.redundancy.scale import cached_row_scale
 from xjac.roots import brent_minimize, brent_root
 
@@ -92,11 +92,19 @@ class Branch:
     chain: ChainModel
     constraint: Constraint
     geometry: Geometry
-    compiled: Compiled | None = None  # the compiled kernel for this constraint (kernel.py), when in use
+    backend: Backend | None = None  # the plan's backend for this constraint (numerics/); None: numpy
     scale: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scale", cached_row_scale(self.chain, self.constraint))
+        if self.backend is None:
+            object.__setattr__(self, "backend", NumpyBackend(self.chain, self.constraint, self.scale))
+
+    @property
+    def numerics(self) -> Backend:
+        """The backend (set in __post_init__)."""
+        assert self.backend is not None
+        return self.backend
 
     def residual(self, kin: Kinematics, u: FloatArray) -> FloatArray:
         """[f - c(u); G] / scale, shape (..., n)."""
@@ -115,32 +123,15 @@ class Branch:
         column = np.zeros((self.chain.n, 1))
         m = self.chain.m
         column[:m, 0] = -self.geometry.tangent(u) / self.scale[:m]
-        if self.compiled is not None:
-            F, J_e = self.compiled.system(z[:-1], self.geometry.point(u))
-            return F, np.hstack([J_e, column])
-        kin = Kinematics(self.chain, z[:-1])
-        return self.residual(kin, u), np.hstack([self.jacobian(kin), column])
+        F, J_e = self.numerics.system(z[:-1], self.geometry.point(u))
+        return F, np.hstack([J_e, column])
 
     def node(self, z: FloatArray, previous_tangent: FloatArray, D: FloatArray | None = None) -> Node:
         """A Node at converged z; its tangent is oriented along `previous_tangent`."""
         if D is None:
             D = self.evaluate(z)[1]
-        if self.compiled is not None:
-            tangent, det, s_j, s_e = self.compiled.node_measures(D, previous_tangent)
-            return Node(z[:-1].copy(), float(z[-1]), tangent, det, s_j, s_e)
-        rhs = np.zeros(z.size)
-        rhs[-1] = 1.0
-        tangent = robust_solve(np.vstack([D, previous_tangent]), rhs)
-        tangent /= np.linalg.norm(tangent)
-        J_e = D[:, :-1]
-        return Node(
-            theta=z[:-1].copy(),
-            u=float(z[-1]),
-            tangent=tangent,
-            det_Je=float(np.linalg.det(J_e)),
-            sigma_min_J=float(sigma_min_J(J_e[: self.chain.m])),
-            sigma_min_Je=float(sigma_min(J_e)),
-        )
+        tangent, det, s_j, s_e = self.numerics.node_measures(D, previous_tangent)
+        return Node(z[:-1].copy(), float(z[-1]), tangent, det, s_j, s_e)
 
     def correct(
         self, z_guess: FloatArray, anchor: FloatArray, direction: FloatArray, arc: float
@@ -156,7 +147,7 @@ class Branch:
             if np.max(np.abs(F)) < CORRECTOR_TOLERANCE:
                 return z, D
             system = np.vstack([D, direction])
-            step = robust_solve(system, -F) if self.compiled is None else self.compiled.solve(system, -F)
+            step = self.numerics.solve(system, -F)
             if not np.all(np.isfinite(step)) or np.max(np.abs(step)) > 0.5:
                 return None
             z = z + step

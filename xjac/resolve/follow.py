@@ -14,11 +14,11 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Lost, Passage, Shape, SingularityHit, point_text, singularity_hit, vector
 from xjac.kinematics.cache import Kinematics
+from xjac.numerics.diagnostics import Diagnostics
 from xjac.paths import PathSegment
 from xjac.problem import Problem
-from xjac.redundancy.kernel import Diagnostics
+from xjac.resolve.backends import backend_of
 from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
-from xjac.resolve.fast import kernel_for
 from xjac.resolve.passage import damped_passage
 from xjac.resolve.piece import Piece
 from xjac.resolve.sampling import correct, correct_measured, predict
@@ -105,12 +105,12 @@ JUMP = 0.05  # [rad] a corrected sample this far from its Hermite prediction may
 
 def on_branch(
     branch: Branch, nodes: list[Node], u: FloatArray, velocity: FloatArray
-) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
+) -> tuple[FloatArray, FloatArray, Diagnostics]:
     """Samples at parameters u on the branch continuation traced: Hermite prediction, batched Newton;
     a sample that Newton moved more than JUMP from its prediction is re-reached by marching along the
-    branch from the node before it (it may have landed on another preimage), then corrected. With the
-    compiled kernel, also the samples' diagnostics (`velocity` is x' at them; sampling.correct_measured)."""
-    predicted = predict(nodes, u, branch.compiled)
+    branch from the node before it (it may have landed on another preimage), then corrected. Also the
+    samples' diagnostics (`velocity` is x' at them; sampling.correct_measured)."""
+    predicted = predict(nodes, u, branch.numerics)
     thetas, error, measured = correct_measured(branch, predicted, u, velocity)
     knots = np.array([node.u for node in nodes])
     for k in np.flatnonzero(np.max(np.abs(thetas - predicted), axis=-1) > JUMP):
@@ -119,9 +119,8 @@ def on_branch(
         if reached is not None:
             fixed, fixed_error, again = correct_measured(branch, reached[None, :], u[k : k + 1], velocity[k : k + 1])
             thetas[k], error[k] = fixed[0], fixed_error[0]
-            if measured is not None and again is not None:
-                for mine, its in zip(measured, again, strict=True):
-                    mine[k] = its[0]
+            for mine, its in zip(measured, again, strict=True):
+                mine[k] = its[0]
     return thetas, error, measured
 
 
@@ -131,7 +130,7 @@ def follow_segment(
     """Plan the samples t of one moving segment from theta (at parameter u_from)."""
     settings = problem.settings
     stop = settings.on_singularity == "stop"
-    branch = Branch(problem.chain, problem.constraint, segment.geometry, kernel_for(problem, problem.constraint))
+    branch = Branch(problem.chain, problem.constraint, segment.geometry, backend_of(problem, problem.constraint))
     u, du = segment.parameter(t)
     piece, done = Piece(), 0
     start_error = float(np.max(np.abs(branch.residual(Kinematics(problem.chain, theta), np.array(u_from)))))
@@ -166,7 +165,7 @@ def follow_segment(
             velocity = segment.geometry.tangent(u[chosen]) * du[chosen, None]  # x'(t), as TipPath.reference
             thetas, error, measured = on_branch(branch, found.nodes, u[chosen], velocity)
             good = int(np.argmax(error > settings.tolerance)) if np.any(error > settings.tolerance) else count
-            piece.add(thetas[:good], None, None if measured is None else measured.taken(good))
+            piece.add(thetas[:good], None, measured.taken(good))
             if good < count:
                 time = float(t[done + good])
                 piece.events.append(newton_lost_event(time, float(error[good]), settings.tolerance))

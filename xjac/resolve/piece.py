@@ -8,7 +8,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event
-from xjac.redundancy.kernel import Diagnostics
+from xjac.numerics.diagnostics import Diagnostics
 
 
 @dataclass(eq=False)
@@ -20,7 +20,7 @@ class Piece:
     exact: list[FloatArray] = field(default_factory=list)  # True: theta' = J_e^-1 [x'; 0] later
     events: list[Event] = field(default_factory=list)
     stopped: bool = False
-    #: per chunk, the compiled kernel's diagnostics of its samples, or None (the numpy path)
+    #: per chunk, the backend's diagnostics of its samples, or None (samples off the branch: passages, holds)
     measured: list[Diagnostics | None] = field(default_factory=list)
 
     def add(self, theta: FloatArray, theta_dot: FloatArray | None = None, measured: Diagnostics | None = None) -> None:
@@ -38,7 +38,7 @@ class Piece:
         self.measured += other.measured
 
     def all_measured(self) -> Diagnostics | None:
-        """Every sample's kernel diagnostics, when every chunk has them."""
+        """Every sample's backend diagnostics, when every chunk has them."""
         if not self.measured or any(part is None for part in self.measured):
             return None
         return Diagnostics.joined([part for part in self.measured if part is not None])

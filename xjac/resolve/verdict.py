@@ -23,9 +23,8 @@ from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
-from xjac.redundancy.scale import cached_row_scale
+from xjac.resolve.backends import backend_of
 from xjac.resolve.between import between_violations
-from xjac.resolve.fast import kernel_for
 
 
 def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tuple[float, float]]:
@@ -68,22 +67,15 @@ def _measured(
     problem: Problem, theta: FloatArray, target: FloatArray, labels: np.ndarray, order: Sequence[str], exact: bool
 ) -> tuple[FloatArray, FloatArray]:
     """|f - x| and (exact: the extended Jacobian's constraint) max_i |G_i| / scale_i per sample, by
-    the compiled kernel where the plan uses it, else batched numpy."""
+    the backend of each sample's constraint."""
+    if not exact:
+        return problem.chain.task_error(Kinematics(problem.chain, theta).tip, target), np.zeros(len(theta))
     error, relative = np.zeros(len(theta)), np.zeros(len(theta))
-    left = np.ones(len(theta), dtype=bool)
-    for code in np.unique(labels).tolist() if exact else []:
+    for code in np.unique(labels).tolist():
         mask = labels == code
-        constraint = problem.constraints[order[code]]
-        compiled = kernel_for(problem, constraint)
-        if compiled is not None:
-            error[mask], relative[mask] = compiled.check(theta[mask], target[mask])
-            left &= ~mask
-            continue
-        G = constraint.value(Kinematics(problem.chain, theta[mask]))
-        if G.shape[-1]:  # n = 2 has no constraint components
-            relative[mask] = np.max(np.abs(G / cached_row_scale(problem.chain, constraint)[problem.chain.m :]), axis=-1)
-    if np.any(left):
-        error[left] = problem.chain.task_error(Kinematics(problem.chain, theta[left]).tip, target[left])
+        error[mask], relative[mask] = backend_of(problem, problem.constraints[order[code]]).check(
+            theta[mask], target[mask]
+        )
     return error, relative
 
 

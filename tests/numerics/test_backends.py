@@ -1,6 +1,7 @@
-"""The compiled kernel (numba) against the numpy path it replaces: the same F, J_e, diagnostics and
-verdict measures on random chains, constraints and configurations (singular ones included), the same
-plans on the example tasks, and a clean error or fallback without numba."""
+"""Both numerics backends (numerics/backend.py: numpy and compiled) by the same parametrized tests:
+each gives the reference formulas' F, J_e, diagnostics and verdict measures on random chains,
+constraints and configurations (singular ones included); the two plan the example tasks and random
+tasks alike; the backend choice; a clean error or fallback without numba."""
 
 from __future__ import annotations
 
@@ -19,7 +20,10 @@ from tests.conftest import TASKS, configurations
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
-from xjac.redundancy import kernel
+from xjac.numerics import kernel
+from xjac.numerics.backend import backend_for
+from xjac.numerics.compiled import AUTO_SAMPLES, Compiled, compiled_for
+from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough, extended_jacobian
 from xjac.redundancy.criteria import (
     JointCentering,
@@ -68,12 +72,16 @@ def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
     assert np.max(np.abs(a - b), initial=0.0) <= 1e-10 * max(scale, float(np.max(np.abs(b), initial=0.0)), 1.0)
 
 
-@settings(max_examples=150, deadline=None)
-@given(cases())
-def test_kernel_matches_the_numpy_formulas(case: tuple[Chain, object, np.ndarray]) -> None:
+BACKENDS = {"compiled": Compiled, "numpy": NumpyBackend}
+
+
+@pytest.mark.parametrize("choice", sorted(BACKENDS))
+@settings(max_examples=100, deadline=None)
+@given(case=cases())
+def test_each_backend_matches_the_reference_formulas(choice: str, case: tuple[Chain, object, np.ndarray]) -> None:
     chain, constraint, theta = case
-    compiled = kernel.compiled_for(chain, constraint, cached_row_scale(chain, constraint), "compiled", 1)
-    assert compiled is not None
+    backend = backend_for(chain, constraint, choice, 1)  # type: ignore[arg-type]
+    assert isinstance(backend, BACKENDS[choice])
     scale = cached_row_scale(chain, constraint)
     kin = Kinematics(chain, theta)
     target = np.tile([0.3, -0.2], (len(theta), 1))
@@ -89,7 +97,7 @@ def test_kernel_matches_the_numpy_formulas(case: tuple[Chain, object, np.ndarray
     # three links only those are compared
     rows = slice(None) if chain.n == 3 else slice(0, 2)
     for k in range(len(theta)):
-        F_k, J_k = compiled.system(theta[k], target[k])
+        F_k, J_k = backend.system(theta[k], target[k])
         assert np.all(np.isfinite(F_k)) and np.all(np.isfinite(J_k))
         if defined[k]:
             _close(F_k[rows], F[k, rows])
@@ -105,7 +113,7 @@ def test_kernel_matches_the_numpy_formulas(case: tuple[Chain, object, np.ndarray
     if len(theta) == 0:
         return
     velocity = np.tile([0.4, 0.1], (len(theta), 1))
-    speeds, residual, criterion, s_j, s_e, det, tip, error, relative = compiled.diagnose(theta, target, velocity)
+    speeds, residual, criterion, s_j, s_e, det, tip, error, relative = backend.diagnose(theta, target, velocity)
     rhs = np.zeros(theta.shape)
     rhs[:, :2] = velocity / chain.reach
     regular = np.abs(determinant(J_e)) > 1e-6  # theta' = J_e^-1 [x'; 0] is only stable away from det = 0
@@ -117,7 +125,11 @@ def test_kernel_matches_the_numpy_formulas(case: tuple[Chain, object, np.ndarray
     _close(det, determinant(J_e))
     _close(tip, kin.tip)
     _close(error, np.linalg.norm(kin.tip - target, axis=-1))
-    checked = compiled.check(theta, target)
+    knots = np.array([0.0, 0.5, 1.0])
+    line = theta[0] + knots[:, None]  # nodes on a line of slope 1 in every joint: the cubic is that line
+    predicted = backend.predict(knots, line, np.ones((3, chain.n)), np.zeros(3, dtype=bool), np.array([0.25, 0.8]))
+    _close(predicted, theta[0] + np.array([[0.25], [0.8]]))
+    checked = backend.check(theta, target)
     _close(checked[0], error)
     _close(checked[1], relative)
     if chain.n == 3:  # per-row scales make these depend on the basis beyond three links (see above)
@@ -125,7 +137,7 @@ def test_kernel_matches_the_numpy_formulas(case: tuple[Chain, object, np.ndarray
         _close(relative, np.max(np.abs(F[:, 2:]), axis=-1))
 
 
-def test_constraints_the_kernel_does_not_know_take_the_numpy_path() -> None:
+def test_constraints_the_kernel_does_not_know_take_the_numpy_backend() -> None:
     chain = Chain(np.ones(3))
     unknown = [
         Optimal(Manipulability()),
@@ -134,10 +146,15 @@ def test_constraints_the_kernel_does_not_know_take_the_numpy_path() -> None:
     ]
     for constraint in unknown:
         assert kernel.encode(constraint, chain) is None
-        assert kernel.compiled_for(chain, constraint, np.ones(3), "compiled", 10**6) is None
-    assert kernel.compiled_for(chain, Optimal(Sin2()), np.ones(3), "numpy", 10**6) is None
-    assert kernel.compiled_for(chain, Optimal(Sin2()), np.ones(3), "auto", kernel.AUTO_SAMPLES - 1) is None
-    assert kernel.compiled_for(chain, Optimal(Sin2()), np.ones(3), "auto", kernel.AUTO_SAMPLES) is not None
+        assert compiled_for(chain, constraint, np.ones(3), "compiled", 10**6) is None
+        assert isinstance(backend_for(chain, constraint, "compiled", 10**6), NumpyBackend)  # type: ignore[arg-type]
+    sin2 = Optimal(Sin2())
+    assert compiled_for(chain, sin2, np.ones(3), "numpy", 10**6) is None
+    assert compiled_for(chain, sin2, np.ones(3), "auto", AUTO_SAMPLES - 1) is None
+    assert compiled_for(chain, sin2, np.ones(3), "auto", AUTO_SAMPLES) is not None
+    assert isinstance(backend_for(chain, sin2, "auto", AUTO_SAMPLES - 1), NumpyBackend)
+    assert isinstance(backend_for(chain, sin2, "auto", AUTO_SAMPLES), Compiled)
+    assert backend_for(chain, sin2, "auto", AUTO_SAMPLES) is backend_for(chain, sin2, "auto", 2 * AUTO_SAMPLES)
 
 
 EXAMPLES = ["ex3_1_manipulability", "ex3_2_singular", "ex3_1_closed_chain", "four_link_line", "switch_singular"]

@@ -3,14 +3,16 @@ diagnostics, one sample at a time in compiled loops (numba), for the constraints
 
 The functions below are plain Python written in the subset numba compiles; `load()` compiles them
 (about 50 s, once: cached on disk, a later process loads them in about 0.6 s with numba's import) and returns None
-when numba is not installed, in which case the planner keeps its batched numpy path. Both paths
-compute the same quantities by the same formulas (constraints.py, criteria.py, linalg.py): a test
-plans with both and compares them within the planner's accuracy.
+when numba is not installed, in which case the planner takes the numpy backend. compiled.Compiled
+binds them to a chain and constraint behind backend.Backend; they compute what numpy_backend.py
+computes by the same formulas (constraints.py, criteria.py, linalg.py), and the same parametrized
+tests hold both to the same answers (tests/numerics/test_backends.py).
 
 A constraint is encoded by `encode` as arrays: its kind (KIND_*), and for `optimal` the criterion's
 weighted terms (TERM_*), each with an integer and two n-vectors of parameters. Constraints or
 criteria the kernel does not know (obstacle clearance, manipulability, stacks, blends) encode to
-None, and those samples take the numpy path.
+None, and those samples take the numpy backend. The compiled loops read the encoding by these
+named codes (numba takes module constants as compile-time values).
 """
 
 from __future__ import annotations
@@ -19,14 +21,12 @@ import importlib.util
 import math
 import sys
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.errors import ModelError
 from xjac.kinematics.chain import Chain
-from xjac.kinematics.model import ChainModel
 from xjac.redundancy.constraints import JointEquality, Optimal, TipNormalThrough
 from xjac.redundancy.criteria import JointCentering, JointLimitMargin, LinkLineDistance, Sin2, WeightedSum
 
@@ -121,20 +121,20 @@ def _criterion(theta, p, links, codes, weights, ints, vectors, grad, hess, want_
     for t in range(codes.size):
         w = weights[t]
         code = codes[t]
-        if code == 1:  # sin2: sin 2x = 2 sin x cos x, cos 2x = 1 - 2 sin^2 x
+        if code == TERM_SIN2:  # sin2: sin 2x = 2 sin x cos x, cos 2x = 1 - 2 sin^2 x
             for i in range(1, n):
                 s, c = math.sin(theta[i]), math.cos(theta[i])
                 total += w * s * s
                 grad[i] += w * 2.0 * s * c
                 hess[i, i] += w * 2.0 * (1.0 - 2.0 * s * s)
-        elif code == 2:  # joint centering
+        elif code == TERM_CENTERING:  # joint centering
             for i in range(n):
                 c, width = vectors[t, 0, i], vectors[t, 1, i]
                 z = (theta[i] - c) / width
                 total += w * z * z
                 grad[i] += w * 2.0 * (theta[i] - c) / (width * width)
                 hess[i, i] += w * 2.0 / (width * width)
-        elif code == 3:  # joint limit margin
+        elif code == TERM_LIMITS:  # joint limit margin
             for i in range(n):
                 low, high = vectors[t, 0, i], vectors[t, 1, i]
                 floor = 1e-9 * (high - low)
@@ -143,7 +143,7 @@ def _criterion(theta, p, links, codes, weights, ints, vectors, grad, hess, want_
                 total -= w * math.log(4.0 * a * b / ((high - low) * (high - low)))
                 grad[i] += w * (-1.0 / a + 1.0 / b)
                 hess[i, i] += w * (1.0 / (a * a) + 1.0 / (b * b))
-        else:  # link line distance
+        else:  # TERM_LINK_LINE
             k = ints[t, 0]
             ux = (p[k, 0] - p[k - 1, 0]) / links[k - 1]
             uy = (p[k, 1] - p[k - 1, 1]) / links[k - 1]
@@ -251,7 +251,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
             Je[0, k] = -(p[n, 1] - p[k, 1]) / scale[0]
             Je[1, k] = (p[n, 0] - p[k, 0]) / scale[1]
     g = 0.0
-    if kind == 1:  # joint equality
+    if kind == KIND_JOINT_EQUALITY:  # joint equality
         i, j = ints[0, 0], ints[0, 1]
         F[2] = (theta[i] - theta[j]) / scale[2]
         if want_jacobian:
@@ -260,7 +260,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
             Je[2, i] = 1.0 / scale[2]
             Je[2, j] = -1.0 / scale[2]
         return g
-    if kind == 2:  # tip normal through a point
+    if kind == KIND_TIP_NORMAL:  # tip normal through a point
         ux = (p[n, 0] - p[n - 1, 0]) / links[n - 1]
         uy = (p[n, 1] - p[n - 1, 1]) / links[n - 1]
         px, py = vectors[0, 0, 0], vectors[0, 0, 1]
@@ -722,124 +722,3 @@ def load() -> dict[str, Any] | None:
 
 
 #: settings.kernel auto: the kernel for plans of at least this many samples. Importing numba and
-#: loading the cached kernels costs about 0.6 s a process (measured); on the bench's three-bar the
-#: kernel saves about 4 us a sample against batched numpy, so it repays itself from about 150,000.
-AUTO_SAMPLES = 150_000
-
-
-def _floats(values: FloatArray) -> FloatArray:
-    return np.ascontiguousarray(values, dtype=float)
-
-
-class Diagnostics(NamedTuple):
-    """What the compiled kernel measures per sample at its converged configurations (k samples):
-    the numbers the Run carries, named instead of a bare tuple."""
-
-    theta_dot: FloatArray  # (k, n) theta' = J_e^-1 [x'; 0] [rad/s]
-    residual: FloatArray  # (k,) |G|
-    criterion: FloatArray  # (k,) g (0 without a criterion)
-    sigma_min_J: FloatArray  # (k,) units-free
-    sigma_min_Je: FloatArray  # (k,) units-free (J_e rows scaled)
-    det_Je: FloatArray  # (k,) of the scaled J_e
-    tip: FloatArray  # (k, 2)
-    tip_error: FloatArray  # (k,) |f - x|
-    relative_residual: FloatArray  # (k,) max_i |G_i| / scale_i
-
-    def taken(self, keep: int | np.ndarray) -> Diagnostics:
-        """The first `keep` samples (an int), or those a boolean mask selects."""
-        if isinstance(keep, int):
-            return Diagnostics(*(part[:keep] for part in self))
-        return Diagnostics(*(part[keep] for part in self))
-
-    @staticmethod
-    def joined(parts: list[Diagnostics]) -> Diagnostics:
-        """Chunks of samples end to end."""
-        return Diagnostics(*(np.concatenate([part[i] for part in parts]) for i in range(len(Diagnostics._fields))))
-
-
-@dataclass(frozen=True, eq=False)
-class Compiled:
-    """The compiled kernel bound to one chain, constraint and row scale."""
-
-    entries: dict[str, Any]
-    code: Encoded
-    links: FloatArray
-    scale: FloatArray
-
-    def _args(self) -> tuple[Any, ...]:
-        """The constraint as the kernel functions take it: (links, scale, kind, codes, weights, ints, vectors)."""
-        c = self.code
-        return (self.links, self.scale, c.kind, c.codes, c.weights, c.ints, c.vectors)
-
-    def correct(
-        self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None
-    ) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
-        """Newton per sample (sampling.correct); with the reference velocity, also every sample's
-        diagnostics at its converged configuration (as `diagnose` returns them), else None."""
-        measure = velocity is not None
-        theta, error, out = self.entries["correct"](
-            self._args(),
-            _floats(theta),
-            _floats(targets),
-            _floats(np.zeros((0, 2)) if velocity is None else velocity),
-            measure,
-            goal,
-            iterations,
-        )
-        return theta, error, (Diagnostics(*out) if measure else None)
-
-    def diagnose(self, theta: FloatArray, targets: FloatArray, velocity: FloatArray) -> Diagnostics:
-        """Every sample's Diagnostics at the given configurations."""
-        return Diagnostics(*self.entries["diagnose"](self._args(), _floats(theta), _floats(targets), _floats(velocity)))
-
-    def check(self, theta: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """|f - x| and max_i |G_i| / scale_i per sample (the verdict's measures)."""
-        return self.entries["check"](self._args(), _floats(theta), _floats(targets))
-
-    def solve(self, A: FloatArray, b: FloatArray) -> FloatArray:
-        """linalg.robust_solve for one square system."""
-        return self.entries["solve"](_floats(A), _floats(b))
-
-    def node_measures(self, D: FloatArray, previous: FloatArray) -> tuple[FloatArray, float, float, float]:
-        """Unit tangent, det J_e, sigma_min(J), sigma_min(J_e) of a continuation node."""
-        tangent, det, s_j, s_e = self.entries["node_measures"](_floats(D), _floats(previous))
-        return tangent, float(det), float(s_j), float(s_e)
-
-    def predict(
-        self, knots: FloatArray, values: FloatArray, slopes: FloatArray, linear: np.ndarray, u: FloatArray
-    ) -> FloatArray:
-        """Hermite prediction between continuation nodes (sampling.predict)."""
-        return self.entries["predict"](
-            _floats(knots),
-            _floats(values),
-            _floats(slopes),
-            np.ascontiguousarray(linear, dtype=np.bool_),
-            _floats(u),
-        )
-
-    def system(self, theta: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """F (n,) and J_e (n, n), rows scaled, at one configuration."""
-        return self.entries["system"](self._args(), _floats(theta), _floats(target))
-
-
-def compiled_for(
-    chain: ChainModel, constraint: object, scale: FloatArray, choice: str, samples: int
-) -> Compiled | None:
-    """The kernel for this constraint when settings.kernel (`choice`) and the plan's size ask for it
-    and the kernel knows the constraint; None for the numpy path. `compiled` without numba is a
-    ModelError naming the extra."""
-    if choice == "numpy" or (choice == "auto" and samples < AUTO_SAMPLES):
-        return None
-    if not isinstance(chain, Chain) or chain.orientation:  # the kernel's task is a planar tip alone
-        return None
-    code = encode(constraint, chain)
-    if code is None:
-        return None
-    entries = load()
-    if entries is None:
-        if choice == "compiled":
-            raise ModelError('settings.kernel: "compiled" needs numba: pip install "xjac[fast]" (or kernel: numpy)')
-        return None
-    return Compiled(
-        entries, code, np.ascontiguousarray(chain.links, dtype=float), np.ascontiguousarray(scale, dtype=float)
-    )
