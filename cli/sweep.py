@@ -7,59 +7,33 @@ from typing import Annotated
 
 import typer
 
-from cli.common import ProgressBar, emit_json, exit_codes, require_extra, say
-from xjac.errors import EXIT_WARNINGS
+from cli.exits import exit_codes
+from cli.options import Json, Plot, Table
+from cli.output import finish
+from cli.progress import progress_bar
+
+Opt = typer.Option
+Workers = Annotated[int | None, Opt("--workers", min=1, max=512, help="Local workers [default: one per core].")]
+Scheduler = Annotated[str | None, Opt("--scheduler", help="An existing Dask scheduler, e.g. tcp://host:8786.")]
+Sweep = Annotated[Path, typer.Argument(help="A sweep file: a base task and axes over its fields.", show_default=False)]
 
 
 def sweep(
-    file: Annotated[
-        Path, typer.Argument(help="A sweep file: a base task and axes over its fields.", show_default=False)
-    ],
-    output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="The table: .csv or .parquet [default: NAME.csv].")
-    ] = None,
-    workers: Annotated[
-        int | None, typer.Option("--workers", min=1, max=512, help="Local worker processes [default: one per core].")
-    ] = None,
-    scheduler: Annotated[
-        str | None, typer.Option("--scheduler", help="An existing Dask scheduler, e.g. tcp://host:8786.")
-    ] = None,
-    json_out: Annotated[bool, typer.Option("--json", metavar="", help="Print a summary as one JSON document.")] = False,
-    plot: Annotated[
-        Path | None, typer.Option("--plot", help="Also write a PNG map of --column over the numeric axes.")
-    ] = None,
-    column: Annotated[str, typer.Option("--column", help="The column the map shows.")] = "collision",
-    logs: Annotated[
-        Path | None, typer.Option("--logs", help="Also write every variant's MCAP log into this folder.")
-    ] = None,
+    file: Sweep,
+    output: Table = None,
+    workers: Workers = None,
+    scheduler: Scheduler = None,
+    json_out: Json = False,
+    plot: Plot = None,
+    column: Annotated[str, Opt("--column", help="The column --plot maps over the numeric axes.")] = "collision",
+    logs: Annotated[Path | None, Opt("--logs", help="Also write every variant's MCAP log into this folder.")] = None,
 ) -> None:
     """Plan every variant of a task on Dask, one row each (resumable: rerun to finish an interrupted sweep).
 
-    Exit codes: 0 every variant planned (whatever its verdict: the rows say); 3 some variants were
-    invalid or failed (their rows say why); 2 Dask missing (the `sweep` extra); 4 an invalid sweep
-    file (FILE:LINE:COL) or output.
-    """
-    require_extra("distributed", "sweep")
-    if output is not None and output.suffix.lower() == ".parquet":
-        require_extra("pyarrow", "sweep")
-    if plot is not None:
-        require_extra("matplotlib", "plot")
+    Exit codes: 0 every variant planned (the rows give each verdict); 3 some were invalid or failed (the
+    rows say why); 2 Dask missing (the `sweep` extra); 4 an invalid sweep file (FILE:LINE:COL) or output."""
     with exit_codes():
-        from xjac.sweep.engine import run_sweep
-        from xjac.task.sweep import load_sweep
+        from xjac.commands.sweep import sweep_file
 
-        loaded = load_sweep(file)
-        target = output or Path(f"{loaded.name}.csv")
-        with ProgressBar("variants") as advance:
-            table = run_sweep(loaded, target, workers, scheduler, advance, logs)
-        if plot is not None:
-            from xjac.sweep.plot import write_map
-
-            write_map(table, loaded.fields, column, plot)
-        failed = sum(1 for row in table if row["exit_code"] in (1, 4))
-        summary = {"sweep": str(file), "output": str(target), "variants": len(table), "failed": failed}
-        if json_out:
-            emit_json(summary)
-        say(f"{target}: {len(table)} variants, {failed} invalid or failed")
-    if failed:
-        raise typer.Exit(EXIT_WARNINGS)
+        with progress_bar("variants") as advance:
+            finish(sweep_file(file, output, workers, scheduler, plot, column, logs, advance), json_out)

@@ -24,3 +24,16 @@ def test_the_library_never_imports_the_cli() -> None:
         if "from cli" in path.read_text() or "import cli" in path.read_text()
     ]
     assert offenders == []
+
+
+def test_the_cli_is_thin() -> None:
+    """Every cli module is under 40 lines, imports no numerics (numpy) and no task, log or planner
+    internals: a command parses, calls one xjac.commands function, and prints its Outcome."""
+    for path in sorted((ROOT / "cli").glob("*.py")):
+        text = path.read_text()
+        assert len(text.splitlines()) < 40, f"{path.name}: {len(text.splitlines())} lines"
+        assert "import numpy" not in text, path.name
+        library = {line.split()[1] for line in text.splitlines() if line.strip().startswith("from xjac.")}
+        assert library <= {"xjac.errors", "xjac.version"} | {m for m in library if m.startswith("xjac.commands")}, (
+            f"{path.name} reaches past xjac.commands: {sorted(library)}"
+        )

@@ -25,6 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("task", "recording"),
     ("reporting",),
     ("sweep",),
+    ("commands",),  # what each CLI command does, as one library function
     ("__init__",),  # the public API imports anything below it
 )
 RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}

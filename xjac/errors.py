@@ -60,6 +60,17 @@ class OutputError(XjacError):
     """An output path that cannot be written safely (a folder, the input file, a full disk)."""
 
 
+class UsageError(XjacError):
+    """A command-line value the command cannot take (exit 2, as typer's own usage errors)."""
+
+    exit_code = EXIT_USAGE
+
+
+def option_error(option: str, problem: str) -> InputError:
+    """The one line for a bad command-line value: `(command line):1:1: --option: problem` (exit 4)."""
+    return InputError([f"(command line):1:1: {option}: {problem}"])
+
+
 class Terminated(BaseException):
     """SIGTERM or SIGHUP arrived: unwind like Ctrl-C (partial files removed), exit 128 + signal."""
 

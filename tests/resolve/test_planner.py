@@ -191,7 +191,7 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     )
     plain, _ = correct(branch, cubic, u)
     assert np.max(np.abs(plain - reference)) > 1.0  # the jump this guards against
-    assert predict(sparse, u).shape == cubic.shape
+    assert predict(sparse, u, branch.numerics).shape == cubic.shape
     fixed, error, _ = on_branch(branch, sparse, u, still)
     np.testing.assert_allclose(fixed, reference, atol=1e-9)
     assert np.max(error) < 1e-12

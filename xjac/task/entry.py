@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from xjac.problem import Problem
 from xjac.task import spec
 from xjac.task.build import build, resolved
@@ -39,6 +41,10 @@ class LoadedTask:
     def resolved(self) -> dict[str, Any]:
         """The task with every default filled in, as plain data (loads back to the same spec)."""
         return resolved(self.spec, self.problem.name)
+
+    def resolved_yaml(self) -> str:
+        """`resolved()` as YAML text, keys in the task format's order (`xjac check`)."""
+        return yaml.safe_dump(self.resolved(), sort_keys=False)
 
     @property
     def settings(self) -> dict[str, Any]:

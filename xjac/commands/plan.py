@@ -1,0 +1,104 @@
+"""`xjac plan`: load a task, check its size and outputs before any work, plan, write the log (and
+the ROS 2 bag), and report."""
+
+from __future__ import annotations
+
+import datetime
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from xjac.atomic import check_output
+from xjac.commands.extras import require_extra
+from xjac.commands.outcome import Outcome, Progress, quiet
+from xjac.errors import InputError, PlanningError, UsageError, option_error
+from xjac.problem import METHODS, Problem
+from xjac.recording.ros2 import ros2_path, write_ros2
+from xjac.recording.writer import write_run
+from xjac.reporting.report import plan_report, summary_lines
+from xjac.resolve.planner import plan
+from xjac.task.entry import LoadedTask, load_task
+
+DEFAULT_MAX_SAMPLES = 2_000_000
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """What `xjac plan` was asked: the task, where the log goes (None: TASK's stem + .mcap here),
+    no log at all, a method overriding the task's, a ROS 2 bag beside it with its stamps, and the
+    largest sample count accepted (memory bound)."""
+
+    task: Path
+    output: Path | None = None
+    no_log: bool = False
+    method: str | None = None
+    ros2: bool = False
+    stamp: str = "zero"
+    max_samples: int = DEFAULT_MAX_SAMPLES
+
+
+def stamp_ns(text: str) -> int:
+    """--stamp as nanoseconds since the epoch: zero, now, or an ISO 8601 time (UTC when unzoned)."""
+    if text == "zero":
+        return 0
+    if text == "now":
+        return time.time_ns()
+    try:
+        moment = datetime.datetime.fromisoformat(text.replace("Z", "+00:00"))
+    except ValueError:
+        raise UsageError(f"(command line):1:1: --stamp: {text!r}: expected zero, now, or an ISO 8601 time") from None
+    if moment.tzinfo is None:
+        moment = moment.replace(tzinfo=datetime.timezone.utc)
+    seconds = moment.timestamp()
+    if not 0 <= seconds < 2**31:
+        raise UsageError(f"(command line):1:1: --stamp: {text!r}: must lie between 1970 and 2038 (ROS 2 stamps)")
+    return int(round(seconds * 1e9))
+
+
+def _checked(request: PlanRequest, loaded: LoadedTask) -> tuple[Problem, Path | None]:
+    """The problem to plan (with --method) and the log's path, every bound checked before work."""
+    problem = loaded.problem
+    if problem.timing is not None and problem.timing.mode == "retime":
+        require_extra("toppra", "timing")
+    if request.method is not None:
+        if request.method not in METHODS:
+            raise option_error("--method", f"{request.method!r} is not one of {', '.join(METHODS)}")
+        problem = replace(problem, method=request.method)  # type: ignore[arg-type]  # checked above
+    samples = problem.sample_count
+    if samples > request.max_samples:
+        raise InputError(
+            [
+                f"{loaded.locate(('settings', 'rate'))}: settings.rate: {samples} samples "
+                f"({problem.path.duration:g} s at {problem.settings.rate:g}/s) is more than --max-samples "
+                f"{request.max_samples} (about 1 KB of memory each while planning); lower the rate or raise --max-samples"
+            ]
+        )
+    target = None if request.no_log else request.output or Path(request.task.stem + ".mcap")
+    for path in [] if target is None else [target, ros2_path(target)] if request.ros2 else [target]:
+        check_output(path, (request.task,))
+    return problem, target
+
+
+def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:
+    """Plan the task and write its log; the Outcome's document is the PlanReport (--json)."""
+    if request.no_log and (request.output is not None or request.ros2):
+        raise UsageError("(command line):1:1: --no-log: a log is not written with --no-log: drop -o/--ros2 or --no-log")
+    if request.ros2:
+        require_extra("mcap_ros2", "ros2")
+    offset = stamp_ns(request.stamp)
+    loaded = load_task(request.task)
+    problem, target = _checked(request, loaded)
+    try:
+        with progress(f"planning {problem.name}"):
+            run = plan(problem)
+    except PlanningError as error:
+        raise InputError([f"{loaded.locate(error.field)}: {error}"]) from None
+    messages: list[str] = []
+    if target is not None:
+        with progress(f"writing {target}"):
+            write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
+        if request.ros2:
+            write_ros2(run, problem, ros2_path(target), offset)
+            messages.append(f"  ROS 2 log written to {ros2_path(target)}")
+    report = plan_report(run, str(request.task), None if target is None else str(target), problem).as_dict()
+    return Outcome(report, (), (*messages, *summary_lines(report)), run.acceptable)

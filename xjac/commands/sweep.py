@@ -1,0 +1,71 @@
+"""`xjac sweep` (every variant of a task on Dask, one row each) and `xjac compare` (every method
+from one start, one table)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from xjac.atomic import check_output
+from xjac.commands.extras import require_extra
+from xjac.commands.outcome import Advance, Outcome, Progress, ignore, quiet
+from xjac.sweep.compare import compare, parse_methods, table_lines, write_comparison, write_plot
+from xjac.sweep.engine import run_sweep
+from xjac.sweep.plot import write_map
+from xjac.task.entry import load_task
+from xjac.task.sweep import load_sweep
+
+
+def sweep_file(
+    file: Path,
+    output: Path | None,
+    workers: int | None,
+    scheduler: str | None,
+    plot: Path | None,
+    column: str,
+    logs: Path | None,
+    advance: Advance = ignore,
+) -> Outcome:
+    """Plan every variant into the table (resumable); acceptable when none was invalid or failed."""
+    require_extra("distributed", "sweep")
+    if output is not None and output.suffix.lower() == ".parquet":
+        require_extra("pyarrow", "sweep")
+    if plot is not None:
+        require_extra("matplotlib", "plot")
+    loaded = load_sweep(file)
+    target = output or Path(f"{loaded.name}.csv")
+    table = run_sweep(loaded, target, workers, scheduler, advance, logs)
+    if plot is not None:
+        write_map(table, loaded.fields, column, plot)
+    failed = sum(1 for row in table if row["exit_code"] in (1, 4))
+    summary = {"sweep": str(file), "output": str(target), "variants": len(table), "failed": failed}
+    return Outcome(summary, (), (f"{target}: {len(table)} variants, {failed} invalid or failed",), not failed)
+
+
+def compare_methods(
+    task: Path,
+    methods: str | None,
+    output: Path | None,
+    plot: Path | None,
+    workers: int | None,
+    progress: Progress = quiet,
+) -> Outcome:
+    """Each method's row from the task's own start; acceptable when the task's own method's is."""
+    if plot is not None:
+        require_extra("matplotlib", "plot")
+    if output is not None and output.suffix.lower() == ".parquet":
+        require_extra("pyarrow", "parquet")
+    if (workers or 1) > 1:
+        require_extra("distributed", "sweep")
+    chosen = parse_methods(methods)
+    for target in (output, plot):
+        if target is not None:
+            check_output(target, (task,))
+    problem = load_task(task).problem
+    with progress(f"comparing {len(chosen)} methods on {problem.name}"):
+        result = compare(problem, str(task), chosen, workers)
+    if output is not None:
+        write_comparison(result, output)
+    if plot is not None:
+        write_plot(result, problem, plot)
+    message = f"{task}: {result.verdict_line(problem.method)}"
+    return Outcome(result.as_dict(), tuple(table_lines(result)), (message,), result.acceptable(problem.method))
