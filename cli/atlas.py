@@ -10,7 +10,9 @@ from cli.exits import exit_codes
 from cli.options import Constraint, Json, Plot, Task
 from cli.output import finish
 
-Grid = Annotated[int | None, typer.Option("--grid", min=10, max=400, help="Grid points a side [default: 80; 40].")]
+Grid = Annotated[
+    int | None, typer.Option("--grid", min=10, max=400, help="Grid points a side (default 80; 40 for 4 links).")
+]
 
 
 def atlas(

@@ -11,7 +11,7 @@ from cli.options import Json, Plot, Table, Task
 from cli.output import finish
 from cli.progress import progress
 
-Methods = Annotated[str | None, typer.Option("--methods", help="Comma-separated methods [default: all four].")]
+Methods = Annotated[str | None, typer.Option("--methods", help="Comma-separated methods (default: all four).")]
 Workers = Annotated[int | None, typer.Option("--workers", min=1, max=64, help="Plan on N Dask workers.")]
 
 

@@ -14,5 +14,5 @@ Plot = Annotated[Path | None, typer.Option("--plot", help="Also write a PNG of i
 Output = Annotated[Path, typer.Option("-o", "--output", help="The file to write.", show_default=False)]
 Table = Annotated[Path | None, typer.Option("-o", "--output", help="Also write the table: .csv or .parquet.")]
 Constraint = Annotated[
-    str | None, typer.Option("--constraint", help="Constraint name [default: the active one].", show_default=False)
+    str | None, typer.Option("--constraint", help="Constraint name (default: the active one).", show_default=False)
 ]

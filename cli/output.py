@@ -23,13 +23,13 @@ def emit_json(document: Any) -> None:
 
 
 def finish(outcome: Outcome, json_out: bool) -> None:
-    """Print an Outcome: its messages on stderr, its document (--json) or lines on stdout; exit 3
-    when it is not acceptable."""
-    for line in outcome.messages:
-        say(line)
+    """Print an Outcome: its document (--json) or lines on stdout, then its messages on stderr; exit
+    3 when it is not acceptable."""
     if json_out and outcome.document is not None:
         emit_json(outcome.document)
     else:
         sys.stdout.write("".join(printable(line) + "\n" for line in outcome.lines))
+    for line in outcome.messages:
+        say(line)
     if not outcome.acceptable:
         raise typer.Exit(EXIT_WARNINGS)

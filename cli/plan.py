@@ -17,7 +17,7 @@ Opt = typer.Option
 
 def plan(
     task: Task,
-    output: Annotated[Path | None, Opt("-o", "--output", help="MCAP log [default: TASK's stem + .mcap, here].")] = None,
+    output: Annotated[Path | None, Opt("-o", "--output", help="MCAP log (default: TASK's stem + .mcap, here).")] = None,
     no_log: Annotated[bool, Opt("--no-log", metavar="", help="Plan and report only (not with -o or --ros2).")] = False,
     json_out: Json = False,
     method: Annotated[str | None, Opt("--method", help="Override redundancy.method (e.g. pseudoinverse).")] = None,

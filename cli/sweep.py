@@ -13,7 +13,7 @@ from cli.output import finish
 from cli.progress import progress_bar
 
 Opt = typer.Option
-Workers = Annotated[int | None, Opt("--workers", min=1, max=512, help="Local workers [default: one per core].")]
+Workers = Annotated[int | None, Opt("--workers", min=1, max=512, help="Local workers (default: one per core).")]
 Scheduler = Annotated[str | None, Opt("--scheduler", help="An existing Dask scheduler, e.g. tcp://host:8786.")]
 Sweep = Annotated[Path, typer.Argument(help="A sweep file: a base task and axes over its fields.", show_default=False)]
 

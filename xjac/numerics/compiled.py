@@ -1,7 +1,9 @@
-"""The compiled backend: kernel.py's numba loops bound to one chain, constraint and row scale.
+"""The compiled backend: numba loops bound to one chain, constraint and row scale.
 
-It answers what backend.Backend asks, sample by sample in compiled loops, for the planar chains and
-the constraints `kernel.encode` knows; `compiled_for` says when a plan uses it.
+It answers what backend.Backend asks, sample by sample in compiled loops: kernel.py's for planar
+chains and the constraints `kernel.encode` knows, spatial_kernel.py's for URDF chains with one
+redundant freedom and the constraints `spatial_kernel.encode` knows; `compiled_for` says when a
+plan uses it.
 """
 
 from __future__ import annotations
@@ -14,10 +16,12 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.kinematics.chain import Chain
+from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.kinematics.model import ChainModel
+from xjac.kinematics.spatial import SpatialChain
+from xjac.numerics import kernel, spatial_kernel
 from xjac.numerics.diagnostics import Diagnostics
 from xjac.numerics.hermite import hermite
-from xjac.numerics.kernel import Encoded, encode, load
 
 #: loading the cached kernels costs about 0.6 s a process (measured); on the bench's three-bar the
 #: kernel saves about 4 us a sample against batched numpy, so it repays itself from about 150,000.
@@ -30,29 +34,24 @@ def _floats(values: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True, eq=False)
 class Compiled:
-    """The compiled kernel bound to one chain, constraint and row scale: a backend.Backend."""
+    """Compiled loops bound to one chain and constraint: a backend.Backend. `args` is the encoded
+    chain, row scale and constraint as the loops take them; `m` the task's rows."""
 
     entries: dict[str, Any]
-    code: Encoded
-    links: FloatArray
-    scale: FloatArray
-
-    def _args(self) -> tuple[Any, ...]:
-        """The constraint as the kernel functions take it: (links, scale, kind, codes, weights, ints, vectors)."""
-        c = self.code
-        return (self.links, self.scale, c.kind, c.codes, c.weights, c.ints, c.vectors)
+    args: tuple[Any, ...]
+    m: int
 
     def correct(
         self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
-        """Newton per sample (numpy_backend.NumpyBackend.correct); with the reference velocity, also every sample's
-        diagnostics at its converged configuration (as `diagnose` returns them), else None."""
+        """Newton per sample (numpy_backend.NumpyBackend.correct); with the reference velocity, also every
+        sample's diagnostics at its converged configuration (as `diagnose` returns them), else None."""
         measure = velocity is not None
         theta, error, out = self.entries["correct"](
-            self._args(),
+            self.args,
             _floats(theta),
             _floats(targets),
-            _floats(np.zeros((0, 2)) if velocity is None else velocity),
+            _floats(np.zeros((0, self.m)) if velocity is None else velocity),
             measure,
             goal,
             iterations,
@@ -61,20 +60,28 @@ class Compiled:
 
     def diagnose(self, theta: FloatArray, targets: FloatArray, velocity: FloatArray) -> Diagnostics:
         """Every sample's Diagnostics at the given configurations."""
-        return Diagnostics(*self.entries["diagnose"](self._args(), _floats(theta), _floats(targets), _floats(velocity)))
+        return Diagnostics(*self.entries["diagnose"](self.args, _floats(theta), _floats(targets), _floats(velocity)))
 
     def check(self, theta: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
         """|f - x| and max_i |G_i| / scale_i per sample (the verdict's measures)."""
-        return self.entries["check"](self._args(), _floats(theta), _floats(targets))
+        return self.entries["check"](self.args, _floats(theta), _floats(targets))
 
     def solve(self, A: FloatArray, b: FloatArray) -> FloatArray:
         """linalg.robust_solve for one square system."""
         return self.entries["solve"](_floats(A), _floats(b))
 
     def node_measures(self, D: FloatArray, previous: FloatArray) -> tuple[FloatArray, float, float, float]:
-        """Unit tangent, det J_e, sigma_min(J), sigma_min(J_e) of a continuation node."""
-        tangent, det, s_j, s_e = self.entries["node_measures"](_floats(D), _floats(previous))
-        return tangent, float(det), float(s_j), float(s_e)
+        """Unit tangent, det J_e, sigma_min(J), sigma_min(J_e) of a continuation node (compiled for
+        two task rows; numpy_backend's formula otherwise: a node is not a sample, few are made)."""
+        if self.m == 2:
+            tangent, det, s_j, s_e = self.entries["node_measures"](_floats(D), _floats(previous))
+            return tangent, float(det), float(s_j), float(s_e)
+        rhs = np.zeros(D.shape[1])
+        rhs[-1] = 1.0
+        tangent = robust_solve(np.vstack([D, previous]), rhs)
+        tangent /= np.linalg.norm(tangent)
+        J_e = D[:, :-1]
+        return tangent, float(np.linalg.det(J_e)), float(sigma_min_J(J_e[: self.m])), float(sigma_min(J_e))
 
     def predict(
         self, knots: FloatArray, values: FloatArray, slopes: FloatArray, linear: np.ndarray, u: FloatArray
@@ -93,27 +100,58 @@ class Compiled:
 
     def system(self, theta: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
         """F (n,) and J_e (n, n), rows scaled, at one configuration."""
-        return self.entries["system"](self._args(), _floats(theta), _floats(target))
+        return self.entries["system"](self.args, _floats(theta), _floats(target))
+
+
+def _planar(chain: Chain, constraint: object, scale: FloatArray) -> tuple[tuple[Any, ...], Any] | None:
+    code = kernel.encode(constraint, chain)
+    if code is None or chain.orientation:  # the planar kernel's task is a planar tip alone
+        return None
+    args = (_floats(chain.links), _floats(scale), code.kind, code.codes, code.weights, code.ints, code.vectors)
+    return args, kernel.load
+
+
+def _spatial(chain: SpatialChain, constraint: object, scale: FloatArray) -> tuple[tuple[Any, ...], Any] | None:
+    c = spatial_kernel.encode(constraint, chain)
+    if c is None:
+        return None
+    args = (
+        c.origins,
+        c.axes,
+        c.revolute,
+        c.tip,
+        c.pose,
+        _floats(scale),
+        c.kind,
+        c.codes,
+        c.weights,
+        c.vectors,
+        c.ints,
+        c.value,
+    )
+    return args, spatial_kernel.load
 
 
 def compiled_for(
     chain: ChainModel, constraint: object, scale: FloatArray, choice: str, samples: int
 ) -> Compiled | None:
-    """The kernel for this constraint when settings.kernel (`choice`) and the plan's size ask for it
-    and the kernel knows the constraint; None for the numpy path. `compiled` without numba is a
-    ModelError naming the extra."""
+    """The compiled backend for this constraint when settings.kernel (`choice`) and the plan's size
+    ask for it and a kernel knows the chain and constraint; None for the numpy backend. `compiled`
+    without numba is a ModelError naming the extra."""
     if choice == "numpy" or (choice == "auto" and samples < AUTO_SAMPLES):
         return None
-    if not isinstance(chain, Chain) or chain.orientation:  # the kernel's task is a planar tip alone
+    if isinstance(chain, Chain):
+        found = _planar(chain, constraint, scale)
+    elif isinstance(chain, SpatialChain):
+        found = _spatial(chain, constraint, scale)
+    else:
+        found = None
+    if found is None:
         return None
-    code = encode(constraint, chain)
-    if code is None:
-        return None
+    args, load = found
     entries = load()
     if entries is None:
         if choice == "compiled":
             raise ModelError('settings.kernel: "compiled" needs numba: pip install "xjac[fast]" (or kernel: numpy)')
         return None
-    return Compiled(
-        entries, code, np.ascontiguousarray(chain.links, dtype=float), np.ascontiguousarray(scale, dtype=float)
-    )
+    return Compiled(entries, args, chain.m)

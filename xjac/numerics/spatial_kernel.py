@@ -1,0 +1,617 @@
+"""The compiled per-sample numerics of a spatial chain (a URDF arm) with one redundant freedom:
+Newton on [f - x; G] = 0, J_e and the diagnostics, one sample at a time in numba loops.
+
+The formulas are numpy_backend's for kinematics/spatial.py's chain, written out per sample:
+
+- product of exponentials: q_k, w_k (world joint origins and axes), the tip position p and frame R;
+- J: w_k x (p - q_k) (revolute) or w_k (prismatic), and the angular rows w_k (revolute) for a pose;
+- the task difference: p - x, and for a pose log(R R_x^T) (the SO(3) log by Shepperd's quaternion);
+- with n = m + 1 the null space of J is one unit vector N = c / |c|, c_i = (-1)^(n-1+i) det J_(-i)
+  (the cofactors of a last row): it is oriented so that det [J; N^T] > 0, as null_basis orients its
+  QR basis, so both backends have the same N;
+- Optimal: G = N . grad g and dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b) with
+  q = (J J^T + ridge)^-1 J grad g (constraints.Optimal), the task's second derivatives from the Lie
+  brackets (spatial.hessian_of);
+- joint_equality and joint_held: G = theta_i - theta_j, theta_i - value.
+
+`encode` says which constraints it knows (criteria: joint centering, joint-limit margin and their
+sums); every other one takes the numpy backend. `load()` compiles the functions once (cached on
+disk) after kernel.load(), whose LU solve and Hermite prediction it shares.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.kinematics.spatial import SpatialChain
+from xjac.numerics import kernel
+from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
+from xjac.redundancy.criteria import JointCentering, JointLimitMargin, WeightedSum
+
+KIND_OPTIMAL, KIND_JOINT_EQUALITY, KIND_JOINT_HELD = 0, 1, 2
+TERM_CENTERING, TERM_LIMITS = 1, 2
+TINY = 1e-300
+CHUNK = kernel.CHUNK
+SHIFT = kernel.SHIFT
+prange = range  # numba.prange once compiled (load)
+
+
+@dataclass(frozen=True, eq=False)
+class SpatialEncoded:
+    """A spatial chain and constraint as the compiled loops read them."""
+
+    origins: FloatArray  # (n, 4, 4)
+    axes: FloatArray  # (n, 3)
+    revolute: FloatArray  # (n,) 1.0 for a revolute joint, 0.0 for a prismatic one
+    tip: FloatArray  # (4, 4)
+    pose: int  # 1: the task is the tip's pose (m = 6), 0: its position (m = 3)
+    kind: int
+    codes: np.ndarray  # (T,) int64 TERM_* of each weighted criterion term
+    weights: FloatArray  # (T,)
+    vectors: FloatArray  # (T, 2, n): center/width or low/high
+    ints: np.ndarray  # (2,) int64: the joints of joint_equality, or the held joint
+    value: float  # the held joint's value
+
+
+def _terms(criterion: object, weight: float, n: int, out: list[tuple[int, float, FloatArray]]) -> bool:
+    vectors = np.zeros((2, n))
+    if isinstance(criterion, WeightedSum):
+        return all(_terms(part, weight * w, n, out) for w, part in criterion.terms)
+    if isinstance(criterion, JointCentering):
+        vectors[0], vectors[1] = np.broadcast_to(criterion.center, n), np.broadcast_to(criterion.width, n)
+        out.append((TERM_CENTERING, weight, vectors))
+    elif isinstance(criterion, JointLimitMargin):
+        vectors[0], vectors[1] = np.broadcast_to(criterion.low, n), np.broadcast_to(criterion.high, n)
+        out.append((TERM_LIMITS, weight, vectors))
+    else:
+        return False
+    return True
+
+
+def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
+    """The encoding of a constraint on a spatial chain with n = m + 1, or None where the compiled
+    loops do not know it (another criterion, more than one redundant freedom)."""
+    n = chain.n
+    if chain.redundancy != 1:
+        return None
+    origins, axes = np.ascontiguousarray(chain.origins, dtype=float), np.ascontiguousarray(chain.axes, dtype=float)
+    revolute, tip = np.array([0.0 if p else 1.0 for p in chain.prismatic]), np.ascontiguousarray(chain.tip, dtype=float)
+    pose = int(chain.m == 6)
+    codes, weights, vectors = np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2, n))
+    if isinstance(constraint, JointEquality) and max(constraint.joints) <= n:
+        ints = np.array([constraint.joints[0] - 1, constraint.joints[1] - 1], dtype=np.int64)
+        return SpatialEncoded(
+            origins, axes, revolute, tip, pose, KIND_JOINT_EQUALITY, codes, weights, vectors, ints, 0.0
+        )
+    if isinstance(constraint, JointHeld) and constraint.joint <= n:
+        ints = np.array([constraint.joint - 1, 0], dtype=np.int64)
+        held = float(constraint.held)
+        return SpatialEncoded(origins, axes, revolute, tip, pose, KIND_JOINT_HELD, codes, weights, vectors, ints, held)
+    if isinstance(constraint, Optimal):
+        terms: list[tuple[int, float, FloatArray]] = []
+        if not _terms(constraint.criterion, 1.0, n, terms):
+            return None
+        return SpatialEncoded(
+            origins,
+            axes,
+            revolute,
+            tip,
+            pose,
+            KIND_OPTIMAL,
+            np.array([t[0] for t in terms], dtype=np.int64),
+            np.array([t[1] for t in terms], dtype=float),
+            np.array([t[2] for t in terms], dtype=float).reshape(-1, 2, n),
+            np.zeros(2, dtype=np.int64),
+            0.0,
+        )
+    return None
+
+
+# --- the per-sample functions (numba's subset of Python; compiled by load()) -----------------------
+
+
+def _rotvec(R, out, at):  # noqa: ANN001, ANN202
+    """spatial.rotation_vector of R (3, 3) into out[at:at + 3] (Shepperd's quaternion, w >= 0)."""
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    s0, s1, s2, s3 = 1 + 2 * R[0, 0] - trace, 1 + 2 * R[1, 1] - trace, 1 + 2 * R[2, 2] - trace, 1 + trace
+    pick, top = 0, s0
+    if s1 > top:
+        pick, top = 1, s1
+    if s2 > top:
+        pick, top = 2, s2
+    if s3 > top:
+        pick, top = 3, s3
+    big = 0.5 * math.sqrt(max(top, 1e-300))
+    s = 0.25 / big
+    if pick == 0:
+        x, y, z, w = big, (R[0, 1] + R[1, 0]) * s, (R[0, 2] + R[2, 0]) * s, (R[2, 1] - R[1, 2]) * s
+    elif pick == 1:
+        x, y, z, w = (R[0, 1] + R[1, 0]) * s, big, (R[1, 2] + R[2, 1]) * s, (R[0, 2] - R[2, 0]) * s
+    elif pick == 2:
+        x, y, z, w = (R[0, 2] + R[2, 0]) * s, (R[1, 2] + R[2, 1]) * s, big, (R[1, 0] - R[0, 1]) * s
+    else:
+        x, y, z, w = (R[2, 1] - R[1, 2]) * s, (R[0, 2] - R[2, 0]) * s, (R[1, 0] - R[0, 1]) * s, big
+    if w < 0:
+        x, y, z, w = -x, -y, -z, -w
+    norm = math.sqrt(x * x + y * y + z * z)
+    angle = 2.0 * math.atan2(norm, w)
+    factor = angle / max(norm, 1e-300) if norm > 1e-8 else 2.0 + norm * norm / 3.0
+    out[at], out[at + 1], out[at + 2] = x * factor, y * factor, z * factor
+
+
+def _rotmat(v0, v1, v2, R):  # noqa: ANN001, ANN202
+    """spatial.rotation_matrix (Rodrigues) of the rotation vector (v0, v1, v2) into R (3, 3)."""
+    angle = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    if angle < 1e-8:
+        a, b = 1.0 - angle * angle / 6.0, 0.5 - angle * angle / 24.0
+    else:
+        a, b = math.sin(angle) / angle, (1.0 - math.cos(angle)) / (angle * angle)
+    K = ((0.0, -v2, v1), (v2, 0.0, -v0), (-v1, v0, 0.0))
+    for i in range(3):
+        for j in range(3):
+            kk = K[i][0] * K[0][j] + K[i][1] * K[1][j] + K[i][2] * K[2][j]
+            R[i, j] = (1.0 if i == j else 0.0) + a * K[i][j] + b * kk
+
+
+def _frames(c, theta, q, w, p, Rt, R, T):  # noqa: ANN001, ANN202
+    """spatial.frames: q (n, 3), w (n, 3), the tip position p (3) and rotation Rt (3, 3); R and T
+    (3, 3) are scratch."""
+    origins, axes, revolute, tip = c[0], c[1], c[2], c[3]
+    n = theta.size
+    t0 = t1 = t2 = 0.0
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+    for k in range(n):
+        origin = origins[k]
+        t0, t1, t2 = (
+            t0 + R[0, 0] * origin[0, 3] + R[0, 1] * origin[1, 3] + R[0, 2] * origin[2, 3],
+            t1 + R[1, 0] * origin[0, 3] + R[1, 1] * origin[1, 3] + R[1, 2] * origin[2, 3],
+            t2 + R[2, 0] * origin[0, 3] + R[2, 1] * origin[1, 3] + R[2, 2] * origin[2, 3],
+        )
+        for i in range(3):
+            for j in range(3):
+                T[i, j] = R[i, 0] * origin[0, j] + R[i, 1] * origin[1, j] + R[i, 2] * origin[2, j]
+        x, y, z = axes[k, 0], axes[k, 1], axes[k, 2]
+        q[k, 0], q[k, 1], q[k, 2] = t0, t1, t2
+        for i in range(3):
+            w[k, i] = T[i, 0] * x + T[i, 1] * y + T[i, 2] * z
+        if revolute[k] == 0.0:
+            t0, t1, t2 = t0 + theta[k] * w[k, 0], t1 + theta[k] * w[k, 1], t2 + theta[k] * w[k, 2]
+            for i in range(3):
+                for j in range(3):
+                    R[i, j] = T[i, j]
+            continue
+        cs, sn = math.cos(theta[k]), math.sin(theta[k])
+        v = 1.0 - cs
+        r00, r01, r02 = cs + x * x * v, x * y * v - z * sn, x * z * v + y * sn
+        r10, r11, r12 = y * x * v + z * sn, cs + y * y * v, y * z * v - x * sn
+        r20, r21, r22 = z * x * v - y * sn, z * y * v + x * sn, cs + z * z * v
+        for i in range(3):
+            a0, a1, a2 = T[i, 0], T[i, 1], T[i, 2]
+            R[i, 0] = a0 * r00 + a1 * r10 + a2 * r20
+            R[i, 1] = a0 * r01 + a1 * r11 + a2 * r21
+            R[i, 2] = a0 * r02 + a1 * r12 + a2 * r22
+    for i in range(3):
+        p[i] = (t0, t1, t2)[i] + R[i, 0] * tip[0, 3] + R[i, 1] * tip[1, 3] + R[i, 2] * tip[2, 3]
+        for j in range(3):
+            Rt[i, j] = R[i, 0] * tip[0, j] + R[i, 1] * tip[1, j] + R[i, 2] * tip[2, j]
+
+
+def _work(n, m):  # noqa: ANN001, ANN202
+    """Scratch of one sample: q, w, p, Rt, R, T, J, difference, grad, Hess, N, F, J_e, LU, pivots,
+    the tip value, an m x m matrix and its LU, m-vectors."""
+    return (
+        np.empty((n, 3)),
+        np.empty((n, 3)),
+        np.empty(3),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty((m, n)),
+        np.empty(m),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty((n, n)),
+        np.empty(n, dtype=np.int64),
+        np.empty(m),
+        np.empty((m, m)),
+        np.empty((m, m)),
+        np.empty(m, dtype=np.int64),
+        np.empty(m),
+        np.empty(m),
+    )
+
+
+def _criterion(theta, codes, weights, vectors, grad, hess):  # noqa: ANN001, ANN202
+    """g, grad g (n,) and Hess g (n, n) of joint centering and limit-margin terms (criteria.py)."""
+    n = theta.size
+    for i in range(n):
+        grad[i] = 0.0
+        for j in range(n):
+            hess[i, j] = 0.0
+    total = 0.0
+    for t in range(codes.size):
+        w = weights[t]
+        if codes[t] == TERM_CENTERING:
+            for i in range(n):
+                center, width = vectors[t, 0, i], vectors[t, 1, i]
+                z = (theta[i] - center) / width
+                total += w * z * z
+                grad[i] += w * 2.0 * (theta[i] - center) / (width * width)
+                hess[i, i] += w * 2.0 / (width * width)
+        else:  # TERM_LIMITS
+            for i in range(n):
+                low, high = vectors[t, 0, i], vectors[t, 1, i]
+                floor = 1e-9 * (high - low)
+                a = max(theta[i] - low, floor)
+                b = max(high - theta[i], floor)
+                total -= w * math.log(4.0 * a * b / ((high - low) * (high - low)))
+                grad[i] += w * (-1.0 / a + 1.0 / b)
+                hess[i, i] += w * (1.0 / (a * a) + 1.0 / (b * b))
+    return total
+
+
+def _det_lu(A, LU, piv):  # noqa: ANN001, ANN202
+    """det A by LU with partial pivoting (A square, unchanged)."""
+    m = A.shape[0]
+    for i in range(m):
+        for j in range(m):
+            LU[i, j] = A[i, j]
+    det = 1.0
+    for col in range(m):
+        best, row = abs(LU[col, col]), col
+        for r in range(col + 1, m):
+            if abs(LU[r, col]) > best:
+                best, row = abs(LU[r, col]), r
+        if best == 0.0:
+            return 0.0
+        if row != col:
+            for j in range(m):
+                LU[col, j], LU[row, j] = LU[row, j], LU[col, j]
+            det = -det
+        det *= LU[col, col]
+        for r in range(col + 1, m):
+            f = LU[r, col] / LU[col, col]
+            for j in range(col + 1, m):
+                LU[r, j] -= f * LU[col, j]
+    return det
+
+
+def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
+    """F = [f - x; G] / scale and, when asked, J_e = [J; dG/dtheta] / scale (rows) into the work
+    arrays; returns g. `c` = (origins, axes, revolute, tip, pose, scale, kind, codes, weights,
+    vectors, ints, value)."""
+    revolute, pose, scale, kind, codes, weights, vectors, ints, value = (
+        c[2],
+        c[4],
+        c[5],
+        c[6],
+        c[7],
+        c[8],
+        c[9],
+        c[10],
+        c[11],
+    )
+    q, w, p, Rt, R, T, J, diff, grad, hess, N, F, Je, LU, piv, _, M, MLU, mpiv, mv, mq = work
+    n = theta.size
+    m = 6 if pose == 1 else 3
+    _frames(c, theta, q, w, p, Rt, R, T)
+    for i in range(3):
+        diff[i] = p[i] - target[i]
+    if pose == 1:
+        _rotmat(target[3], target[4], target[5], R)
+        for i in range(3):
+            for j in range(3):
+                T[i, j] = Rt[i, 0] * R[j, 0] + Rt[i, 1] * R[j, 1] + Rt[i, 2] * R[j, 2]  # Rt R_x^T
+        _rotvec(T, diff, 3)
+    for i in range(m):
+        F[i] = diff[i] / scale[i]
+    for k in range(n):
+        if revolute[k] == 1.0:
+            d0, d1, d2 = p[0] - q[k, 0], p[1] - q[k, 1], p[2] - q[k, 2]
+            J[0, k] = w[k, 1] * d2 - w[k, 2] * d1
+            J[1, k] = w[k, 2] * d0 - w[k, 0] * d2
+            J[2, k] = w[k, 0] * d1 - w[k, 1] * d0
+        else:
+            J[0, k], J[1, k], J[2, k] = w[k, 0], w[k, 1], w[k, 2]
+        if pose == 1:
+            for i in range(3):
+                J[3 + i, k] = w[k, i] * revolute[k]
+    if want_jacobian:
+        for i in range(m):
+            for k in range(n):
+                Je[i, k] = J[i, k] / scale[i]
+    if kind != KIND_OPTIMAL:
+        i = ints[0]
+        F[m] = ((theta[i] - theta[ints[1]]) if kind == KIND_JOINT_EQUALITY else (theta[i] - value)) / scale[m]
+        if want_jacobian:
+            for k in range(n):
+                Je[m, k] = 0.0
+            Je[m, i] = 1.0 / scale[m]
+            if kind == KIND_JOINT_EQUALITY:
+                Je[m, ints[1]] = -1.0 / scale[m]
+        return 0.0
+    g = _criterion(theta, codes, weights, vectors, grad, hess)
+    norm = 0.0
+    for i in range(n):  # N: the cofactors of a last row below J, normalized
+        for r in range(m):
+            col = 0
+            for k in range(n):
+                if k != i:
+                    M[r, col] = J[r, k]
+                    col += 1
+        N[i] = (-1.0 if (n - 1 + i) % 2 else 1.0) * _det_lu(M, MLU, mpiv)
+        norm += N[i] * N[i]
+    norm = max(math.sqrt(norm), TINY)
+    G = 0.0
+    for i in range(n):
+        N[i] /= norm
+        G += N[i] * grad[i]
+    F[m] = G / scale[m]
+    if not want_jacobian:
+        return g
+    trace = 0.0
+    for a in range(m):  # J J^T + ridge, and J grad g
+        s = 0.0
+        for k in range(n):
+            s += J[a, k] * grad[k]
+        mv[a] = s
+        for b in range(m):
+            s = 0.0
+            for k in range(n):
+                s += J[a, k] * J[b, k]
+            M[a, b] = s
+        trace += M[a, a]
+    for a in range(m):
+        M[a, a] += max(1e-12 * trace, TINY)
+    _robust_solve(M, mv, mq, MLU, mpiv)  # the Lagrange multipliers q
+    for i in range(n):  # the Lagrangian's Hessian in place: Hess g - sum_b q_b Hess f_b
+        for l in range(n):  # noqa: E741
+            a, b = min(i, l), max(i, l)
+            if revolute[a] == 1.0:  # q_pos . (w_a x J_b)
+                c0 = w[a, 1] * J[2, b] - w[a, 2] * J[1, b]
+                c1 = w[a, 2] * J[0, b] - w[a, 0] * J[2, b]
+                c2 = w[a, 0] * J[1, b] - w[a, 1] * J[0, b]
+                hess[i, l] -= mq[0] * c0 + mq[1] * c1 + mq[2] * c2
+            if pose == 1 and l < i and revolute[i] == 1.0 and revolute[l] == 1.0:  # q_ang . (w_l x w_i)
+                c0 = w[l, 1] * w[i, 2] - w[l, 2] * w[i, 1]
+                c1 = w[l, 2] * w[i, 0] - w[l, 0] * w[i, 2]
+                c2 = w[l, 0] * w[i, 1] - w[l, 1] * w[i, 0]
+                hess[i, l] -= mq[3] * c0 + mq[4] * c1 + mq[5] * c2
+    for l in range(n):  # noqa: E741
+        s = 0.0
+        for i in range(n):
+            s += N[i] * hess[i, l]
+        Je[m, l] = s / scale[m]
+    return g
+
+
+def correct(c, theta0, targets, velocity, measure, goal, iterations):  # noqa: ANN001, ANN201
+    """kernel.correct for a spatial chain (the same iteration; numpy_backend.NumpyBackend.correct)."""
+    count, n = theta0.shape
+    m = 6 if c[4] == 1 else 3
+    theta = theta0.copy()
+    error = np.empty(count)
+    rows = count if measure else 0
+    out = (
+        np.empty((rows, n)),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty((rows, m)),
+        np.empty(rows),
+        np.empty(rows),
+    )
+    for chunk in prange((count + CHUNK - 1) // CHUNK):  # fixed chunks: the same answers anywhere
+        lo = chunk * CHUNK
+        _correct_range(
+            c, lo, min(count, lo + CHUNK), theta0, theta, error, targets, velocity, measure, out, goal, iterations
+        )
+    return theta, error, out
+
+
+def _correct_range(c, lo, hi, theta0, theta, error, targets, velocity, measure, out, goal, iterations):  # noqa: ANN001, ANN202, E501
+    n = theta0.shape[1]
+    m = 6 if c[4] == 1 else 3
+    work = _work(n, m)
+    F, Je, LU, piv = work[11], work[12], work[13], work[14]
+    step, rhs, speed, speed_rhs = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
+    shift = np.zeros(n)
+    for k in range(lo, hi):
+        x = theta[k]
+        for i in range(n):
+            x[i] += shift[i]
+        previous = np.inf
+        have = False
+        iteration = 0
+        g = 0.0
+        current = False
+        while iteration < iterations:
+            refresh = measure or not have or iteration >= 3
+            g = _system(c, x, targets[k], refresh, work)
+            current = True
+            have = have or refresh
+            worst = 0.0
+            for i in range(n):
+                worst = max(worst, abs(F[i]))
+            error[k] = worst
+            if worst < goal:
+                break
+            if not refresh and worst > 1e-3 * previous:
+                have = False
+                continue
+            for i in range(n):
+                rhs[i] = -F[i]
+            _robust_solve(Je, rhs, step, LU, piv)
+            size = 0.0
+            for i in range(n):
+                size += step[i] * step[i]
+            factor = min(1.0, 0.5 / max(math.sqrt(size), TINY))
+            for i in range(n):
+                x[i] += step[i] * factor
+            current = False
+            previous = worst
+            iteration += 1
+        if measure:
+            if not current:
+                g = _system(c, x, targets[k], True, work)
+            _record(k, g, c, work, velocity, out, speed, speed_rhs)
+        size = 0.0
+        for i in range(n):
+            shift[i] = x[i] - theta0[k, i]
+            size = max(size, abs(shift[i]))
+        if not (error[k] < goal and size < SHIFT):
+            for i in range(n):
+                shift[i] = 0.0
+
+
+def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
+    """Sample k's diagnostics into `out` from the work arrays at its configuration (x, rhs scratch)."""
+    pose, scale, reach = c[4], c[5], c[5][0]
+    p, Rt, diff, F, Je, LU, piv, tipv = work[2], work[3], work[7], work[11], work[12], work[13], work[14], work[15]
+    theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative = out
+    n = F.size
+    m = 6 if pose == 1 else 3
+    criterion[k] = g
+    for i in range(3):
+        tip[k, i] = p[i]
+    s = diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2]
+    if pose == 1:
+        _rotvec(Rt, tipv, 3)
+        for i in range(3):
+            tip[k, 3 + i] = tipv[3 + i]
+            s += (diff[3 + i] * reach) ** 2
+    tip_error[k] = math.sqrt(s)
+    residual[k] = abs(F[m] * scale[m])
+    relative[k] = abs(F[m])
+    for i in range(n):
+        rhs[i] = velocity[k, i] / scale[i] if i < m else 0.0
+    det_Je[k] = _robust_solve(Je, rhs, x, LU, piv)
+    for i in range(n):
+        theta_dot[k, i] = x[i]
+    smin_J[k] = _sigma_min(Je, m, n, work[16], True)
+    smin_Je[k] = _sigma_min(Je, n, n, LU, False)
+
+
+def _sigma_min(A, rows, n, gram, wide):  # noqa: ANN001, ANN202
+    """Smallest singular value of A[:rows] (rows <= n columns): the square root of the least
+    eigenvalue of its Gram matrix (A A^T when `wide`, else A^T A), by LAPACK's symmetric solver
+    (eigenvalues only: a few times cheaper than an SVD; exact to round-off relative to |A|^2)."""
+    size = rows if wide else n
+    for i in range(size):
+        for j in range(i + 1):
+            s = 0.0
+            if wide:
+                for k in range(n):
+                    s += A[i, k] * A[j, k]
+            else:
+                for k in range(rows):
+                    s += A[k, i] * A[k, j]
+            gram[i, j] = s
+            gram[j, i] = s
+    return math.sqrt(max(np.linalg.eigvalsh(gram[:size, :size])[0], 0.0))
+
+
+def diagnose(c, theta, targets, velocity):  # noqa: ANN001, ANN201
+    """kernel.diagnose for a spatial chain."""
+    count, n = theta.shape
+    m = 6 if c[4] == 1 else 3
+    theta_dot, tip = np.empty((count, n)), np.empty((count, m))
+    residual, criterion, tip_error, relative = np.empty(count), np.empty(count), np.empty(count), np.empty(count)
+    smin_J, smin_Je, det_Je = np.empty(count), np.empty(count), np.empty(count)
+    out = (theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative)
+    for chunk in prange((count + CHUNK - 1) // CHUNK):
+        lo = chunk * CHUNK
+        _diagnose_range(c, lo, min(count, lo + CHUNK), theta, targets, velocity, out)
+    return out
+
+
+def _diagnose_range(c, lo, hi, theta, targets, velocity, out):  # noqa: ANN001, ANN202
+    n = theta.shape[1]
+    m = 6 if c[4] == 1 else 3
+    work = _work(n, m)
+    x, rhs = np.empty(n), np.zeros(n)
+    for k in range(lo, hi):
+        g = _system(c, theta[k], targets[k], True, work)
+        _record(k, g, c, work, velocity, out, x, rhs)
+
+
+def check(c, theta, targets):  # noqa: ANN001, ANN201
+    """The verdict's per-sample measures: |f - x| and |G| / scale."""
+    count = theta.shape[0]
+    tip_error, relative = np.empty(count), np.empty(count)
+    for chunk in prange((count + CHUNK - 1) // CHUNK):
+        lo = chunk * CHUNK
+        _check_range(c, lo, min(count, lo + CHUNK), theta, targets, tip_error, relative)
+    return tip_error, relative
+
+
+def _check_range(c, lo, hi, theta, targets, tip_error, relative):  # noqa: ANN001, ANN202
+    n = theta.shape[1]
+    pose, reach = c[4], c[5][0]
+    m = 6 if pose == 1 else 3
+    work = _work(n, m)
+    F, diff = work[11], work[7]
+    for k in range(lo, hi):
+        _system(c, theta[k], targets[k], False, work)
+        s = diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2]
+        if pose == 1:
+            for i in range(3):
+                s += (diff[3 + i] * reach) ** 2
+        tip_error[k] = math.sqrt(s)
+        relative[k] = abs(F[m])
+
+
+def system(c, theta, target):  # noqa: ANN001, ANN201
+    """F (n,) and J_e (n, n), rows scaled, at one configuration."""
+    n = theta.size
+    m = 6 if c[4] == 1 else 3
+    work = _work(n, m)
+    _system(c, theta, target, True, work)
+    return work[11].copy(), work[12].copy()
+
+
+_COMPILED = ("_rotvec", "_rotmat", "_frames", "_work", "_criterion", "_det_lu", "_system", "_sigma_min", "_record")
+_RANGES = ("_correct_range", "_diagnose_range", "_check_range")
+_PARALLEL = ("correct", "diagnose", "check")
+_ENTRY = ("correct", "diagnose", "check", "system")
+_STATE: dict[str, Any] = {}
+_robust_solve: Any = None  # kernel's compiled robust LU solve, set by load()
+
+
+def load() -> dict[str, Any] | None:
+    """The compiled entry points (correct, diagnose, check, system), compiled or loaded from the
+    cache once per process; None without numba."""
+    if "entries" in _STATE:
+        return _STATE["entries"]
+    shared = kernel.load()
+    if shared is None:
+        _STATE["entries"] = None
+        return None
+    import numba
+
+    module = globals()
+    module["_robust_solve"] = kernel._robust_solve  # compiled by kernel.load()
+    for name in _COMPILED:
+        module[name] = numba.njit(inline="always")(module[name])
+    for name in _RANGES:
+        module[name] = numba.njit(cache=True, nogil=True)(module[name])
+    module["prange"] = numba.prange
+    for name in _ENTRY:
+        module[name] = numba.njit(cache=True, nogil=True, parallel=name in _PARALLEL)(module[name])
+    _STATE["entries"] = {name: module[name] for name in _ENTRY} | {
+        "solve": shared["solve"],
+        "predict": shared["predict"],
+    }
+    return _STATE["entries"]
