@@ -507,7 +507,8 @@ def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
 def _sigma_min(A, rows, n, gram, wide):  # noqa: ANN001, ANN202
     """Smallest singular value of A[:rows] (rows <= n columns): the square root of the least
     eigenvalue of its Gram matrix (A A^T when `wide`, else A^T A), by LAPACK's symmetric solver
-    (eigenvalues only: a few times cheaper than an SVD; exact to round-off relative to |A|^2)."""
+    (eigenvalues only: a few times cheaper than an SVD), exact to eps |A|^2 / sigma; below 1e-4 |A|,
+    where that error would show, by LAPACK's SVD."""
     size = rows if wide else n
     for i in range(size):
         for j in range(i + 1):
@@ -520,7 +521,13 @@ def _sigma_min(A, rows, n, gram, wide):  # noqa: ANN001, ANN202
                     s += A[k, i] * A[k, j]
             gram[i, j] = s
             gram[j, i] = s
-    return math.sqrt(max(np.linalg.eigvalsh(gram[:size, :size])[0], 0.0))
+    trace = 0.0
+    for i in range(size):
+        trace += gram[i, i]
+    smallest = math.sqrt(max(np.linalg.eigvalsh(gram[:size, :size])[0], 0.0))
+    if smallest < 1e-4 * math.sqrt(trace):  # near singular: the Gram matrix would square the error
+        return np.linalg.svd(np.ascontiguousarray(A[:rows]))[1][-1]
+    return smallest
 
 
 def diagnose(c, theta, targets, velocity):  # noqa: ANN001, ANN201

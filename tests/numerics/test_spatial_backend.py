@@ -1,0 +1,175 @@
+"""The compiled backend for URDF arms (numerics/spatial_kernel.py) against the numpy backend on
+random spatial chains with one redundant freedom (revolute and prismatic joints, a position task
+with 4 joints or a pose task with 7), random constraints and configurations (singular ones
+included): the same F, J_e, diagnostics and verdict measures; and the same plans of the shipped
+pose tasks. Pinocchio checks the numpy backend's kinematics elsewhere (tests/kinematics)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+
+import xjac
+from tests.conftest import TASKS
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.linalg import sigma_min_J
+from xjac.kinematics.spatial import SpatialChain, rotation, rotation_matrix
+from xjac.numerics import kernel, spatial_kernel
+from xjac.numerics.backend import backend_for
+from xjac.numerics.compiled import Compiled
+from xjac.numerics.numpy_backend import NumpyBackend
+from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
+from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, WeightedSum
+
+pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast extra) is not installed")
+
+
+@st.composite
+def chains(draw: st.DrawFn, frame: str | None = None) -> SpatialChain:
+    """A random serial chain with n = m + 1 joints: random origins (offsets, rotations), unit axes,
+    some joints prismatic, a random tip offset."""
+    frame = frame or draw(st.sampled_from(["position", "pose"]))
+    n = 4 if frame == "position" else 7
+    unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).filter(lambda v: np.linalg.norm(v) > 0.2)
+    origins = np.tile(np.eye(4), (n, 1, 1))
+    for k in range(n):
+        axis = draw(unit)
+        origins[k, :3, :3] = rotation(axis / np.linalg.norm(axis), np.array(draw(st.floats(-math.pi, math.pi))))
+        origins[k, :3, 3] = draw(st.lists(st.floats(-0.4, 0.4), min_size=3, max_size=3))
+    axes = np.array([draw(unit) for _ in range(n)])
+    prismatic = tuple(draw(st.booleans()) and draw(st.booleans()) for _ in range(n))
+    tip = np.eye(4)
+    tip[:3, 3] = draw(st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3))
+    return SpatialChain(origins, axes, prismatic, tip, frame=frame)
+
+
+def constraints(n: int) -> st.SearchStrategy[object]:
+    vector = st.lists(st.floats(-1.5, 1.5), min_size=n, max_size=n).map(np.array)
+    width = st.lists(st.floats(0.2, 3.0), min_size=n, max_size=n).map(np.array)
+    simple = st.one_of(
+        st.builds(JointCentering, vector, width), st.just(JointLimitMargin(np.full(n, -3.5), np.full(n, 3.5)))
+    )
+    criterion = st.one_of(
+        simple,
+        st.lists(st.tuples(st.floats(0.1, 2.0), simple), min_size=1, max_size=3).map(lambda t: WeightedSum(tuple(t))),
+    )
+    pair = st.lists(st.integers(1, n), min_size=2, max_size=2, unique=True).map(tuple)
+    return st.one_of(
+        st.builds(Optimal, criterion, st.sampled_from(["maximize", "minimize"])),
+        st.builds(JointEquality, pair),
+        st.builds(JointHeld, st.integers(1, n), st.floats(-2, 2)),
+    )
+
+
+@st.composite
+def cases(draw: st.DrawFn) -> tuple[SpatialChain, object, np.ndarray]:
+    chain = draw(chains())
+    theta = np.array(
+        draw(st.lists(st.lists(st.floats(-3, 3), min_size=chain.n, max_size=chain.n), min_size=1, max_size=4))
+    )
+    if draw(st.booleans()):  # a joint at 0 and its neighbours lined up: singular configurations too
+        theta[0, : chain.n // 2] = 0.0
+    return chain, draw(constraints(chain.n)), theta
+
+
+def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
+    assert np.all(np.isfinite(a)) and a.shape == b.shape
+    assert np.max(np.abs(a - b), initial=0.0) <= 1e-9 * max(scale, float(np.max(np.abs(b), initial=0.0)), 1.0)
+
+
+@settings(max_examples=120, deadline=None)
+@given(cases())
+@example(  # the Panda's own kinematics, straight arm (a kinematic singularity of the pose task)
+    (
+        xjac.load_task(TASKS / "panda_pose.yaml").chain,
+        Optimal(JointCentering(np.zeros(7), np.ones(7))),
+        np.zeros((1, 7)),
+    )
+)
+def test_the_spatial_kernel_matches_the_numpy_backend(case: tuple[SpatialChain, object, np.ndarray]) -> None:
+    chain, constraint, theta = case
+    compiled, numpy = backend_for(chain, constraint, "compiled", 1), backend_for(chain, constraint, "numpy", 1)  # type: ignore[arg-type]
+    assert isinstance(compiled, Compiled) and isinstance(numpy, NumpyBackend)
+    m = chain.m
+    target = np.tile(chain.task_value(np.full(chain.n, 0.3)), (len(theta), 1))
+    velocity = np.tile(np.linspace(-0.2, 0.3, m), (len(theta), 1))
+    # where J loses rank the null vector is decided by round-off in either backend: there both must
+    # be finite, not equal (as for planar chains)
+    defined = sigma_min_J(Kinematics(chain, theta).J) > 1e-6 * chain.reach
+    for k in range(len(theta)):
+        F_c, J_c = compiled.system(theta[k], target[k])
+        F_n, J_n = numpy.system(theta[k], target[k])
+        assert np.all(np.isfinite(F_c)) and np.all(np.isfinite(J_c))
+        if defined[k]:
+            _close(F_c, F_n)
+            _close(J_c, J_n)
+    theta, target, velocity = theta[defined], target[defined], velocity[defined]
+    if len(theta) == 0:
+        return
+    ours, theirs = compiled.diagnose(theta, target, velocity), numpy.diagnose(theta, target, velocity)
+    regular = np.abs(theirs.det_Je) > 1e-6  # theta' = J_e^-1 [x'; 0] is only stable away from det = 0
+    for name, a, b in zip(ours._fields, ours, theirs, strict=True):
+        if name == "theta_dot":
+            _close(a[regular], b[regular], float(np.max(np.abs(b), initial=1.0)))
+        elif name in ("sigma_min_J", "sigma_min_Je"):  # from the Gram matrix (eps |J|^2 / sigma) or an SVD
+            assert np.all(np.abs(a - b) <= 1e-10 * max(1.0, float(np.max(b)))), (name, a, b)
+        else:
+            _close(a, b)
+    for a, b in zip(compiled.check(theta, target), numpy.check(theta, target), strict=True):
+        _close(a, b)
+    knots = np.array([0.0, 0.4, 1.0])
+    line = theta[0] + knots[:, None]
+    _close(
+        compiled.predict(knots, line, np.ones((3, chain.n)), np.zeros(3, dtype=bool), np.array([0.7])),
+        theta[0][None] + 0.7,
+    )
+
+
+def test_what_the_spatial_kernel_does_not_know_takes_the_numpy_backend() -> None:
+    panda = xjac.load_task(TASKS / "panda_pose.yaml").chain
+    position = xjac.load_task(TASKS / "panda_line.yaml").chain  # 7 joints, m = 3: four freedoms
+    assert spatial_kernel.encode(Optimal(Manipulability()), panda) is None
+    assert spatial_kernel.encode(Optimal(JointCentering(np.zeros(7), np.ones(7))), position) is None
+    assert isinstance(
+        backend_for(position, Optimal(JointCentering(np.zeros(7), np.ones(7))), "compiled", 1), NumpyBackend
+    )
+    assert isinstance(backend_for(panda, Optimal(JointCentering(np.zeros(7), np.ones(7))), "compiled", 1), Compiled)
+
+
+PANDA_CONSTRAINTS = {
+    "centering": None,  # the task's own
+    "limits": Optimal(JointLimitMargin(np.full(7, -2.9), np.full(7, 2.9)), "maximize"),
+    "sum": Optimal(
+        WeightedSum(
+            ((1.0, JointCentering(np.zeros(7), np.ones(7))), (0.1, JointLimitMargin(np.full(7, -2.9), np.full(7, 2.9))))
+        ),
+        "minimize",
+    ),
+    "held": JointHeld(7, 0.785),
+}
+
+
+@pytest.mark.parametrize("which", sorted(PANDA_CONSTRAINTS))
+def test_compiled_and_numpy_plan_the_panda_pose_task_alike(which: str) -> None:
+    problem = xjac.load_task(TASKS / "panda_pose.yaml")
+    if PANDA_CONSTRAINTS[which] is not None:
+        problem = replace(problem, constraints={"c": PANDA_CONSTRAINTS[which]}, active="c")
+    assert isinstance(backend_for(problem.chain, problem.constraint, "compiled", 1), Compiled)
+    runs = [xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy")]
+    a, b = runs
+    assert a.status == b.status and a.samples == b.samples
+    assert [type(e).__name__ for e in a.events] == [type(e).__name__ for e in b.events]
+    assert all(abs(x.time - y.time) < 1e-7 for x, y in zip(a.events, b.events, strict=True))
+    assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-9
+    assert np.max(np.abs(a.tracking_error - b.tracking_error)) < problem.settings.tolerance * problem.chain.reach
+    assert np.max(np.abs(a.sigma_min_Je - b.sigma_min_Je)) < 1e-8
+    assert np.max(np.abs(a.tip[:, :3] - b.tip[:, :3])) < 1e-9
+    # the orientation as rotations: at a half turn (this gripper points down) the log map's axis
+    # sign is free, and round-off picks it
+    assert np.max(np.abs(rotation_matrix(a.tip[:, 3:]) - rotation_matrix(b.tip[:, 3:]))) < 1e-9
