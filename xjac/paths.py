@@ -11,6 +11,7 @@ interpolated linearly in u between the segment's two angles, so it is timed by t
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal, Protocol
 
 import numpy as np
@@ -200,8 +201,9 @@ class Posed:
     start: FloatArray  # (3, 3)
     end: FloatArray  # (3, 3)
 
-    @property
+    @cached_property
     def turn(self) -> FloatArray:
+        """w = log(R_end R_start^T), the whole segment's turn (computed once)."""
         return rotation_vector(self.end @ self.start.T)
 
     def point(self, u: FloatArray) -> FloatArray:
@@ -293,6 +295,32 @@ class TipPath:
                 x[mask] = segment.geometry.point(u)
                 v[mask] = segment.geometry.tangent(u) * du[..., None]
         return x, v
+
+
+def pose_step_lengths(path: TipPath, times: FloatArray, reach: float) -> FloatArray | None:
+    """The pose reference's length between consecutive times along the last axis of `times`
+    (..., P) -> (..., P - 1), measured as tracking errors are: sqrt(|dp|^2 + (reach dangle)^2), the
+    angle turned inside one slerped segment being exactly |w| |du| (R(u) = exp(u w) R_start). None
+    where the path is not a pose path (the caller measures it point by point)."""
+    index = np.asarray(path.segment_of(times), dtype=np.int64)
+    position, u_all = np.zeros(times.shape + (3,)), np.zeros(times.shape)
+    turns = np.zeros(len(path.segments))
+    for k, segment in enumerate(path.segments):
+        if not isinstance(segment.geometry, Posed):
+            return None
+        mask = index == k
+        if np.any(mask):
+            u, _ = segment.parameter(times[mask])
+            position[mask], u_all[mask] = segment.geometry.geometry.point(u), u
+            turns[k] = float(np.linalg.norm(segment.geometry.turn))
+    chords = np.linalg.norm(np.diff(position, axis=-2), axis=-1)
+    angles = turns[index[..., 1:]] * np.abs(np.diff(u_all, axis=-1))
+    across = index[..., 1:] != index[..., :-1]  # a step over a segment boundary: by the log map
+    if np.any(across):
+        after, before = path.reference(times[..., 1:][across])[0], path.reference(times[..., :-1][across])[0]
+        turned = rotation_matrix(after[:, 3:]) @ np.swapaxes(rotation_matrix(before[:, 3:]), -1, -2)
+        angles[across] = np.linalg.norm(rotation_vector(turned), axis=-1)
+    return np.sqrt(chords * chords + (reach * angles) ** 2)
 
 
 def laps_of(lap: TipPath, laps: int) -> TipPath:

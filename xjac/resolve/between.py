@@ -33,6 +33,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Violation
 from xjac.obstacles.disks import clearances, least_clearances
+from xjac.paths import pose_step_lengths
 from xjac.problem import Problem
 from xjac.redundancy.projection import project
 
@@ -80,8 +81,10 @@ def tip_length(problem: Problem, t0: FloatArray, t1: FloatArray) -> FloatArray:
     reach, as tracking errors are), measured on PATH_POINTS points each."""
     s = np.linspace(0.0, 1.0, PATH_POINTS)
     times = t0[:, None] + s[None, :] * (t1 - t0)[:, None]
-    x = problem.path.reference(times.ravel())[0].reshape(times.shape + (-1,))
-    steps = problem.chain.task_error(x[:, 1:], x[:, :-1])
+    steps = pose_step_lengths(problem.path, times, problem.chain.reach) if problem.chain.m == 6 else None
+    if steps is None:
+        x = problem.path.reference(times.ravel())[0].reshape(times.shape + (-1,))
+        steps = problem.chain.task_error(x[:, 1:], x[:, :-1])
     return np.sum(steps, axis=-1)
 
 
