@@ -17,7 +17,6 @@ from hypothesis import strategies as st
 import xjac
 from tests.conftest import TASKS
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.linalg import sigma_min_J
 from xjac.kinematics.spatial import SpatialChain, rotation, rotation_matrix
 from xjac.numerics import kernel, spatial_kernel
 from xjac.numerics.backend import backend_for
@@ -77,6 +76,18 @@ def cases(draw: st.DrawFn) -> tuple[SpatialChain, object, np.ndarray]:
     return chain, draw(constraints(chain.n)), theta
 
 
+def _moved(T: np.ndarray, offset: list[float]) -> np.ndarray:
+    T = T.copy()
+    T[:3, 3] = offset
+    return T
+
+
+def _turned(angle: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = rotation(np.array([0.0, 0.0, 1.0]), np.array(angle))
+    return T
+
+
 def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
     assert np.all(np.isfinite(a)) and a.shape == b.shape
     assert np.max(np.abs(a - b), initial=0.0) <= 1e-9 * max(scale, float(np.max(np.abs(b), initial=0.0)), 1.0)
@@ -84,6 +95,19 @@ def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
 
 @settings(max_examples=120, deadline=None)
 @given(cases())
+@example(  # two nearly parallel axes (cond(J) about 1e4): J_e's G row 2e-9 apart, by round-off alone
+    (
+        SpatialChain(
+            np.stack([np.eye(4), _moved(np.eye(4), [0, 0, 0.03125]), np.eye(4), _moved(_turned(1.0), [0, 0.25, 0])]),
+            np.array([[0.0, 0.4472136, 0.89442719], [0.0, 1.0, 0.0], [0.0, 0.99996948, 0.00781226], [1.0, 0.0, 0.0]]),
+            (False, False, False, False),
+            _moved(np.eye(4), [0, 0.25, 0]),
+            frame="position",
+        ),
+        Optimal(JointCentering(np.array([0.0, 0.0, 0.0, 1.0]), np.ones(4)), "maximize"),
+        np.zeros((1, 4)),
+    )
+)
 @example(  # the Panda's own kinematics, straight arm (a kinematic singularity of the pose task)
     (
         xjac.load_task(TASKS / "panda_pose.yaml").chain,
@@ -98,9 +122,12 @@ def test_the_spatial_kernel_matches_the_numpy_backend(case: tuple[SpatialChain, 
     m = chain.m
     target = np.tile(chain.task_value(np.full(chain.n, 0.3)), (len(theta), 1))
     velocity = np.tile(np.linspace(-0.2, 0.3, m), (len(theta), 1))
-    # where J loses rank the null vector is decided by round-off in either backend: there both must
-    # be finite, not equal (as for planar chains)
-    defined = sigma_min_J(Kinematics(chain, theta).J) > 1e-6 * chain.reach
+    # where J loses rank the null vector is decided by round-off in either backend, and near it the
+    # Lagrange multipliers (J J^T)^-1 J grad g carry round-off times cond(J)^2 (a condition number of
+    # 1e4 gave J_e's entries apart by 2e-9 relative): there both must be finite, and equal to 1e-9
+    # only where cond(J) < 1e3
+    singular_values = np.linalg.svd(Kinematics(chain, theta).J, compute_uv=False)
+    defined = singular_values[:, -1] > 1e-3 * singular_values[:, 0]
     for k in range(len(theta)):
         F_c, J_c = compiled.system(theta[k], target[k])
         F_n, J_n = numpy.system(theta[k], target[k])
