@@ -265,3 +265,52 @@ def test_joint_centering_straightens_the_iiwa_s_elbow_a_kinematic_fold(tmp_path:
     J = pin.computeFrameJacobian(model, data, q, model.getFrameId("iiwa_link_ee"), pin.LOCAL_WORLD_ALIGNED)
     assert np.linalg.svd(J, compute_uv=False)[-1] < 1e-4
     assert report["status"] == "stopped" and report["verdict"] == "stopped"
+
+
+def test_joint_centering_on_the_iiwa_meets_an_algorithmic_fold(tmp_path: Path) -> None:
+    """tasks/iiwa_fold.yaml: the plan stops at a fold of G = 0 where J is regular, by Pinocchio's
+    Jacobian, and J_e = [J; dG/dtheta] is singular: dG/dtheta there by central differences of
+    G = N . grad g, N the oriented null vector of Pinocchio's J (no xjac formula). Both backends
+    report it at the same time; a fold, (3.7) has no solution for the path's x'."""
+    pin = pytest.importorskip("pinocchio")
+    log = tmp_path / "fold.mcap"
+    done = run_xjac("plan", str(TASKS / "iiwa_fold.yaml"), "-o", str(log), "--json", timeout=300)
+    assert done.returncode == 3, done.stderr
+    report = json.loads(done.stdout)
+    [hit] = report["singularities"]
+    assert (hit["kind"], hit["shape"], hit["passed"]) == ("algorithmic", "fold", False)
+    assert hit["time"] == pytest.approx(0.923385, abs=1e-5)
+    assert report["status"] == "stopped" and report["verdict"] == "stopped" and report["violations"] == []
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "iiwa14.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("iiwa_link_ee")
+    problem = load_task(TASKS / "iiwa_fold.yaml").problem
+    criterion = problem.constraint.criterion  # type: ignore[attr-defined]
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        return pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+
+    def G(q: np.ndarray) -> float:
+        J = jacobian(q)
+        N = np.linalg.svd(J)[2][-1]
+        N = N if np.linalg.det(np.vstack([J, N])) > 0 else -N
+        return float(N @ (2.0 * (q - criterion.center) / criterion.width**2))
+
+    def J_e(q: np.ndarray) -> np.ndarray:
+        h = 1e-6
+        dG = [(G(q + h * e) - G(q - h * e)) / (2 * h) for e in np.eye(7)]
+        return np.vstack([jacobian(q) / problem.chain.reach, dG])
+
+    from dataclasses import replace
+
+    from xjac.resolve.planner import plan
+
+    runs = [plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy")]
+    times = [[e.time for e in run.singularities] for run in runs]
+    assert len(times[0]) == len(times[1]) == 1 and abs(times[0][0] - times[1][0]) < 1e-7
+    at_hit = np.array(hit["joints"])
+    assert abs(G(at_hit)) < 1e-8  # on G = 0
+    assert np.linalg.svd(jacobian(at_hit), compute_uv=False)[-1] > 0.1  # J regular
+    singular = np.linalg.svd(J_e(at_hit), compute_uv=False)
+    start = np.linalg.svd(J_e(runs[1].theta[0]), compute_uv=False)
+    assert singular[-1] < 1e-5 * singular[0] and start[-1] > 1e-2 * start[0]
