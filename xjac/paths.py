@@ -18,7 +18,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
-from xjac.kinematics.spatial import rotation_matrix, rotation_vector
+from xjac.kinematics.spatial import cross, quaternion_vector, quaternions, rotation_matrix, rotation_vector
 
 Profile = Literal["linear", "min_jerk"]
 LAP_CLOSURE = 1e-9  # relative to the reach: how near its start a closed path (a lap) must end
@@ -206,10 +206,22 @@ class Posed:
         """w = log(R_end R_start^T), the whole segment's turn (computed once)."""
         return rotation_vector(self.end @ self.start.T)
 
+    @cached_property
+    def _quaternion(self) -> FloatArray:
+        """R_start as a unit quaternion (x, y, z, w)."""
+        return quaternions(self.start)
+
     def point(self, u: FloatArray) -> FloatArray:
+        """(geometry(u), log R(u)) with R(u) = exp(u w) R_start composed as quaternions,
+        exp(u w) = (sin(u |w| / 2) w / |w|, cos(u |w| / 2)): no rotation matrix per point."""
         u = np.asarray(u, dtype=float)
-        rotations = rotation_matrix(u[..., None] * self.turn) @ self.start
-        return np.concatenate([self.geometry.point(u), rotation_vector(rotations)], axis=-1)
+        angle = float(np.linalg.norm(self.turn))
+        axis = self.turn / angle if angle > 0 else np.zeros(3)
+        s, c = np.sin(0.5 * angle * u)[..., None], np.cos(0.5 * angle * u)[..., None]
+        v0, w0 = self._quaternion[:3], self._quaternion[3]
+        vector = c * v0 + s * (w0 * axis + cross(axis, v0))
+        w = c[..., 0] * w0 - s[..., 0] * float(axis @ v0)
+        return np.concatenate([self.geometry.point(u), quaternion_vector(vector, w)], axis=-1)
 
     def tangent(self, u: FloatArray) -> FloatArray:
         turn = np.broadcast_to(self.turn, np.shape(u) + (3,))

@@ -76,9 +76,16 @@ def rotation_vector(R: FloatArray) -> FloatArray:
     """The SO(3) log map: the rotation vector (axis times angle, angle in [0, pi]) of rotation
     matrices (..., 3, 3), shape (..., 3); smooth except at angle pi, where the axis's sign is free."""
     q = quaternions(R)
-    vector = q[..., :3]
+    return quaternion_vector(q[..., :3], q[..., 3])
+
+
+def quaternion_vector(vector: FloatArray, w: FloatArray) -> FloatArray:
+    """The rotation vector of unit quaternions with vector parts (..., 3) and scalar parts (...,),
+    taken with w >= 0 (angle in [0, pi]), shape (..., 3)."""
+    flip = np.where(w < 0, -1.0, 1.0)
+    vector, w = vector * flip[..., None], w * flip
     norm = np.sqrt(np.sum(vector * vector, axis=-1))
-    angle = 2.0 * np.arctan2(norm, q[..., 3])
+    angle = 2.0 * np.arctan2(norm, w)
     # angle / sin(angle / 2) -> 2 as the angle -> 0: the series keeps full precision there
     factor = np.where(norm > 1e-8, angle / np.maximum(norm, 1e-300), 2.0 + norm * norm / 3.0)
     return vector * factor[..., None]
