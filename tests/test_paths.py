@@ -4,9 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from xjac.errors import ModelError
-from xjac.paths import Arc, Hold, Line, PathSegment, TipPath, Waypoints, profile_inverse, profile_value, sample_times
+from xjac.kinematics.spatial import rotation_matrix, rotation_vector
+from xjac.paths import (
+    Arc,
+    Hold,
+    Line,
+    PathSegment,
+    Posed,
+    TipPath,
+    Waypoints,
+    pose_step_lengths,
+    profile_inverse,
+    profile_value,
+    sample_times,
+)
 
 
 def path() -> TipPath:
@@ -66,3 +81,54 @@ def test_sample_times_include_the_end() -> None:
 def test_zero_duration_is_refused() -> None:
     with pytest.raises(ModelError):
         PathSegment(Hold(np.zeros(2)), 0.0, 0.0)
+
+
+def _rotation(draw: st.DrawFn, largest: float) -> np.ndarray:
+    vector = np.array(draw(st.lists(st.floats(-1, 1), min_size=3, max_size=3)))
+    return rotation_matrix(vector / max(np.linalg.norm(vector), 1e-9) * draw(st.floats(0.0, largest)))
+
+
+@st.composite
+def pose_paths(draw: st.DrawFn) -> TipPath:
+    """Two slerped pose segments (a line, then a hold that turns), random orientations and turns."""
+    start = _rotation(draw, 3.0)
+    middle = _rotation(draw, 2.5) @ start
+    end = _rotation(draw, 2.5) @ middle
+    a = np.array(draw(st.lists(st.floats(-1, 1), min_size=3, max_size=3)))
+    b = a + np.array(draw(st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=3)))
+    profile = draw(st.sampled_from(["min_jerk", "linear"]))
+    first = draw(st.floats(0.2, 2.0))
+    return TipPath(
+        (
+            PathSegment(Posed(Line(a, b), start, middle), 0.0, first, profile),
+            PathSegment(Posed(Hold(b), middle, end), first, 1.0, profile),
+        )
+    )
+
+
+@settings(max_examples=60, deadline=None)
+@given(pose_paths(), st.integers(0, 2**32 - 1))
+def test_slerped_references_and_their_lengths_match_the_rotation_matrix_route(path: TipPath, seed: int) -> None:
+    """Posed.point (quaternions) is the rotation exp(u w) R_start; pose_step_lengths (|w| |du| inside
+    a segment, the log map across a boundary) equals the tracking-error steps between the points."""
+    rng = np.random.default_rng(seed)
+    boundary = path.segments[1].t0
+    times = np.sort(rng.uniform(0.0, path.duration, (20, 9)), axis=-1)
+    times[0] = np.linspace(boundary - 0.1, boundary + 0.1, 9)  # across the boundary
+    for segment in path.segments:
+        u = rng.uniform(0, 1, 30)
+        geometry = segment.geometry
+        assert isinstance(geometry, Posed)
+        by_matrices = rotation_matrix(u[:, None] * geometry.turn) @ geometry.start
+        np.testing.assert_allclose(rotation_matrix(geometry.point(u)[:, 3:]), by_matrices, atol=1e-12)
+    x = path.reference(times.ravel())[0].reshape(times.shape + (6,))
+    turned = rotation_matrix(x[:, 1:, 3:]) @ np.swapaxes(rotation_matrix(x[:, :-1, 3:]), -1, -2)
+    steps = np.sqrt(
+        np.sum(np.diff(x[..., :3], axis=-2) ** 2, axis=-1)
+        + (1.7 * np.linalg.norm(rotation_vector(turned), axis=-1)) ** 2
+    )
+    lengths = pose_step_lengths(path, times, 1.7)
+    assert lengths is not None
+    np.testing.assert_allclose(lengths, steps, atol=1e-9)
+    planar = TipPath((PathSegment(Line(np.zeros(2), np.ones(2)), 0.0, 1.0),))
+    assert pose_step_lengths(planar, times, 1.0) is None  # not a pose path: measured point by point
