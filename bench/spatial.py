@@ -142,15 +142,15 @@ def main() -> None:
     # about 0.05 s, is not timed: each method is given this start, xjac as initial.joints)
     compiled = replace(compiled, initial=Initial(joints=theta0))
     numpy = replace(numpy, initial=Initial(joints=theta0))
-    times: dict[str, list[float]] = {"xjac": [], "xjac_numpy": [], "loop": []}
+    times: dict[str, list[float]] = {"xjac": [], "xjac_numpy": [], "loop": [], "solve_ivp": []}
     for _ in range(REPEATS):
         times["xjac"].append(timed(lambda: plan(compiled)))
         times["xjac_numpy"].append(timed(lambda: plan(numpy)))
         times["loop"].append(timed(lambda: loop(arm, theta0, t, x, v, grad)))
+        times["solve_ivp"].append(timed(lambda: careful(arm, compiled, theta0, t, grad)))
     medians = {key: statistics.median(value) for key, value in times.items()}
-    begin = time.perf_counter()
+    careful_s = medians["solve_ivp"]
     careful_theta = careful(arm, compiled, theta0, t, grad)
-    careful_s = time.perf_counter() - begin
     loop_theta = loop(arm, theta0, t, x, v, grad)
     print(
         json.dumps(
