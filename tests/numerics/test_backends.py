@@ -195,6 +195,10 @@ def test_without_numba_compiled_is_a_clear_error_and_auto_plans_with_numpy(tmp_p
     refused = _plan_without_numba(tmp_path, "compiled")
     assert refused.returncode == 4, refused.stderr
     assert "settings.kernel" in refused.stderr and "xjac[fast]" in refused.stderr and "Traceback" not in refused.stderr
+    [line] = refused.stderr.strip().splitlines()  # one line, marked FILE:LINE:COL at the settings.kernel line
+    assert line.startswith(f"{tmp_path / 'task.yaml'}:") and line.split(":")[1:3] != ["", ""]
+    kernel_line = (tmp_path / "task.yaml").read_text().splitlines().index("  kernel: compiled") + 1
+    assert line.split(":")[1] == str(kernel_line), line
     planned = _plan_without_numba(tmp_path, "auto")
     assert planned.returncode == 0, planned.stderr
     assert json.loads(planned.stdout)["verdict"] == "ok"

@@ -12,6 +12,8 @@ from xjac.atomic import check_output
 from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Outcome, Progress, quiet
 from xjac.errors import InputError, PlanningError, UsageError, option_error
+from xjac.numerics.compiled import NEEDS_NUMBA
+from xjac.numerics.kernel import available
 from xjac.problem import METHODS, Problem
 from xjac.recording.ros2 import ros2_path, write_ros2
 from xjac.recording.writer import write_run
@@ -60,6 +62,8 @@ def _checked(request: PlanRequest, loaded: LoadedTask) -> tuple[Problem, Path | 
     problem = loaded.problem
     if problem.timing is not None and problem.timing.mode == "retime":
         require_extra("toppra", "timing")
+    if problem.settings.kernel == "compiled" and not available():  # refused where the file asks for it
+        raise InputError([f"{loaded.locate(('settings', 'kernel'))}: {NEEDS_NUMBA}"])
     if request.method is not None:
         if request.method not in METHODS:
             raise option_error("--method", f"{request.method!r} is not one of {', '.join(METHODS)}")

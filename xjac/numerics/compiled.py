@@ -26,6 +26,7 @@ from xjac.numerics.hermite import hermite
 #: loading the cached kernels costs about 0.6 s a process (measured); on the bench's three-bar the
 #: kernel saves about 4 us a sample against batched numpy, so it repays itself from about 150,000.
 AUTO_SAMPLES = 150_000
+NEEDS_NUMBA = 'settings.kernel: "compiled" needs numba: pip install "xjac[fast]" (or kernel: numpy)'
 
 
 def _floats(values: FloatArray) -> FloatArray:
@@ -152,6 +153,6 @@ def compiled_for(
     entries = load()
     if entries is None:
         if choice == "compiled":
-            raise ModelError('settings.kernel: "compiled" needs numba: pip install "xjac[fast]" (or kernel: numpy)')
+            raise ModelError(NEEDS_NUMBA)
         return None
     return Compiled(entries, args, chain.m)
