@@ -128,3 +128,52 @@ def test_wall_clock_stamps_and_a_bad_stamp(tmp_path: Path) -> None:
         text=True,
     )
     assert done.returncode == 2 and not (tmp_path / "b.mcap").exists()
+
+
+def _plan_limited(tmp_path: Path, limit: int | None, *options: str) -> subprocess.CompletedProcess[str]:
+    """`xjac plan ... -o out.mcap --ros2` under a file-size limit (RLIMIT_FSIZE: a full disk as the
+    kernel reports it), onto an existing log and bag."""
+    import resource
+
+    def limited() -> None:
+        if limit is not None:
+            resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    assert XJAC
+    out = tmp_path / "out.mcap"
+    return subprocess.run(
+        [XJAC, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--ros2", *options],
+        capture_output=True,
+        text=True,
+        preexec_fn=limited,
+    )
+
+
+@pytest.mark.parametrize("limit", [20_000, 100_000, 150_000, 190_000, None])
+def test_the_log_and_its_bag_are_committed_together_or_not_at_all(tmp_path: Path, limit: int | None) -> None:
+    """Whatever stops the writing (a file-size limit at any point of either file), both existing
+    files are left as they were or both are replaced whole: never a new log beside an old bag."""
+    log, bag = tmp_path / "out.mcap", tmp_path / "out.ros2.mcap"
+    log.write_bytes(b"old log")
+    bag.write_bytes(b"old bag")
+    done = _plan_limited(tmp_path, limit)
+    assert "Traceback" not in done.stderr
+    if done.returncode == 4:
+        assert (log.read_bytes(), bag.read_bytes()) == (b"old log", b"old bag"), done.stderr
+    else:
+        assert done.returncode == 0, done.stderr
+        assert log.read_bytes()[:8] == bag.read_bytes()[:8] == b"\x89MCAP0\r\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.mcap", "out.ros2.mcap"]  # nothing left aside
+
+
+def test_a_stamp_whose_run_passes_2038_is_refused_before_any_work(tmp_path: Path) -> None:
+    """The last ROS 2 stamp is 2038-01-19T03:14:07Z (32-bit seconds): a start that the run's
+    duration carries past it was a struct.error traceback after the log had replaced -o."""
+    log = tmp_path / "out.mcap"
+    log.write_bytes(b"old log")
+    done = _plan_limited(tmp_path, None, "--stamp", "2038-01-19T03:14:07Z")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--stamp" in done.stderr and "2038" in done.stderr
+    assert log.read_bytes() == b"old log" and sorted(p.name for p in tmp_path.iterdir()) == ["out.mcap"]
+    fits = _plan_limited(tmp_path, None, "--stamp", "2038-01-19T03:14:00Z")  # 3.25 s of run: fits
+    assert fits.returncode == 0, fits.stderr

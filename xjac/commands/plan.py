@@ -4,6 +4,7 @@ the ROS 2 bag), and report."""
 from __future__ import annotations
 
 import datetime
+import os
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -19,6 +20,7 @@ from xjac.recording.ros2 import ros2_path, write_ros2
 from xjac.recording.writer import write_run
 from xjac.reporting.report import plan_report, summary_lines
 from xjac.resolve.planner import plan
+from xjac.run import Run
 from xjac.task.entry import LoadedTask, load_task
 
 DEFAULT_MAX_SAMPLES = 2_000_000
@@ -77,10 +79,36 @@ def _checked(request: PlanRequest, loaded: LoadedTask) -> tuple[Problem, Path | 
                 f"{request.max_samples} (about 1 KB of memory each while planning); lower the rate or raise --max-samples"
             ]
         )
+    if request.ros2 and not request.no_log:  # the bag's last stamp must fit ROS 2's 32-bit seconds
+        last = stamp_ns(request.stamp) / 1e9 + problem.path.duration
+        if last >= 2**31:
+            raise UsageError(
+                f"(command line):1:1: --stamp: {request.stamp!r} plus the run's {problem.path.duration:g} s "
+                "passes 2038-01-19T03:14:07Z, the last ROS 2 stamp (32-bit seconds)"
+            )
     target = None if request.no_log else request.output or Path(request.task.stem + ".mcap")
     for path in [] if target is None else [target, ros2_path(target)] if request.ros2 else [target]:
         check_output(path, (request.task,))
     return problem, target
+
+
+def _write_logs(
+    request: PlanRequest, loaded: LoadedTask, problem: Problem, run: Run, target: Path, offset: int
+) -> None:
+    """The log, and with --ros2 the bag beside it, committed together: the bag is written aside
+    first, the log takes its place, then the bag takes its own; a failure on the way leaves both
+    paths as they were (an existing file is never replaced by half of a pair)."""
+    if not request.ros2:
+        write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
+        return
+    bag = ros2_path(target)
+    staged = bag.with_name(f".{bag.name}.staged")
+    try:
+        write_ros2(run, problem, staged, offset)
+        write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
+        os.replace(staged, bag)
+    finally:
+        staged.unlink(missing_ok=True)
 
 
 def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:
@@ -100,9 +128,8 @@ def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:
     messages: list[str] = []
     if target is not None:
         with progress(f"writing {target}"):
-            write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
+            _write_logs(request, loaded, problem, run, target, offset)
         if request.ros2:
-            write_ros2(run, problem, ros2_path(target), offset)
             messages.append(f"  ROS 2 log written to {ros2_path(target)}")
     report = plan_report(run, str(request.task), None if target is None else str(target), problem).as_dict()
     return Outcome(report, (), (*messages, *summary_lines(report)), run.acceptable)
