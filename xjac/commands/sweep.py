@@ -9,7 +9,7 @@ from xjac.atomic import check_output
 from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Advance, Outcome, Progress, ignore, quiet
 from xjac.sweep.compare import compare, parse_methods, table_lines, write_comparison, write_plot
-from xjac.sweep.engine import run_sweep
+from xjac.sweep.engine import check_scheduler, run_sweep
 from xjac.sweep.plot import write_map
 from xjac.task.entry import load_task
 from xjac.task.sweep import load_sweep
@@ -31,6 +31,8 @@ def sweep_file(
         require_extra("pyarrow", "sweep")
     if plot is not None:
         require_extra("matplotlib", "plot")
+    if scheduler is not None:
+        check_scheduler(scheduler)
     loaded = load_sweep(file)
     target = output or Path(f"{loaded.name}.csv")
     table = run_sweep(loaded, target, workers, scheduler, advance, logs)

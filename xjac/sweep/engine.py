@@ -11,12 +11,13 @@ import csv
 import io
 import json
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, BinaryIO
 
 from xjac.atomic import atomic_output, check_output
-from xjac.errors import InputError
+from xjac.errors import InputError, option_error
 from xjac.sweep.rows import METRICS, run_variant
 from xjac.task.sweep import Sweep
 
@@ -65,6 +66,40 @@ def run_sweep(
     write_table(table, ("id", *sweep.fields, *METRICS, *(("log",) if logs is not None else ())), output)
     journal.unlink(missing_ok=True)
     return table
+
+
+#: how long a scheduler may take to answer before `--scheduler` is given up (one line, exit 4)
+SCHEDULER_TIMEOUT = 10.0
+SCHEDULER_FORM = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-]*):([0-9]{1,5})")
+
+
+def check_scheduler(address: str, seconds: float = SCHEDULER_TIMEOUT) -> None:
+    """Refuse, before any work, a --scheduler that is not tcp://HOST:PORT (or tls://) or that does
+    not answer Dask's `identity` within `seconds` (a silent server held a sweep for minutes)."""
+    form = SCHEDULER_FORM.fullmatch(address)
+    if form is None or not 0 < int(form.group(3)) < 65536:
+        raise option_error("--scheduler", f"{address!r}: expected tcp://HOST:PORT or tls://HOST:PORT (port 1-65535)")
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def identity() -> object:
+        comm = await asyncio.wait_for(connect(address, timeout=seconds), seconds)
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), seconds)
+            return await asyncio.wait_for(comm.read(), seconds)
+        finally:
+            comm.abort()
+
+    try:
+        reply = asyncio.run(identity())
+    except (OSError, asyncio.TimeoutError, ValueError) as error:
+        why = str(error) or type(error).__name__
+        raise option_error(
+            "--scheduler", f"no Dask scheduler answered at {address} within {seconds:g} s ({why})"
+        ) from None
+    if not isinstance(reply, dict) or "address" not in reply:
+        raise option_error("--scheduler", f"{address} answered, but not as a Dask scheduler")
 
 
 def _plan_on_dask(
