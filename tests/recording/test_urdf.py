@@ -5,6 +5,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -28,7 +29,7 @@ def test_composing_the_urdf_frames_gives_the_forward_kinematics(links: list[floa
         offset = float(joint.find("origin").get("xyz").split()[0])  # type: ignore[union-attr]
         position = position + offset * np.array([np.cos(heading), np.sin(heading)])
         heading += theta[k]
-    tip = float(joints["tip"].find("origin").get("xyz").split()[0])  # type: ignore[union-attr]
+    tip = float(joints["tip_joint"].find("origin").get("xyz").split()[0])  # type: ignore[union-attr]
     position = position + tip * np.array([np.cos(heading), np.sin(heading)])
     np.testing.assert_allclose(position, fk(chain, theta), atol=1e-12)
 
@@ -36,5 +37,18 @@ def test_composing_the_urdf_frames_gives_the_forward_kinematics(links: list[floa
 def test_limits_make_revolute_joints() -> None:
     chain = Chain(np.ones(3))
     robot = ElementTree.fromstring(urdf(chain, "arm", np.array([[-1.0, 1.0]] * 3)))
-    for joint in (j for j in robot.iter("joint") if j.get("name") != "tip"):
+    for joint in (j for j in robot.iter("joint") if j.get("name") != "tip_joint"):
         assert joint.get("type") == "revolute" and joint.find("limit").get("lower") == "-1.0"  # type: ignore[union-attr]
+
+
+def test_pinocchio_reads_the_planar_urdf_and_finds_its_tip() -> None:
+    """Every name is one frame's (a joint and a link both named `tip` made Pinocchio's getFrameId
+    refuse the tip), and Pinocchio puts the tip where fk does."""
+    pin = pytest.importorskip("pinocchio")
+    chain = Chain(np.array([1.0, 0.7, 0.4]))
+    model = pin.buildModelFromXML(urdf(chain, "arm"))
+    data = model.createData()
+    theta = np.array([0.3, -1.1, 0.8])
+    pin.framesForwardKinematics(model, data, np.concatenate([[np.cos(a), np.sin(a)] for a in theta]))
+    tip = data.oMf[model.getFrameId("tip")].translation
+    np.testing.assert_allclose(tip[:2], fk(chain, theta), atol=1e-12)

@@ -50,7 +50,7 @@ def urdf(chain: Chain, name: str, joint_limits: FloatArray | None = None) -> str
         )
     parts.append('  <link name="tip"/>')
     parts.append(
-        f'  <joint name="tip" type="fixed">\n    <parent link="link{chain.n}"/>\n    <child link="tip"/>\n'
+        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{chain.n}"/>\n    <child link="tip"/>\n'
         f'    <origin xyz="{float(chain.links[-1])!r} 0 0" rpy="0 0 0"/>\n  </joint>'
     )
     parts.append("</robot>\n")
