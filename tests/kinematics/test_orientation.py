@@ -43,6 +43,7 @@ def test_task_derivatives_match_central_differences(k: int, data: st.DataObject)
     np.testing.assert_allclose(kin.J, central_difference(lambda t: task_value(chain, t), theta), atol=1e-7)
     np.testing.assert_allclose(kin.H, central_difference(lambda t: jacobian(chain, t), theta), atol=1e-7)
     np.testing.assert_allclose(kin.T, central_difference(lambda t: hessian(chain, t), theta), atol=1e-7)
+    np.testing.assert_array_equal(Kinematics(chain, theta).Tp, kin.T[..., :2, :, :, :])  # made alone: position rows
 
 
 @settings(max_examples=60, deadline=None)

@@ -142,6 +142,8 @@ def test_random_chains_match_pinocchio_and_their_derivatives_match_differences(
     np.testing.assert_allclose(kin6.J, moved, atol=1e-8)
     np.testing.assert_allclose(kin6.H, central_difference(lambda t: Kinematics(posed, t).J, theta), atol=1e-8)
     np.testing.assert_allclose(kin6.T, central_difference(lambda t: Kinematics(posed, t).H, theta), atol=1e-8)
+    # Tp made alone (no T asked for: the position rows only) is T's position rows
+    np.testing.assert_array_equal(Kinematics(posed, theta).Tp, kin6.T[..., :3, :, :, :])
 
 
 @pytest.mark.parametrize(("robot", "tip"), ROBOTS)

@@ -247,15 +247,22 @@ def test_hostile_urdf_names_reach_the_log_intact(tmp_path: Path) -> None:
     assert analyzed.returncode == 0, analyzed.stderr
 
 
+def _the_stop(tmp_path: Path, name: str) -> tuple[dict, dict]:
+    """Plans tasks/NAME.yaml with the console script; it must stop (exit 3) at one singularity and
+    nothing else: the report and that hit."""
+    done = run_xjac("plan", str(TASKS / f"{name}.yaml"), "-o", str(tmp_path / f"{name}.mcap"), "--json", timeout=300)
+    assert done.returncode == 3, done.stderr
+    report = json.loads(done.stdout)
+    [hit] = report["singularities"]
+    assert report["status"] == "stopped" and report["verdict"] == "stopped" and report["violations"] == []
+    return report, hit
+
+
 def test_joint_centering_straightens_the_iiwa_s_elbow_a_kinematic_fold(tmp_path: Path) -> None:
     """tasks/iiwa_elbow.yaml: centering drives joints 3-5 to 0, the straight elbow; the plan stops
     at a kinematic fold there, and Pinocchio's Jacobian at the reported joints is singular too."""
     pin = pytest.importorskip("pinocchio")
-    log = tmp_path / "elbow.mcap"
-    done = run_xjac("plan", str(TASKS / "iiwa_elbow.yaml"), "-o", str(log), "--json", timeout=300)
-    assert done.returncode == 3, done.stderr
-    report = json.loads(done.stdout)
-    [hit] = report["singularities"]
+    _, hit = _the_stop(tmp_path, "iiwa_elbow")
     assert (hit["kind"], hit["shape"]) == ("kinematic", "fold")
     assert hit["time"] == pytest.approx(0.8908, abs=1e-3)
     np.testing.assert_allclose(hit["joints"][2:5], 0.0, atol=1e-3)
@@ -264,7 +271,6 @@ def test_joint_centering_straightens_the_iiwa_s_elbow_a_kinematic_fold(tmp_path:
     q = np.array(hit["joints"])
     J = pin.computeFrameJacobian(model, data, q, model.getFrameId("iiwa_link_ee"), pin.LOCAL_WORLD_ALIGNED)
     assert np.linalg.svd(J, compute_uv=False)[-1] < 1e-4
-    assert report["status"] == "stopped" and report["verdict"] == "stopped"
 
 
 def test_joint_centering_on_the_iiwa_meets_an_algorithmic_fold(tmp_path: Path) -> None:
@@ -273,14 +279,9 @@ def test_joint_centering_on_the_iiwa_meets_an_algorithmic_fold(tmp_path: Path) -
     G = N . grad g, N the oriented null vector of Pinocchio's J (no xjac formula). Both backends
     report it at the same time; a fold, (3.7) has no solution for the path's x'."""
     pin = pytest.importorskip("pinocchio")
-    log = tmp_path / "fold.mcap"
-    done = run_xjac("plan", str(TASKS / "iiwa_fold.yaml"), "-o", str(log), "--json", timeout=300)
-    assert done.returncode == 3, done.stderr
-    report = json.loads(done.stdout)
-    [hit] = report["singularities"]
+    _, hit = _the_stop(tmp_path, "iiwa_fold")
     assert (hit["kind"], hit["shape"], hit["passed"]) == ("algorithmic", "fold", False)
     assert hit["time"] == pytest.approx(0.923385, abs=1e-5)
-    assert report["status"] == "stopped" and report["verdict"] == "stopped" and report["violations"] == []
     model = pin.buildModelFromUrdf(str(TASKS / "robots" / "iiwa14.urdf"))
     data = model.createData()
     frame = model.getFrameId("iiwa_link_ee")
@@ -314,3 +315,42 @@ def test_joint_centering_on_the_iiwa_meets_an_algorithmic_fold(tmp_path: Path) -
     singular = np.linalg.svd(J_e(at_hit), compute_uv=False)
     start = np.linalg.svd(J_e(runs[1].theta[0]), compute_uv=False)
     assert singular[-1] < 1e-5 * singular[0] and start[-1] > 1e-2 * start[0]
+
+
+def test_the_panda_s_wrist_meets_a_kinematic_singularity(tmp_path: Path) -> None:
+    """tasks/panda_wrist.yaml: joint 5 held at 90 deg, the line runs into the wrist's singular set.
+    The plan stops at a kinematic fold, and by Pinocchio alone, at the reported joints: J has lost a
+    rank (the one before it stays large), the flange axis (joint 7) crosses the forearm axis
+    (joint 5), joint 5 is at 90 deg; at the start J is regular."""
+    pin = pytest.importorskip("pinocchio")
+    report, hit = _the_stop(tmp_path, "panda_wrist")
+    assert (hit["kind"], hit["shape"], hit["passed"]) == ("kinematic", "fold", False)
+    assert hit["time"] == pytest.approx(1.7729, abs=1e-3)
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("panda_hand_tcp")
+
+    def singular_values(q: np.ndarray) -> np.ndarray:
+        J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+        return np.linalg.svd(J, compute_uv=False)
+
+    q = np.array(hit["joints"])
+    s = singular_values(q)
+    assert s[-1] < 1e-9 * s[0] and s[-2] > 0.1
+    assert q[4] == pytest.approx(np.pi / 2, abs=1e-12)
+    pin.forwardKinematics(model, data, q)
+    (p5, w5), (p7, w7) = [(data.oMi[k].translation, data.oMi[k].rotation[:, 2]) for k in (5, 7)]
+    normal = np.cross(w5, w7)
+    assert np.linalg.norm(normal) > 0.1  # not parallel (13 deg apart): the two axes meet in a point
+    assert abs((p7 - p5) @ normal) / np.linalg.norm(normal) < 1e-6
+    start = singular_values(np.array(report["start"]))
+    assert start[-1] > 1e-2
+    from dataclasses import replace
+
+    from xjac.resolve.planner import plan
+
+    problem = load_task(TASKS / "panda_wrist.yaml").problem
+    runs = [plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy")]
+    for run in runs:  # both backends: the same one hit, to round-off
+        [event] = run.singularities
+        assert event.data["kind"] == "kinematic" and event.time == pytest.approx(hit["time"], abs=1e-9)

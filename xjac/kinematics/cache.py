@@ -73,8 +73,12 @@ class Kinematics:
 
     @property
     def Tp(self) -> FloatArray:
-        """The tip-position rows of T, shape (..., dimension, n, n, n)."""
-        return self.T[..., : self.chain.dimension, :, :, :]
+        """The tip-position rows of T, shape (..., dimension, n, n, n) (made alone when T is not:
+        the orientation rows' third derivatives cost as much again and no criterion needs them)."""
+        whole = self._cache.get("T")
+        if whole is not None:
+            return whole[..., : self.chain.dimension, :, :, :]
+        return self.memo("Tp", lambda: self.chain.third_of(self, position_only=True))
 
     @property
     def N(self) -> FloatArray:

@@ -118,8 +118,9 @@ class Chain:
     def hessian_of(self, kin: Cache) -> FloatArray:
         return with_orientation_rows(self, hessian_from_lever(self._lever(kin)), 2)
 
-    def third_of(self, kin: Cache) -> FloatArray:
-        return with_orientation_rows(self, third_from_lever(self._lever(kin)), 3)
+    def third_of(self, kin: Cache, position_only: bool = False) -> FloatArray:
+        third = third_from_lever(self._lever(kin))
+        return third if position_only else with_orientation_rows(self, third, 3)
 
     @property
     def core(self) -> float:

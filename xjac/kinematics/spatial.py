@@ -358,7 +358,7 @@ class SpatialChain:
         T = turns * (cross(dw_l, w[..., k, :]) + cross(w[..., other, :], dw_k))
         return np.moveaxis(T, -1, -4)
 
-    def third_of(self, kin: Cache) -> FloatArray:
+    def third_of(self, kin: Cache, position_only: bool = False) -> FloatArray:
         _, w = self.joint_frames(kin)
         J = np.swapaxes(kin.J[..., :3, :], -1, -2)  # (..., n, 3): the position columns
         H = np.moveaxis(kin.H[..., :3, :, :], -3, -1)  # (..., k, l, 3): dJ_k / dtheta_l
@@ -370,6 +370,6 @@ class SpatialChain:
         dw = cross(w[..., q, :], w[..., a, :])  # d w_a / d theta_q where it turns
         T = turns * cross(dw, J[..., b, :]) + revolute[a][..., None] * cross(w[..., a, :], H[..., b, q, :])
         T = np.moveaxis(T, -1, -4)
-        if self.frame == "position":
+        if self.frame == "position" or position_only:
             return T
         return np.concatenate([T, self._angular_third(w)], axis=-4)

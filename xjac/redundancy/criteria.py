@@ -83,18 +83,17 @@ class Manipulability:
         """M = J J^T (..., d, d), dM (..., d, d, n), ddM (..., d, d, n, n) of the tip-position Jacobian."""
         J, dJ, ddJ = kin.Jp, kin.Hp, kin.Tp
         M, dM = jjt(J), self._dM(J, dJ)
-        ddM = (
-            np.einsum("...aklq,...bk->...ablq", ddJ, J)
-            + np.einsum("...akl,...bkq->...ablq", dJ, dJ)
-            + np.einsum("...akq,...bkl->...ablq", dJ, dJ)
-            + np.einsum("...ak,...bklq->...ablq", J, ddJ)
-        )
+        # ddM_ablq = T_aklq J_bk + H_akl H_bkq + (the same with a, b swapped, and with l, q swapped)
+        first = np.einsum("...aklq,...bk->...ablq", ddJ, J)
+        second = np.einsum("...akl,...bkq->...ablq", dJ, dJ)
+        ddM = first + np.swapaxes(first, -3, -4) + second + np.swapaxes(second, -1, -2)
         return M, dM, ddM
 
     def _gradient3(self, kin: Kinematics) -> FloatArray:
         """d det M / dtheta_l for 3 x 3 M: one row at a time replaced by its derivative (det is
         multilinear in the rows), exact wherever M is, singular or not."""
-        M, dM, _ = self._rows(kin)
+        J = kin.Jp
+        M, dM = jjt(J), self._dM(J, kin.Hp)  # no third derivatives: the gradient needs none
         rows = [M[..., r, None, :] for r in range(3)]  # (..., 1, 3) against (..., n, 3) derivatives
         d = [np.moveaxis(dM[..., r, :, :], -1, -2) for r in range(3)]
         return _det3(d[0], rows[1], rows[2]) + _det3(rows[0], d[1], rows[2]) + _det3(rows[0], rows[1], d[2])
