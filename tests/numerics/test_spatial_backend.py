@@ -23,7 +23,7 @@ from xjac.numerics.backend import backend_for
 from xjac.numerics.compiled import Compiled
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
-from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, WeightedSum
+from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, Sin2, WeightedSum
 
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast extra) is not installed")
 
@@ -51,7 +51,9 @@ def constraints(n: int) -> st.SearchStrategy[object]:
     vector = st.lists(st.floats(-1.5, 1.5), min_size=n, max_size=n).map(np.array)
     width = st.lists(st.floats(0.2, 3.0), min_size=n, max_size=n).map(np.array)
     simple = st.one_of(
-        st.builds(JointCentering, vector, width), st.just(JointLimitMargin(np.full(n, -3.5), np.full(n, 3.5)))
+        st.builds(JointCentering, vector, width),
+        st.just(JointLimitMargin(np.full(n, -3.5), np.full(n, 3.5))),
+        st.just(Manipulability()),
     )
     criterion = st.one_of(
         simple,
@@ -160,7 +162,7 @@ def test_the_spatial_kernel_matches_the_numpy_backend(case: tuple[SpatialChain, 
 def test_what_the_spatial_kernel_does_not_know_takes_the_numpy_backend() -> None:
     panda = xjac.load_task(TASKS / "panda_pose.yaml").chain
     position = xjac.load_task(TASKS / "panda_line.yaml").chain  # 7 joints, m = 3: four freedoms
-    assert spatial_kernel.encode(Optimal(Manipulability()), panda) is None
+    assert spatial_kernel.encode(Optimal(Sin2()), panda) is None
     assert spatial_kernel.encode(Optimal(JointCentering(np.zeros(7), np.ones(7))), position) is None
     assert isinstance(
         backend_for(position, Optimal(JointCentering(np.zeros(7), np.ones(7))), "compiled", 1), NumpyBackend
@@ -178,6 +180,9 @@ PANDA_CONSTRAINTS = {
         "minimize",
     ),
     "held": JointHeld(7, 0.785),
+    "manipulability": Optimal(
+        WeightedSum(((1.0, Manipulability()), (-0.01, JointCentering(np.zeros(7), np.ones(7))))), "maximize"
+    ),
 }
 
 

@@ -14,8 +14,19 @@ The formulas are numpy_backend's for kinematics/spatial.py's chain, written out 
   brackets (spatial.hessian_of);
 - joint_equality and joint_held: G = theta_i - theta_j, theta_i - value.
 
-`encode` says which constraints it knows (criteria: joint centering, joint-limit margin and their
-sums); every other one takes the numpy backend. `load()` compiles the functions once (cached on
+- manipulability det(M), M = J_p J_p^T of the position rows: dM and d2M from the position rows'
+  first and second derivatives by the Lie brackets (spatial.hessian_of, spatial.third_of, the
+  latter made per pair (l, q) and not stored), det differentiated row by row (criteria.Manipulability:
+  det is multilinear in the rows, exact at singular M too).
+
+`encode` says which constraints it knows (criteria: joint centering, joint-limit margin,
+manipulability and their sums); every other one takes the numpy backend.
+
+The chunked drivers (correct, diagnose, check and their ranges) restate kernel.py's: numba's disk
+cache keys a function by its source position and argument types, so one driver bound to both
+kernels' `_system` was served the other kernel's code from the cache (tried: wrong answers), and a
+driver taking `_system` as an argument missed the cache in every process (tried: each run
+recompiled). Both copies are held to the numpy backend by the same tests. `load()` compiles the functions once (cached on
 disk) after kernel.load(), whose LU solve and Hermite prediction it shares.
 """
 
@@ -31,10 +42,10 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.spatial import SpatialChain
 from xjac.numerics import kernel
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
-from xjac.redundancy.criteria import JointCentering, JointLimitMargin, WeightedSum
+from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, WeightedSum
 
 KIND_OPTIMAL, KIND_JOINT_EQUALITY, KIND_JOINT_HELD = 0, 1, 2
-TERM_CENTERING, TERM_LIMITS = 1, 2
+TERM_CENTERING, TERM_LIMITS, TERM_MANIPULABILITY = 1, 2, 3
 TINY = 1e-300
 CHUNK = kernel.CHUNK
 SHIFT = kernel.SHIFT
@@ -68,6 +79,8 @@ def _terms(criterion: object, weight: float, n: int, out: list[tuple[int, float,
     elif isinstance(criterion, JointLimitMargin):
         vectors[0], vectors[1] = np.broadcast_to(criterion.low, n), np.broadcast_to(criterion.high, n)
         out.append((TERM_LIMITS, weight, vectors))
+    elif isinstance(criterion, Manipulability):
+        out.append((TERM_MANIPULABILITY, weight, vectors))
     else:
         return False
     return True
@@ -205,7 +218,9 @@ def _frames(c, theta, q, w, p, Rt, R, T):  # noqa: ANN001, ANN202
 
 def _work(n, m):  # noqa: ANN001, ANN202
     """Scratch of one sample: q, w, p, Rt, R, T, J, difference, grad, Hess, N, F, J_e, LU, pivots,
-    the tip value, an m x m matrix and its LU, m-vectors."""
+    the tip value, an m x m matrix and its LU, m-vectors; for manipulability H (3, n, n) of the
+    position rows, M (3, 3), dM (3, 3, n), d2M of one pair (3, 3), a 3-vector, and an n-vector and
+    an n x n matrix aside."""
     return (
         np.empty((n, 3)),
         np.empty((n, 3)),
@@ -228,11 +243,86 @@ def _work(n, m):  # noqa: ANN001, ANN202
         np.empty(m, dtype=np.int64),
         np.empty(m),
         np.empty(m),
+        np.empty((3, n, n)),
+        np.empty((3, 3)),
+        np.empty((3, 3, n)),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty(n),
+        np.empty((n, n)),
     )
 
 
-def _criterion(theta, codes, weights, vectors, grad, hess):  # noqa: ANN001, ANN202
-    """g, grad g (n,) and Hess g (n, n) of joint centering and limit-margin terms (criteria.py)."""
+def _det_rows(A, B, C):  # noqa: ANN001, ANN202
+    """det [A; B; C] of three rows (3,)."""
+    return A[0] * (B[1] * C[2] - B[2] * C[1]) + A[1] * (B[2] * C[0] - B[0] * C[2]) + A[2] * (B[0] * C[1] - B[1] * C[0])
+
+
+def _manipulability(J, w, revolute, work):  # noqa: ANN001, ANN202
+    """det M, M = J_p J_p^T, its gradient into work[8] (grad) and Hessian into work[9] (hess),
+    added with weight 1 to what is there: the caller weights by scaling (criteria.Manipulability)."""
+    grad, hess, H, M, dM, dd, v = work[8], work[9], work[21], work[22], work[23], work[24], work[25]
+    n = w.shape[0]
+    for k in range(n):  # H[:, k, l] = dJ_k / dtheta_l = w_a x J_b (a = min, b = max; 0 if a slides)
+        for l in range(n):  # noqa: E741
+            a, b = min(k, l), max(k, l)
+            r = revolute[a]
+            H[0, k, l] = r * (w[a, 1] * J[2, b] - w[a, 2] * J[1, b])
+            H[1, k, l] = r * (w[a, 2] * J[0, b] - w[a, 0] * J[2, b])
+            H[2, k, l] = r * (w[a, 0] * J[1, b] - w[a, 1] * J[0, b])
+    for a in range(3):
+        for b in range(3):
+            s = 0.0
+            for k in range(n):
+                s += J[a, k] * J[b, k]
+            M[a, b] = s
+            for l in range(n):  # noqa: E741
+                s = 0.0
+                for k in range(n):
+                    s += H[a, k, l] * J[b, k] + J[a, k] * H[b, k, l]
+                dM[a, b, l] = s
+    for l in range(n):  # noqa: E741
+        grad[l] += _det_rows(dM[0, :, l], M[1], M[2]) + _det_rows(M[0], dM[1, :, l], M[2])
+        grad[l] += _det_rows(M[0], M[1], dM[2, :, l])
+    for l in range(n):  # noqa: E741
+        for q in range(l, n):
+            for a in range(3):
+                for b in range(3):
+                    dd[a, b] = 0.0
+            for k in range(n):  # T[:, k, l, q] = d2 J_k / dtheta_l dtheta_q (spatial.third_of) into v
+                a, b = min(k, l), max(k, l)
+                c = min(b, q)
+                d = max(b, q)
+                h0 = revolute[c] * (w[c, 1] * J[2, d] - w[c, 2] * J[1, d])  # H[:, b, q] = dJ_b / dtheta_q
+                h1 = revolute[c] * (w[c, 2] * J[0, d] - w[c, 0] * J[2, d])
+                h2 = revolute[c] * (w[c, 0] * J[1, d] - w[c, 1] * J[0, d])
+                v[0] = revolute[a] * (w[a, 1] * h2 - w[a, 2] * h1)
+                v[1] = revolute[a] * (w[a, 2] * h0 - w[a, 0] * h2)
+                v[2] = revolute[a] * (w[a, 0] * h1 - w[a, 1] * h0)
+                if q < a and revolute[q] == 1.0 and revolute[a] == 1.0:  # (w_q x w_a) x J_b
+                    e0 = w[q, 1] * w[a, 2] - w[q, 2] * w[a, 1]
+                    e1 = w[q, 2] * w[a, 0] - w[q, 0] * w[a, 2]
+                    e2 = w[q, 0] * w[a, 1] - w[q, 1] * w[a, 0]
+                    v[0] += e1 * J[2, b] - e2 * J[1, b]
+                    v[1] += e2 * J[0, b] - e0 * J[2, b]
+                    v[2] += e0 * J[1, b] - e1 * J[0, b]
+                for i in range(3):
+                    for j in range(3):
+                        dd[i, j] += v[i] * J[j, k] + J[i, k] * v[j] + H[i, k, l] * H[j, k, q] + H[i, k, q] * H[j, k, l]
+            s = _det_rows(dd[0], M[1], M[2]) + _det_rows(M[0], dd[1], M[2]) + _det_rows(M[0], M[1], dd[2])
+            s += _det_rows(dM[0, :, l], dM[1, :, q], M[2]) + _det_rows(dM[0, :, q], dM[1, :, l], M[2])
+            s += _det_rows(dM[0, :, l], M[1], dM[2, :, q]) + _det_rows(dM[0, :, q], M[1], dM[2, :, l])
+            s += _det_rows(M[0], dM[1, :, l], dM[2, :, q]) + _det_rows(M[0], dM[1, :, q], dM[2, :, l])
+            hess[l, q] += s
+            if q != l:
+                hess[q, l] += s
+    return _det_rows(M[0], M[1], M[2])
+
+
+def _criterion(theta, codes, weights, vectors, J, axes, revolute, work):  # noqa: ANN001, ANN202
+    """g, grad g (n,) and Hess g (n, n) into work[8], work[9] of the joint centering,
+    limit-margin and manipulability terms (criteria.py)."""
+    grad, hess, scratch_g, scratch_h = work[8], work[9], work[26], work[27]
     n = theta.size
     for i in range(n):
         grad[i] = 0.0
@@ -241,7 +331,19 @@ def _criterion(theta, codes, weights, vectors, grad, hess):  # noqa: ANN001, ANN
     total = 0.0
     for t in range(codes.size):
         w = weights[t]
-        if codes[t] == TERM_CENTERING:
+        if codes[t] == TERM_MANIPULABILITY:  # computed into grad, hess (zeroed aside) and scaled in
+            for i in range(n):
+                scratch_g[i] = grad[i]
+                grad[i] = 0.0
+                for j in range(n):
+                    scratch_h[i, j] = hess[i, j]
+                    hess[i, j] = 0.0
+            total += w * _manipulability(J, axes, revolute, work)
+            for i in range(n):
+                grad[i] = scratch_g[i] + w * grad[i]
+                for j in range(n):
+                    hess[i, j] = scratch_h[i, j] + w * hess[i, j]
+        elif codes[t] == TERM_CENTERING:
             for i in range(n):
                 center, width = vectors[t, 0, i], vectors[t, 1, i]
                 z = (theta[i] - center) / width
@@ -301,7 +403,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
         c[10],
         c[11],
     )
-    q, w, p, Rt, R, T, J, diff, grad, hess, N, F, Je, LU, piv, _, M, MLU, mpiv, mv, mq = work
+    q, w, p, Rt, R, T, J, diff, grad, hess, N, F, Je, LU, piv, _, M, MLU, mpiv, mv, mq = work[:21]
     n = theta.size
     m = 6 if pose == 1 else 3
     _frames(c, theta, q, w, p, Rt, R, T)
@@ -340,7 +442,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
             if kind == KIND_JOINT_EQUALITY:
                 Je[m, ints[1]] = -1.0 / scale[m]
         return 0.0
-    g = _criterion(theta, codes, weights, vectors, grad, hess)
+    g = _criterion(theta, codes, weights, vectors, J, w, revolute, work)
     norm = 0.0
     for i in range(n):  # N: the cofactors of a last row below J, normalized
         for r in range(m):
@@ -589,7 +691,9 @@ def system(c, theta, target):  # noqa: ANN001, ANN201
     return work[11].copy(), work[12].copy()
 
 
-_COMPILED = ("_rotvec", "_rotmat", "_frames", "_work", "_criterion", "_det_lu", "_system", "_sigma_min", "_record")
+_COMPILED = ("_rotvec", "_rotmat", "_frames", "_work", "_det_rows", "_criterion", "_det_lu", "_sigma_min")
+# compiled once and called, not inlined into each driver: inlined, the drivers took minutes to compile
+_CALLED = ("_manipulability", "_system", "_record")
 _RANGES = ("_correct_range", "_diagnose_range", "_check_range")
 _PARALLEL = ("correct", "diagnose", "check")
 _ENTRY = ("correct", "diagnose", "check", "system")
@@ -610,6 +714,8 @@ def load() -> dict[str, Any] | None:
 
     module = globals()
     module["_robust_solve"] = kernel._robust_solve  # compiled by kernel.load()
+    for name in _CALLED:
+        module[name] = numba.njit(cache=True, nogil=True)(module[name])
     for name in _COMPILED:
         module[name] = numba.njit(inline="always")(module[name])
     for name in _RANGES:
