@@ -156,5 +156,10 @@ def write_plot(analysis: Analysis, output: Path) -> None:
             axis.axvline(time, color=colour, ls="--", lw=0.8)
     for axis in panels[:-1]:
         axis.tick_params(labelbottom=False)
+    end = max([float(run.t[-1])] + [time for time, _, _ in events])  # a stop's hit lies past the last sample
+    if end > run.t[0]:  # one time axis for all (an empty panel with only an event line centred it there)
+        margin = 0.01 * (end - float(run.t[0]))
+        for axis in panels:
+            axis.set_xlim(float(run.t[0]), end + margin)
     figure.tight_layout()
     save_png(figure, output)
