@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import shutil
 import subprocess
@@ -177,3 +178,22 @@ def test_a_stamp_whose_run_passes_2038_is_refused_before_any_work(tmp_path: Path
     assert log.read_bytes() == b"old log" and sorted(p.name for p in tmp_path.iterdir()) == ["out.mcap"]
     fits = _plan_limited(tmp_path, None, "--stamp", "2038-01-19T03:14:00Z")  # 3.25 s of run: fits
     assert fits.returncode == 0, fits.stderr
+
+
+def test_the_json_report_and_the_text_say_where_the_bag_went(tmp_path: Path) -> None:
+    assert XJAC
+    out = tmp_path / "run.mcap"
+    command = [XJAC, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--ros2"]
+    done = subprocess.run([*command, "--json"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["output"] == str(out) and report["ros2_output"] == str(tmp_path / "run.ros2.mcap")
+    assert (tmp_path / "run.ros2.mcap").is_file()
+    text = subprocess.run(command, capture_output=True, text=True)
+    assert f"ROS 2 log written to {tmp_path / 'run.ros2.mcap'}" in text.stdout + text.stderr
+    plain = subprocess.run(
+        [XJAC, "plan", str(TASKS / "ex3_1_manipulability.yaml"), "-o", str(out), "--json"],
+        capture_output=True,
+        text=True,
+    )
+    assert "ros2_output" not in json.loads(plain.stdout)

@@ -132,4 +132,6 @@ def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:
         if request.ros2:
             messages.append(f"  ROS 2 log written to {ros2_path(target)}")
     report = plan_report(run, str(request.task), None if target is None else str(target), problem).as_dict()
+    if request.ros2 and target is not None:
+        report["ros2_output"] = str(ros2_path(target))  # beside `output`: where the bag went
     return Outcome(report, (), (*messages, *summary_lines(report)), run.acceptable)
