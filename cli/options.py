@@ -16,3 +16,10 @@ Table = Annotated[Path | None, typer.Option("-o", "--output", help="Also write t
 Constraint = Annotated[
     str | None, typer.Option("--constraint", help="Constraint name (default: the active one).", show_default=False)
 ]
+
+Grid = Annotated[
+    int | None, typer.Option("--grid", min=10, max=400, help="Grid points a side (default 80; 40 for 4 links).")
+]
+Seconds = Annotated[
+    float, typer.Option("--max-seconds", min=1.0, max=86400.0, help="Refuse or stop an atlas past this.")
+]

@@ -379,3 +379,113 @@ def test_the_atlas_predicts_the_first_hit_of_random_plans(name, r0, a0, r1, a1, 
     """Random lines, constraints and start branches on the unit three-bar: the first hit the atlas
     predicts on the start's branch is the plan's first hit (kind, time to 5e-3 s), or neither has one."""
     _predicted_against_planned(name, r0, a0, r1, a1, guess)
+
+
+# --- bounded: refused before it starts when its measured cost is over --max-seconds, stopped past it
+
+
+def test_an_atlas_over_its_limit_is_refused_before_it_starts(tmp_path) -> None:  # noqa: ANN001
+    """tasks/avoid_class2.yaml (obstacle clearance) ran 300 s at 7.5 GB: its cost is measured on
+    three of its points, and at grid 200 (about 40,000 points: some 800 s) it is over the default
+    120 s and refused in one line within seconds."""
+    import time
+
+    from tests.conftest import run_xjac
+
+    plot = tmp_path / "atlas.png"
+    started = time.monotonic()
+    done = run_xjac("atlas", str(TASKS / "avoid_class2.yaml"), "--grid", "200", "--plot", str(plot), timeout=60)
+    assert time.monotonic() - started < 30
+    assert done.returncode == 4 and done.stdout == ""
+    [line] = done.stderr.strip().splitlines()
+    assert line.startswith("(command line):1:1: --max-seconds: the atlas would take about ")
+    assert "more than its limit of 120 s; lower --grid or raise --max-seconds" in line
+    assert not plot.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_an_atlas_that_runs_past_its_limit_stops_there_in_bounded_memory(tmp_path) -> None:  # noqa: ANN001
+    """The same task at grid 10 passes the estimate (about 13 s: most of its 260 s are in the
+    critical curves, which the estimate does not see): it stops at its limit of 40 s, one line,
+    nothing written, under 1 GB resident (it held 7.4 GB: the obstacle criterion's batches are now
+    sized by their measured memory)."""
+    import resource
+    import time
+
+    from tests.conftest import run_xjac
+
+    plot = tmp_path / "atlas.png"
+    started = time.monotonic()
+    done = run_xjac(
+        "atlas",
+        str(TASKS / "avoid_class2.yaml"),
+        "--grid",
+        "10",
+        "--max-seconds",
+        "40",
+        "--plot",
+        str(plot),
+        timeout=180,
+    )
+    took = time.monotonic() - started
+    assert done.returncode == 4, done.stderr
+    [line] = done.stderr.strip().splitlines()
+    assert line.startswith("(command line):1:1: --max-seconds: the atlas ran past its limit of 40 s (")
+    assert 40 <= took < 40 + 20  # the limit, start-up and one batch
+    assert not plot.exists() and list(tmp_path.iterdir()) == []
+    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 1_000_000  # KB
+
+
+THREE_BAR_ATLAS = """name: atlas_case
+mechanism: {{links: [{r1}, {r2}, {r3}]}}
+path:
+  start: [{x0}, {y0}]
+  segments: [{{line: {{to: [{x1}, {y1}]}}, duration: 1.0}}]
+initial: {{auto: true}}
+redundancy:
+  constraints:
+    c: {constraint}
+"""
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None)
+@given(
+    st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3),
+    st.sampled_from(
+        [
+            "{joint_equality: [2, 3]}",
+            "{optimal: {criterion: {sin2: {}}, goal: maximize}}",
+            "{optimal: {criterion: {link_line_distance: {link: 3, point: [0.4, 0.1]}}, goal: maximize}}",
+        ]
+    ),
+    st.integers(10, 60),
+    st.floats(0.0, 1.0),
+)
+def test_random_atlases_end_within_their_bound(links: list[float], constraint: str, grid: int, u: float) -> None:
+    """Random three-bars, constraints and grids with a 4 s limit: each one ends (0, or 4 with one
+    line) within the limit and a batch, and never with a traceback or NaN in its document."""
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from tests.conftest import run_xjac
+
+    reach = sum(links)
+    x0, x1 = 0.5 * reach * (0.5 + 0.5 * u), 0.5 * reach * (0.9 - 0.5 * u)
+    text = THREE_BAR_ATLAS.format(
+        r1=links[0], r2=links[1], r3=links[2], x0=x0, y0=0.1, x1=x1, y1=0.3 * reach, constraint=constraint
+    )
+    with tempfile.TemporaryDirectory() as folder:
+        task = Path(folder) / "atlas_case.yaml"
+        task.write_text(text)
+        started = time.monotonic()
+        done = run_xjac("atlas", str(task), "--grid", str(grid), "--max-seconds", "4", "--json", timeout=120)
+        took = time.monotonic() - started
+    assert done.returncode in (0, 4), done.stderr
+    assert "Traceback" not in done.stderr
+    if done.returncode == 0:
+        assert "NaN" not in done.stdout and json.loads(done.stdout)["grid"] == grid
+    else:
+        assert len(done.stderr.strip().splitlines()) == 1
+    assert took < 4 + 20

@@ -13,7 +13,7 @@ from xjac.kinematics.chain import planar_only
 from xjac.problem import Problem
 from xjac.resolve.predict import on_start_branch, predicted_hits, start_branch
 from xjac.section4.atlas import atlas as make_atlas
-from xjac.section4.atlas import path_crossings, preimage_counts
+from xjac.section4.atlas import path_crossings, preimage_counts, seconds_per_point
 from xjac.section4.curves import critical_curves, path_meetings
 
 
@@ -107,13 +107,31 @@ class AtlasReport:
         return out
 
 
+def default_grid(problem: Problem) -> int:
+    return 80 if planar_only(problem.chain, "xjac atlas").n == 3 else 40
+
+
+def _path_times(problem: Problem) -> FloatArray:
+    return np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
+
+
+def atlas_estimate(problem: Problem, name: str, grid: int) -> tuple[float, int, float]:
+    """(estimated seconds, points to count, measured seconds a point) of counting the atlas's
+    preimages, its largest step: the grid's workspace points, the path's, and about a quarter
+    more for the critical curves' sides and the re-counts, from three of its own points."""
+    chain = planar_only(problem.chain, "xjac atlas")
+    per_point, inside = seconds_per_point(chain, problem.constraints[name], grid)
+    points = inside + len(_path_times(problem))
+    return 1.25 * per_point * points, points, per_point
+
+
 def atlas_report(problem: Problem, task: str, name: str, grid: int | None) -> AtlasReport:
     """The atlas of constraint `name` of the task, its curves and the path's meetings with them."""
     chosen = problem.constraints[name]
     chain = planar_only(problem.chain, "xjac atlas")
-    grid = grid or (80 if chain.n == 3 else 40)
+    grid = grid or default_grid(problem)
     result = make_atlas(chain, chosen, grid)
-    t = np.linspace(0.0, problem.path.duration, max(200, int(problem.path.duration * 400)))
+    t = _path_times(problem)
     tips, _ = problem.path.reference(t)
     crossings = path_crossings(chain, chosen, t, tips, result.kinematic_radii)
     curves = critical_curves(chain, chosen)

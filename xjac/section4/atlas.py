@@ -20,6 +20,8 @@ bounds, unlike the three-bar's, which are exact up to the loop sampling.
 
 from __future__ import annotations
 
+import time
+import tracemalloc
 from dataclasses import dataclass
 from itertools import product
 
@@ -32,12 +34,14 @@ from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import robust_solve
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
+from xjac.section4.budget import spend
 
 SWEEP = 360  # phi3 samples per self-motion loop
 SEEDS4 = 8  # four links: seeds per absolute angle phi3, phi4 (4 SEEDS4^2 per point: elbows, wraps)
 BATCH4 = 24  # four links: workspace points per batched Newton
 SAME = 1e-6  # [rad] four links: two converged preimages closer than this are one
-BATCH = 256  # workspace points per batched evaluation of G
+BATCH = 256  # workspace points per batched evaluation of G, at most
+MEMORY = 256 * 2**20  # [bytes] what one batched evaluation of G may hold (fewer points where G is costly)
 JUMP = 50.0  # a step over pi and over JUMP times G's median step is a jump, not a root
 
 
@@ -141,12 +145,35 @@ def preimage_counts(chain: Chain, constraint: Constraint, points: FloatArray) ->
     return out
 
 
+def _loop_values(chain: Chain, constraint: Constraint, points: FloatArray, sweep: int) -> tuple[FloatArray, FloatArray]:
+    theta, ok = _loops(chain, points, sweep)
+    return constraint.value(Kinematics(chain, theta.reshape(-1, 3)))[:, 0].reshape(theta.shape[:3]), ok
+
+
+def _batch(chain: Chain, constraint: Constraint, point: FloatArray, sweep: int) -> int:
+    """Points per batch such that a batch's evaluation of G holds at most MEMORY: measured on one
+    point (an obstacle criterion holds many arrays per configuration: 7.4 GB at 256 points)."""
+    started = not tracemalloc.is_tracing()
+    if started:
+        tracemalloc.start()
+    try:
+        tracemalloc.reset_peak()
+        before = tracemalloc.get_traced_memory()[0]
+        _loop_values(chain, constraint, point[None], sweep)
+        peak = tracemalloc.get_traced_memory()[1] - before
+    finally:
+        if started:
+            tracemalloc.stop()
+    return int(max(1, min(BATCH, MEMORY // max(peak, 1))))
+
+
 def _counts(chain: Chain, constraint: Constraint, points: FloatArray, sweep: int) -> FloatArray:
     out = np.empty(len(points))
-    for begin in range(0, len(points), BATCH):
-        part = points[begin : begin + BATCH]
-        theta, ok = _loops(chain, part, sweep)
-        G = constraint.value(Kinematics(chain, theta.reshape(-1, 3)))[:, 0].reshape(theta.shape[:3])
+    batch = _batch(chain, constraint, points[0], sweep) if len(points) else BATCH
+    for begin in range(0, len(points), batch):
+        spend(begin, len(points), "counting preimages")
+        part = points[begin : begin + batch]
+        G, ok = _loop_values(chain, constraint, part, sweep)
         for j in range(len(part)):
             out[begin + j] = _count(G[j, 0], G[j, 1], ok[j])
     return out
@@ -209,6 +236,7 @@ def _distinct(solutions: FloatArray) -> int:
 def _counts4(chain: Chain, constraint: Constraint, points: FloatArray, per_axis: int = SEEDS4) -> FloatArray:
     out = np.full(len(points), np.nan)
     for begin in range(0, len(points), BATCH4):
+        spend(begin, len(points), "counting preimages")
         part = points[begin : begin + BATCH4]
         seeds = _seeds4(chain, part, per_axis)
         theta = seeds.reshape(-1, 4).copy()
@@ -224,14 +252,33 @@ def _counts4(chain: Chain, constraint: Constraint, points: FloatArray, per_axis:
     return out
 
 
-def atlas(chain: Chain, constraint: Constraint, grid: int = 80) -> Atlas:
-    """Counts on a grid x grid square over the workspace, and the cells where the count changes."""
+def _grid(chain: Chain, grid: int) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """The grid's axis, its points (grid^2, 2), and which of them lie in the workspace annulus."""
     reach = chain.reach
     axis = np.linspace(-reach, reach, grid)
     xx, yy = np.meshgrid(axis, axis)
     points = np.stack([xx.ravel(), yy.ravel()], axis=-1)
     radius = np.linalg.norm(points, axis=-1)
-    inside = (radius <= reach) & (radius >= chain.core)
+    return axis, points, (radius <= reach) & (radius >= chain.core)
+
+
+def seconds_per_point(chain: Chain, constraint: Constraint, grid: int, probes: int = 3) -> tuple[float, int]:
+    """(measured seconds to count one point's preimages, the grid's points in the workspace): the
+    atlas's cost before it starts, from `probes` of its own points (spread over the grid)."""
+    supported(chain, constraint)
+    _, points, inside = _grid(chain, grid)
+    chosen = points[inside]
+    if len(chosen) == 0:
+        return 0.0, 0
+    sample = chosen[np.linspace(0, len(chosen) - 1, min(probes, len(chosen))).astype(int)]
+    started = time.perf_counter()
+    preimage_counts(chain, constraint, sample)
+    return (time.perf_counter() - started) / len(sample), len(chosen)
+
+
+def atlas(chain: Chain, constraint: Constraint, grid: int = 80) -> Atlas:
+    """Counts on a grid x grid square over the workspace, and the cells where the count changes."""
+    axis, points, inside = _grid(chain, grid)
     counts = np.full(len(points), np.nan)
     counts[inside] = preimage_counts(chain, constraint, points[inside])
     table = counts.reshape(grid, grid)

@@ -27,6 +27,7 @@ from xjac.kinematics.linalg import determinant, sigma_min_J
 from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.scale import cached_row_scale
 from xjac.section4.atlas import supported
+from xjac.section4.budget import spend
 from xjac.section4.sheets import sheet_label
 
 STEP = 0.02  # [rad] arclength per continuation step in joint space
@@ -152,6 +153,8 @@ def _follow(chain: Chain, constraint: Constraint, start: FloatArray, direction: 
     points = [start]
     previous = direction * _tangent(_jacobian(chain, constraint, start[None])[0], None)
     for step in range(MAX_STEPS):
+        if step % 64 == 0:
+            spend(step, MAX_STEPS, "tracing critical curves")
         here = points[-1]
         t = _tangent(_jacobian(chain, constraint, here[None])[0], previous)
         found = None
