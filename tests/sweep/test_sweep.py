@@ -103,6 +103,41 @@ def test_an_axis_may_not_overwrite_a_column_or_another_axis(tmp_path: Path) -> N
     assert done.returncode == 4 and "Traceback" not in done.stderr and not (tmp_path / "x.csv").exists()
 
 
+def _random_sweep(tmp_path: Path, random: str) -> Path:
+    path = tmp_path / "random.yaml"
+    shutil.copy(TASKS / "avoid_class4.yaml", tmp_path / "avoid_class4.yaml")
+    path.write_text(f"name: random\nbase: avoid_class4.yaml\nrandom: {random}\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("sweep", "problem"),
+    [  # each ran: 1e10 variants built before the size check (MemoryError after 71 s), two tracebacks
+        (
+            '  - {field: "obstacles[0].center[0]", grid: {start: 2.0, stop: 2.6, num: 100000}}\n'
+            '  - {field: "obstacles[0].center[1]", grid: {start: -0.3, stop: 0.3, num: 100000}}\n',
+            "axes: 10000000000 variants (the product of the axes' sizes); at most 1000000",
+        ),
+        ('{n: 3, seed: -5, ranges: {"obstacles[0].center[0]": [2.0, 2.6]}}', "random.seed: must be >= 0 (got -5)"),
+        (
+            '{n: 3, ranges: {"obstacles[0].center[0]": [2.6, 2.0]}}',
+            "random: the range of 'obstacles[0].center[0]' is [2.6, 2]: give it low first",
+        ),
+    ],
+)
+def test_a_sweep_too_large_or_malformed_is_refused_at_once(tmp_path: Path, sweep: str, problem: str) -> None:
+    import time
+
+    path = _sweep(tmp_path, sweep) if sweep.startswith("  -") else _random_sweep(tmp_path, sweep)
+    assert XJAC
+    started = time.monotonic()
+    done = subprocess.run([XJAC, "sweep", str(path), "-o", str(tmp_path / "x.csv")], capture_output=True, text=True)
+    assert time.monotonic() - started < 20
+    [line] = done.stderr.strip().splitlines()
+    assert done.returncode == 4 and line.startswith(f"{path}:") and line.endswith(problem), line
+    assert not (tmp_path / "x.csv").exists()
+
+
 def test_the_console_script_runs_the_example_sweep(tmp_path: Path) -> None:
     assert XJAC
     out = tmp_path / "example.parquet"
@@ -151,3 +186,47 @@ def test_logs_of_every_variant_read_back_with_the_rows_verdict(tmp_path: Path) -
         assert abs(report["max_tracking_error"] - row["max_tracking_error"]) < 1e-12
     with open(tmp_path / "with_logs.csv", newline="") as handle:
         assert "log" in next(csv.reader(handle))
+
+
+FIELDS = ["obstacles[0].center[0]", "obstacles[0].radius", "settings.rate", "id", "path..x", "nothing.here"]
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.one_of(
+        st.lists(
+            st.tuples(st.sampled_from(FIELDS), st.integers(-2, 3_000_000), st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)),
+            min_size=1,
+            max_size=3,
+        ),
+        st.tuples(st.integers(-5, 2_000_000), st.integers(-(2**64), 2**64), st.floats(-10, 10), st.floats(-10, 10)),
+    )
+)
+def test_random_sweep_files_load_or_are_refused_in_marked_lines(tmp_path_factory, drawn) -> None:  # noqa: ANN001
+    """Random axes (sizes to 3e6 each, fields good and bad) and random `random:` blocks (seeds and
+    counts out of range, reversed ranges): load_sweep returns a sweep of at most MAX_VARIANTS
+    variants, or refuses with lines marked FILE:LINE:COL, and never takes longer than a second or
+    two (nothing is built before the count is checked)."""
+    import time
+
+    from xjac.task.sweep import MAX_VARIANTS
+
+    tmp_path = tmp_path_factory.mktemp("sweep")
+    if isinstance(drawn, list):
+        axes = "".join(
+            f'  - {{field: "{field}", grid: {{start: {a!r}, stop: {b!r}, num: {num}}}}}\n' for field, num, a, b in drawn
+        )
+        path = _sweep(tmp_path, axes)
+    else:
+        n, seed, a, b = drawn
+        path = _random_sweep(
+            tmp_path, f'{{n: {n}, seed: {seed}, ranges: {{"obstacles[0].center[0]": [{a!r}, {b!r}]}}}}'
+        )
+    started = time.monotonic()
+    try:
+        sweep = load_sweep(path)
+    except InputError as error:
+        assert error.lines() and all(line.startswith(f"{path}:") for line in error.lines()), error.lines()
+    else:
+        assert 1 <= len(sweep.variants) <= MAX_VARIANTS
+    assert time.monotonic() - started < 10

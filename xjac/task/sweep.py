@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 import json
 import re
 from dataclasses import dataclass
@@ -71,8 +72,15 @@ class AxisSpec(spec.Spec):
 
 class RandomSpec(spec.Spec):
     n: Annotated[int, Field(ge=1, le=MAX_VARIANTS)]
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0  # numpy's generators take no negative seed
     ranges: Annotated[dict[str, tuple[spec.Finite, spec.Finite]], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RandomSpec:
+        for name, (low, high) in self.ranges.items():
+            if not low <= high:
+                raise ValueError(f"the range of {name!r} is [{low:g}, {high:g}]: give it low first")
+        return self
 
 
 class SweepFile(spec.Spec):
@@ -164,10 +172,11 @@ def load_sweep(path: Path) -> Sweep:
         if not _exists(base_marked.data, where):
             problems.add(loc, f"{text!r} names no field of the base task {sweep.base!r}")
     problems.raise_if_any()
-    variants = _variants(sweep)
-    if len(variants) > MAX_VARIANTS:
-        problems.add(("axes",), f"{len(variants)} variants; at most {MAX_VARIANTS}")
+    count = math.prod(len(a.values) if a.values is not None else a.grid.num for a in sweep.axes if a.grid or a.values)
+    if sweep.random is None and count > MAX_VARIANTS:  # counted before any is built (1e10 ran out of memory)
+        problems.add(("axes",), f"{count} variants (the product of the axes' sizes); at most {MAX_VARIANTS}")
         problems.raise_if_any()
+    variants = _variants(sweep)
     fields = tuple(text for _, text in axes)
     return Sweep(sweep.name or path.stem, path, base, fields, tuple(variants))
 
