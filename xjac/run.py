@@ -54,7 +54,7 @@ class TimingReport:
 class Run:
     """Samples of a planned trajectory (one row per output time) with its events.
 
-    t (k,) [s]; theta, theta_dot (k, n) [rad], [rad/s]; tip, target (k, 2); tracking_error,
+    t (k,) [s]; theta, theta_dot (k, n) [rad], [rad/s]; tip, target (k, m) (the task vector); tracking_error,
     residual (|G|), criterion (NaN-free: zeros where there is no criterion), sigma_min_J,
     sigma_min_Je, det_Je (k,); constraint (k,) index into `constraint_names`.
     """

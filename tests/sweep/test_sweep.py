@@ -148,11 +148,33 @@ def test_the_console_script_runs_the_example_sweep(tmp_path: Path) -> None:
         timeout=600,
     )
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout)["variants"] == 98
+    summary = json.loads(done.stdout)
+    assert summary["variants"] == 98
     import pyarrow.parquet as pq
 
     table = pq.read_table(out).to_pydict()
     assert len(table["id"]) == 98 and set(table["redundancy.method"]) == {"extended_jacobian", "pseudoinverse"}
+    # the summary counts the variants that stopped or have violations too (it said "0 invalid or failed")
+    flagged = sum(1 for code in table["exit_code"] if code == 3)
+    assert flagged > 0 and summary["stopped_or_violations"] == flagged and summary["failed"] == 0
+    assert summary["ok"] == 98 - flagged
+    assert f"98 variants: {98 - flagged} ok, {flagged} stopped or with violations" in done.stderr
+
+
+@pytest.mark.parametrize("column", ["verdict", "status", "hit_kinds", "error", "violations", "nothing"])
+def test_a_text_column_to_map_is_refused_before_the_sweep_runs(tmp_path: Path, column: str) -> None:
+    """Regression: --plot --column verdict ended in a traceback after every variant was planned."""
+    import time
+
+    path = _sweep(tmp_path, AXES)
+    assert XJAC
+    started = time.monotonic()
+    command = [XJAC, "sweep", str(path), "-o", str(tmp_path / "x.csv"), "--plot", str(tmp_path / "x.png")]
+    done = subprocess.run([*command, "--column", column], capture_output=True, text=True)
+    assert time.monotonic() - started < 20
+    [line] = done.stderr.strip().splitlines()
+    assert done.returncode == 4 and line.startswith(f"(command line):1:1: --column: {column!r} is not a numeric column")
+    assert not (tmp_path / "x.csv").exists() and not (tmp_path / "x.png").exists()
 
 
 names = st.from_regex(r"[a-z_][a-z0-9_]{0,6}", fullmatch=True)

@@ -10,7 +10,7 @@ from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Advance, Outcome, Progress, ignore, quiet
 from xjac.sweep.compare import compare, parse_methods, table_lines, write_comparison, write_plot
 from xjac.sweep.engine import check_scheduler, run_sweep
-from xjac.sweep.plot import write_map
+from xjac.sweep.plot import check_column, write_map
 from xjac.task.entry import load_task
 from xjac.task.sweep import load_sweep
 
@@ -31,6 +31,7 @@ def sweep_file(
         require_extra("pyarrow", "sweep")
     if plot is not None:
         require_extra("matplotlib", "plot")
+        check_column(column)
     if scheduler is not None:
         check_scheduler(scheduler)
     loaded = load_sweep(file)
@@ -39,8 +40,20 @@ def sweep_file(
     if plot is not None:
         write_map(table, loaded.fields, column, plot)
     failed = sum(1 for row in table if row["exit_code"] in (1, 4))
-    summary = {"sweep": str(file), "output": str(target), "variants": len(table), "failed": failed}
-    return Outcome(summary, (), (f"{target}: {len(table)} variants, {failed} invalid or failed",), not failed)
+    flagged = sum(1 for row in table if row["exit_code"] == 3)
+    summary = {
+        "sweep": str(file),
+        "output": str(target),
+        "variants": len(table),
+        "ok": len(table) - failed - flagged,
+        "stopped_or_violations": flagged,
+        "failed": failed,
+    }
+    line = (
+        f"{target}: {len(table)} variants: {len(table) - failed - flagged} ok, {flagged} stopped or with violations "
+        f"(exit 3 as a task), {failed} invalid or failed"
+    )
+    return Outcome(summary, (), (line,), not failed)
 
 
 def compare_methods(

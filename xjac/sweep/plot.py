@@ -16,6 +16,31 @@ def _numeric(rows: list[dict[str, Any]], field: str) -> bool:
     return all(isinstance(row[field], (int, float)) and not isinstance(row[field], bool) for row in rows)
 
 
+#: the table's numeric columns, which --plot can map (verdict, status, hit_kinds, ... are text)
+MAPPABLE = (
+    "exit_code",
+    "hits",
+    "first_hit_time",
+    "min_clearance",
+    "collision",
+    "max_tracking_error",
+    "max_joint_speed",
+    "duration",
+    "wall_time",
+)
+
+
+def check_column(column: str) -> None:
+    """Before the sweep runs: --column must name a numeric column (a text one ended the sweep in a
+    traceback after every variant had been planned)."""
+    if column not in MAPPABLE:
+        raise InputError(
+            [
+                f"(command line):1:1: --column: {column!r} is not a numeric column of the table (one of: {', '.join(MAPPABLE)})"
+            ]
+        )
+
+
 def write_map(rows: list[dict[str, Any]], fields: tuple[str, ...], column: str, output: Path) -> None:
     """The PNG map; InputError when the sweep has no numeric axis or the column is unknown."""
     numeric = [f for f in fields if _numeric(rows, f)]

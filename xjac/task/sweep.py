@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import copy
 import itertools
-import math
 import json
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
