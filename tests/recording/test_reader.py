@@ -342,3 +342,28 @@ def test_joint_states_with_wrong_or_missing_names_are_malformed(tmp_path: Path) 
 
     code, _, report = analyze(rewrite(tmp_path / "renamed.mcap", message=renamed))
     assert code == 3 and report is not None and any("malformed" in loss for loss in report["losses"])
+
+
+@pytest.mark.parametrize("name", ["figure1_cylinder", "panda_circle", "switch_timed"])
+def test_analysis_reads_only_its_topics_and_reports_the_same(name: str) -> None:
+    """read_log(path, TOPICS) decodes only what an analysis reads (/tf and /scene are most of a log):
+    the same report as from the whole log, every topic still named in `seen`, and less memory."""
+    import tracemalloc
+
+    from xjac.recording.reader import read_log
+    from xjac.reporting.analysis import TOPICS, analyze
+
+    path = SAMPLE_RUNS / f"{name}.mcap"
+    peaks = []
+    logs = []
+    for topics in (None, TOPICS):
+        tracemalloc.start()
+        logs.append(read_log(path, topics))
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    whole, part = logs
+    assert set(part.messages) == set(TOPICS) & set(whole.messages) and part.seen == set(whole.messages)
+    assert {"/tf", "/joint_states"} <= part.seen and "/tf" not in part.messages
+    assert part.losses == whole.losses == []
+    assert json.dumps(analyze(part).report, sort_keys=True) == json.dumps(analyze(whole).report, sort_keys=True)
+    assert peaks[1] < 0.7 * peaks[0], peaks

@@ -10,7 +10,7 @@ from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Outcome
 from xjac.recording.layout import layout
 from xjac.recording.reader import read_log
-from xjac.reporting.analysis import analyze, problem_from_log, table_lines
+from xjac.reporting.analysis import TOPICS, analyze, problem_from_log, table_lines
 from xjac.reporting.export import export
 from xjac.reporting.plot import write_plot
 
@@ -20,7 +20,7 @@ def analyze_log(log: Path, plot: Path | None) -> Outcome:
     if plot is not None:
         require_extra("matplotlib", "plot")
         check_output(plot, (log,))
-    recorded = read_log(log)
+    recorded = read_log(log, TOPICS)
     result = analyze(recorded)
     if plot is not None:
         write_plot(result, plot)
@@ -34,7 +34,7 @@ def export_log(log: Path, output: Path) -> Outcome:
     if output.suffix.lower() == ".parquet":
         require_extra("pyarrow", "parquet")
     check_output(output, (log,))
-    recorded = read_log(log)
+    recorded = read_log(log, TOPICS)
     rows = export(recorded, output)
     losses = tuple(f"{log}: {loss}" for loss in recorded.losses)
     return Outcome(None, (), (*losses, f"{output}: {rows} rows"), not recorded.losses)
@@ -43,7 +43,7 @@ def export_log(log: Path, output: Path) -> Outcome:
 def layout_of_log(log: Path, output: Path) -> Outcome:
     """The Foxglove layout for the chain a log holds, written to `output`."""
     check_output(output, (log,))
-    n = problem_from_log(read_log(log)).chain.n
+    n = problem_from_log(read_log(log, TOPICS)).chain.n
     with atomic_output(output) as stream:
         stream.write((json.dumps(layout(n), indent=2) + "\n").encode())
     return Outcome(None, (), (f"{output}: layout for {n} joints",))

@@ -10,7 +10,7 @@ from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Advance, Outcome, ignore
 from xjac.errors import UsageError
 from xjac.recording.reader import read_log
-from xjac.reporting.analysis import analyze
+from xjac.reporting.analysis import TOPICS, analyze
 from xjac.reporting.animate import write_animation
 
 
@@ -23,5 +23,5 @@ def animate_log(log: Path, output: Path, fps: float, speed: float, trail: bool, 
     if output.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
         raise UsageError("xjac animate: MP4 output needs ffmpeg on PATH (install it, or write a .gif)")
     check_output(output, (log,))
-    frames = write_animation(analyze(read_log(log)), output, fps, speed, trail, advance)
+    frames = write_animation(analyze(read_log(log, TOPICS)), output, fps, speed, trail, advance)
     return Outcome(None, (), (f"{output}: {frames} frames",))

@@ -19,7 +19,7 @@ import hashlib
 import io
 import json
 import zlib
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -51,8 +51,13 @@ class RecordedLog:
     times: dict[str, list[int]] = field(default_factory=dict)
     losses: list[str] = field(default_factory=list)
     bad_attachments: set[str] = field(default_factory=set)
+    keep: frozenset[str] | None = None  # the topics to decode (None: all); the others are only named
+    seen: set[str] = field(default_factory=set)  # every topic a message came on
 
     def add(self, topic: str, log_time: int, data: bytes) -> None:
+        self.seen.add(topic)
+        if self.keep is not None and topic not in self.keep:
+            return  # not decoded: /tf and /scene are most of a log and no analysis reads them
         payload = parse_json(data)
         if not isinstance(payload, dict):
             self.losses.append(f"{topic}: a message that is not a JSON object (t = {log_time * 1e-9:.6f} s)")
@@ -112,6 +117,7 @@ class _Framing:
     valid_end: int  # offset after the last well-framed record
     attachment_crc_ok: dict[str, bool] = field(default_factory=dict)
     problem: str = ""
+    keep: frozenset[str] | None = None  # read_log's topics
 
 
 def _scan(stream: BinaryIO, size: int) -> _Framing:
@@ -169,23 +175,26 @@ class _Limited(io.RawIOBase):
         return len(data)
 
 
-def read_log(path: Path) -> RecordedLog:
-    """Read a log, recovering what a damaged one still holds; LogError when nothing is usable."""
+def read_log(path: Path, topics: Iterable[str] | None = None) -> RecordedLog:
+    """Read a log, recovering what a damaged one still holds; LogError when nothing is usable.
+    With `topics`, only their messages are decoded and kept (the others are named in `seen`): what
+    analyze and export read, in a fraction of the memory."""
     if not path.is_file():
         raise LogError(f"{path}: no such log file")
     try:
         with open(path, "rb") as stream:
-            return _read(path, stream)
+            return _read(path, stream, None if topics is None else frozenset(topics))
     except OSError as error:
         raise LogError(f"{path}: cannot be read ({error.strerror})") from None
 
 
-def _read(path: Path, stream: BinaryIO) -> RecordedLog:
+def _read(path: Path, stream: BinaryIO, keep: frozenset[str] | None) -> RecordedLog:
     size = stream.seek(0, io.SEEK_END)
     stream.seek(0)
     if stream.read(len(MAGIC)) != MAGIC:
         raise LogError(f"{path}: not an MCAP file (no MCAP magic at the start)")
     framing = _scan(stream, size)
+    framing.keep = keep
     why = framing.problem or "no summary"
     for attempt in (_whole, _by_chunk, _by_record):
         try:
@@ -199,7 +208,7 @@ def _read(path: Path, stream: BinaryIO) -> RecordedLog:
         if attempt is not _whole:
             log.losses.insert(0, f"the log is damaged ({why}); recovered what was complete")
         log.sort()
-        if not log.messages:
+        if not (log.messages if log.keep is None else log.seen):
             if not log.metadata and log.library:
                 raise LogError(
                     f"{path}: not an xjac log (no xjac metadata or JSON messages; written by {log.library!r})"
@@ -211,7 +220,7 @@ def _read(path: Path, stream: BinaryIO) -> RecordedLog:
 
 
 def _new_log(path: Path, framing: _Framing) -> RecordedLog:
-    log = RecordedLog(path)
+    log = RecordedLog(path, keep=framing.keep)
     for name, ok in framing.attachment_crc_ok.items():
         if not ok:
             log.bad_attachments.add(name)

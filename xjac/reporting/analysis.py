@@ -109,12 +109,16 @@ def _joint_field(message: dict[str, Any], key: str, n: int, names: tuple[str, ..
     return _vector([j.get(key) for j in joints], n)
 
 
+#: the topics an analysis (and export, animate) reads: read_log(path, TOPICS) decodes no other
+TOPICS = ("/joint_states", "/xjac/state", "/xjac/accelerations", "/xjac/events")
+
+
 def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] = ()) -> Trajectory:
     """Joint samples with the state samples logged at the same times; malformed ones are dropped
     (and counted in log.losses), never trusted. width is the task's dimension (3 with a tip orientation)."""
     joints = log.messages.get("/joint_states", [])
     if not joints:
-        topics = ", ".join(sorted(log.messages)) or "none"
+        topics = ", ".join(sorted(log.seen)) or "none"
         raise LogError(f"{log.path}: no /joint_states messages (topics: {topics}): not an xjac log?")
     states = {
         time: m for time, m in zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True)
