@@ -25,8 +25,9 @@ def test_frame_times_cover_the_run_in_order_and_stay_bounded(
     t = np.linspace(t0, t0 + length, 50)
     times = frame_times(t, fps, speed)
     assert 1 <= times.size <= MAX_FRAMES
-    assert times[0] == t[0] and times[-1] <= t[-1] and np.all(np.diff(times) > 0)
-    assert t[-1] - times[-1] <= max(speed / fps, length / (MAX_FRAMES - 1)) + 1e-9
+    # the last frame is the last sample (it stopped before a stop's hit): kept as a regression
+    assert times[0] == t[0] and times[-1] == t[-1] and np.all(np.diff(times) > 0)
+    assert np.max(np.diff(times), initial=0.0) <= max(speed / fps, length / (MAX_FRAMES - 2)) + 1e-9
 
 
 def test_a_gif_of_a_paper_example_reads_back_with_pillow(tmp_path: Path) -> None:
@@ -43,7 +44,7 @@ def test_a_gif_of_a_paper_example_reads_back_with_pillow(tmp_path: Path) -> None
         assert gif.format == "GIF"
         frames = [np.asarray(frame.convert("RGB")) for frame in ImageSequence.Iterator(gif)]
         assert abs(gif.info["duration"] - 100) <= 1
-    assert len(frames) >= 10 and frames[0].shape == (384, 320, 3)
+    assert len(frames) >= 10 and frames[0].shape == (576, 480, 3)  # was 320 x 384, its title clipped
     assert np.std(frames[0]) > 5  # not blank
     assert any(np.any(frames[0] != frame) for frame in frames[1:])  # the arm moves
     assert int(done.stderr.split(": ")[-1].split()[0]) == len(frames)

@@ -32,10 +32,12 @@ class MissingTool(XjacError):
 
 
 def frame_times(t: FloatArray, fps: float, speed: float) -> FloatArray:
-    """The log times shown by each frame: every speed / fps seconds of the run, at most MAX_FRAMES."""
-    step = max(speed / fps, (t[-1] - t[0]) / (MAX_FRAMES - 1)) if t[-1] > t[0] else 1.0
+    """The log times shown by each frame: every speed / fps seconds of the run, at most MAX_FRAMES,
+    and the last sample's (the end, where a stopped run stopped) as the last frame."""
+    step = max(speed / fps, (t[-1] - t[0]) / (MAX_FRAMES - 2)) if t[-1] > t[0] else 1.0
     count = int(np.floor((t[-1] - t[0]) / step)) + 1
-    return np.minimum(t[0] + step * np.arange(count), t[-1])
+    times = np.minimum(t[0] + step * np.arange(count), t[-1])
+    return times if times[-1] >= t[-1] else np.append(times, t[-1])
 
 
 def _markers(analysis: Analysis) -> list[tuple[float, FloatArray, str, str]]:
@@ -68,7 +70,7 @@ def render_frames(
     positions = spatial[..., keep]  # (k, n + 1, 2)
     reference = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0][:, keep]
     plt = pyplot()
-    figure = plt.figure(figsize=(5.0, 6.0), dpi=64)
+    figure = plt.figure(figsize=(5.0, 6.0), dpi=96)  # 480 x 576
     grid = figure.add_gridspec(2, 1, height_ratios=[4, 1])
     space, strip = figure.add_subplot(grid[0]), figure.add_subplot(grid[1])
     reach = problem.chain.reach
@@ -87,7 +89,10 @@ def render_frames(
     space.set_aspect("equal")
     (arm,) = space.plot([], [], "-o", color="tab:blue", lw=3, ms=4)
     (path_line,) = space.plot([], [], "-", color="tab:cyan", lw=1)
-    label = space.set_title("")
+    def title(k: int) -> str:
+        return f"{problem.name}   t = {run.t[k]:.3f} s" + (f"  ({view} view)" if problem.chain.dimension == 3 else "")
+
+    label = space.set_title(title(len(run.t) - 1), fontsize=9)  # laid out with its text: not clipped
     strip.semilogy(run.t, np.maximum(sigma, 1e-16), color="tab:red", lw=1)
     strip.set_ylabel("sigma_min(J_e)", fontsize=8)
     strip.set_xlabel("t [s]", fontsize=8)
@@ -100,17 +105,16 @@ def render_frames(
     frames: list[Any] = []
     for index, time in enumerate(times):
         k = min(int(np.searchsorted(run.t, time, side="right")) - 1, len(run.t) - 1)
+        last = index == len(times) - 1  # the end: every marker, a stop's hit past the last sample too
         arm.set_data(positions[k, :, 0], positions[k, :, 1])
         if trail:
             path_line.set_data(positions[: k + 1, -1, 0], positions[: k + 1, -1, 1])
         for j, (when, where, colour, name) in enumerate(markers):
-            if when <= time + 1e-9 and j not in drawn:
+            if (when <= time + 1e-9 or last) and j not in drawn:
                 space.plot(where[keep[0]], where[keep[1]], "x", color=colour, ms=10, mew=2)
                 space.annotate(name, where[keep], fontsize=7, color=colour, xytext=(4, 4), textcoords="offset points")
                 drawn.add(j)
-        label.set_text(
-            f"{problem.name}   t = {run.t[k]:.3f} s" + (f"  ({view} view)" if problem.chain.dimension == 3 else "")
-        )
+        label.set_text(title(k))
         cursor.set_xdata([run.t[k], run.t[k]])
         figure.canvas.draw()
         rgba = np.asarray(figure.canvas.buffer_rgba())
