@@ -122,8 +122,12 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     joints, speeds, clear, sigma = panels[0], panels[1], panels[2], panels[-1]
     n = run.theta.shape[1]
     for j in range(n):
-        joints.plot(run.t, run.theta[:, j], STYLES[j % 4], label=f"theta{j + 1}")
+        (line,) = joints.plot(run.t, run.theta[:, j], STYLES[j % 4], label=f"theta{j + 1}")
         speeds.plot(run.t, np.abs(run.theta_dot[:, j]), STYLES[j % 4], label=f"|theta{j + 1}'|")
+        if problem.joint_limits is not None:  # each joint's limits in its colour, thin and dotted
+            for bound in problem.joint_limits[j]:
+                if np.isfinite(bound):
+                    joints.axhline(float(bound), color=line.get_color(), ls=":", lw=0.7)
     joints.set_ylabel("[rad]", fontsize=8)
     joints.legend(fontsize=7, ncol=min(n, 4))
     timing = problem.timing
