@@ -52,3 +52,35 @@ def test_pinocchio_reads_the_planar_urdf_and_finds_its_tip() -> None:
     pin.framesForwardKinematics(model, data, np.concatenate([[np.cos(a), np.sin(a)] for a in theta]))
     tip = data.oMf[model.getFrameId("tip")].translation
     np.testing.assert_allclose(tip[:2], fk(chain, theta), atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.floats(0.1, 3.0), min_size=2, max_size=6),
+    st.booleans(),
+    st.lists(st.floats(0.1, 10.0), min_size=6, max_size=6),
+)
+def test_the_urdf_carries_the_timing_speeds_and_collision_shapes(
+    links: list[float], bounded: bool, speeds: list[float]
+) -> None:
+    """The task's speed limits become each joint's <limit velocity> (it wrote velocity="0" even
+    with timing limits), and every link has a <collision> shape as well as its <visual>; Pinocchio
+    reads the speeds back, and its collision model has one geometry per link."""
+    pin = pytest.importorskip("pinocchio")
+    chain = Chain(np.array(links))
+    n = len(links)
+    limits = np.array([[-2.0, 2.0]] * n) if bounded else None
+    text = urdf(chain, "arm", limits, np.array(speeds[:n]))
+    robot = ElementTree.fromstring(text)
+    moving = [j for j in robot.iter("joint") if j.get("type") != "fixed"]
+    assert [float(j.find("limit").get("velocity")) for j in moving] == speeds[:n]  # type: ignore[union-attr]
+    assert all(link.find("collision") is not None for link in robot.iter("link") if link.find("visual") is not None)
+    model = pin.buildModelFromXML(text)
+    np.testing.assert_allclose(model.velocityLimit, speeds[:n])
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as folder:
+        (Path(folder) / "arm.urdf").write_text(text)
+        collision = pin.buildGeomFromUrdf(model, str(Path(folder) / "arm.urdf"), pin.GeometryType.COLLISION)
+    assert collision.ngeoms == n

@@ -25,7 +25,7 @@ from xjac.kinematics.model import joint_names
 from xjac.kinematics.spatial import SpatialChain, quaternions
 from xjac.problem import Problem
 from xjac.recording.frames import SpatialFrames
-from xjac.recording.urdf import robot_description
+from xjac.recording.urdf import robot_description, speeds_of
 from xjac.run import Run
 
 TIME = """================================================================================
@@ -212,7 +212,7 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
             )
             writer._channel_ids["/robot_description"] = channel  # noqa: SLF001
             first = times[0] if times else stamp
-            description = robot_description(chain, problem.name, problem.joint_limits)
+            description = robot_description(chain, problem.name, problem.joint_limits, speeds_of(problem))
             writer.write_message("/robot_description", schemas["string"], {"data": description}, first, first)
             writer.write_message(
                 "/joint_trajectory", schemas["trajectory"], _trajectory(run, names, accelerations, first), first, first

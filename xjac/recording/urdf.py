@@ -13,6 +13,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain, planar_only
 from xjac.kinematics.model import ChainModel, joint_names
 from xjac.kinematics.spatial import SpatialChain
+from xjac.problem import Problem
 
 WIDTH = 0.05  # of each link's box, as a fraction of the longest link
 
@@ -26,24 +27,39 @@ def quoteattr(text: str) -> str:
     return '"' + "".join(_ESCAPES.get(c, c) for c in text) + '"'
 
 
-def urdf(chain: Chain, name: str, joint_limits: FloatArray | None = None) -> str:
+def _limit(low_high: FloatArray | None, speed: float | None) -> str:
+    """A joint's <limit>: its position limits, and its speed from the task's timing limits (velocity
+    0 without them; effort 0: xjac knows no torques)."""
+    velocity = "0" if speed is None else repr(float(speed))
+    if low_high is None:
+        return "" if speed is None else f'\n    <limit effort="0" velocity="{velocity}"/>'
+    low, high = (float(v) for v in low_high)
+    return f'\n    <limit lower="{low!r}" upper="{high!r}" effort="0" velocity="{velocity}"/>'
+
+
+def _shape(origin: str, geometry: str) -> str:
+    """A link's <visual> and the same shape as its <collision> (a link has one, for the planners)."""
+    return (
+        f"    <visual>\n      {origin}\n      <geometry>{geometry}</geometry>\n"
+        f'      <material name="link"><color rgba="0.2 0.45 0.8 1"/></material>\n    </visual>\n'
+        f"    <collision>\n      {origin}\n      <geometry>{geometry}</geometry>\n    </collision>\n"
+    )
+
+
+def urdf(chain: Chain, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None) -> str:
     """The robot description (URDF XML) of the chain; joints are `continuous` without limits."""
     width = WIDTH * float(chain.links.max())
     parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', '  <link name="base"/>']
     for k, length in enumerate(chain.links.tolist(), start=1):
-        parts.append(
-            f'  <link name="link{k}">\n'
-            f'    <visual>\n      <origin xyz="{length / 2!r} 0 0" rpy="0 0 0"/>\n'
-            f'      <geometry><box size="{length!r} {width!r} {width!r}"/></geometry>\n'
-            f'      <material name="link"><color rgba="0.2 0.45 0.8 1"/></material>\n    </visual>\n  </link>'
+        shape = _shape(
+            f'<origin xyz="{length / 2!r} 0 0" rpy="0 0 0"/>', f'<box size="{length!r} {width!r} {width!r}"/>'
         )
+        parts.append(f'  <link name="link{k}">\n{shape}  </link>')
         parent = "base" if k == 1 else f"link{k - 1}"
         offset = 0.0 if k == 1 else float(chain.links[k - 2])
         kind = "continuous" if joint_limits is None else "revolute"
-        limit = ""
-        if joint_limits is not None:
-            low, high = (float(v) for v in joint_limits[k - 1])
-            limit = f'\n    <limit lower="{low!r}" upper="{high!r}" effort="0" velocity="0"/>'
+        speed = None if speeds is None else float(speeds[k - 1])
+        limit = _limit(None if joint_limits is None else joint_limits[k - 1], speed)
         parts.append(
             f'  <joint name="joint{k}" type="{kind}">\n    <parent link="{parent}"/>\n    <child link="link{k}"/>\n'
             f'    <origin xyz="{offset!r} 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 1"/>{limit}\n  </joint>'
@@ -78,7 +94,9 @@ def _triple(values: tuple[float, ...] | FloatArray) -> str:
     return " ".join(repr(float(v)) for v in values)
 
 
-def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None = None) -> str:
+def spatial_urdf(
+    chain: SpatialChain, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
+) -> str:
     """The robot description of a spatial chain as /tf has its frames (the URDF's links on the path
     from base to tip, fixed ones included, or base, link1..linkn, tip; joints named as
     /joint_states names them): each moving link a cylinder from its joint to the next joint (or the
@@ -96,11 +114,8 @@ def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None
         end = points[k - 1] if moving else np.zeros(3)
         length = float(np.linalg.norm(end))
         if moving and length > 0:
-            visual = (
-                f'\n    <visual>\n      <origin xyz="{_triple(end / 2)}" rpy="{_triple(_along(end))}"/>\n'
-                f'      <geometry><cylinder radius="{width!r}" length="{length!r}"/></geometry>\n'
-                f'      <material name="link"><color rgba="0.2 0.45 0.8 1"/></material>\n    </visual>\n  '
-            )
+            centre = f'<origin xyz="{_triple(end / 2)}" rpy="{_triple(_along(end))}"/>'
+            visual = "\n" + _shape(centre, f'<cylinder radius="{width!r}" length="{length!r}"/>') + "  "
         parts.append(f"  <link name={quoteattr(here.name)}>{visual}</link>")
         inverse = np.linalg.inv(before.offset)
         origin = inverse @ (chain.origins[k - 1] if moving else here.offset)
@@ -111,11 +126,10 @@ def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None
             parts.append(f'  <joint name="xjac_fixed_{fixed}" type="fixed">\n{head}{place}\n  </joint>')
             continue
         kind = "prismatic" if chain.prismatic[k - 1] else "revolute"
-        limit = ""
-        if joint_limits is not None and np.all(np.isfinite(joint_limits[k - 1])):
-            low, high = (float(v) for v in joint_limits[k - 1])
-            limit = f'\n    <limit lower="{low!r}" upper="{high!r}" effort="0" velocity="0"/>'
-        elif kind == "revolute":
+        speed = None if speeds is None else float(speeds[k - 1])
+        bounded = joint_limits is not None and bool(np.all(np.isfinite(joint_limits[k - 1])))
+        limit = _limit(joint_limits[k - 1] if bounded and joint_limits is not None else None, speed)
+        if not bounded and kind == "revolute":
             kind = "continuous"
         parts.append(
             f'  <joint name={quoteattr(names[k - 1])} type="{kind}">\n{head}{place}\n'
@@ -125,8 +139,15 @@ def spatial_urdf(chain: SpatialChain, name: str, joint_limits: FloatArray | None
     return "\n".join(parts)
 
 
-def robot_description(chain: ChainModel, name: str, joint_limits: FloatArray | None = None) -> str:
+def speeds_of(problem: Problem) -> FloatArray | None:
+    """The task's joint speed limits (timing.max_joint_velocity), for the URDF's <limit velocity>."""
+    return None if problem.timing is None else problem.timing.max_joint_velocity
+
+
+def robot_description(
+    chain: ChainModel, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
+) -> str:
     """The URDF of a chain of either kind, its frames and joint names as the log's /tf and /joint_states."""
     if isinstance(chain, SpatialChain):
-        return spatial_urdf(chain, name, joint_limits)
-    return urdf(planar_only(chain, "the robot description"), name, joint_limits)
+        return spatial_urdf(chain, name, joint_limits, speeds)
+    return urdf(planar_only(chain, "the robot description"), name, joint_limits, speeds)

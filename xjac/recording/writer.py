@@ -37,7 +37,7 @@ from xjac.recording.schemas import (
     schema_bytes,
     stamp,
 )
-from xjac.recording.urdf import robot_description
+from xjac.recording.urdf import robot_description, speeds_of
 from xjac.run import Run
 from xjac.version import __version__
 
@@ -157,7 +157,7 @@ def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
     """The few records that are not per sample, in their order: the scene at t = 0, a marker at each
     hit, and each event on /xjac/events and /log."""
     points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0]
-    description = robot_description(problem.chain, problem.name, problem.joint_limits)
+    description = robot_description(problem.chain, problem.name, problem.joint_limits, speeds_of(problem))
     out = [
         (0, "/scene", _dumps(_scene(problem, points, run.theta[0]))),
         (0, "/robot_description", _dumps({"data": description})),
@@ -265,7 +265,9 @@ def write_run(
             writer.add_attachment(ATTACHMENT_TASK, "application/yaml", task_bytes)
             resolved = json.dumps(resolved_task, sort_keys=True, indent=2, allow_nan=False).encode()
             writer.add_attachment(ATTACHMENT_RESOLVED, "application/json", resolved)
-            description = robot_description(problem.chain, problem.name, problem.joint_limits).encode()
+            description = robot_description(
+                problem.chain, problem.name, problem.joint_limits, speeds_of(problem)
+            ).encode()
             writer.add_attachment(ATTACHMENT_URDF, "application/xml", description)
             if mechanism_urdf is not None:
                 writer.add_attachment(ATTACHMENT_MECHANISM, "application/xml", mechanism_urdf)

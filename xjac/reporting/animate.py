@@ -89,6 +89,7 @@ def render_frames(
     space.set_aspect("equal")
     (arm,) = space.plot([], [], "-o", color="tab:blue", lw=3, ms=4)
     (path_line,) = space.plot([], [], "-", color="tab:cyan", lw=1)
+
     def title(k: int) -> str:
         return f"{problem.name}   t = {run.t[k]:.3f} s" + (f"  ({view} view)" if problem.chain.dimension == 3 else "")
 
