@@ -252,3 +252,11 @@ def test_random_sweep_files_load_or_are_refused_in_marked_lines(tmp_path_factory
     else:
         assert 1 <= len(sweep.variants) <= MAX_VARIANTS
     assert time.monotonic() - started < 10
+
+
+def test_grid_values_are_the_numbers_a_user_wrote() -> None:
+    """Regression: linspace gave -0.19999999999999998 where the grid means -0.2 (and the table said so)."""
+    sweep = load_sweep(TASKS / "sweeps" / "class4_position.yaml")
+    values = {dict(v.params)["obstacles[0].center[1]"] for v in sweep.variants}
+    assert values == {-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3}
+    assert {dict(v.params)["obstacles[0].center[0]"] for v in sweep.variants} == {2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6}

@@ -196,7 +196,8 @@ def _variants(sweep: SweepFile) -> list[Variant]:
         else:
             assert axis.grid is not None
             grid = np.linspace(axis.grid.start, axis.grid.stop, axis.grid.num)
-            columns.append([(axis.field, float(v)) for v in grid])
+            # 15 significant digits: linspace's 0.09999999999999998 is the 0.1 a user wrote
+            columns.append([(axis.field, float(f"{v:.15g}")) for v in grid])
     return [Variant(k, tuple(params)) for k, params in enumerate(itertools.product(*columns))]
 
 
