@@ -8,6 +8,7 @@ import csv
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -112,9 +113,7 @@ def test_the_pose_example_holds_position_and_orientation_against_pinocchio() -> 
     loaded = load_task(TASKS / "panda_pose.yaml")
     run = plan(loaded.problem)
     assert run.acceptable
-    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
-    data = model.createData()
-    frame = model.getFrameId("panda_hand_tcp")
+    model, data, frame = _pinocchio(pin, "panda.urdf", "panda_hand_tcp")
     worst_position, worst_angle = 0.0, 0.0
     for q, target in zip(run.theta, run.target, strict=True):
         pin.forwardKinematics(model, data, q)
@@ -258,6 +257,12 @@ def _the_stop(tmp_path: Path, name: str) -> tuple[dict, dict]:
     return report, hit
 
 
+def _pinocchio(pin: Any, robot: str, link: str) -> tuple[Any, Any, int]:
+    """Pinocchio's model of a shipped robot, its data, and the frame id of `link`."""
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / robot))
+    return model, model.createData(), model.getFrameId(link)
+
+
 def test_joint_centering_straightens_the_iiwa_s_elbow_a_kinematic_fold(tmp_path: Path) -> None:
     """tasks/iiwa_elbow.yaml: centering drives joints 3-5 to 0, the straight elbow; the plan stops
     at a kinematic fold there, and Pinocchio's Jacobian at the reported joints is singular too."""
@@ -282,9 +287,7 @@ def test_joint_centering_on_the_iiwa_meets_an_algorithmic_fold(tmp_path: Path) -
     _, hit = _the_stop(tmp_path, "iiwa_fold")
     assert (hit["kind"], hit["shape"], hit["passed"]) == ("algorithmic", "fold", False)
     assert hit["time"] == pytest.approx(0.923385, abs=1e-5)
-    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "iiwa14.urdf"))
-    data = model.createData()
-    frame = model.getFrameId("iiwa_link_ee")
+    model, data, frame = _pinocchio(pin, "iiwa14.urdf", "iiwa_link_ee")
     problem = load_task(TASKS / "iiwa_fold.yaml").problem
     criterion = problem.constraint.criterion  # type: ignore[attr-defined]
 
@@ -326,9 +329,7 @@ def test_the_panda_s_wrist_meets_a_kinematic_singularity(tmp_path: Path) -> None
     report, hit = _the_stop(tmp_path, "panda_wrist")
     assert (hit["kind"], hit["shape"], hit["passed"]) == ("kinematic", "fold", False)
     assert hit["time"] == pytest.approx(1.7729, abs=1e-3)
-    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
-    data = model.createData()
-    frame = model.getFrameId("panda_hand_tcp")
+    model, data, frame = _pinocchio(pin, "panda.urdf", "panda_hand_tcp")
 
     def singular_values(q: np.ndarray) -> np.ndarray:
         J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)

@@ -10,24 +10,16 @@ import numpy as np
 
 from xjac.errors import InputError
 from xjac.reporting.plot import pyplot, save_png
+from xjac.task.sweep import METRICS
 
 
 def _numeric(rows: list[dict[str, Any]], field: str) -> bool:
     return all(isinstance(row[field], (int, float)) and not isinstance(row[field], bool) for row in rows)
 
 
-#: the table's numeric columns, which --plot can map (verdict, status, hit_kinds, ... are text)
-MAPPABLE = (
-    "exit_code",
-    "hits",
-    "first_hit_time",
-    "min_clearance",
-    "collision",
-    "max_tracking_error",
-    "max_joint_speed",
-    "duration",
-    "wall_time",
-)
+#: the table's numeric columns, which --plot can map (the others are text)
+TEXT = ("status", "verdict", "violations", "hit_kinds", "error")
+MAPPABLE = tuple(name for name in METRICS if name not in TEXT)
 
 
 def check_column(column: str) -> None:
