@@ -143,3 +143,23 @@ def test_mutated_task_files_never_give_a_traceback(tmp_path: Path, case: tuple[s
     assert "Traceback" not in result.output
     if result.exit_code == 4:
         assert all(LINE.match(line) for line in result.stderr.strip().splitlines()), result.stderr
+
+
+def test_a_start_out_of_reach_is_one_line_not_one_per_segment_from_it(tmp_path: Path) -> None:
+    """CI's atlas draw: the start inside the core was also reported by the segment that begins
+    there. A segment's first point is the start (or the last segment's end), checked already, so a
+    hold there is one fault, one line."""
+    task = tmp_path / "t.yaml"
+    task.write_text(
+        "mechanism: {links: [1.5, 0.5, 0.375]}\n"
+        "path:\n"
+        "  start: [0.59375, 0.1]\n"
+        "  segments:\n"
+        "    - {hold: {}, duration: 1.0}\n"
+        "initial: {auto: true}\n"
+        "redundancy: {constraints: {c: {joint_equality: {joints: [2, 3]}}}}\n"
+    )
+    result = runner.invoke(app, ["plan", str(task), "-o", str(tmp_path / "o.mcap")])
+    assert result.exit_code == 4
+    lines = result.stderr.strip().splitlines()
+    assert [LINE.match(line)["field"] for line in lines if LINE.match(line)] == ["path.start"], lines

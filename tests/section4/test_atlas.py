@@ -4,6 +4,7 @@ agree with `xjac sheets` wherever the count is locally constant."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 
@@ -462,6 +463,8 @@ redundancy:
     st.integers(10, 60),
     st.floats(0.0, 1.0),
 )
+# CI's draw: the start and the segment both inside the core, two lines (one was a repeat of the start)
+@example([1.5, 0.5, 0.375], "{optimal: {criterion: {sin2: {}}, goal: maximize}}", 10, 0.0)
 def test_random_atlases_end_within_their_bound(links: list[float], constraint: str, grid: int, u: float) -> None:
     """Random three-bars, constraints and grids with a 4 s limit: each one ends (0, or 4 with one
     line) within the limit and a batch, and never with a traceback or NaN in its document."""
@@ -487,5 +490,8 @@ def test_random_atlases_end_within_their_bound(links: list[float], constraint: s
     if done.returncode == 0:
         assert "NaN" not in done.stdout and json.loads(done.stdout)["grid"] == grid
     else:
-        assert len(done.stderr.strip().splitlines()) == 1
+        # one marked line per fault: FILE:LINE:COL: field: problem (the over-budget refusal is one)
+        lines = done.stderr.strip().splitlines()
+        assert lines and all(re.match(r"^.+:\d+:\d+: [\w.\-]+: \S", line) for line in lines), done.stderr
+        assert len(set(lines)) == len(lines), done.stderr
     assert took < 4 + 20

@@ -262,7 +262,10 @@ def _path(task: spec.Task, chain: Chain, start: np.ndarray, checks: Checks) -> T
                 geometry = Waypoints(here, points)
         else:
             geometry = Hold(here)
-        _check_reach(geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES)), chain, loc, checks)
+        # a segment's points at its start (the last one's end, or the start) are checked already: one
+        # line per fault, so a hold at an unreachable start is reported once
+        points = geometry.point(np.linspace(0.0, 1.0, REACH_SAMPLES))
+        _check_reach(points[np.any(points != here, axis=-1)], chain, loc, checks)
         here = np.asarray(geometry.point(np.array(1.0)), dtype=float)
         if chain.orientation:
             end = s.orientation.to if s.orientation is not None and s.orientation.to is not None else angle
