@@ -78,7 +78,9 @@ def test_anything_but_an_address_is_refused_by_its_form(text: str) -> None:
 SCHEDULER = """
 import sys
 from distributed import LocalCluster
-cluster = LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None)
+cluster = LocalCluster(
+    n_workers=1, threads_per_worker=1, dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}
+)
 print(cluster.scheduler_address, flush=True)
 sys.stdin.read()  # until the test closes it
 cluster.close()

@@ -260,3 +260,34 @@ def test_grid_values_are_the_numbers_a_user_wrote() -> None:
     values = {dict(v.params)["obstacles[0].center[1]"] for v in sweep.variants}
     assert values == {-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3}
     assert {dict(v.params)["obstacles[0].center[0]"] for v in sweep.variants} == {2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6}
+
+
+def test_a_cluster_starts_while_port_8787_is_taken() -> None:
+    """Under xdist two sweeps started clusters at once: with dashboard_address=None the scheduler
+    still opened its HTTP server on 8787 and warned that the port was in use, which with warnings as
+    errors failed the cluster. Here 8787 is held (by this test, or already by someone else)."""
+    import socket
+    import warnings
+
+    from distributed import Client
+
+    from xjac.sweep.engine import local_cluster
+
+    held = socket.socket()
+    try:
+        try:
+            held.bind(("127.0.0.1", 8787))
+            held.listen(1)
+        except OSError:
+            pass  # already taken: the case under test all the same
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            cluster = local_cluster(1)
+            try:
+                with Client(cluster) as client:
+                    assert client.submit(sum, [1, 2], pure=False).result() == 3
+                    assert cluster.scheduler.http_server.port != 8787
+            finally:
+                cluster.close()
+    finally:
+        held.close()

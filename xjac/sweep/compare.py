@@ -26,7 +26,7 @@ from xjac.reporting.plot import pyplot, save_png
 from xjac.resolve.planner import plan
 from xjac.resolve.start import solve_start
 from xjac.run import Run
-from xjac.sweep.engine import write_table
+from xjac.sweep.engine import local_cluster, write_table
 
 ROW_FIELDS = (
     "method",
@@ -150,11 +150,9 @@ def compare(problem: Problem, task: str, methods: tuple[str, ...], workers: int 
 def _on_dask(
     problem: Problem, methods: tuple[str, ...], start: FloatArray, workers: int
 ) -> list[tuple[dict[str, Any], Run | None]]:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    cluster = LocalCluster(
-        n_workers=min(workers, len(methods)), threads_per_worker=1, processes=True, dashboard_address=None
-    )
+    cluster = local_cluster(min(workers, len(methods)))
     client = Client(cluster)
     try:
         futures = client.map(plan_method, [problem] * len(methods), list(methods), [start] * len(methods), pure=False)

@@ -102,6 +102,21 @@ def check_scheduler(address: str, seconds: float = SCHEDULER_TIMEOUT) -> None:
         raise option_error("--scheduler", f"{address} answered, but not as a Dask scheduler")
 
 
+def local_cluster(workers: int) -> Any:
+    """A LocalCluster of `workers` one-thread processes with no dashboard. The scheduler opens an
+    HTTP server even then (health routes), on port 8787 unless told otherwise, and warns when that
+    port is taken (another sweep, a notebook's cluster): here it listens on a free local port."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+    )
+
+
 def _plan_on_dask(
     sweep: Sweep,
     todo: list[Any],
@@ -112,12 +127,11 @@ def _plan_on_dask(
     on_row: Callable[[int, int], None] | None,
     logs: Path | None = None,
 ) -> None:
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     cluster = None
     if scheduler is None:
-        count = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = local_cluster(workers or os.cpu_count() or 1)
     client = Client(scheduler if scheduler is not None else cluster)
     try:
         folder = None if logs is None else str(logs.resolve())
