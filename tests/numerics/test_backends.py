@@ -305,3 +305,41 @@ def test_random_plans_agree_between_the_kernel_and_numpy(problem) -> None:  # no
 
 def wrap_angles(x: np.ndarray) -> np.ndarray:
     return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+TINY = """
+import numba
+
+
+@numba.njit(cache=True)
+def twice(x):
+    return 2.0 * x
+"""
+
+
+def test_a_cold_numba_cache_is_told_from_a_warm_one(tmp_path) -> None:  # noqa: ANN001
+    """Compiled.warm (what `plan` reads to say it is compiling first): a real njit(cache=True)
+    function in a module of its own, in a fresh process with its own cache folder: cold before its
+    first call, warm after it, cold again once its source changes (numba's stamp: time and size)."""
+    pytest.importorskip("numba")
+    (tmp_path / "tiny.py").write_text(TINY)
+    probe = (
+        "import sys, tiny; from xjac.numerics.compiled import _cached; "
+        "before = _cached(tiny.twice); tiny.twice(1.0); print(before, _cached(tiny.twice))"
+    )
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    first = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert first.stdout.split() == ["False", "True"], first.stderr
+    second = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert second.stdout.split() == ["True", "True"], second.stderr
+    (tmp_path / "tiny.py").write_text(TINY + "\n\n# changed\n")
+    third = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert third.stdout.split() == ["False", "True"], third.stderr
+
+
+def test_a_numpy_plan_compiles_nothing() -> None:
+    from xjac.resolve.backends import compiling
+    from xjac.task.entry import load_task
+
+    problem = load_task(TASKS / "panda_circle.yaml").problem
+    assert not compiling(replace(problem, settings=replace(problem.settings, kernel="numpy")))

@@ -7,6 +7,7 @@ import json
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -14,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import SAMPLE_RUNS, json_messages
+from tests.conftest import SAMPLE_RUNS, json_messages, run_xjac
 
 XJAC = shutil.which("xjac")
 
@@ -92,9 +93,10 @@ def test_an_unknown_table_format_is_one_marked_line(tmp_path: Path) -> None:
     assert line.startswith("(command line):1:1: -o:") and not (tmp_path / "out.xlsx").exists()
 
 
-def _forged(source: Path, target: Path, shift: float) -> None:
+def _forged(source: Path, target: Path, shift: float, edit: Any = None) -> None:
     """A copy of a log with joint 1 shifted by `shift` rad in every /joint_states message (the tip and
-    tracking error left as logged), written by mcap's own writer with the original attachments."""
+    tracking error left as logged), written by mcap's own writer with the original attachments.
+    `edit(topic, k, data, log_time)`, when given, returns each message's (data, log_time) instead."""
     from mcap.reader import make_reader
     from mcap.writer import Writer
 
@@ -108,7 +110,7 @@ def _forged(source: Path, target: Path, shift: float) -> None:
             )
         for metadata in reader.iter_metadata():
             writer.add_metadata(metadata.name, metadata.metadata)
-        schemas, channels = {}, {}
+        schemas, channels, counts = {}, {}, {}
         for schema, channel, message in reader.iter_messages():
             if schema.id not in schemas:
                 schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
@@ -116,13 +118,54 @@ def _forged(source: Path, target: Path, shift: float) -> None:
                 channels[channel.id] = writer.register_channel(
                     channel.topic, channel.message_encoding, schemas[schema.id]
                 )
-            data = message.data
-            if channel.topic == "/joint_states":
+            data, time = message.data, message.log_time
+            if channel.topic == "/joint_states" and shift:
                 payload = json.loads(data)
                 payload["joints"][0]["position"] += shift
                 data = json.dumps(payload).encode()
-            writer.add_message(channels[channel.id], message.log_time, data, message.publish_time, message.sequence)
+            if edit is not None:
+                k = counts[channel.topic] = counts.get(channel.topic, -1) + 1
+                data, time = edit(channel.topic, k, data, time)
+            writer.add_message(channels[channel.id], time, data, time, message.sequence)
         writer.finish()
+
+
+def _huge_joint(topic: str, k: int, data: bytes, time: int) -> tuple[bytes, int]:
+    """Joint 1 of the 5th sample written as the integer 10**400 (valid JSON; no float holds it)."""
+    if topic == "/joint_states" and k == 5:
+        payload = json.loads(data)
+        payload["joints"][0]["position"] = 10**400
+        data = json.dumps(payload).encode()
+    return data, time
+
+
+def _late(topic: str, k: int, data: bytes, time: int) -> tuple[bytes, int]:
+    """Every message 2e16 ns later (past 2**53 ns, where seconds in a double lose nanoseconds)."""
+    return data, time + 2 * 10**16
+
+
+def test_a_joint_beyond_every_float_is_a_loss_not_a_traceback(tmp_path: Path) -> None:
+    forged = tmp_path / "huge.mcap"
+    _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", forged, 0.0, _huge_joint)
+    done = _export(forged, tmp_path / "huge.csv")
+    assert done.returncode == 3, done.stderr
+    assert "Traceback" not in done.stderr and "not a JSON object" in done.stderr
+    with (tmp_path / "huge.csv").open() as stream:
+        assert len(list(csv.DictReader(stream))) == 350  # of 351: the damaged sample left out
+    analyzed = run_xjac("analyze", str(forged), "--json")
+    assert analyzed.returncode == 3 and "Traceback" not in analyzed.stderr
+    assert json.loads(analyzed.stdout)["losses"]
+
+
+def test_times_past_2_to_the_53_ns_export_every_row(tmp_path: Path) -> None:
+    """Rows are matched by their exact log times: before, seconds * 1e9 rounded missed them (KeyError)."""
+    late = tmp_path / "late.mcap"
+    _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", late, 0.0, _late)
+    done = _export(late, tmp_path / "late.csv")
+    assert done.returncode == 0, done.stderr
+    with (tmp_path / "late.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == 351 and float(rows[0]["time"]) == 2e7
 
 
 def test_a_forged_log_exports_the_joints_own_tips_and_exits_3(tmp_path: Path) -> None:
@@ -151,3 +194,48 @@ def test_an_honest_log_exports_exactly_and_exits_0(tmp_path: Path) -> None:
     _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", copy, 0.0)
     done = _export(copy, tmp_path / "honest.csv")
     assert done.returncode == 0, done.stderr
+
+
+HOSTILE = st.sampled_from([10**400, -(10**30), 1e308, -1e308, True, None, "0.5", [], [[1.0]], {"x": 1}, 2**64])
+
+
+@pytest.mark.slow
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    st.sampled_from(["/joint_states", "/xjac/state"]),
+    st.integers(0, 350),
+    st.sampled_from(["position", "velocity", "tip", "target", "tracking_error", "sigma_min_Je", "timestamp"]),
+    HOSTILE,
+)
+def test_random_forged_values_export_cleanly(tmp_path: Path, topic: str, sample: int, key: str, value: Any) -> None:
+    """One field of one message replaced by a hostile JSON value: export ends 3 (the sample is a loss,
+    or the value contradicts the joints) or 0 where the field is not one the table reads (the stamp),
+    never 1, never a traceback, and a table only of finite numbers."""
+
+    touched = []
+
+    def edit(name: str, k: int, data: bytes, time: int) -> tuple[bytes, int]:
+        if name != topic or k != sample:
+            return data, time
+        payload = json.loads(data)
+        if topic == "/joint_states" and key in ("position", "velocity"):
+            payload["joints"][sample % 3][key] = value
+        elif key in payload:
+            payload[key] = value
+        else:
+            return data, time
+        touched.append(key)
+        return json.dumps(payload).encode(), time
+
+    forged = tmp_path / "forged.mcap"
+    _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", forged, 0.0, edit)
+    table = tmp_path / "forged.csv"
+    table.unlink(missing_ok=True)
+    done = _export(forged, table)
+    assert "Traceback" not in done.stderr
+    assert done.returncode in (0, 3), done.stderr
+    read = table.read_text()
+    assert "nan" not in read.lower() and "inf" not in read.lower()
+    rows = read.strip().splitlines()[1:]
+    if done.returncode == 0:
+        assert touched in ([], ["timestamp"]) and len(rows) == 351, done.stderr

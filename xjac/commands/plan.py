@@ -19,6 +19,7 @@ from xjac.problem import METHODS, Problem
 from xjac.recording.ros2 import ros2_path, write_ros2
 from xjac.recording.writer import write_run
 from xjac.reporting.report import plan_report, summary_lines
+from xjac.resolve.backends import compiling
 from xjac.resolve.planner import plan
 from xjac.run import Run
 from xjac.task.entry import LoadedTask, load_task
@@ -121,7 +122,8 @@ def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:
     loaded = load_task(request.task)
     problem, target = _checked(request, loaded)
     try:
-        with progress(f"planning {problem.name}"):
+        cold = " (compiling the kernel first: a minute or two, once)" if compiling(problem) else ""
+        with progress(f"planning {problem.name}{cold}"):
             run = plan(problem)
     except PlanningError as error:
         raise InputError([f"{loaded.locate(error.field)}: {error}"]) from None

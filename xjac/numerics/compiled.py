@@ -8,6 +8,7 @@ plan uses it.
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +42,29 @@ class Compiled:
     entries: dict[str, Any]
     args: tuple[Any, ...]
     m: int
+
+    def warm(self) -> bool:
+        """Whether numba's cache holds every entry point (else the first call compiles them: a
+        minute or two, once). Read from numba's cache index files; True where numba hides them."""
+        return all(_cached(dispatcher) for dispatcher in self.entries.values())
+
+
+def _cached(dispatcher: Any) -> bool:
+    """False when numba's index for this function is missing or stale (stamped with another source
+    file's time and size, as numba itself compares it); True otherwise, or where numba hides it."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index, stamp = getattr(cache_file, "_index_path", None), getattr(cache_file, "_source_stamp", None)
+    if not isinstance(index, str):
+        return True
+    try:
+        with open(index, "rb") as stream:
+            pickle.load(stream)  # numba's version
+            found = pickle.loads(stream.read())[0]
+    except FileNotFoundError:
+        return False
+    except Exception:  # an index numba itself would have to rebuild, or could read: not known
+        return True
+    return bool(found == stamp)
 
     def correct(
         self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None

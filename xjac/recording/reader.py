@@ -88,13 +88,21 @@ class RecordedLog:
 
 
 def parse_json(data: bytes) -> Any:
-    """JSON from a log, or None: bounded nesting, no NaN or infinity (a log never holds them)."""
+    """JSON from a log, or None: bounded nesting, no NaN or infinity and no integer beyond 64 bits
+    (a log never holds them; 10**400 would overflow every float it meets)."""
     if _depth(data) > MAX_JSON_DEPTH:
         return None
     try:
-        return json.loads(data, parse_constant=_refuse_constant)
+        return json.loads(data, parse_constant=_refuse_constant, parse_int=_int64)
     except (ValueError, UnicodeDecodeError, RecursionError):
         return None
+
+
+def _int64(text: str) -> int:
+    value = int(text) if len(text) <= 21 else 1 << 64
+    if not -(1 << 63) <= value < 1 << 64:
+        raise ValueError(f"{text[:24]}... is beyond 64 bits")
+    return value
 
 
 def _refuse_constant(name: str) -> Any:

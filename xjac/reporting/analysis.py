@@ -47,6 +47,7 @@ class Trajectory:
     target: FloatArray
     constraint: list[str]
     theta_ddot: FloatArray | None = None  # when the log has /xjac/accelerations for every sample
+    ns: tuple[int, ...] = ()  # the log times [ns] of the samples, exact (t loses them past 2**53 ns)
 
 
 def mechanism_of(chain: ChainModel) -> dict[str, Any]:
@@ -117,13 +118,15 @@ def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] 
     """Joint samples with the state samples logged at the same times; malformed ones are dropped
     (and counted in log.losses), never trusted. width is the task's dimension (3 with a tip orientation)."""
     joints = log.messages.get("/joint_states", [])
+    if not joints and "/joint_states" in log.seen:
+        raise LogError(f"{log.path}: no readable /joint_states messages (every one is damaged)")
     if not joints:
         topics = ", ".join(sorted(log.seen)) or "none"
         raise LogError(f"{log.path}: no /joint_states messages (topics: {topics}): not an xjac log?")
     states = {
         time: m for time, m in zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True)
     }
-    t, theta, theta_dot, target, names, malformed = [], [], [], [], [], 0
+    t, ns, theta, theta_dot, target, names, malformed = [], [], [], [], [], [], 0
     for time, m in zip(log.times["/joint_states"], joints, strict=True):
         state = states.get(time)
         if state is None:
@@ -138,6 +141,7 @@ def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] 
             malformed += 1
             continue
         t.append(time * 1e-9)
+        ns.append(time)
         theta.append(row[0])
         theta_dot.append(row[1])
         target.append(row[2])
@@ -154,12 +158,13 @@ def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] 
         theta_dot=np.array(theta_dot, dtype=float),
         target=np.array(target, dtype=float),
         constraint=names,
-        theta_ddot=_accelerations(log, np.array(t, dtype=float), n),
+        theta_ddot=_accelerations(log, ns, n),
+        ns=tuple(ns),
     )
 
 
-def _accelerations(log: RecordedLog, t: FloatArray, n: int) -> FloatArray | None:
-    """The logged joint accelerations at the samples t, or None unless every sample has valid ones."""
+def _accelerations(log: RecordedLog, ns: list[int], n: int) -> FloatArray | None:
+    """The logged joint accelerations at the sample times ns, or None unless every sample has valid ones."""
     logged = {
         time: _vector(m.get("acceleration"), n)
         for time, m in zip(
@@ -168,7 +173,7 @@ def _accelerations(log: RecordedLog, t: FloatArray, n: int) -> FloatArray | None
     }
     if not logged:
         return None
-    rows = [logged.get(int(round(time * 1e9))) for time in t]
+    rows = [logged.get(time) for time in ns]
     if any(row is None for row in rows):
         log.losses.append(
             "/xjac/accelerations: missing or malformed for some samples; the timing check uses differences"

@@ -34,7 +34,7 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     n, m = chain.n, chain.m
     run = trajectory(log, n, m, joint_names(chain))
     states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
-    rows = [states[int(round(time * 1e9))] for time in run.t]
+    rows = [states[time] for time in run.ns]
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
     for k in range(n):
         out[f"joint{k + 1}"] = run.theta[:, k]
