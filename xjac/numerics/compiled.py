@@ -48,24 +48,6 @@ class Compiled:
         minute or two, once). Read from numba's cache index files; True where numba hides them."""
         return all(_cached(dispatcher) for dispatcher in self.entries.values())
 
-
-def _cached(dispatcher: Any) -> bool:
-    """False when numba's index for this function is missing or stale (stamped with another source
-    file's time and size, as numba itself compares it); True otherwise, or where numba hides it."""
-    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
-    index, stamp = getattr(cache_file, "_index_path", None), getattr(cache_file, "_source_stamp", None)
-    if not isinstance(index, str):
-        return True
-    try:
-        with open(index, "rb") as stream:
-            pickle.load(stream)  # numba's version
-            found = pickle.loads(stream.read())[0]
-    except FileNotFoundError:
-        return False
-    except Exception:  # an index numba itself would have to rebuild, or could read: not known
-        return True
-    return bool(found == stamp)
-
     def correct(
         self, theta: FloatArray, targets: FloatArray, goal: float, iterations: int, velocity: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray, Diagnostics | None]:
@@ -155,6 +137,24 @@ def _spatial(chain: SpatialChain, constraint: object, scale: FloatArray) -> tupl
         c.value,
     )
     return args, spatial_kernel.load
+
+
+def _cached(dispatcher: Any) -> bool:
+    """False when numba's index for this function is missing or stale (stamped with another source
+    file's time and size, as numba itself compares it); True otherwise, or where numba hides it."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index, stamp = getattr(cache_file, "_index_path", None), getattr(cache_file, "_source_stamp", None)
+    if not isinstance(index, str):
+        return True
+    try:
+        with open(index, "rb") as stream:
+            pickle.load(stream)  # numba's version
+            found = pickle.loads(stream.read())[0]
+    except FileNotFoundError:
+        return False
+    except Exception:  # an index numba itself would have to rebuild, or could read: not known
+        return True
+    return bool(found == stamp)
 
 
 def compiled_for(
