@@ -7,9 +7,10 @@ import json
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import TASKS
@@ -50,16 +51,118 @@ def test_two_workers_give_the_table_one_worker_gives(tmp_path: Path) -> None:
     assert not journal_of(tmp_path / "two.csv").exists()
 
 
+class Interrupted(Exception):
+    pass
+
+
+def _interrupted(sweep: Any, output: Path, after: int) -> None:
+    """A real interruption: the sweep's progress callback raises after `after` rows."""
+
+    def stop(done: int, total: int) -> None:
+        if done >= after:
+            raise Interrupted
+
+    with pytest.raises(Interrupted):
+        run_sweep(sweep, output, workers=1, on_row=stop)
+    assert journal_of(output).is_file() and not output.exists()
+
+
+def _lines(output: Path) -> list[dict]:
+    return [json.loads(line) for line in journal_of(output).read_text().splitlines()]
+
+
 def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path: Path) -> None:
     sweep = load_sweep(_sweep(tmp_path, AXES))
     whole = run_sweep(sweep, tmp_path / "whole.csv", workers=1)
     output = tmp_path / "resumed.csv"
-    # an interruption after three rows, the last one torn mid-line
-    lines = [json.dumps(row) for row in whole[:3]]
-    journal_of(output).write_text("\n".join(lines) + "\n" + json.dumps(whole[3])[:20])
-    resumed = run_sweep(sweep, output, workers=1)
+    _interrupted(sweep, output, 3)
+    header, *records = _lines(output)
+    assert header["xjac_sweep_journal"] == 1 and len(records) >= 3
+    kept = {r["row"]["id"]: r["row"]["wall_time"] for r in records[:-1]}
+    journal = journal_of(output)
+    journal.write_bytes(journal.read_bytes()[:-20])  # the last line torn mid-write
+    notes: list[str] = []
+    resumed = run_sweep(sweep, output, workers=1, notes=notes)
     assert _without_wall_time(resumed) == _without_wall_time(whole)
-    assert [row["wall_time"] for row in resumed[:3]] == [row["wall_time"] for row in whole[:3]]  # not replanned
+    assert {k: resumed[k]["wall_time"] for k in kept} == kept  # not replanned
+    assert notes == [f"{journal}: 1 row(s) damaged or not this sweep's: planned again"]
+    assert not journal.exists()
+
+
+def test_a_journal_left_by_another_base_task_is_not_trusted(tmp_path: Path) -> None:
+    """The base task changed after the interruption (the obstacle shrank): every row is planned
+    again (before, the journal's old collision results were taken verbatim, exit 0)."""
+    path = _sweep(tmp_path, AXES)
+    output = tmp_path / "stale.csv"
+    _interrupted(load_sweep(path), output, 4)
+    base = tmp_path / "avoid_class4.yaml"
+    base.write_text(base.read_text().replace("radius: 0.2", "radius: 0.1", 1))
+    assert "radius: 0.1" in base.read_text()
+    sweep = load_sweep(path)
+    notes: list[str] = []
+    resumed = run_sweep(sweep, output, workers=1, notes=notes)
+    fresh = run_sweep(sweep, tmp_path / "fresh.csv", workers=1)
+    assert _without_wall_time(resumed) == _without_wall_time(fresh)
+    assert len(notes) == 1 and "written for other inputs" in notes[0]
+
+
+def _recheck(record: dict, key: str) -> dict:
+    from xjac.sweep.journal import _check
+
+    return {"row": record["row"], "check": _check(key, record["row"])}
+
+
+@pytest.mark.parametrize(
+    ("forgery", "recheck"),
+    [
+        (lambda row: row.update(min_clearance=9.0), False),  # edited by hand: its check fails
+        (lambda row: row.update(hits="many"), True),  # the check recomputed: a wrong type
+        (lambda row: row.update(collision=1), True),
+        (lambda row: row.update(id=99), True),
+        (lambda row: row.update({"obstacles[0].center[0]": 7.0}), True),  # another variant's parameters
+        (lambda row: row.pop("verdict"), True),
+        (lambda row: row.update(first_hit_time=[1.0]), True),
+    ],
+)
+def test_a_forged_row_is_planned_again(tmp_path: Path, forgery: Any, recheck: bool) -> None:
+    from xjac.sweep.journal import binding
+
+    sweep = load_sweep(_sweep(tmp_path, AXES))
+    output = tmp_path / "forged.csv"
+    _interrupted(sweep, output, 2)
+    header, first, *rest = _lines(output)
+    forgery(first["row"])
+    records = [header, _recheck(first, binding(sweep)) if recheck else first, *rest]
+    journal_of(output).write_text("".join(json.dumps(r) + "\n" for r in records))
+    notes: list[str] = []
+    resumed = run_sweep(sweep, output, workers=1, notes=notes)
+    whole = run_sweep(sweep, tmp_path / "whole.csv", workers=1)
+    assert _without_wall_time(resumed) == _without_wall_time(whole)
+    assert notes == [f"{journal_of(output)}: 1 row(s) damaged or not this sweep's: planned again"]
+
+
+def test_a_journal_that_is_a_link_or_a_fifo_or_locked_is_refused(tmp_path: Path) -> None:
+    import fcntl
+    import os
+
+    from xjac.errors import OutputError
+
+    sweep = load_sweep(_sweep(tmp_path, AXES))
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me")
+    journal_of(tmp_path / "link.csv").symlink_to(target)
+    with pytest.raises(OutputError, match="symbolic link"):
+        run_sweep(sweep, tmp_path / "link.csv", workers=1)
+    assert target.read_text() == "keep me"
+    os.mkfifo(journal_of(tmp_path / "fifo.csv"))
+    with pytest.raises(OutputError, match="not a regular file"):
+        run_sweep(sweep, tmp_path / "fifo.csv", workers=1)
+    held = journal_of(tmp_path / "busy.csv")
+    with open(held, "w") as other:
+        fcntl.flock(other.fileno(), fcntl.LOCK_EX)
+        with pytest.raises(OutputError, match="another sweep is writing this output"):
+            run_sweep(sweep, tmp_path / "busy.csv", workers=1)
+    assert not (tmp_path / "busy.csv").exists()
 
 
 def test_a_variant_whose_task_is_invalid_is_a_row(tmp_path: Path) -> None:
@@ -291,3 +394,81 @@ def test_a_cluster_starts_while_port_8787_is_taken() -> None:
                 cluster.close()
     finally:
         held.close()
+
+
+JSON_VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers(-(2**70), 2**70) | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner, max_size=3),
+    max_leaves=6,
+)
+
+
+_WHOLE: list[dict] = []
+
+
+def _plausible(field: str, value: Any) -> bool:
+    """Whether a value has the type a row's field takes (an extra field `x` never has)."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    return {
+        "id": isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 6,
+        "status": value in ("completed", "stopped", "invalid", "error"),
+        "exit_code": value in (0, 1, 3, 4) and not isinstance(value, bool),
+        "hits": isinstance(value, int) and not isinstance(value, bool),
+        "min_clearance": value is None or number,
+        "collision": value is None or isinstance(value, bool),
+        "error": isinstance(value, str),
+    }.get(field, False)
+
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(0, 5),
+            st.sampled_from(["keep", "value", "value_rechecked", "garbage", "drop_key"]),
+            st.sampled_from(["id", "status", "exit_code", "hits", "min_clearance", "collision", "error", "x"]),
+            JSON_VALUES,
+            st.binary(max_size=30),
+        ),
+        max_size=8,
+    )
+)
+def test_random_journals_resume_to_the_fresh_table(lines: list) -> None:
+    """Random journals made of real rows, rows with a field replaced (with and without a recomputed
+    check), dropped keys and garbage bytes: the resumed table is always the one a fresh run writes."""
+    import tempfile
+
+    from xjac.sweep.journal import HEADER, _check, binding
+
+    for (
+        _,
+        how,
+        field,
+        value,
+        _,
+    ) in lines:  # a rechecked edit of the right type is a consistent forgery, trusted by design
+        assume(how != "value_rechecked" or not _plausible(field, value))
+    with tempfile.TemporaryDirectory() as folder:
+        tmp = Path(folder)
+        sweep = load_sweep(_sweep(tmp, AXES))
+        if not _WHOLE:  # the fresh table, once (rows hold no paths; wall_time is not compared)
+            _WHOLE.extend(run_sweep(sweep, tmp / "whole.csv", workers=1))
+        whole = _WHOLE
+        key = binding(sweep)
+        out = [json.dumps({HEADER: 1, "binding": key}).encode()]
+        for k, how, field, value, garbage in lines:
+            row = dict(whole[k])
+            if how == "garbage":
+                out.append(garbage.replace(b"\n", b" "))
+                continue
+            if how.startswith("value"):
+                row[field] = value
+            elif how == "drop_key":
+                row.pop(field, None)
+            check = _check(key, row) if how in ("keep", "value_rechecked", "drop_key") else "0" * 64
+            out.append(json.dumps({"row": row, "check": check}).encode())
+        output = tmp / "resumed.csv"
+        journal_of(output).write_bytes(b"\n".join(out) + b"\n")
+        resumed = run_sweep(sweep, output, workers=1)
+        assert _without_wall_time(resumed) == _without_wall_time(whole)

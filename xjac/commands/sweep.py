@@ -36,7 +36,8 @@ def sweep_file(
         check_scheduler(scheduler)
     loaded = load_sweep(file)
     target = output or Path(f"{loaded.name}.csv")
-    table = run_sweep(loaded, target, workers, scheduler, advance, logs)
+    notes: list[str] = []
+    table = run_sweep(loaded, target, workers, scheduler, advance, logs, notes)
     if plot is not None:
         write_map(table, loaded.fields, column, plot)
     failed = sum(1 for row in table if row["exit_code"] in (1, 4))
@@ -53,7 +54,7 @@ def sweep_file(
         f"{target}: {len(table)} variants: {len(table) - failed - flagged} ok, {flagged} stopped or with violations "
         f"(exit 3 as a task), {failed} invalid or failed"
     )
-    return Outcome(summary, (), (line,), not failed)
+    return Outcome(summary, (), (*notes, line), not failed)
 
 
 def compare_methods(

@@ -9,37 +9,19 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import os
 import re
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import IO, Any, BinaryIO
 
 from xjac.atomic import atomic_output, check_output
 from xjac.errors import InputError, option_error
+from xjac.sweep.journal import append_row, binding, journal_of, opened
 from xjac.sweep.rows import METRICS, run_variant
 from xjac.task.sweep import Sweep
 
 FORMATS = (".csv", ".parquet")
-
-
-def journal_of(output: Path) -> Path:
-    return output.with_name(output.name + ".journal")
-
-
-def _journaled(journal: Path) -> dict[int, dict[str, Any]]:
-    """Rows already planned (a torn last line, from an interrupted write, is ignored)."""
-    rows: dict[int, dict[str, Any]] = {}
-    if journal.is_file():
-        for line in journal.read_text(encoding="utf-8").splitlines():
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            if isinstance(row, dict) and isinstance(row.get("id"), int):
-                rows[row["id"]] = row
-    return rows
 
 
 def run_sweep(
@@ -49,22 +31,32 @@ def run_sweep(
     scheduler: str | None = None,
     on_row: Callable[[int, int], None] | None = None,
     logs: Path | None = None,
+    notes: list[str] | None = None,
 ) -> list[dict[str, Any]]:
-    """Plan every variant not yet journaled, then write the whole table; returns its rows. With
-    `logs` (a folder, created if needed), every planned variant's MCAP log is written there."""
+    """Plan every variant not yet journaled (journal.py: rows kept only when bound to these inputs
+    and valid), then write the whole table; returns its rows. With `logs` (a folder, created if
+    needed), every planned variant's MCAP log is written there. `notes` gets a line for a journal
+    whose rows were not all trusted."""
     if output.suffix.lower() not in FORMATS:
         raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv or .parquet file"])
     check_output(output, (sweep.source, sweep.base))
-    journal = journal_of(output)
-    rows = {k: v for k, v in _journaled(journal).items() if k < len(sweep.variants)}
-    todo = [variant for variant in sweep.variants if variant.id not in rows]
-    if logs is not None:
-        logs.mkdir(parents=True, exist_ok=True)
-    if todo:
-        _plan_on_dask(sweep, todo, journal, rows, workers, scheduler, on_row, logs)
-    table = [rows[variant.id] for variant in sweep.variants]
-    write_table(table, ("id", *sweep.fields, *METRICS, *(("log",) if logs is not None else ())), output)
-    journal.unlink(missing_ok=True)
+    journal, key = journal_of(output), binding(sweep)
+    with opened(journal, sweep, key, logs is not None) as (resumed, stream):
+        if notes is not None and resumed.stale:
+            notes.append(
+                f"{journal}: written for other inputs (the sweep file, base task, a URDF or xjac changed): started over"
+            )
+        elif notes is not None and resumed.distrusted:
+            notes.append(f"{journal}: {resumed.distrusted} row(s) damaged or not this sweep's: planned again")
+        rows = resumed.rows
+        todo = [variant for variant in sweep.variants if variant.id not in rows]
+        if logs is not None:
+            logs.mkdir(parents=True, exist_ok=True)
+        if todo:
+            _plan_on_dask(sweep, todo, stream, key, rows, workers, scheduler, on_row, logs)
+        table = [rows[variant.id] for variant in sweep.variants]
+        write_table(table, ("id", *sweep.fields, *METRICS, *(("log",) if logs is not None else ())), output)
+        journal.unlink(missing_ok=True)  # still locked: no other sweep reads a journal being removed
     return table
 
 
@@ -120,7 +112,8 @@ def local_cluster(workers: int) -> Any:
 def _plan_on_dask(
     sweep: Sweep,
     todo: list[Any],
-    journal: Path,
+    journal: IO[str],
+    key: str,
     rows: dict[int, dict[str, Any]],
     workers: int | None,
     scheduler: str | None,
@@ -136,14 +129,12 @@ def _plan_on_dask(
     try:
         folder = None if logs is None else str(logs.resolve())
         futures = client.map(run_variant, [str(sweep.base)] * len(todo), todo, [folder] * len(todo), pure=False)
-        with open(journal, "a", encoding="utf-8") as log:
-            for future in as_completed(futures):
-                row = future.result()
-                rows[row["id"]] = row
-                log.write(json.dumps(row, allow_nan=False) + "\n")
-                log.flush()
-                if on_row is not None:
-                    on_row(len(rows), len(sweep.variants))
+        for future in as_completed(futures):
+            row = future.result()
+            rows[row["id"]] = row
+            append_row(journal, key, row)
+            if on_row is not None:
+                on_row(len(rows), len(sweep.variants))
     finally:
         client.close()
         if cluster is not None:
