@@ -28,6 +28,7 @@ CASES = {
     "infinite_number": (6, 42, "path.segments.0.duration", "finite number"),
     "link_not_positive": (2, 16, "mechanism.links.1", "must be > 0"),
     "radius_not_positive": (4, 46, "obstacles.0.radius", "must be > 0"),
+    "boolean_number": (4, 46, "obstacles.0.radius", "not true or false"),  # pydantic alone read it as 1.0
     "fewer_than_two_links": (2, 10, "mechanism.links", "at least 2"),
     "joint_out_of_range": (9, 38, "redundancy.constraints.manip.joint_equality.joints", "numbered 1..3"),
     "joint_equal_to_itself": (

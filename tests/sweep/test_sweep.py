@@ -472,3 +472,18 @@ def test_random_journals_resume_to_the_fresh_table(lines: list) -> None:
         journal_of(output).write_bytes(b"\n".join(out) + b"\n")
         resumed = run_sweep(sweep, output, workers=1)
         assert _without_wall_time(resumed) == _without_wall_time(whole)
+
+
+def test_an_axis_of_mixed_types_writes_parquet_as_text(tmp_path: Path) -> None:
+    """values: [0.2, "big", [1, 2], true] made pyarrow refuse the column (a traceback after the
+    whole sweep ran); such a column is text, each cell as the CSV has it. true is no radius."""
+    import pyarrow.parquet as pq
+
+    axes = '  - {field: "obstacles[0].radius", values: [0.2, "big", [1, 2], true]}\n'
+    sweep = load_sweep(_sweep(tmp_path, axes))
+    rows = run_sweep(sweep, tmp_path / "mixed.parquet", workers=1)
+    table = pq.read_table(tmp_path / "mixed.parquet")
+    assert table.column("obstacles[0].radius").to_pylist() == ["0.2", "big", "[1, 2]", "True"]
+    assert table.column("exit_code").to_pylist() == [row["exit_code"] for row in rows]
+    assert [row["exit_code"] for row in rows][1:] == [4, 4, 4]
+    assert "not true or false" in rows[3]["error"]

@@ -166,4 +166,17 @@ def _parquet(table: list[dict[str, Any]], columns: tuple[str, ...], stream: Bina
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    pq.write_table(pa.table({c: [row.get(c) for row in table] for c in columns}), stream)
+    pq.write_table(pa.table({c: _typed([row.get(c) for row in table]) for c in columns}), stream)
+
+
+def _typed(values: list[Any]) -> list[Any]:
+    """A Parquet column has one type: a column whose cells mix them (an axis of values like
+    [0.2, "big", true]) is written as text, each cell as the CSV writes it; None stays null."""
+    kinds = {
+        "bool" if isinstance(v, bool) else "number" if isinstance(v, int | float) else type(v).__name__
+        for v in values
+        if v is not None
+    }
+    if len(kinds) <= 1:
+        return values
+    return [None if v is None else repr(v) if isinstance(v, float) else str(v) for v in values]

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal, get_args
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from xjac.problem import (
     MAX_TOLERANCE,
@@ -51,9 +51,30 @@ MAX_LAPS = 100_000  # path.laps; the sample count (--max-samples) bounds a run l
 
 
 class Spec(BaseModel):
-    """Base: unknown fields are errors, values are immutable."""
+    """Base: unknown fields are errors, values are immutable, and true/false is never a number
+    (pydantic alone reads `radius: true` as 1.0, a silent wrong answer)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_boolean_numbers(cls, value: object, info: ValidationInfo) -> object:
+        field = cls.model_fields.get(info.field_name or "")
+        if field is not None and _has_bool(value) and not _takes_bool(field.annotation):
+            raise ValueError("expected a number, not true or false")
+        return value
+
+
+def _has_bool(value: object) -> bool:
+    """A boolean, or a list holding one (mappings are checked by their own fields)."""
+    return isinstance(value, bool) or (isinstance(value, list | tuple) and any(_has_bool(v) for v in value))
+
+
+def _takes_bool(annotation: object) -> bool:
+    """Whether a field's type admits a boolean anywhere (bool itself, or Any)."""
+    if annotation is bool or annotation is Any or annotation is object:
+        return True
+    return any(_takes_bool(part) for part in get_args(annotation))
 
 
 class OneOf(Spec):
