@@ -160,3 +160,47 @@ def test_sample_runs_are_current(report: Path) -> None:
     assert log.task_text == text, "the sample log was made from another version of the task"
     assert len(log.messages["/joint_states"]) == committed["samples"]
     assert (ROOT / "sample_runs" / "make.sh").is_file()
+
+
+def _criteria(criterion: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every criterion of a resolved criterion, sums opened."""
+    if "sum" in criterion:
+        return [c for term in criterion["sum"] for c in _criteria(term)]
+    return [criterion]
+
+
+def _constraint_criteria(constraint: dict[str, Any]) -> list[dict[str, Any]]:
+    if "stack" in constraint:
+        return [c for part in constraint["stack"] for c in _constraint_criteria(part)]
+    return _criteria(constraint["optimal"]["criterion"]) if "optimal" in constraint else []
+
+
+@pytest.mark.parametrize("path", TASK_FILES, ids=lambda p: p.stem)
+def test_check_fills_every_default_the_builder_derives(path: Path) -> None:
+    """`xjac check --json` shows what will be planned: every segment's profile (and orientation,
+    `hold` where none is given, on an oriented task), every rule's policy, timing.mode, and the
+    center, width and links the builder derives for joint_centering and obstacle_clearance."""
+    from tests.conftest import run_xjac
+
+    done = run_xjac("check", str(path), "--json")
+    assert done.returncode == 0, done.stderr
+    task = json.loads(done.stdout)
+    n = load_task(path).problem.chain.n
+    oriented = task["path"].get("frame") == "pose" or "orientation" in task["path"]
+    for segment in task["path"]["segments"]:
+        assert segment["profile"] in ("linear", "min_jerk")
+        assert ("orientation" in segment) == oriented, segment
+        assert segment.get("orientation", "hold") == "hold" or isinstance(segment["orientation"], dict)
+        assert segment.get("orientation") != {}
+    for rule in task.get("switching", []):
+        assert rule["policy"] in ("wait", "transition", "refuse")
+    if "timing" in task:
+        assert task["timing"]["mode"] in ("retime", "check")
+    for constraint in task["redundancy"]["constraints"].values():
+        for criterion in _constraint_criteria(constraint):
+            if "joint_centering" in criterion:
+                assert len(criterion["joint_centering"]["center"]) == n
+                assert len(criterion["joint_centering"]["width"]) == n
+            if "obstacle_clearance" in criterion:
+                links = criterion["obstacle_clearance"]["links"]
+                assert links and all(1 <= k <= n for k in links)

@@ -204,8 +204,8 @@ class LinkLineDistance:
 class JointCentering:
     """g = sum_i ((theta_i - c_i) / w_i)^2: distance from the middle of the joint ranges.
 
-    `center` and `width` are per joint (defaults: 0 and 1, or the midpoint and half-range of
-    the joint limits when the task gives them). Minimize it to keep joints centred.
+    `center` and `width` are per joint (the task's defaults: the midpoint and half-range of the
+    joint limits, else 0 and pi). Minimize it to keep joints centred.
     """
 
     center: FloatArray

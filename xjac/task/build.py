@@ -532,15 +532,58 @@ def load_obstacles(path: Path) -> tuple[Chain, tuple[Disk, ...]]:
     return chain, disks
 
 
-def resolved(task: spec.Task | spec.SpatialTask, name: str) -> dict[str, Any]:
-    """The task with every default filled in, as plain data (loads back to the same Task)."""
+def resolved(task: spec.Task | spec.SpatialTask, name: str, problem: Problem | None = None) -> dict[str, Any]:
+    """The task with every default filled in, as plain data (loads back to the same Task). With
+    the built `problem`, also the defaults the builder derives: each segment's profile and
+    orientation (`hold`), a rule's policy, timing.mode, joint_centering's center and width, and
+    obstacle_clearance's links."""
     data = task.model_dump(mode="json", by_alias=True, exclude_none=True)
     data["name"] = task.name or name
     if task.initial.joints is None:
         data["initial"]["auto"] = True  # what the planner will do: solve the start
     if not task.redundancy.active:
         data["redundancy"]["active"] = next(iter(task.redundancy.constraints))
+    for segment, given in zip(data["path"]["segments"], task.path.segments, strict=True):
+        segment.setdefault("profile", data["path"].get("profile", "linear"))
+        if segment.get("orientation") == {} or (getattr(given, "orientation", None) is None and _oriented(task)):
+            segment["orientation"] = "hold"
+    for rule in data.get("switching", []):
+        rule.setdefault("policy", data["settings"]["switch_policy"])
+    if problem is None:
+        return data
+    if problem.timing is not None and "timing" in data:
+        data["timing"]["mode"] = problem.timing.mode
+    for key, constraint in data["redundancy"]["constraints"].items():
+        _fill_constraint(constraint, problem.constraints.get(key))
     return data
+
+
+def _oriented(task: spec.Task | spec.SpatialTask) -> bool:
+    """Whether every segment carries an orientation (a pose task, or a planar tip orientation)."""
+    if isinstance(task, spec.SpatialTask):
+        return task.path.frame == "pose"
+    return task.path.orientation is not None or any(
+        getattr(s, "orientation", None) is not None for s in task.path.segments
+    )
+
+
+def _fill_constraint(data: dict[str, Any], built: object) -> None:
+    if "optimal" in data and isinstance(built, C.Optimal):
+        _fill_criterion(data["optimal"]["criterion"], built.criterion)
+    elif "stack" in data and isinstance(built, C.Stack):
+        for part, inner in zip(data["stack"], built.parts, strict=False):
+            _fill_constraint(part, inner)
+
+
+def _fill_criterion(data: dict[str, Any], built: object) -> None:
+    if "joint_centering" in data and isinstance(built, K.JointCentering):
+        data["joint_centering"].setdefault("center", [float(v) for v in built.center])
+        data["joint_centering"].setdefault("width", [float(v) for v in built.width])
+    elif "obstacle_clearance" in data and isinstance(built, K.ObstacleClearance | SpatialClearance):
+        data["obstacle_clearance"].setdefault("links", [int(k) for k in built.links])
+    elif "sum" in data and isinstance(built, K.WeightedSum):
+        for term, (_, part) in zip(data["sum"], built.terms, strict=False):
+            _fill_criterion(term, part)
 
 
 __all__ = ["InputError", "build", "resolved"]

@@ -40,7 +40,7 @@ class LoadedTask:
 
     def resolved(self) -> dict[str, Any]:
         """The task with every default filled in, as plain data (loads back to the same spec)."""
-        return resolved(self.spec, self.problem.name)
+        return resolved(self.spec, self.problem.name, self.problem)
 
     def resolved_yaml(self) -> str:
         """`resolved()` as YAML text, keys in the task format's order (`xjac check`)."""
