@@ -134,3 +134,26 @@ def test_retime_without_both_limits_is_one_marked_line(tmp_path: Path) -> None:
     assert done.returncode == 4
     [line] = done.stderr.strip().splitlines()
     assert "timing.mode: retime needs both" in line
+
+
+def test_a_retimed_event_line_speaks_only_of_retimed_times() -> None:
+    """An event line said `t = 1.239565 s: switch ... at t = 2.398369 s` (the planned time inside a
+    retimed line): every time in a retimed message is on the retimed clock, the planned one only in
+    the note, and a transition's length is its retimed length."""
+    import re
+
+    from xjac.task.entry import load_task
+
+    run = plan(load_task(TASKS / "switch_timed.yaml").problem)
+    switches = [e for e in run.events if type(e).__name__ == "Switch"]
+    assert len(switches) == 2
+    for event in run.events:
+        body, note = event.message.rsplit(" (planned t = ", 1)
+        assert note.endswith("; retimed)")
+        for found in re.finditer(r"\bt = (-?\d+\.\d+) s", body):
+            assert 0.0 <= float(found.group(1)) <= run.t[-1] + 1e-9, event.message
+    for event in switches:
+        assert f"at t = {event.time:.6f} s" in event.message
+        if event.duration is not None:
+            assert f"by a {event.duration:.6g} s transition" in event.message
+            assert event.time + event.duration <= run.t[-1] + 1e-9

@@ -17,6 +17,7 @@ and the limits hold at every sample (toppra enforces them there).
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -379,15 +380,28 @@ def _moved(event: Event, mapping: tuple[FloatArray, FloatArray]) -> Event:
     def at(time: float) -> float:
         return float(np.interp(time, old, new))
 
+    # every time in the message is the retimed one (a line mixed both); the note keeps the planned
+    known = [event.time, *((event.start, event.end) if isinstance(event, Passage) else ())]
+
+    def retimed(found: re.Match[str]) -> str:
+        written = float(found.group(1))  # rounded in the text: the event's own time where it is one
+        exact = next((t for t in known if abs(t - written) <= 6e-7), written)
+        return f"t = {at(exact):.6f} s"
+
+    text = EVENT_TIME.sub(retimed, event.message)
     note = f" (planned t = {event.time:.6f} s; retimed)"
     if isinstance(event, Passage):
-        return replace(
-            event, time=at(event.time), start=at(event.start), end=at(event.end), message=event.message + note
-        )
+        return replace(event, time=at(event.time), start=at(event.start), end=at(event.end), message=text + note)
     if isinstance(event, Switch) and event.duration is not None:
         duration = at(event.time + event.duration) - at(event.time)
-        return replace(event, time=at(event.time), duration=duration, message=event.message + note)
-    return replace(event, time=at(event.time), message=event.message + note)
+        text = TRANSITION.sub(f"by a {duration:.6g} s transition", text)
+        return replace(event, time=at(event.time), duration=duration, message=text + note)
+    return replace(event, time=at(event.time), message=text + note)
+
+
+#: a time in an event's message ("t = 2.398369 s"), and a transition's length ("by a 0.5 s transition")
+EVENT_TIME = re.compile(r"\bt = (-?\d+(?:\.\d+)?) s")
+TRANSITION = re.compile(r"by a [0-9.eE+-]+ s transition")
 
 
 def _report(problem: Problem, planned: Run, run: Run, mode: str) -> TimingReport:
