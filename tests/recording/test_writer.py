@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -322,3 +323,30 @@ def test_the_plot_marks_a_collision_and_draws_the_clearance(tmp_path: Path) -> N
     assert runner.invoke(app, ["analyze", str(SAMPLE_RUNS / "avoid_class4.mcap"), "--plot", str(clean)]).exit_code == 0
     rgb = matplotlib.image.imread(clean)[..., :3]
     assert not np.any(np.all(np.abs(rgb - np.array([1.0, 140 / 255, 0.0])) < 0.04, axis=-1))
+
+
+@pytest.mark.parametrize(("name", "turn"), [("panda_pose", np.pi / 4), ("tray_level", None), ("panda_circle", 0.0)])
+def test_an_oriented_task_s_plot_draws_its_orientation(name: str, turn: float | None) -> None:
+    """The orientation panel of analyze --plot, drawn from a real log: the tool's turn from its start
+    follows the target's (panda_pose turns 45 deg about the vertical), a planar tip's angle its
+    target's, and a held orientation is drawn flat (its round-off not shown as motion)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from xjac.recording.reader import read_log
+    from xjac.reporting.analysis import TOPICS, analyze
+    from xjac.reporting.plot import _orientation
+
+    analysis = analyze(read_log(SAMPLE_RUNS / f"{name}.mcap", TOPICS))
+    run = analysis.trajectory
+    figure, axis = plt.subplots()
+    _orientation(axis, analysis.problem.chain, run.t, run.theta, run.target)
+    tip, target = (np.asarray(line.get_ydata(), dtype=float) for line in axis.get_lines())
+    plt.close(figure)
+    np.testing.assert_allclose(tip, target, atol=1e-9)
+    if turn is not None:
+        assert abs(target[-1] - turn) < 1e-9 and np.all(np.diff(axis.get_ylim()) >= 0.1)
+    else:
+        assert np.ptp(target) > 0.1  # the tray tilts

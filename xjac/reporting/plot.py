@@ -30,6 +30,31 @@ def _drift(axis: Any, cyclic: dict[str, Any]) -> None:
     axis.legend(fontsize=7, ncol=2)
 
 
+def _orientation(axis: Any, chain: Any, t: np.ndarray, theta: np.ndarray, target: np.ndarray) -> None:
+    """A tip orientation over time [rad]: a planar tip's angle and its target's; a pose's turn from
+    its starting orientation (the angle of R(t) R(0)^T), the tool's and the target's. The legend
+    gives the largest orientation error."""
+    tip = np.asarray(chain.task_value(theta), dtype=float)
+    if chain.angular_task:  # planar: the angles themselves, unwrapped alike
+        error = np.abs(chain.task_difference(tip, target)[:, 2])
+        shown_tip, shown_target = np.unwrap(tip[:, 2]), np.unwrap(target[:, 2])
+        label = "tip angle"
+    else:
+        error = np.linalg.norm(chain.task_difference(tip, target)[:, 3:], axis=-1)
+        shown_tip = np.linalg.norm(chain.task_difference(tip, np.broadcast_to(tip[0], tip.shape))[:, 3:], axis=-1)
+        shown_target = np.linalg.norm(
+            chain.task_difference(target, np.broadcast_to(target[0], target.shape))[:, 3:], axis=-1
+        )
+        label = "tool turn from start"
+    axis.plot(t, shown_tip, "-", label=f"{label} (error at most {float(np.max(error)):.2g} rad)")
+    axis.plot(t, shown_target, "--", label="target")
+    low, high = float(min(shown_tip.min(), shown_target.min())), float(max(shown_tip.max(), shown_target.max()))
+    if high - low < 0.1:  # a held orientation: its round-off is not drawn as motion
+        axis.set_ylim(low - 0.05, high + 0.05)
+    axis.set_ylabel("orientation [rad]", fontsize=8)
+    axis.legend(fontsize=7)
+
+
 def pyplot():  # noqa: ANN201
     """matplotlib.pyplot on the Agg backend, or a clear error when the extra is missing."""
     try:
@@ -79,13 +104,16 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     context), the arm at a few times, the whole reference path (dashed beyond what the run reached),
     obstacles, and a mark where each hit, switch and violation happened. Right, over time: joint
     angles, joint speeds (against their limits when the task has `timing`), clearance per obstacle,
-    and |G| with sigma_min(J), sigma_min(J_e); the same events as vertical lines."""
+    a tip orientation when the task has one, and |G| with sigma_min(J), sigma_min(J_e); the same
+    events as vertical lines."""
     report, problem, run, sigma_e = analysis.report, analysis.problem, analysis.trajectory, analysis.sigma_min_Je
     plt = pyplot()
     figure = plt.figure(figsize=(14, 7), dpi=100)
     cyclic = report.get("cyclicity") or {}
     drift_panel = bool(cyclic.get("returns"))
     rows = 5 if drift_panel and problem.obstacles else 4  # without obstacles the drift takes their panel
+    oriented = problem.chain.angular_task or problem.chain.m == 6  # a tip orientation: its own panel
+    rows += int(oriented)
     grid = figure.add_gridspec(rows, 2, width_ratios=[1.1, 1])
     space = figure.add_subplot(grid[:, 0])
     spatial = problem.chain.joint_positions(run.theta)
@@ -147,6 +175,8 @@ def write_plot(analysis: Analysis, output: Path) -> None:
         clear.set_ylabel("clearance", fontsize=8)
     if drift_panel:
         _drift(panels[3] if problem.obstacles else clear, cyclic)
+    if oriented:
+        _orientation(panels[-2], problem.chain, run.t, run.theta, run.target)
     residual = np.array(analysis.residual) if analysis.residual is not None else np.zeros(run.t.size)
     sigma.semilogy(
         run.t, np.maximum(sigma_min_J(Kinematics(problem.chain, run.theta).J) / reach, 1e-16), "-", label="sigma_min(J)"
