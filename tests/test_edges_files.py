@@ -158,7 +158,7 @@ def test_a_task_read_from_a_pipe_is_read_once_and_recorded_whole(tmp_path: Path)
 
 @pytest.mark.parametrize(
     ("module", "args"),
-    [("mcap_ros2", ["plan", str(TASK), "--ros2"]), ("matplotlib", ["analyze", "LOG", "--plot", "p.png"])],
+    [("rosbags", ["plan", str(TASK), "--ros2"]), ("matplotlib", ["analyze", "LOG", "--plot", "p.png"])],
     ids=["ros2", "plot"],
 )
 def test_an_option_without_its_extra_is_a_usage_error_before_any_work(

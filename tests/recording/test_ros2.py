@@ -1,4 +1,5 @@
-"""The --ros2 bag, opened with rosbags (an independent ROS 2 bag reader) and compared with the JSON log."""
+"""The --ros2 bag, opened with rosbags (a ROS 2 bag reader) and compared with the JSON log; and
+decoded by mcap_ros2 (independent of rosbags, whose type store writes the bag's CDR and schemas)."""
 
 from __future__ import annotations
 
@@ -197,3 +198,33 @@ def test_the_json_report_and_the_text_say_where_the_bag_went(tmp_path: Path) -> 
         text=True,
     )
     assert "ros2_output" not in json.loads(plain.stdout)
+
+
+@pytest.mark.parametrize("task", ["panda_line.yaml", "switch_timed.yaml"])
+def test_mcap_ros2_decodes_every_message_as_rosbags_does(tmp_path: Path, task: str) -> None:
+    """The bag is serialized by rosbags' type store: mcap_ros2's own decoder (its parser of the
+    schema text, its CDR reader) reads every message back to the same values, CRCs checked."""
+    pytest.importorskip("mcap_ros2")
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    _, bag = _plan(tmp_path, task)
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with open(bag, "rb") as stream:
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        theirs = [(channel.topic, decoded) for _, channel, _, decoded in reader.iter_decoded_messages()]
+    with Reader(bag) as rosbag:
+        ours = [(c.topic, store.deserialize_cdr(raw, c.msgtype)) for c, _, raw in rosbag.messages()]
+    assert [topic for topic, _ in theirs] == [topic for topic, _ in ours]
+    for (topic, a), (_, b) in zip(theirs, ours, strict=True):
+        if topic == "/joint_states":
+            assert list(a.name) == list(b.name) and list(a.position) == b.position.tolist()
+            assert list(a.velocity) == b.velocity.tolist() and a.header.stamp.nanosec == b.header.stamp.nanosec
+        elif topic == "/tf":
+            assert [f.child_frame_id for f in a.transforms] == [f.child_frame_id for f in b.transforms]
+            assert [f.transform.rotation.w for f in a.transforms] == [f.transform.rotation.w for f in b.transforms]
+        elif topic == "/joint_trajectory":
+            assert [list(p.positions) for p in a.points] == [p.positions.tolist() for p in b.points]
+            assert [p.time_from_start.nanosec for p in a.points] == [p.time_from_start.nanosec for p in b.points]
+        else:
+            assert a.data == b.data

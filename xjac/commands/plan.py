@@ -117,7 +117,7 @@ def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:
     if request.no_log and (request.output is not None or request.ros2):
         raise UsageError("(command line):1:1: --no-log: a log is not written with --no-log: drop -o/--ros2 or --no-log")
     if request.ros2:
-        require_extra("mcap_ros2", "ros2")
+        require_extra("rosbags", "ros2")
     offset = stamp_ns(request.stamp)
     loaded = load_task(request.task)
     problem, target = _checked(request, loaded)

@@ -1,4 +1,4 @@
-"""A ROS 2 companion bag in CDR (mcap-ros2-support), for `ros2 bag play` and a JointTrajectoryController.
+"""A ROS 2 companion bag in CDR, for `ros2 bag play` and a JointTrajectoryController.
 
 Topics: /joint_states (sensor_msgs/msg/JointState, every sample, empty frame_id as ROS leaves it),
 /tf (tf2_msgs/msg/TFMessage, every sample: planar, world -> base -> link1 .. linkn -> tip; a URDF
@@ -8,6 +8,10 @@ durability robot_state_publisher offers, recorded in the channel's QoS metadata)
 /joint_trajectory (trajectory_msgs/msg/JointTrajectory: one message, every sample a point with
 positions, velocities, accelerations and time_from_start). Stamps start at `stamp` [ns] (0 by
 default: reproducible). ROS tools refuse files that mix JSON and CDR channels: this file is CDR only.
+
+Written through public APIs only: rosbags' type store (ROS 2 Humble's message definitions) gives
+each schema's text and serializes each message to CDR; mcap's own Writer writes the file, so the
+latched /robot_description channel carries its QoS metadata as rosbag2 records it.
 """
 
 from __future__ import annotations
@@ -28,71 +32,11 @@ from xjac.recording.frames import SpatialFrames
 from xjac.recording.urdf import robot_description, speeds_of
 from xjac.run import Run
 
-TIME = """================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-"""
-HEADER = (
-    """================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-"""
-    + TIME
-)
-JOINT_STATE_MSGDEF = (
-    """std_msgs/Header header
-string[] name
-float64[] position
-float64[] velocity
-float64[] effort
-"""
-    + HEADER
-)
-TF_MSGDEF = (
-    """geometry_msgs/TransformStamped[] transforms
-================================================================================
-MSG: geometry_msgs/TransformStamped
-std_msgs/Header header
-string child_frame_id
-geometry_msgs/Transform transform
-================================================================================
-MSG: geometry_msgs/Transform
-geometry_msgs/Vector3 translation
-geometry_msgs/Quaternion rotation
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x
-float64 y
-float64 z
-float64 w
-"""
-    + HEADER
-)
-STRING_MSGDEF = "string data\n"
-TRAJECTORY_MSGDEF = (
-    """std_msgs/Header header
-string[] joint_names
-trajectory_msgs/JointTrajectoryPoint[] points
-================================================================================
-MSG: trajectory_msgs/JointTrajectoryPoint
-float64[] positions
-float64[] velocities
-float64[] accelerations
-float64[] effort
-builtin_interfaces/Duration time_from_start
-================================================================================
-MSG: builtin_interfaces/Duration
-int32 sec
-uint32 nanosec
-"""
-    + HEADER
+TYPES = (
+    "sensor_msgs/msg/JointState",
+    "tf2_msgs/msg/TFMessage",
+    "std_msgs/msg/String",
+    "trajectory_msgs/msg/JointTrajectory",
 )
 #: rosbag2's YAML for a transient-local, reliable publisher (what robot_state_publisher offers).
 LATCHED_QOS = """- history: 3
@@ -185,56 +129,121 @@ def _spatial_message(row: list[tuple[str, str, list[float], list[float]]], stamp
 def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None:
     """Write the CDR bag crash-safely (the file appears only when complete)."""
     try:
-        from mcap_ros2.writer import Writer
+        from rosbags.typesys import Stores, get_typestore
     except ImportError:
-        raise XjacError("--ros2 needs mcap-ros2-support: pip install 'xjac[ros2]'") from None
+        raise XjacError("--ros2 needs rosbags: pip install 'xjac[ros2]'") from None
+    from mcap.writer import Writer
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
     chain = problem.chain
     names = list(joint_names(chain))
     times = (np.round(run.t * 1e9).astype(np.int64) + stamp).tolist()
     spatial = _spatial_transforms(chain, run.theta) if isinstance(chain, SpatialChain) else None
     links = [] if spatial is not None else planar_only(chain, "--ros2").links.tolist()
     accelerations = run.theta_ddot if run.theta_ddot is not None else _differences(run)
+    build = _Messages(store)
     with atomic_output(output) as stream:
         writer = Writer(stream)
-        try:
-            schemas = {
-                "joints": writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_MSGDEF),
-                "tf": writer.register_msgdef("tf2_msgs/msg/TFMessage", TF_MSGDEF),
-                "string": writer.register_msgdef("std_msgs/msg/String", STRING_MSGDEF),
-                "trajectory": writer.register_msgdef("trajectory_msgs/msg/JointTrajectory", TRAJECTORY_MSGDEF),
-            }
-            # the one channel with QoS metadata: registered ahead of mcap_ros2's own registration
-            channel = writer._writer.register_channel(  # noqa: SLF001
-                topic="/robot_description",
-                message_encoding="cdr",
-                schema_id=schemas["string"].id,
-                metadata={"offered_qos_profiles": LATCHED_QOS},
+        writer.start(profile="ros2", library="xjac")
+        schema = {
+            kind: writer.register_schema(kind, "ros2msg", store.generate_msgdef(kind, ros_version=2)[0].encode())
+            for kind in TYPES
+        }
+
+        def channel(topic: str, kind: str, metadata: dict[str, str] | None = None) -> tuple[int, str]:
+            return writer.register_channel(topic, "cdr", schema[kind], metadata or {}), kind
+
+        description_channel = channel(
+            "/robot_description", "std_msgs/msg/String", {"offered_qos_profiles": LATCHED_QOS}
+        )
+        trajectory_channel = channel("/joint_trajectory", "trajectory_msgs/msg/JointTrajectory")
+        joints_channel = channel("/joint_states", "sensor_msgs/msg/JointState")
+        tf_channel = channel("/tf", "tf2_msgs/msg/TFMessage")
+        sequence = 0
+
+        def write(target: tuple[int, str], message: Any, time_ns: int) -> None:
+            nonlocal sequence
+            data = bytes(store.serialize_cdr(message, target[1]))
+            writer.add_message(target[0], time_ns, data, time_ns, sequence)
+            sequence += 1
+
+        first = times[0] if times else stamp
+        description = robot_description(chain, problem.name, problem.joint_limits, speeds_of(problem))
+        write(description_channel, build.string(description), first)
+        write(trajectory_channel, build.trajectory(_trajectory(run, names, accelerations, first)), first)
+        for k, time_ns in enumerate(times):
+            write(joints_channel, build.joint_state(time_ns, names, run.theta[k], run.theta_dot[k]), time_ns)
+            transforms = (
+                _spatial_message(spatial[k], _stamp(time_ns))
+                if spatial is not None
+                else _transforms(links, run.theta[k].tolist(), _stamp(time_ns))
             )
-            writer._channel_ids["/robot_description"] = channel  # noqa: SLF001
-            first = times[0] if times else stamp
-            description = robot_description(chain, problem.name, problem.joint_limits, speeds_of(problem))
-            writer.write_message("/robot_description", schemas["string"], {"data": description}, first, first)
-            writer.write_message(
-                "/joint_trajectory", schemas["trajectory"], _trajectory(run, names, accelerations, first), first, first
-            )
-            for k, time_ns in enumerate(times):
-                header = {"stamp": _stamp(time_ns), "frame_id": ""}
-                state = {
-                    "header": header,
-                    "name": names,
-                    "position": run.theta[k].tolist(),
-                    "velocity": run.theta_dot[k].tolist(),
-                    "effort": [],
-                }
-                writer.write_message("/joint_states", schemas["joints"], state, time_ns, time_ns)
-                transforms = (
-                    _spatial_message(spatial[k], _stamp(time_ns))
-                    if spatial is not None
-                    else _transforms(links, run.theta[k].tolist(), _stamp(time_ns))
+            write(tf_channel, build.tf(transforms), time_ns)
+        writer.finish()
+
+
+class _Messages:
+    """rosbags message objects from xjac's plain dicts (the shapes the ROS 2 definitions name)."""
+
+    def __init__(self, store: Any) -> None:
+        types = store.types
+        self.Time, self.Duration = types["builtin_interfaces/msg/Time"], types["builtin_interfaces/msg/Duration"]
+        self.Header, self.String = types["std_msgs/msg/Header"], types["std_msgs/msg/String"]
+        self.JointState = types["sensor_msgs/msg/JointState"]
+        self.TFMessage, self.TransformStamped = (
+            types["tf2_msgs/msg/TFMessage"],
+            types["geometry_msgs/msg/TransformStamped"],
+        )
+        self.Transform, self.Vector3 = types["geometry_msgs/msg/Transform"], types["geometry_msgs/msg/Vector3"]
+        self.Quaternion = types["geometry_msgs/msg/Quaternion"]
+        self.JointTrajectory = types["trajectory_msgs/msg/JointTrajectory"]
+        self.Point = types["trajectory_msgs/msg/JointTrajectoryPoint"]
+
+    def header(self, stamp: dict[str, int], frame_id: str) -> Any:
+        return self.Header(stamp=self.Time(sec=stamp["sec"], nanosec=stamp["nanosec"]), frame_id=frame_id)
+
+    def string(self, text: str) -> Any:
+        return self.String(data=text)
+
+    def joint_state(self, time_ns: int, names: list[str], position: np.ndarray, velocity: np.ndarray) -> Any:
+        return self.JointState(
+            header=self.header(_stamp(time_ns), ""),
+            name=names,
+            position=np.asarray(position, dtype=np.float64),
+            velocity=np.asarray(velocity, dtype=np.float64),
+            effort=np.zeros(0, dtype=np.float64),
+        )
+
+    def tf(self, message: dict[str, Any]) -> Any:
+        return self.TFMessage(
+            transforms=[
+                self.TransformStamped(
+                    header=self.header(t["header"]["stamp"], t["header"]["frame_id"]),
+                    child_frame_id=t["child_frame_id"],
+                    transform=self.Transform(
+                        translation=self.Vector3(**t["transform"]["translation"]),
+                        rotation=self.Quaternion(**t["transform"]["rotation"]),
+                    ),
                 )
-                writer.write_message("/tf", schemas["tf"], transforms, time_ns, time_ns)
-        finally:
-            writer.finish()
+                for t in message["transforms"]
+            ]
+        )
+
+    def trajectory(self, message: dict[str, Any]) -> Any:
+        return self.JointTrajectory(
+            header=self.header(message["header"]["stamp"], message["header"]["frame_id"]),
+            joint_names=message["joint_names"],
+            points=[
+                self.Point(
+                    positions=np.asarray(p["positions"], dtype=np.float64),
+                    velocities=np.asarray(p["velocities"], dtype=np.float64),
+                    accelerations=np.asarray(p["accelerations"], dtype=np.float64),
+                    effort=np.zeros(0, dtype=np.float64),
+                    time_from_start=self.Duration(**p["time_from_start"]),
+                )
+                for p in message["points"]
+            ],
+        )
 
 
 def _differences(run: Run) -> np.ndarray:
