@@ -82,6 +82,10 @@ def test_retiming_keeps_the_path_and_respects_every_limit(end, duration, hold, v
     # every sample within its limits
     assert np.all(np.abs(timed.theta_dot) <= vmax * (1 + SLACK))
     assert np.all(np.abs(timed.theta_ddot) <= amax * (1 + SLACK))
+    # and between samples: the chords the log's joints imply, and the mean accelerations of its speeds
+    dt = np.diff(timed.t)[:, None]
+    assert np.all(np.abs(np.diff(timed.theta, axis=0)) <= vmax * (1 + SLACK) * dt)
+    assert np.all(np.abs(np.diff(timed.theta_dot, axis=0)) <= amax * (1 + SLACK) * dt)
     assert timed.acceptable
     # never shorter than the joint path allows at full speed, never longer than a uniform slow-down
     joint_path = np.max(np.sum(np.abs(np.diff(planned.theta, axis=0)), axis=0))
@@ -157,3 +161,49 @@ def test_a_retimed_event_line_speaks_only_of_retimed_times() -> None:
         if event.duration is not None:
             assert f"by a {event.duration:.6g} s transition" in event.message
             assert event.time + event.duration <= run.t[-1] + 1e-9
+
+
+def test_the_timed_example_holds_its_limits_between_samples() -> None:
+    """switch_timed's log implied 1.34 times the acceleration limit between two samples (joint 3:
+    |theta'_{k+1} - theta'_k| / dt) with every sample at 1.0 and the verdict ok."""
+    from xjac.task.entry import load_task
+
+    run = plan(load_task(TASKS / "switch_timed.yaml").problem)
+    dt = np.diff(run.t)[:, None]
+    assert np.max(np.abs(np.diff(run.theta_dot, axis=0)) / dt) <= 8.0 * (1 + SLACK)
+    assert np.max(np.abs(np.diff(run.theta, axis=0)) / dt) <= 2.0 * (1 + SLACK)
+    assert run.acceptable and run.timing is not None and max(run.timing.peak_acceleration_ratio) <= 1 + SLACK
+
+
+def test_limits_that_would_take_forever_keep_the_planned_timing_and_exit_3(tmp_path: Path) -> None:
+    """max_joint_velocity 1e-12 stamped 88 of 101 samples at 2**63 ns with exit 0 (later: a traceback
+    in the writer): a timing longer than MAX_DURATION is refused, the planned one checked (exit 3)."""
+    from xjac.resolve.timing import MAX_DURATION
+
+    task = tmp_path / "slow.yaml"
+    task.write_text(
+        (TASKS / "switch_timed.yaml").read_text().replace("max_joint_velocity: 2.0", "max_joint_velocity: 1.0e-12")
+    )
+    log = tmp_path / "slow.mcap"
+    done = run_xjac("plan", str(task), "-o", str(log), "--json")
+    assert done.returncode == 3 and "Traceback" not in done.stderr, done.stderr
+    report = json.loads(done.stdout)
+    assert f"more than {MAX_DURATION:g} s" in report["timing"]["failed"] and report["duration"] == 6.0
+    assert "timing: not retimed" in done.stderr
+    assert {v["kind"] for v in report["violations"]} >= {"joint_speed"}
+    analyzed = run_xjac("analyze", str(log), "--json")
+    assert analyzed.returncode == 3 and json.loads(analyzed.stdout)["verdict"] == "violations"
+
+
+def test_a_stamp_the_retimed_run_carries_past_2038_writes_nothing(tmp_path: Path) -> None:
+    """The --stamp bound is checked before planning with the planned duration (6 s; 10 s are left
+    before 2038): slower limits make the retimed run longer, and the pair is refused whole."""
+    task = tmp_path / "slower.yaml"
+    task.write_text(
+        (TASKS / "switch_timed.yaml").read_text().replace("max_joint_velocity: 2.0", "max_joint_velocity: 0.2")
+    )
+    log = tmp_path / "slower.mcap"
+    done = run_xjac("plan", str(task), "-o", str(log), "--ros2", "--stamp", "2038-01-19T03:13:57Z")
+    assert done.returncode == 2, done.stderr
+    assert "retimed run" in done.stderr and "nothing was written" in done.stderr
+    assert not log.exists() and not list(tmp_path.glob("*.mcap")) and not list(tmp_path.glob(".*"))

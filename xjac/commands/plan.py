@@ -102,6 +102,11 @@ def _write_logs(
     if not request.ros2:
         write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
         return
+    if offset / 1e9 + float(run.t[-1]) >= 2**31:  # checked before planning with the planned duration
+        raise UsageError(
+            f"(command line):1:1: --stamp: {request.stamp!r} plus the retimed run's {float(run.t[-1]):g} s "
+            "passes 2038-01-19T03:14:07Z, the last ROS 2 stamp (32-bit seconds); nothing was written"
+        )
     bag = ros2_path(target)
     staged = bag.with_name(f".{bag.name}.staged")
     try:

@@ -173,6 +173,9 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
             f"  obstacle {obstacle['name']}: {touch}, least clearance {obstacle['min_clearance']:.4g} "
             f"(link {obstacle['link']}, t = {obstacle['time']:.3f} s)"
         )
+    timing = report.get("timing")
+    if timing:
+        lines.append(_timing_line(timing))
     for event in report["events"]:
         lines.append(f"  t = {event['time']:.6f} s: {event['message']}")
     cyclic = cyclicity_line(report.get("cyclicity") or {})
@@ -182,3 +185,19 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
     if report["output"]:
         lines.append(f"  log written to {report['output']}")
     return lines
+
+
+def _timing_line(timing: dict[str, Any]) -> str:
+    """The timing in one line: retimed (planned and retimed durations, the peaks against the
+    limits), checked, or why it could not be retimed."""
+    peaks = (
+        f"peak speed {max(timing['peak_velocity_ratio'], default=0.0):.3g}, "
+        f"acceleration {max(timing['peak_acceleration_ratio'], default=0.0):.3g} of the limits"
+    )
+    if timing["failed"]:
+        return f"  timing: not retimed ({timing['failed']}); the planned timing is checked: {peaks}"
+    if timing["mode"] == "check":
+        return f"  timing: checked as planned ({timing['duration']:.3f} s): {peaks}"
+    return f"  timing: retimed from {timing['planned_duration']:.3f} s to {timing['duration']:.3f} s: {peaks}" + (
+        " (a path-speed cap bound somewhere)" if timing.get("capped") else ""
+    )

@@ -12,7 +12,9 @@ sd (s) and acceleration sdd that toppra returns at the samples,
     dt = 2 ds / (sd_k + sd_{k+1})        (constant sdd between samples)
     theta' = theta_s sd,   theta'' = theta_ss sd^2 + theta_s sdd
 
-and the limits hold at every sample (toppra enforces them there).
+and the limits hold at every sample (toppra enforces them there), and between samples: the chord
+speed and the mean acceleration between two samples are held to them too (`measures`; a joint
+that overran them is timed again under a lowered limit, `ROUNDS`).
 """
 
 from __future__ import annotations
@@ -47,6 +49,10 @@ CAPS = (
     ("interpolation", 0.1, 0.1),
 )
 MIN_STEP = 1e-6  # [s] the least time between two retimed samples
+#: [s] the longest timing kept (11.6 days): a longer one is refused as infeasible (the plan keeps its
+#: own timing, with the limits it breaks listed); limits that slow a path that far are in wrong units,
+#: and a log's nanosecond clock ends at 2**63 ns (a velocity limit of 1e-12 reached it)
+MAX_DURATION = 1e6
 SLACK = 1e-6  # relative: a sample within (1 + SLACK) of its limit respects it (toppra's solver tolerance)
 
 
@@ -110,8 +116,58 @@ def _stretches(problem: Problem, t: FloatArray) -> list[tuple[int, int, bool]]:
     return out
 
 
+#: retiming rounds: after each, the limits of a joint whose chord speed or mean acceleration between
+#: two samples exceeds its limit are lowered by that ratio and the path is timed again
+ROUNDS = 6
+
+
 def _retime(problem: Problem, run: Run) -> tuple[Run, bool]:
+    """toppra enforces the limits at its grid points; between two logged samples the joints move
+    by chords and change speed by differences that can exceed them (measured: 1.34 times the
+    acceleration limit). Each round lowers the limits a joint overran between samples, until
+    every sample and every interval between two respects them (or ROUNDS end: the report says so)."""
     velocity_limit, acceleration_limit = limits_of(problem.timing, problem.chain.n)  # type: ignore[arg-type]
+    v_scale, a_scale = np.ones(problem.chain.n), np.ones(problem.chain.n)
+    for _ in range(ROUNDS):
+        retimed, capped = _retime_within(problem, run, velocity_limit * v_scale, acceleration_limit * a_scale)
+        if not retimed.t[-1] - retimed.t[0] <= MAX_DURATION:  # NaN included
+            raise _Infeasible(
+                f"the timing within the limits lasts {retimed.t[-1] - retimed.t[0]:.3g} s, more than "
+                f"{MAX_DURATION:g} s (are the limits in rad/s and rad/s^2?)"
+            )
+        speed, acceleration = measures(retimed.t, retimed.theta, retimed.theta_dot, retimed.theta_ddot)
+        v_over = np.max(speed, axis=0) / velocity_limit
+        a_over = np.max(acceleration, axis=0) / acceleration_limit
+        if np.all(v_over <= 1.0 + SLACK) and np.all(a_over <= 1.0 + SLACK):
+            break
+        v_scale = np.where(v_over > 1.0 + SLACK, v_scale / (v_over * (1.0 + 1e-4)), v_scale)
+        a_scale = np.where(a_over > 1.0 + SLACK, a_scale / (a_over * (1.0 + 1e-4)), a_scale)
+    return retimed, capped
+
+
+def measures(
+    t: FloatArray, theta: FloatArray, theta_dot: FloatArray, theta_ddot: FloatArray | None
+) -> tuple[FloatArray, FloatArray]:
+    """Joint speed and acceleration as the limits are checked, (k, n) each: at every sample the
+    larger of its own value and those of the intervals on either side (the chord speed
+    |theta_{k+1} - theta_k| / dt, the mean acceleration |theta'_{k+1} - theta'_k| / dt), so that
+    a limit that holds holds between the samples a log carries too."""
+    speed = np.abs(theta_dot).copy()
+    acceleration = np.abs(theta_ddot if theta_ddot is not None else accelerations(t, theta_dot)).copy()
+    if len(t) >= 2:
+        dt = np.maximum(np.diff(t), 1e-300)[:, None]
+        for values, between in (
+            (speed, np.abs(np.diff(theta, axis=0)) / dt),
+            (acceleration, np.abs(np.diff(theta_dot, axis=0)) / dt),
+        ):
+            values[:-1] = np.maximum(values[:-1], between)
+            values[1:] = np.maximum(values[1:], between)
+    return speed, acceleration
+
+
+def _retime_within(
+    problem: Problem, run: Run, velocity_limit: FloatArray, acceleration_limit: FloatArray
+) -> tuple[Run, bool]:
     new_t = np.zeros(run.samples)
     velocity = np.zeros_like(run.theta_dot)
     acceleration = np.zeros_like(run.theta_dot)
@@ -408,9 +464,9 @@ def _report(problem: Problem, planned: Run, run: Run, mode: str) -> TimingReport
     timing = problem.timing
     assert timing is not None
     velocity_limit, acceleration_limit = limits_of(timing, problem.chain.n)
-    theta_ddot = run.theta_ddot if run.theta_ddot is not None else accelerations(run.t, run.theta_dot)
-    v_ratio = np.abs(run.theta_dot) / velocity_limit
-    a_ratio = np.abs(theta_ddot) / acceleration_limit
+    speed, acceleration = measures(run.t, run.theta, run.theta_dot, run.theta_ddot)
+    v_ratio = speed / velocity_limit
+    a_ratio = acceleration / acceleration_limit
     tip_ratio = None
     if timing.max_tip_speed is not None:
         tip_ratio = tip_speed(problem, run.theta, run.theta_dot) / timing.max_tip_speed
@@ -442,17 +498,17 @@ def _binding(run: Run, ratio: FloatArray, limit: str) -> list[Binding]:
 def timing_violations(
     problem: Problem, t: FloatArray, theta: FloatArray, theta_dot: FloatArray, theta_ddot: FloatArray | None
 ) -> list[Violation]:
-    """Samples over a joint speed, joint acceleration or tip speed limit (beyond SLACK)."""
+    """Samples over a joint speed, joint acceleration or tip speed limit (beyond SLACK), the joints'
+    measured at the samples and between them (`measures`)."""
     timing = problem.timing
     if timing is None or len(t) < 2:
         return []
     velocity_limit, acceleration_limit = limits_of(timing, problem.chain.n)
-    if theta_ddot is None:
-        theta_ddot = accelerations(t, theta_dot)
+    speed, acceleration = measures(t, theta, theta_dot, theta_ddot)  # at the samples and between them
     out = []
     checks = [
-        ("joint_speed", np.abs(theta_dot), velocity_limit),
-        ("joint_acceleration", np.abs(theta_ddot), acceleration_limit),
+        ("joint_speed", speed, velocity_limit),
+        ("joint_acceleration", acceleration, acceleration_limit),
     ]
     if timing.max_tip_speed is not None:
         speed = tip_speed(problem, theta, theta_dot)[:, None]
