@@ -207,3 +207,16 @@ def test_a_stamp_the_retimed_run_carries_past_2038_writes_nothing(tmp_path: Path
     assert done.returncode == 2, done.stderr
     assert "retimed run" in done.stderr and "nothing was written" in done.stderr
     assert not log.exists() and not list(tmp_path.glob("*.mcap")) and not list(tmp_path.glob(".*"))
+
+
+def test_a_retimed_closed_path_still_finds_its_return() -> None:
+    """The laps' returns are at planned times; a retimed run's samples are at new ones: its report
+    said 'the run stopped before its first return' on a completed closed path."""
+    from xjac.reporting.cyclicity import cyclicity
+    from xjac.task.entry import load_task
+
+    problem = load_task(TASKS / "switch_timed.yaml").problem
+    run = plan(problem)
+    entry = cyclicity(problem, run.t, run.theta, list(run.events))
+    assert entry["closed"] and [r["lap"] for r in entry["returns"]] == [1]
+    assert entry["returns"][0]["time"] == run.t[-1] < problem.path.duration

@@ -20,6 +20,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event, Passage, Switch
+from xjac.paths import sample_times
 from xjac.problem import Problem
 
 CYCLIC_TOLERANCE = 1e-8  # [rad] largest joint drift to the start of a cyclic run
@@ -33,10 +34,11 @@ def cyclicity(problem: Problem, t: FloatArray, theta: FloatArray, events: list[E
     path = problem.path
     returns = []
     previous = theta[0]
+    clock = _planned_clock(problem, t)
     for lap in range(1, path.laps + 1):
         time = lap * path.lap_duration if lap < path.laps else path.duration
-        k = int(np.argmin(np.abs(t - time)))
-        if abs(float(t[k]) - time) > 1e-9:  # the run stopped before this return
+        k = int(np.argmin(np.abs(clock - time)))
+        if abs(float(clock[k]) - time) > 1e-9:  # the run stopped before this return
             break
         returns.append(
             {
@@ -64,6 +66,17 @@ def cyclicity(problem: Problem, t: FloatArray, theta: FloatArray, events: list[E
         "tolerance": CYCLIC_TOLERANCE,
         "note": "; ".join(reasons) + ": it may end on another sheet, so it need not return" if reasons else "",
     }
+
+
+def _planned_clock(problem: Problem, t: FloatArray) -> FloatArray:
+    """The samples' planned times: `t` itself, or for a retimed run (whose samples keep the planned
+    ones' joints, at new times) the planned sample times, where the laps' returns are."""
+    if problem.timing is None or problem.timing.mode != "retime":
+        return t
+    planned = sample_times(problem.path.duration, problem.settings.rate)
+    if t.size > planned.size or np.allclose(t, planned[: t.size], rtol=0.0, atol=1e-9):
+        return t
+    return planned[: t.size]
 
 
 def cyclicity_line(entry: dict[str, Any]) -> str | None:
