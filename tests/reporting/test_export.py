@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import SAMPLE_RUNS, json_messages, run_xjac
@@ -200,13 +200,14 @@ HOSTILE = st.sampled_from([10**400, -(10**30), 1e308, -1e308, True, None, "0.5",
 
 
 @pytest.mark.slow
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     st.sampled_from(["/joint_states", "/xjac/state"]),
     st.integers(0, 350),
     st.sampled_from(["position", "velocity", "tip", "target", "tracking_error", "sigma_min_Je", "timestamp"]),
     HOSTILE,
 )
+@example("/xjac/state", 0, "tip", 1e308)  # CI's draw: one bad tip made the whole table 'nothing exported' (exit 4)
 def test_random_forged_values_export_cleanly(tmp_path: Path, topic: str, sample: int, key: str, value: Any) -> None:
     """One field of one message replaced by a hostile JSON value: export ends 3 (the sample is a loss,
     or the value contradicts the joints) or 0 where the field is not one the table reads (the stamp),

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import io
+from dataclasses import replace
 from pathlib import Path
 from typing import BinaryIO
 
@@ -22,7 +23,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
 from xjac.kinematics.model import ChainModel, joint_names
 from xjac.recording.reader import RecordedLog
-from xjac.reporting.analysis import _vector, problem_from_log, trajectory
+from xjac.reporting.analysis import Trajectory, _vector, problem_from_log, trajectory
 
 FORMATS = (".csv", ".npz", ".parquet")
 STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
@@ -32,7 +33,7 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     """Every column of the table, in order (numbers as float arrays, the constraint as strings)."""
     chain = problem_from_log(log).chain
     n, m = chain.n, chain.m
-    run = trajectory(log, n, m, joint_names(chain))
+    run = _with_valid_states(log, trajectory(log, n, m, joint_names(chain)), m)
     states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
     rows = [states[time] for time in run.ns]
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
@@ -72,6 +73,37 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         out["tracking_error"] = np.where(off, recomputed, out["tracking_error"])
     out["constraint"] = np.array(run.constraint, dtype=str)
     return out
+
+
+def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> Trajectory:
+    """The samples whose state message has a valid tip and every state column; the others are a
+    loss (one damaged value cost the whole table before; analyze skips such samples alike)."""
+    states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
+    keep = np.array(
+        [
+            _vector(states[time].get("tip"), m) is not None
+            and all(_vector([states[time].get(key)], 1) is not None for key in STATE_COLUMNS)
+            for time in run.ns
+        ],
+        dtype=bool,
+    )
+    if not np.any(keep):
+        raise LogError(f"{log.path}: no state message has a valid tip and state values; nothing exported")
+    if np.all(keep):
+        return run
+    log.losses.append(
+        f"/xjac/state: {int(np.sum(~keep))} sample(s) with a missing or invalid tip or state value; skipped"
+    )
+    return replace(
+        run,
+        t=run.t[keep],
+        theta=run.theta[keep],
+        theta_dot=run.theta_dot[keep],
+        target=run.target[keep],
+        constraint=[name for name, kept in zip(run.constraint, keep, strict=True) if kept],
+        theta_ddot=None if run.theta_ddot is None else run.theta_ddot[keep],
+        ns=tuple(time for time, kept in zip(run.ns, keep, strict=True) if kept),
+    )
 
 
 #: relative to the reach: a logged tip farther than this from the joints' own tip contradicts them
