@@ -200,7 +200,7 @@ HOSTILE = st.sampled_from([10**400, -(10**30), 1e308, -1e308, True, None, "0.5",
 
 
 @pytest.mark.slow
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     st.sampled_from(["/joint_states", "/xjac/state"]),
     st.integers(0, 350),
@@ -228,15 +228,19 @@ def test_random_forged_values_export_cleanly(tmp_path: Path, topic: str, sample:
         touched.append(key)
         return json.dumps(payload).encode(), time
 
+    from typer.testing import CliRunner
+
+    from cli.main import app
+
     forged = tmp_path / "forged.mcap"
     _forged(SAMPLE_RUNS / "ex3_2_class4_obstacle.mcap", forged, 0.0, edit)
     table = tmp_path / "forged.csv"
     table.unlink(missing_ok=True)
-    done = _export(forged, table)
-    assert "Traceback" not in done.stderr
-    assert done.returncode in (0, 3), done.stderr
+    done = CliRunner().invoke(app, ["export", str(forged), "-o", str(table)])  # in-process: many draws
+    assert done.exception is None or isinstance(done.exception, SystemExit), done.exception
+    assert done.exit_code in (0, 3), done.stderr
     read = table.read_text()
     assert "nan" not in read.lower() and "inf" not in read.lower()
     rows = read.strip().splitlines()[1:]
-    if done.returncode == 0:
+    if done.exit_code == 0:
         assert touched in ([], ["timestamp"]) and len(rows) == 351, done.stderr

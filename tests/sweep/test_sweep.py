@@ -73,7 +73,7 @@ def _lines(output: Path) -> list[dict]:
 
 def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path: Path) -> None:
     sweep = load_sweep(_sweep(tmp_path, AXES))
-    whole = run_sweep(sweep, tmp_path / "whole.csv", workers=1)
+    whole = _whole(sweep, tmp_path)
     output = tmp_path / "resumed.csv"
     _interrupted(sweep, output, 3)
     header, *records = _lines(output)
@@ -125,20 +125,31 @@ def _recheck(record: dict, key: str) -> dict:
     ],
 )
 def test_a_forged_row_is_planned_again(tmp_path: Path, forgery: Any, recheck: bool) -> None:
-    from xjac.sweep.journal import binding
+    """A journal of this sweep's real rows (header and checks as run_sweep writes them, the first row
+    forged): the forged row is planned again and the table is the fresh one."""
+    from xjac.sweep.journal import HEADER, _check, binding
 
     sweep = load_sweep(_sweep(tmp_path, AXES))
+    whole = _whole(sweep, tmp_path)
+    key = binding(sweep)
+    records = [{HEADER: 1, "binding": key}] + [{"row": dict(row), "check": _check(key, row)} for row in whole[:3]]
+    forgery(records[1]["row"])
+    if recheck:
+        records[1] = _recheck(records[1], key)
     output = tmp_path / "forged.csv"
-    _interrupted(sweep, output, 2)
-    header, first, *rest = _lines(output)
-    forgery(first["row"])
-    records = [header, _recheck(first, binding(sweep)) if recheck else first, *rest]
     journal_of(output).write_text("".join(json.dumps(r) + "\n" for r in records))
     notes: list[str] = []
     resumed = run_sweep(sweep, output, workers=1, notes=notes)
-    whole = run_sweep(sweep, tmp_path / "whole.csv", workers=1)
     assert _without_wall_time(resumed) == _without_wall_time(whole)
+    assert [resumed[k]["wall_time"] for k in (1, 2)] == [whole[k]["wall_time"] for k in (1, 2)]  # kept
     assert notes == [f"{journal_of(output)}: 1 row(s) damaged or not this sweep's: planned again"]
+
+
+def _whole(sweep: Any, tmp_path: Path) -> list[dict]:
+    """The fresh table of AXES over avoid_class4, planned once per test process (rows hold no paths)."""
+    if not _WHOLE:
+        _WHOLE.extend(run_sweep(sweep, tmp_path / "whole.csv", workers=1))
+    return _WHOLE
 
 
 def test_a_journal_that_is_a_link_or_a_fifo_or_locked_is_refused(tmp_path: Path) -> None:
@@ -452,9 +463,7 @@ def test_random_journals_resume_to_the_fresh_table(lines: list) -> None:
     with tempfile.TemporaryDirectory() as folder:
         tmp = Path(folder)
         sweep = load_sweep(_sweep(tmp, AXES))
-        if not _WHOLE:  # the fresh table, once (rows hold no paths; wall_time is not compared)
-            _WHOLE.extend(run_sweep(sweep, tmp / "whole.csv", workers=1))
-        whole = _WHOLE
+        whole = _whole(sweep, tmp)
         key = binding(sweep)
         out = [json.dumps({HEADER: 1, "binding": key}).encode()]
         for k, how, field, value, garbage in lines:
