@@ -367,3 +367,55 @@ def test_analysis_reads_only_its_topics_and_reports_the_same(name: str) -> None:
     assert part.losses == whole.losses == []
     assert json.dumps(analyze(part).report, sort_keys=True) == json.dumps(analyze(whole).report, sort_keys=True)
     assert peaks[1] < 0.7 * peaks[0], peaks
+
+
+HOSTILE_JSON = [
+    b'{"a": 1.5, "b": [1, 2, {"c": null}], "d": "t\\u00e9"}',
+    b'{"a": NaN}',
+    b'{"a": Infinity}',
+    b'{"a": -Infinity}',
+    b'{"a": 1e400}',
+    b'{"a": ' + b"1" + b"0" * 400 + b"}",
+    b'{"a": 18446744073709551615}',
+    b'{"a": -9223372036854775808}',
+    b'{"a": 1, "a": 2}',
+    b'{"a": "\\ud800"}',
+    b'{"a": [' * 300 + b"]" * 300 + b"}",
+    b'{"a": 1',
+    b"\xff\xfe",
+    b"[1, 2]",
+]
+
+
+def test_parse_json_answers_alike_with_and_without_orjson() -> None:
+    """parse_json decodes with orjson (the fast extra) where installed, else with json told the same
+    rules: both refuse NaN, infinities, numbers no float holds, deep nesting and broken text, and
+    decode the rest to the same values (here orjson in-process, json in a process without it)."""
+    import subprocess
+    import sys
+
+    pytest.importorskip("orjson")
+    from xjac.recording.reader import _orjson, parse_json
+
+    assert _orjson is not None
+    script = (
+        "import sys, json; sys.modules['orjson'] = None\n"
+        "from xjac.recording.reader import _orjson, parse_json\n"
+        "assert _orjson is None\n"
+        "cases = json.loads(sys.stdin.read())\n"
+        "print(json.dumps([repr(parse_json(bytes.fromhex(c))) for c in cases]))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        input=json.dumps([c.hex() for c in HOSTILE_JSON]),
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    without = json.loads(done.stdout)
+    for case, plain in zip(HOSTILE_JSON, without, strict=True):
+        fast = parse_json(case)
+        if case in (b'{"a": "\\ud800"}',):  # a lone surrogate: json keeps it, orjson refuses it
+            assert fast is None
+            continue
+        assert repr(fast) == plain, case[:40]

@@ -18,11 +18,12 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import math
 import zlib
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any, BinaryIO, overload
 
 import numpy as np
 
@@ -47,7 +48,7 @@ class RecordedLog:
     mechanism_urdf: bytes | None = None  # a spatial task's URDF (attachment mechanism.urdf)
     resolved: dict[str, Any] = field(default_factory=dict)
     metadata: dict[str, str] = field(default_factory=dict)
-    messages: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    messages: dict[str, Messages] = field(default_factory=dict)
     times: dict[str, list[int]] = field(default_factory=dict)
     losses: list[str] = field(default_factory=list)
     bad_attachments: set[str] = field(default_factory=set)
@@ -58,11 +59,10 @@ class RecordedLog:
         self.seen.add(topic)
         if self.keep is not None and topic not in self.keep:
             return  # not decoded: /tf and /scene are most of a log and no analysis reads them
-        payload = parse_json(data)
-        if not isinstance(payload, dict):
+        if not isinstance(parse_json(data), dict):  # checked once here; kept as its bytes (see Messages)
             self.losses.append(f"{topic}: a message that is not a JSON object (t = {log_time * 1e-9:.6f} s)")
             return
-        self.messages.setdefault(topic, []).append(payload)
+        self.messages.setdefault(topic, Messages()).append(bytes(data))
         self.times.setdefault(topic, []).append(log_time)
 
     def attach(self, name: str, data: bytes) -> None:
@@ -84,16 +84,59 @@ class RecordedLog:
         for topic, times in self.times.items():
             order = np.argsort(times, kind="stable")
             self.times[topic] = [times[i] for i in order]
-            self.messages[topic] = [self.messages[topic][i] for i in order]
+            self.messages[topic].reorder(order.tolist())
+
+
+class Messages(Sequence[dict[str, Any]]):
+    """One topic's messages, kept as their JSON bytes and decoded when read (each one was checked to
+    be a JSON object when added). Decoded dicts cost about six times their bytes: a log of a million
+    samples held that way needed 6 GB; as bytes, the size of its JSON."""
+
+    def __init__(self) -> None:
+        self._data: list[bytes] = []
+
+    def append(self, data: bytes) -> None:
+        self._data.append(data)
+
+    def reorder(self, order: list[int]) -> None:
+        self._data = [self._data[i] for i in order]
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    @overload
+    def __getitem__(self, index: int) -> dict[str, Any]: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[dict[str, Any]]: ...
+
+    def __getitem__(self, index: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
+        if isinstance(index, slice):
+            return [parse_json(data) for data in self._data[index]]
+        return parse_json(self._data[index])
+
+    def __iter__(self) -> Iterator[dict[str, Any]]:
+        return (parse_json(data) for data in self._data)
+
+
+_orjson: Any
+try:  # the `fast` extra: six times faster than json here, and as strict (see parse_json)
+    import orjson as _orjson
+except ImportError:  # where the extra is not installed
+    _orjson = None
 
 
 def parse_json(data: bytes) -> Any:
-    """JSON from a log, or None: bounded nesting, no NaN or infinity and no integer beyond 64 bits
-    (a log never holds them; 10**400 would overflow every float it meets)."""
+    """JSON from a log, or None: bounded nesting, no NaN or infinity, no integer beyond 64 bits as
+    an integer (a log never holds them; 10**400 would overflow every float it meets). With orjson
+    installed it decodes (it refuses NaN, infinities and lone surrogates, and reads a larger
+    integer as the float it rounds to, refusing one beyond every float); else json, told the same."""
     if _depth(data) > MAX_JSON_DEPTH:
         return None
     try:
-        return json.loads(data, parse_constant=_refuse_constant, parse_int=_int64)
+        if _orjson is not None:
+            return _orjson.loads(data)
+        return json.loads(data, parse_constant=_refuse_constant, parse_int=_int64, parse_float=_finite)
     except (ValueError, UnicodeDecodeError, RecursionError):
         return None
 
@@ -102,6 +145,13 @@ def _int64(text: str) -> int:
     value = int(text) if len(text) <= 21 else 1 << 64
     if not -(1 << 63) <= value < 1 << 64:
         raise ValueError(f"{text[:24]}... is beyond 64 bits")
+    return value
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"{text[:24]} is beyond every float")
     return value
 
 

@@ -9,6 +9,7 @@ read from /xjac/events; they are what the planner found and located.
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -117,46 +118,49 @@ TOPICS = ("/joint_states", "/xjac/state", "/xjac/accelerations", "/xjac/events")
 def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] = ()) -> Trajectory:
     """Joint samples with the state samples logged at the same times; malformed ones are dropped
     (and counted in log.losses), never trusted. width is the task's dimension (3 with a tip orientation)."""
-    joints = log.messages.get("/joint_states", [])
+    joints = log.messages.get("/joint_states")
     if not joints and "/joint_states" in log.seen:
         raise LogError(f"{log.path}: no readable /joint_states messages (every one is damaged)")
     if not joints:
         topics = ", ".join(sorted(log.seen)) or "none"
         raise LogError(f"{log.path}: no /joint_states messages (topics: {topics}): not an xjac log?")
-    states = {
-        time: m for time, m in zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True)
-    }
-    t, ns, theta, theta_dot, target, names, malformed = [], [], [], [], [], [], 0
+    state_messages = log.messages.get("/xjac/state")
+    states = {time: k for k, time in enumerate(log.times.get("/xjac/state", []))}  # decoded one at a time
+    size = len(joints)  # arrays filled in place: no per-sample Python lists of floats
+    theta, theta_dot, target = np.empty((size, n)), np.empty((size, n)), np.empty((size, width))
+    ns: list[int] = []
+    names: list[str] = []
+    malformed = 0
     for time, m in zip(log.times["/joint_states"], joints, strict=True):
-        state = states.get(time)
-        if state is None:
+        k = states.get(time)
+        if k is None or state_messages is None:
             continue
+        state = state_messages[k]
         row = (
             _joint_field(m, "position", n, named),
             _joint_field(m, "velocity", n, named),
             _vector(state.get("target"), width),
         )
         name = state.get("constraint")
-        if any(part is None for part in row) or not isinstance(name, str):
+        if row[0] is None or row[1] is None or row[2] is None or not isinstance(name, str):
             malformed += 1
             continue
-        t.append(time * 1e-9)
+        at = len(ns)
+        theta[at], theta_dot[at], target[at] = row
         ns.append(time)
-        theta.append(row[0])
-        theta_dot.append(row[1])
-        target.append(row[2])
-        names.append(name)
+        names.append(sys.intern(name))
     if malformed:
         log.losses.append(
             f"{malformed} sample(s) are malformed (missing, short, non-numeric or non-finite values); skipped"
         )
-    if not t:
+    if not ns:
         raise LogError(f"{log.path}: no usable joint samples with their state messages")
+    count = len(ns)
     return Trajectory(
-        t=np.array(t, dtype=float),
-        theta=np.array(theta, dtype=float),
-        theta_dot=np.array(theta_dot, dtype=float),
-        target=np.array(target, dtype=float),
+        t=np.array(ns, dtype=float) * 1e-9,
+        theta=theta[:count].copy(),
+        theta_dot=theta_dot[:count].copy(),
+        target=target[:count].copy(),
         constraint=names,
         theta_ddot=_accelerations(log, ns, n),
         ns=tuple(ns),

@@ -33,9 +33,7 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     """Every column of the table, in order (numbers as float arrays, the constraint as strings)."""
     chain = problem_from_log(log).chain
     n, m = chain.n, chain.m
-    run = _with_valid_states(log, trajectory(log, n, m, joint_names(chain)), m)
-    states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
-    rows = [states[time] for time in run.ns]
+    run, tips, state = _with_valid_states(log, trajectory(log, n, m, joint_names(chain)), m)
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
     for k in range(n):
         out[f"joint{k + 1}"] = run.theta[:, k]
@@ -44,9 +42,6 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     if run.theta_ddot is not None:
         for k in range(n):
             out[f"joint{k + 1}_acceleration"] = run.theta_ddot[:, k]
-    tips = np.array([_vector(state.get("tip"), m) or [np.nan] * m for state in rows], dtype=float)
-    if not np.all(np.isfinite(tips)):
-        raise LogError(f"{log.path}: some state messages have no valid tip; nothing exported")
     tips = _checked_tips(log, chain, run.t, run.theta, tips)
     out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
     out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
@@ -56,13 +51,8 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
             out[f"tip_r{axis}"], out[f"target_r{axis}"] = tips[:, 3 + k], run.target[:, 3 + k]
     elif m == 3:  # the planar task's orientation [rad]
         out["tip_orientation"], out["target_orientation"] = tips[:, 2], run.target[:, 2]
-    for key in STATE_COLUMNS:
-        values = [_vector([state.get(key)], 1) for state in rows]
-        if any(value is None for value in values):
-            raise LogError(f"{log.path}: some state messages have no valid {key}; nothing exported")
-        out["residual" if key == "constraint_residual" else key] = np.array(
-            [float(v[0]) for v in values if v is not None]
-        )
+    for j, key in enumerate(STATE_COLUMNS):
+        out["residual" if key == "constraint_residual" else key] = state[:, j]
     recomputed = chain.task_error(tips, run.target)  # the tracking error of the tips the table carries
     off = np.abs(recomputed - out["tracking_error"]) > CONSISTENT * chain.reach
     if np.any(off):
@@ -75,26 +65,28 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     return out
 
 
-def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> Trajectory:
-    """The samples whose state message has a valid tip and every state column; the others are a
-    loss (one damaged value cost the whole table before; analyze skips such samples alike)."""
-    states = dict(zip(log.times.get("/xjac/state", []), log.messages.get("/xjac/state", []), strict=True))
-    keep = np.array(
-        [
-            _vector(states[time].get("tip"), m) is not None
-            and all(_vector([states[time].get(key)], 1) is not None for key in STATE_COLUMNS)
-            for time in run.ns
-        ],
-        dtype=bool,
-    )
+def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> tuple[Trajectory, FloatArray, FloatArray]:
+    """The samples whose state message has a valid tip and every state column, with those tips
+    (k, m) and columns (k, len(STATE_COLUMNS)), each message decoded once; the others are a loss
+    (one damaged value cost the whole table before; analyze skips such samples alike)."""
+    messages = log.messages.get("/xjac/state")
+    index = {time: k for k, time in enumerate(log.times.get("/xjac/state", []))}
+    tips, state = np.empty((len(run.ns), m)), np.empty((len(run.ns), len(STATE_COLUMNS)))
+    keep = np.zeros(len(run.ns), dtype=bool)
+    for row, time in enumerate(run.ns):
+        message = messages[index[time]] if messages is not None else {}
+        tip = _vector(message.get("tip"), m)
+        values = _vector([message.get(key) for key in STATE_COLUMNS], len(STATE_COLUMNS))
+        if tip is not None and values is not None:
+            keep[row], tips[row], state[row] = True, tip, values
     if not np.any(keep):
         raise LogError(f"{log.path}: no state message has a valid tip and state values; nothing exported")
     if np.all(keep):
-        return run
+        return run, tips, state
     log.losses.append(
         f"/xjac/state: {int(np.sum(~keep))} sample(s) with a missing or invalid tip or state value; skipped"
     )
-    return replace(
+    kept = replace(
         run,
         t=run.t[keep],
         theta=run.theta[keep],
@@ -104,6 +96,7 @@ def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> Trajectory:
         theta_ddot=None if run.theta_ddot is None else run.theta_ddot[keep],
         ns=tuple(time for time, kept in zip(run.ns, keep, strict=True) if kept),
     )
+    return kept, tips[keep], state[keep]
 
 
 #: relative to the reach: a logged tip farther than this from the joints' own tip contradicts them
