@@ -103,7 +103,7 @@ def test_a_journal_left_by_another_base_task_is_not_trusted(tmp_path: Path) -> N
     resumed = run_sweep(sweep, output, workers=1, notes=notes)
     fresh = run_sweep(sweep, tmp_path / "fresh.csv", workers=1)
     assert _without_wall_time(resumed) == _without_wall_time(fresh)
-    assert len(notes) == 1 and "written for other inputs" in notes[0]
+    assert len(notes) == 1 and "not bound to these inputs" in notes[0]
 
 
 def _recheck(record: dict, key: str) -> dict:

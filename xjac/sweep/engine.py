@@ -44,7 +44,7 @@ def run_sweep(
     with opened(journal, sweep, key, logs is not None) as (resumed, stream):
         if notes is not None and resumed.stale:
             notes.append(
-                f"{journal}: written for other inputs (the sweep file, base task, a URDF or xjac changed): started over"
+                f"{journal}: not bound to these inputs (the sweep file, base task, a URDF or xjac changed since, or it is no journal): started over"
             )
         elif notes is not None and resumed.distrusted:
             notes.append(f"{journal}: {resumed.distrusted} row(s) damaged or not this sweep's: planned again")
