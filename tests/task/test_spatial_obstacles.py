@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import TASKS, frame_z, run_xjac, write
@@ -164,11 +164,15 @@ def test_the_criterion_names_an_obstacle_the_task_has(folder: Path) -> None:
     st.floats(0.03, 0.15),
     st.sampled_from(["extended_jacobian", "pseudoinverse"]),
 )
+# CI's draw: a link 0.12 deep in a finite cylinder, where coal's penetration depth (EPA) is 9e-4
+# deeper than the signed-distance bound xjac documents for overlaps; it was asserted equal
+@example("cylinder", [0.0, 0.19921875, -0.1953125], 0.1484375, "extended_jacobian")
 def test_exit_0_only_when_coal_finds_every_link_clear(
     tmp_path: Path, kind: str, offset: list[float], radius: float, method: str
 ) -> None:
     """Random solids near the Figure 1 arm's path, both methods: the exit code follows coal's
-    distances recomputed from the log (Pinocchio's joint placements, capsules of the link radius)."""
+    distances recomputed from the log (Pinocchio's joint placements, capsules of the link radius);
+    a clear run's least clearance is coal's, an overlap's depth at most coal's."""
     middle = np.array([0.45, 0.0, 0.55]) + np.array(offset)
     if kind == "sphere":
         solid = {"sphere": {"center": middle.tolist(), "radius": radius}}
@@ -201,7 +205,11 @@ def test_exit_0_only_when_coal_finds_every_link_clear(
         assert done.returncode == 3
         assert any(v["kind"] == "collision" for v in report["violations"])
     if report["status"] == "completed":
-        assert report["obstacles"][0]["min_clearance"] == pytest.approx(independent, abs=1e-6)
+        least = report["obstacles"][0]["min_clearance"]
+        if independent >= 0:  # clear: the distance itself, as coal measures it
+            assert least == pytest.approx(independent, abs=1e-6)
+        else:  # overlapping: xjac's depth is a lower bound of coal's penetration depth (solids.py)
+            assert independent - 1e-6 <= least < 0
 
 
 def test_the_urdf_collision_cylinders_give_the_link_radii(tmp_path: Path) -> None:
