@@ -15,8 +15,10 @@ from xjac.paths import (
     Line,
     PathSegment,
     Posed,
+    SpatialArc,
     TipPath,
     Waypoints,
+    arc_lengths,
     pose_step_lengths,
     profile_inverse,
     profile_value,
@@ -132,3 +134,35 @@ def test_slerped_references_and_their_lengths_match_the_rotation_matrix_route(pa
     np.testing.assert_allclose(lengths, steps, atol=1e-9)
     planar = TipPath((PathSegment(Line(np.zeros(2), np.ones(2)), 0.0, 1.0),))
     assert pose_step_lengths(planar, times, 1.0) is None  # not a pose path: measured point by point
+
+
+@settings(max_examples=60, deadline=None)
+@given(pose_paths(), st.integers(0, 2**32 - 1))
+def test_arc_lengths_are_the_limit_of_the_chords(path: TipPath, seed: int) -> None:
+    """arc_lengths (speed times u, segment by segment) is no shorter than any chord measure of the
+    reference and is what the chords tend to: 4,097 points per interval come within 1e-7 of it."""
+    rng = np.random.default_rng(seed)
+    reach = float(rng.uniform(0.2, 2.0))
+    first, last = path.segments[0].geometry, path.segments[-1].geometry
+    assert isinstance(first, Posed) and isinstance(last, Posed)
+    end = path.reference(np.array([path.duration]))[0][0, :3]  # the arc starts where the path ends
+    arc = SpatialArc(end, end + rng.normal(size=3), rng.normal(size=3), float(rng.uniform(-6, 6)))
+    turning = PathSegment(Posed(arc, last.end, first.start), path.duration, float(rng.uniform(0.3, 2.0)), "min_jerk")
+    path = TipPath((*path.segments, turning))  # a third segment: a circle arc in space, turning back
+    t = np.sort(rng.uniform(0.0, path.duration, 12))
+    lengths = arc_lengths(path, t, reach)
+    assert lengths is not None
+    exact = np.diff(lengths)
+    s = np.linspace(0.0, 1.0, 4097)
+    times = t[:-1, None] + s[None, :] * np.diff(t)[:, None]
+    chords = pose_step_lengths(path, times, reach)
+    assert chords is not None
+    measured = np.sum(chords, axis=-1)
+    assert np.all(exact >= measured - 1e-12)
+    # the chords converge quadratically inside a segment; one across a boundary cuts its corner (the
+    # motion turns from moving to turning): linearly there
+    starts = np.array([segment.t0 for segment in path.segments])
+    corner = np.array([np.any((starts > a) & (starts < b)) for a, b in zip(t[:-1], t[1:], strict=True)])
+    assert np.all(exact - measured <= np.where(corner, 1e-3, 1e-7) * np.maximum(exact, 1e-3))
+    waypoints = TipPath((PathSegment(Waypoints(np.zeros(3), np.array([[1.0, 0, 0], [1, 1, 0]])), 0.0, 1.0),))
+    assert arc_lengths(waypoints, t, reach) is None  # a spline's speed varies: measured on points

@@ -309,6 +309,51 @@ class TipPath:
         return x, v
 
 
+def _speed(geometry: object, reach: float) -> float | None:
+    """|c'(u)| of a geometry whose speed in its parameter is constant (an orientation's turn weighted
+    by the reach, as tracking errors are), or None where it is not (a spline)."""
+    if isinstance(geometry, Hold):
+        return 0.0
+    if isinstance(geometry, Line):
+        return float(np.linalg.norm(geometry.end - geometry.start))
+    if isinstance(geometry, Arc):
+        return abs(geometry.angle) * float(np.linalg.norm(geometry.start - geometry.center))
+    if isinstance(geometry, SpatialArc):
+        d = geometry.start - geometry.center
+        return abs(geometry.angle) * float(np.linalg.norm(d - float(d @ geometry.axis) * geometry.axis))
+    if isinstance(geometry, Oriented | Posed):
+        inner = _speed(geometry.geometry, reach)
+        if inner is None:
+            return None
+        if isinstance(geometry, Oriented):
+            angle = abs(geometry.end_angle - geometry.start_angle)
+        else:
+            angle = float(np.linalg.norm(geometry.turn))
+        return float(np.hypot(inner, reach * angle))
+    return None
+
+
+def arc_lengths(path: TipPath, t: FloatArray, reach: float) -> FloatArray | None:
+    """The reference's arc length from the path's start to each time t [s] (an orientation's turn
+    weighted by the reach, as tracking errors are), exact: every segment's geometry moves at a
+    constant speed in its parameter u, and u(t) is monotone (the profiles are), so the length to t
+    is the earlier segments' lengths plus u(t) times the speed. None where a segment's speed is not
+    constant (waypoints: the caller measures on points)."""
+    speeds = [_speed(segment.geometry, reach) for segment in path.segments]
+    if any(speed is None for speed in speeds):
+        return None
+    rates = np.array(speeds, dtype=float)
+    offsets = np.concatenate([[0.0], np.cumsum(rates)[:-1]])
+    t = np.asarray(t, dtype=float)
+    index = np.asarray(path.segment_of(t), dtype=np.int64)
+    u = np.zeros(t.shape)
+    for k, segment in enumerate(path.segments):
+        mask = index == k
+        if np.any(mask):
+            u[mask] = segment.parameter(t[mask])[0]
+    return np.asarray(offsets[index] + rates[index] * u, dtype=float)
+
+
 def pose_step_lengths(path: TipPath, times: FloatArray, reach: float) -> FloatArray | None:
     """The pose reference's length between consecutive times along the last axis of `times`
     (..., P) -> (..., P - 1), measured as tracking errors are: sqrt(|dp|^2 + (reach dangle)^2), the

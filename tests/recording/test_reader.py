@@ -419,3 +419,32 @@ def test_parse_json_answers_alike_with_and_without_orjson() -> None:
             assert fast is None
             continue
         assert repr(fast) == plain, case[:40]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 800), st.randoms(use_true_random=False))
+def test_messages_in_compressed_blocks_read_back_as_added(count: int, rng: random.Random) -> None:
+    """reader.Messages keeps JSON bytes zlib-compressed BLOCK at a time: whatever the count (block
+    boundaries, a partial last block), every index, negative indices, slices, iteration and a
+    reordering give back exactly the messages added, and an index past the end is an IndexError."""
+    from xjac.recording.reader import Messages
+
+    texts = [json.dumps({"k": k, "x": rng.random(), "pad": "a" * rng.randrange(0, 300)}).encode() for k in range(count)]
+    kept = Messages()
+    for text in texts:
+        kept.append(text)
+    assert len(kept) == count
+    expected = [json.loads(text) for text in texts]
+    assert list(kept) == expected
+    for _ in range(50 if count else 0):
+        k = rng.randrange(-count, count)
+        assert kept[k] == expected[k]
+    a, b = sorted(rng.randrange(0, count + 1) for _ in range(2))
+    assert kept[a:b] == expected[a:b]
+    for bad in (count, -count - 1):
+        with pytest.raises(IndexError):
+            kept[bad]
+    order = list(range(count))
+    rng.shuffle(order)
+    kept.reorder(order)
+    assert list(kept) == [expected[i] for i in order]

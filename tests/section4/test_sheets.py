@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from cli.main import app
@@ -89,3 +91,54 @@ def test_roots_next_to_the_elbow_branch_junction_are_found() -> None:
     kin = Kinematics(UNIT3, joints)
     np.testing.assert_allclose(kin.tip, np.tile(point, (8, 1)), atol=1e-10)
     assert np.max(np.abs(Optimal(Sin2()).value(kin))) < 1e-10
+
+
+def _equal12_oracle(links: np.ndarray, tip: np.ndarray) -> list[np.ndarray]:
+    """Every well-conditioned preimage of `tip` under theta1 = theta2, found without xjac: with
+    theta1 = theta2 = a, the third joint's base p2(a) = l1 e(a) + l2 e(2a) must lie l3 from the tip,
+    h(a) = |tip - p2(a)|^2 - l3^2 = 0 (a 1-D root on a grid of 20,000 and brentq); theta3 follows."""
+    from scipy.optimize import brentq
+
+    def h(a: float) -> float:
+        p2 = links[0] * np.array([np.cos(a), np.sin(a)]) + links[1] * np.array([np.cos(2 * a), np.sin(2 * a)])
+        return float(np.sum((tip - p2) ** 2) - links[2] ** 2)
+
+    grid = np.linspace(-np.pi, np.pi, 20_001)
+    values = np.array([h(a) for a in grid])
+    out = []
+    for k in np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:])):
+        a = brentq(h, grid[k], grid[k + 1], xtol=1e-15)
+        slope = (h(a + 1e-6) - h(a - 1e-6)) / 2e-6
+        if abs(slope) < 1e-2 * float(np.sum(links) ** 2):  # near a double root: not well-conditioned
+            continue
+        p2 = links[0] * np.array([np.cos(a), np.sin(a)]) + links[1] * np.array([np.cos(2 * a), np.sin(2 * a)])
+        d = tip - p2
+        out.append(np.array([a, a, np.arctan2(d[1], d[0]) - 2 * a]))
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3),
+    st.floats(0.0, 1.0),
+    st.floats(-np.pi, np.pi),
+)
+def test_sheets_find_every_well_conditioned_preimage_of_theta1_equal_theta2(
+    links: list[float], radius: float, angle: float
+) -> None:
+    """The audit saw 3 of 4 preimages at one of 100 points: every root the independent 1-D oracle
+    finds is among `preimages`, and every preimage is a root."""
+    from xjac.kinematics.chain import Chain
+
+    lengths = np.array(links)
+    tip = (0.02 + 0.96 * radius) * float(np.sum(lengths)) * np.array([np.cos(angle), np.sin(angle)])
+    constraint = JointEquality((1, 2))
+    chain = Chain(lengths)
+    found = preimages(chain, constraint, tip)
+    joints = np.array([p.joints for p in found]).reshape(-1, 3)
+    for theta in joints:
+        kin = Kinematics(chain, theta)
+        assert np.linalg.norm(kin.tip - tip) < 1e-9 and abs(theta[0] - theta[1]) < 1e-9
+    for root in _equal12_oracle(lengths, tip):
+        apart = np.abs(np.angle(np.exp(1j * (joints - root)))) if len(joints) else np.full((1, 3), np.inf)
+        assert np.min(np.max(apart, axis=-1)) < 1e-6, (root, joints)

@@ -6,9 +6,9 @@ The formulas are numpy_backend's for kinematics/spatial.py's chain, written out 
 - product of exponentials: q_k, w_k (world joint origins and axes), the tip position p and frame R;
 - J: w_k x (p - q_k) (revolute) or w_k (prismatic), and the angular rows w_k (revolute) for a pose;
 - the task difference: p - x, and for a pose log(R R_x^T) (the SO(3) log by Shepperd's quaternion);
-- with n = m + 1 the null space of J is one unit vector N = c / |c|, c_i = (-1)^(n-1+i) det J_(-i)
-  (the cofactors of a last row): it is oriented so that det [J; N^T] > 0, as null_basis orients its
-  QR basis, so both backends have the same N;
+- with n = m + 1 the null space of J is one unit vector N, the last column of Q in J^T = Q R
+  (Householder), oriented so that det [J; N^T] > 0 (the direction of the cofactors of a last row),
+  as null_basis orients its QR basis, so both backends have the same N;
 - Optimal: G = N . grad g and dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b) with
   q = (J J^T + ridge)^-1 J grad g (constraints.Optimal), the task's second derivatives from the Lie
   brackets (spatial.hessian_of);
@@ -220,7 +220,9 @@ def _work(n, m):  # noqa: ANN001, ANN202
     """Scratch of one sample: q, w, p, Rt, R, T, J, difference, grad, Hess, N, F, J_e, LU, pivots,
     the tip value, an m x m matrix and its LU, m-vectors; for manipulability H (3, n, n) of the
     position rows, M (3, 3), dM (3, 3, n), d2M of one pair (3, 3), a 3-vector, and an n-vector and
-    an n x n matrix aside."""
+    an n x n matrix aside; for `_least_eigenvalue` two n x n matrices, the last vectors of J's and
+    J_e's Gram matrices (NaN: none yet), an n-vector and pivots; for `_null_vector` an n x n matrix
+    and an n-vector."""
     return (
         np.empty((n, 3)),
         np.empty((n, 3)),
@@ -250,6 +252,14 @@ def _work(n, m):  # noqa: ANN001, ANN202
         np.empty(3),
         np.empty(n),
         np.empty((n, n)),
+        np.empty((n, n)),
+        np.empty((n, n)),
+        np.full(n, np.nan),
+        np.full(n, np.nan),
+        np.empty(n),
+        np.empty(n, dtype=np.int64),
+        np.empty((n, n)),
+        np.empty(n),
     )
 
 
@@ -362,30 +372,54 @@ def _criterion(theta, codes, weights, vectors, J, axes, revolute, work):  # noqa
     return total
 
 
-def _det_lu(A, LU, piv):  # noqa: ANN001, ANN202
-    """det A by LU with partial pivoting (A square, unchanged)."""
-    m = A.shape[0]
-    for i in range(m):
+def _null_vector(J, m, n, A, beta, N):  # noqa: ANN001, ANN202
+    """N (n,): the unit null vector of J (m x n, n = m + 1), oriented as the cofactors of a last row
+    below J are (det [J; N^T] > 0), by Householder QR of J^T = Q R (A (n, n) and beta (n,) scratch):
+    N = +-q_n, the sign that of det R det Q, each reflection's det being -1. About 450 flops, against
+    about 1,000 for the n cofactor determinants (and a third of their time, measured)."""
+    for i in range(n):
         for j in range(m):
-            LU[i, j] = A[i, j]
-    det = 1.0
-    for col in range(m):
-        best, row = abs(LU[col, col]), col
-        for r in range(col + 1, m):
-            if abs(LU[r, col]) > best:
-                best, row = abs(LU[r, col]), r
-        if best == 0.0:
-            return 0.0
-        if row != col:
-            for j in range(m):
-                LU[col, j], LU[row, j] = LU[row, j], LU[col, j]
-            det = -det
-        det *= LU[col, col]
-        for r in range(col + 1, m):
-            f = LU[r, col] / LU[col, col]
-            for j in range(col + 1, m):
-                LU[r, j] -= f * LU[col, j]
-    return det
+            A[i, j] = J[j, i]
+    sign = 1.0
+    for j in range(m):  # the reflector of column j: v = x - alpha e_j stored in A[j:, j]
+        norm = 0.0
+        for i in range(j, n):
+            norm += A[i, j] * A[i, j]
+        norm = math.sqrt(norm)
+        if norm == 0.0:  # a zero column: J has lower rank, no reflection (R_jj = 0: det 0)
+            beta[j] = 0.0
+            continue
+        alpha = -math.copysign(norm, A[j, j])
+        if A[j, j] < 0.0:  # det R det Q's factor: alpha_j times -1 (one reflection)
+            sign = -sign
+        A[j, j] -= alpha
+        size = 0.0
+        for i in range(j, n):
+            size += A[i, j] * A[i, j]
+        beta[j] = 2.0 / size
+        for col in range(j + 1, m):
+            t = 0.0
+            for i in range(j, n):
+                t += A[i, j] * A[i, col]
+            t *= beta[j]
+            for i in range(j, n):
+                A[i, col] -= t * A[i, j]
+    for i in range(n):
+        N[i] = 0.0
+    N[n - 1] = 1.0
+    for j in range(m - 1, -1, -1):  # q_n = H_0 ... H_(m-1) e_n
+        t = 0.0
+        for i in range(j, n):
+            t += A[i, j] * N[i]
+        t *= beta[j]
+        for i in range(j, n):
+            N[i] -= t * A[i, j]
+    norm = 0.0
+    for i in range(n):
+        norm += N[i] * N[i]
+    norm = sign / max(math.sqrt(norm), TINY)
+    for i in range(n):
+        N[i] *= norm
 
 
 def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
@@ -443,20 +477,9 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
                 Je[m, ints[1]] = -1.0 / scale[m]
         return 0.0
     g = _criterion(theta, codes, weights, vectors, J, w, revolute, work)
-    norm = 0.0
-    for i in range(n):  # N: the cofactors of a last row below J, normalized
-        for r in range(m):
-            col = 0
-            for k in range(n):
-                if k != i:
-                    M[r, col] = J[r, k]
-                    col += 1
-        N[i] = (-1.0 if (n - 1 + i) % 2 else 1.0) * _det_lu(M, MLU, mpiv)
-        norm += N[i] * N[i]
-    norm = max(math.sqrt(norm), TINY)
+    _null_vector(J, m, n, work[34], work[35], N)
     G = 0.0
     for i in range(n):
-        N[i] /= norm
         G += N[i] * grad[i]
     F[m] = G / scale[m]
     if not want_jacobian:
@@ -602,15 +625,15 @@ def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
     det_Je[k] = _robust_solve(Je, rhs, x, LU, piv)
     for i in range(n):
         theta_dot[k, i] = x[i]
-    smin_J[k] = _sigma_min(Je, m, n, work[16], True)
-    smin_Je[k] = _sigma_min(Je, n, n, LU, False)
+    smin_J[k] = _sigma_min(Je, m, n, work[16], True, (work[28], work[29], work[30], work[32], work[33]))
+    smin_Je[k] = _sigma_min(Je, n, n, LU, False, (work[28], work[29], work[31], work[32], work[33]))
 
 
-def _sigma_min(A, rows, n, gram, wide):  # noqa: ANN001, ANN202
+def _sigma_min(A, rows, n, gram, wide, scratch):  # noqa: ANN001, ANN202
     """Smallest singular value of A[:rows] (rows <= n columns): the square root of the least
-    eigenvalue of its Gram matrix (A A^T when `wide`, else A^T A), by LAPACK's symmetric solver
-    (eigenvalues only: a few times cheaper than an SVD), exact to eps |A|^2 / sigma; below 1e-4 |A|,
-    where that error would show, by LAPACK's SVD."""
+    eigenvalue of its Gram matrix (A A^T when `wide`, else A^T A), exact to eps |A|^2 / sigma: by
+    `_least_eigenvalue` (certified), else LAPACK's symmetric solver; below 1e-4 |A|, where that error
+    would show, by LAPACK's SVD. `scratch` = (L, W, v, y, pivots) of size n."""
     size = rows if wide else n
     for i in range(size):
         for j in range(i + 1):
@@ -626,10 +649,141 @@ def _sigma_min(A, rows, n, gram, wide):  # noqa: ANN001, ANN202
     trace = 0.0
     for i in range(size):
         trace += gram[i, i]
-    smallest = math.sqrt(max(np.linalg.eigvalsh(gram[:size, :size])[0], 0.0))
+    least = _least_eigenvalue(gram, size, trace, scratch)
+    if least < 0.0:  # not certified: LAPACK's, whose vector starts the next sample's iteration
+        values, vectors = np.linalg.eigh(gram[:size, :size])
+        least = values[0]
+        for i in range(size):
+            scratch[2][i] = vectors[i, 0]
+    smallest = math.sqrt(max(least, 0.0))
     if smallest < 1e-4 * math.sqrt(trace):  # near singular: the Gram matrix would square the error
         return np.linalg.svd(np.ascontiguousarray(A[:rows]))[1][-1]
     return smallest
+
+
+def _cholesky_holds(G, s, shift, L):  # noqa: ANN001, ANN202
+    """Whether G[:s, :s] - shift I has a Cholesky factor (is positive definite), into L."""
+    for j in range(s):
+        d = G[j, j] - shift
+        for p in range(j):
+            d -= L[j, p] * L[j, p]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, s):
+            x = G[i, j]
+            for p in range(j):
+                x -= L[i, p] * L[j, p]
+            L[i, j] = x / d
+    return True
+
+
+def _rayleigh(G, s, v):  # noqa: ANN001, ANN202
+    """v^T G v of a unit v (s,)."""
+    rho = 0.0
+    for i in range(s):
+        t = 0.0
+        for j in range(s):
+            t += G[i, j] * v[j]
+        rho += v[i] * t
+    return rho
+
+
+def _normalize(y, s, v):  # noqa: ANN001, ANN202
+    """v = y / |y|; False when y is zero or not finite."""
+    norm = 0.0
+    for i in range(s):
+        norm += y[i] * y[i]
+    norm = math.sqrt(norm)
+    if not (norm > 0.0 and norm < math.inf):
+        return False
+    for i in range(s):
+        v[i] = y[i] / norm
+    return True
+
+
+def _rayleigh_iteration(G, s, rho, v, y, W, piv, tol):  # noqa: ANN001, ANN202
+    """Rayleigh quotient iteration from the unit v (s,) and its quotient rho: (G - rho I) y = v by LU
+    with partial pivoting, v = y / |y|, at most four times (cubic: two or three suffice); the last
+    quotient, v its vector."""
+    for _ in range(4):
+        for i in range(s):
+            piv[i] = i
+            for j in range(s):
+                W[i, j] = G[i, j] - (rho if i == j else 0.0)
+        for j in range(s):
+            best, row = abs(W[j, j]), j
+            for i in range(j + 1, s):
+                if abs(W[i, j]) > best:
+                    best, row = abs(W[i, j]), i
+            if row != j:
+                for c in range(s):
+                    W[j, c], W[row, c] = W[row, c], W[j, c]
+                piv[j], piv[row] = piv[row], piv[j]
+            if W[j, j] == 0.0:  # rho is an eigenvalue to round-off (G = 0 too: tol = 0)
+                W[j, j] = max(tol, TINY)
+            for i in range(j + 1, s):
+                W[i, j] /= W[j, j]
+                for c in range(j + 1, s):
+                    W[i, c] -= W[i, j] * W[j, c]
+        for i in range(s):
+            t = v[piv[i]]
+            for c in range(i):
+                t -= W[i, c] * y[c]
+            y[i] = t
+        for i in range(s - 1, -1, -1):
+            t = y[i]
+            for c in range(i + 1, s):
+                t -= W[i, c] * y[c]
+            y[i] = t / W[i, i]
+        if not _normalize(y, s, v):
+            break
+        quotient = _rayleigh(G, s, v)
+        done = abs(quotient - rho) <= tol
+        rho = quotient
+        if done:
+            break
+    return rho
+
+
+def _least_eigenvalue(G, s, trace, scratch):  # noqa: ANN001, ANN202
+    """The least eigenvalue of a symmetric positive semidefinite G[:s, :s], or -1.0 where it is not
+    certified (the caller asks LAPACK). `scratch` = (L, W, v, y, pivots); v holds the vector of the
+    last call (NaN: none), so along a trajectory, where G moves little from sample to sample, Rayleigh
+    quotient iteration from it converges in two or three steps. Without it, or where that is not
+    certified: six steps of inverse iteration by G's Cholesky factor from a fixed vector, then
+    Rayleigh quotient iteration. The quotient rho is certified the least eigenvalue to
+    tol = 8 s eps trace G by Sylvester's law of inertia: G - (rho - tol) I has a Cholesky factor, so
+    no eigenvalue lies below rho - tol, and rho, a Rayleigh quotient, is no less than the least one.
+    About 1,000 flops, against 4 us for LAPACK's on a 7 x 7 (measured)."""
+    L, W, v, y, piv = scratch
+    tol = 8.0 * s * 2.220446049250313e-16 * trace
+    if v[0] == v[0]:
+        rho = _rayleigh_iteration(G, s, _rayleigh(G, s, v), v, y, W, piv, tol)
+        if _cholesky_holds(G, s, rho - tol, L):
+            return max(rho, 0.0)
+    if _cholesky_holds(G, s, 0.0, L):
+        for i in range(s):
+            v[i] = 1.0 + 0.125 * i
+        for _ in range(6):  # y = G^-1 v by L L^T
+            for i in range(s):
+                t = v[i]
+                for p in range(i):
+                    t -= L[i, p] * y[p]
+                y[i] = t / L[i, i]
+            for i in range(s - 1, -1, -1):
+                t = y[i]
+                for p in range(i + 1, s):
+                    t -= L[p, i] * y[p]
+                y[i] = t / L[i, i]
+            if not _normalize(y, s, v):
+                break
+        rho = _rayleigh_iteration(G, s, _rayleigh(G, s, v), v, y, W, piv, tol)
+        if _cholesky_holds(G, s, rho - tol, L):
+            return max(rho, 0.0)
+    v[0] = math.nan
+    return -1.0
 
 
 def diagnose(c, theta, targets, velocity):  # noqa: ANN001, ANN201
@@ -691,9 +845,21 @@ def system(c, theta, target):  # noqa: ANN001, ANN201
     return work[11].copy(), work[12].copy()
 
 
-_COMPILED = ("_rotvec", "_rotmat", "_frames", "_work", "_det_rows", "_criterion", "_det_lu", "_sigma_min")
+_COMPILED = (
+    "_rotvec",
+    "_rotmat",
+    "_frames",
+    "_work",
+    "_det_rows",
+    "_criterion",
+    "_sigma_min",
+    "_cholesky_holds",
+    "_rayleigh",
+    "_normalize",
+    "_null_vector",
+)
 # compiled once and called, not inlined into each driver: inlined, the drivers took minutes to compile
-_CALLED = ("_manipulability", "_system", "_record")
+_CALLED = ("_manipulability", "_system", "_record", "_least_eigenvalue", "_rayleigh_iteration")
 _RANGES = ("_correct_range", "_diagnose_range", "_check_range")
 _PARALLEL = ("correct", "diagnose", "check")
 _ENTRY = ("correct", "diagnose", "check", "system")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import itertools
 import json
 import math
 import zlib
@@ -88,21 +89,46 @@ class RecordedLog:
 
 
 class Messages(Sequence[dict[str, Any]]):
-    """One topic's messages, kept as their JSON bytes and decoded when read (each one was checked to
-    be a JSON object when added). Decoded dicts cost about six times their bytes: a log of a million
-    samples held that way needed 6 GB; as bytes, the size of its JSON."""
+    """One topic's messages, kept as their JSON bytes, zlib-compressed BLOCK at a time, and decoded
+    when read (each one was checked to be a JSON object when added). Decoded dicts cost about six
+    times their bytes (a log of a million samples held that way needed 6 GB); the bytes themselves
+    compress about fourfold (a trajectory's JSON repeats its keys and digits). Reading in order
+    decompresses each block once (the last one is cached)."""
+
+    BLOCK = 256
 
     def __init__(self) -> None:
-        self._data: list[bytes] = []
+        self._blocks: list[tuple[bytes, tuple[int, ...]]] = []  # compressed, and each message's end in it
+        self._pending: list[bytes] = []
+        self._cached: tuple[int, bytes] = (-1, b"")
 
     def append(self, data: bytes) -> None:
-        self._data.append(data)
+        self._pending.append(data)
+        if len(self._pending) == self.BLOCK:
+            self._seal()
+
+    def _seal(self) -> None:
+        ends = tuple(itertools.accumulate(len(data) for data in self._pending))
+        self._blocks.append((zlib.compress(b"".join(self._pending), 1), ends))
+        self._pending = []
 
     def reorder(self, order: list[int]) -> None:
-        self._data = [self._data[i] for i in order]
+        every = [self._bytes(i) for i in order]
+        self._blocks, self._pending, self._cached = [], [], (-1, b"")
+        for data in every:
+            self.append(data)
+
+    def _bytes(self, index: int) -> bytes:
+        block, at = divmod(index, self.BLOCK)
+        if block == len(self._blocks):
+            return self._pending[at]
+        if self._cached[0] != block:
+            self._cached = (block, zlib.decompress(self._blocks[block][0]))
+        ends = self._blocks[block][1]
+        return self._cached[1][ends[at - 1] if at else 0 : ends[at]]
 
     def __len__(self) -> int:
-        return len(self._data)
+        return len(self._blocks) * self.BLOCK + len(self._pending)
 
     @overload
     def __getitem__(self, index: int) -> dict[str, Any]: ...
@@ -112,11 +138,15 @@ class Messages(Sequence[dict[str, Any]]):
 
     def __getitem__(self, index: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
         if isinstance(index, slice):
-            return [parse_json(data) for data in self._data[index]]
-        return parse_json(self._data[index])
+            return [parse_json(self._bytes(i)) for i in range(*index.indices(len(self)))]
+        if index < 0:
+            index += len(self)
+        if not 0 <= index < len(self):
+            raise IndexError(index)
+        return parse_json(self._bytes(index))
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
-        return (parse_json(data) for data in self._data)
+        return (parse_json(self._bytes(i)) for i in range(len(self)))
 
 
 _orjson: Any

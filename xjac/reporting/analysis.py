@@ -111,6 +111,10 @@ def _joint_field(message: dict[str, Any], key: str, n: int, names: tuple[str, ..
     return _vector([j.get(key) for j in joints], n)
 
 
+#: samples recomputed at a time (kinematics, J_e and its measures): a spatial arm's derivatives cost
+#: about 7 KB a sample while computed, so memory stays bounded by this and not by the log's length
+CHUNK = 4096
+
 #: the topics an analysis (and export, animate) reads: read_log(path, TOPICS) decodes no other
 TOPICS = ("/joint_states", "/xjac/state", "/xjac/accelerations", "/xjac/events")
 
@@ -328,18 +332,21 @@ def analyze(log: RecordedLog) -> Analysis:
     """The report of a log; keys shared with `xjac plan --json` mean the same."""
     problem = problem_from_log(log)
     run = trajectory(log, problem.chain.n, problem.chain.m, joint_names(problem.chain))
-    kin = Kinematics(problem.chain, run.theta)
     residuals = np.zeros(run.t.size)
     sigma_e = np.zeros(run.t.size)
     sigma_j = np.zeros(run.t.size)
+    tracking = np.zeros(run.t.size)
     for name in sorted(set(run.constraint)):
         if name not in problem.constraints:
             raise LogError(f"{log.path}: samples name constraint {name!r}, which the task does not define")
-        mask = np.array([c == name for c in run.constraint])
-        part = Kinematics(problem.chain, run.theta[mask])
-        residuals[mask] = residual(problem.constraints[name], part)
-        m = measures(problem.constraints[name], part)
-        sigma_e[mask], sigma_j[mask] = m["sigma_min_Je"], m["sigma_min_J"]
+        where = np.flatnonzero(np.array([c == name for c in run.constraint]))
+        for begin in range(0, where.size, CHUNK):  # J_e and its parts of CHUNK samples at a time
+            rows = where[begin : begin + CHUNK]
+            part = Kinematics(problem.chain, run.theta[rows])
+            residuals[rows] = residual(problem.constraints[name], part)
+            m = measures(problem.constraints[name], part)
+            sigma_e[rows], sigma_j[rows] = m["sigma_min_Je"], m["sigma_min_J"]
+            tracking[rows] = problem.chain.task_error(part.tip, run.target[rows])
     status = str(log.metadata.get("status", "unknown"))
     method = str(log.metadata.get("method", "unknown"))
     found_approaches = approaches(
@@ -363,7 +370,7 @@ def analyze(log: RecordedLog) -> Analysis:
         method=method if method in METHODS else "unknown",
         samples=int(run.t.size),
         duration=float(run.t[-1] - run.t[0]),
-        max_tracking_error=float(np.max(problem.chain.task_error(kin.tip, run.target))),
+        max_tracking_error=float(np.max(tracking)),
         max_constraint_residual=float(np.max(residuals)),
         min_sigma_min_J=Least(**_least(sigma_j, run.t)),
         min_sigma_min_Je=Least(**_least(sigma_e, run.t)),

@@ -23,7 +23,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
 from xjac.kinematics.model import ChainModel, joint_names
 from xjac.recording.reader import RecordedLog
-from xjac.reporting.analysis import Trajectory, _vector, problem_from_log, trajectory
+from xjac.reporting.analysis import CHUNK, Trajectory, _vector, problem_from_log, trajectory
 
 FORMATS = (".csv", ".npz", ".parquet")
 STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
@@ -109,7 +109,9 @@ def _checked_tips(
     """The logged tips where they agree with the logged joints (to CONSISTENT x the reach, so an
     honest log exports exactly what it holds); where they contradict them (a forged or damaged log),
     a loss says so and the table carries the tips the joints give."""
-    fresh = np.asarray(chain.task_value(theta), dtype=float)
+    fresh = np.empty(tips.shape)
+    for begin in range(0, len(theta), CHUNK):  # the chain's frames of CHUNK samples at a time
+        fresh[begin : begin + CHUNK] = chain.task_value(theta[begin : begin + CHUNK])
     if chain.angular_task:  # a planar orientation: the angle nearest the logged one (whole turns apart)
         fresh = tips + chain.task_difference(fresh, tips)
     gap = chain.task_error(tips, fresh)
@@ -143,9 +145,11 @@ def _csv(table: dict[str, FloatArray | np.ndarray], stream: BinaryIO) -> None:
     text = io.TextIOWrapper(stream, encoding="utf-8", newline="")
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(table)
-    values = [column.tolist() for column in table.values()]
-    for row in zip(*values, strict=True):
-        writer.writerow([repr(v) if isinstance(v, float) else v for v in row])
+    rows = len(table["time"])
+    for begin in range(0, rows, CHUNK):  # Python floats of CHUNK rows at a time, not of the whole table
+        values = [column[begin : begin + CHUNK].tolist() for column in table.values()]
+        for row in zip(*values, strict=True):
+            writer.writerow([repr(v) if isinstance(v, float) else v for v in row])
     text.flush()
     text.detach()
 

@@ -7,7 +7,7 @@ point of the chain moves farther than b from where it was at either end, with b 
     sum_l R_l |theta_l(t1) - theta_l(t0)|      (R_l: the chain's length from joint l on; the bound
                                                 when every joint moves one way in the interval)
     K L                                        (L: the length of the tip's reference path in the
-                                                interval; K: the most joint motion per tip motion
+                                                interval, exact on lines, arcs and holds; K: the most joint motion per tip motion
                                                 seen in it and its neighbours, at least what any tip
                                                 motion needs, or KAPPA where the tip never moves)
 
@@ -33,7 +33,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Violation
 from xjac.obstacles.disks import clearances, least_clearances
-from xjac.paths import pose_step_lengths
+from xjac.paths import arc_lengths, pose_step_lengths
 from xjac.problem import Problem
 from xjac.redundancy.projection import project
 
@@ -78,7 +78,11 @@ def _middle(
 
 def tip_length(problem: Problem, t0: FloatArray, t1: FloatArray) -> FloatArray:
     """Length of the tip's reference path over intervals [t0, t1] (orientation rows weighted by the
-    reach, as tracking errors are), measured on PATH_POINTS points each."""
+    reach, as tracking errors are): exact where every segment moves at a constant speed in its
+    parameter (paths.arc_lengths: lines, arcs, holds), else measured on PATH_POINTS points each."""
+    lengths = arc_lengths(problem.path, np.concatenate([t0, t1]), problem.chain.reach)
+    if lengths is not None:
+        return np.maximum(lengths[t0.size :] - lengths[: t0.size], 0.0)
     s = np.linspace(0.0, 1.0, PATH_POINTS)
     times = t0[:, None] + s[None, :] * (t1 - t0)[:, None]
     steps = pose_step_lengths(problem.path, times, problem.chain.reach) if problem.chain.m == 6 else None

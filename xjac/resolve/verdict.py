@@ -26,6 +26,8 @@ from xjac.problem import Problem
 from xjac.resolve.backends import backend_of
 from xjac.resolve.between import between_violations
 
+CHUNK = 4096  # samples measured at a time (the numpy backend's J_e costs kilobytes a sample)
+
 
 def excused_intervals(events: Sequence[Event], spacing: float = 0.0) -> list[tuple[float, float]]:
     """[start, end] of every fold passage that landed back on G = 0 and of every switch transition
@@ -68,14 +70,17 @@ def _measured(
 ) -> tuple[FloatArray, FloatArray]:
     """|f - x| and (exact: the extended Jacobian's constraint) max_i |G_i| / scale_i per sample, by
     the backend of each sample's constraint."""
-    if not exact:
-        return problem.chain.task_error(Kinematics(problem.chain, theta).tip, target), np.zeros(len(theta))
     error, relative = np.zeros(len(theta)), np.zeros(len(theta))
     for code in np.unique(labels).tolist():
-        mask = labels == code
-        error[mask], relative[mask] = backend_of(problem, problem.constraints[order[code]]).check(
-            theta[mask], target[mask]
-        )
+        where = np.flatnonzero(labels == code)
+        for begin in range(0, where.size, CHUNK):  # memory bounded by CHUNK, not by the run's length
+            rows = where[begin : begin + CHUNK]
+            if exact:
+                error[rows], relative[rows] = backend_of(problem, problem.constraints[order[code]]).check(
+                    theta[rows], target[rows]
+                )
+            else:
+                error[rows] = problem.chain.task_error(Kinematics(problem.chain, theta[rows]).tip, target[rows])
     return error, relative
 
 
