@@ -5,7 +5,8 @@ line, then turned 45 deg on a hold; one redundant freedom, resolved by joint cen
 10,001 samples. Timed alternately, REPEATS runs each, medians:
 
 (x) xjac: the extended Jacobian, every diagnostic and the verdict, with the compiled backend and
-    with the numpy backend;
+    with the numpy backend; and, in a separate run, the time the plan spends inside the compiled
+    backend's batched calls (Newton, J_e and the diagnostics of every sample: its per-sample cost);
 (a) the loop: Pinocchio's frame Jacobian (6 rows, LOCAL_WORLD_ALIGNED) in an explicit Euler loop at
     the same samples, theta' = J^T (J J^T + lambda^2 I)^-1 (x' + K e) + (I - J^+ J)(-grad g): damped
     least squares with tip feedback (e the pose error) plus the null-space gradient of the same
@@ -121,6 +122,35 @@ def errors(arm: Arm, theta: np.ndarray, x: np.ndarray, grad: Any) -> dict[str, f
     return {"max_position_error_m": position, "max_orientation_error_rad": angle, "max_abs_G": optimality}
 
 
+def backend_time(problem: Any) -> float:
+    """The seconds one plan spends inside the compiled backend's batched calls (correct, diagnose,
+    check): the per-sample numerics, without the planner's Python around them (continuation nodes,
+    the path, the verdict). Timed by wrapping those methods for the one run."""
+    from xjac.numerics.compiled import Compiled
+
+    spent = [0.0]
+    saved = {name: getattr(Compiled, name) for name in ("correct", "diagnose", "check")}
+
+    def wrapped(original: Any) -> Any:
+        def call(self: Any, *args: Any, **kwargs: Any) -> Any:
+            begin = time.perf_counter()
+            try:
+                return original(self, *args, **kwargs)
+            finally:
+                spent[0] += time.perf_counter() - begin
+
+        return call
+
+    try:
+        for name, original in saved.items():
+            setattr(Compiled, name, wrapped(original))
+        plan(problem)
+    finally:
+        for name, original in saved.items():
+            setattr(Compiled, name, original)
+    return spent[0]
+
+
 def timed(function: Any) -> float:
     begin = time.perf_counter()
     function()
@@ -142,9 +172,10 @@ def main() -> None:
     # about 0.05 s, is not timed: each method is given this start, xjac as initial.joints)
     compiled = replace(compiled, initial=Initial(joints=theta0))
     numpy = replace(numpy, initial=Initial(joints=theta0))
-    times: dict[str, list[float]] = {"xjac": [], "xjac_numpy": [], "loop": [], "solve_ivp": []}
+    times: dict[str, list[float]] = {"xjac": [], "xjac_numpy": [], "loop": [], "solve_ivp": [], "backend": []}
     for _ in range(REPEATS):
         times["xjac"].append(timed(lambda: plan(compiled)))
+        times["backend"].append(backend_time(compiled))
         times["xjac_numpy"].append(timed(lambda: plan(numpy)))
         times["loop"].append(timed(lambda: loop(arm, theta0, t, x, v, grad)))
         times["solve_ivp"].append(timed(lambda: careful(arm, compiled, theta0, t, grad)))
@@ -161,6 +192,7 @@ def main() -> None:
                 "load_average_1min": os.getloadavg()[0],
                 "xjac_s": medians["xjac"],
                 "xjac_us_per_sample": 1e6 * medians["xjac"] / t.size,
+                "compiled_backend_us_per_sample": 1e6 * medians["backend"] / t.size,
                 "xjac_numpy_s": medians["xjac_numpy"],
                 "loop_s": medians["loop"],
                 "solve_ivp_s": careful_s,

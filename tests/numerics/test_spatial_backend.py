@@ -29,11 +29,13 @@ pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast 
 
 
 @st.composite
-def chains(draw: st.DrawFn, frame: str | None = None) -> SpatialChain:
-    """A random serial chain with n = m + 1 joints: random origins (offsets, rotations), unit axes,
-    some joints prismatic, a random tip offset."""
+def chains(draw: st.DrawFn, frame: str | None = None, spare: int | None = None) -> SpatialChain:
+    """A random serial chain with n = m + r joints (r spare freedoms: 1 to 3 for a position task,
+    1 or 2 for a pose; `spare` fixes r): random origins (offsets, rotations), unit axes, some joints
+    prismatic, a random tip offset."""
     frame = frame or draw(st.sampled_from(["position", "pose"]))
-    n = 4 if frame == "position" else 7
+    r = spare or draw(st.integers(1, 3 if frame == "position" else 2))
+    n = (3 if frame == "position" else 6) + r
     unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).filter(lambda v: np.linalg.norm(v) > 0.2)
     origins = np.tile(np.eye(4), (n, 1, 1))
     for k in range(n):
@@ -47,7 +49,7 @@ def chains(draw: st.DrawFn, frame: str | None = None) -> SpatialChain:
     return SpatialChain(origins, axes, prismatic, tip, frame=frame)
 
 
-def constraints(n: int) -> st.SearchStrategy[object]:
+def constraints(n: int, one_row: bool = True) -> st.SearchStrategy[object]:
     vector = st.lists(st.floats(-1.5, 1.5), min_size=n, max_size=n).map(np.array)
     width = st.lists(st.floats(0.2, 3.0), min_size=n, max_size=n).map(np.array)
     simple = st.one_of(
@@ -60,8 +62,11 @@ def constraints(n: int) -> st.SearchStrategy[object]:
         st.lists(st.tuples(st.floats(0.1, 2.0), simple), min_size=1, max_size=3).map(lambda t: WeightedSum(tuple(t))),
     )
     pair = st.lists(st.integers(1, n), min_size=2, max_size=2, unique=True).map(tuple)
+    optimal = st.builds(Optimal, criterion, st.sampled_from(["maximize", "minimize"]))
+    if not one_row:  # more than one spare freedom: a one-row constraint would leave J_e not square
+        return optimal
     return st.one_of(
-        st.builds(Optimal, criterion, st.sampled_from(["maximize", "minimize"])),
+        optimal,
         st.builds(JointEquality, pair),
         st.builds(JointHeld, st.integers(1, n), st.floats(-2, 2)),
     )
@@ -75,7 +80,7 @@ def cases(draw: st.DrawFn) -> tuple[SpatialChain, object, np.ndarray]:
     )
     if draw(st.booleans()):  # a joint at 0 and its neighbours lined up: singular configurations too
         theta[0, : chain.n // 2] = 0.0
-    return chain, draw(constraints(chain.n)), theta
+    return chain, draw(constraints(chain.n, chain.redundancy == 1)), theta
 
 
 def _moved(T: np.ndarray, offset: list[float]) -> np.ndarray:
@@ -163,11 +168,12 @@ def test_what_the_spatial_kernel_does_not_know_takes_the_numpy_backend() -> None
     panda = xjac.load_task(TASKS / "panda_pose.yaml").chain
     position = xjac.load_task(TASKS / "panda_line.yaml").chain  # 7 joints, m = 3: four freedoms
     assert spatial_kernel.encode(Optimal(Sin2()), panda) is None
-    assert spatial_kernel.encode(Optimal(JointCentering(np.zeros(7), np.ones(7))), position) is None
-    assert isinstance(
-        backend_for(position, Optimal(JointCentering(np.zeros(7), np.ones(7))), "compiled", 1), NumpyBackend
-    )
-    assert isinstance(backend_for(panda, Optimal(JointCentering(np.zeros(7), np.ones(7))), "compiled", 1), Compiled)
+    assert spatial_kernel.encode(JointHeld(7, 0.5), position) is None  # one row for four spare freedoms
+    assert spatial_kernel.encode(JointEquality((1, 2)), position) is None
+    assert isinstance(backend_for(position, Optimal(Sin2()), "compiled", 1), NumpyBackend)
+    centering = Optimal(JointCentering(np.zeros(7), np.ones(7)))
+    assert isinstance(backend_for(position, centering, "compiled", 1), Compiled)  # four spare freedoms
+    assert isinstance(backend_for(panda, centering, "compiled", 1), Compiled)
 
 
 PANDA_CONSTRAINTS = {
@@ -205,3 +211,21 @@ def test_compiled_and_numpy_plan_the_panda_pose_task_alike(which: str) -> None:
     # the orientation as rotations: at a half turn (this gripper points down) the log map's axis
     # sign is free, and round-off picks it
     assert np.max(np.abs(rotation_matrix(a.tip[:, 3:]) - rotation_matrix(b.tip[:, 3:]))) < 1e-9
+
+
+@pytest.mark.parametrize("task", ["panda_line.yaml", "iiwa_arc.yaml"])
+def test_compiled_and_numpy_plan_a_position_task_with_four_spare_freedoms_alike(task: str) -> None:
+    """A 7-joint position task (n - m = 4): the compiled kernel's null basis is numpy's, column by
+    column, so the plans agree sample by sample."""
+    problem = xjac.load_task(TASKS / task)
+    assert problem.chain.redundancy == 4
+    if not isinstance(backend_for(problem.chain, problem.constraint, "compiled", 1), Compiled):
+        pytest.skip(f"{task}: its constraint is not one the compiled kernel knows")
+    a, b = (xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy"))
+    assert a.status == b.status and a.samples == b.samples
+    assert [type(e).__name__ for e in a.events] == [type(e).__name__ for e in b.events]
+    assert all(abs(x.time - y.time) < 1e-7 for x, y in zip(a.events, b.events, strict=True))
+    assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-9
+    assert np.max(np.abs(a.residual - b.residual)) < 1e-9
+    assert np.max(np.abs(a.sigma_min_Je - b.sigma_min_Je)) < 1e-8

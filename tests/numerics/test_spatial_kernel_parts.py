@@ -1,6 +1,6 @@
 """Two pieces of the compiled spatial kernel on their own, compiled, against LAPACK:
 `_least_eigenvalue` (the certified least eigenvalue of a Gram matrix behind sigma_min(J) and
-sigma_min(J_e)) and `_null_vector` (the oriented null vector of J by Householder QR, which replaced
+sigma_min(J_e)) and `_null_basis` (the oriented null basis of J by Householder QR, which replaced
 the n cofactor determinants). Random matrices from hypothesis: spread, clustered and repeated
 eigenvalues, rank-deficient Jacobians, warm and cold starts."""
 
@@ -110,23 +110,36 @@ def test_along_a_plan_every_sample_is_certified_from_the_last() -> None:
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.sampled_from([2, 3, 5, 6]), st.integers(0, 2**32 - 1), st.sampled_from(["random", "zero_column", "near"]))
-def test_the_null_vector_is_the_cofactors_direction(m: int, seed: int, kind: str) -> None:
-    """N is unit, annihilated by J, det [J; N^T] > 0, and the normalized cofactors of a last row."""
+@given(
+    st.sampled_from([2, 3, 5, 6]),
+    st.integers(1, 3),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from(["random", "zero_column", "near", "aligned"]),
+)
+def test_the_null_basis_is_null_basis_and_the_cofactors_direction(m: int, r: int, seed: int, kind: str) -> None:
+    """B is orthonormal, annihilated by J, det [J^T B] > 0, and numpy's null_basis (LAPACK's QR)
+    column by column; with one spare freedom the normalized cofactors of a last row."""
+    from xjac.kinematics.nullspace import null_basis
+
     spatial_kernel.load()
     rng = np.random.default_rng(seed)
-    n = m + 1
+    n = m + r
     J = rng.normal(size=(m, n))
     if kind == "zero_column":
         J[:, int(rng.integers(n))] = 0.0
     elif kind == "near":  # a first column almost in the others' span
-        J[:, 0] = J[:, 1:] @ rng.normal(size=m) + 1e-6 * rng.normal(size=m)
-    N = np.empty(n)
-    spatial_kernel._null_vector(J, m, n, np.empty((n, n)), np.empty(n), N)
-    cofactors = np.array([(-1.0) ** (n - 1 + i) * np.linalg.det(np.delete(J, i, axis=1)) for i in range(n)])
+        J[:, 0] = J[:, 1:] @ rng.normal(size=n - 1) + 1e-6 * rng.normal(size=m)
+    elif kind == "aligned":  # a row of J^T already zero below its diagonal: LAPACK does not reflect it
+        J[0, 1:] = 0.0
+    B = np.empty((n, n))
+    spatial_kernel._null_basis(J, m, n, np.empty((n, n)), np.empty(n), B)
+    B = B[:, :r]
     singular = np.linalg.svd(J, compute_uv=False)
     condition = singular[0] / singular[-1]
-    assert abs(np.linalg.norm(N) - 1.0) < 1e-14
-    assert np.max(np.abs(J @ N)) < 1e-13 * singular[0] * n
-    assert np.linalg.det(np.vstack([J, N])) > 0
-    np.testing.assert_allclose(N, cofactors / np.linalg.norm(cofactors), atol=1e-14 * condition * n)
+    np.testing.assert_allclose(B.T @ B, np.eye(r), atol=1e-14 * n)
+    assert np.max(np.abs(J @ B)) < 1e-13 * singular[0] * n
+    assert np.linalg.det(np.hstack([J.T, B])) > 0
+    np.testing.assert_allclose(B, null_basis(J), atol=1e-14 * condition * n)
+    if r == 1:
+        cofactors = np.array([(-1.0) ** (n - 1 + i) * np.linalg.det(np.delete(J, i, axis=1)) for i in range(n)])
+        np.testing.assert_allclose(B[:, 0], cofactors / np.linalg.norm(cofactors), atol=1e-14 * condition * n)

@@ -259,3 +259,41 @@ def test_clearance_margin_makes_a_near_pass_a_violation(tmp_path: Path) -> None:
     [found] = report["violations"]
     assert found["kind"] == "clearance" and found["limit"] == 0.2 and "obstacle high" in found["where"]
     assert 0.0 < found["worst_value"] < 0.2 and not report["collision"]
+
+
+FULL_REACH = """name: full_reach
+mechanism:
+  links: [1.0, 1.0, 1.0]
+path:
+  segments:
+    - line: {to: [2.6327476856711183, 1.438276615812609]}
+      duration: 1.0
+initial:
+  joints: [0.5, 0.0, 0.0]
+redundancy:
+  constraints:
+    centred:
+      optimal:
+        criterion: {joint_centering: {}}
+        goal: minimize
+settings:
+  rate: 50
+  on_singularity: POLICY
+"""
+
+
+@pytest.mark.parametrize("policy", ["stop", "continue"])
+def test_a_start_at_a_kinematic_singularity_is_a_hit_not_ok(tmp_path: Path, policy: str) -> None:
+    """Found by tests/resolve/test_chain_kinds.py (CI's draw, kept here): a straight arm held at full
+    reach (a line of length zero from the start's tip) planned 'verdict: ok' with sigma_min(J) = 0
+    at every sample, where G = N^T grad g says nothing (J's null space is two-dimensional). The
+    start is a kinematic singularity: `stop` ends the plan there (exit 3), `continue` reports it."""
+    task = write(tmp_path, "full_reach.yaml", FULL_REACH.replace("POLICY", policy))
+    result = run_xjac("plan", str(task), "--no-log", "--json")
+    document = json.loads(result.stdout)
+    [hit] = [s for s in document["singularities"] if s["time"] == 0.0]
+    assert hit["kind"] == "kinematic" and hit["sigma_min_J"] < 1e-12
+    if policy == "stop":
+        assert result.returncode == 3 and document["status"] == "stopped" and not hit["passed"]
+    else:
+        assert hit["passed"] and document["samples"] == 51

@@ -1,18 +1,19 @@
-"""The compiled per-sample numerics of a spatial chain (a URDF arm) with one redundant freedom:
-Newton on [f - x; G] = 0, J_e and the diagnostics, one sample at a time in numba loops.
+"""The compiled per-sample numerics of a spatial chain (a URDF arm) with any number n - m >= 1 of
+redundant freedoms: Newton on [f - x; G] = 0, J_e and the diagnostics, one sample at a time in
+numba loops.
 
 The formulas are numpy_backend's for kinematics/spatial.py's chain, written out per sample:
 
 - product of exponentials: q_k, w_k (world joint origins and axes), the tip position p and frame R;
 - J: w_k x (p - q_k) (revolute) or w_k (prismatic), and the angular rows w_k (revolute) for a pose;
 - the task difference: p - x, and for a pose log(R R_x^T) (the SO(3) log by Shepperd's quaternion);
-- with n = m + 1 the null space of J is one unit vector N, the last column of Q in J^T = Q R
-  (Householder), oriented so that det [J; N^T] > 0 (the direction of the cofactors of a last row),
-  as null_basis orients its QR basis, so both backends have the same N;
-- Optimal: G = N . grad g and dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b) with
+- the null basis N (n, n - m): the last columns of Q in J^T = Q R by Householder reflections as
+  LAPACK makes them, the last one's sign making det [J^T N] > 0, as null_basis gives it, so both
+  backends have the same N (with n = m + 1 the direction of the cofactors of a last row);
+- Optimal: G = N^T grad g and dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b) with
   q = (J J^T + ridge)^-1 J grad g (constraints.Optimal), the task's second derivatives from the Lie
   brackets (spatial.hessian_of);
-- joint_equality and joint_held: G = theta_i - theta_j, theta_i - value.
+- joint_equality and joint_held (one spare freedom): G = theta_i - theta_j, theta_i - value.
 
 - manipulability det(M), M = J_p J_p^T of the position rows: dM and d2M from the position rows'
   first and second derivatives by the Lie brackets (spatial.hessian_of, spatial.third_of, the
@@ -87,15 +88,18 @@ def _terms(criterion: object, weight: float, n: int, out: list[tuple[int, float,
 
 
 def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
-    """The encoding of a constraint on a spatial chain with n = m + 1, or None where the compiled
-    loops do not know it (another criterion, more than one redundant freedom)."""
+    """The encoding of a constraint on a spatial chain, or None where the compiled loops do not know
+    it: another criterion, or a one-row constraint (joint_equality, a held joint) where the chain
+    has more than one redundant freedom (its J_e would not be square)."""
     n = chain.n
-    if chain.redundancy != 1:
+    if chain.redundancy < 1:
         return None
     origins, axes = np.ascontiguousarray(chain.origins, dtype=float), np.ascontiguousarray(chain.axes, dtype=float)
     revolute, tip = np.array([0.0 if p else 1.0 for p in chain.prismatic]), np.ascontiguousarray(chain.tip, dtype=float)
     pose = int(chain.m == 6)
     codes, weights, vectors = np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2, n))
+    if chain.redundancy != 1 and not isinstance(constraint, Optimal):  # one row: one spare freedom
+        return None
     if isinstance(constraint, JointEquality) and max(constraint.joints) <= n:
         ints = np.array([constraint.joints[0] - 1, constraint.joints[1] - 1], dtype=np.int64)
         return SpatialEncoded(
@@ -217,11 +221,12 @@ def _frames(c, theta, q, w, p, Rt, R, T):  # noqa: ANN001, ANN202
 
 
 def _work(n, m):  # noqa: ANN001, ANN202
-    """Scratch of one sample: q, w, p, Rt, R, T, J, difference, grad, Hess, N, F, J_e, LU, pivots,
+    """Scratch of one sample: q, w, p, Rt, R, T, J, difference, grad, Hess, the null basis N (n, n:
+    its first n - m columns), F, J_e, LU, pivots,
     the tip value, an m x m matrix and its LU, m-vectors; for manipulability H (3, n, n) of the
     position rows, M (3, 3), dM (3, 3, n), d2M of one pair (3, 3), a 3-vector, and an n-vector and
     an n x n matrix aside; for `_least_eigenvalue` two n x n matrices, the last vectors of J's and
-    J_e's Gram matrices (NaN: none yet), an n-vector and pivots; for `_null_vector` an n x n matrix
+    J_e's Gram matrices (NaN: none yet), an n-vector and pivots; for `_null_basis` an n x n matrix
     and an n-vector."""
     return (
         np.empty((n, 3)),
@@ -234,7 +239,7 @@ def _work(n, m):  # noqa: ANN001, ANN202
         np.empty(m),
         np.empty(n),
         np.empty((n, n)),
-        np.empty(n),
+        np.empty((n, n)),
         np.empty(n),
         np.empty((n, n)),
         np.empty((n, n)),
@@ -372,25 +377,27 @@ def _criterion(theta, codes, weights, vectors, J, axes, revolute, work):  # noqa
     return total
 
 
-def _null_vector(J, m, n, A, beta, N):  # noqa: ANN001, ANN202
-    """N (n,): the unit null vector of J (m x n, n = m + 1), oriented as the cofactors of a last row
-    below J are (det [J; N^T] > 0), by Householder QR of J^T = Q R (A (n, n) and beta (n,) scratch):
-    N = +-q_n, the sign that of det R det Q, each reflection's det being -1. About 450 flops, against
-    about 1,000 for the n cofactor determinants (and a third of their time, measured)."""
+def _null_basis(J, m, n, A, beta, B):  # noqa: ANN001, ANN202
+    """B[:, :n - m]: the oriented orthonormal null basis of J (m x n) that null_basis gives, the
+    last n - m columns of Q in J^T = Q R by Householder reflections as LAPACK makes them (dlarfg:
+    no reflection where a column is already zero below its diagonal), the last column's sign that
+    of det Q prod R_kk (det [J^T B] > 0; 1 where J loses rank). With n = m + 1, the direction of
+    the cofactors of a last row below J. A (n, n) and beta (n,) are scratch. About 450 flops for a
+    7-joint pose task, against about 1,000 for the n cofactor determinants it replaced."""
     for i in range(n):
         for j in range(m):
             A[i, j] = J[j, i]
     sign = 1.0
     for j in range(m):  # the reflector of column j: v = x - alpha e_j stored in A[j:, j]
-        norm = 0.0
-        for i in range(j, n):
-            norm += A[i, j] * A[i, j]
-        norm = math.sqrt(norm)
-        if norm == 0.0:  # a zero column: J has lower rank, no reflection (R_jj = 0: det 0)
+        below = 0.0
+        for i in range(j + 1, n):
+            below += A[i, j] * A[i, j]
+        if below == 0.0:  # nothing to reflect: R_jj = x_j (its sign counts; 0: J loses rank)
             beta[j] = 0.0
+            sign = 0.0 if A[j, j] == 0.0 else (sign if A[j, j] > 0.0 else -sign)
             continue
-        alpha = -math.copysign(norm, A[j, j])
-        if A[j, j] < 0.0:  # det R det Q's factor: alpha_j times -1 (one reflection)
+        alpha = -math.copysign(math.sqrt(below + A[j, j] * A[j, j]), A[j, j])
+        if A[j, j] < 0.0:  # R_jj = alpha times det H_j = -1
             sign = -sign
         A[j, j] -= alpha
         size = 0.0
@@ -404,22 +411,21 @@ def _null_vector(J, m, n, A, beta, N):  # noqa: ANN001, ANN202
             t *= beta[j]
             for i in range(j, n):
                 A[i, col] -= t * A[i, j]
+    if sign == 0.0:
+        sign = 1.0
+    for c in range(n - m):  # B[:, c] = H_0 ... H_(m-1) e_(m+c)
+        for i in range(n):
+            B[i, c] = 0.0
+        B[m + c, c] = 1.0
+        for j in range(m - 1, -1, -1):
+            t = 0.0
+            for i in range(j, n):
+                t += A[i, j] * B[i, c]
+            t *= beta[j]
+            for i in range(j, n):
+                B[i, c] -= t * A[i, j]
     for i in range(n):
-        N[i] = 0.0
-    N[n - 1] = 1.0
-    for j in range(m - 1, -1, -1):  # q_n = H_0 ... H_(m-1) e_n
-        t = 0.0
-        for i in range(j, n):
-            t += A[i, j] * N[i]
-        t *= beta[j]
-        for i in range(j, n):
-            N[i] -= t * A[i, j]
-    norm = 0.0
-    for i in range(n):
-        norm += N[i] * N[i]
-    norm = sign / max(math.sqrt(norm), TINY)
-    for i in range(n):
-        N[i] *= norm
+        B[i, n - m - 1] *= sign
 
 
 def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
@@ -477,11 +483,12 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
                 Je[m, ints[1]] = -1.0 / scale[m]
         return 0.0
     g = _criterion(theta, codes, weights, vectors, J, w, revolute, work)
-    _null_vector(J, m, n, work[34], work[35], N)
-    G = 0.0
-    for i in range(n):
-        G += N[i] * grad[i]
-    F[m] = G / scale[m]
+    _null_basis(J, m, n, work[34], work[35], N)
+    for c in range(n - m):  # G = N^T grad g
+        G = 0.0
+        for i in range(n):
+            G += N[i, c] * grad[i]
+        F[m + c] = G / scale[m + c]
     if not want_jacobian:
         return g
     trace = 0.0
@@ -512,11 +519,12 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
                 c1 = w[l, 2] * w[i, 0] - w[l, 0] * w[i, 2]
                 c2 = w[l, 0] * w[i, 1] - w[l, 1] * w[i, 0]
                 hess[i, l] -= mq[3] * c0 + mq[4] * c1 + mq[5] * c2
-    for l in range(n):  # noqa: E741
-        s = 0.0
-        for i in range(n):
-            s += N[i] * hess[i, l]
-        Je[m, l] = s / scale[m]
+    for c in range(n - m):  # dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b)
+        for l in range(n):  # noqa: E741
+            s = 0.0
+            for i in range(n):
+                s += N[i, c] * hess[i, l]
+            Je[m + c, l] = s / scale[m + c]
     return g
 
 
@@ -618,8 +626,12 @@ def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
             tip[k, 3 + i] = tipv[3 + i]
             s += (diff[3 + i] * reach) ** 2
     tip_error[k] = math.sqrt(s)
-    residual[k] = abs(F[m] * scale[m])
-    relative[k] = abs(F[m])
+    s, worst = 0.0, 0.0
+    for i in range(m, n):  # |G| and max_i |G_i| / scale_i
+        s += (F[i] * scale[i]) ** 2
+        worst = max(worst, abs(F[i]))
+    residual[k] = math.sqrt(s)
+    relative[k] = worst
     for i in range(n):
         rhs[i] = velocity[k, i] / scale[i] if i < m else 0.0
     det_Je[k] = _robust_solve(Je, rhs, x, LU, piv)
@@ -833,7 +845,10 @@ def _check_range(c, lo, hi, theta, targets, tip_error, relative):  # noqa: ANN00
             for i in range(3):
                 s += (diff[3 + i] * reach) ** 2
         tip_error[k] = math.sqrt(s)
-        relative[k] = abs(F[m])
+        worst = 0.0
+        for i in range(m, n):
+            worst = max(worst, abs(F[i]))
+        relative[k] = worst
 
 
 def system(c, theta, target):  # noqa: ANN001, ANN201
@@ -856,7 +871,7 @@ _COMPILED = (
     "_cholesky_holds",
     "_rayleigh",
     "_normalize",
-    "_null_vector",
+    "_null_basis",
 )
 # compiled once and called, not inlined into each driver: inlined, the drivers took minutes to compile
 _CALLED = ("_manipulability", "_system", "_record", "_least_eigenvalue", "_rayleigh_iteration")

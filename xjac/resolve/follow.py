@@ -19,7 +19,7 @@ from xjac.paths import PathSegment
 from xjac.problem import Problem
 from xjac.resolve.backends import backend_of
 from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
-from xjac.resolve.passage import damped_passage
+from xjac.resolve.passage import damped_passage, project_tip
 from xjac.resolve.piece import Piece
 from xjac.resolve.sampling import correct, correct_measured, predict
 from xjac.singularities.measures import continuation_test, kind_of
@@ -148,7 +148,7 @@ def follow_segment(
             piece.events.append(passage_event(problem, t_from, float(t[len(thetas) - 1]), back is not None))
         done = len(thetas)
         if back is None:
-            return piece, thetas[-1] if len(thetas) else theta
+            return piece, _at_end(problem, segment, thetas[-1] if len(thetas) else theta)
         theta, u_from = back[:-1], float(back[-1])
     while True:
         found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
@@ -189,19 +189,39 @@ def follow_segment(
             piece.events.append(passage_event(problem, t_hit, float(t[done + len(thetas) - 1]), back is not None))
         done += len(thetas)
         if back is None:
-            return piece, thetas[-1] if len(thetas) else last.theta
+            return piece, _at_end(problem, segment, thetas[-1] if len(thetas) else last.theta)
         theta, u_from = back[:-1], float(back[-1])
 
 
+def _at_end(problem: Problem, segment: PathSegment, theta: FloatArray) -> FloatArray:
+    """A passage's last sample carried to the segment's end (u = 1) with the tip on the path there
+    (minimum-norm Newton, the self-motion left as it is): the next segment starts from where the path
+    is at its start, not from where it was at the last sample before it (a hold after a passage that
+    had not landed kept the tip 5 to 14 mm off for the whole hold)."""
+    return project_tip(problem.chain, theta, segment.geometry.point(np.array(1.0)))
+
+
+def _off_branch(problem: Problem, segment: PathSegment, theta: FloatArray) -> bool:
+    """Whether theta is off G = 0 (or off the tip's place) at the start of a segment: a passage that
+    had not landed when the previous segment ended."""
+    branch = Branch(problem.chain, problem.constraint, segment.geometry, backend_of(problem, problem.constraint))
+    residual = branch.residual(Kinematics(problem.chain, theta), np.array(0.0))
+    return float(np.max(np.abs(residual))) > problem.settings.tolerance
+
+
 def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray, t0: float = 0.0) -> Piece:
-    """The extended Jacobian over the path, segment by segment, from theta at time t0 (<= t[0])."""
+    """The extended Jacobian over the path, segment by segment, from theta at time t0 (<= t[0]). A
+    hold repeats its start, except after a passage that had not landed: there the passage goes on,
+    the tip held (follow_segment)."""
     whole = Piece()
     index = problem.path.segment_of(t)
     for k, segment in enumerate(problem.path.segments):
         times = t[index == k]
         if times.size == 0 or segment.t1 < t0:
             continue
-        if not segment.moves:
+        if not segment.moves and not (
+            problem.settings.on_singularity == "continue" and _off_branch(problem, segment, theta)
+        ):
             whole.add(np.repeat(theta[None, :], times.size, axis=0), np.zeros((times.size, theta.size)))
             continue
         u_from = float(segment.parameter(np.array(max(t0, segment.t0)))[0])

@@ -14,7 +14,8 @@ from dataclasses import replace
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Event, ViolationFound
+from xjac.events import Event, SingularityHit, ViolationFound, singularity_hit
+from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.disks import Approach, approaches
 from xjac.paths import sample_times
 from xjac.problem import Problem
@@ -29,6 +30,7 @@ from xjac.resolve.switch import plan_with_switching
 from xjac.resolve.timing import timed, timing_violations
 from xjac.resolve.verdict import violations
 from xjac.run import Run
+from xjac.singularities.measures import measures
 
 
 def plan(problem: Problem) -> Run:
@@ -39,7 +41,14 @@ def plan(problem: Problem) -> Run:
     """
     theta0, start_events = solve_start(problem)
     t = sample_times(problem.path.duration, problem.settings.rate)
-    piece, names = _follow(problem, theta0, t)
+    singular = singular_start(problem, theta0)
+    if singular is not None and not singular.passed:  # `stop`: the plan ends at its start
+        piece, names = Piece(), None
+        piece.add(theta0[None, :])
+        piece.stopped = True
+    else:
+        piece, names = _follow(problem, theta0, t)
+    start_events = start_events + ([] if singular is None else [singular])
     if not piece.theta:
         piece.add(theta0[None, :])
     found, measured_count = measured(problem, t[: piece.count], piece.joints(problem.chain.n)), piece.count
@@ -55,6 +64,34 @@ def plan(problem: Problem) -> Run:
     if problem.obstacles and run.samples < measured_count:  # cut short after measuring (a stop): measure its samples
         found = measured(problem, run.t, run.theta)
     return judged(problem, timed(problem, replace(run, approaches=found)))
+
+
+def singular_start(problem: Problem, theta0: FloatArray) -> SingularityHit | None:
+    """A kinematic singularity at the start (sigma_min(J), row-scaled, at most the singularity
+    threshold), as a hit at t = 0: the null space of J is larger there than the constraint has rows,
+    so G = N^T grad g says nothing of optimality (a straight arm held at full reach planned
+    'verdict: ok' with sigma_min(J) = 0 at every sample). Passed on `continue`, the plan's end on
+    `stop`. None for a regular start, and for the other methods (they do not use G)."""
+    if problem.method != "extended_jacobian":
+        return None
+    kin = Kinematics(problem.chain, theta0[None, :])
+    found = measures(problem.constraint, kin)
+    s_j = float(found["sigma_min_J"][0])
+    if s_j > problem.settings.singularity_threshold:
+        return None
+    return singularity_hit(
+        0.0,
+        "kinematic",
+        "near",
+        theta0,
+        kin.tip[0],
+        s_j,
+        float(found["sigma_min_Je"][0]),
+        problem.active,
+        problem.settings.on_singularity != "stop",
+        where="at the start",
+        dimension=problem.chain.dimension,
+    )
 
 
 def measured(problem: Problem, t: FloatArray, theta: FloatArray) -> tuple[Approach, ...]:
