@@ -66,18 +66,23 @@ def plan(problem: Problem) -> Run:
     return judged(problem, timed(problem, replace(run, approaches=found)))
 
 
+#: row-scaled sigma_min(J) at which J has lost rank to round-off: the null basis is round-off's
+RANK_LOST = 1e-8
+
+
 def singular_start(problem: Problem, theta0: FloatArray) -> SingularityHit | None:
-    """A kinematic singularity at the start (sigma_min(J), row-scaled, at most the singularity
-    threshold), as a hit at t = 0: the null space of J is larger there than the constraint has rows,
-    so G = N^T grad g says nothing of optimality (a straight arm held at full reach planned
-    'verdict: ok' with sigma_min(J) = 0 at every sample). Passed on `continue`, the plan's end on
-    `stop`. None for a regular start, and for the other methods (they do not use G)."""
+    """A start where J has lost rank (row-scaled sigma_min(J) at most RANK_LOST), as a kinematic
+    hit at t = 0: J's null space is larger there than the constraint has rows and its basis is
+    round-off's, so G = N^T grad g says nothing of optimality (a straight arm held at full reach
+    planned 'verdict: ok' with sigma_min(J) = 0 at every sample). Passed on `continue`, the plan's
+    end on `stop`. A start merely near a singularity (J ill-conditioned, G still defined) is planned
+    as any other. None for a regular start, and for the other methods (they do not use G)."""
     if problem.method != "extended_jacobian":
         return None
     kin = Kinematics(problem.chain, theta0[None, :])
     found = measures(problem.constraint, kin)
     s_j = float(found["sigma_min_J"][0])
-    if s_j > problem.settings.singularity_threshold:
+    if s_j > RANK_LOST:
         return None
     return singularity_hit(
         0.0,
