@@ -64,9 +64,14 @@ class ReferenceTask:
     duration: float
     threshold: float = 1e-3
 
-    def criterion(self, theta: np.ndarray) -> np.ndarray:
-        """g at configurations (m, n)."""
-        crit = self.constraint["optimal"]["criterion"]
+    def criterion(self, theta: np.ndarray, crit: dict[str, Any] | None = None) -> np.ndarray:
+        """g at configurations (m, n) (of `crit`, or the task's criterion)."""
+        crit = self.constraint["optimal"]["criterion"] if crit is None else crit
+        if "sum" in crit:
+            return sum(
+                term["weight"] * self.criterion(theta, {k: v for k, v in term.items() if k != "weight"})
+                for term in crit["sum"]
+            )
         if "sin2" in crit:
             return np.sum(np.sin(theta[..., 1:]) ** 2, axis=-1)
         if "manipulability" in crit:

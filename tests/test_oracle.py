@@ -119,8 +119,8 @@ def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> 
 
 
 @st.composite
-def oracle_tasks(draw: st.DrawFn) -> tuple[dict[str, Any], Any, Any]:
-    n = draw(st.integers(3, 6))
+def oracle_tasks(draw: st.DrawFn, only: str | None = None) -> tuple[dict[str, Any], Any, Any]:
+    n = draw(st.integers(3, 6) if only is None else st.integers(4, 6))
     links = [round(draw(st.floats(0.3, 1.5)), 3) for _ in range(n)]
     reach = sum(links)
     core = max(0.0, 2 * max(links) - reach)
@@ -139,17 +139,24 @@ def oracle_tasks(draw: st.DrawFn) -> tuple[dict[str, Any], Any, Any]:
         segment = {"arc": {"center": [0.0, 0.0], "angle": angle}, "duration": duration}
         point, velocity = _arc(start, angle, duration)
     kinds = (
-        ["joint_equality", "tip_normal_through", "sin2", "manipulability", "centering"]
+        ["joint_equality", "tip_normal_through", "sin2", "manipulability", "centering", "sum"]
         if n == 3
-        else ["stack", "sin2", "manipulability", "centering"]
+        else ["stack", "sin2", "manipulability", "centering", "sum"]
     )
-    kind = draw(st.sampled_from(kinds))
+    kind = only or draw(st.sampled_from(kinds))
     if kind == "joint_equality":
         constraint: dict[str, Any] = {"joint_equality": {"joints": [2, 3]}}
     elif kind == "tip_normal_through":
         constraint = {"tip_normal_through": {"point": [reach * 0.9, 0.0]}}
     elif kind == "stack":
         constraint = {"stack": [{"joint_equality": {"joints": [k + 2, k + 3]}} for k in range(n - 2)]}
+    elif kind == "sum":  # a weighted sum of criteria (the audit's n = 6 branch jump had one)
+        center = [round(draw(st.floats(-1, 1)), 3) for _ in range(n)]
+        terms = [
+            {"weight": round(draw(st.floats(0.2, 1.0)), 3), "sin2": {}},
+            {"weight": round(draw(st.floats(0.05, 0.5)), 3), "joint_centering": {"center": center, "width": [1.0] * n}},
+        ]
+        constraint = {"optimal": {"criterion": {"sum": terms}, "goal": "minimize"}}
     elif kind == "centering":
         center = [round(draw(st.floats(-1, 1)), 3) for _ in range(n)]
         constraint = {
@@ -177,6 +184,25 @@ def oracle_tasks(draw: st.DrawFn) -> tuple[dict[str, Any], Any, Any]:
 @given(case=oracle_tasks())
 def test_xjac_matches_an_independent_reference_on_random_tasks(tmp_path: Path, case: Any) -> None:
     task, point, velocity = case
+    constraint = task["redundancy"]["constraints"]["c"]
+    event(
+        f"n = {len(task['mechanism']['links'])}, {next(iter(constraint.get('optimal', {}).get('criterion', constraint)))}"
+    )
+    event(compare(tmp_path, task, point, velocity))
+
+
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(case=oracle_tasks("sum"))
+def test_sums_of_criteria_on_four_to_six_links_match_the_reference(tmp_path: Path, case: Any) -> None:
+    """The audit's branch jump came from n = 6 with a sum of criteria and `stop`: the draws above
+    rarely hold one, so these hold nothing else (sin2 plus centering, weights drawn, n = 4 to 6)."""
+    task, point, velocity = case
+    event(f"n = {len(task['mechanism']['links'])}")
     event(compare(tmp_path, task, point, velocity))
 
 

@@ -56,17 +56,19 @@ def test_every_traced_node_solves_h_and_hits_are_singular(start: np.ndarray, end
     assert sum(hit.node.sigma_min_Je < 1e-8 for hit in located) >= len(located) - 1
 
 
-@pytest.mark.xfail(strict=True, reason="known defect, open: a path grazing the base chatters (1,579 hits)")
+@pytest.mark.xfail(strict=True, reason="known defect, open: a path grazing the base chatters (100 hits, then lost)")
 def test_a_path_grazing_the_base_locates_its_crossings() -> None:
     """Found by the property test above in CI (2026-12-23): a path 1e-5 from the base, where the
-    preimages of theta2 = theta3 form a continuum. The trace reports 1,579 exact hits and none is
-    located to sigma_min(J_e) < 1e-8. Kept as a strict xfail so that the defect stays visible and the
-    fix shows (this test then passes, and strict makes that an error until the mark is removed)."""
+    preimages of theta2 = theta3 form a continuum. The trace reported 1,579 exact hits in 3 minutes
+    and none is located to sigma_min(J_e) < 1e-8; it now gives up after MAX_HITS (ended 'lost', in
+    seconds). Kept as a strict xfail so that the defect stays visible and the fix shows (this test
+    then passes, and strict makes that an error until the mark is removed)."""
     start, end = np.array([0.0, -1.1589991]), np.array([-1e-05, 1.0683055101773404])
     found = _branch_from(start, end)
     assert found is not None
     branch, theta = found
     result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=False)
+    assert result.ended != "lost"  # bounded: it gives up after MAX_HITS (the defect, still open)
     located = [hit for hit in result.hits if hit.exact]
     assert sum(hit.node.sigma_min_Je < 1e-8 for hit in located) >= len(located) - 1
 
@@ -80,3 +82,16 @@ def test_the_straight_reference_line_is_traced_to_its_end_without_hits() -> None
     assert result.ended == "complete" and result.hits == []
     assert result.nodes[-1].u >= 1.0 - 1e-12
     assert np.all(np.diff([node.u for node in result.nodes]) > 0)
+
+
+def test_a_path_grazing_the_base_ends_lost_in_bounded_time() -> None:
+    """The grazing path of the xfail above: the trace stops after MAX_HITS singular points with
+    'lost' (the planner then reports a lost event and exit 3) instead of chattering for minutes."""
+    from xjac.resolve.continuation import MAX_HITS
+
+    start, end = np.array([0.0, -1.1589991]), np.array([-1e-05, 1.0683055101773404])
+    found = _branch_from(start, end)
+    assert found is not None
+    branch, theta = found
+    result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=False)
+    assert result.ended == "lost" and MAX_HITS < len(result.hits) <= MAX_HITS + 2

@@ -48,6 +48,7 @@ MIN_STEP = 1e-9
 CORRECTOR_TOLERANCE = 1e-12  # on the row-scaled residual (scale.py): units-free, above round-off
 ARC_TOLERANCE = 1e-14
 MAX_NODES = 20_000  # continuation steps per segment: a branch that needs more is reported lost
+MAX_HITS = 100  # singular points on one segment: beyond, det J_e is changing sign by round-off (lost)
 
 
 @dataclass(frozen=True, eq=False)
@@ -348,7 +349,8 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
     """Follow the branch from `start` to u = 1, locating every singular point on the way.
 
     Stops at a fold (the branch cannot go on in u), at any hit when `stop_at_hits`, or when the
-    step size falls below MIN_STEP ('lost', reported as a hit at the last node). A stretch
+    step size falls below MIN_STEP, the steps exceed MAX_NODES or the hits MAX_HITS ('lost',
+    reported as a hit at the last node). A stretch
     where sigma_min(J_e) stays below `threshold` without det J_e changing sign is reported once,
     at its least sigma_min(J_e).
     """
@@ -360,6 +362,8 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
         steps += 1
         if steps > MAX_NODES:
             return _lost(result, node, threshold, f"more than {MAX_NODES} continuation steps on one segment")
+        if len(result.hits) > MAX_HITS:  # a path grazing the base gave 1,579, none of them singular, in 3 min
+            return _lost(result, node, threshold, f"more than {MAX_HITS} singular points on one segment")
         landing = node.tangent[-1] > 0 and node.u + h * node.tangent[-1] >= 1.0
         found = _final_step(branch, node) if landing else None
         predicted = None  # the final step lands on u = 1 from its own prediction: no drift test
