@@ -715,40 +715,16 @@ def _normalize(y, s, v):  # noqa: ANN001, ANN202
     return True
 
 
-def _rayleigh_iteration(G, s, rho, v, y, W, piv, tol):  # noqa: ANN001, ANN202
-    """Rayleigh quotient iteration from the unit v (s,) and its quotient rho: (G - rho I) y = v by LU
-    with partial pivoting, v = y / |y|, at most four times (cubic: two or three suffice); the last
-    quotient, v its vector."""
+def _rayleigh_iteration(G, s, rho, v, y, W, LU, piv, tol):  # noqa: ANN001, ANN202
+    """Rayleigh quotient iteration from the unit v (s,) and its quotient rho: (G - rho I) y = v by
+    kernel's LU with partial pivoting (W and LU scratch), v = y / |y|, at most four times (cubic: two
+    or three suffice); the last quotient, v its vector. A zero pivot (rho an eigenvalue to round-off,
+    or G = 0) leaves y short or zero: the iteration stops there and the certificate decides."""
     for _ in range(4):
         for i in range(s):
-            piv[i] = i
             for j in range(s):
                 W[i, j] = G[i, j] - (rho if i == j else 0.0)
-        for j in range(s):
-            best, row = abs(W[j, j]), j
-            for i in range(j + 1, s):
-                if abs(W[i, j]) > best:
-                    best, row = abs(W[i, j]), i
-            if row != j:
-                for c in range(s):
-                    W[j, c], W[row, c] = W[row, c], W[j, c]
-                piv[j], piv[row] = piv[row], piv[j]
-            if W[j, j] == 0.0:  # rho is an eigenvalue to round-off (G = 0 too: tol = 0)
-                W[j, j] = max(tol, TINY)
-            for i in range(j + 1, s):
-                W[i, j] /= W[j, j]
-                for c in range(j + 1, s):
-                    W[i, c] -= W[i, j] * W[j, c]
-        for i in range(s):
-            t = v[piv[i]]
-            for c in range(i):
-                t -= W[i, c] * y[c]
-            y[i] = t
-        for i in range(s - 1, -1, -1):
-            t = y[i]
-            for c in range(i + 1, s):
-                t -= W[i, c] * y[c]
-            y[i] = t / W[i, i]
+        _lu_solve(W[:s, :s], v[:s], y[:s], LU[:s, :s], piv[:s])
         if not _normalize(y, s, v):
             break
         quotient = _rayleigh(G, s, v)
@@ -772,7 +748,7 @@ def _least_eigenvalue(G, s, trace, scratch):  # noqa: ANN001, ANN202
     L, W, v, y, piv = scratch
     tol = 8.0 * s * 2.220446049250313e-16 * trace
     if v[0] == v[0]:
-        rho = _rayleigh_iteration(G, s, _rayleigh(G, s, v), v, y, W, piv, tol)
+        rho = _rayleigh_iteration(G, s, _rayleigh(G, s, v), v, y, W, L, piv, tol)
         if _cholesky_holds(G, s, rho - tol, L):
             return max(rho, 0.0)
     if _cholesky_holds(G, s, 0.0, L):
@@ -791,7 +767,7 @@ def _least_eigenvalue(G, s, trace, scratch):  # noqa: ANN001, ANN202
                 y[i] = t / L[i, i]
             if not _normalize(y, s, v):
                 break
-        rho = _rayleigh_iteration(G, s, _rayleigh(G, s, v), v, y, W, piv, tol)
+        rho = _rayleigh_iteration(G, s, _rayleigh(G, s, v), v, y, W, L, piv, tol)
         if _cholesky_holds(G, s, rho - tol, L):
             return max(rho, 0.0)
     v[0] = math.nan
@@ -880,6 +856,7 @@ _PARALLEL = ("correct", "diagnose", "check")
 _ENTRY = ("correct", "diagnose", "check", "system")
 _STATE: dict[str, Any] = {}
 _robust_solve: Any = None  # kernel's compiled robust LU solve, set by load()
+_lu_solve: Any = None  # kernel's compiled LU solve with partial pivoting, set by load()
 
 
 def load() -> dict[str, Any] | None:
@@ -895,6 +872,7 @@ def load() -> dict[str, Any] | None:
 
     module = globals()
     module["_robust_solve"] = kernel._robust_solve  # compiled by kernel.load()
+    module["_lu_solve"] = kernel._lu_solve
     for name in _CALLED:
         module[name] = numba.njit(cache=True, nogil=True)(module[name])
     for name in _COMPILED:
