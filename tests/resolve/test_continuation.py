@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
@@ -33,10 +32,11 @@ points = st.tuples(st.floats(-2.6, 2.6), st.floats(-2.6, 2.6)).map(np.array).fil
 @given(points, points)
 @example(np.array([0.0, -1.0]), np.array([-5.96046448e-08, 6.23046875e-01]))  # found: the corrector could not
 # reach a trial point of the bounded minimization (it must end the search, not feed inf to scipy); the
-# same trace has two singular points 1.4e-3 apart in u
+# same trace had two singular points 1.4e-3 apart in u (both were steps onto a nearby branch: it now
+# has one near hit, sigma_min(J_e) = 1.2e-8)
 @example(np.array([0.0, -1.0]), np.array([0.0078125, 1.0]))  # found: a path 0.004 from the base (where the
-# preimages form a continuum) crosses det J_e = 0 so steeply that the crossing is located only to
-# sigma_min(J_e) = 0.013 (the same in the code before this session): a known limit, kept visible here
+# preimages form a continuum) had a 'crossing' located only to sigma_min(J_e) = 0.013: a step onto the
+# next branch, 0.004 away; the trace now stays on its own and has no hit
 def test_every_traced_node_solves_h_and_hits_are_singular(start: np.ndarray, end: np.ndarray) -> None:
     found = _branch_from(start, end)
     if found is None:
@@ -50,27 +50,46 @@ def test_every_traced_node_solves_h_and_hits_are_singular(start: np.ndarray, end
     for hit in result.hits:  # every touch lies where J_e (row-scaled) is singular by the planner's threshold
         assert hit.exact or hit.node.sigma_min_Je < 1e-3
     located = [hit for hit in result.hits if hit.exact]
-    # a crossing is usually located to round-off; next to another singular point (the example below:
-    # a touch at u = 0.6146 and a crossing at u = 0.6160) the corrector cannot reach every trial point
-    # and the crossing is located only to sigma_min(J_e) = 4.4e-5
-    assert sum(hit.node.sigma_min_Je < 1e-8 for hit in located) >= len(located) - 1
+    # a crossing is located to round-off (a sign change located no better is retried as a jump, and
+    # reported only where the step is below JUMP_FLOOR)
+    assert all(hit.node.sigma_min_Je < 1e-7 for hit in located)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect, open: a path grazing the base chatters (100 hits, then lost)")
 def test_a_path_grazing_the_base_locates_its_crossings() -> None:
     """Found by the property test above in CI (2026-12-23): a path 1e-5 from the base, where the
-    preimages of theta2 = theta3 form a continuum. The trace reported 1,579 exact hits in 3 minutes
-    and none is located to sigma_min(J_e) < 1e-8; it now gives up after MAX_HITS (ended 'lost', in
-    seconds). Kept as a strict xfail so that the defect stays visible and the fix shows (this test
-    then passes, and strict makes that an error until the mark is removed)."""
+    preimages of theta2 = theta3 form a continuum and the branches of H = 0 pass 1e-5 apart. The
+    trace stepped from one onto the next and reported each step's sign change of det J_e as a
+    crossing: 1,579 of them in 3 minutes, none located to sigma_min(J_e) < 1e-8. A sign change whose
+    located point is not singular is now a step retried shorter, and the trace stays on its branch."""
     start, end = np.array([0.0, -1.1589991]), np.array([-1e-05, 1.0683055101773404])
     found = _branch_from(start, end)
     assert found is not None
     branch, theta = found
     result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=False)
-    assert result.ended != "lost"  # bounded: it gives up after MAX_HITS (the defect, still open)
+    assert result.ended == "complete"
     located = [hit for hit in result.hits if hit.exact]
     assert sum(hit.node.sigma_min_Je < 1e-8 for hit in located) >= len(located) - 1
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(st.floats(-9.0, -3.0), st.sampled_from([-1.0, 1.0]))
+def test_paths_grazing_the_base_stay_on_one_branch(exponent: float, side: float) -> None:
+    """Lines passing d = 1e-9 to 1e-3 from the base of the closed chain, on either side. The branches
+    of H = 0 there are separate S-curves, d apart where theta1 turns, and det J_e keeps one sign along
+    each (it alternates from one to the next): so the trace keeps det J_e's sign at every node, turns
+    theta1 by pi (clockwise for d > 0, where the tip passes the base on its right) and ends complete,
+    with at most one near hit (sigma_min(J_e) about 0.16 d, where theta1 turns fastest)."""
+    d = side * 10.0**exponent
+    start, end = np.array([0.0, -1.1589991]), np.array([-d, 1.0683055101773404])
+    found = _branch_from(start, end)
+    assert found is not None
+    branch, theta = found
+    result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=False)
+    assert result.ended == "complete" and result.nodes[-1].u >= 1.0 - 1e-12
+    assert len({np.sign(node.det_Je) for node in result.nodes}) == 1
+    assert all(not hit.exact and hit.node.sigma_min_Je < 1e-3 for hit in result.hits) and len(result.hits) <= 1
+    turn = result.nodes[-1].theta[0] - result.nodes[0].theta[0]
+    assert abs(turn + np.sign(d) * np.pi) < 0.1  # the far ends are not symmetric about the base: 0.03 off pi
 
 
 def test_the_straight_reference_line_is_traced_to_its_end_without_hits() -> None:
@@ -82,16 +101,3 @@ def test_the_straight_reference_line_is_traced_to_its_end_without_hits() -> None
     assert result.ended == "complete" and result.hits == []
     assert result.nodes[-1].u >= 1.0 - 1e-12
     assert np.all(np.diff([node.u for node in result.nodes]) > 0)
-
-
-def test_a_path_grazing_the_base_ends_lost_in_bounded_time() -> None:
-    """The grazing path of the xfail above: the trace stops after MAX_HITS singular points with
-    'lost' (the planner then reports a lost event and exit 3) instead of chattering for minutes."""
-    from xjac.resolve.continuation import MAX_HITS
-
-    start, end = np.array([0.0, -1.1589991]), np.array([-1e-05, 1.0683055101773404])
-    found = _branch_from(start, end)
-    assert found is not None
-    branch, theta = found
-    result = trace(branch, start_node(branch, theta, 0.0), 1e-3, stop_at_hits=False)
-    assert result.ended == "lost" and MAX_HITS < len(result.hits) <= MAX_HITS + 2

@@ -48,6 +48,10 @@ MIN_STEP = 1e-9
 CORRECTOR_TOLERANCE = 1e-12  # on the row-scaled residual (scale.py): units-free, above round-off
 ARC_TOLERANCE = 1e-14
 MAX_NODES = 20_000  # continuation steps per segment: a branch that needs more is reported lost
+#: a sign change of det J_e whose located point has sigma_min(J_e) (row-scaled) above this is not a
+#: crossing but a step onto another branch, retried shorter down to JUMP_FLOOR (below, it is reported)
+UNLOCATED = 1e-7
+JUMP_FLOOR = 1e-7
 MAX_HITS = 100  # singular points on one segment: beyond, det J_e is changing sign by round-off (lost)
 
 
@@ -383,6 +387,12 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
             in_stretch, reported = True, False
         if node.det_Je != 0.0 and np.sign(new.det_Je) != np.sign(node.det_Je):
             located = localize(branch, node, new)
+            if located.sigma_min_Je > UNLOCATED and h > JUMP_FLOOR:
+                # det J_e changes sign across the step but no point between has a singular J_e: the
+                # step crossed onto a nearby branch (a path grazing the base of the closed chain has
+                # branches 1e-5 apart, and 1,579 such 'crossings' were reported): retry shorter
+                h = 0.5 * min(h, (1.0 - node.u) / node.tangent[-1] if landing else h)
+                continue
             fold = bool(new.tangent[-1] < 0.0)
             if result.hits and abs(result.hits[-1].node.u - located.u) < 1e-6:
                 result.hits[-1] = Hit(located, fold=fold, exact=True)  # the touch just reported is this crossing
