@@ -12,7 +12,7 @@ import { loadDecompressHandlers } from "@mcap/support";
 import Ajv from "ajv";
 import foxgloveSchemas from "@foxglove/schemas/jsonschema.js";
 
-const REQUIRED_TOPICS = ["/joint_states", "/xjac/state", "/xjac/events", "/log", "/tf", "/scene"];
+const REQUIRED_TOPICS = ["/joint_states", "/xjac/state", "/xjac/events", "/log", "/tf", "/tf_static", "/scene"];
 
 function files(args) {
   const out = [];
@@ -71,6 +71,7 @@ async function check(path, decompressHandlers) {
     for (const topic of REQUIRED_TOPICS) if (!counts[topic] && !optional(topic)) {
       failures.push(`missing topic ${topic}`);
     }
+    if (counts["/tf_static"] > 1) failures.push(`/tf_static has ${counts["/tf_static"]} messages, not one`);
     const attachments = [];
     for await (const attachment of reader.readAttachments()) attachments.push(attachment.name);
     for (const name of ["task.yaml", "task.resolved.json"]) {

@@ -43,6 +43,7 @@ def test_every_sample_run_validates_in_node() -> None:
     for result in results:
         assert result["failures"] == []
         assert result["messages"]["/joint_states"] == result["messages"]["/tf"] > 0
+        assert result["messages"]["/tf_static"] == 1
 
 
 @pytest.mark.interop
@@ -71,6 +72,7 @@ def test_a_spatial_log_validates_in_node(name: str, tmp_path: Path) -> None:
     code, [result] = validate(out)
     assert code == 0 and result["failures"] == []
     assert result["messages"]["/joint_states"] == result["messages"]["/tf"] > 100
+    assert result["messages"]["/tf_static"] == 1
 
 
 @pytest.mark.interop

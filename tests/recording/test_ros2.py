@@ -48,9 +48,10 @@ def test_every_message_of_every_topic_deserializes_and_equals_the_json_log(tmp_p
     got: dict[str, list] = {}
     with Reader(bag) as reader:
         topics = {c.topic: c for c in reader.connections}
-        assert set(topics) == {"/joint_states", "/tf", "/robot_description", "/joint_trajectory"}
-        qos = topics["/robot_description"].ext.offered_qos_profiles[0]
-        assert qos.durability.name == "TRANSIENT_LOCAL" and qos.reliability.name == "RELIABLE"
+        assert set(topics) == {"/joint_states", "/tf", "/tf_static", "/robot_description", "/joint_trajectory"}
+        for latched in ("/robot_description", "/tf_static"):
+            qos = topics[latched].ext.offered_qos_profiles[0]
+            assert qos.durability.name == "TRANSIENT_LOCAL" and qos.reliability.name == "RELIABLE"
         for connection, _, raw in reader.messages():
             got.setdefault(connection.topic, []).append(store.deserialize_cdr(raw, connection.msgtype))
     n = len(states[0]["position"])
@@ -63,9 +64,16 @@ def test_every_message_of_every_topic_deserializes_and_equals_the_json_log(tmp_p
             and ros.header.stamp.nanosec == logged["timestamp"]["nsec"]
         )
     frames = got["/tf"][5].transforms
-    assert [f.child_frame_id for f in frames] == ["base"] + [f"link{k + 1}" for k in range(n)] + ["tip"]
+    assert [f.child_frame_id for f in frames] == [f"link{k + 1}" for k in range(n)]
     angle = states[5]["position"][1]
-    assert math.isclose(frames[2].transform.rotation.z, math.sin(angle / 2), abs_tol=1e-15)
+    assert math.isclose(frames[1].transform.rotation.z, math.sin(angle / 2), abs_tol=1e-15)
+    [static] = got["/tf_static"]
+    assert [(f.header.frame_id, f.child_frame_id) for f in static.transforms] == [
+        ("world", "base"),
+        (f"link{n}", "tip"),
+    ]
+    logged_static = json_messages(log)["/tf_static"][0]["transforms"]
+    assert static.transforms[1].transform.translation.x == logged_static[1]["translation"]["x"] > 0
     [description] = got["/robot_description"]
     robot = ElementTree.fromstring(description.data)
     assert [j.get("name") for j in robot.iter("joint") if j.get("type") != "fixed"] == [
@@ -96,7 +104,8 @@ def test_a_urdf_arm_s_bag_has_the_urdf_names_and_the_json_log_s_frames(tmp_path:
     [description] = got["/robot_description"]
     robot = ElementTree.fromstring(description.data)
     assert [j.get("name") for j in robot.iter("joint") if j.get("type") != "fixed"] == names
-    for ros, json_frames in zip(got["/tf"], logged["/tf"], strict=True):
+    assert len(got["/tf_static"]) == len(logged["/tf_static"]) == 1
+    for ros, json_frames in zip(got["/tf"] + got["/tf_static"], logged["/tf"] + logged["/tf_static"], strict=True):
         frames = ros.transforms
         assert [f.child_frame_id for f in frames] == [f["child_frame_id"] for f in json_frames["transforms"]]
         assert [f.header.frame_id for f in frames] == [f["parent_frame_id"] for f in json_frames["transforms"]]
@@ -220,7 +229,7 @@ def test_mcap_ros2_decodes_every_message_as_rosbags_does(tmp_path: Path, task: s
         if topic == "/joint_states":
             assert list(a.name) == list(b.name) and list(a.position) == b.position.tolist()
             assert list(a.velocity) == b.velocity.tolist() and a.header.stamp.nanosec == b.header.stamp.nanosec
-        elif topic == "/tf":
+        elif topic in ("/tf", "/tf_static"):
             assert [f.child_frame_id for f in a.transforms] == [f.child_frame_id for f in b.transforms]
             assert [f.transform.rotation.w for f in a.transforms] == [f.transform.rotation.w for f in b.transforms]
         elif topic == "/joint_trajectory":

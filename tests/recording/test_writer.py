@@ -42,11 +42,14 @@ def test_log_has_zstd_chunks_crcs_and_foxglove_topics(tmp_path: Path) -> None:
         assert {index.compression for index in summary.chunk_indexes} == {"zstd"}
         schemas = {channel.topic: summary.schemas[channel.schema_id].name for channel in summary.channels.values()}
         tf = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/tf"])]
+        static = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/tf_static"])]
         scene = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/scene"])]
     assert schemas["/scene"] == "foxglove.SceneUpdate" and schemas["/tf"] == "foxglove.FrameTransforms"
-    assert schemas["/log"] == "foxglove.Log"
-    frames = [t["child_frame_id"] for t in tf[0]["transforms"]]
-    assert frames == ["base", "link1", "link2", "link3", "tip"]
+    assert schemas["/tf_static"] == "foxglove.FrameTransforms" and schemas["/log"] == "foxglove.Log"
+    assert len(summary.schemas) == len(set(schemas.values()))  # /tf and /tf_static share their schema
+    assert [t["child_frame_id"] for t in tf[0]["transforms"]] == ["link1", "link2", "link3"]
+    assert len(static) == 1 and [t["child_frame_id"] for t in static[0]["transforms"]] == ["base", "tip"]
+    assert [t["parent_frame_id"] for t in static[0]["transforms"]] == ["world", "link3"]
     ids = {entity["id"] for entity in scene[0]["entities"]}
     assert {"link1", "link2", "link3", "tip", "obstacle/post", "reference_path"} <= ids
     [post] = [e for e in scene[0]["entities"] if e["id"] == "obstacle/post"]
@@ -265,7 +268,7 @@ def test_no_nan_reaches_a_payload(tmp_path: Path) -> None:
 def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_payloads() -> None:
     """Every per-sample payload, encoded from the arrays, equals json.dumps of its dict form (the
     form the schemas describe), so the streaming writer changes nothing in the log but its cost."""
-    from xjac.recording.scene import transforms
+    from xjac.recording.scene import static_transforms, transforms
     from xjac.recording.schemas import stamp
     from xjac.recording.writer import records
     from xjac.resolve.planner import plan
@@ -302,6 +305,9 @@ def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_pay
         frames = transforms(problem.chain.links, run.theta[k].tolist(), ns)
         for topic, payload in (("/joint_states", joint), ("/xjac/state", state), ("/tf", frames)):
             assert by_topic[topic][k] == json.dumps(payload, separators=(",", ":")).encode(), (topic, k)
+    first = int(round(run.t[0] * 1e9))
+    static = static_transforms(problem.chain.links, first)
+    assert by_topic["/tf_static"] == [json.dumps(static, separators=(",", ":")).encode()]
     times = [t for t, _, _ in records(run, problem)]
     assert times == sorted(times)
 

@@ -67,19 +67,46 @@ def _matrix(frame: dict) -> np.ndarray:
     return step
 
 
+def _chain_of(static: list[dict], moving: list[dict]) -> list[tuple[dict, np.ndarray]]:
+    """The frames of /tf_static and one /tf message as one chain from world: each frame in order
+    from the root, with its world pose composed from its parents'."""
+    by_parent = {frame["parent_frame_id"]: frame for frame in static + moving}
+    assert len(by_parent) == len(static) + len(moving)  # one child a parent: a chain
+    out, parent, T = [], "world", np.eye(4)
+    while parent in by_parent:
+        frame = by_parent[parent]
+        T = T @ _matrix(frame)
+        out.append((frame, T))
+        parent = frame["child_frame_id"]
+    assert len(out) == len(by_parent)  # every frame reached from world
+    return out
+
+
 def test_a_spatial_log_carries_its_urdf_and_full_transforms(tmp_path: Path) -> None:
-    """/tf names the URDF's own links from base to tip (fixed ones included) and /joint_states its
-    joints, so the URDF as given (attached, with its meshes) plays back from /tf; every frame composed
-    from /tf is where Pinocchio puts that link, and the log's robot description gives the same."""
+    """/tf and /tf_static name the URDF's own links from base to tip (fixed ones included) and
+    /joint_states its joints, so the URDF as given (attached, with its meshes) plays back from the
+    frames; /tf_static holds exactly the fixed ones (once), /tf the moving joints' children every
+    sample; every frame composed from them is where Pinocchio puts that link, and the log's robot
+    description gives the same."""
     pin = pytest.importorskip("pinocchio")
     log = tmp_path / "panda.mcap"
     assert run_xjac("plan", str(TASKS / "panda_line.yaml"), "-o", str(log)).returncode == 0
     recorded = read_log(log)
     assert recorded.mechanism_urdf == (TASKS / "robots" / "panda.urdf").read_bytes()
-    frames = recorded.messages["/tf"][0]["transforms"]
+    [static] = recorded.messages["/tf_static"]
+    static_frames = static["transforms"]
+    assert [f["child_frame_id"] for f in static_frames] == [
+        "panda_link0",
+        "panda_link8",
+        "panda_hand",
+        "panda_hand_tcp",
+    ]
+    moving = [f["child_frame_id"] for f in recorded.messages["/tf"][0]["transforms"]]
+    assert moving == [f"panda_link{k}" for k in range(1, 8)]
+    chain = _chain_of(static_frames, recorded.messages["/tf"][0]["transforms"])
     links = [f"panda_link{k}" for k in range(9)] + ["panda_hand", "panda_hand_tcp"]
-    assert [f["child_frame_id"] for f in frames] == links
-    assert [f["parent_frame_id"] for f in frames] == ["world"] + links[:-1]
+    assert [f["child_frame_id"] for f, _ in chain] == links
+    assert [f["parent_frame_id"] for f, _ in chain] == ["world"] + links[:-1]
     names = [j["name"] for j in recorded.messages["/joint_states"][0]["joints"]]
     assert names == [f"panda_joint{k}" for k in range(1, 8)]
     loaded = load_task(TASKS / "panda_line.yaml")
@@ -88,18 +115,17 @@ def test_a_spatial_log_carries_its_urdf_and_full_transforms(tmp_path: Path) -> N
     assert [model.names[i] for i in range(1, model.njoints)] == names
     for k in (0, len(recorded.messages["/tf"]) // 2, -1):
         q = np.array([j["position"] for j in recorded.messages["/joint_states"][k]["joints"]])
+        chain = _chain_of(static_frames, recorded.messages["/tf"][k]["transforms"])
         for which in (model, description):
             data = which.createData()
             pin.forwardKinematics(which, data, q)
             pin.updateFramePlacements(which, data)
-            T = np.eye(4)
-            for frame in recorded.messages["/tf"][k]["transforms"]:
-                T = T @ _matrix(frame)
+            for frame, T in chain:
                 expected = data.oMf[which.getFrameId(frame["child_frame_id"])]
                 np.testing.assert_allclose(T[:3, 3], expected.translation, atol=1e-12)
                 np.testing.assert_allclose(T[:3, :3], expected.rotation, atol=1e-12)
     state = recorded.messages["/xjac/state"][-1]
-    np.testing.assert_allclose(T[:3, 3], state["tip"], atol=1e-12)  # noqa: F821 (the last frame is the tip)
+    np.testing.assert_allclose(chain[-1][1][:3, 3], state["tip"], atol=1e-12)  # the last frame is the tip
     assert loaded.problem.chain.n == 7
 
 
@@ -237,9 +263,10 @@ def test_hostile_urdf_names_reach_the_log_intact(tmp_path: Path) -> None:
     done = run_xjac("plan", str(task), "-o", str(log))
     assert done.returncode == 0, done.stderr
     recorded = read_log(log)
-    frames = recorded.messages["/tf"][0]["transforms"]
-    assert [f["child_frame_id"] for f in frames] == ["a@b", 'q"uote', "<tag> & é", "tool"]
-    assert frames[0]["parent_frame_id"] == "world"  # the root is world itself: no world -> world frame
+    chain = _chain_of(recorded.messages["/tf_static"][0]["transforms"], recorded.messages["/tf"][0]["transforms"])
+    assert [f["child_frame_id"] for f, _ in chain] == ["a@b", 'q"uote', "<tag> & é", "tool"]
+    assert chain[0][0]["parent_frame_id"] == "world"  # the root is world itself: no world -> world frame
+    assert recorded.messages["/tf_static"][0]["transforms"] == []  # and every joint moves
     assert [j["name"] for j in recorded.messages["/joint_states"][0]["joints"]] == ["j@1", 'j"2', "j3", "j4"]
     assert 'name="j&quot;2"' in recorded.messages["/robot_description"][0]["data"]
     analyzed = run_xjac("analyze", str(log), "--json")

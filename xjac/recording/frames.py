@@ -1,8 +1,11 @@
-"""The /tf frames of a run, per chain kind: message templates made once, and each block's values.
+"""The /tf and /tf_static frames of a run, per chain kind: message templates made once, and each
+block's values.
 
 Both kinds publish world -> base (identity) -> link1 -> ... -> linkn -> tip, link k's frame at
 joint k after its motion, so the robot description (recording/urdf.py) and frame-locked scene
-entities move with /tf alone.
+entities move with the frames alone. A frame that never moves (world -> base, a fixed joint's child,
+the planar tip) is published once on /tf_static (`statics`); the joints' children every sample on
+/tf (`templates`, `holes`).
 
 - planar: link k turns by theta_k about z, offset along x by r_{k-1}: two numbers a frame per
   sample (the quaternion's z and w).
@@ -23,7 +26,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.model import ChainModel
 from xjac.kinematics.spatial import SpatialChain, quaternions
-from xjac.recording.json_text import columns, float_texts, json_name
+from xjac.recording.json_text import Template, columns, float_texts, json_name
 
 IDENTITY = '{"x":0.0,"y":0.0,"z":0.0,"w":1.0}'
 BASE = (
@@ -51,15 +54,21 @@ class PlanarFrames:
 
     @property
     def templates(self) -> list[str]:
+        """The moving frames (link1 .. linkn), each with holes for its stamp and its turn's z, w."""
         n = len(self.links)
         offsets = [0.0] + [float(v) for v in self.links]
         parents, children = _names(n)
-        out = [BASE]
+        out = []
         for k in range(n):
             translation = '{"x":' + repr(offsets[k]) + ',"y":0.0,"z":0.0}'
             out.append(_frame(parents[k], children[k], translation, '{"x":0.0,"y":0.0,"z":@,"w":@}'))
-        out.append(_frame(parents[-1], "tip", '{"x":' + repr(offsets[-1]) + ',"y":0.0,"z":0.0}', IDENTITY))
         return out
+
+    @property
+    def statics(self) -> list[str]:
+        """The frames that never move (world -> base, linkn -> tip), each with a hole for its stamp."""
+        tip = '{"x":' + repr(float(self.links[-1])) + ',"y":0.0,"z":0.0}'
+        return [BASE, _frame(f"link{len(self.links)}", "tip", tip, IDENTITY)]
 
     def holes(self, theta: FloatArray, stamps: list[bytes]) -> list[list[bytes]]:
         """The template's holes for a block of samples: each frame's stamp, and z, w of each link's turn."""
@@ -69,10 +78,10 @@ class PlanarFrames:
         rotation[..., 0] = np.reshape(list(map(math.sin, half)), rotation.shape[:2])
         rotation[..., 1] = np.reshape(list(map(math.cos, half)), rotation.shape[:2])
         values = columns(float_texts(rotation), 2 * n)
-        out: list[list[bytes]] = [stamps]
+        out: list[list[bytes]] = []
         for k in range(n):
             out += [stamps, *values[2 * k : 2 * k + 2]]
-        return out + [stamps]
+        return out
 
 
 def _constant(matrix: FloatArray) -> tuple[str, str]:
@@ -105,25 +114,31 @@ class SpatialFrames:
 
     @property
     def templates(self) -> list[str]:
+        """The moving joints' children, each with holes for its stamp, translation and quaternion."""
+        moving = ('{"x":@,"y":@,"z":@}', '{"x":@,"y":@,"z":@,"w":@}')
+        return [_frame(json_name(parent), json_name(child), *moving) for parent, child, k, _ in self._steps() if k]
+
+    @property
+    def statics(self) -> list[str]:
+        """world -> the root link (none when the root is called world) and each fixed joint's child,
+        each with a hole for its stamp."""
         root = self.chain.named_frames[0].name
         out = (
             []
             if root == "world"
             else [BASE.replace('"child_frame_id":"base"', '"child_frame_id":"' + json_name(root) + '"')]
         )
-        moving = ('{"x":@,"y":@,"z":@}', '{"x":@,"y":@,"z":@,"w":@}')
         for parent, child, k, matrix in self._steps():
-            out.append(_frame(json_name(parent), json_name(child), *(moving if k else _constant(matrix))))
+            if not k:
+                out.append(_frame(json_name(parent), json_name(child), *_constant(matrix)))
         return out
 
     def holes(self, theta: FloatArray, stamps: list[bytes]) -> list[list[bytes]]:
-        """Each frame's stamp, and for each moving joint's child its translation (3) and quaternion (4)."""
+        """For each moving joint's child, its stamp, translation (3) and quaternion (4)."""
         t, R = self.chain.link_transforms(theta)
-        steps = self.chain.named_frames[0].name != "world"
-        out: list[list[bytes]] = [stamps] if steps else []
+        out: list[list[bytes]] = []
         for _, _, k, matrix in self._steps():
             if not k:
-                out.append(stamps)
                 continue
             rotation = matrix[:3, :3] @ R[:, k - 1]
             translation = t[:, k - 1] @ matrix[:3, :3].T + matrix[:3, 3]
@@ -135,8 +150,16 @@ class SpatialFrames:
 FrameModel = PlanarFrames | SpatialFrames
 
 
+def static_message(model: FrameModel, stamp: bytes) -> bytes:
+    """The one /tf_static message: every frame that never moves, each stamped `stamp`."""
+    statics = model.statics
+    if not statics:  # a URDF rooted at world whose every joint moves
+        return b'{"transforms":[]}'
+    return Template('{"transforms":[' + ",".join(statics) + "]}").fill([[stamp]] * len(statics))[0]
+
+
 def frame_model(chain: ChainModel) -> FrameModel:
-    """The /tf frames of a chain of either kind."""
+    """The /tf and /tf_static frames of a chain of either kind."""
     if isinstance(chain, Chain):
         return PlanarFrames(chain.links)
     if isinstance(chain, SpatialChain):

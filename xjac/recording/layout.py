@@ -1,7 +1,7 @@
 """The Foxglove layout, generated from the same source that knows the topics (schemas.py).
 
 One layout per chain length, since its plot paths name joints: a 3D panel (the /scene primitives,
-/tf frames, and the robot drawn from /robot_description by the URDF layer), joint angles and
+/tf and /tf_static frames, and the robot drawn from /robot_description by the URDF layer), joint angles and
 speeds, the singularity measures and |G|, and the /log panel. `xjac layout LOG -o layout.json`
 writes the layout of the chain a log holds; a test checks that every topic and message path a
 layout names exists in a log of that chain.
@@ -46,7 +46,7 @@ def layout(n: int) -> dict[str, Any]:
             "far": 1000,
         },
         "scene": {"transforms": {"showLabel": False, "axisSize": 0.3}},
-        "topics": {"/scene": {"visible": True}, "/tf": {"visible": True}},
+        "topics": {"/scene": {"visible": True}, "/tf": {"visible": True}, "/tf_static": {"visible": True}},
         "transforms": {},
         "layers": {
             "grid": {

@@ -1,8 +1,10 @@
 """A ROS 2 companion bag in CDR, for `ros2 bag play` and a JointTrajectoryController.
 
 Topics: /joint_states (sensor_msgs/msg/JointState, every sample, empty frame_id as ROS leaves it),
-/tf (tf2_msgs/msg/TFMessage, every sample: planar, world -> base -> link1 .. linkn -> tip; a URDF
-arm, the URDF's own links and joint names, fixed links included, as the JSON log has them),
+/tf (tf2_msgs/msg/TFMessage, every sample: the moving joints' children, planar link1 .. linkn; a
+URDF arm, the URDF's own links and joint names, as the JSON log has them), /tf_static (the frames
+that never move, once, transient-local as tf2's static broadcaster offers: planar world -> base and
+linkn -> tip; a URDF arm, world -> its root link and each fixed joint's child),
 /robot_description (std_msgs/msg/String: the chain's URDF, once, with the transient-local
 durability robot_state_publisher offers, recorded in the channel's QoS metadata), and
 /joint_trajectory (trajectory_msgs/msg/JointTrajectory: one message, every sample a point with
@@ -11,7 +13,7 @@ default: reproducible). ROS tools refuse files that mix JSON and CDR channels: t
 
 Written through public APIs only: rosbags' type store (ROS 2 Humble's message definitions) gives
 each schema's text and serializes each message to CDR; mcap's own Writer writes the file, so the
-latched /robot_description channel carries its QoS metadata as rosbag2 records it.
+latched /robot_description and /tf_static channels carry their QoS metadata as rosbag2 records it.
 """
 
 from __future__ import annotations
@@ -66,51 +68,57 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def _transforms(links: list[float], theta: list[float], stamp: dict[str, int]) -> dict[str, Any]:
-    """world -> base -> link1 .. linkn -> tip at one sample (rotations about z by each joint)."""
-    frames = [("world", "base", 0.0, 0.0)] + [
-        ("base" if k == 0 else f"link{k}", f"link{k + 1}", 0.0 if k == 0 else links[k - 1], angle)
+Frame = tuple[str, str, list[float], list[float]]  # parent, child, translation, quaternion x y z w
+
+
+def _planar_frames(links: list[float], theta: list[float]) -> list[Frame]:
+    """base -> link1 .. linkn at one sample (rotations about z by each joint)."""
+    return [
+        (
+            "base" if k == 0 else f"link{k}",
+            f"link{k + 1}",
+            [0.0 if k == 0 else links[k - 1], 0.0, 0.0],
+            [0.0, 0.0, math.sin(angle / 2.0), math.cos(angle / 2.0)],
+        )
         for k, angle in enumerate(theta)
     ]
-    frames.append((f"link{len(theta)}", "tip", links[-1], 0.0))
-    return {
-        "transforms": [
-            {
-                "header": {"stamp": stamp, "frame_id": parent},
-                "child_frame_id": child,
-                "transform": {
-                    "translation": {"x": offset, "y": 0.0, "z": 0.0},
-                    "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(angle / 2.0), "w": math.cos(angle / 2.0)},
-                },
-            }
-            for parent, child, offset, angle in frames
-        ]
-    }
 
 
-def _spatial_transforms(
-    chain: SpatialChain, theta: np.ndarray
-) -> list[list[tuple[str, str, list[float], list[float]]]]:
-    """Per sample, (parent, child, translation, quaternion x y z w) of every /tf frame of a URDF arm,
-    as the JSON log has them (frames.SpatialFrames: the URDF's links, fixed ones included)."""
+def _planar_statics(links: list[float]) -> list[Frame]:
+    """world -> base and linkn -> tip: the planar frames that never move."""
+    identity = [0.0, 0.0, 0.0, 1.0]
+    return [("world", "base", [0.0, 0.0, 0.0], identity), (f"link{len(links)}", "tip", [links[-1], 0.0, 0.0], identity)]
+
+
+def _spatial_frames(chain: SpatialChain, theta: np.ndarray) -> list[list[Frame]]:
+    """Per sample, every moving joint's child of a URDF arm, as the JSON log's /tf has them
+    (frames.SpatialFrames: the URDF's links)."""
     steps = SpatialFrames(chain)._steps()  # noqa: SLF001
     t, R = chain.link_transforms(theta)
-    root = chain.named_frames[0].name
     out = []
     for s in range(theta.shape[0]):
-        row = [] if root == "world" else [("world", root, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])]
+        row = []
         for parent, child, k, matrix in steps:
             if k:
                 rotation = matrix[:3, :3] @ R[s, k - 1]
                 translation = matrix[:3, :3] @ t[s, k - 1] + matrix[:3, 3]
-            else:
-                rotation, translation = matrix[:3, :3], matrix[:3, 3]
-            row.append((parent, child, translation.tolist(), quaternions(rotation).tolist()))
+                row.append((parent, child, translation.tolist(), quaternions(rotation).tolist()))
         out.append(row)
     return out
 
 
-def _spatial_message(row: list[tuple[str, str, list[float], list[float]]], stamp: dict[str, int]) -> dict[str, Any]:
+def _spatial_statics(chain: SpatialChain) -> list[Frame]:
+    """world -> the root link (none when the root is called world) and each fixed joint's child, as
+    the JSON log's /tf_static has them."""
+    root = chain.named_frames[0].name
+    out = [] if root == "world" else [("world", root, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])]
+    for parent, child, k, matrix in SpatialFrames(chain)._steps():  # noqa: SLF001
+        if not k:
+            out.append((parent, child, matrix[:3, 3].tolist(), quaternions(matrix[:3, :3]).tolist()))
+    return out
+
+
+def _message(row: list[Frame], stamp: dict[str, int]) -> dict[str, Any]:
     return {
         "transforms": [
             {
@@ -138,8 +146,9 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
     chain = problem.chain
     names = list(joint_names(chain))
     times = (np.round(run.t * 1e9).astype(np.int64) + stamp).tolist()
-    spatial = _spatial_transforms(chain, run.theta) if isinstance(chain, SpatialChain) else None
+    spatial = _spatial_frames(chain, run.theta) if isinstance(chain, SpatialChain) else None
     links = [] if spatial is not None else planar_only(chain, "--ros2").links.tolist()
+    statics = _spatial_statics(chain) if isinstance(chain, SpatialChain) else _planar_statics(links)
     accelerations = run.theta_ddot if run.theta_ddot is not None else _differences(run)
     build = _Messages(store)
     with atomic_output(output) as stream:
@@ -159,6 +168,7 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
         trajectory_channel = channel("/joint_trajectory", "trajectory_msgs/msg/JointTrajectory")
         joints_channel = channel("/joint_states", "sensor_msgs/msg/JointState")
         tf_channel = channel("/tf", "tf2_msgs/msg/TFMessage")
+        static_channel = channel("/tf_static", "tf2_msgs/msg/TFMessage", {"offered_qos_profiles": LATCHED_QOS})
         sequence = 0
 
         def write(target: tuple[int, str], message: Any, time_ns: int) -> None:
@@ -170,15 +180,12 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
         first = times[0] if times else stamp
         description = robot_description(chain, problem.name, problem.joint_limits, speeds_of(problem))
         write(description_channel, build.string(description), first)
+        write(static_channel, build.tf(_message(statics, _stamp(first))), first)
         write(trajectory_channel, build.trajectory(_trajectory(run, names, accelerations, first)), first)
         for k, time_ns in enumerate(times):
             write(joints_channel, build.joint_state(time_ns, names, run.theta[k], run.theta_dot[k]), time_ns)
-            transforms = (
-                _spatial_message(spatial[k], _stamp(time_ns))
-                if spatial is not None
-                else _transforms(links, run.theta[k].tolist(), _stamp(time_ns))
-            )
-            write(tf_channel, build.tf(transforms), time_ns)
+            row = spatial[k] if spatial is not None else _planar_frames(links, run.theta[k].tolist())
+            write(tf_channel, build.tf(_message(row, _stamp(time_ns))), time_ns)
         writer.finish()
 
 

@@ -1,8 +1,8 @@
-"""Foxglove visuals of a run: /tf frames per sample, /scene entities once, markers at hits.
+"""Foxglove visuals of a run: /tf frames per sample and /tf_static once, /scene entities once, markers at hits.
 
 Frames: world -> base (identity) -> link1 -> ... -> linkn -> tip. Link k's frame sits at joint k
 and is turned by theta_k about z relative to link k-1's frame, so link k's geometry is published
-once, frame-locked to it, and moves with /tf alone.
+once, frame-locked to it, and moves with /tf (over /tf_static) alone.
 """
 
 from __future__ import annotations
@@ -62,17 +62,9 @@ def _entity(ns: int, frame: str, id_: str, locked: bool, **primitives: list[dict
 
 
 def transforms(links: FloatArray, theta: list[float], ns: int) -> dict[str, Any]:
-    """FrameTransforms for one sample."""
+    """/tf's FrameTransforms for one sample: base -> link1 -> ... -> linkn, each a turn about z."""
     ts = stamp(ns)
-    out = [
-        {
-            "timestamp": ts,
-            "parent_frame_id": "world",
-            "child_frame_id": "base",
-            "translation": _vector(0, 0),
-            "rotation": dict(IDENTITY),
-        }
-    ]
+    out = []
     parent, offset = "base", 0.0
     for k, angle in enumerate(theta):
         out.append(
@@ -85,16 +77,25 @@ def transforms(links: FloatArray, theta: list[float], ns: int) -> dict[str, Any]
             }
         )
         parent, offset = f"link{k + 1}", float(links[k])
-    out.append(
-        {
-            "timestamp": ts,
-            "parent_frame_id": parent,
-            "child_frame_id": "tip",
-            "translation": _vector(offset, 0),
-            "rotation": dict(IDENTITY),
-        }
-    )
     return {"transforms": out}
+
+
+def static_transforms(links: FloatArray, ns: int) -> dict[str, Any]:
+    """/tf_static's FrameTransforms: world -> base and linkn -> tip, the frames that never move."""
+    ts = stamp(ns)
+    frames = [("world", "base", 0.0), (f"link{len(links)}", "tip", float(links[-1]))]
+    return {
+        "transforms": [
+            {
+                "timestamp": ts,
+                "parent_frame_id": parent,
+                "child_frame_id": child,
+                "translation": _vector(offset, 0),
+                "rotation": dict(IDENTITY),
+            }
+            for parent, child, offset in frames
+        ]
+    }
 
 
 def static_scene(

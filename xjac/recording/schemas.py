@@ -277,6 +277,7 @@ TOPICS: dict[str, dict[str, Any]] = {
     "/xjac/events": EVENT,
     "/log": LOG,
     "/tf": FRAME_TRANSFORMS,
+    "/tf_static": FRAME_TRANSFORMS,
     "/scene": SCENE_UPDATE,
     "/robot_description": ROBOT_DESCRIPTION,
 }

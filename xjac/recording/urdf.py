@@ -1,4 +1,4 @@
-"""A URDF of the chain as the log has it: frames base -> link1 -> ... -> linkn -> tip as /tf has them,
+"""A URDF of the chain as the log has it: frames base -> link1 -> ... -> linkn -> tip as /tf and /tf_static have them,
 joints named joint1..jointn (the names /joint_states uses). Planar: links as boxes along x, revolute
 joints about z; spatial: each link a cylinder from its joint to the next, the chain's own joint
 origins and axes."""
@@ -97,7 +97,7 @@ def _triple(values: tuple[float, ...] | FloatArray) -> str:
 def spatial_urdf(
     chain: SpatialChain, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
 ) -> str:
-    """The robot description of a spatial chain as /tf has its frames (the URDF's links on the path
+    """The robot description of a spatial chain as /tf and /tf_static have its frames (the URDF's links on the path
     from base to tip, fixed ones included, or base, link1..linkn, tip; joints named as
     /joint_states names them): each moving link a cylinder from its joint to the next joint (or the
     tip). Unbounded limits are written as continuous joints."""
@@ -147,7 +147,7 @@ def speeds_of(problem: Problem) -> FloatArray | None:
 def robot_description(
     chain: ChainModel, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
 ) -> str:
-    """The URDF of a chain of either kind, its frames and joint names as the log's /tf and /joint_states."""
+    """The URDF of a chain of either kind, its frames and joint names as the log's /tf, /tf_static and /joint_states."""
     if isinstance(chain, SpatialChain):
         return spatial_urdf(chain, name, joint_limits, speeds)
     return urdf(planar_only(chain, "the robot description"), name, joint_limits, speeds)

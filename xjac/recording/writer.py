@@ -20,7 +20,7 @@ from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import disks_of, solids_of
 from xjac.obstacles.spatial_classes import triple_labels
 from xjac.problem import Problem
-from xjac.recording.frames import FrameModel, frame_model
+from xjac.recording.frames import FrameModel, frame_model, static_message
 from xjac.recording.json_text import Template, columns, float_texts, json_name
 from xjac.recording.mcap_stream import StreamWriter
 from xjac.recording.scene import hit_marker, spatial_scene, static_scene
@@ -154,11 +154,15 @@ def _scene(problem: Problem, points: FloatArray, theta0: FloatArray) -> dict[str
 
 
 def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
-    """The few records that are not per sample, in their order: the scene at t = 0, a marker at each
-    hit, and each event on /xjac/events and /log."""
+    """The few records that are not per sample, in their order: the frames that never move
+    (/tf_static) at the first sample, the scene at t = 0, a marker at each hit, and each event on
+    /xjac/events and /log."""
     points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0]
     description = robot_description(problem.chain, problem.name, problem.joint_limits, speeds_of(problem))
+    first = int(round(float(run.t[0]) * 1e9)) if run.samples else 0
+    stamp_text = f'{{"sec":{first // 1_000_000_000},"nsec":{first % 1_000_000_000}}}'.encode()
     out = [
+        (first, "/tf_static", static_message(frame_model(problem.chain), stamp_text)),
         (0, "/scene", _dumps(_scene(problem, points, run.theta[0]))),
         (0, "/robot_description", _dumps({"data": description})),
     ]
@@ -283,11 +287,14 @@ def write_run(
                     "robot_description": ATTACHMENT_URDF,
                 },
             )
-            channels = {}
+            channels, schema_ids = {}, {}
             present = {**TOPICS, **({} if run.theta_ddot is None else OPTIONAL_TOPICS)}
             for topic, schema in present.items():
-                schema_id = writer.register_schema(schema["title"], SCHEMA_ENCODING, schema_bytes(schema))
-                channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_id)
+                if schema["title"] not in schema_ids:  # /tf and /tf_static share one
+                    schema_ids[schema["title"]] = writer.register_schema(
+                        schema["title"], SCHEMA_ENCODING, schema_bytes(schema)
+                    )
+                channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_ids[schema["title"]])
             sequence = 0
             for names, times, data in blocks(run, problem):
                 ids = np.array([channels[topic] for topic in names], dtype=np.uint16)
