@@ -5,6 +5,7 @@ from __future__ import annotations
 from cli.exits import exit_codes
 from cli.options import Json, Log, Plot
 from cli.output import finish
+from cli.progress import progress
 
 
 def analyze(log: Log, json_out: Json = False, plot: Plot = None) -> None:
@@ -17,4 +18,4 @@ def analyze(log: Log, json_out: Json = False, plot: Plot = None) -> None:
     with exit_codes():
         from xjac.commands.analyze import analyze_log
 
-        finish(analyze_log(log, plot), json_out)
+        finish(analyze_log(log, plot, progress), json_out)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from cli.exits import exit_codes
 from cli.options import Log, Output
 from cli.output import finish
+from cli.progress import progress
 
 
 def export(log: Log, output: Output) -> None:
@@ -17,7 +18,7 @@ def export(log: Log, output: Output) -> None:
     with exit_codes():
         from xjac.commands.analyze import export_log
 
-        finish(export_log(log, output), False)
+        finish(export_log(log, output, progress), False)
 
 
 def layout(log: Log, output: Output) -> None:

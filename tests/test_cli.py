@@ -123,3 +123,60 @@ def test_an_existing_output_survives_a_bad_task(tmp_path: Path) -> None:
     assert result.exit_code == 4
     assert out.read_bytes() == b"precious"
     assert not list(tmp_path.glob("*.partial"))
+
+
+def _on_a_terminal(*args: str, timeout: float = 120) -> tuple[int, bytes, bytes]:
+    """`xjac ARGS...` through the installed console script with stderr on a pseudo-terminal (as a
+    user at a shell sees it) and stdout piped: (exit code, stdout, what the terminal showed)."""
+    import os
+    import pty
+    import select
+    import subprocess
+    import time
+
+    from tests.conftest import SCRIPT
+
+    master, slave = pty.openpty()
+    env = {**os.environ, "COLUMNS": "200", "TERM": "xterm"}
+    process = subprocess.Popen([SCRIPT, *args], stdout=subprocess.PIPE, stderr=slave, env=env)
+    os.close(slave)
+    shown, deadline = [], time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([master], [], [], 1.0)
+        if not ready:
+            if process.poll() is not None:
+                break
+            continue
+        try:
+            data = os.read(master, 65536)
+        except OSError:  # the terminal closed with the process
+            break
+        if not data:
+            break
+        shown.append(data)
+    os.close(master)
+    assert process.stdout is not None
+    with process.stdout:
+        out = process.stdout.read()
+    return process.wait(timeout=max(1.0, deadline - time.monotonic())), out, b"".join(shown)
+
+
+@pytest.mark.parametrize("command", ["analyze", "export"])
+def test_analyze_and_export_show_progress_on_a_terminal_and_keep_stdout_data(tmp_path: Path, command: str) -> None:
+    """A log of a million samples takes minutes to read: on a terminal the step being done is shown
+    on stderr (what it reads, with the log's size, then what it checks or writes); stdout still holds
+    only the data, and piped stderr gets no progress at all."""
+    from tests.conftest import SAMPLE_RUNS
+
+    log = SAMPLE_RUNS / "panda_pose.mcap"
+    extra = ["--json"] if command == "analyze" else ["-o", str(tmp_path / "out.csv")]
+    code, out, shown = _on_a_terminal(command, str(log), *extra)
+    assert code == 0, shown
+    assert f"reading {log} (".encode() in shown and b" MB)" in shown
+    assert (b"checking the trajectory" if command == "analyze" else b"writing " + str(tmp_path).encode()) in shown
+    if command == "analyze":
+        assert json.loads(out)["verdict"] == "ok"
+    else:
+        assert out == b"" and (tmp_path / "out.csv").is_file()
+    piped = run_xjac(command, str(log), *(extra if command == "analyze" else ["-o", str(tmp_path / "b.csv")]))
+    assert piped.returncode == 0 and "reading" not in piped.stderr
