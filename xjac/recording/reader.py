@@ -21,12 +21,14 @@ import itertools
 import json
 import math
 import zlib
+from array import array
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO, overload
 
 import numpy as np
+from numpy.typing import NDArray
 
 from xjac.errors import LogError
 from xjac.recording.schemas import ATTACHMENT_MECHANISM, ATTACHMENT_RESOLVED, ATTACHMENT_TASK, METADATA_NAME
@@ -50,7 +52,7 @@ class RecordedLog:
     resolved: dict[str, Any] = field(default_factory=dict)
     metadata: dict[str, str] = field(default_factory=dict)
     messages: dict[str, Messages] = field(default_factory=dict)
-    times: dict[str, list[int]] = field(default_factory=dict)
+    times: dict[str, array[int]] = field(default_factory=dict)  # log times [ns], 8 bytes each
     losses: list[str] = field(default_factory=list)
     bad_attachments: set[str] = field(default_factory=set)
     keep: frozenset[str] | None = None  # the topics to decode (None: all); the others are only named
@@ -64,7 +66,7 @@ class RecordedLog:
             self.losses.append(f"{topic}: a message that is not a JSON object (t = {log_time * 1e-9:.6f} s)")
             return
         self.messages.setdefault(topic, Messages()).append(bytes(data))
-        self.times.setdefault(topic, []).append(log_time)
+        self.times.setdefault(topic, array("Q")).append(log_time)
 
     def attach(self, name: str, data: bytes) -> None:
         if name in self.bad_attachments:
@@ -83,9 +85,17 @@ class RecordedLog:
 
     def sort(self) -> None:
         for topic, times in self.times.items():
-            order = np.argsort(times, kind="stable")
-            self.times[topic] = [times[i] for i in order]
+            values = np.frombuffer(times, dtype=np.uint64)
+            if values.size < 2 or bool(np.all(values[1:] >= values[:-1])):
+                continue  # already in order (a log as written): nothing to move
+            order = np.argsort(values, kind="stable")
+            self.times[topic] = array("Q", values[order].tobytes())
             self.messages[topic].reorder(order.tolist())
+
+    def time_array(self, topic: str) -> NDArray[np.uint64]:
+        """A topic's log times [ns] as an array (a view: no copy), empty when it has none."""
+        times = self.times.get(topic)
+        return np.frombuffer(times, dtype=np.uint64) if times else np.zeros(0, dtype=np.uint64)
 
 
 class Messages(Sequence[dict[str, Any]]):
@@ -98,7 +108,7 @@ class Messages(Sequence[dict[str, Any]]):
     BLOCK = 256
 
     def __init__(self) -> None:
-        self._blocks: list[tuple[bytes, tuple[int, ...]]] = []  # compressed, and each message's end in it
+        self._blocks: list[tuple[bytes, array[int]]] = []  # compressed, and each message's end in it
         self._pending: list[bytes] = []
         self._cached: tuple[int, bytes] = (-1, b"")
 
@@ -108,7 +118,7 @@ class Messages(Sequence[dict[str, Any]]):
             self._seal()
 
     def _seal(self) -> None:
-        ends = tuple(itertools.accumulate(len(data) for data in self._pending))
+        ends = array("Q", itertools.accumulate(len(data) for data in self._pending))  # 8 bytes an end
         self._blocks.append((zlib.compress(b"".join(self._pending), 1), ends))
         self._pending = []
 

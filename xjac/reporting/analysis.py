@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, InputError, LogError, ModelError
@@ -48,7 +49,8 @@ class Trajectory:
     target: FloatArray
     constraint: list[str]
     theta_ddot: FloatArray | None = None  # when the log has /xjac/accelerations for every sample
-    ns: tuple[int, ...] = ()  # the log times [ns] of the samples, exact (t loses them past 2**53 ns)
+    ns: NDArray[np.uint64] = field(default_factory=lambda: np.zeros(0, dtype=np.uint64))  # the log times [ns]
+    # of the samples, exact (t loses them past 2**53 ns)
 
 
 def mechanism_of(chain: ChainModel) -> dict[str, Any]:
@@ -129,15 +131,16 @@ def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] 
         topics = ", ".join(sorted(log.seen)) or "none"
         raise LogError(f"{log.path}: no /joint_states messages (topics: {topics}): not an xjac log?")
     state_messages = log.messages.get("/xjac/state")
-    states = {time: k for k, time in enumerate(log.times.get("/xjac/state", []))}  # decoded one at a time
-    size = len(joints)  # arrays filled in place: no per-sample Python lists of floats
+    joint_times = log.time_array("/joint_states")
+    states = same_time(log.time_array("/xjac/state"), joint_times)  # decoded one at a time
+    size = len(joints)  # arrays filled in place: no per-sample Python lists of floats or ints
     theta, theta_dot, target = np.empty((size, n)), np.empty((size, n)), np.empty((size, width))
-    ns: list[int] = []
+    ns = np.empty(size, dtype=np.uint64)
     names: list[str] = []
     malformed = 0
-    for time, m in zip(log.times["/joint_states"], joints, strict=True):
-        k = states.get(time)
-        if k is None or state_messages is None:
+    for j, m in enumerate(joints):
+        k = int(states[j])
+        if k < 0 or state_messages is None:
             continue
         state = state_messages[k]
         row = (
@@ -149,45 +152,53 @@ def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] 
         if row[0] is None or row[1] is None or row[2] is None or not isinstance(name, str):
             malformed += 1
             continue
-        at = len(ns)
-        theta[at], theta_dot[at], target[at] = row
-        ns.append(time)
+        at = len(names)
+        theta[at], theta_dot[at], target[at], ns[at] = *row, joint_times[j]
         names.append(sys.intern(name))
     if malformed:
         log.losses.append(
             f"{malformed} sample(s) are malformed (missing, short, non-numeric or non-finite values); skipped"
         )
-    if not ns:
+    if not names:
         raise LogError(f"{log.path}: no usable joint samples with their state messages")
-    count = len(ns)
+    count = len(names)
+    kept = ns[:count].copy()
     return Trajectory(
-        t=np.array(ns, dtype=float) * 1e-9,
+        t=kept.astype(float) * 1e-9,
         theta=theta[:count].copy(),
         theta_dot=theta_dot[:count].copy(),
         target=target[:count].copy(),
         constraint=names,
-        theta_ddot=_accelerations(log, ns, n),
-        ns=tuple(ns),
+        theta_ddot=_accelerations(log, kept, n),
+        ns=kept,
     )
 
 
-def _accelerations(log: RecordedLog, ns: list[int], n: int) -> FloatArray | None:
+def same_time(times: NDArray[np.uint64], wanted: NDArray[np.uint64]) -> NDArray[np.int64]:
+    """For each of `wanted`, the index of the last message at exactly that time in `times` (sorted),
+    or -1 where none is."""
+    at = np.searchsorted(times, wanted, side="right").astype(np.int64) - 1
+    found = at >= 0
+    found[found] = times[at[found]] == wanted[found]
+    return np.where(found, at, -1)
+
+
+def _accelerations(log: RecordedLog, ns: NDArray[np.uint64], n: int) -> FloatArray | None:
     """The logged joint accelerations at the sample times ns, or None unless every sample has valid ones."""
-    logged = {
-        time: _vector(m.get("acceleration"), n)
-        for time, m in zip(
-            log.times.get("/xjac/accelerations", []), log.messages.get("/xjac/accelerations", []), strict=True
-        )
-    }
-    if not logged:
+    messages = log.messages.get("/xjac/accelerations")
+    if not messages:
         return None
-    rows = [logged.get(time) for time in ns]
-    if any(row is None for row in rows):
-        log.losses.append(
-            "/xjac/accelerations: missing or malformed for some samples; the timing check uses differences"
-        )
-        return None
-    return np.array(rows, dtype=float)
+    where = same_time(log.time_array("/xjac/accelerations"), ns)
+    out = np.empty((ns.size, n))
+    for row, k in enumerate(where.tolist()):
+        value = _vector(messages[k].get("acceleration"), n) if k >= 0 else None
+        if value is None:
+            log.losses.append(
+                "/xjac/accelerations: missing or malformed for some samples; the timing check uses differences"
+            )
+            return None
+        out[row] = value
+    return out
 
 
 def _smooth(m: dict[str, Any]) -> tuple[bool | None, float | None]:

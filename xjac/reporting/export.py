@@ -23,7 +23,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
 from xjac.kinematics.model import ChainModel, joint_names
 from xjac.recording.reader import RecordedLog
-from xjac.reporting.analysis import CHUNK, Trajectory, _vector, problem_from_log, trajectory
+from xjac.reporting.analysis import CHUNK, Trajectory, _vector, problem_from_log, same_time, trajectory
 
 FORMATS = (".csv", ".npz", ".parquet")
 STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
@@ -70,11 +70,11 @@ def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> tuple[Traje
     (k, m) and columns (k, len(STATE_COLUMNS)), each message decoded once; the others are a loss
     (one damaged value cost the whole table before; analyze skips such samples alike)."""
     messages = log.messages.get("/xjac/state")
-    index = {time: k for k, time in enumerate(log.times.get("/xjac/state", []))}
+    index = same_time(log.time_array("/xjac/state"), run.ns)  # every sample has one (trajectory())
     tips, state = np.empty((len(run.ns), m)), np.empty((len(run.ns), len(STATE_COLUMNS)))
     keep = np.zeros(len(run.ns), dtype=bool)
-    for row, time in enumerate(run.ns):
-        message = messages[index[time]] if messages is not None else {}
+    for row, k in enumerate(index.tolist()):
+        message = messages[k] if messages is not None else {}
         tip = _vector(message.get("tip"), m)
         values = _vector([message.get(key) for key in STATE_COLUMNS], len(STATE_COLUMNS))
         if tip is not None and values is not None:
@@ -94,7 +94,7 @@ def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> tuple[Traje
         target=run.target[keep],
         constraint=[name for name, kept in zip(run.constraint, keep, strict=True) if kept],
         theta_ddot=None if run.theta_ddot is None else run.theta_ddot[keep],
-        ns=tuple(time for time, kept in zip(run.ns, keep, strict=True) if kept),
+        ns=run.ns[keep],
     )
     return kept, tips[keep], state[keep]
 
