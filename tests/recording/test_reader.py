@@ -448,3 +448,28 @@ def test_messages_in_compressed_blocks_read_back_as_added(count: int, rng: rando
     rng.shuffle(order)
     kept.reorder(order)
     assert list(kept) == [expected[i] for i in order]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.integers(0, 2**64 - 1) | st.integers(0, 20), max_size=600), st.lists(st.integers(0, 25), max_size=40)
+)
+def test_log_times_sort_with_their_messages_and_match_as_a_dict_would(times: list[int], wanted: list[int]) -> None:
+    """RecordedLog keeps each topic's times as 8-byte integers (any uint64, as MCAP allows) and
+    sorts them stably with their messages; same_time finds, for each wanted time, the last message
+    at exactly that time, as {time: index} built in order would (what analyze and export did)."""
+    import numpy as np
+
+    from xjac.recording.reader import RecordedLog
+    from xjac.reporting.analysis import same_time
+
+    log = RecordedLog(Path("x.mcap"))
+    for k, time in enumerate(times):
+        log.add("/t", time, json.dumps({"k": k}).encode())
+    log.sort()
+    order = sorted(range(len(times)), key=lambda k: times[k])  # stable, as the log must be
+    assert log.time_array("/t").tolist() == [times[k] for k in order]
+    assert [m["k"] for m in log.messages.get("/t", [])] == order
+    last = {time: index for index, time in enumerate(log.time_array("/t").tolist())}
+    found = same_time(log.time_array("/t"), np.array(wanted, dtype=np.uint64))
+    assert found.tolist() == [last.get(time, -1) for time in wanted]
