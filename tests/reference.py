@@ -63,6 +63,23 @@ class ReferenceTask:
     velocity: Any  # x'(t) -> (2,)
     duration: float
     threshold: float = 1e-3
+    obstacles: dict[str, Any] | None = None  # name -> centre (2,), for obstacle_clearance
+
+    def clearance(self, theta: np.ndarray, spec: dict[str, Any]) -> np.ndarray:
+        """obstacle_clearance as the task format defines it: over the listed links (1-based) and
+        Gauss-Legendre nodes s_j on [0, 1] with weights w_j, sum w_j log |q - c|^2, q the point at
+        s_j along the link. Written from the definition: positions by cumulative sums."""
+        assert self.obstacles is not None
+        c = np.array(self.obstacles[spec["obstacle"]])
+        x, w = np.polynomial.legendre.leggauss(spec.get("nodes", 6))
+        s, w = (x + 1.0) / 2.0, w / 2.0
+        phi = np.cumsum(theta, axis=-1)
+        steps = self.links[..., None] * np.stack([np.cos(phi), np.sin(phi)], -1)  # (..., n, 2)
+        joints = np.concatenate([np.zeros(theta.shape[:-1] + (1, 2)), np.cumsum(steps, axis=-2)], axis=-2)
+        k = np.array(spec["links"])
+        a, b = joints[..., k - 1, None, :], joints[..., k, None, :]  # (..., L, 1, 2)
+        q = (1.0 - s[:, None]) * a + s[:, None] * b  # (..., L, S, 2)
+        return np.sum(w * np.log(np.sum((q - c) ** 2, axis=-1)), axis=(-1, -2))
 
     def criterion(self, theta: np.ndarray, crit: dict[str, Any] | None = None) -> np.ndarray:
         """g at configurations (m, n) (of `crit`, or the task's criterion)."""
@@ -72,6 +89,8 @@ class ReferenceTask:
                 term["weight"] * self.criterion(theta, {k: v for k, v in term.items() if k != "weight"})
                 for term in crit["sum"]
             )
+        if "obstacle_clearance" in crit:
+            return self.clearance(theta, crit["obstacle_clearance"])
         if "sin2" in crit:
             return np.sum(np.sin(theta[..., 1:]) ** 2, axis=-1)
         if "manipulability" in crit:
@@ -118,6 +137,13 @@ class ReferenceTask:
         return theta
 
 
+MAX_CALLS = 100_000  # right-hand sides per integration: a clear 2 s path needs a few thousand
+
+
+class ReferenceGaveUp(Exception):
+    """The reference integrator could not finish within MAX_CALLS (next to a singularity it crawls)."""
+
+
 @dataclass
 class ReferenceRun:
     t: np.ndarray
@@ -139,22 +165,42 @@ def run_reference(task: ReferenceTask, theta0: np.ndarray, times: np.ndarray) ->
     which the sigma_min(J) scan then locates. Where the solver cannot go on, the branch ends: a fold.
     """
     touch = 0.02
+    calls = [0]
 
     def rhs(t: float, theta: np.ndarray) -> np.ndarray:
+        calls[0] += 1
+        if calls[0] > MAX_CALLS:
+            raise ReferenceGaveUp(f"DOP853 needed more than {MAX_CALLS} evaluations (stuck at t = {t:.9f} s)")
         rhs_vector = np.concatenate([task.velocity(t), np.zeros(len(theta) - 2)])
         return np.linalg.solve(task.J_e(theta), rhs_vector)
 
     def det_event(t: float, theta: np.ndarray) -> float:
         return float(np.linalg.det(task.J_e(theta)))
 
+    def rank_event(t: float, theta: np.ndarray) -> float:
+        """sigma_min(J) (scaled) falling to a tenth of the threshold: at a kinematic singularity the
+        joint speeds blow up and DOP853's steps shrink without end, so the integration stops here
+        and is treated as a stall (the scan below then locates the touch)."""
+        return sigma_min_J(task.links, theta) - 0.1 * task.threshold
+
+    rank_event.terminal = True  # type: ignore[attr-defined]
     solution = solve_ivp(
-        rhs, (0.0, task.duration), theta0, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True, events=det_event
+        rhs,
+        (0.0, task.duration),
+        theta0,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        dense_output=True,
+        events=[det_event, rank_event],
     )
     end = float(solution.t[-1])
     zeros = [float(t) for t in solution.t_events[0]]
     isolated = [t for t in zeros if all(abs(t - other) > touch for other in zeros if other != t)]
     hit = isolated[0] if isolated else None
-    stalled = solution.status == -1  # the solver cannot go on: a fold, or a kinematic touch it cannot cross
+    # the solver cannot go on (a fold, or a kinematic touch it cannot cross), or it was stopped next
+    # to a kinematic singularity
+    stalled = solution.status == -1 or len(solution.t_events[1]) > 0
     shape = None if hit is None else ("fold" if stalled and end - hit < 1e-3 else "crossing")
 
     def state(t: float) -> np.ndarray:

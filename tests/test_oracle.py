@@ -19,7 +19,7 @@ from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from cli.main import app
-from tests.reference import ReferenceTask, run_reference
+from tests.reference import ReferenceGaveUp, ReferenceTask, run_reference
 from tests.test_hunt import watchdog
 
 runner = CliRunner()
@@ -95,12 +95,18 @@ def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> 
         point,
         velocity,
         task["path"]["segments"][0]["duration"],
+        obstacles={o["name"]: o["center"] for o in task.get("obstacles", [])},
     )
     from tests.reference import sigma_min_J
 
     if sigma_min_J(reference.links, np.array(report["start"])) < 10 * reference.threshold:
         return "singular start"  # a start at a singularity is not what this compares
-    ref = run_reference(reference, np.array(report["start"]), t)
+    try:
+        ref = run_reference(reference, np.array(report["start"]), t)
+    except ReferenceGaveUp:
+        return "reference gave up"  # counted by hypothesis' statistics; nothing to compare
+    if not np.all(np.isfinite(ref.theta)):
+        return "reference not finite"
     hits = report["singularities"]
     if ref.hit_time is None:
         assert not hits, f"xjac reports a hit the reference does not see: {hits[0]['message'] if hits else ''}{hits}"
@@ -128,8 +134,11 @@ def oracle_tasks(draw: st.DrawFn, only: str | None = None) -> tuple[dict[str, An
     a0 = draw(st.floats(-math.pi, math.pi))
     start = [r0 * math.cos(a0), r0 * math.sin(a0)]
     duration = 2.0
+    # clearance and sum draws go to the edge of the workspace too (a kinematic singularity: the
+    # audit's n = 4 crossing typed algorithmic came from one, its n = 6 branch jump from next to one)
+    edge = 0.1 if only is None else draw(st.sampled_from([0.1, 0.01, 0.0]))
     if draw(st.booleans()):
-        r1 = draw(st.floats(core + 0.15 * (reach - core), reach - 0.1 * (reach - core)))
+        r1 = draw(st.floats(core + 0.15 * (reach - core), reach - edge * (reach - core)))
         a1 = a0 + draw(st.floats(-1.5, 1.5))
         end = [r1 * math.cos(a1), r1 * math.sin(a1)]
         segment: dict[str, Any] = {"line": {"to": end}, "duration": duration}
@@ -157,6 +166,12 @@ def oracle_tasks(draw: st.DrawFn, only: str | None = None) -> tuple[dict[str, An
             {"weight": round(draw(st.floats(0.05, 0.5)), 3), "joint_centering": {"center": center, "width": [1.0] * n}},
         ]
         constraint = {"optimal": {"criterion": {"sum": terms}, "goal": "minimize"}}
+    elif kind == "clearance":  # a post near the arm, every link kept from it
+        r = draw(st.floats(0.2, 0.9)) * reach
+        b = a0 + draw(st.floats(-1.0, 1.0))
+        obstacle = {"name": "post", "center": [round(r * math.cos(b), 3), round(r * math.sin(b), 3)], "radius": 0.05}
+        clearance = {"obstacle_clearance": {"obstacle": "post", "links": list(range(1, n + 1))}}
+        constraint = {"optimal": {"criterion": clearance, "goal": "maximize"}}
     elif kind == "centering":
         center = [round(draw(st.floats(-1, 1)), 3) for _ in range(n)]
         constraint = {
@@ -172,6 +187,10 @@ def oracle_tasks(draw: st.DrawFn, only: str | None = None) -> tuple[dict[str, An
         "redundancy": {"constraints": {"c": constraint}},
         "settings": {"rate": 25, "on_singularity": "stop"},
     }
+    if kind == "clearance":
+        task["obstacles"] = [obstacle]
+    if only is not None:  # passed hits too: the audit's crossing typed algorithmic was one passed
+        task["settings"]["on_singularity"] = draw(st.sampled_from(["stop", "continue"]))
     return task, point, velocity
 
 
@@ -201,6 +220,22 @@ def test_xjac_matches_an_independent_reference_on_random_tasks(tmp_path: Path, c
 def test_sums_of_criteria_on_four_to_six_links_match_the_reference(tmp_path: Path, case: Any) -> None:
     """The audit's branch jump came from n = 6 with a sum of criteria and `stop`: the draws above
     rarely hold one, so these hold nothing else (sin2 plus centering, weights drawn, n = 4 to 6)."""
+    task, point, velocity = case
+    event(f"n = {len(task['mechanism']['links'])}")
+    event(compare(tmp_path, task, point, velocity))
+
+
+@settings(
+    max_examples=max(2, EXAMPLES // 3),  # the reference's clearance costs 10 s to 2 min an example
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(case=oracle_tasks("clearance"))
+def test_obstacle_clearance_on_four_to_six_links_matches_the_reference(tmp_path: Path, case: Any) -> None:
+    """Obstacle clearance (every link kept from a post), n = 4 to 6, paths that may run to the
+    edge of the workspace (a kinematic singularity): the reference computes the criterion from
+    its definition, and the first hit, its kind and the trajectory before it must agree."""
     task, point, velocity = case
     event(f"n = {len(task['mechanism']['links'])}")
     event(compare(tmp_path, task, point, velocity))

@@ -138,8 +138,16 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
             + (f" (best residual {float(np.min(error)):.3g})" if error.size else " (it has no preimage there)"),
             ("path", "start"),
         )
-    theta = choose(problem, wrap(theta[ok]), guess)
-    theta, _ = project(chain, constraint, x0, theta, settings.tolerance)
+    # each joint wrapped to (-pi, pi] where a whole turn changes nothing: not for joint centering
+    # (its criterion is not periodic: a wrapped optimum was 0.116 off G = 0, and the plan stopped at
+    # its first sample) nor a prismatic joint
+    candidates = theta[ok]
+    wrapped = wrap(candidates)
+    same = np.max(np.abs(start_residual(chain, constraint, x0, wrapped)), axis=-1) <= settings.tolerance
+    theta = choose(problem, np.where(same[:, None], wrapped, candidates), guess)
+    polished, polished_error = project(chain, constraint, x0, theta, settings.tolerance)
+    if float(np.max(polished_error)) <= settings.tolerance:
+        theta = polished
     branch = ""
     if chain.n == 2:  # no redundancy: the tip fixes the joints up to the elbow branch
         branch = f" (no redundancy: elbow {'up' if wrap(theta)[1] > 0 else 'down'}, theta2 {'>' if wrap(theta)[1] > 0 else '<'} 0)"
