@@ -81,6 +81,45 @@ class ReferenceTask:
         q = (1.0 - s[:, None]) * a + s[:, None] * b  # (..., L, S, 2)
         return np.sum(w * np.log(np.sum((q - c) ** 2, axis=-1)), axis=(-1, -2))
 
+    def gradient(self, theta: np.ndarray, crit: dict[str, Any] | None = None) -> np.ndarray:
+        """grad g at configurations (m, n): obstacle clearance's written out (its derivatives grow
+        as the inverse powers of the distance, and differences of step H lost 1e-6 rad next to a
+        post), the others by fourth-order differences."""
+        crit = self.constraint["optimal"]["criterion"] if crit is None else crit
+        if "sum" in crit:
+            return sum(
+                term["weight"] * self.gradient(theta, {k: v for k, v in term.items() if k != "weight"})
+                for term in crit["sum"]
+            )
+        if "obstacle_clearance" in crit:
+            return self.clearance_gradient(theta, crit["obstacle_clearance"])
+        return grad(lambda th: self.criterion(th, crit), theta)
+
+    def clearance_gradient(self, theta: np.ndarray, spec: dict[str, Any]) -> np.ndarray:
+        """d/dtheta_m of sum w log |q - c|^2 = sum w 2 (q - c) . dq/dtheta_m / |q - c|^2, where joint
+        m turns every point after it about joint m - 1: dp_j/dtheta_m = R (p_j - p_{m-1}) for m <= j
+        (R a quarter turn), 0 before; q = (1 - s) p_{k-1} + s p_k."""
+        assert self.obstacles is not None
+        c = np.array(self.obstacles[spec["obstacle"]])
+        x, w = np.polynomial.legendre.leggauss(spec.get("nodes", 6))
+        s, w = (x + 1.0) / 2.0, w / 2.0
+        n = theta.shape[-1]
+        phi = np.cumsum(theta, axis=-1)
+        steps = self.links[..., None] * np.stack([np.cos(phi), np.sin(phi)], -1)
+        p = np.concatenate([np.zeros(theta.shape[:-1] + (1, 2)), np.cumsum(steps, axis=-2)], axis=-2)  # (..., n+1, 2)
+        lever = p[..., :, None, :] - p[..., None, :n, :]  # p_j - p_{m-1}: (..., n+1 [j], n [m], 2)
+        turned = np.stack([-lever[..., 1], lever[..., 0]], -1)
+        before = (np.arange(1, n + 1)[None, :] <= np.arange(n + 1)[:, None])[..., None]  # m <= j
+        dp = np.where(before, turned, 0.0)  # (..., n+1, n, 2)
+        out = np.zeros(theta.shape)
+        for k in spec["links"]:
+            for sj, wj in zip(s, w, strict=True):
+                q = (1.0 - sj) * p[..., k - 1, :] + sj * p[..., k, :]
+                dq = (1.0 - sj) * dp[..., k - 1, :, :] + sj * dp[..., k, :, :]  # (..., n, 2)
+                e = q - c
+                out = out + wj * 2.0 * np.einsum("...a,...ma->...m", e, dq) / np.sum(e * e, axis=-1)[..., None]
+        return out
+
     def criterion(self, theta: np.ndarray, crit: dict[str, Any] | None = None) -> np.ndarray:
         """g at configurations (m, n) (of `crit`, or the task's criterion)."""
         crit = self.constraint["optimal"]["criterion"] if crit is None else crit
@@ -116,7 +155,7 @@ class ReferenceTask:
         if "optimal" in c:
             J = jac(self.links, theta)
             W = null_frame(J) if frame is None else np.broadcast_to(frame, theta.shape[:-1] + frame.shape)
-            g = grad(self.criterion, theta)
+            g = self.gradient(theta)
             P = np.eye(theta.shape[-1]) - np.linalg.pinv(J) @ J
             return np.einsum("...ki,...kl,...l->...i", W, P, g)
         if "stack" in c:

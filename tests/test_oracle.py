@@ -241,6 +241,29 @@ def test_obstacle_clearance_on_four_to_six_links_matches_the_reference(tmp_path:
     event(compare(tmp_path, task, point, velocity))
 
 
+def test_obstacle_clearance_with_the_tip_at_the_post_matches_the_reference(tmp_path: Path) -> None:
+    """Found by the property test above: the tip starts 2 mm outside a post of radius 0.05, where
+    the clearance criterion's derivatives grow as inverse powers of the distance. The reference's
+    differences (step 1e-3) put G = 0 1.1e-6 rad off there; its clearance gradient is now written
+    out, and the two agree to 1e-7 rad along the arc."""
+    task = one_segment_task(
+        "at_post",
+        [0.926, 1.251, 0.737, 1.376],
+        [1.4999661704647185, 0.010074098540683222],
+        {"arc": {"center": [0.0, 0.0], "angle": -0.25}},
+        {
+            "optimal": {
+                "criterion": {"obstacle_clearance": {"obstacle": "post", "links": [1, 2, 3, 4]}},
+                "goal": "maximize",
+            }
+        },
+        {"rate": 25, "on_singularity": "stop"},
+    )
+    task["obstacles"] = [{"name": "post", "center": [1.552, 0.01], "radius": 0.05}]
+    point, velocity = _arc(task["path"]["start"], -0.25, 2.0)
+    assert compare(tmp_path, task, point, velocity) == "clear"
+
+
 DESIGNED = {
     "closed_chain_line": (
         {
