@@ -34,13 +34,13 @@ def jac(links: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return np.stack([-tail_y, tail_x], axis=-2)
 
 
-def grad(f: Any, theta: np.ndarray) -> np.ndarray:
+def grad(f: Any, theta: np.ndarray, h: float = H) -> np.ndarray:
     """Fourth-order central differences of f (batched: f maps (m, n) to (m, ...)), new last axis."""
     n = theta.shape[-1]
-    steps = np.concatenate([k * H * np.eye(n) for k in (2, 1, -1, -2)])  # (4n, n)
+    steps = np.concatenate([k * h * np.eye(n) for k in (2, 1, -1, -2)])  # (4n, n)
     values = f((theta[..., None, :] + steps).reshape(-1, n))
     values = values.reshape(theta.shape[:-1] + (4, n) + values.shape[1:])
-    weights = np.array([-1.0, 8.0, -8.0, 1.0]) / (12 * H)
+    weights = np.array([-1.0, 8.0, -8.0, 1.0]) / (12 * h)
     out = np.tensordot(weights, np.moveaxis(values, theta.ndim - 1, 0), axes=(0, 0))  # (..., n, ...)
     return np.moveaxis(out, theta.ndim - 1, -1)
 
@@ -64,6 +64,7 @@ class ReferenceTask:
     duration: float
     threshold: float = 1e-3
     obstacles: dict[str, Any] | None = None  # name -> centre (2,), for obstacle_clearance
+    step: float = H  # of J_e's differences of G (shorter next to an obstacle, where G bends sharply)
 
     def clearance(self, theta: np.ndarray, spec: dict[str, Any]) -> np.ndarray:
         """obstacle_clearance as the task format defines it: over the listed links (1-based) and
@@ -164,7 +165,7 @@ class ReferenceTask:
 
     def J_e(self, theta: np.ndarray) -> np.ndarray:
         frame = null_frame(jac(self.links, theta)) if "optimal" in self.constraint else None
-        dG = grad(lambda th: self.G(th, frame), theta)
+        dG = grad(lambda th: self.G(th, frame), theta, self.step)
         return np.vstack([jac(self.links, theta), dG.reshape(-1, len(theta))])
 
     def project(self, theta: np.ndarray, t: float) -> np.ndarray:

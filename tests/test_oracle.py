@@ -96,6 +96,9 @@ def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> 
         velocity,
         task["path"]["segments"][0]["duration"],
         obstacles={o["name"]: o["center"] for o in task.get("obstacles", [])},
+        # next to a post G bends sharply: differences of step 1e-3 put a fold 1e-5 s late (found by
+        # the clearance draws; 1e-4 agrees with xjac to 1e-9 s, 3e-5 to 3e-12 s)
+        step=1e-4 if task.get("obstacles") else 1e-3,
     )
     from tests.reference import sigma_min_J
 
@@ -262,6 +265,28 @@ def test_obstacle_clearance_with_the_tip_at_the_post_matches_the_reference(tmp_p
     task["obstacles"] = [{"name": "post", "center": [1.552, 0.01], "radius": 0.05}]
     point, velocity = _arc(task["path"]["start"], -0.25, 2.0)
     assert compare(tmp_path, task, point, velocity) == "clear"
+
+
+def test_a_fold_with_a_link_through_the_post_is_timed_as_the_reference_times_it(tmp_path: Path) -> None:
+    """Found by the clearance draws: five links, a link 7 mm from the post's centre (a collision)
+    and an algorithmic fold at t = 0.2173538 s. The reference put it 1e-5 s later, its J_e being
+    differences of step 1e-3 of a G that bends sharply there; at step 1e-4 they agree."""
+    task = one_segment_task(
+        "through_post",
+        [1.059, 0.483, 1.418, 0.525, 0.707],
+        [1.6288, 0.0],
+        {"line": {"to": [0.40501352097736243, -1.2584355453349865]}},
+        {
+            "optimal": {
+                "criterion": {"obstacle_clearance": {"obstacle": "post", "links": [1, 2, 3, 4, 5]}},
+                "goal": "maximize",
+            }
+        },
+        {"rate": 25, "on_singularity": "continue"},
+    )
+    task["obstacles"] = [{"name": "post", "center": [1.477, 0.0], "radius": 0.05}]
+    point, velocity = _line([1.6288, 0.0], [0.40501352097736243, -1.2584355453349865], 2.0)
+    assert compare(tmp_path, task, point, velocity) == "hit"
 
 
 DESIGNED = {
