@@ -341,9 +341,11 @@ FIELDS = ["obstacles[0].center[0]", "obstacles[0].radius", "settings.rate", "id"
 def test_random_sweep_files_load_or_are_refused_in_marked_lines(tmp_path_factory, drawn) -> None:  # noqa: ANN001
     """Random axes (sizes to 3e6 each, fields good and bad) and random `random:` blocks (seeds and
     counts out of range, reversed ranges): load_sweep returns a sweep of at most MAX_VARIANTS
-    variants, or refuses with lines marked FILE:LINE:COL, and never takes longer than a second or
-    two (nothing is built before the count is checked)."""
-    import time
+    variants, or refuses with lines marked FILE:LINE:COL; a file over the limit is refused before
+    anything is built (its peak memory is held to 16 MB: 1e10 variants once ran out of memory). No
+    time is asserted: under load a legal 475,680-variant file took 15 s to build."""
+    import math
+    import tracemalloc
 
     from xjac.task.sweep import MAX_VARIANTS
 
@@ -358,14 +360,22 @@ def test_random_sweep_files_load_or_are_refused_in_marked_lines(tmp_path_factory
         path = _random_sweep(
             tmp_path, f'{{n: {n}, seed: {seed}, ranges: {{"obstacles[0].center[0]": [{a!r}, {b!r}]}}}}'
         )
-    started = time.monotonic()
+    count = math.prod(max(num, 0) for _, num, _, _ in drawn) if isinstance(drawn, list) else drawn[0]
+    over = count > MAX_VARIANTS
+    if over:
+        tracemalloc.start()
     try:
         sweep = load_sweep(path)
     except InputError as error:
         assert error.lines() and all(line.startswith(f"{path}:") for line in error.lines()), error.lines()
     else:
-        assert 1 <= len(sweep.variants) <= MAX_VARIANTS
-    assert time.monotonic() - started < 10
+        assert not over and 1 <= len(sweep.variants) <= MAX_VARIANTS
+    finally:
+        if over:
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+    if over:
+        assert peak < 16e6, peak  # nothing built before the count was checked
 
 
 def test_grid_values_are_the_numbers_a_user_wrote() -> None:
