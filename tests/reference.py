@@ -177,7 +177,7 @@ class ReferenceTask:
         return theta
 
 
-MAX_CALLS = 100_000  # right-hand sides per integration: a clear 2 s path needs a few thousand
+MAX_CALLS = 2_000_000  # right-hand sides per integration (a check on endless crawling; a fold ends it sooner)
 
 
 class ReferenceGaveUp(Exception):
@@ -197,7 +197,7 @@ def sigma_min_J(links: np.ndarray, theta: np.ndarray) -> float:
     return float(np.linalg.svd(jac(links, theta), compute_uv=False)[-1]) / float(np.sum(links))
 
 
-def run_reference(task: ReferenceTask, theta0: np.ndarray, times: np.ndarray) -> ReferenceRun:
+def run_reference(task: ReferenceTask, theta0: np.ndarray, times: np.ndarray, budget: int = MAX_CALLS) -> ReferenceRun:
     """Integrate from theta0 over `times`; stop at the first singularity the scans find.
 
     det J_e's zeros are events; two within TOUCH seconds are one touch of zero (det only touches
@@ -209,8 +209,8 @@ def run_reference(task: ReferenceTask, theta0: np.ndarray, times: np.ndarray) ->
 
     def rhs(t: float, theta: np.ndarray) -> np.ndarray:
         calls[0] += 1
-        if calls[0] > MAX_CALLS:
-            raise ReferenceGaveUp(f"DOP853 needed more than {MAX_CALLS} evaluations (stuck at t = {t:.9f} s)")
+        if calls[0] > budget:
+            raise ReferenceGaveUp(f"DOP853 needed more than {budget} evaluations (stuck at t = {t:.9f} s)")
         rhs_vector = np.concatenate([task.velocity(t), np.zeros(len(theta) - 2)])
         return np.linalg.solve(task.J_e(theta), rhs_vector)
 

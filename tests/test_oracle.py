@@ -85,7 +85,12 @@ def planned(tmp_path: Path, task: dict[str, Any]) -> tuple[int, dict[str, Any], 
     return result.exit_code, report, np.array(t), np.array(theta)
 
 
-def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> str:
+#: right-hand sides the reference may take on a random draw (next to a singularity it crawls for
+#: minutes); the designed cases below take what they need
+DRAWN_BUDGET = 100_000
+
+
+def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any, budget: int | None = None) -> str:
     code, report, t, theta = planned(tmp_path, task)
     if code == 4:
         return "invalid"
@@ -105,7 +110,7 @@ def compare(tmp_path: Path, task: dict[str, Any], point: Any, velocity: Any) -> 
     if sigma_min_J(reference.links, np.array(report["start"])) < 10 * reference.threshold:
         return "singular start"  # a start at a singularity is not what this compares
     try:
-        ref = run_reference(reference, np.array(report["start"]), t)
+        ref = run_reference(reference, np.array(report["start"]), t, *(() if budget is None else (budget,)))
     except ReferenceGaveUp:
         return "reference gave up"  # counted by hypothesis' statistics; nothing to compare
     if not np.all(np.isfinite(ref.theta)):
@@ -210,7 +215,7 @@ def test_xjac_matches_an_independent_reference_on_random_tasks(tmp_path: Path, c
     event(
         f"n = {len(task['mechanism']['links'])}, {next(iter(constraint.get('optimal', {}).get('criterion', constraint)))}"
     )
-    event(compare(tmp_path, task, point, velocity))
+    event(compare(tmp_path, task, point, velocity, DRAWN_BUDGET))
 
 
 @settings(
@@ -225,7 +230,7 @@ def test_sums_of_criteria_on_four_to_six_links_match_the_reference(tmp_path: Pat
     rarely hold one, so these hold nothing else (sin2 plus centering, weights drawn, n = 4 to 6)."""
     task, point, velocity = case
     event(f"n = {len(task['mechanism']['links'])}")
-    event(compare(tmp_path, task, point, velocity))
+    event(compare(tmp_path, task, point, velocity, DRAWN_BUDGET))
 
 
 @settings(
@@ -241,7 +246,7 @@ def test_obstacle_clearance_on_four_to_six_links_matches_the_reference(tmp_path:
     its definition, and the first hit, its kind and the trajectory before it must agree."""
     task, point, velocity = case
     event(f"n = {len(task['mechanism']['links'])}")
-    event(compare(tmp_path, task, point, velocity))
+    event(compare(tmp_path, task, point, velocity, DRAWN_BUDGET))
 
 
 def test_obstacle_clearance_with_the_tip_at_the_post_matches_the_reference(tmp_path: Path) -> None:

@@ -101,3 +101,62 @@ def test_the_straight_reference_line_is_traced_to_its_end_without_hits() -> None
     assert result.ended == "complete" and result.hits == []
     assert result.nodes[-1].u >= 1.0 - 1e-12
     assert np.all(np.diff([node.u for node in result.nodes]) > 0)
+
+
+V_TOUCH = """name: edge
+mechanism: {links: [0.448, 0.567, 0.85, 1.017]}
+path:
+  start: [-1.7131672685676131, -2.1575481775042156]
+  profile: linear
+  segments:
+    - {arc: {center: [-0.6462259224784543, -1.4882750034128744], angle: 1.201821682695156}, duration: 2.0}
+initial: {auto: true}
+redundancy:
+  constraints:
+    c:
+      optimal:
+        goal: minimize
+        criterion:
+          sum:
+            - {weight: 0.5, sin2: {}}
+            - {weight: 0.2, joint_centering: {center: [0.807, 0.734, 0.588, -0.895], width: [1, 1, 1, 1]}}
+settings: {rate: 25, on_singularity: continue}
+"""
+
+
+def test_a_v_shaped_kinematic_touch_is_located_at_its_least_sigma(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Found by a search of arcs passing 1e-9 to 1e-5 of the reach inside the outer boundary: the
+    arc's midpoint (u = 0.5) passes 1.5e-8 m from it, the arm goes through straight there and
+    sigma_min(J) has a V-shaped minimum of 1.8e-5. The near hit was reported at u = 0.500723
+    (sigma_min(J) = 1.3e-4, 1.4 ms late): arclength chords miss a sharp minimum, and Newton at a
+    fixed u stalls at G's round-off floor (eps / sigma_min(J), above CORRECTOR_TOLERANCE). The
+    minimum is now also sought over u, and the hit is where an independent grid of Newton solves
+    at fixed u puts the least sigma_min(J)."""
+    from tests.conftest import write
+    from xjac.resolve.start import solve_start
+    from xjac.task.entry import load_task
+
+    problem = load_task(write(tmp_path, "v.yaml", V_TOUCH)).problem
+    theta0, _ = solve_start(problem)
+    branch = Branch(problem.chain, problem.constraint, problem.path.segments[0].geometry)
+    result = trace(branch, start_node(branch, theta0, 0.0), 1e-3, stop_at_hits=False)
+    [hit] = result.hits
+    assert result.ended == "complete" and not hit.exact and not hit.fold
+    # the grid: 201 points of u within 1e-4 of the midpoint, Newton at each from the nearest node
+    e_u = np.zeros(problem.chain.n + 1)
+    e_u[-1] = 1.0
+    knots = [node.u for node in result.nodes]
+    least = (np.inf, 0.0)
+    for u in np.linspace(0.5 - 1e-4, 0.5 + 1e-4, 201):
+        z = result.nodes[int(np.argmin(np.abs(np.array(knots) - u)))].z.copy()
+        z[-1] = u
+        for _ in range(40):
+            H, D = branch.evaluate(z)
+            step = np.linalg.lstsq(np.vstack([D, e_u]), -np.append(H, 0.0), rcond=None)[0]
+            z = z + step
+            if np.max(np.abs(step)) < 1e-13:
+                break
+        sigma = float(np.linalg.svd(Kinematics(problem.chain, z[:-1]).J, compute_uv=False)[-1])
+        least = min(least, (sigma / float(np.sum(problem.chain.links)), float(u)))
+    assert abs(hit.node.u - least[1]) <= 1e-6
+    assert hit.node.sigma_min_J <= 1.05 * least[0]

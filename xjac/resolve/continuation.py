@@ -13,6 +13,7 @@ Each hit is localized by Brent's method (roots.py, scipy's brentq ported) on arc
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -271,9 +272,53 @@ def minimize_along(branch: Branch, left: Node, right: Node, key: str = "sigma_mi
     return min(met.values(), key=value)
 
 
+def minimize_over_u(branch: Branch, left: Node, right: Node, key: str) -> Node | None:
+    """The point between two nodes where the node's `key` is least, with the branch taken as a
+    graph over u (each trial point Newton's at that u, from the chord between the nodes): where the branch
+    advances in u at both ends. Arclength chords miss a V-shaped minimum where the branch turns
+    fast in the joints (a kinematic touch: the hyperplanes no longer cut it); u does not turn.
+    None where the branch turns back in u, or no trial point could be reached."""
+    if left.tangent[-1] <= 0.0 or right.tangent[-1] <= 0.0 or not right.u > left.u:
+        return None
+    met: list[Node] = []
+
+    e_u = np.zeros(left.z.size)
+    e_u[-1] = 1.0
+
+    def value(u: float) -> float:
+        w = (u - left.u) / (right.u - left.u)
+        guess = (1.0 - w) * left.z + w * right.z  # Newton at this u, from the chord between the nodes
+        z = guess
+        for _ in range(30):  # next to a singular J, G's round-off floor is eps / sigma_min(J): about
+            H, D = branch.evaluate(z)  # 1e-11 at a touch of 1e-5, above CORRECTOR_TOLERANCE, so
+            step = branch.numerics.solve(np.vstack([D, e_u]), -np.append(H, 0.0))  # steps decide
+            if not np.all(np.isfinite(step)) or float(np.max(np.abs(step))) > 0.5:
+                return math.inf
+            z = z + step
+            if float(np.max(np.abs(step))) < 1e-12 and float(np.max(np.abs(H))) < 1e-9:
+                break
+        else:
+            return math.inf
+        if float(np.max(np.abs(z - guess))) > DRIFT * float(np.linalg.norm(right.z - left.z)):
+            return math.inf  # reached on another branch
+        node = branch.node(z, left.tangent, branch.evaluate(z)[1])
+        met.append(node)
+        return float(getattr(node, key))
+
+    brent_minimize(value, left.u, right.u, xatol=1e-13)
+    return min(met, key=lambda node: float(getattr(node, key))) if met else None
+
+
+def _least(branch: Branch, left: Node, right: Node, key: str) -> Node:
+    """The least `key` between two nodes, by arclength chords and by u, whichever found less."""
+    best = minimize_along(branch, left, right, key)
+    by_u = minimize_over_u(branch, left, right, key)
+    return by_u if by_u is not None and getattr(by_u, key) < getattr(best, key) else best
+
+
 def minimize_sigma(branch: Branch, left: Node, right: Node) -> Node:
-    """The point between two nodes where sigma_min(J_e) is least (bounded Brent on arclength)."""
-    return minimize_along(branch, left, right, "sigma_min_Je")
+    """The point between two nodes where sigma_min(J_e) is least."""
+    return _least(branch, left, right, "sigma_min_Je")
 
 
 def _touch(branch: Branch, nodes: list[Node], new: Node, threshold: float) -> Hit | None:
@@ -287,7 +332,7 @@ def _touch(branch: Branch, nodes: list[Node], new: Node, threshold: float) -> Hi
     for key in ("sigma_min_J", "sigma_min_Je"):
         middle = getattr(b, key)
         if middle <= getattr(a, key) and middle <= getattr(new, key) and middle < 50 * threshold:
-            located = minimize_along(branch, a, new, key)
+            located = _least(branch, a, new, key)
             if located.sigma_min_Je < threshold or located.sigma_min_J < threshold:
                 return Hit(located, fold=False, exact=False)
     return None
