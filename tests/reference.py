@@ -55,6 +55,11 @@ def null_frame(J: np.ndarray) -> np.ndarray:
     return W
 
 
+def _weighted(crit: dict[str, Any], of: Any) -> np.ndarray:
+    """sum over a `sum` criterion's terms of weight times `of(the term without its weight)`."""
+    return sum(term["weight"] * of({k: v for k, v in term.items() if k != "weight"}) for term in crit["sum"])
+
+
 @dataclass
 class ReferenceTask:
     links: np.ndarray
@@ -88,10 +93,7 @@ class ReferenceTask:
         post), the others by fourth-order differences."""
         crit = self.constraint["optimal"]["criterion"] if crit is None else crit
         if "sum" in crit:
-            return sum(
-                term["weight"] * self.gradient(theta, {k: v for k, v in term.items() if k != "weight"})
-                for term in crit["sum"]
-            )
+            return _weighted(crit, lambda term: self.gradient(theta, term))
         if "obstacle_clearance" in crit:
             return self.clearance_gradient(theta, crit["obstacle_clearance"])
         return grad(lambda th: self.criterion(th, crit), theta)
@@ -125,10 +127,7 @@ class ReferenceTask:
         """g at configurations (m, n) (of `crit`, or the task's criterion)."""
         crit = self.constraint["optimal"]["criterion"] if crit is None else crit
         if "sum" in crit:
-            return sum(
-                term["weight"] * self.criterion(theta, {k: v for k, v in term.items() if k != "weight"})
-                for term in crit["sum"]
-            )
+            return _weighted(crit, lambda term: self.criterion(theta, term))
         if "obstacle_clearance" in crit:
             return self.clearance(theta, crit["obstacle_clearance"])
         if "sin2" in crit:

@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import UNIT3
+from tests.conftest import ROOT, UNIT3
 from xjac.kinematics.cache import Kinematics
 from xjac.paths import Line
 from xjac.redundancy.constraints import Optimal
@@ -15,6 +15,7 @@ from xjac.redundancy.projection import project
 from xjac.resolve.continuation import CORRECTOR_TOLERANCE, Branch, start_node, trace
 
 SIN2 = Optimal(Sin2(), "maximize")
+FOUND = ROOT / "tests" / "found_tasks"  # task files the searches found, kept as regressions
 
 
 def _branch_from(start: np.ndarray, end: np.ndarray) -> tuple[Branch, np.ndarray] | None:
@@ -103,28 +104,7 @@ def test_the_straight_reference_line_is_traced_to_its_end_without_hits() -> None
     assert np.all(np.diff([node.u for node in result.nodes]) > 0)
 
 
-V_TOUCH = """name: edge
-mechanism: {links: [0.448, 0.567, 0.85, 1.017]}
-path:
-  start: [-1.7131672685676131, -2.1575481775042156]
-  profile: linear
-  segments:
-    - {arc: {center: [-0.6462259224784543, -1.4882750034128744], angle: 1.201821682695156}, duration: 2.0}
-initial: {auto: true}
-redundancy:
-  constraints:
-    c:
-      optimal:
-        goal: minimize
-        criterion:
-          sum:
-            - {weight: 0.5, sin2: {}}
-            - {weight: 0.2, joint_centering: {center: [0.807, 0.734, 0.588, -0.895], width: [1, 1, 1, 1]}}
-settings: {rate: 25, on_singularity: continue}
-"""
-
-
-def test_a_v_shaped_kinematic_touch_is_located_at_its_least_sigma(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_a_v_shaped_kinematic_touch_is_located_at_its_least_sigma() -> None:
     """Found by a search of arcs passing 1e-9 to 1e-5 of the reach inside the outer boundary: the
     arc's midpoint (u = 0.5) passes 1.5e-8 m from it, the arm goes through straight there and
     sigma_min(J) has a V-shaped minimum of 1.8e-5. The near hit was reported at u = 0.500723
@@ -132,11 +112,10 @@ def test_a_v_shaped_kinematic_touch_is_located_at_its_least_sigma(tmp_path) -> N
     fixed u stalls at G's round-off floor (eps / sigma_min(J), above CORRECTOR_TOLERANCE). The
     minimum is now also sought over u, and the hit is where an independent grid of Newton solves
     at fixed u puts the least sigma_min(J)."""
-    from tests.conftest import write
     from xjac.resolve.start import solve_start
     from xjac.task.entry import load_task
 
-    problem = load_task(write(tmp_path, "v.yaml", V_TOUCH)).problem
+    problem = load_task(FOUND / "v_touch.yaml").problem
     theta0, _ = solve_start(problem)
     branch = Branch(problem.chain, problem.constraint, problem.path.segments[0].geometry)
     result = trace(branch, start_node(branch, theta0, 0.0), 1e-3, stop_at_hits=False)

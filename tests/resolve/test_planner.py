@@ -197,27 +197,6 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     assert np.max(error) < 1e-12
 
 
-CENTERED_FIVE_LINK = """name: centered
-mechanism: {links: [0.3, 1.419, 1.298, 0.516, 0.443]}
-path:
-  start: [1.409151477348151, 0.7578206343769769]
-  profile: linear
-  segments:
-    - {line: {to: [1.1805248157812278, 0.21531641675612598]}, duration: 2.0}
-initial: {auto: true}
-redundancy:
-  constraints:
-    c:
-      optimal:
-        goal: minimize
-        criterion:
-          sum:
-            - {weight: 0.333, sin2: {}}
-            - {weight: 0.18, joint_centering: {center: [0.581, -0.331, 0.203, 0.9, -0.0], width: [1, 1, 1, 1, 1]}}
-settings: {rate: 25, on_singularity: POLICY}
-"""
-
-
 @pytest.mark.parametrize("policy", ["stop", "continue"])
 def test_a_joint_centering_start_is_not_wrapped_off_its_optimum(tmp_path, policy: str) -> None:  # type: ignore[no-untyped-def]
     """Found by the reference property test (sums on four to six links): the start solve wrapped
@@ -226,11 +205,14 @@ def test_a_joint_centering_start_is_not_wrapped_off_its_optimum(tmp_path, policy
     at its first sample, `continue` walked a 0.4 s passage from t = 0 and said ok. The start is now
     wrapped only where a whole turn changes nothing: on G = 0, the tip on its path, planned to the
     end as the reference plans it."""
-    from tests.conftest import write
+    from tests.conftest import ROOT, write
     from xjac.redundancy.projection import start_residual
     from xjac.resolve.start import solve_start
 
-    problem = load_task(write(tmp_path, "c.yaml", CENTERED_FIVE_LINK.replace("POLICY", policy))).problem
+    text = (ROOT / "tests" / "found_tasks" / "centered_five_link.yaml").read_text()
+    problem = load_task(
+        write(tmp_path, "c.yaml", text.replace("on_singularity: stop", f"on_singularity: {policy}"))
+    ).problem
     theta, _ = solve_start(problem)
     residual = start_residual(problem.chain, problem.constraint, problem.path.start, theta)
     assert float(np.max(np.abs(residual))) <= problem.settings.tolerance
