@@ -117,7 +117,7 @@ def _equal12_oracle(links: np.ndarray, tip: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)  # fixed draws: the case a random CI run drew is below
 @given(
     st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3),
     st.floats(0.0, 1.0),
@@ -142,3 +142,15 @@ def test_sheets_find_every_well_conditioned_preimage_of_theta1_equal_theta2(
     for root in _equal12_oracle(lengths, tip):
         apart = np.abs(np.angle(np.exp(1j * (joints - root)))) if len(joints) else np.full((1, 3), np.inf)
         assert np.min(np.max(apart, axis=-1)) < 1e-6, (root, joints)
+
+
+def test_sheets_find_the_root_next_to_pi() -> None:
+    """Drawn by the property test above in a fresh-clone CI run (2026-12-24): links (1, 1.125, 0.5),
+    the tip at 0.2 of the reach. The 1-D oracle finds theta = (3.14148, 3.14148, -4.79334) (theta1 =
+    theta2 just below pi); `preimages` gave only (-2.59710, -2.59710, -1.05043): the audit's lost
+    root. The self-motion curve is wrapped, so theta1 - theta2 jumped by 2 pi where one of them
+    crossed pi and the root's sign change hid in the jump; theta_j is now taken the whole turn
+    nearest theta_i before G is scanned."""
+    test_sheets_find_every_well_conditioned_preimage_of_theta1_equal_theta2.hypothesis.inner_test(  # type: ignore[attr-defined]
+        [1.0, 1.125, 0.5], 0.1875, 1.25
+    )

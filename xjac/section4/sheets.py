@@ -107,6 +107,10 @@ def _roots(chain: Chain, constraint: Constraint, tip: FloatArray, tolerance: flo
         return found[error <= tolerance]
     guesses = _junction_guesses(chain, constraint, tip)
     for curve in self_motion_curve(chain, tip):
+        if isinstance(constraint, JointEquality):  # theta_i = theta_j a whole turn apart: one root
+            i, j = constraint.joints
+            curve = curve.copy()
+            curve[:, j - 1] += 2.0 * np.pi * np.round((curve[:, i - 1] - curve[:, j - 1]) / (2.0 * np.pi))
         G = constraint.value(Kinematics(chain, curve))[:, 0]
         nxt = np.roll(np.arange(len(curve)), -1)
         step = np.max(np.abs(wrap(curve[nxt] - curve)), axis=-1)
