@@ -506,3 +506,33 @@ def test_an_axis_of_mixed_types_writes_parquet_as_text(tmp_path: Path) -> None:
     assert table.column("exit_code").to_pylist() == [row["exit_code"] for row in rows]
     assert [row["exit_code"] for row in rows][1:] == [4, 4, 4]
     assert "not true or false" in rows[3]["error"]
+
+
+def test_a_sweep_over_a_urdf_task_gives_the_rows_single_plans_give(tmp_path: Path) -> None:
+    """Issue 34: the shipped Panda sweep (a URDF task, two methods at two rates) plans every row,
+    each row is what `xjac plan` gives on that variant written as a task file, and every
+    variant's log reads back (its URDF attached) to the row's verdict."""
+    import yaml
+
+    from xjac.recording.reader import read_log
+    from xjac.reporting.analysis import analyze
+    from xjac.resolve.planner import plan
+    from xjac.task.entry import load_task
+
+    sweep = load_sweep(TASKS / "sweeps" / "panda_line_methods.yaml")
+    rows = run_sweep(sweep, tmp_path / "panda.csv", workers=1, logs=tmp_path / "logs")
+    assert [row["status"] for row in rows] == ["completed"] * 4
+    base = yaml.safe_load((TASKS / "panda_line.yaml").read_text())
+    base["mechanism"]["urdf"] = str(TASKS / "robots" / "panda.urdf")
+    for row in rows:
+        variant = {**base, "redundancy": {**base["redundancy"], "method": row["redundancy.method"]}}
+        variant["settings"] = {**base.get("settings", {}), "rate": row["settings.rate"]}
+        path = tmp_path / f"variant{row['id']}.yaml"
+        path.write_text(yaml.safe_dump(variant))
+        run = plan(load_task(path).problem)
+        assert run.status == "completed" and not run.violations and row["verdict"] == "ok"
+        assert run.samples == int(round(2.5 * row["settings.rate"])) + 1
+        assert abs(float(run.tracking_error.max()) - row["max_tracking_error"]) < 1e-15
+        report = analyze(read_log(Path(row["log"]))).report
+        assert report["verdict"] == row["verdict"] and report["method"] == row["redundancy.method"]
+        assert abs(report["max_tracking_error"] - row["max_tracking_error"]) < 1e-15

@@ -84,7 +84,10 @@ def _same_hit(a: dict[str, Any], b: dict[str, Any], threshold: float, where: str
     ), where
     assert abs(a["time"] - b["time"]) < 1e-6, (where, a["time"], b["time"])
     np.testing.assert_allclose(a["joints"], b["joints"], atol=1e-6, err_msg=where)
-    np.testing.assert_allclose(a["tip"], b["tip"], atol=1e-6, err_msg=where)
+    difference = np.subtract(a["tip"], b["tip"])
+    if difference.size == 6:  # a pose: position, then roll-pitch-yaw [rad], where +pi and -pi are one angle
+        difference[3:] = np.angle(np.exp(1j * difference[3:]))
+    np.testing.assert_allclose(difference, 0.0, atol=1e-6, err_msg=where)
     for key in ("sigma_min_J", "sigma_min_Je"):
         if a[key] < threshold or b[key] < threshold:
             assert a[key] < threshold and b[key] < threshold, (where, key, a[key], b[key])

@@ -33,10 +33,8 @@ from xjac.reporting.report import SCHEMA_VERSION, Least, as_document, clearance_
 from xjac.resolve.timing import timing_violations
 from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
-from xjac.task import spec
-from xjac.task.build import build
-from xjac.task.load import Marked, is_spatial, read_yaml, validate
-from xjac.task.spatial import build_spatial
+from xjac.task.entry import problem_of
+from xjac.task.load import Marked, is_spatial, read_yaml
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,14 +70,9 @@ def problem_from_log(log: RecordedLog) -> Problem:
             marked = read_yaml(Path(source), log.task_bytes)
         else:
             raise LogError(f"{log.path}: no task attachment (task.resolved.json or task.yaml): not an xjac log?")
-        if is_spatial(marked):
-            if log.mechanism_urdf is None:
-                raise LogError(f"{log.path}: a spatial task without its URDF attachment (mechanism.urdf)")
-            spatial = validate(spec.SpatialTask, marked, source)
-            name = spatial.name or log.path.stem
-            return build_spatial(spatial, name, None, source, log.path.parent, log.mechanism_urdf)[0]
-        task = validate(spec.Task, marked, source)
-        return build(task, task.name or log.path.stem, None, source)
+        if is_spatial(marked) and log.mechanism_urdf is None:
+            raise LogError(f"{log.path}: a spatial task without its URDF attachment (mechanism.urdf)")
+        return problem_of(marked, source, log.path.stem, log.path.parent, log.mechanism_urdf, located=False).problem
     except InputError as error:
         raise LogError(f"{log.path}: its task attachment is not a valid task ({error.lines()[0]})") from None
     except ModelError as error:

@@ -14,7 +14,7 @@ from xjac.errors import InputError, XjacError
 from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
 from xjac.task.load import Marked
-from xjac.task.sweep import METRICS, Variant, read_base, variant_problem, variant_record
+from xjac.task.sweep import METRICS, Variant, read_base, variant_task
 
 
 @functools.lru_cache(maxsize=8)
@@ -34,12 +34,11 @@ def run_variant(base: str, variant: Variant, logs: str | None = None) -> dict[st
     row: dict[str, Any] = {"id": variant.id, **{name: cell(value) for name, value in variant.params}}
     empty = dict.fromkeys(METRICS[2:-2], None)
     try:
-        problem = variant_problem(Path(base), _base(base), variant)
-        run = plan(problem)
+        task = variant_task(Path(base), _base(base), variant)
+        run = plan(task.problem)
         if logs is not None:
-            text, resolved_task, settings = variant_record(Path(base), _base(base), variant)
             log = Path(logs) / f"{variant.id}.mcap"
-            write_run(run, log, text, resolved_task, settings, problem)
+            write_run(run, log, task.text, task.resolved, task.settings, task.problem, task.urdf)
             row["log"] = str(log)
     except InputError as error:
         row.update(status="invalid", exit_code=4, **empty, error=error.lines()[0])

@@ -55,7 +55,7 @@ def dotted(loc: Location) -> str:
     return ".".join(parts) or "(file)"
 
 
-class _Problems:
+class Problems:
     def __init__(self, source: str, marked: Marked | None = None) -> None:
         self.source, self.marked = source, marked
         self.lines: list[str] = []
@@ -105,7 +105,7 @@ class _Budget:
         self.active: set[int] = set()
 
 
-def _refuse(problems: _Problems, loc: Location, node: yaml.Node, message: str) -> None:
+def _refuse(problems: Problems, loc: Location, node: yaml.Node, message: str) -> None:
     problems.add(loc, message, _mark(node))
     raise _Stop
 
@@ -114,7 +114,7 @@ class _Stop(Exception):
     """Conversion cannot go on (the problem is already recorded)."""
 
 
-def _scalar(node: yaml.ScalarNode, loc: Location, problems: _Problems, loader: yaml.SafeLoader) -> Any:
+def _scalar(node: yaml.ScalarNode, loc: Location, problems: Problems, loader: yaml.SafeLoader) -> Any:
     if node.tag not in PLAIN_TAGS:
         shown = node.tag.replace("tag:yaml.org,2002:", "!!")
         _refuse(problems, loc, node, f"YAML tags are not allowed here (got {shown}; expected a plain value)")
@@ -143,7 +143,7 @@ def _convert(
     node: yaml.Node,
     loc: Location,
     marked: Marked,
-    problems: _Problems,
+    problems: Problems,
     loader: yaml.SafeLoader,
     budget: _Budget | None = None,
 ) -> Any:
@@ -170,7 +170,7 @@ def _convert(
 
 
 def _mapping(
-    node: yaml.MappingNode, loc: Location, marked: Marked, problems: _Problems, loader: yaml.SafeLoader, budget: _Budget
+    node: yaml.MappingNode, loc: Location, marked: Marked, problems: Problems, loader: yaml.SafeLoader, budget: _Budget
 ) -> dict[Any, Any]:
     result: dict[Any, Any] = {}
     for key_node, value_node in node.value:
@@ -201,7 +201,7 @@ def read_yaml(path: Path, raw: bytes | None = None) -> Marked:
     surprises (yes/no booleans, base-60 numbers), control characters, huge numbers.
     """
     source = str(path)
-    problems = _Problems(source)
+    problems = Problems(source)
     if raw is None:
         raw = read_source(path)
     if len(raw) > MAX_BYTES:
@@ -241,7 +241,7 @@ def read_yaml(path: Path, raw: bytes | None = None) -> Marked:
     return marked
 
 
-def _compose(text: str, source: str, problems: _Problems) -> yaml.Node | None:
+def _compose(text: str, source: str, problems: Problems) -> yaml.Node | None:
     """The node graph of a single-document YAML text (nothing is constructed yet)."""
     loader = yaml.SafeLoader(text)
     try:
@@ -371,7 +371,7 @@ def validate(model: type[BaseModel], marked: Marked, source: str) -> Any:
     try:
         return model.model_validate(marked.data)
     except ValidationError as errors:
-        problems = _Problems(source, marked)
+        problems = Problems(source, marked)
         seen = set()
         for error in errors.errors():
             loc = tuple(part for part in error["loc"] if not (isinstance(part, str) and "[" in part))

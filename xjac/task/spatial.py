@@ -19,8 +19,8 @@ from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere
 from xjac.paths import Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
 from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
-from xjac.task.build import REACH_SAMPLES, Checks, _initial, _redundancy, _timing, with_laps
 from xjac.task.load import Location, Marked
+from xjac.task.steps import REACH_SAMPLES, Checks, initial_of, redundancy_of, timing_of, with_laps
 from xjac.task.urdf_read import read_urdf, rpy_matrix
 
 
@@ -124,7 +124,7 @@ def _timing_with_urdf(task: spec.SpatialTask, velocity: np.ndarray, chain: Spati
     """The task's timing, its joint speed limits defaulting to the URDF's (where it gives them)."""
     if task.timing is not None and task.timing.max_joint_velocity is None and np.all(np.isfinite(velocity)):
         task = task.model_copy(update={"timing": task.timing.model_copy(update={"max_joint_velocity": list(velocity)})})
-    return _timing(task, chain, checks)
+    return timing_of(task, chain, checks)
 
 
 def _link_radius(task: spec.SpatialTask, chain: SpatialChain, collision: Any, checks: Checks) -> np.ndarray:
@@ -195,7 +195,7 @@ def build_spatial(
         )
         checks.raise_if_any()
     limits = _limits(task, loaded.limits, checks)
-    initial = _initial(task, chain, limits.tolist(), checks)
+    initial = initial_of(task, chain, limits.tolist(), checks)
     if task.path.start is None and task.initial.joints is None:
         checks.add(("path", "start"), "required unless initial.joints is given (where the tip starts)")
     checks.raise_if_any()
@@ -214,7 +214,7 @@ def build_spatial(
     path = with_laps(_path(task, chain, start, rotation, checks), task.path.laps, chain, task.settings.rate, checks)
     chain = replace(chain, link_radius=_link_radius(task, chain, loaded.collision_radius, checks))
     solids = _solids(task, chain, checks)
-    built, active = _redundancy(task.redundancy, [], chain, limits.tolist(), checks, solids)
+    built, active = redundancy_of(task.redundancy, [], chain, limits.tolist(), checks, solids)
     checks.raise_if_any()
     timing: Timing | None = _timing_with_urdf(task, loaded.velocity, chain, checks)
     checks.raise_if_any()

@@ -16,7 +16,7 @@ import itertools
 import json
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -26,8 +26,9 @@ from pydantic import Field, model_validator
 from xjac.errors import InputError
 from xjac.problem import Problem
 from xjac.task import spec
-from xjac.task.build import build, resolved
-from xjac.task.load import Location, Marked, _Problems, read_source, read_yaml, validate
+from xjac.task.entry import problem_of
+from xjac.task.load import Location, Marked, Problems, read_source, read_yaml, validate
+from xjac.task.steps import resolved
 
 FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
 MAX_VARIANTS = 1_000_000
@@ -144,7 +145,7 @@ def load_sweep(path: Path) -> Sweep:
     """Read and check a sweep file and its base task; InputError lines point into the sweep file."""
     marked = read_yaml(path, read_source(path))
     sweep = validate(SweepFile, marked, str(path))
-    problems = _Problems(str(path), marked)
+    problems = Problems(str(path), marked)
     base = (path.parent / sweep.base).resolve()
     if not base.is_file():
         problems.add(("base",), f"no such task file {str(base)!r}")
@@ -213,26 +214,48 @@ def _variant_data(base_marked: Marked, variant: Variant) -> Any:
     return data
 
 
-def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Problem:
-    """The variant's task, validated and built like a task file (InputError on an invalid one)."""
+@dataclass(frozen=True, eq=False)
+class VariantTask:
+    """A variant built like a task file, and what its log records of it (the same attachments and
+    metadata `xjac plan` writes): the task text (JSON, which is YAML), the resolved task, the
+    settings, and a URDF task's URDF."""
+
+    problem: Problem
+    text: str
+    resolved: dict[str, Any]
+    settings: dict[str, Any]
+    urdf: bytes | None
+
+
+def variant_task(base: Path, base_marked: Marked, variant: Variant) -> VariantTask:
+    """The variant's task, validated and built by the one task entry (InputError on an invalid
+    one); either chain kind (a URDF task reads its URDF beside the base task)."""
     data = _variant_data(base_marked, variant)
     marked = Marked(data, base_marked.values, base_marked.keys)
-    source = f"{base} (variant {variant.id})"
-    task = validate(spec.Task, marked, source)
-    return build(task, f"{task.name or base.stem}#{variant.id}", marked, source)
+    built = problem_of(marked, f"{base} (variant {variant.id})", base.stem, base.parent)
+    name = f"{built.spec.name or base.stem}#{variant.id}"
+    text = json.dumps(data, indent=2) + "\n"
+    settings = built.spec.settings.model_dump(mode="json")
+    return VariantTask(replace(built.problem, name=name), text, resolved(built.spec, name), settings, built.urdf)
 
 
-def variant_record(base: Path, base_marked: Marked, variant: Variant) -> tuple[str, dict[str, Any], dict[str, Any]]:
-    """What a variant's log records of its task: the task text (JSON, which is YAML), the resolved
-    task, and its settings (the same attachments and metadata `xjac plan` writes)."""
-    data = _variant_data(base_marked, variant)
-    task = validate(spec.Task, Marked(data, base_marked.values, base_marked.keys), f"{base} (variant {variant.id})")
-    name = f"{task.name or base.stem}#{variant.id}"
-    return json.dumps(data, indent=2) + "\n", resolved(task, name), task.settings.model_dump(mode="json")
+def variant_problem(base: Path, base_marked: Marked, variant: Variant) -> Problem:
+    """The variant's Problem (variant_task's)."""
+    return variant_task(base, base_marked, variant).problem
 
 
 def read_base(base: Path) -> Marked:
     return read_yaml(base, read_source(base))
 
 
-__all__ = ["InputError", "Sweep", "Variant", "field_location", "load_sweep", "read_base", "variant_problem"]
+__all__ = [
+    "InputError",
+    "Sweep",
+    "Variant",
+    "VariantTask",
+    "field_location",
+    "load_sweep",
+    "read_base",
+    "variant_problem",
+    "variant_task",
+]
