@@ -78,6 +78,8 @@ def _terms(criterion: object, weight: float, n: int, out: list[tuple[int, float,
         vectors[0], vectors[1] = np.broadcast_to(criterion.center, n), np.broadcast_to(criterion.width, n)
         out.append((TERM_CENTERING, weight, vectors))
     elif isinstance(criterion, JointLimitMargin):
+        if not np.all(criterion.bounded):  # a joint without limits has no barrier: numpy's form only
+            return False
         vectors[0], vectors[1] = np.broadcast_to(criterion.low, n), np.broadcast_to(criterion.high, n)
         out.append((TERM_LIMITS, weight, vectors))
     elif isinstance(criterion, Manipulability):

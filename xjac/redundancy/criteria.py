@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
@@ -330,7 +331,8 @@ class JointLimitMargin:
     limits. Minimize it to keep every joint away from its limits. With a = theta - l, b = h - theta:
         grad g_i = -1/a_i + 1/b_i,   Hess g = diag(1/a_i^2 + 1/b_i^2).
     Outside the limits (a or b <= 0) both are floored at FLOOR of the range, so the values stay
-    finite and the gradient still points back inside.
+    finite and the gradient still points back inside. A joint without limits (a URDF continuous
+    joint: l = -inf, h = +inf) has no barrier: its term, gradient and Hessian are 0.
     """
 
     low: FloatArray
@@ -344,21 +346,30 @@ class JointLimitMargin:
         if np.any(self.high <= self.low):
             raise ModelError("joint_limit_margin: every joint needs low < high")
 
-    def _gaps(self, kin: Kinematics) -> tuple[FloatArray, FloatArray]:
-        floor = self.FLOOR * (self.high - self.low)
-        return np.maximum(kin.theta - self.low, floor), np.maximum(self.high - kin.theta, floor)
+    @property
+    def bounded(self) -> NDArray[np.bool_]:
+        """(n,) whether each joint has both limits (the others have no barrier)."""
+        return np.isfinite(self.low) & np.isfinite(self.high)
+
+    def _gaps(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """a, b and the range h - l, with an unlimited joint taken mid-range of [-1, 1] (its terms 0)."""
+        bounded = self.bounded
+        low, high = np.where(bounded, self.low, -1.0), np.where(bounded, self.high, 1.0)
+        theta = np.where(bounded, kin.theta, 0.0)
+        floor = self.FLOOR * (high - low)
+        return np.maximum(theta - low, floor), np.maximum(high - theta, floor), high - low
 
     def value(self, kin: Kinematics) -> FloatArray:
-        a, b = self._gaps(kin)
-        return -np.sum(np.log(4.0 * a * b / (self.high - self.low) ** 2), axis=-1)
+        a, b, span = self._gaps(kin)
+        return -np.sum(np.log(4.0 * a * b / span**2), axis=-1)
 
     def gradient(self, kin: Kinematics) -> FloatArray:
-        a, b = self._gaps(kin)
-        return -1.0 / a + 1.0 / b
+        a, b, _ = self._gaps(kin)
+        return np.where(self.bounded, -1.0 / a + 1.0 / b, 0.0)
 
     def hessian(self, kin: Kinematics) -> FloatArray:
-        a, b = self._gaps(kin)
-        return (1.0 / a**2 + 1.0 / b**2)[..., :, None] * np.eye(kin.chain.n)
+        a, b, _ = self._gaps(kin)
+        return np.where(self.bounded, 1.0 / a**2 + 1.0 / b**2, 0.0)[..., :, None] * np.eye(kin.chain.n)
 
 
 @dataclass(frozen=True, eq=False)

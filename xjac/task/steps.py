@@ -139,8 +139,9 @@ def criterion_of(
     assert spec_c is not None
     low_high = np.array(limits, dtype=float) if limits is not None else np.tile([-np.pi, np.pi], (chain.n, 1))
     bounded = np.all(np.isfinite(low_high), axis=1)  # a continuous joint (URDF) has no middle: 0 and pi
-    center = np.where(bounded, low_high.mean(axis=1, where=bounded[:, None]), 0.0)
-    width = np.where(bounded, 0.5 * (low_high[:, 1] - low_high[:, 0]), np.pi)
+    finite = np.where(np.isfinite(low_high), low_high, 0.0)  # no mean of an empty slice, no inf - inf
+    center = np.where(bounded, finite.mean(axis=1), 0.0)
+    width = np.where(bounded, 0.5 * (finite[:, 1] - finite[:, 0]), np.pi)
     for name, given in (("center", spec_c.center), ("width", spec_c.width)):
         if given is not None and len(given) != chain.n:
             checks.add(loc + ("joint_centering", name), f"needs {chain.n} values, one per joint (got {len(given)})")
