@@ -184,6 +184,23 @@ class Problem:
         return sample_count(self.path.duration, self.settings.rate)
 
 
+#: The most samples one plan takes unless told otherwise (plan --max-samples): about 1 KB each while
+#: planning, so 2 GB at most.
+MAX_SAMPLES = 2_000_000
+
+
+def too_many_samples(problem: Problem, limit: int = MAX_SAMPLES, option: str = "--max-samples") -> str | None:
+    """Why the problem has too many samples to plan (None when it has not): the bound on memory
+    every command that plans checks before any work."""
+    samples = problem.sample_count
+    if samples <= limit:
+        return None
+    return (
+        f"settings.rate: {samples} samples ({problem.path.duration:g} s at {problem.settings.rate:g}/s) is more than "
+        f"{option} {limit} (about 1 KB of memory each while planning); lower the rate or the laps"
+    )
+
+
 def _one_of(field: str, value: object, choices: tuple[str, ...]) -> None:
     """A ModelError naming the field and the valid choices unless value is one of them."""
     if value not in choices:

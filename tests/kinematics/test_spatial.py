@@ -186,7 +186,7 @@ BAD_URDFS = {
     ),
     "entity": (
         '<?xml version="1.0"?><!DOCTYPE r [<!ENTITY big "x">]><robot name="&big;"><link name="a"/></robot>',
-        "",
+        "an entity declaration: URDF entities are not read",
     ),
     "broken": ('<robot name="r"><link name="a">', "not well-formed XML"),
     "zero axis": (
@@ -202,7 +202,7 @@ BAD_URDFS = {
     "nan origin": (
         '<robot name="r"><link name="a"/><link name="b"/>\n'
         '<joint name="j" type="continuous"><parent link="a"/><child link="b"/><origin xyz="nan 0 0"/></joint></robot>',
-        "expected 3 finite numbers",
+        "expected 3 numbers",
     ),
 }
 

@@ -144,3 +144,68 @@ def test_the_iiwa_returns_after_100_laps(tmp_path: Path) -> None:
     assert run.acceptable, [v.message for v in run.violations]
     entry = cyclicity(problem, run.t, run.theta, list(run.events))
     assert len(entry["returns"]) == 100 and entry["max_drift"] < 1e-9 and entry["cyclic"]
+
+
+def _turning_planar(tmp_path: Path, limits: list | None = None) -> Path:
+    """The laps example about the base: each lap turns joint 1 a whole turn."""
+    task = yaml.safe_load((TASKS / "laps_ex3_1.yaml").read_text())
+    task["path"].update(start=[2.0, 0.0], laps=3)
+    task["path"]["segments"][0]["arc"]["center"] = [0.0, 0.0]
+    if limits is not None:
+        task["mechanism"]["joint_limits"] = limits
+    return write(tmp_path, "turning.yaml", yaml.safe_dump(task, sort_keys=False))
+
+
+def _turning_urdf(tmp_path: Path) -> Path:
+    """The Figure 1 arm with a continuous first joint, its wrist centre on a circle about it."""
+    (tmp_path / "robots").mkdir()
+    text = (TASKS / "robots" / "figure1.urdf").read_text()
+    old = '<joint name="j1" type="revolute">'
+    limit = '<limit lower="-3.1" upper="3.1" effort="100" velocity="2.0"/>'
+    assert old in text and limit in text
+    text = text.replace(old, '<joint name="j1" type="continuous">').replace(limit, "", 1)
+    (tmp_path / "robots" / "figure1.urdf").write_text(text)
+    task = {
+        "mechanism": {"urdf": "robots/figure1.urdf", "tip": "wrist_center", "base": "base"},
+        "path": {
+            "frame": "position",
+            "start": [0.6, 0.0, 0.5],
+            "profile": "linear",
+            "laps": 3,
+            "segments": [{"arc": {"center": [0.0, 0.0, 0.5], "axis": [0, 0, 1], "angle": "360 deg"}, "duration": 2.0}],
+        },
+        "initial": {"auto": True, "guess": [0.0, -1.2, 1.4, 0.6]},
+        "redundancy": {
+            "constraints": {"centred": {"optimal": {"criterion": {"joint_centering": {}}, "goal": "minimize"}}}
+        },
+        "settings": {"rate": 50},
+    }
+    return write(tmp_path, "turning_urdf.yaml", yaml.safe_dump(task, sort_keys=False))
+
+
+@pytest.mark.parametrize("kind", ["planar", "urdf"])
+def test_a_joint_without_limits_that_turns_whole_turns_is_cyclic(tmp_path: Path, kind: str) -> None:
+    """On 89ac4f7: 'not cyclic, drift 18.85' after 3 laps (3 x 2 pi) in plan, analyze and compare."""
+    task = _turning_planar(tmp_path) if kind == "planar" else _turning_urdf(tmp_path)
+    log = tmp_path / "turning.mcap"
+    planned = run_xjac("plan", str(task), "-o", str(log), "--json", timeout=300)
+    assert planned.returncode == 0, planned.stderr
+    report = json.loads(planned.stdout)["cyclicity"]
+    assert report["cyclic"] and len(report["returns"]) == 3 and report["max_drift"] <= CYCLIC_TOLERANCE, report
+    run = plan(load_task(task).problem)
+    turned = run.theta[-1, 0] - run.theta[0, 0]
+    assert abs(abs(turned) - 3 * 2 * math.pi) < 1e-6  # it did turn three whole turns (not a vacuous pass)
+    analyzed = json.loads(run_xjac("analyze", str(log), "--json").stdout)["cyclicity"]
+    assert analyzed["cyclic"] and analyzed["max_drift"] == pytest.approx(report["max_drift"], abs=1e-12)
+    compared = json.loads(
+        run_xjac("compare", str(task), "--methods", "extended_jacobian", "--json", timeout=300).stdout
+    )
+    row = compared["rows"][0] if "rows" in compared else compared["methods"][0]
+    assert row["drift_last_return"] <= CYCLIC_TOLERANCE, row
+
+
+def test_a_limited_joint_that_turns_a_whole_turn_has_moved(tmp_path: Path) -> None:
+    """Limits wider than a turn: the joint's turn is its position (cables wind), so it drifts."""
+    task = _turning_planar(tmp_path, [[-30.0, 30.0], [-30.0, 30.0], [-30.0, 30.0]])
+    report = json.loads(run_xjac("plan", str(task), "--no-log", "--json").stdout)["cyclicity"]
+    assert not report["cyclic"] and report["max_drift"] == pytest.approx(3 * 2 * math.pi, abs=1e-6)

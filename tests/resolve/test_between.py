@@ -3,19 +3,24 @@ its limit, between two samples that are both fine is a violation (exit 3), never
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import UNIT3
+from tests.kinematics.test_spatial import random_urdfs
 from xjac.errors import PlanningError
 from xjac.obstacles.disks import Disk
 from xjac.paths import Arc, Line, PathSegment, TipPath
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
+from xjac.resolve.between import lever_arms
 from xjac.resolve.planner import plan
+from xjac.task.urdf_read import read_urdf
 
 
 def _sweep(rate: float, obstacles: tuple[Disk, ...] = (), limits: np.ndarray | None = None) -> Problem:
@@ -106,3 +111,45 @@ def test_exit_0_never_passes_a_disk_the_path_runs_through(time: float, link: int
     except PlanningError:
         return  # the start touches it: refused as unavoidable, never exit 0
     assert not coarse.acceptable, [v.message for v in coarse.violations]
+
+
+@pytest.mark.slow
+@settings(max_examples=60, deadline=None)
+@given(drawn=random_urdfs(), seed=st.integers(0, 2**32 - 1))
+def test_no_point_of_a_random_urdf_chain_moves_farther_than_the_lever_arm_bound(
+    drawn: tuple[str, int], seed: int
+) -> None:
+    """The bound's lemma: along a chord theta0 -> theta1 every joint position (and the tip) stays
+    within sum_l R_l |dtheta_l| of where it started, prismatic booms extended anywhere in their
+    travel (issue 35: the arms were taken at theta = 0, a boom retracted)."""
+    text, _ = drawn
+    arm = read_urdf(Path("random.urdf"), "tip", raw=text.encode())
+    chain = arm.chain
+    rng = np.random.default_rng(seed)
+    low = np.where(np.isfinite(arm.limits[:, 0]), arm.limits[:, 0], -np.pi)
+    high = np.where(np.isfinite(arm.limits[:, 1]), arm.limits[:, 1], np.pi)
+    start = rng.uniform(low, high)
+    end = np.clip(start + rng.normal(0.0, 0.3, chain.n), low, high)
+    arms = lever_arms(chain)
+    bound = float(np.abs(end - start) @ arms)
+    s = np.linspace(0.0, 1.0, 33)[:, None]
+    points = chain.joint_positions(start + s * (end - start))  # (33, n + 1, 3)
+    moved = float(np.max(np.linalg.norm(points - points[:1], axis=-1)))
+    assert moved <= bound * (1 + 1e-9) + 1e-12, (moved, bound)
+
+
+def test_a_revolute_joint_before_an_extended_boom_has_the_boom_as_its_lever_arm() -> None:
+    """The issue's arm: a base turning about z, a boom of travel 1.5 m out along x, a wrist."""
+    text = """<robot name="boom"><link name="a"/><link name="b"/><link name="c"/><link name="tip"/>
+<joint name="turn" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+<joint name="boom" type="prismatic"><parent link="b"/><child link="c"/><origin xyz="0.3 0 0"/><axis xyz="1 0 0"/>
+<limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
+<joint name="wrist" type="revolute"><parent link="c"/><child link="tip"/><origin xyz="0 0 0"/><axis xyz="0 0 1"/>
+<limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>"""
+    chain = read_urdf(Path("boom.urdf"), "tip", raw=text.encode()).chain
+    arms = lever_arms(chain)
+    assert arms[0] >= 1.8 - 1e-12  # 0.3 m to the boom and 1.5 m out; at theta = 0 it was 0.3
+    extended = chain.joint_positions(np.array([0.0, 1.5, 0.0]))
+    turned = chain.joint_positions(np.array([0.1, 1.5, 0.0]))
+    assert np.linalg.norm(turned[-1] - extended[-1]) <= arms[0] * 0.1

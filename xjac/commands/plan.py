@@ -4,8 +4,12 @@ the ROS 2 bag), and report."""
 from __future__ import annotations
 
 import datetime
+import fcntl
 import os
+import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -15,7 +19,7 @@ from xjac.commands.outcome import Outcome, Progress, quiet
 from xjac.errors import InputError, PlanningError, UsageError, option_error
 from xjac.numerics.compiled import NEEDS_NUMBA
 from xjac.numerics.kernel import available
-from xjac.problem import METHODS, Problem
+from xjac.problem import MAX_SAMPLES, METHODS, Problem, too_many_samples
 from xjac.recording.ros2 import ros2_path, write_ros2
 from xjac.recording.writer import write_run
 from xjac.reporting.report import plan_report, summary_lines
@@ -24,7 +28,7 @@ from xjac.resolve.planner import plan
 from xjac.run import Run
 from xjac.task.entry import LoadedTask, load_task
 
-DEFAULT_MAX_SAMPLES = 2_000_000
+DEFAULT_MAX_SAMPLES = MAX_SAMPLES
 
 
 @dataclass(frozen=True)
@@ -71,15 +75,9 @@ def _checked(request: PlanRequest, loaded: LoadedTask) -> tuple[Problem, Path | 
         if request.method not in METHODS:
             raise option_error("--method", f"{request.method!r} is not one of {', '.join(METHODS)}")
         problem = replace(problem, method=request.method)  # type: ignore[arg-type]  # checked above
-    samples = problem.sample_count
-    if samples > request.max_samples:
-        raise InputError(
-            [
-                f"{loaded.locate(('settings', 'rate'))}: settings.rate: {samples} samples "
-                f"({problem.path.duration:g} s at {problem.settings.rate:g}/s) is more than --max-samples "
-                f"{request.max_samples} (about 1 KB of memory each while planning); lower the rate or raise --max-samples"
-            ]
-        )
+    too_many = too_many_samples(problem, request.max_samples)
+    if too_many is not None:
+        raise InputError([f"{loaded.locate(('settings', 'rate'))}: {too_many}, or raise --max-samples"])
     if request.ros2 and not request.no_log:  # the bag's last stamp must fit ROS 2's 32-bit seconds
         last = stamp_ns(request.stamp) / 1e9 + problem.path.duration
         if last >= 2**31:
@@ -89,7 +87,7 @@ def _checked(request: PlanRequest, loaded: LoadedTask) -> tuple[Problem, Path | 
             )
     target = None if request.no_log else request.output or Path(request.task.stem + ".mcap")
     for path in [] if target is None else [target, ros2_path(target)] if request.ros2 else [target]:
-        check_output(path, (request.task,))
+        check_output(path, loaded.inputs)
     return problem, target
 
 
@@ -108,13 +106,27 @@ def _write_logs(
             "passes 2038-01-19T03:14:07Z, the last ROS 2 stamp (32-bit seconds); nothing was written"
         )
     bag = ros2_path(target)
-    staged = bag.with_name(f".{bag.name}.staged")
+    descriptor, name = tempfile.mkstemp(prefix=f".{bag.name}.", suffix=".staged", dir=bag.parent)
+    os.close(descriptor)  # a fresh name of this run's own: two runs on one -o never share a staged bag
+    staged = Path(name)
     try:
         write_ros2(run, problem, staged, offset)
-        write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
-        os.replace(staged, bag)
+        with _folder_locked(target.parent):  # the pair is committed whole: no run's bag beside another's log
+            write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
+            os.replace(staged, bag)
     finally:
         staged.unlink(missing_ok=True)
+
+
+@contextmanager
+def _folder_locked(folder: Path) -> Iterator[None]:
+    """An exclusive advisory lock on the folder itself (no lock file is left behind)."""
+    descriptor = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(descriptor)  # closing releases the lock
 
 
 def plan_task(request: PlanRequest, progress: Progress = quiet) -> Outcome:

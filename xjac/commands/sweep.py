@@ -8,6 +8,8 @@ from pathlib import Path
 from xjac.atomic import check_output
 from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Advance, Outcome, Progress, ignore, quiet
+from xjac.errors import InputError
+from xjac.problem import MAX_SAMPLES, too_many_samples
 from xjac.sweep.compare import compare, parse_methods, table_lines, write_comparison, write_plot
 from xjac.sweep.engine import check_scheduler, run_sweep
 from xjac.sweep.plot import check_column, write_map
@@ -73,10 +75,16 @@ def compare_methods(
     if (workers or 1) > 1:
         require_extra("distributed", "sweep")
     chosen = parse_methods(methods)
+    if output is not None and output.suffix.lower() not in (".csv", ".parquet"):
+        raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv or .parquet file"])
+    loaded = load_task(task)
     for target in (output, plot):
         if target is not None:
-            check_output(target, (task,))
-    problem = load_task(task).problem
+            check_output(target, loaded.inputs)
+    problem = loaded.problem
+    too_many = too_many_samples(problem, MAX_SAMPLES, "the bound of one plan,")
+    if too_many is not None:  # each method is one plan: four such would not fit either
+        raise InputError([f"{loaded.locate(('settings', 'rate'))}: {too_many}"])
     with progress(f"comparing {len(chosen)} methods on {problem.name}"):
         result = compare(problem, str(task), chosen, workers)
     if output is not None:

@@ -4,7 +4,10 @@ A path is closed when its reference ends where it starts (Problem.closed: task_e
 paths.LAP_CLOSURE x the reach). Its returns are the end of every lap (`path.laps`; a closed path without laps returns
 once, at its end). At each return the joint drift is the largest joint difference to the start
 configuration and to the previous return [rad]; the run is cyclic when every drift to the start
-stays within CYCLIC_TOLERANCE.
+stays within CYCLIC_TOLERANCE. A revolute joint without limits (a URDF `continuous` joint, a
+planar chain's joint without `joint_limits`) is an angle: its differences are taken modulo 2 pi
+(turning a whole turn a lap is the same configuration; it was "not cyclic, drift 18.85" after three
+laps). A limited joint's turn is its own position (its range is where it is, and cables wind).
 
 The extended Jacobian is a function of the tip position on each sheet of G = 0, so away from
 singularities its drift is round-off; the pseudoinverse and its null-space variants drift lap
@@ -35,6 +38,7 @@ def cyclicity(problem: Problem, t: FloatArray, theta: FloatArray, events: list[E
     returns = []
     previous = theta[0]
     clock = _planned_clock(problem, t)
+    turning = turning_joints(problem)
     for lap in range(1, path.laps + 1):
         time = lap * path.lap_duration if lap < path.laps else path.duration
         k = int(np.argmin(np.abs(clock - time)))
@@ -44,8 +48,8 @@ def cyclicity(problem: Problem, t: FloatArray, theta: FloatArray, events: list[E
             {
                 "lap": lap,
                 "time": float(t[k]),
-                "drift_to_start": float(np.max(np.abs(theta[k] - theta[0]))),
-                "drift_to_previous": float(np.max(np.abs(theta[k] - previous))),
+                "drift_to_start": _drift(theta[k] - theta[0], turning),
+                "drift_to_previous": _drift(theta[k] - previous, turning),
             }
         )
         previous = theta[k]
@@ -66,6 +70,21 @@ def cyclicity(problem: Problem, t: FloatArray, theta: FloatArray, events: list[E
         "tolerance": CYCLIC_TOLERANCE,
         "note": "; ".join(reasons) + ": it may end on another sheet, so it need not return" if reasons else "",
     }
+
+
+def turning_joints(problem: Problem) -> np.ndarray:
+    """(n,) bool: the revolute joints without limits, whose angle is defined modulo 2 pi."""
+    n = problem.chain.n
+    prismatic = np.array(getattr(problem.chain, "prismatic", ()) or (False,) * n, dtype=bool)
+    limits = problem.joint_limits
+    unlimited = np.ones(n, bool) if limits is None else ~np.isfinite(np.asarray(limits, dtype=float)).any(axis=1)
+    return unlimited & ~prismatic
+
+
+def _drift(difference: FloatArray, turning: np.ndarray) -> float:
+    """The largest joint difference [rad or length], a turning joint's the nearest whole turn off."""
+    wrapped = np.where(turning, np.remainder(difference + np.pi, 2.0 * np.pi) - np.pi, difference)
+    return float(np.max(np.abs(wrapped)))
 
 
 def _planned_clock(problem: Problem, t: FloatArray) -> FloatArray:

@@ -167,8 +167,21 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
     ]
     if report.get("start_extremum"):
         lines.append(f"  the start is a {report['start_extremum']} of the criterion along the self-motion")
+    between = {  # obstacles a collision between samples reached (the samples' clearance is positive)
+        v["where"].removeprefix("obstacle ").removesuffix(", between samples")
+        for v in report["violations"]
+        if v["kind"] == "collision" and v["where"].endswith(", between samples")
+    }
     for obstacle in report["obstacles"]:
-        touch = "TOUCHES" if obstacle["min_clearance"] < 0 else "clear"
+        touch = (
+            "TOUCHES"
+            if obstacle["min_clearance"] < 0
+            else "TOUCHES between samples"
+            if obstacle["name"] in between
+            else "clear at the samples"
+            if report["verdict"] == "stopped"
+            else "clear"
+        )
         lines.append(
             f"  obstacle {obstacle['name']}: {touch}, least clearance {obstacle['min_clearance']:.4g} "
             f"(link {obstacle['link']}, t = {obstacle['time']:.3f} s)"

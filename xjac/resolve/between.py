@@ -32,6 +32,8 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Violation
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import clearances, least_clearances
 from xjac.paths import arc_lengths, pose_step_lengths
 from xjac.problem import Problem
@@ -46,11 +48,21 @@ Margin = Callable[[FloatArray], FloatArray]  # configurations (k, n) -> margin (
 
 
 def chain_lengths(problem: Problem) -> FloatArray:
+    """R_l for every joint l (lever_arms of the problem's chain)."""
+    return lever_arms(problem.chain)  # type: ignore[arg-type]  # both chain kinds have link_lengths
+
+
+def lever_arms(chain: Chain | SpatialChain) -> FloatArray:
     """R_l for every joint l: the chain's length from joint l to the tip (a bound on how far a point
-    of a later link is from joint l's axis), 1 for a prismatic joint's own travel."""
-    lengths = np.asarray(problem.chain.link_lengths, dtype=float)
-    tail = np.cumsum(lengths[::-1])[::-1]
-    prismatic = np.array(getattr(problem.chain, "prismatic", (False,) * problem.chain.n), dtype=bool)
+    of a later link is from joint l's axis), 1 more for a prismatic joint's own travel. A prismatic
+    joint from l on lengthens it by its whole travel (slide_bound): the link lengths are measured at
+    theta = 0, where a boom is retracted (a revolute joint before a boom out at 1.8 m was given 0.7 m,
+    and a collision at rate 100 passed as clear at rate 2)."""
+    n = chain.n
+    lengths = np.asarray(chain.link_lengths, dtype=np.float64)
+    prismatic = np.array(getattr(chain, "prismatic", ()) or (False,) * n, dtype=bool)
+    travel = float(getattr(chain, "slide_bound", 0.0)) * np.cumsum(prismatic[::-1])[::-1]
+    tail = np.cumsum(lengths[::-1])[::-1][:n] + travel
     return np.where(prismatic, 1.0 + tail, tail)
 
 

@@ -313,21 +313,26 @@ class Crossing:
 def path_crossings(
     chain: Chain, constraint: Constraint, t: FloatArray, tips: FloatArray, radii: tuple[float, ...]
 ) -> list[Crossing]:
-    """Every change of the preimage count between consecutive path points (bisected to 1e-9 s)."""
+    """Every change of the preimage count between consecutive path points whose count is resolved:
+    points where it is not (nan: out of reach, or on a critical curve) are skipped, and a change
+    across them is placed in the middle of the skipped stretch (it gave NaN crossings, and `atlas
+    --json` a traceback)."""
     counts = preimage_counts(chain, constraint, tips)
+    resolved = np.flatnonzero(np.isfinite(counts))
     out = []
-    for k in np.flatnonzero(counts[:-1] != counts[1:]):
-        if np.isnan(counts[k]) and np.isnan(counts[k + 1]):
+    for k, following in zip(resolved[:-1], resolved[1:], strict=True):
+        if counts[k] == counts[following]:
             continue
-        middle = 0.5 * (tips[k] + tips[k + 1])
+        middle = 0.5 * (tips[k] + tips[following])
         near = min(abs(float(np.linalg.norm(middle)) - r) for r in radii)
-        kind = "kinematic" if near <= 2.0 * float(np.linalg.norm(tips[k + 1] - tips[k])) + 1e-9 else "algorithmic"
+        span = float(np.max(np.linalg.norm(np.diff(tips[k : following + 1], axis=0), axis=-1)))
+        kind = "kinematic" if near <= 2.0 * (following - k) * span + 1e-9 else "algorithmic"
         out.append(
             Crossing(
-                float(0.5 * (t[k] + t[k + 1])),
+                float(0.5 * (t[k] + t[following])),
                 (float(middle[0]), float(middle[1])),
                 float(counts[k]),
-                float(counts[k + 1]),
+                float(counts[following]),
                 kind,
             )
         )

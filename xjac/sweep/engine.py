@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import os
 import re
 from collections.abc import Callable
@@ -17,11 +18,13 @@ from typing import IO, Any, BinaryIO
 
 from xjac.atomic import atomic_output, check_output
 from xjac.errors import InputError, option_error
-from xjac.sweep.journal import append_row, binding, journal_of, opened
+from xjac.sweep.journal import append_row, binding, journal_of, opened, urdf_files
 from xjac.sweep.rows import METRICS, run_variant
 from xjac.task.sweep import Sweep
 
 FORMATS = (".csv", ".parquet")
+#: Variants in flight per worker while a sweep runs
+IN_FLIGHT = 4
 
 
 def run_sweep(
@@ -39,8 +42,12 @@ def run_sweep(
     whose rows were not all trusted."""
     if output.suffix.lower() not in FORMATS:
         raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv or .parquet file"])
-    check_output(output, (sweep.source, sweep.base))
+    inputs = (sweep.source, sweep.base, *urdf_files(sweep))
     journal, key = journal_of(output), binding(sweep)
+    for written in (output, journal):  # the journal is removed at the end: it may be no input either
+        check_output(written, inputs)
+    if logs is not None:
+        check_logs(logs, [variant.id for variant in sweep.variants], inputs)
     with opened(journal, sweep, key, logs is not None) as (resumed, stream):
         if notes is not None and resumed.stale:
             notes.append(
@@ -65,6 +72,18 @@ SCHEDULER_TIMEOUT = 10.0
 SCHEDULER_FORM = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-]*):([0-9]{1,5})")
 
 
+def check_logs(logs: Path, ids: list[int], inputs: tuple[Path, ...]) -> None:
+    """Refuse, before any work, a --logs that is not a folder (a file, a dangling link) or a
+    variant's `<id>.mcap` there that cannot be written (a folder, an input)."""
+    if logs.is_symlink() and not logs.exists():
+        raise option_error("--logs", f"{logs}: is a link to nothing (expected a folder, created if absent)")
+    if logs.exists() and not logs.is_dir():
+        raise option_error("--logs", f"{logs}: is not a folder (expected a folder, created if absent)")
+    if logs.is_dir():
+        for k in ids:
+            check_output(logs / f"{k}.mcap", inputs)
+
+
 def check_scheduler(address: str, seconds: float = SCHEDULER_TIMEOUT) -> None:
     """Refuse, before any work, a --scheduler that is not tcp://HOST:PORT (or tls://) or that does
     not answer Dask's `identity` within `seconds` (a silent server held a sweep for minutes)."""
@@ -85,7 +104,7 @@ def check_scheduler(address: str, seconds: float = SCHEDULER_TIMEOUT) -> None:
 
     try:
         reply = asyncio.run(identity())
-    except (OSError, asyncio.TimeoutError, ValueError) as error:
+    except (OSError, asyncio.TimeoutError, ValueError, TypeError) as error:  # TypeError: tls:// without a TLS context
         why = str(error) or type(error).__name__
         raise option_error(
             "--scheduler", f"no Dask scheduler answered at {address} within {seconds:g} s ({why})"
@@ -128,13 +147,26 @@ def _plan_on_dask(
     client = Client(scheduler if scheduler is not None else cluster)
     try:
         folder = None if logs is None else str(logs.resolve())
-        futures = client.map(run_variant, [str(sweep.base)] * len(todo), todo, [folder] * len(todo), pure=False)
-        for future in as_completed(futures):
+        # A bounded window of variants in flight, refilled as rows arrive: the first row comes at
+        # once and Ctrl-C is heard between rows, however many variants there are (a million were
+        # submitted up front before: no row in 150 s, SIGINT unheard).
+        waiting = iter(todo)
+        window = IN_FLIGHT * (workers or os.cpu_count() or 1)
+        queue = as_completed(
+            [
+                client.submit(run_variant, str(sweep.base), v, folder, pure=False)
+                for v in itertools.islice(waiting, window)
+            ]
+        )
+        for future in queue:
             row = future.result()
             rows[row["id"]] = row
             append_row(journal, key, row)
             if on_row is not None:
                 on_row(len(rows), len(sweep.variants))
+            following = next(waiting, None)
+            if following is not None:
+                queue.add(client.submit(run_variant, str(sweep.base), following, folder, pure=False))
     finally:
         client.close()
         if cluster is not None:

@@ -46,7 +46,7 @@ def journal_of(output: Path) -> Path:
 def binding(sweep: Sweep) -> str:
     """What the rows depend on, hashed: xjac's version and every input file's bytes."""
     digest = hashlib.sha256(f"{HEADER} {VERSION} xjac {__version__}\n".encode())
-    files = [sweep.source, sweep.base, *_urdfs(sweep)]
+    files = [sweep.source, sweep.base, *urdf_files(sweep)]
     for path in files:
         try:
             data = path.read_bytes()
@@ -57,7 +57,7 @@ def binding(sweep: Sweep) -> str:
     return digest.hexdigest()
 
 
-def _urdfs(sweep: Sweep) -> list[Path]:
+def urdf_files(sweep: Sweep) -> list[Path]:
     """The URDF files the base task and the variants name (mechanism.urdf, relative to the base)."""
     names: set[str] = set()
     data = read_base(sweep.base).data

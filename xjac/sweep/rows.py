@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from xjac.errors import InputError, XjacError
+from xjac.problem import MAX_SAMPLES, too_many_samples
 from xjac.recording.writer import write_run
 from xjac.resolve.planner import plan
 from xjac.task.load import Marked
@@ -35,6 +36,9 @@ def run_variant(base: str, variant: Variant, logs: str | None = None) -> dict[st
     empty = dict.fromkeys(METRICS[2:-2], None)
     try:
         task = variant_task(Path(base), _base(base), variant)
+        too_many = too_many_samples(task.problem, MAX_SAMPLES, "the bound of one plan,")
+        if too_many is not None:  # refused as plan refuses it, not a MemoryError row
+            raise XjacError(too_many)
         run = plan(task.problem)
         if logs is not None:
             log = Path(logs) / f"{variant.id}.mcap"

@@ -77,6 +77,13 @@ class LoadedTask:
         line, column = self.marked.mark(loc)
         return f"{self.path}:{line}:{column}"
 
+    @property
+    def inputs(self) -> tuple[Path, ...]:
+        """Every file the task reads: the task file and, for a URDF task, its URDF (an output may
+        be none of them, not even through a link)."""
+        urdf = getattr(self.spec.mechanism, "urdf", None)
+        return (self.path,) if urdf is None else (self.path, self.path.parent / urdf)
+
     def resolved(self) -> dict[str, Any]:
         """The task with every default filled in, as plain data (loads back to the same spec)."""
         return resolved(self.spec, self.problem.name, self.problem)

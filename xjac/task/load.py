@@ -23,7 +23,7 @@ from pydantic import BaseModel, ValidationError
 from xjac.errors import MAX_MAGNITUDE, InputError
 
 Location = tuple[str | int, ...]
-NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$", re.ASCII)
 
 
 @dataclass

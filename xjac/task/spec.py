@@ -25,7 +25,9 @@ from xjac.problem import (
 from xjac.problem import Settings as ProblemSettings
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$")
+ANGLE = re.compile(
+    r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$", re.ASCII
+)  # ASCII digits only: not "٩٠ deg"
 
 
 def _angle(value: object) -> object:

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from xjac.errors import InputError
 from xjac.problem import Problem
@@ -30,7 +30,7 @@ from xjac.task.entry import problem_of
 from xjac.task.load import Location, Marked, Problems, read_source, read_yaml, validate
 from xjac.task.steps import resolved
 
-FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
+FIELD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$", re.ASCII)
 MAX_VARIANTS = 1_000_000
 #: The table's columns after the variant's id and parameters, in order (xjac/sweep/rows.py).
 METRICS = (
@@ -89,6 +89,14 @@ class SweepFile(spec.Spec):
     base: str
     axes: list[AxisSpec] = []
     random: RandomSpec | None = None
+
+    @field_validator("name")
+    @classmethod
+    def _plain(cls, name: str | None) -> str | None:
+        """The name is the default table's stem, written in the current folder: a plain name."""
+        if name is not None and (name in ("", ".", "..") or "/" in name or "\\" in name or "\0" in name):
+            raise ValueError(f"{name!r}: expected a plain name (no folder: it names the default table NAME.csv here)")
+        return name
 
     @model_validator(mode="after")
     def _axes_or_random(self) -> SweepFile:

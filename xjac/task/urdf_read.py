@@ -14,6 +14,7 @@ on the path are refused, as is a tip the base does not lead to.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,12 +47,17 @@ class UrdfChain:
     collision_radius: FloatArray | None = None
 
 
+#: A number as urdfdom reads one (C locale): ASCII digits, an optional sign, point and exponent.
+#: Python's float() also takes `1_0` (10) and full-width or Arabic-Indic digits; urdfdom does not.
+NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def _numbers(element: etree._Element | None, name: str, count: int, where: str, default: str) -> FloatArray:
     text = default if element is None else element.get(name, default)
-    try:
-        values = [float(v) for v in text.split()]
-    except ValueError:
-        raise InputError([f"{where}: {name}: expected {count} numbers (got {text!r})"]) from None
+    words = re.split(r"[ \t\n\r]+", text.strip(" \t\n\r"))
+    if not all(NUMBER.fullmatch(word) for word in words):
+        raise InputError([f"{where}: {name}: expected {count} numbers (got {text!r})"])
+    values = [float(word) for word in words]
     if len(values) != count or not all(math.isfinite(v) and abs(v) < 1e12 for v in values):
         raise InputError([f"{where}: {name}: expected {count} finite numbers (got {text!r})"])
     return np.array(values)
@@ -75,6 +81,12 @@ def _origin(joint: etree._Element, where: str) -> FloatArray:
 def _parse(path: Path, raw: bytes) -> etree._Element:
     if len(raw) > MAX_BYTES:
         raise InputError([f"{path}:1: (file): {len(raw)} bytes is too large for a URDF (at most {MAX_BYTES})"])
+    declared = re.search(rb"<!ENTITY", raw)
+    if declared is not None:  # libxml2 expands an internal entity in an attribute even so; urdfdom none
+        line = raw[: declared.start()].count(b"\n") + 1
+        raise InputError(
+            [f"{path}:{line}: (file): an entity declaration: URDF entities are not read (urdfdom expands none)"]
+        )
     parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False)
     try:
         root = etree.fromstring(raw, parser)
@@ -87,16 +99,36 @@ def _parse(path: Path, raw: bytes) -> etree._Element:
 
 
 def _joints(path: Path, root: etree._Element) -> tuple[dict[str, etree._Element], set[str]]:
-    """Each joint by its child link, and every link's name."""
-    links = {link.get("name", "") for link in root.findall("link")}
+    """Each joint by its child link, and every link's name; the tree refused as urdfdom (the parser
+    of ROS and Pinocchio) refuses it: names missing or given twice, a joint's links absent or one."""
+    links: set[str] = set()
+    for link in root.findall("link"):
+        name = link.get("name")
+        if not name:
+            raise InputError([f"{path}:{link.sourceline}: link: needs a name"])
+        if name in links:
+            raise InputError([f"{path}:{link.sourceline}: link {name!r} is not unique (two links of one name)"])
+        links.add(name)
+    joint_names: set[str] = set()
     by_child: dict[str, etree._Element] = {}
     for joint in root.findall("joint"):
         where = f"{path}:{joint.sourceline}"
+        label = joint.get("name")
+        if not label:
+            raise InputError([f"{where}: joint: needs a name"])
+        if label in joint_names:
+            raise InputError([f"{where}: joint {label!r} is not unique (two joints of one name)"])
+        joint_names.add(label)
         parent, child = joint.find("parent"), joint.find("child")
         if parent is None or child is None or not parent.get("link") or not child.get("link"):
             raise InputError([f"{where}: joint {joint.get('name')!r}: needs <parent link=...> and <child link=...>"])
         if joint.get("type") not in KNOWN:
             raise InputError([f"{where}: joint {joint.get('name')!r}: unknown type {joint.get('type')!r}"])
+        for end, what in ((parent, "parent"), (child, "child")):
+            if end.get("link") not in links:
+                raise InputError([f"{where}: joint {label!r}: its {what} link {end.get('link')!r} does not exist"])
+        if parent.get("link") == child.get("link"):
+            raise InputError([f"{where}: joint {label!r}: link {child.get('link')!r} is its own parent"])
         name = child.get("link", "")
         if name in by_child:
             raise InputError([f"{where}: link {name!r} is the child of two joints (a URDF is a tree)"])
@@ -169,6 +201,13 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
         velocity.append(_velocity(joint, where))
     if not axes:
         raise InputError([f"{path}:1: mechanism.tip: no moving joint between the base and {tip!r}"])
+    for frame, joint in zip(named[1:], joints, strict=True):
+        if frame.name == "world":  # the fixed frame of every log: a world with a parent makes /tf cyclic
+            raise InputError(
+                [
+                    f"{path}:{joint.sourceline}: link 'world' lies on the chain below {first!r}: 'world' is the logs' fixed frame (rename the link, or make it the base)"
+                ]
+            )
     bounds = np.array(limits)
     slide = [max(abs(lo), abs(hi)) if np.isfinite([lo, hi]).all() else UNLIMITED for lo, hi in bounds[prismatic]]
     try:
@@ -217,6 +256,16 @@ def _limits(joint: etree._Element, kind: str | None, where: str) -> tuple[float,
 
 
 def _velocity(joint: etree._Element, where: str) -> float:
+    """The joint's speed limit (inf for 0: none given); a <limit> needs effort and velocity, >= 0,
+    as urdfdom requires (it refuses a limit without either)."""
     limit = joint.find("limit")
-    value = 0.0 if limit is None else float(_numbers(limit, "velocity", 1, where, "0")[0])
+    if limit is None:
+        return math.inf
+    for needed in ("effort", "velocity"):
+        if limit.get(needed) is None:
+            raise InputError([f"{where}: joint {joint.get('name')!r}: <limit> needs {needed}= (urdfdom refuses it)"])
+        value = float(_numbers(limit, needed, 1, where, "0")[0])
+        if value < 0:
+            raise InputError([f"{where}: joint {joint.get('name')!r}: limit {needed} {value:g} is negative"])
+    value = float(_numbers(limit, "velocity", 1, where, "0")[0])
     return value if value > 0 else math.inf
