@@ -10,6 +10,7 @@ import typer
 from cli.exits import exit_codes
 from cli.options import Json
 from cli.output import finish
+from cli.progress import progress_bar
 
 File = Annotated[Path | None, typer.Argument(help="A task file or an obstacles file (mechanism, obstacles).")]
 Links = Annotated[str | None, typer.Option("--links", help="Link lengths, e.g. 1,1,1 (instead of FILE).")]
@@ -23,4 +24,5 @@ def classify(file: File = None, links: Links = None, obstacle: Disks = None, jso
     with exit_codes():
         from xjac.commands.classify import classify_obstacles
 
-        finish(classify_obstacles(file, links, obstacle or []), json_out)
+        with progress_bar("solids") as advance:
+            finish(classify_obstacles(file, links, obstacle or [], advance), json_out)

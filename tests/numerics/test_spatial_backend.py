@@ -95,6 +95,12 @@ def _turned(angle: float) -> np.ndarray:
     return T
 
 
+def _turned_y(angle: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = rotation(np.array([0.0, 1.0, 0.0]), np.array(angle))
+    return T
+
+
 def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
     assert np.all(np.isfinite(a)) and a.shape == b.shape
     assert np.max(np.abs(a - b), initial=0.0) <= 1e-9 * max(scale, float(np.max(np.abs(b), initial=0.0)), 1.0)
@@ -120,6 +126,20 @@ def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
         xjac.load_task(TASKS / "panda_pose.yaml").chain,
         Optimal(JointCentering(np.zeros(7), np.ones(7))),
         np.zeros((1, 7)),
+    )
+)
+@example(  # two prismatic joints along the tip's axis: manipulability moves with no configuration,
+    # its row scale was round-off (1.4e-16) and G / scale O(1) noise, 0.04 against -0.06 (drawn in a run)
+    (
+        SpatialChain(
+            np.stack([np.eye(4), _turned_y(1.0), np.eye(4), np.eye(4)]),
+            np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]]),
+            (False, True, True, False),
+            _moved(np.eye(4), [0, 0, 0.25]),
+            frame="position",
+        ),
+        Optimal(Manipulability(), "maximize"),
+        np.zeros((1, 4)),
     )
 )
 def test_the_spatial_kernel_matches_the_numpy_backend(case: tuple[SpatialChain, object, np.ndarray]) -> None:

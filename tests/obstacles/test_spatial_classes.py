@@ -235,3 +235,31 @@ def test_the_class_iv_criterion_derivatives_match_differences(
         normal = np.cross(v, unit)
         expected = float((p[link - 1] - c) @ normal / np.linalg.norm(normal)) ** 2
         assert value(theta) == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def test_classify_refuses_more_solids_than_its_limit_before_any_search(tmp_path: Path) -> None:
+    """60 cylinders took 94 s with no progress and no limit (issue 35): over MAX_CLASSIFIED the
+    task is refused at its obstacles line, at once."""
+    import shutil
+    import time
+
+    import yaml
+
+    from tests.conftest import TASKS, run_xjac
+    from xjac.commands.classify import MAX_CLASSIFIED
+
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    task = yaml.safe_load((TASKS / "figure1_pose.yaml").read_text())
+    bar = task["obstacles"][0]
+    task["obstacles"] = [
+        {**bar, "name": f"bar{k}", "cylinder": {**bar["cylinder"], "center": [0.6, 0.0, 0.46 + 0.001 * k]}}
+        for k in range(MAX_CLASSIFIED + 1)
+    ]
+    task["redundancy"]["constraints"]["avoid"]["optimal"]["criterion"]["obstacle_clearance"]["obstacle"] = "bar0"
+    path = tmp_path / "many.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    started = time.monotonic()
+    done = run_xjac("classify", str(path))
+    assert done.returncode == 4 and done.stderr.count("\n") == 1, done.stderr
+    assert f"{path}:" in done.stderr and f"at most {MAX_CLASSIFIED}" in done.stderr
+    assert time.monotonic() - started < 60  # refused before the first search (65 would take 100 s)

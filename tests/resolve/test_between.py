@@ -18,6 +18,7 @@ from xjac.paths import Arc, Line, PathSegment, TipPath
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
+from xjac.reporting.report import plan_report, summary_lines
 from xjac.resolve.between import lever_arms
 from xjac.resolve.planner import plan
 from xjac.task.urdf_read import read_urdf
@@ -56,6 +57,10 @@ def test_a_link_sweeping_through_a_disk_between_two_clear_samples_is_a_collision
     [found] = [v for v in coarse.violations if v.kind == "collision"]
     assert "between samples" in found.where and found.worst_value < 0 and 0.0 < found.first_time < 1.0
     assert abs(found.worst_time - 0.5) < 0.15
+    problem = _sweep(1.0, (disk,))
+    lines = summary_lines(plan_report(coarse, "sweep.yaml", None, problem).as_dict())
+    [line] = [text for text in lines if text.startswith("  obstacle post:")]
+    assert line.startswith("  obstacle post: TOUCHES between samples, least clearance")  # it said "clear" (issue 35)
 
 
 def _in_and_out(rate: float, limits: np.ndarray | None = None) -> Problem:

@@ -139,3 +139,19 @@ def test_a_v_shaped_kinematic_touch_is_located_at_its_least_sigma() -> None:
         least = min(least, (sigma / float(np.sum(problem.chain.links)), float(u)))
     assert abs(hit.node.u - least[1]) <= 1e-6
     assert hit.node.sigma_min_J <= 1.05 * least[0]
+
+
+def test_a_kinematic_singularity_next_to_a_det_je_root_is_typed_kinematic() -> None:
+    """The audit's four-link clearance task (tests/found_tasks): det J_e changes sign twice within
+    1e-6 s about the kinematic singularity at t = 0.7705 s and the crossing was located at the
+    other root, sigma_min(J) = 0.0035, typed algorithmic. The step's least sigma_min(J) is the hit."""
+    from tests.conftest import ROOT
+    from xjac.resolve.planner import plan
+    from xjac.task.entry import load_task
+
+    problem = load_task(ROOT / "tests" / "found_tasks" / "kinematic_hit_typed_algorithmic.yaml").problem
+    run = plan(problem)
+    first = run.singularities[0]
+    assert first.hit_kind == "kinematic", first
+    assert abs(first.time - 0.7705) < 1e-3
+    assert first.sigma_min_J < problem.settings.singularity_threshold

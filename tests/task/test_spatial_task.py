@@ -382,3 +382,34 @@ def test_the_panda_s_wrist_meets_a_kinematic_singularity(tmp_path: Path) -> None
     for run in runs:  # both backends: the same one hit, to round-off
         [event] = run.singularities
         assert event.data["kind"] == "kinematic" and event.time == pytest.approx(hit["time"], abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("obstacle", "expected"),
+    [
+        (
+            {"name": "bar", "cylinder": {"center": [0.6, 0, 0.4], "axis": [0, 1e-160, 0], "radius": 0.05}},
+            "obstacles.0.cylinder.axis: must not be the zero vector",
+        ),
+        (
+            {"name": "bar", "capsule": {"a": [0.6, 0, 0.4], "b": [0.6, 0, 0.4], "radius": 0.05}},
+            "obstacles.0.capsule: a and b must differ",
+        ),
+    ],
+)
+def test_a_degenerate_solid_named_by_a_criterion_is_one_marked_line(
+    obstacle: dict, expected: str, folder: Path
+) -> None:
+    """A cylinder axis of norm 1e-160 was 'the zero vector' without FILE:LINE:COL (the model's floor
+    is 1e-12, the builder's was 0); a degenerate capsule added a false "no obstacle named 'bar'"."""
+    task = yaml.safe_load((TASKS / "panda_line.yaml").read_text())
+    task["obstacles"] = [obstacle]
+    task["redundancy"]["constraints"] = {
+        "avoid": {"optimal": {"criterion": {"obstacle_clearance": {"obstacle": "bar"}}, "goal": "maximize"}}
+    }
+    path = folder / "task.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log")
+    assert done.returncode == 4 and "Traceback" not in done.stderr
+    [line] = done.stderr.strip().splitlines()
+    assert line.startswith(f"{path}:") and expected in line, line

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import TASKS, run_xjac
 from xjac.errors import InputError
-from xjac.task.urdf_read import read_urdf
+from xjac.task.urdf_read import URDF_MAGNITUDE, read_urdf
 
 FIGURE1 = (TASKS / "robots" / "figure1.urdf").read_text()
 
@@ -101,7 +101,16 @@ def test_a_number_is_read_exactly_when_urdfdom_reads_it(value: str) -> None:
     except InputError:
         arm = None
     if model is None or arm is None:
-        finite = model is not None and abs(float(model.jointPlacements[2].translation[2])) < 1e12
+        finite = model is not None and abs(float(model.jointPlacements[2].translation[2])) <= URDF_MAGNITUDE
         assert arm is None and (model is None or not finite), (value, model is None, arm is None)
         return
     assert arm.chain.origins[1][2, 3] == pytest.approx(float(model.jointPlacements[2].translation[2]), rel=1e-15)
+
+
+def test_a_huge_origin_is_refused_at_its_line_not_blamed_on_the_axes() -> None:
+    text, line = _damaged('<origin xyz="0 0 0.3"', '<origin xyz="0 0 1e11"')
+    with pytest.raises(InputError) as raised:
+        read_urdf(Path("arm.urdf"), "tool", raw=text.encode())
+    [message] = raised.value.lines()
+    assert message.startswith(f"arm.urdf:{line - 1}:") or message.startswith(f"arm.urdf:{line}:"), message
+    assert "at most 1e+06 in size" in message and "parallel" not in message

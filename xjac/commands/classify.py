@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from xjac.commands.outcome import Outcome
-from xjac.errors import MAX_MAGNITUDE, ModelError, option_error
+from xjac.commands.outcome import Advance, Outcome, ignore
+from xjac.errors import MAX_MAGNITUDE, InputError, ModelError, option_error
 from xjac.kinematics.chain import Chain
 from xjac.obstacles.classes import classify
 from xjac.obstacles.disks import Disk, solids_of
@@ -40,12 +40,25 @@ def table(rows: Sequence[tuple[str, ...]]) -> tuple[str, ...]:
     return tuple("  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip() for row in rows)
 
 
-def _urdf_task(file: Path) -> Outcome:
+#: The most solids `xjac classify` searches in one URDF task (about 1.5 s each: 60 took 94 s)
+MAX_CLASSIFIED = 64
+
+
+def _urdf_task(file: Path, advance: Advance) -> Outcome:
     """A URDF task: planar triples and Figure 3's class of parallel cylinders; for every solid the
     links the shell bound allows and those a search found touching (obstacles/spatial_classes.py)."""
-    problem = load_task(file).problem
+    loaded = load_task(file)
+    problem = loaded.problem
+    if len(problem.obstacles) > MAX_CLASSIFIED:
+        raise InputError(
+            [
+                f"{loaded.locate(('obstacles',))}: obstacles: {len(problem.obstacles)} solids; classify searches each "
+                f"(about 1.5 s a solid) and takes at most {MAX_CLASSIFIED}: split the task"
+            ]
+        )
     start, _ = solve_start(problem)
-    report = classify_spatial(problem.chain, solids_of(problem.obstacles), start, problem.joint_limits)  # type: ignore[arg-type]
+    solids = solids_of(problem.obstacles)
+    report = classify_spatial(problem.chain, solids, start, problem.joint_limits, advance)  # type: ignore[arg-type]
     triples = ", ".join(
         f"joints {t['joints'][0]}-{t['joints'][2]} (bars {', '.join(f'{b:.4g}' for b in t['bars'])})"
         for t in report["triples"]
@@ -86,11 +99,13 @@ def _given(links: str | None, obstacles: list[str]) -> tuple[Chain, tuple[Disk, 
     return chain, tuple(given)
 
 
-def classify_obstacles(file: Path | None, links: str | None, obstacles: list[str]) -> Outcome:
+def classify_obstacles(
+    file: Path | None, links: str | None, obstacles: list[str], advance: Advance = ignore
+) -> Outcome:
     """Classify the obstacles of FILE (a planar or URDF task, or an obstacles file), or of --links
     and --obstacle: the report (--json) or its table."""
     if file is not None and spatial_file(file):
-        return _urdf_task(file)
+        return _urdf_task(file, advance)
     chain, disks = load_obstacles(file) if file is not None else _given(links, obstacles)
     report = classify(chain, tuple(disks))
     rows = [("name", "distance", "angle", "class", "links", "overlaps", "recommended")]

@@ -29,6 +29,7 @@ says none was found.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -257,12 +258,17 @@ def triple_labels(chain: SpatialChain, solids: tuple[Solid, ...], theta: FloatAr
 
 
 def classify_spatial(
-    chain: SpatialChain, solids: tuple[Solid, ...], start: FloatArray, limits: FloatArray | None
+    chain: SpatialChain,
+    solids: tuple[Solid, ...],
+    start: FloatArray,
+    limits: FloatArray | None,
+    advance: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
-    """The classification report of `xjac classify` for a URDF task (joints at `start`)."""
+    """The classification report of `xjac classify` for a URDF task (joints at `start`); `advance`
+    hears (solids done, solids) after each (a search per link: about 1.5 s a solid)."""
     triples = planar_triples(chain)
     rows = []
-    for solid in solids:
+    for done, solid in enumerate(solids, start=1):
         triple = None
         if isinstance(solid, Cylinder):
             for candidate in triples:
@@ -286,6 +292,8 @@ def classify_spatial(
                 "recommended_criterion": recommended(solid.name, triple, touching),
             }
         )
+        if advance is not None:
+            advance(done, len(solids))
     return {
         "joints": chain.n,
         "start": [float(v) for v in start],

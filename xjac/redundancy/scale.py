@@ -47,14 +47,25 @@ def _parts(item: object) -> list[object]:
     return [item] + [part for child in inner if child is not None for part in _parts(child)]
 
 
-def allowed_box(constraint: object, n: int) -> tuple[FloatArray, FloatArray]:
-    """(low, high), each (n,): the box every barrier inside `constraint` confines the joints to,
-    intersected, and [-pi, pi] for a joint none confines (or whose boxes do not meet)."""
+#: A row scale at or below this is round-off: the component moves with no configuration
+UNMOVED = 1e-12
+
+
+def barrier_box(constraint: object, n: int) -> tuple[FloatArray, FloatArray]:
+    """(low, high), each (n,): the open box the barriers inside `constraint` confine the joints to
+    (G has a pole on its walls), -inf/inf for a joint none confines."""
     low, high = np.full(n, -np.inf), np.full(n, np.inf)
     for part in _parts(constraint):
         if isinstance(part, Confining):
             low = np.maximum(low, np.broadcast_to(part.low, n))
             high = np.minimum(high, np.broadcast_to(part.high, n))
+    return low, high
+
+
+def allowed_box(constraint: object, n: int) -> tuple[FloatArray, FloatArray]:
+    """(low, high), each (n,): the box every barrier inside `constraint` confines the joints to,
+    intersected, and [-pi, pi] for a joint none confines (or whose boxes do not meet)."""
+    low, high = barrier_box(constraint, n)
     confined = np.isfinite(low) & np.isfinite(high) & (low < high)
     return np.where(confined, low, -np.pi), np.where(confined, high, np.pi)
 
@@ -73,7 +84,10 @@ def constraint_scale(chain: ChainModel, constraint: object) -> FloatArray:
     rows = constraint.jacobian(kin)  # type: ignore[attr-defined]  # (k, size, n)
     norms = np.sqrt(np.sum(rows * rows, axis=-1))
     scale = np.median(norms, axis=0)
-    return np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+    # a median at round-off (a criterion constant on the chain: manipulability of a chain whose
+    # prismatic joints share the tip's axis gave 1.4e-16) moves with no configuration: it falls back
+    # to 1, or G's round-off, divided by it, would be O(1) noise that no two backends share
+    return np.where(np.isfinite(scale) & (scale > UNMOVED), scale, 1.0)
 
 
 def row_scale(chain: ChainModel, constraint: object) -> FloatArray:

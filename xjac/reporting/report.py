@@ -178,8 +178,6 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
             if obstacle["min_clearance"] < 0
             else "TOUCHES between samples"
             if obstacle["name"] in between
-            else "clear at the samples"
-            if report["verdict"] == "stopped"
             else "clear"
         )
         lines.append(

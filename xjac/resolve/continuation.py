@@ -26,7 +26,7 @@ from xjac.numerics.backend import Backend
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.paths import Geometry
 from xjac.redundancy.constraints import Constraint, extended_jacobian
-from xjac.redundancy.scale import cached_row_scale
+from xjac.redundancy.scale import barrier_box, cached_row_scale
 from xjac.roots import brent_minimize, brent_root
 
 MAX_STEP = 0.25  # arclength in (theta [rad], u) space
@@ -100,9 +100,14 @@ class Branch:
     geometry: Geometry
     backend: Backend | None = None  # the plan's backend for this constraint (numerics/); None: numpy
     scale: FloatArray = field(init=False, repr=False)
+    #: the open box a barrier criterion confines the branch to (scale.barrier_box), None without one
+    box: tuple[FloatArray, FloatArray] | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scale", cached_row_scale(self.chain, self.constraint))
+        low, high = barrier_box(self.constraint, self.chain.n)
+        confined = bool(np.any(np.isfinite(low)) or np.any(np.isfinite(high)))
+        object.__setattr__(self, "box", (low, high) if confined else None)
         if self.backend is None:
             object.__setattr__(self, "backend", NumpyBackend(self.chain, self.constraint, self.scale))
 
@@ -111,6 +116,28 @@ class Branch:
         """The backend (set in __post_init__)."""
         assert self.backend is not None
         return self.backend
+
+    def inside(self, theta: FloatArray) -> bool:
+        """Whether theta lies in the branch's open box (always, without a barrier): a barrier's G
+        has a pole on the walls, so its branch never leaves the box, and a step that lands beyond
+        one crossed the pole (a fold next to a limit was stepped over into `lost`, issue 35)."""
+        if self.box is None:
+            return True
+        low, high = self.box
+        return bool(np.all((theta > low) & (theta < high)))
+
+    def wall(self, theta: FloatArray) -> str:
+        """Why a branch that cannot go on stops at a barrier's wall ('' when it is not near one):
+        the path asks for a joint beyond its limit there."""
+        if self.box is None:
+            return ""
+        low, high = self.box
+        gap = np.minimum(theta - low, high - theta)
+        k = int(np.argmin(gap))
+        if not gap[k] < WALL * max(float(high[k] - low[k]), 1.0):
+            return ""
+        side = low[k] if theta[k] - low[k] < high[k] - theta[k] else high[k]
+        return f"it runs into joint {k + 1}'s limit {side:.6g} ({gap[k]:.2g} from it), the pole of the limit margin: the path needs the joint beyond it"
 
     def residual(self, kin: Kinematics, u: FloatArray) -> FloatArray:
         """[f - c(u); G] / scale, shape (..., n)."""
@@ -361,13 +388,19 @@ def march(branch: Branch, node: Node, u_target: float, step: float = 0.02) -> Fl
             e_u = np.zeros(current.z.size)
             e_u[-1] = 1.0
             found = branch.correct(current.z + reach * current.tangent, current.z, e_u, remaining)
-            return None if found is None else found[0][:-1]
+            return None if found is None or not branch.inside(found[0][:-1]) else found[0][:-1]
         found = branch.correct(current.z + step * current.tangent, current.z, current.tangent, step)
-        if found is None:
+        if found is None or not branch.inside(found[0][:-1]):
             return None
         current = branch.node(found[0], current.tangent, found[1])
     return None
 
+
+#: sigma_min(J) (units-free) at a crossing step's ends below which a kinematic root is looked for
+KINEMATIC_NEAR = 0.05
+
+#: a lost branch this close to a barrier's wall (a fraction of the joint's range) ran into it
+WALL = 1e-3
 
 #: a corrected node farther than this many step lengths from its prediction may be on another branch
 DRIFT = 0.5
@@ -422,16 +455,28 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
             found = branch.correct(node.z + h * node.tangent, node.z, node.tangent, h)
             predicted = h
         new = None if found is None else branch.node(found[0], node.tangent, found[1])
-        if new is None or _reject(node, new, predicted):
+        if new is None or _reject(node, new, predicted) or not branch.inside(new.theta):
             h *= 0.5
             if h < MIN_STEP:
-                return _lost(result, node, threshold, "the corrector failed at every step size down to 1e-9")
+                return _lost(
+                    result,
+                    node,
+                    threshold,
+                    branch.wall(node.theta) or "the corrector failed at every step size down to 1e-9",
+                )
             continue
         below = new.sigma_min_Je < threshold
         if below and not in_stretch:
             in_stretch, reported = True, False
         if node.det_Je != 0.0 and np.sign(new.det_Je) != np.sign(node.det_Je):
             located = localize(branch, node, new)
+            if located.sigma_min_J >= threshold and min(node.sigma_min_J, new.sigma_min_J) < KINEMATIC_NEAR:
+                # J itself nearly singular in the step: det J_e may change sign twice within 1e-6 s
+                # about a kinematic singularity and the root found be the other one, typed
+                # algorithmic (the audit's four-link case); the step's least sigma_min(J) is the hit
+                least = _least(branch, node, new, "sigma_min_J")
+                if least.sigma_min_J < threshold:
+                    located = least
             if located.sigma_min_Je > UNLOCATED and h > JUMP_FLOOR:
                 # det J_e changes sign across the step but no point between has a singular J_e: the
                 # step crossed onto a nearby branch (a path grazing the base of the closed chain has

@@ -56,13 +56,17 @@ def _check_reach(points: np.ndarray, chain: SpatialChain, base: np.ndarray, loc:
         )
 
 
+#: An axis no longer than this is the zero vector (the solids' and paths' own floor)
+AXIS_FLOOR = 1e-12
+
+
 def _geometry(s: spec.SpatialSegment, here: np.ndarray, chain: SpatialChain, loc: Location, checks: Checks) -> Any:
     if s.line is not None:
         return Line(here, np.array(s.line.to, dtype=float))
     if s.arc is not None:
         axis = np.array(s.arc.axis, dtype=float)
-        if not np.linalg.norm(axis) > 0:
-            checks.add(loc + ("axis",), "must not be the zero vector")
+        if not np.linalg.norm(axis) > AXIS_FLOOR:
+            checks.add(loc + ("axis",), f"must not be the zero vector (its length is at most {AXIS_FLOOR:g})")
             return Hold(here)
         return SpatialArc(here, np.array(s.arc.center, dtype=float), axis, s.arc.angle)
     if s.waypoints is not None:
@@ -153,6 +157,7 @@ def _solids(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> tupl
     """The task's obstacles; one that covers the first joint (the base) is refused, as disks are."""
     base = chain.joint_positions(np.zeros(chain.n))[0]
     solids: list[Solid] = []
+    refused = False
     for i, o in enumerate(task.obstacles):
         name = o.name or f"obstacle{i + 1}"
         if name in {s.name for s in solids}:
@@ -161,9 +166,14 @@ def _solids(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> tupl
             )
         if o.capsule is not None and np.linalg.norm(np.subtract(o.capsule.b, o.capsule.a)) <= 0:
             checks.add(("obstacles", i, "capsule"), "a and b must differ (a capsule of one point is a sphere)")
+            refused = True
             continue
-        if o.cylinder is not None and not np.linalg.norm(o.cylinder.axis) > 0:
-            checks.add(("obstacles", i, "cylinder", "axis"), "must not be the zero vector")
+        if o.cylinder is not None and not np.linalg.norm(o.cylinder.axis) > AXIS_FLOOR:
+            checks.add(
+                ("obstacles", i, "cylinder", "axis"),
+                f"must not be the zero vector (its length is at most {AXIS_FLOOR:g})",
+            )
+            refused = True
             continue
         solid = _solid(o, name)
         depth = float(solid.segment_clearance(base, base))
@@ -172,6 +182,8 @@ def _solids(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> tupl
                 ("obstacles", i), f"covers the base (the first joint at {base.round(6).tolist()}, {-depth:.4g} inside)"
             )
         solids.append(solid)
+    if refused:  # a criterion naming the refused obstacle would add a false "no obstacle named" line
+        checks.raise_if_any()
     return tuple(solids)
 
 

@@ -28,6 +28,8 @@ from xjac.task.load import MAX_BYTES, read_source
 
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN = (*MOVING, "fixed", "floating", "planar")
+#: The largest number a URDF may give (an origin, a limit, a radius): a million metres or radians
+URDF_MAGNITUDE = 1e6
 #: The travel assumed for a prismatic joint without limits when bounding the reach [length].
 UNLIMITED = 1e3
 
@@ -58,8 +60,12 @@ def _numbers(element: etree._Element | None, name: str, count: int, where: str, 
     if not all(NUMBER.fullmatch(word) for word in words):
         raise InputError([f"{where}: {name}: expected {count} numbers (got {text!r})"])
     values = [float(word) for word in words]
-    if len(values) != count or not all(math.isfinite(v) and abs(v) < 1e12 for v in values):
+    if len(values) != count or not all(math.isfinite(v) for v in values):
         raise InputError([f"{where}: {name}: expected {count} finite numbers (got {text!r})"])
+    if not all(abs(v) <= URDF_MAGNITUDE for v in values):  # a 1e11 origin was blamed on parallel axes
+        raise InputError(
+            [f"{where}: {name}: {text!r}: every number must be at most {URDF_MAGNITUDE:g} in size (metres, radians)"]
+        )
     return np.array(values)
 
 
