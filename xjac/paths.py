@@ -10,6 +10,7 @@ interpolated linearly in u between the segment's two angles, so it is timed by t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Literal, Protocol
@@ -229,6 +230,46 @@ class Posed:
 
 
 @dataclass(frozen=True, eq=False)
+class Directed:
+    """A tip geometry in three-space and a tool axis's world direction along it, along the great
+    circle from `start` to `end` (unit vectors, less than a half turn apart) in u: d(u) = exp(u W)
+    start with W = angle x (start x end) / |start x end|, so c(u) = (geometry(u), b1.d(u), b2.d(u))
+    and c'(u) = (geometry'(u), b_i.(W x d(u))) in the chart's basis (rows b1, b2, b3)."""
+
+    geometry: Geometry
+    start: FloatArray  # (3,)
+    end: FloatArray  # (3,)
+    chart: FloatArray  # (3, 3)
+
+    @cached_property
+    def turn(self) -> FloatArray:
+        """W: the rotation vector taking start to end about their common normal."""
+        normal = cross(self.start, self.end)
+        sine, cosine = float(np.linalg.norm(normal)), float(self.start @ self.end)
+        if sine <= 1e-15:
+            return np.zeros(3)
+        return normal / sine * math.atan2(sine, cosine)
+
+    def direction(self, u: FloatArray) -> FloatArray:
+        u = np.asarray(u, dtype=float)
+        angle = float(np.linalg.norm(self.turn))
+        if angle == 0.0:
+            return np.broadcast_to(self.start, u.shape + (3,)).copy()
+        axis = self.turn / angle
+        c, s = np.cos(angle * u)[..., None], np.sin(angle * u)[..., None]
+        return c * self.start + s * cross(axis, self.start) + (1.0 - c) * float(axis @ self.start) * axis
+
+    def point(self, u: FloatArray) -> FloatArray:
+        u = np.asarray(u, dtype=float)
+        return np.concatenate([self.geometry.point(u), self.direction(u) @ self.chart[:2].T], axis=-1)
+
+    def tangent(self, u: FloatArray) -> FloatArray:
+        u = np.asarray(u, dtype=float)
+        moving = cross(np.broadcast_to(self.turn, u.shape + (3,)), self.direction(u))
+        return np.concatenate([self.geometry.tangent(u), moving @ self.chart[:2].T], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
 class PathSegment:
     """One geometry, timed: it starts at `t0` [s] and lasts `duration` [s]."""
 
@@ -292,7 +333,8 @@ class TipPath:
 
     @property
     def m(self) -> int:
-        """The task's dimension: 2 (planar tip), 3 (planar tip and orientation, or a spatial tip), 6 (a pose)."""
+        """The task's dimension: 2 (planar tip), 3 (planar tip and orientation, or a spatial tip), 5 (a
+        tool axis), 6 (a pose)."""
         return int(self.start.shape[-1])
 
     def reference(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -321,7 +363,7 @@ def _speed(geometry: object, reach: float) -> float | None:
     if isinstance(geometry, SpatialArc):
         d = geometry.start - geometry.center
         return abs(geometry.angle) * float(np.linalg.norm(d - float(d @ geometry.axis) * geometry.axis))
-    if isinstance(geometry, Oriented | Posed):
+    if isinstance(geometry, Oriented | Posed | Directed):
         inner = _speed(geometry.geometry, reach)
         if inner is None:
             return None

@@ -32,7 +32,11 @@ from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
 from xjac.kinematics.model import Cache
 
-FRAMES = ("position", "pose")
+FRAMES = ("position", "pose", "axis")
+#: An axis task keeps its tool direction within this angle of its chart's pole [rad]: the two
+#: direction rows are the direction's coordinates b1.d, b2.d in a fixed world basis (b1, b2, b3),
+#: which lose rank at 90 degrees from b3 (their conditioning there is cos of the angle)
+AXIS_CHART_LIMIT = np.radians(80.0)
 
 
 def rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
@@ -136,11 +140,15 @@ class SpatialChain:
     tip: FloatArray
     names: tuple[str, ...] = ()
     slide_bound: float = 0.0
-    frame: str = "position"  # the task: the tip's position (m = 3), or its pose (m = 6)
+    frame: str = "position"  # the task: the tip's position (m = 3), a tool axis (m = 5) or its pose (m = 6)
     link_radius: FloatArray | None = None  # (n,) each link's capsule radius [length]; None: 0
     #: the URDF's links from base to tip in order (fixed ones included), as /tf names them; empty:
     #: base, link1..linkn, tip
     frames_named: tuple[NamedFrame, ...] = ()
+    #: frame axis: the tool axis a in the tip frame (unit), and the chart (3, 3): rows b1, b2, b3 of a
+    #: world basis; the direction d = R a has task coordinates (b1.d, b2.d), the spin about d free
+    tool_axis: FloatArray | None = None
+    chart: FloatArray | None = None
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))
@@ -167,6 +175,15 @@ class SpatialChain:
         object.__setattr__(self, "link_radius", frozen(radius))
         if self.frame not in FRAMES:
             raise ModelError(f"path.frame: {self.frame!r} is not one of {', '.join(FRAMES)}")
+        if self.frame == "axis":
+            tool = np.asarray(self.tool_axis if self.tool_axis is not None else (0.0, 0.0, 1.0), dtype=float)
+            if tool.shape != (3,) or not np.all(np.isfinite(tool)) or not np.linalg.norm(tool) > 1e-9:
+                raise ModelError("path.axis: the tool axis must be a finite non-zero 3-vector")
+            chart = np.asarray(self.chart if self.chart is not None else np.eye(3), dtype=float)
+            if chart.shape != (3, 3) or not np.allclose(chart @ chart.T, np.eye(3), atol=1e-9):
+                raise ModelError("path.axis: the direction chart must be an orthonormal basis")
+            object.__setattr__(self, "tool_axis", frozen(tool / np.linalg.norm(tool)))
+            object.__setattr__(self, "chart", frozen(chart))
 
     @property
     def n(self) -> int:
@@ -187,8 +204,8 @@ class SpatialChain:
 
     @property
     def m(self) -> int:
-        """Task rows: 3 (the tip's position) or 6 (and its orientation)."""
-        return 3 if self.frame == "position" else 6
+        """Task rows: 3 (the tip's position), 5 (and its tool axis's direction) or 6 (and its orientation)."""
+        return {"position": 3, "axis": 5, "pose": 6}[self.frame]
 
     @property
     def dimension(self) -> int:
@@ -267,13 +284,33 @@ class SpatialChain:
     def _task(self, position: FloatArray, rotation: FloatArray) -> FloatArray:
         if self.frame == "position":
             return position
+        if self.frame == "axis":
+            direction = rotation @ self._tool
+            return np.concatenate([position, direction @ self._chart[:2].T], axis=-1)
         return np.concatenate([position, rotation_vector(rotation)], axis=-1)
+
+    @property
+    def _tool(self) -> FloatArray:
+        assert self.tool_axis is not None
+        return self.tool_axis
+
+    @property
+    def _chart(self) -> FloatArray:
+        assert self.chart is not None
+        return self.chart
+
+    def direction(self, value: FloatArray) -> FloatArray:
+        """The world direction (..., 3) of an axis task's values (..., 5): d = x b1 + y b2 + z b3 with
+        z = sqrt(1 - x^2 - y^2) (the chart's hemisphere about b3)."""
+        xy = np.asarray(value, dtype=float)[..., 3:5]
+        z = np.sqrt(np.maximum(1.0 - np.sum(xy * xy, axis=-1), 0.0))
+        return np.asarray(xy @ self._chart[:2] + z[..., None] * self._chart[2], dtype=float)
 
     def task_difference(self, value: FloatArray, target: FloatArray) -> FloatArray:
         """value - target: positions subtracted, orientations by log(R_value R_target^T) (the world-
         frame rotation from target to value, whose rate is the angular velocity J's rows give)."""
         value, target = np.asarray(value, dtype=float), np.asarray(target, dtype=float)
-        if self.frame == "position":
+        if self.frame in ("position", "axis"):  # an axis task's direction rows are chart coordinates
             return value - target
         turn = rotation_matrix(value[..., 3:]) @ np.swapaxes(rotation_matrix(target[..., 3:]), -1, -2)
         return np.concatenate([value[..., :3] - target[..., :3], rotation_vector(turn)], axis=-1)
@@ -283,6 +320,12 @@ class SpatialChain:
         difference = self.task_difference(value, target)
         if self.frame == "pose":
             difference = difference * np.array([1.0] * 3 + [self.reach] * 3)
+        if self.frame == "axis":  # the angle between the two directions, times the reach
+            cosine = np.clip(np.sum(self.direction(value) * self.direction(target), axis=-1), -1.0, 1.0)
+            chord = np.linalg.norm(self.direction(value) - self.direction(target), axis=-1)
+            angle = np.where(cosine > 0.9, 2.0 * np.arcsin(np.minimum(0.5 * chord, 1.0)), np.arccos(cosine))
+            position = np.linalg.norm(difference[..., :3], axis=-1)
+            return np.asarray(np.hypot(position, self.reach * angle), dtype=float)
         return np.asarray(np.linalg.norm(difference, axis=-1), dtype=float)
 
     # Kinematics hooks (model.ChainModel): one pass over the joints serves q, w and the tip.
@@ -321,7 +364,20 @@ class SpatialChain:
         if self.frame == "position":
             return J
         turning = w * self._revolute()[:, None]  # the angular velocity a joint gives: w_k, or 0 sliding
+        if self.frame == "axis":  # d(b_i . d) = (d x b_i) . omega: the rows c_i^T J_angular
+            c = self._direction_rows(kin)  # (..., 2, 3)
+            return np.concatenate([J, c @ np.swapaxes(turning, -1, -2)], axis=-2)
         return np.concatenate([J, np.swapaxes(turning, -1, -2)], axis=-2)
+
+    def _tool_direction(self, kin: Cache) -> FloatArray:
+        """d = R a, the tool axis in the world, (..., 3)."""
+        rotation = np.swapaxes(self._packed(kin)[..., 2 * self.n + 1 :, :], -1, -2)
+        return np.asarray(rotation @ self._tool, dtype=float)
+
+    def _direction_rows(self, kin: Cache) -> FloatArray:
+        """c_i = d x b_i for the chart's b1, b2, (..., 2, 3)."""
+        d = self._tool_direction(kin)
+        return cross(d[..., None, :], np.broadcast_to(self._chart[:2], d.shape[:-1] + (2, 3)))
 
     def _revolute(self) -> FloatArray:
         return np.array([0.0 if p else 1.0 for p in self.prismatic])
@@ -335,7 +391,24 @@ class SpatialChain:
         H = np.moveaxis(H, -1, -3)
         if self.frame == "position":
             return H
+        if self.frame == "axis":
+            return np.concatenate([H, self._axis_hessian(kin, w)], axis=-3)
         return np.concatenate([H, self._angular_hessian(w)], axis=-3)
+
+    def _axis_hessian(self, kin: Cache, w: FloatArray) -> FloatArray:
+        """d J_{i,k} / d theta_l of the direction rows J_ik = c_i . W_k (W_k = r_k w_k, c_i = d x b_i):
+        (D_l x b_i) . W_k + c_i . dW_k/dtheta_l, D_l = r_l w_l x d, shape (..., 2, n, n)."""
+        d = self._tool_direction(kin)
+        r = self._revolute()
+        W = w * r[:, None]  # (..., n, 3)
+        D = cross(W, d[..., None, :])  # (..., n, 3): dd/dtheta_l
+        b = self._chart[:2]  # (2, 3)
+        dc = cross(D[..., None, :, :], b[:, None, :])  # (..., 2, l, 3): dc_i/dtheta_l
+        c = self._direction_rows(kin)  # (..., 2, 3)
+        A = self._angular_hessian(w)  # (..., 3, k, l): dW_k/dtheta_l
+        first = np.einsum("...ilx,...kx->...ikl", dc, W)
+        second = np.einsum("...ix,...xkl->...ikl", c, A)
+        return np.asarray(first + second, dtype=float)
 
     def _angular_hessian(self, w: FloatArray) -> FloatArray:
         """d w_k / dtheta_l of the angular rows (w_k for a revolute k): w_l x w_k for a revolute l
@@ -372,4 +445,31 @@ class SpatialChain:
         T = np.moveaxis(T, -1, -4)
         if self.frame == "position" or position_only:
             return T
+        if self.frame == "axis":
+            return np.concatenate([T, self._axis_third(kin, w)], axis=-4)
         return np.concatenate([T, self._angular_third(w)], axis=-4)
+
+    def _axis_third(self, kin: Cache, w: FloatArray) -> FloatArray:
+        """d2 J_{i,k} / d theta_l d theta_q of the direction rows, shape (..., 2, n, n, n):
+        (d2c_i/dl dq) . W_k + (dc_i/dl) . dW_k/dq + (dc_i/dq) . dW_k/dl + c_i . d2W_k/dl dq, with
+        dc_i/dl = D_l x b_i, d2c_i/dl dq = D_lq x b_i, D_lq = r_l (dw_l/dq x d + w_l x D_q)."""
+        d = self._tool_direction(kin)
+        r = self._revolute()
+        n = self.n
+        W = w * r[:, None]
+        D = cross(W, d[..., None, :])  # (..., l, 3)
+        idx = np.arange(n)
+        before = ((idx[None, :] < idx[:, None]) * r[None, :])[..., None]  # (l, q, 1): q before l, turning
+        dw = cross(w[..., None, :, :], w[..., :, None, :]) * before  # (..., l, q, 3): dw_l/dq = w_q x w_l
+        DD = r[:, None, None] * (cross(dw, d[..., None, None, :]) + cross(w[..., :, None, :], D[..., None, :, :]))
+        b = self._chart[:2]
+        dc = cross(D[..., None, :, :], b[:, None, :])  # (..., 2, l, 3)
+        ddc = cross(DD[..., None, :, :, :], b[:, None, None, :])  # (..., 2, l, q, 3)
+        c = self._direction_rows(kin)
+        A = self._angular_hessian(w)  # (..., 3, k, l)
+        A3 = self._angular_third(w)  # (..., 3, k, l, q)
+        T = np.einsum("...ilqx,...kx->...iklq", ddc, W)
+        T = T + np.einsum("...ilx,...xkq->...iklq", dc, A)
+        T = T + np.einsum("...iqx,...xkl->...iklq", dc, A)
+        T = T + np.einsum("...ix,...xklq->...iklq", c, A3)
+        return np.asarray(T, dtype=float)

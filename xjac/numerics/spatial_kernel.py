@@ -94,7 +94,7 @@ def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
     it: another criterion, or a one-row constraint (joint_equality, a held joint) where the chain
     has more than one redundant freedom (its J_e would not be square)."""
     n = chain.n
-    if chain.redundancy < 1:
+    if chain.redundancy < 1 or chain.frame == "axis":  # a tool-axis task (m = 5) runs on numpy
         return None
     origins, axes = np.ascontiguousarray(chain.origins, dtype=float), np.ascontiguousarray(chain.axes, dtype=float)
     revolute, tip = np.array([0.0 if p else 1.0 for p in chain.prismatic]), np.ascontiguousarray(chain.tip, dtype=float)

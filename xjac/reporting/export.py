@@ -49,6 +49,10 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         out["tip_z"], out["target_z"] = tips[:, 2], run.target[:, 2]
         for k, axis in enumerate("xyz" if m == 6 else ""):
             out[f"tip_r{axis}"], out[f"target_r{axis}"] = tips[:, 3 + k], run.target[:, 3 + k]
+        if m == 5:  # a tool axis's world direction (unit vector), from its two chart coordinates
+            tool, aimed = chain.direction(tips), chain.direction(run.target)  # type: ignore[attr-defined]
+            for k, axis in enumerate("xyz"):
+                out[f"tip_d{axis}"], out[f"target_d{axis}"] = tool[:, k], aimed[:, k]
     elif m == 3:  # the planar task's orientation [rad]
         out["tip_orientation"], out["target_orientation"] = tips[:, 2], run.target[:, 2]
     for j, key in enumerate(STATE_COLUMNS):

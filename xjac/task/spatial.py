@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from xjac.kinematics.spatial import SpatialChain, rotation_matrix
+from xjac.kinematics.spatial import AXIS_CHART_LIMIT, SpatialChain, rotation_matrix
 from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere
-from xjac.paths import Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
+from xjac.paths import Directed, Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
 from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
 from xjac.task.load import Location, Marked
@@ -106,6 +106,7 @@ def _path(
     where: Location = ("path", "start") if task.path.start is not None else ("initial", "joints")
     _check_reach(start[None, :], chain, base, where, checks)
     segments, t0, here = [], 0.0, start
+    direction = _start_direction(task, chain) if chain.frame == "axis" else None
     for k, s in enumerate(task.path.segments):
         loc: Location = ("path", "segments", k, s.kind)
         geometry: Any = _geometry(s, here, chain, loc, checks)
@@ -119,9 +120,86 @@ def _path(
             geometry, rotation = Posed(geometry, rotation, end), end
         elif s.orientation is not None:
             checks.add(("path", "segments", k, "orientation"), "an orientation needs path.frame: pose")
+        if chain.frame == "axis":
+            assert chain.chart is not None and direction is not None
+            following = _segment_direction(task, k, direction)
+            geometry, direction = Directed(geometry, direction, following, chain.chart), following
+        elif s.direction is not None:
+            checks.add(("path", "segments", k, "direction"), "a tool direction needs path.frame: axis")
         segments.append(PathSegment(geometry, t0, s.duration, s.profile or task.path.profile))
         t0 += s.duration
     return TipPath(tuple(segments))
+
+
+def _unit(vector: object) -> np.ndarray:
+    v = np.asarray(vector, dtype=float)
+    return v / float(np.linalg.norm(v))
+
+
+def _start_direction(task: spec.SpatialTask, chain: SpatialChain) -> np.ndarray:
+    """The tool direction at the start: path.direction, or that of initial.joints (checked given)."""
+    if task.path.direction is not None:
+        return _unit(task.path.direction)
+    assert chain.tool_axis is not None
+    joints = np.array(task.initial.joints or np.zeros(chain.n), dtype=float)
+    return np.asarray(chain.frames(joints)[2][:3, :3] @ chain.tool_axis, dtype=float)
+
+
+def _segment_direction(task: spec.SpatialTask, k: int, before: np.ndarray) -> np.ndarray:
+    given = task.path.segments[k].direction
+    return before if given is None or given.to is None else _unit(given.to)
+
+
+def _axis_chain(task: spec.SpatialTask, chain: SpatialChain, checks: Checks) -> SpatialChain:
+    """The chain of an axis task: its tool axis (path.axis, default z of the tip frame) and the
+    chart of its direction rows, a world basis whose b3 is the mean of the path's directions; every
+    direction must lie within AXIS_CHART_LIMIT of b3 and consecutive ones less than a half turn apart."""
+    tool = np.array(task.path.axis if task.path.axis is not None else (0.0, 0.0, 1.0), dtype=float)
+    if not np.linalg.norm(tool) > AXIS_FLOOR:
+        checks.add(("path", "axis"), f"must not be the zero vector (its length is at most {AXIS_FLOOR:g})")
+        checks.raise_if_any()
+    if task.path.direction is None and task.initial.joints is None:
+        checks.add(
+            ("path", "direction"),
+            "required with frame: axis unless initial.joints is given (the tool's start direction)",
+        )
+        checks.raise_if_any()
+    given = [
+        ("path", "direction"),
+        *[("path", "segments", k, "direction", "to") for k in range(len(task.path.segments))],
+    ]
+    vectors = [task.path.direction, *[s.direction.to if s.direction is not None else None for s in task.path.segments]]
+    for loc, vector in zip(given, vectors, strict=True):
+        if vector is not None and not np.linalg.norm(vector) > AXIS_FLOOR:
+            checks.add(loc, f"must not be the zero vector (its length is at most {AXIS_FLOOR:g})")
+    checks.raise_if_any()
+    probe = replace(chain, frame="axis", tool_axis=tool, chart=np.eye(3))
+    directions = [_start_direction(task, probe)]
+    for k in range(len(task.path.segments)):
+        directions.append(_segment_direction(task, k, directions[-1]))
+    for k, (a, b) in enumerate(zip(directions[:-1], directions[1:], strict=True)):
+        if float(a @ b) <= np.cos(np.radians(179.0)):
+            checks.add(
+                given[k + 1],
+                "turns the tool a half turn from the segment's start: no one great circle (add a direction between)",
+            )
+    checks.raise_if_any()
+    pole = np.sum(directions, axis=0)
+    pole = pole / np.linalg.norm(pole) if np.linalg.norm(pole) > 1e-6 else directions[0]
+    helper = np.eye(3)[int(np.argmin(np.abs(pole)))]
+    b1 = _unit(np.cross(helper, pole))
+    chart = np.stack([b1, np.cross(pole, b1), pole])
+    for k, (a, b) in enumerate(zip(directions[:-1], directions[1:], strict=True)):
+        arc = Directed(Hold(np.zeros(3)), a, b, chart).direction(np.linspace(0.0, 1.0, REACH_SAMPLES))
+        worst = float(np.degrees(np.arccos(np.clip(np.min(arc @ pole), -1.0, 1.0))))
+        if worst > np.degrees(AXIS_CHART_LIMIT):
+            checks.add(
+                given[k + 1] if k else given[0] if task.path.direction is not None else ("path", "segments", 0),
+                f"the tool direction strays {worst:.1f} deg from the path's mean direction; an axis task keeps it within "
+                f"{np.degrees(AXIS_CHART_LIMIT):.0f} deg (its two direction rows are coordinates about that mean): split the task",
+            )
+    checks.raise_if_any()
+    return replace(chain, frame="axis", tool_axis=tool, chart=chart)
 
 
 def _timing_with_urdf(task: spec.SpatialTask, velocity: np.ndarray, chain: SpatialChain, checks: Checks) -> Any:
@@ -198,7 +276,9 @@ def build_spatial(
         checks.add(("mechanism", "urdf"), f"no such URDF file {str(where)!r} (the path is relative to the task file)")
         checks.raise_if_any()
     loaded = read_urdf(where, task.mechanism.tip, task.mechanism.base, urdf)
-    chain = replace(loaded.chain, frame=task.path.frame)
+    chain = replace(loaded.chain, frame="position" if task.path.frame == "axis" else task.path.frame)
+    if task.path.frame == "axis":
+        chain = replace(chain, frame="axis")  # its chart is set below, once the directions are read
     if chain.n <= chain.m:
         checks.add(
             ("mechanism", "tip"),
@@ -206,6 +286,8 @@ def build_spatial(
             f"more than {chain.m} to have a redundancy to resolve",
         )
         checks.raise_if_any()
+    if task.path.frame == "axis":  # the tool axis and the chart of its direction, before the chain's rows count
+        chain = _axis_chain(task, chain, checks)
     limits = _limits(task, loaded.limits, checks)
     initial = initial_of(task, chain, limits.tolist(), checks)
     if task.path.start is None and task.initial.joints is None:
@@ -223,6 +305,10 @@ def build_spatial(
         rotation = frame[:3, :3] if given is None else orientation_matrix(given, ("path", "orientation"), checks)
     elif task.path.orientation is not None:
         checks.add(("path", "orientation"), "an orientation needs path.frame: pose")
+    if task.path.frame != "axis":
+        for field in ("axis", "direction"):
+            if getattr(task.path, field) is not None:
+                checks.add(("path", field), f"a tool {field} needs path.frame: axis")
     path = with_laps(_path(task, chain, start, rotation, checks), task.path.laps, chain, task.settings.rate, checks)
     chain = replace(chain, link_radius=_link_radius(task, chain, loaded.collision_radius, checks))
     solids = _solids(task, chain, checks)

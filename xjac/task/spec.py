@@ -465,6 +465,15 @@ class SpatialOrientationTo(Spec):
     to: OrientationSpec | None = None  # None: hold the orientation the segment starts with
 
 
+class DirectionTo(Spec):
+    to: Point3 | None = None  # None: hold the direction the segment starts with
+
+
+def _direction(value: object) -> object:
+    """A segment's tool direction as written: `hold`, or `{to: [x, y, z]}`."""
+    return {} if value == "hold" else value
+
+
 class SpatialSegment(OneGeometry):
     line: SpatialLineSpec | None = None
     arc: SpatialArcSpec | None = None
@@ -478,14 +487,24 @@ class SpatialSegment(OneGeometry):
         Annotated[SpatialOrientationTo, BeforeValidator(_orientation), Field(json_schema_extra={"x-xjac": "hold"})]
         | None
     ) = None
+    #: with path.frame axis: the tool axis's world direction over the segment, `hold` or
+    #: `{to: [x, y, z]}`, along the great circle in the segment's path parameter
+    direction: (
+        Annotated[DirectionTo, BeforeValidator(_direction), Field(json_schema_extra={"x-xjac": "hold"})] | None
+    ) = None
 
 
 class SpatialPath(Spec):
-    #: what the tip task is: `position` (m = 3) or `pose` (position and orientation, m = 6)
-    frame: Literal["position", "pose"] = "position"
+    #: what the tip task is: `position` (m = 3), `axis` (position and the direction of a tool axis,
+    #: the spin about it free, m = 5) or `pose` (position and orientation, m = 6)
+    frame: Literal["position", "axis", "pose"] = "position"
     start: Point3 | None = None
     #: with frame pose, the orientation at the start; default: that of initial.joints
     orientation: OrientationSpec | None = None
+    #: with frame axis: the tool axis in the tip frame (default z), and its world direction at the
+    #: start (default: that of initial.joints)
+    axis: Point3 | None = None
+    direction: Point3 | None = None
     profile: Literal["linear", "min_jerk"] = "min_jerk"
     segments: Annotated[list[SpatialSegment], Field(min_length=1)]
     laps: Annotated[int, Field(ge=1, le=MAX_LAPS)] = 1

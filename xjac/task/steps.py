@@ -332,6 +332,8 @@ def resolved(task: spec.Task | spec.SpatialTask, name: str, problem: Problem | N
         segment.setdefault("profile", data["path"].get("profile", "linear"))
         if segment.get("orientation") == {} or (getattr(given, "orientation", None) is None and _oriented(task)):
             segment["orientation"] = "hold"
+        if isinstance(task, spec.SpatialTask) and task.path.frame == "axis" and segment.get("direction") in (None, {}):
+            segment["direction"] = "hold"
     for rule in data.get("switching", []):
         rule.setdefault("policy", data["settings"]["switch_policy"])
     if problem is None:

@@ -1,0 +1,164 @@
+"""Tool-axis tasks planned end to end (issue 36): a six-axis arm drills with its spin free.
+
+`tasks/ur5_drill.yaml` (example-robot-data's UR5, copied into tasks/robots) plans with the
+installed console script, and Pinocchio, reading the same URDF, confirms the tool point and the
+drill's direction at every logged sample while the spin about the drill changes; `analyze` and
+`export` work from the log alone. A seven-joint arm takes a tool axis with two spare freedoms.
+Bad axis tasks are one marked line each."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import TASKS, run_xjac
+from xjac.resolve.planner import plan
+from xjac.task.entry import load_task
+
+
+def _pinocchio_frames(urdf: Path, tip: str, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio's tool point and rotation (K, 3), (K, 3, 3) at each configuration."""
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    frame = model.getFrameId(tip)
+    points, rotations = [], []
+    for q in theta:
+        full = np.concatenate([q, np.zeros(model.nq - len(q))])
+        pin.framesForwardKinematics(model, data, full)
+        points.append(data.oMf[frame].translation.copy())
+        rotations.append(data.oMf[frame].rotation.copy())
+    return np.array(points), np.array(rotations)
+
+
+def _spin(rotations: np.ndarray) -> float:
+    """How far the tool's x axis turns about the (downward-ish) drill over the run [rad]."""
+    angle = np.unwrap(np.arctan2(rotations[:, 1, 0], rotations[:, 0, 0]))
+    return float(angle.max() - angle.min())
+
+
+def test_the_ur5_drills_with_its_spin_free_as_pinocchio_confirms(tmp_path: Path) -> None:
+    log = tmp_path / "drill.mcap"
+    done = run_xjac("plan", str(TASKS / "ur5_drill.yaml"), "-o", str(log), "--json")
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["verdict"] == "ok" and report["max_tracking_error"] < 1e-9
+    problem = load_task(TASKS / "ur5_drill.yaml").problem
+    run = plan(problem)
+    points, rotations = _pinocchio_frames(TASKS / "robots" / "ur5.urdf", "tool0", run.theta)
+    target = problem.path.reference(run.t)[0]
+    np.testing.assert_allclose(points, target[:, :3], atol=1e-9)
+    np.testing.assert_allclose(rotations[:, :, 2], problem.chain.direction(target), atol=1e-9)  # tool0's z
+    assert _spin(rotations) > 0.3  # the spare freedom is used: the spin changes (0.70 rad)
+    analyzed = json.loads(run_xjac("analyze", str(log), "--json").stdout)
+    assert analyzed["verdict"] == "ok" and analyzed["max_tracking_error"] < 1e-9
+    table = tmp_path / "drill.csv"
+    assert run_xjac("export", str(log), "-o", str(table)).returncode == 0
+    with table.open() as stream:
+        rows = list(csv.DictReader(stream))
+    exported = np.array([[float(r[f"tip_d{a}"]) for a in "xyz"] for r in rows])
+    np.testing.assert_allclose(exported, rotations[:, :, 2], atol=1e-9)
+
+
+def test_a_seven_joint_arm_takes_a_tool_axis_with_two_spare_freedoms(tmp_path: Path) -> None:
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    task = yaml.safe_load((TASKS / "panda_line.yaml").read_text())
+    task["path"].update(frame="axis", axis=[0, 0, 1])
+    task["path"]["segments"][0]["direction"] = {"to": [0.2, 0.1, -1.0]}
+    path = tmp_path / "panda_axis.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log", "--json")
+    assert done.returncode == 0, done.stderr
+    problem = load_task(path).problem
+    assert problem.chain.m == 5 and problem.chain.redundancy == 2
+    run = plan(problem)
+    points, rotations = _pinocchio_frames(tmp_path / "robots" / "panda.urdf", "panda_hand_tcp", run.theta)
+    target = problem.path.reference(run.t)[0]
+    np.testing.assert_allclose(points, target[:, :3], atol=1e-9)
+    np.testing.assert_allclose(rotations[:, :, 2], problem.chain.direction(target), atol=1e-9)
+
+
+BAD = {
+    "a zero tool axis": (lambda t: t["path"].update(axis=[0, 0, 0]), "path.axis: must not be the zero vector"),
+    "a half turn": (
+        lambda t: t["path"]["segments"][0].update(direction={"to": [0, 0, 1]}),
+        "turns the tool a half turn",
+    ),
+    "beyond the chart": (  # 84 degrees either side of the mean direction (down)
+        lambda t: (
+            t["path"]["segments"][0].update(direction={"to": [1, 0, -0.1]})
+            or t["path"]["segments"][1].update(direction={"to": [-1, 0, -0.1]})
+        ),
+        "strays",
+    ),
+    "a direction on a position task": (
+        lambda t: t["path"].update(frame="position"),
+        "a tool axis needs path.frame: axis",
+    ),
+    "no start direction": (
+        lambda t: t["path"].pop("direction") and t["initial"].pop("guess"),
+        "path.direction: required with frame: axis unless initial.joints is given",
+    ),
+    "a zero direction": (
+        lambda t: t["path"]["segments"][1].update(direction={"to": [0, 0, 0]}),
+        "must not be the zero vector",
+    ),
+    "six joints and a pose": (lambda t: t["path"].update(frame="pose"), "6 moving joint(s): a 6-dimensional task"),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_axis_tasks_are_one_marked_line(tmp_path: Path, case: str) -> None:
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    task = yaml.safe_load((TASKS / "ur5_drill.yaml").read_text())
+    edit, expected = BAD[case]
+    edit(task)
+    if case == "six joints and a pose":
+        task["path"].pop("axis")
+        task["path"].pop("direction")
+        task["path"]["segments"][1].pop("direction")
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log")
+    assert done.returncode == 4 and "Traceback" not in done.stderr, done.stderr
+    first = done.stderr.strip().splitlines()[0]
+    assert first.startswith(f"{path}:") and expected in done.stderr, done.stderr
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None)
+@given(
+    tilt=st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5)),
+    end=st.tuples(st.floats(0.35, 0.55), st.floats(-0.3, 0.2), st.floats(0.15, 0.4)),
+)
+def test_random_drill_tilts_and_lines_hold_position_and_direction(
+    tmp_path_factory: pytest.TempPathFactory, tilt: tuple[float, float], end: tuple[float, float, float]
+) -> None:
+    """Random lines and tool tilts for the UR5: where the plan completes, Pinocchio confirms every
+    sample; where it does not, the plan says why (exit 3), never a wrong sample with exit 0."""
+    folder = tmp_path_factory.mktemp("drill")
+    shutil.copytree(TASKS / "robots", folder / "robots")
+    task = yaml.safe_load((TASKS / "ur5_drill.yaml").read_text())
+    task["path"]["segments"] = [
+        {"line": {"to": list(end)}, "duration": 1.5, "direction": {"to": [tilt[0], tilt[1], -1.0]}}
+    ]
+    task["settings"] = {"rate": 50}
+    path = folder / "t.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    problem = load_task(path).problem
+    run = plan(problem)
+    points, rotations = _pinocchio_frames(folder / "robots" / "ur5.urdf", "tool0", run.theta)
+    target = problem.path.reference(run.t)[0]
+    if run.acceptable:
+        np.testing.assert_allclose(points, target[:, :3], atol=1e-9)
+        np.testing.assert_allclose(rotations[:, :, 2], problem.chain.direction(target), atol=1e-9)
+    else:
+        assert run.status != "completed" or run.violations
