@@ -240,8 +240,9 @@ class Violation:
     worst_time: float  # [s]
     worst_value: float  # tracking: distance; constraint: relative |G|; collision: clearance; limit: rad outside
     samples: int  # how many samples violate it
-    where: str  # "joint 2", "link 3, obstacle post", "constraint manip", "tip"
+    where: str  # "joint 2" (a URDF's: "joint 2 (panda_joint2)"), "link 3, obstacle post", "constraint manip", "tip"
     limit: float  # the bound that was not met
+    joint: str = ""  # a joint requirement on a URDF chain: the joint's name there
 
     @property
     def message(self) -> str:
@@ -270,6 +271,7 @@ class Violation:
             "samples": self.samples,
             "where": self.where,
             "limit": self.limit,
+            **({"joint": self.joint} if self.joint else {}),
             "message": self.message,
         }
 

@@ -51,7 +51,7 @@ def test_the_figure1_wrist_centre_past_the_base_runs_into_joint_1s_limit(tmp_pat
     assert done.returncode == 3, done.stderr
     report = json.loads(done.stdout)
     assert report["status"] != "completed"
-    assert any("runs into joint 1's limit 3.1" in e["message"] for e in report["events"]), report["events"]
+    assert any("runs into joint 1 (j1)'s limit 3.1" in e["message"] for e in report["events"]), report["events"]
     problem = load_task(task).problem
     run = plan(problem)
     low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]

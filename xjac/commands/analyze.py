@@ -8,6 +8,7 @@ from pathlib import Path
 from xjac.atomic import atomic_output, check_output
 from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Outcome, Progress, quiet
+from xjac.kinematics.model import joint_name
 from xjac.recording.layout import layout
 from xjac.recording.reader import RecordedLog, read_log
 from xjac.reporting.analysis import TOPICS, analyze, problem_from_log, table_lines
@@ -52,7 +53,9 @@ def export_log(log: Path, output: Path, progress: Progress = quiet) -> Outcome:
 def layout_of_log(log: Path, output: Path) -> Outcome:
     """The Foxglove layout for the chain a log holds, written to `output`."""
     check_output(output, (log,))
-    n = problem_from_log(read_log(log, TOPICS)).chain.n
+    chain = problem_from_log(read_log(log, TOPICS)).chain
+    n = chain.n
+    labels = tuple(joint_name(chain, k + 1) or f"theta{k + 1}" for k in range(n))
     with atomic_output(output) as stream:
-        stream.write((json.dumps(layout(n), indent=2) + "\n").encode())
+        stream.write((json.dumps(layout(n, labels), indent=2) + "\n").encode())
     return Outcome(None, (), (f"{output}: layout for {n} joints",))

@@ -120,3 +120,16 @@ def joint_names(chain: ChainModel) -> tuple[str, ...]:
     """The joints' names as /joint_states gives them: a URDF chain's own, else joint1..jointn."""
     names = tuple(getattr(chain, "names", ()) or ())
     return names if len(names) == chain.n else tuple(f"joint{k + 1}" for k in range(chain.n))
+
+
+def joint_name(chain: ChainModel, k: int) -> str:
+    """Joint k's (1-based) own name where the chain has one (a URDF's), else ''."""
+    names = tuple(getattr(chain, "names", ()) or ())
+    name = names[k - 1] if len(names) == chain.n else ""
+    return "" if name == f"joint{k}" else name
+
+
+def joint_label(chain: ChainModel, k: int) -> str:
+    """How messages name joint k (1-based): `joint 2 (panda_joint2)` for a URDF's, `joint 2` else."""
+    name = joint_name(chain, k)
+    return f"joint {k} ({name})" if name else f"joint {k}"

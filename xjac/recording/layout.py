@@ -28,7 +28,7 @@ def _plot(title: str, paths: list[tuple[str, str]]) -> dict[str, Any]:
     }
 
 
-def layout(n: int) -> dict[str, Any]:
+def layout(n: int, labels: tuple[str, ...] = ()) -> dict[str, Any]:
     """The layout for a chain of n joints (Foxglove's import format: configById and layout)."""
     scene = {
         "followTf": "world",
@@ -74,8 +74,9 @@ def layout(n: int) -> dict[str, Any]:
             },
         },
     }
-    joints = [(f"/joint_states.joints[{k}].position", f"theta{k + 1} [rad]") for k in range(n)]
-    speeds = [(f"/joint_states.joints[{k}].velocity", f"theta{k + 1}' [rad/s]") for k in range(n)]
+    names = labels if len(labels) == n else tuple(f"theta{k + 1}" for k in range(n))  # a URDF's joint names
+    joints = [(f"/joint_states.joints[{k}].position", f"{names[k]} [rad]") for k in range(n)]
+    speeds = [(f"/joint_states.joints[{k}].velocity", f"{names[k]}' [rad/s]") for k in range(n)]
     measures = [
         ("/xjac/state.sigma_min_J", "sigma_min(J)"),
         ("/xjac/state.sigma_min_Je", "sigma_min(J_e)"),

@@ -21,12 +21,34 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
-from xjac.kinematics.model import ChainModel, joint_names
+from xjac.kinematics.model import ChainModel, joint_name, joint_names
 from xjac.recording.reader import RecordedLog
 from xjac.reporting.analysis import CHUNK, Trajectory, _vector, problem_from_log, same_time, trajectory
 
 FORMATS = (".csv", ".npz", ".parquet")
 STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
+
+
+#: Columns other than the joints' (a joint named like one of them keeps the joint1.. names)
+OTHER_COLUMNS = frozenset(
+    {"time", "constraint", "residual", *STATE_COLUMNS}
+    | {
+        f"{side}_{axis}"
+        for side in ("tip", "target")
+        for axis in ("x", "y", "z", "rx", "ry", "rz", "dx", "dy", "dz", "orientation")
+    }
+)
+
+
+def _joint_columns(chain: ChainModel) -> list[str]:
+    """The joints' column names: a URDF's joint names, or joint1..jointn (a planar chain, or where a
+    name would collide with another column)."""
+    n = chain.n
+    given = [joint_name(chain, k + 1) for k in range(n)]
+    columns = [*given, *(f"{g}_velocity" for g in given), *(f"{g}_acceleration" for g in given)]
+    if all(given) and len(set(columns)) == len(columns) and not set(columns) & OTHER_COLUMNS:
+        return given
+    return [f"joint{k + 1}" for k in range(n)]
 
 
 def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
@@ -35,13 +57,14 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     n, m = chain.n, chain.m
     run, tips, state = _with_valid_states(log, trajectory(log, n, m, joint_names(chain)), m)
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
+    names = _joint_columns(chain)
     for k in range(n):
-        out[f"joint{k + 1}"] = run.theta[:, k]
+        out[names[k]] = run.theta[:, k]
     for k in range(n):
-        out[f"joint{k + 1}_velocity"] = run.theta_dot[:, k]
+        out[f"{names[k]}_velocity"] = run.theta_dot[:, k]
     if run.theta_ddot is not None:
         for k in range(n):
-            out[f"joint{k + 1}_acceleration"] = run.theta_ddot[:, k]
+            out[f"{names[k]}_acceleration"] = run.theta_ddot[:, k]
     tips = _checked_tips(log, chain, run.t, run.theta, tips)
     out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
     out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]

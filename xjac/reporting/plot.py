@@ -11,6 +11,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import XjacError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
+from xjac.kinematics.model import joint_name
 from xjac.obstacles.disks import VIEWS, best_view, clearances, top_view
 from xjac.reporting.analysis import Analysis
 
@@ -150,8 +151,9 @@ def write_plot(analysis: Analysis, output: Path) -> None:
     joints, speeds, clear, sigma = panels[0], panels[1], panels[2], panels[-1]
     n = run.theta.shape[1]
     for j in range(n):
-        (line,) = joints.plot(run.t, run.theta[:, j], STYLES[j % 4], label=f"theta{j + 1}")
-        speeds.plot(run.t, np.abs(run.theta_dot[:, j]), STYLES[j % 4], label=f"|theta{j + 1}'|")
+        label = joint_name(problem.chain, j + 1) or f"theta{j + 1}"  # a URDF's joint name
+        (line,) = joints.plot(run.t, run.theta[:, j], STYLES[j % 4], label=label)
+        speeds.plot(run.t, np.abs(run.theta_dot[:, j]), STYLES[j % 4], label=f"|{label}'|")
         if problem.joint_limits is not None:  # each joint's limits in its colour, thin and dotted
             for bound in problem.joint_limits[j]:
                 if np.isfinite(bound):

@@ -21,7 +21,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.model import ChainModel
+from xjac.kinematics.model import ChainModel, joint_label
 from xjac.numerics.backend import Backend
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.paths import Geometry
@@ -137,7 +137,7 @@ class Branch:
         if not gap[k] < WALL * max(float(high[k] - low[k]), 1.0):
             return ""
         side = low[k] if theta[k] - low[k] < high[k] - theta[k] else high[k]
-        return f"it runs into joint {k + 1}'s limit {side:.6g} ({gap[k]:.2g} from it), the pole of the limit margin: the path needs the joint beyond it"
+        return f"it runs into {joint_label(self.chain, k + 1)}'s limit {side:.6g} ({gap[k]:.2g} from it), the pole of the limit margin: the path needs the joint beyond it"
 
     def residual(self, kin: Kinematics, u: FloatArray) -> FloatArray:
         """[f - c(u); G] / scale, shape (..., n)."""

@@ -10,6 +10,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Collision, JointLimit, Unavoidable, vector
+from xjac.kinematics.model import joint_label
 from xjac.obstacles.disks import Approach, clearances, first_collision, tip_inside
 from xjac.problem import Problem
 from xjac.redundancy.projection import project, seeds
@@ -83,7 +84,7 @@ def joint_limits(problem: Problem, t: FloatArray, piece: Piece) -> Piece:
     value, time = float(theta[sample, joint - 1]), float(t[sample])
     stop = problem.settings.on_joint_limit == "stop"
     message = (
-        f"joint {joint} leaves its limits [{low:g}, {high:g}] at t = {time:.6f} s ({value:.6g} rad)"
+        f"{joint_label(problem.chain, joint)} leaves its limits [{low:g}, {high:g}] at t = {time:.6f} s ({value:.6g} rad)"
         + stopped_suffix(stop)
     )
     piece.events.append(JointLimit(time, message, joint, value, low, high))

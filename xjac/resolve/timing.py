@@ -28,6 +28,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import ModelError
 from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.model import joint_label, joint_name
 from xjac.problem import Problem, Timing
 from xjac.run import Binding, Run, TimingReport
 
@@ -518,7 +519,7 @@ def timing_violations(
             bad = values[:, column] > limit * (1.0 + SLACK)
             if np.any(bad):
                 worst = int(np.argmax(np.where(bad, values[:, column], -np.inf)))
-                where = "tip" if kind == "tip_speed" else f"joint {column + 1}"
+                where = "tip" if kind == "tip_speed" else joint_label(problem.chain, column + 1)
                 first = int(np.argmax(bad))
                 out.append(
                     Violation(
@@ -529,6 +530,7 @@ def timing_violations(
                         int(bad.sum()),
                         where,
                         float(limit),
+                        joint="" if kind == "tip_speed" else joint_name(problem.chain, column + 1),
                     )
                 )
     return out

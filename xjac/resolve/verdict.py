@@ -14,6 +14,7 @@ Everything else is a Violation, reported with its kind, first time, worst value 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Event, Passage, Switch, Violation
 from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.model import joint_label, joint_name
 from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
 from xjac.resolve.backends import backend_of
@@ -129,7 +131,10 @@ def violations(
         low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]
         outside = np.maximum(low - theta, theta - high)  # > 0 outside, (k, n)
         for i in range(problem.chain.n):
-            out.append(_violation("joint_limit", outside[:, i] > 0.0, t, outside[:, i], f"joint {i + 1}", 0.0))
+            found = _violation(
+                "joint_limit", outside[:, i] > 0.0, t, outside[:, i], joint_label(problem.chain, i + 1), 0.0
+            )
+            out.append(None if found is None else replace(found, joint=joint_name(problem.chain, i + 1)))
     out += between_violations(problem, method, t, theta, labels, order)
     return sorted((v for v in out if v is not None), key=lambda v: (v.first_time, v.kind, v.where))
 

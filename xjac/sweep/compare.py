@@ -19,6 +19,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.errors import InputError
+from xjac.kinematics.model import joint_name
 from xjac.problem import METHODS, Initial, Problem
 from xjac.redundancy.constraints import Optimal
 from xjac.reporting.cyclicity import cyclicity
@@ -225,7 +226,7 @@ def write_plot(comparison: Comparison, problem: Problem, output: Path) -> None:
         axis = figure.add_subplot(grid[j, 0])
         for k, (method, run) in enumerate(runs):
             axis.plot(run.t, run.theta[:, j], styles[k % 4], lw=1, label=method)
-        axis.set_ylabel(f"theta{j + 1} [rad]", fontsize=7)
+        axis.set_ylabel(f"{joint_name(problem.chain, j + 1) or f'theta{j + 1}'} [rad]", fontsize=7)
         axis.tick_params(labelsize=7, labelbottom=j == n - 1)
         if j == 0:
             axis.legend(fontsize=7, ncol=len(runs))
