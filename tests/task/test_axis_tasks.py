@@ -162,3 +162,37 @@ def test_random_drill_tilts_and_lines_hold_position_and_direction(
         np.testing.assert_allclose(rotations[:, :, 2], problem.chain.direction(target), atol=1e-9)
     else:
         assert run.status != "completed" or run.violations
+
+
+def test_check_and_plan_say_where_the_tool_starts(tmp_path: Path) -> None:
+    """(issue 36, start help) The tool at the start joints, from check (stderr) and plan --json."""
+    checked = run_xjac("check", str(TASKS / "ur5_drill.yaml"))
+    assert checked.returncode == 0 and "tip at the start found" in checked.stderr
+    assert "direction [" in checked.stderr and "position [0.45, 0.1, 0.3]" in checked.stderr
+    report = json.loads(run_xjac("plan", str(TASKS / "ur5_drill.yaml"), "--no-log", "--json").stdout)
+    np.testing.assert_allclose(report["start_tip"]["position"], [0.45, 0.10, 0.30], atol=1e-12)
+    np.testing.assert_allclose(report["start_tip"]["direction"], [0.0, 0.0, -1.0], atol=1e-12)
+    pose = json.loads(run_xjac("plan", str(TASKS / "panda_pose.yaml"), "--no-log", "--json").stdout)
+    assert len(pose["start_tip"]["quaternion"]) == 4
+
+
+def test_a_bad_tip_points_at_the_task_and_a_start_off_g_says_what_to_write(tmp_path: Path) -> None:
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    task = yaml.safe_load((TASKS / "ur5_drill.yaml").read_text())
+    task["mechanism"]["tip"] = "tool9"
+    path = tmp_path / "tip.yaml"
+    text = yaml.safe_dump(task, sort_keys=False)
+    path.write_text(text)
+    done = run_xjac("plan", str(path), "--no-log")
+    line = next(k for k, row in enumerate(text.splitlines(), 1) if row.strip().startswith("tip:"))
+    assert done.returncode == 4 and done.stderr.startswith(f"{path}:{line}:"), done.stderr
+    assert "mechanism.tip: no link named 'tool9'" in done.stderr
+    task = yaml.safe_load((TASKS / "ex3_2_class4_obstacle.yaml").read_text())
+    task["initial"] = {"joints": [3.0, 3.0, 3.0]}  # Newton from these cannot reach f = x0 and G = 0
+    task["path"]["start"] = [2.95, 0.0]
+    path = tmp_path / "off.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log")
+    assert done.returncode == 4 and done.stderr.count("\n") == 1, done.stderr
+    assert "initial.joints: at t = 0 s, cannot be projected" in done.stderr
+    assert "write initial: {auto: true, guess: [...]} with these joints as the guess" in done.stderr

@@ -114,3 +114,18 @@ def test_a_huge_origin_is_refused_at_its_line_not_blamed_on_the_axes() -> None:
     [message] = raised.value.lines()
     assert message.startswith(f"arm.urdf:{line - 1}:") or message.startswith(f"arm.urdf:{line}:"), message
     assert "at most 1e+06 in size" in message and "parallel" not in message
+
+
+def test_a_fixed_joint_with_a_mimic_is_read_and_a_moving_one_refused() -> None:
+    """Exporters write <mimic> on gripper fingers, fixed ones too: a fixed joint's moves nothing."""
+    fixed = FIGURE1.replace(
+        '<joint name="tool_point" type="fixed">', '<joint name="tool_point" type="fixed">\n    <mimic joint="j7"/>'
+    )
+    assert fixed != FIGURE1
+    pin.buildModelFromXML(fixed)  # urdfdom reads it too
+    assert read_urdf(Path("arm.urdf"), "tool", raw=fixed.encode()).chain.n == 7
+    moving = FIGURE1.replace(
+        '<joint name="j7" type="revolute">', '<joint name="j7" type="revolute">\n    <mimic joint="j6"/>'
+    )
+    with pytest.raises(InputError, match="mimic joints are not supported"):
+        read_urdf(Path("arm.urdf"), "tool", raw=moving.encode())

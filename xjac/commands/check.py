@@ -6,6 +6,10 @@ import json
 from pathlib import Path
 
 from xjac.commands.outcome import Outcome
+from xjac.errors import PlanningError
+from xjac.problem import Problem
+from xjac.reporting.report import tip_at, tip_line
+from xjac.resolve.start import solve_start
 from xjac.task.entry import load_task
 from xjac.task.spec import task_schema
 
@@ -18,7 +22,17 @@ def check_task(task: Path) -> Outcome:
         f"{task}: ok ({problem.chain.n} joints, {len(problem.path.segments)} segments, "
         f"{problem.path.duration:g} s, method {problem.method}, active {problem.active})"
     )
-    return Outcome(loaded.resolved(), tuple(loaded.resolved_yaml().splitlines()), (summary,))
+    return Outcome(loaded.resolved(), tuple(loaded.resolved_yaml().splitlines()), (summary, _start_line(problem)))
+
+
+def _start_line(problem: Problem) -> str:
+    """Where the tool is at the start: at initial.joints as given, or at the start `auto` finds."""
+    try:
+        theta, _ = solve_start(problem)
+    except PlanningError as error:
+        return f"  start: not found ({error}); plan says the same"
+    how = "initial.joints" if problem.initial.joints is not None else "the start found"
+    return f"  tip at {how} {[round(float(v), 6) for v in theta]}: {tip_line(tip_at(problem.chain, theta))}"
 
 
 def schema_text() -> Outcome:

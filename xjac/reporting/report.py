@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
+from xjac.arrays import FloatArray
 from xjac.events import SingularityHit, Switch, Violation
+from xjac.kinematics.spatial import quaternions
 from xjac.obstacles.disks import Approach
 from xjac.problem import Problem
 from xjac.reporting.cyclicity import cyclicity, cyclicity_line
@@ -63,9 +65,40 @@ class PlanReport:
     cyclicity: dict[str, Any]
     verdict: str
     violations: tuple[dict[str, Any], ...]
+    #: where the tool is at the start joints: its position, and a pose's quaternion [x, y, z, w], a
+    #: tool axis's world direction or a planar tip's angle
+    start_tip: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         return as_document(self)
+
+
+def tip_at(chain: Any, theta: FloatArray) -> dict[str, Any]:
+    """The tool at joints theta, as a person reads it (`start_tip` of plan --json, `xjac check`)."""
+    theta = np.asarray(theta, dtype=float)
+    if hasattr(chain, "frames"):  # a URDF chain: the tip frame
+        frame = chain.frames(theta)[2]
+        out: dict[str, Any] = {"position": [float(v) for v in frame[:3, 3]]}
+        if chain.frame == "pose":
+            out["quaternion"] = [float(v) for v in quaternions(frame[:3, :3])]
+        elif chain.frame == "axis":
+            out["direction"] = [float(v) for v in frame[:3, :3] @ chain.tool_axis]
+        return out
+    tip = chain.joint_positions(theta)[-1]
+    out = {"position": [float(v) for v in tip]}
+    if chain.m == 3:
+        out["angle"] = float(np.sum(theta))
+    return out
+
+
+def tip_line(tip: dict[str, Any]) -> str:
+    """`tip_at` in one line."""
+    parts = [f"position {[round(v, 6) for v in tip['position']]}"]
+    for key in ("quaternion", "direction", "angle"):
+        if key in tip:
+            value = tip[key]
+            parts.append(f"{key} {round(value, 6) if isinstance(value, float) else [round(v, 6) for v in value]}")
+    return ", ".join(parts)
 
 
 def as_document(report: Any) -> dict[str, Any]:
@@ -147,6 +180,7 @@ def plan_report(run: Run, task: str, output: str | None, problem: Problem) -> Pl
         cyclicity=cyclicity(problem, run.t, run.theta, list(run.events)),
         verdict=verdict["verdict"],
         violations=tuple(verdict["violations"]),
+        start_tip=tip_at(problem.chain, run.theta[0]),
     )
 
 

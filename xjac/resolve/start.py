@@ -94,7 +94,8 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
         if error > settings.tolerance:
             raise PlanningError(
                 f"initial.joints: at t = 0 s, cannot be projected onto the path start {x0.tolist()} "
-                f"and the constraint {problem.active!r} (residual {error:.3g} after Newton)",
+                f"and the constraint {problem.active!r} (residual {error:.3g} after Newton); to let xjac find a start "
+                "on both, write initial: {auto: true, guess: [...]} with these joints as the guess",
                 ("initial", "joints"),
             )
         correction = float(np.linalg.norm(theta - given))

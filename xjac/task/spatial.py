@@ -21,7 +21,7 @@ from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
 from xjac.task.load import Location, Marked
 from xjac.task.steps import REACH_SAMPLES, Checks, initial_of, redundancy_of, timing_of, with_laps
-from xjac.task.urdf_read import read_urdf, rpy_matrix
+from xjac.task.urdf_read import ChainEndError, read_urdf, rpy_matrix
 
 
 def _limits(task: spec.SpatialTask, urdf: np.ndarray, checks: Checks) -> np.ndarray:
@@ -275,7 +275,12 @@ def build_spatial(
     if urdf is None and not where.is_file():
         checks.add(("mechanism", "urdf"), f"no such URDF file {str(where)!r} (the path is relative to the task file)")
         checks.raise_if_any()
-    loaded = read_urdf(where, task.mechanism.tip, task.mechanism.base, urdf)
+    try:
+        loaded = read_urdf(where, task.mechanism.tip, task.mechanism.base, urdf)
+    except ChainEndError as error:  # the task's tip or base is wrong, not the URDF: marked at the task's line
+        checks.add(("mechanism", error.field), error.problem)
+        checks.raise_if_any()
+        raise
     chain = replace(loaded.chain, frame="position" if task.path.frame == "axis" else task.path.frame)
     if task.path.frame == "axis":
         chain = replace(chain, frame="axis")  # its chart is set below, once the directions are read

@@ -7,7 +7,7 @@ same size limit as task files (load.MAX_BYTES).
 
 The chain runs from `base` (default: the root link, the one link that is no joint's child) to
 `tip` through the joints between them: revolute, continuous and prismatic joints move; fixed
-joints fold into the next joint's origin (or the tip offset). Mimic, floating and planar joints
+joints fold into the next joint's origin (or the tip offset). Mimic (moving), floating and planar joints
 on the path are refused, as is a tip the base does not lead to.
 """
 
@@ -32,6 +32,15 @@ KNOWN = (*MOVING, "fixed", "floating", "planar")
 URDF_MAGNITUDE = 1e6
 #: The travel assumed for a prismatic joint without limits when bounding the reach [length].
 UNLIMITED = 1e3
+
+
+class ChainEndError(InputError):
+    """mechanism.tip or mechanism.base names no usable end of a chain: the task's field is to blame
+    (the builder marks it at the task's line); alone, it reads `URDF:1: mechanism.FIELD: problem`."""
+
+    def __init__(self, path: Path, field: str, problem: str) -> None:
+        self.field, self.problem = field, problem
+        super().__init__([f"{path}:1: mechanism.{field}: {problem}"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,7 +156,7 @@ def _path_to(path: Path, by_child: dict[str, etree._Element], links: set[str], b
     for name, what in ((tip, "tip"), (base, "base")):
         if name is not None and name not in links:
             known = ", ".join(sorted(links)[:12])
-            raise InputError([f"{path}:1: mechanism.{what}: no link named {name!r} in the URDF (links: {known})"])
+            raise ChainEndError(path, what, f"no link named {name!r} in the URDF {str(path)!r} (links: {known})")
     chain, here, seen = [], tip, set()
     while here in by_child and here != base:
         if here in seen:
@@ -157,7 +166,7 @@ def _path_to(path: Path, by_child: dict[str, etree._Element], links: set[str], b
         chain.append(joint)
         here = joint.find("parent").get("link")
     if base is not None and here != base:
-        raise InputError([f"{path}:1: mechanism.tip: link {tip!r} does not lie below the base {base!r}"])
+        raise ChainEndError(path, "tip", f"link {tip!r} does not lie below the base {base!r} in the URDF {str(path)!r}")
     return chain[::-1]
 
 
@@ -187,7 +196,7 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
         where, kind, name = f"{path}:{joint.sourceline}", joint.get("type"), joint.get("name", "")
         if kind in ("floating", "planar"):
             raise InputError([f"{where}: joint {name!r}: a {kind} joint is not a serial chain's joint"])
-        if joint.find("mimic") is not None:
+        if joint.find("mimic") is not None and kind != "fixed":  # a fixed joint's mimic moves nothing (exporters write them)
             raise InputError([f"{where}: joint {name!r}: mimic joints are not supported (each joint moves freely)"])
         child_name = joint.find("child").get("link")
         if kind == "fixed":
@@ -206,7 +215,7 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
         limits.append(_limits(joint, kind, where))
         velocity.append(_velocity(joint, where))
     if not axes:
-        raise InputError([f"{path}:1: mechanism.tip: no moving joint between the base and {tip!r}"])
+        raise ChainEndError(path, "tip", f"no moving joint between the base and {tip!r} in the URDF {str(path)!r}")
     for frame, joint in zip(named[1:], joints, strict=True):
         if frame.name == "world":  # the fixed frame of every log: a world with a parent makes /tf cyclic
             raise InputError(
