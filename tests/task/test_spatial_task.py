@@ -413,3 +413,71 @@ def test_a_degenerate_solid_named_by_a_criterion_is_one_marked_line(
     assert done.returncode == 4 and "Traceback" not in done.stderr
     [line] = done.stderr.strip().splitlines()
     assert line.startswith(f"{path}:") and expected in line, line
+
+
+def _tree_of(static: list[dict], moving: list[dict]) -> dict[str, np.ndarray]:
+    """Every frame's world pose from /tf_static and one /tf message: a tree from world, each frame
+    one parent, every frame reached."""
+    frames = static + moving
+    children = [f["child_frame_id"] for f in frames]
+    assert len(children) == len(set(children)) and "world" not in children  # one parent each, no cycle
+    poses, waiting = {"world": np.eye(4)}, list(frames)
+    while waiting:
+        ready = [f for f in waiting if f["parent_frame_id"] in poses]
+        assert ready, [f["parent_frame_id"] for f in waiting]  # every frame hangs from world
+        for frame in ready:
+            poses[frame["child_frame_id"]] = poses[frame["parent_frame_id"]] @ _matrix(frame)
+            waiting.remove(frame)
+    return poses
+
+
+@pytest.mark.parametrize(("task", "urdf", "off"), [("ur5_drill", "ur5.urdf", {"ee_link", "base"})])
+def test_every_link_of_the_urdf_gets_a_frame_where_pinocchio_puts_it(
+    tmp_path: Path, task: str, urdf: str, off: set[str]
+) -> None:
+    """Only the base-to-tip links had frames (the UR5's ee_link and base had none): every link
+    under the base now has one, off-chain ones on /tf_static at their joints' zero (issue 36)."""
+    pin = pytest.importorskip("pinocchio")
+    log = tmp_path / "run.mcap"
+    assert run_xjac("plan", str(TASKS / f"{task}.yaml"), "-o", str(log)).returncode == 0
+    recorded = read_log(log)
+    [static] = recorded.messages["/tf_static"]
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / urdf))
+    links = {model.frames[i].name for i in range(model.nframes) if model.frames[i].type == pin.FrameType.BODY}
+    for k in (0, -1):
+        poses = _tree_of(static["transforms"], recorded.messages["/tf"][k]["transforms"])
+        assert off <= set(poses) and links <= set(poses), links - set(poses)
+        q = np.array([j["position"] for j in recorded.messages["/joint_states"][k]["joints"]])
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, q)
+        for name in links:
+            expected = data.oMf[model.getFrameId(name)]
+            np.testing.assert_allclose(poses[name][:3, 3], expected.translation, atol=1e-12)
+            np.testing.assert_allclose(poses[name][:3, :3], expected.rotation, atol=1e-12)
+
+
+def test_the_figure1_links_past_the_wrist_centre_are_framed(tmp_path: Path) -> None:
+    """A tip inside the arm (the wrist centre): the wrist and tool links beyond it still get frames,
+    their joints held at zero, in the log and in the ROS 2 bag alike."""
+    pytest.importorskip("rosbags")
+    shutil.copytree(TASKS / "robots", tmp_path / "robots")
+    task = yaml.safe_load((TASKS / "figure1_cylinder.yaml").read_text())
+    assert task["mechanism"]["tip"] == "wrist_center"
+    path = tmp_path / "wrist.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    log = tmp_path / "wrist.mcap"
+    done = run_xjac("plan", str(path), "-o", str(log), "--ros2")
+    assert done.returncode in (0, 3), done.stderr
+    recorded = read_log(log)
+    [static] = recorded.messages["/tf_static"]
+    poses = _tree_of(static["transforms"], recorded.messages["/tf"][0]["transforms"])
+    assert {"wrist_1", "wrist_2", "wrist_3", "tool"} <= set(poses)
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with (tmp_path / "wrist.ros2.mcap").open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        [bag_static] = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/tf_static"])]
+    assert sorted(t.child_frame_id for t in bag_static.transforms) == sorted(
+        f["child_frame_id"] for f in static["transforms"]
+    )

@@ -128,6 +128,16 @@ class NamedFrame:
 
 
 @dataclass(frozen=True, eq=False)
+class StaticFrame:
+    """A link of the robot off the chain (a gripper's finger, a sensor, a link past the tip): fixed
+    at `offset` (4, 4) from link `parent`, its joint (if it moves) held at zero."""
+
+    parent: str
+    name: str
+    offset: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
 class SpatialChain:
     """A serial chain in three-space: `origins` (n, 4, 4) the joints' fixed transforms O_k,
     `axes` (n, 3) their unit axes, `prismatic` (n,) which ones slide, `tip` (4, 4) the fixed tip
@@ -149,6 +159,8 @@ class SpatialChain:
     #: world basis; the direction d = R a has task coordinates (b1.d, b2.d), the spin about d free
     tool_axis: FloatArray | None = None
     chart: FloatArray | None = None
+    #: the URDF's other links under the base, parents first (published on /tf_static)
+    frames_off_chain: tuple[StaticFrame, ...] = ()
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))

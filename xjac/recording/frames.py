@@ -100,7 +100,7 @@ class SpatialFrames:
 
     chain: SpatialChain
 
-    def _steps(self) -> list[tuple[str, str, int, Any]]:
+    def steps(self) -> list[tuple[str, str, int, Any]]:
         """(parent, child, moving joint k (1-based, 0: fixed), the constant matrix) per frame."""
         frames = self.chain.named_frames
         out: list[tuple[str, str, int, Any]] = []
@@ -116,7 +116,7 @@ class SpatialFrames:
     def templates(self) -> list[str]:
         """The moving joints' children, each with holes for its stamp, translation and quaternion."""
         moving = ('{"x":@,"y":@,"z":@}', '{"x":@,"y":@,"z":@,"w":@}')
-        return [_frame(json_name(parent), json_name(child), *moving) for parent, child, k, _ in self._steps() if k]
+        return [_frame(json_name(parent), json_name(child), *moving) for parent, child, k, _ in self.steps() if k]
 
     @property
     def statics(self) -> list[str]:
@@ -128,16 +128,22 @@ class SpatialFrames:
             if root == "world"
             else [BASE.replace('"child_frame_id":"base"', '"child_frame_id":"' + json_name(root) + '"')]
         )
-        for parent, child, k, matrix in self._steps():
-            if not k:
-                out.append(_frame(json_name(parent), json_name(child), *_constant(matrix)))
+        for parent, child, matrix in self.fixed():
+            out.append(_frame(json_name(parent), json_name(child), *_constant(matrix)))
         return out
+
+    def fixed(self) -> list[tuple[str, str, Any]]:
+        """(parent, child, the constant matrix) of every frame that never moves relative to its
+        parent: each fixed joint's child on the chain, then the URDF's links off the chain (under the
+        base, their joints at zero), parents first; /tf_static of the log and of the ROS 2 bag."""
+        on_chain = [(parent, child, matrix) for parent, child, k, matrix in self.steps() if not k]
+        return on_chain + [(f.parent, f.name, f.offset) for f in self.chain.frames_off_chain]
 
     def holes(self, theta: FloatArray, stamps: list[bytes]) -> list[list[bytes]]:
         """For each moving joint's child, its stamp, translation (3) and quaternion (4)."""
         t, R = self.chain.link_transforms(theta)
         out: list[list[bytes]] = []
-        for _, _, k, matrix in self._steps():
+        for _, _, k, matrix in self.steps():
             if not k:
                 continue
             rotation = matrix[:3, :3] @ R[:, k - 1]

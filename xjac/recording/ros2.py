@@ -93,7 +93,7 @@ def _planar_statics(links: list[float]) -> list[Frame]:
 def _spatial_frames(chain: SpatialChain, theta: np.ndarray) -> list[list[Frame]]:
     """Per sample, every moving joint's child of a URDF arm, as the JSON log's /tf has them
     (frames.SpatialFrames: the URDF's links)."""
-    steps = SpatialFrames(chain)._steps()  # noqa: SLF001
+    steps = SpatialFrames(chain).steps()
     t, R = chain.link_transforms(theta)
     out = []
     for s in range(theta.shape[0]):
@@ -112,9 +112,8 @@ def _spatial_statics(chain: SpatialChain) -> list[Frame]:
     the JSON log's /tf_static has them."""
     root = chain.named_frames[0].name
     out = [] if root == "world" else [("world", root, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])]
-    for parent, child, k, matrix in SpatialFrames(chain)._steps():  # noqa: SLF001
-        if not k:
-            out.append((parent, child, matrix[:3, 3].tolist(), quaternions(matrix[:3, :3]).tolist()))
+    for parent, child, matrix in SpatialFrames(chain).fixed():
+        out.append((parent, child, matrix[:3, 3].tolist(), quaternions(matrix[:3, :3]).tolist()))
     return out
 
 

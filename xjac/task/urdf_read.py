@@ -23,7 +23,7 @@ from lxml import etree
 
 from xjac.arrays import FloatArray
 from xjac.errors import InputError, ModelError
-from xjac.kinematics.spatial import NamedFrame, SpatialChain, rotation
+from xjac.kinematics.spatial import NamedFrame, SpatialChain, StaticFrame, rotation
 from xjac.task.load import MAX_BYTES, read_source
 
 MOVING = ("revolute", "continuous", "prismatic")
@@ -196,7 +196,9 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
         where, kind, name = f"{path}:{joint.sourceline}", joint.get("type"), joint.get("name", "")
         if kind in ("floating", "planar"):
             raise InputError([f"{where}: joint {name!r}: a {kind} joint is not a serial chain's joint"])
-        if joint.find("mimic") is not None and kind != "fixed":  # a fixed joint's mimic moves nothing (exporters write them)
+        if (
+            joint.find("mimic") is not None and kind != "fixed"
+        ):  # a fixed joint's mimic moves nothing (exporters write them)
             raise InputError([f"{where}: joint {name!r}: mimic joints are not supported (each joint moves freely)"])
         child_name = joint.find("child").get("link")
         if kind == "fixed":
@@ -234,10 +236,34 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
             tuple(names),
             max(slide, default=0.0),
             frames_named=tuple(named),
+            frames_off_chain=_off_chain(path, by_child, {frame.name for frame in named}, first),
         )
     except ModelError as error:
         raise InputError([f"{path}:1: {error}"]) from None
     return UrdfChain(chain, bounds, np.array(velocity), root.get("name", path.stem), raw, np.array(radius))
+
+
+def _off_chain(
+    path: Path, by_child: dict[str, etree._Element], on_chain: set[str], base: str
+) -> tuple[StaticFrame, ...]:
+    """Every link under the base that is not on the chain, parents first, at its joint's origin
+    (a moving joint off the chain held at zero): the whole robot gets frames, not only its chain."""
+    children: dict[str, list[etree._Element]] = {}
+    for joint in by_child.values():
+        children.setdefault(joint.find("parent").get("link"), []).append(joint)
+    out: list[StaticFrame] = []
+    waiting = [base, *sorted(on_chain - {base})]
+    seen = set(waiting)
+    while waiting:
+        parent = waiting.pop(0)
+        for joint in children.get(parent, []):
+            child = joint.find("child").get("link")
+            if child in seen:
+                continue
+            seen.add(child)
+            out.append(StaticFrame(parent, child, _origin(joint, f"{path}:{joint.sourceline}")))
+            waiting.append(child)
+    return tuple(out)
 
 
 def _collision_radius(link: etree._Element | None, where: str) -> float:
