@@ -49,7 +49,7 @@ def test_plan_analyze_export_a_spatial_task_from_the_log_alone(name: str, tmp_pa
     with table.open() as stream:
         rows = list(csv.DictReader(stream))
     assert len(rows) == report["samples"]
-    assert {"tip_z", "target_z", "joint7"} <= set(rows[0])
+    assert {"tip_z", "target_z", *load_task(TASKS / f"{name}.yaml").problem.chain.names} <= set(rows[0])
     assert "tip_orientation" not in rows[0]
     assert ("tip_rx" in rows[0]) == (name == "panda_pose")
 
@@ -481,3 +481,32 @@ def test_the_figure1_links_past_the_wrist_centre_are_framed(tmp_path: Path) -> N
     assert sorted(t.child_frame_id for t in bag_static.transforms) == sorted(
         f["child_frame_id"] for f in static["transforms"]
     )
+
+
+def test_the_users_urdf_is_the_robot_description_and_the_bag_says_what_made_it(tmp_path: Path) -> None:
+    """/robot_description was a generated cylinder URDF (velocity 0, no inertias) though the task's
+    URDF gives both: it is now the user's URDF as given (log and bag), the capsule drawing on
+    /xjac/robot_capsules, and the bag carries xjac's version and the task as metadata (issue 36)."""
+    pytest.importorskip("rosbags")
+    from mcap.reader import make_reader
+
+    from xjac.version import __version__
+
+    log = tmp_path / "drill.mcap"
+    assert run_xjac("plan", str(TASKS / "ur5_drill.yaml"), "-o", str(log), "--ros2").returncode == 0
+    messages = read_log(log).messages
+    given = (TASKS / "robots" / "ur5.urdf").read_text()
+    assert messages["/robot_description"][0]["data"] == given
+    with log.open("rb") as stream:
+        reader = make_reader(stream)
+        capsules = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/xjac/robot_capsules"])]
+    assert len(capsules) == 1 and "<cylinder" in capsules[0]["data"] and "shoulder_pan_joint" in capsules[0]["data"]
+    with (tmp_path / "drill.ros2.mcap").open("rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        assert summary is not None
+        topics = {c.topic for c in summary.channels.values()}
+        [metadata] = [m for m in reader.iter_metadata() if m.name == "xjac"]
+    assert {"/robot_description", "/xjac/robot_capsules"} <= topics
+    assert metadata.metadata["version"] == __version__
+    assert metadata.metadata["task"] == (TASKS / "ur5_drill.yaml").read_text()

@@ -57,5 +57,5 @@ def layout_of_log(log: Path, output: Path) -> Outcome:
     n = chain.n
     labels = tuple(joint_name(chain, k + 1) or f"theta{k + 1}" for k in range(n))
     with atomic_output(output) as stream:
-        stream.write((json.dumps(layout(n, labels), indent=2) + "\n").encode())
+        stream.write((json.dumps(layout(n, labels, hasattr(chain, "frames")), indent=2) + "\n").encode())
     return Outcome(None, (), (f"{output}: layout for {n} joints",))

@@ -110,7 +110,7 @@ def _write_logs(
     os.close(descriptor)  # a fresh name of this run's own: two runs on one -o never share a staged bag
     staged = Path(name)
     try:
-        write_ros2(run, problem, staged, offset)
+        write_ros2(run, problem, staged, offset, loaded.urdf, loaded.text)
         with _folder_locked(target.parent):  # the pair is committed whole: no run's bag beside another's log
             write_run(run, target, loaded.text, loaded.resolved(), loaded.settings, problem, loaded.urdf)
             os.replace(staged, bag)

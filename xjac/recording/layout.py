@@ -28,7 +28,7 @@ def _plot(title: str, paths: list[tuple[str, str]]) -> dict[str, Any]:
     }
 
 
-def layout(n: int, labels: tuple[str, ...] = ()) -> dict[str, Any]:
+def layout(n: int, labels: tuple[str, ...] = (), capsules: bool = False) -> dict[str, Any]:
     """The layout for a chain of n joints (Foxglove's import format: configById and layout)."""
     scene = {
         "followTf": "world",
@@ -74,6 +74,16 @@ def layout(n: int, labels: tuple[str, ...] = ()) -> dict[str, Any]:
             },
         },
     }
+    if capsules:  # a URDF task's log: xjac's capsule drawing beside the user's URDF (meshes may not resolve)
+        scene["layers"]["capsules"] = {  # type: ignore[index]
+            "visible": True,
+            "label": "robot (capsules)",
+            "instanceId": "capsules",
+            "layerId": "foxglove.Urdf",
+            "sourceType": "topic",
+            "topic": "/xjac/robot_capsules",
+            "order": 3,
+        }
     names = labels if len(labels) == n else tuple(f"theta{k + 1}" for k in range(n))  # a URDF's joint names
     joints = [(f"/joint_states.joints[{k}].position", f"{names[k]} [rad]") for k in range(n)]
     speeds = [(f"/joint_states.joints[{k}].velocity", f"{names[k]}' [rad/s]") for k in range(n)]

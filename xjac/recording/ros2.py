@@ -31,8 +31,11 @@ from xjac.kinematics.model import joint_names
 from xjac.kinematics.spatial import SpatialChain, quaternions
 from xjac.problem import Problem
 from xjac.recording.frames import SpatialFrames
+from xjac.recording.schemas import CAPSULES_TOPIC, METADATA_NAME
 from xjac.recording.urdf import robot_description, speeds_of
+from xjac.recording.writer import users_urdf
 from xjac.run import Run
+from xjac.version import __version__
 
 TYPES = (
     "sensor_msgs/msg/JointState",
@@ -133,8 +136,12 @@ def _message(row: list[Frame], stamp: dict[str, int]) -> dict[str, Any]:
     }
 
 
-def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None:
-    """Write the CDR bag crash-safely (the file appears only when complete)."""
+def write_ros2(
+    run: Run, problem: Problem, output: Path, stamp: int = 0, mechanism_urdf: bytes | None = None, task_text: str = ""
+) -> None:
+    """Write the CDR bag crash-safely (the file appears only when complete): a URDF task's own URDF
+    on /robot_description (the capsule drawing on CAPSULES_TOPIC), xjac's version and the task as
+    MCAP metadata `xjac`."""
     try:
         from rosbags.typesys import Stores, get_typestore
     except ImportError:
@@ -177,8 +184,13 @@ def write_ros2(run: Run, problem: Problem, output: Path, stamp: int = 0) -> None
             sequence += 1
 
         first = times[0] if times else stamp
-        description = robot_description(chain, problem.name, problem.joint_limits, speeds_of(problem))
-        write(description_channel, build.string(description), first)
+        capsules = robot_description(chain, problem.name, problem.joint_limits, speeds_of(problem))
+        own = users_urdf(mechanism_urdf)
+        write(description_channel, build.string(own if own is not None else capsules), first)
+        if own is not None:
+            capsule_channel = channel(CAPSULES_TOPIC, "std_msgs/msg/String", {"offered_qos_profiles": LATCHED_QOS})
+            write(capsule_channel, build.string(capsules), first)
+        writer.add_metadata(METADATA_NAME, {"version": __version__, "name": problem.name, "task": task_text})
         write(static_channel, build.tf(_message(statics, _stamp(first))), first)
         write(trajectory_channel, build.trajectory(_trajectory(run, names, accelerations, first)), first)
         for k, time_ns in enumerate(times):

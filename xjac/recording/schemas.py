@@ -284,6 +284,10 @@ TOPICS: dict[str, dict[str, Any]] = {
 
 #: Topics a log has only when they apply: accelerations when the task's `timing` timed the run.
 OPTIONAL_TOPICS: dict[str, dict[str, Any]] = {"/xjac/accelerations": ACCELERATIONS}
+#: A URDF task's log carries the user's URDF as given on /robot_description (its meshes and
+#: package:// URIs untouched) and xjac's capsule drawing of the chain here, for where meshes do not resolve
+CAPSULES_TOPIC = "/xjac/robot_capsules"
+URDF_TOPICS: dict[str, dict[str, Any]] = {CAPSULES_TOPIC: ROBOT_DESCRIPTION}
 
 ATTACHMENT_TASK = "task.yaml"
 ATTACHMENT_RESOLVED = "task.resolved.json"

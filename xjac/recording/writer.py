@@ -29,11 +29,13 @@ from xjac.recording.schemas import (
     ATTACHMENT_RESOLVED,
     ATTACHMENT_TASK,
     ATTACHMENT_URDF,
+    CAPSULES_TOPIC,
     MESSAGE_ENCODING,
     METADATA_NAME,
     OPTIONAL_TOPICS,
     SCHEMA_ENCODING,
     TOPICS,
+    URDF_TOPICS,
     schema_bytes,
     stamp,
 )
@@ -153,18 +155,32 @@ def _scene(problem: Problem, points: FloatArray, theta0: FloatArray) -> dict[str
     return static_scene(planar_only(chain, "the log").links, obstacles, points[:, :2])
 
 
-def _sparse_records(run: Run, problem: Problem) -> list[tuple[int, str, bytes]]:
+def users_urdf(mechanism_urdf: bytes | None) -> str | None:
+    """A URDF task's own URDF as text for /robot_description (None: a planar task, or bytes that are
+    not UTF-8, where the capsule drawing stands in)."""
+    if mechanism_urdf is None:
+        return None
+    try:
+        return mechanism_urdf.decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+
+
+def _sparse_records(run: Run, problem: Problem, mechanism_urdf: bytes | None = None) -> list[tuple[int, str, bytes]]:
     """The few records that are not per sample, in their order: the frames that never move
-    (/tf_static) at the first sample, the scene at t = 0, a marker at each hit, and each event on
-    /xjac/events and /log."""
+    (/tf_static) at the first sample, the scene at t = 0, the robot descriptions (a URDF task's own on
+    /robot_description and the capsule drawing on CAPSULES_TOPIC; a planar chain's drawing), a
+    marker at each hit, and each event on /xjac/events and /log."""
     points = problem.path.reference(np.linspace(0.0, problem.path.duration, 400))[0]
-    description = robot_description(problem.chain, problem.name, problem.joint_limits, speeds_of(problem))
+    capsules = robot_description(problem.chain, problem.name, problem.joint_limits, speeds_of(problem))
+    own = users_urdf(mechanism_urdf)
     first = int(round(float(run.t[0]) * 1e9)) if run.samples else 0
     stamp_text = f'{{"sec":{first // 1_000_000_000},"nsec":{first % 1_000_000_000}}}'.encode()
     out = [
         (first, "/tf_static", static_message(frame_model(problem.chain), stamp_text)),
         (0, "/scene", _dumps(_scene(problem, points, run.theta[0]))),
-        (0, "/robot_description", _dumps({"data": description})),
+        (0, "/robot_description", _dumps({"data": own if own is not None else capsules})),
+        *([(0, CAPSULES_TOPIC, _dumps({"data": capsules}))] if own is not None else []),
     ]
     size = 0.08 * float(np.max(problem.chain.link_lengths))
     spatial = problem.chain.dimension == 3
@@ -196,13 +212,13 @@ def _dumps(payload: Any) -> bytes:
 Block = tuple[list[str], NDArray[np.int64], list[bytes]]
 
 
-def blocks(run: Run, problem: Problem) -> Iterator[Block]:
+def blocks(run: Run, problem: Problem, mechanism_urdf: bytes | None = None) -> Iterator[Block]:
     """Every message of the log in log-time order, streamed in blocks of BLOCK samples: (topics,
     times [ns], payloads), one entry per message. A sample's records come in its topics' order; a
     sparse record follows every sample of its time or earlier (where a stable sort of all records by
     time would place it)."""
     encoder = _SampleEncoder(run, frame_model(problem.chain), joint_names(problem.chain))
-    sparse = _sparse_records(run, problem)
+    sparse = _sparse_records(run, problem, mechanism_urdf)
     all_ns = np.round(run.t * 1e9).astype(np.int64)
     after = np.searchsorted(all_ns, np.array([r[0] for r in sparse], dtype=np.int64), side="right").tolist()
     j = 0
@@ -288,7 +304,11 @@ def write_run(
                 },
             )
             channels, schema_ids = {}, {}
-            present = {**TOPICS, **({} if run.theta_ddot is None else OPTIONAL_TOPICS)}
+            present = {
+                **TOPICS,
+                **({} if run.theta_ddot is None else OPTIONAL_TOPICS),
+                **({} if users_urdf(mechanism_urdf) is None else URDF_TOPICS),
+            }
             for topic, schema in present.items():
                 if schema["title"] not in schema_ids:  # /tf and /tf_static share one
                     schema_ids[schema["title"]] = writer.register_schema(
@@ -296,7 +316,7 @@ def write_run(
                     )
                 channels[topic] = writer.register_channel(topic, MESSAGE_ENCODING, schema_ids[schema["title"]])
             sequence = 0
-            for names, times, data in blocks(run, problem):
+            for names, times, data in blocks(run, problem, mechanism_urdf):
                 ids = np.array([channels[topic] for topic in names], dtype=np.uint16)
                 sequence = writer.add_block(ids, times, data, sequence)
         finally:
