@@ -9,8 +9,15 @@ import typer
 from cli.exits import exit_codes
 from cli.options import Constraint, Json, Plot, Task
 from cli.output import finish
+from cli.progress import progress_bar
 
-At = Annotated[str, typer.Option("--at", help="The tip point X,Y.")]
+At = Annotated[
+    str,
+    typer.Option(
+        "--at",
+        help="The tip: X,Y (planar); a URDF task's X,Y,Z, pose X,Y,Z,ROLL,PITCH,YAW or X,Y,Z,QX,QY,QZ,QW, or axis X,Y,Z,DX,DY,DZ.",
+    ),
+]
 Pair = Annotated[str, typer.Option("--constraints", help="Two constraint names A,B.")]
 
 
@@ -19,7 +26,8 @@ def sheets(task: Task, at: At, constraint: Constraint = None, json_out: Json = F
     with exit_codes():
         from xjac.commands.sheets import sheets_at
 
-        finish(sheets_at(task, at, constraint), json_out)
+        with progress_bar("seeds") as advance:
+            finish(sheets_at(task, at, constraint, advance), json_out)
 
 
 def meet(task: Task, constraints: Pair, json_out: Json = False, plot: Plot = None) -> None:

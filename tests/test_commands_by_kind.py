@@ -1,8 +1,8 @@
 """Every command on both chain kinds, or a refusal the docs repeat (issue 34).
 
-The table in docs/commands.md names every command of the console script; the three Section 4
-commands that do not yet take a URDF arm refuse one, through the installed script, with exactly
-the line the table quotes and exit 4, writing nothing."""
+The table in docs/commands.md names every command of the console script; the Section 4 commands
+that do not take a URDF arm (sheets: one with more than one spare freedom) refuse one, through the
+installed script, with the line the table quotes and exit 4, writing nothing."""
 
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ def two_constraint_panda(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.mark.parametrize(
     ("command", "extra"),
-    [("atlas", []), ("sheets", ["--at", "0.4,0.2"]), ("meet", ["--constraints", "centred,margin"])],
+    [("atlas", []), ("sheets", ["--at", "0.4,0.2,0.4"]), ("meet", ["--constraints", "centred,margin"])],
 )
 def test_a_section4_command_refuses_a_urdf_task_with_the_documented_line(
     two_constraint_panda: Path, command: str, extra: list[str]
@@ -60,7 +60,9 @@ def test_a_section4_command_refuses_a_urdf_task_with_the_documented_line(
     )
     assert done.returncode == 4 and done.stdout == ""
     line = done.stderr.strip()
-    assert "\n" not in line and f"refused: `{line}`" in TABLE
+    [row] = [r for r in TABLE.splitlines() if r.startswith(f"| `{command}`")]
+    quoted = row.split("refused: `", 1)[1].split("`", 1)[0]
+    assert "\n" not in line and line.startswith(quoted), (line, quoted)  # sheets: its line goes on with the counts
     assert set(two_constraint_panda.parent.iterdir()) == before
 
 
@@ -69,7 +71,7 @@ def test_the_same_command_takes_a_planar_task(command: str, tmp_path: Path) -> N
     """The refusal is of the kind, not of the command: a planar task with two constraints runs."""
     assert XJAC is not None
     extra = {
-        "atlas": ["--json"],
+        "atlas": ["--grid", "10", "--json"],  # the kind is what is tested: a coarse grid (60 s at the default)
         "sheets": ["--at", "1.2,1.0", "--json"],
         "meet": ["--constraints", "avoid_post,manip", "--json"],
     }

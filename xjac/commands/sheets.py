@@ -10,14 +10,20 @@ import numpy as np
 from xjac.atomic import check_output
 from xjac.commands.classify import numbers
 from xjac.commands.extras import require_extra
-from xjac.commands.outcome import Outcome
+from xjac.commands.outcome import Advance, Outcome, ignore
 from xjac.errors import option_error
+from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import planar_only
+from xjac.kinematics.spatial import SpatialChain, rotation_matrix, rotation_vector
 from xjac.problem import Problem
+from xjac.redundancy.constraints import Optimal
 from xjac.reporting.meet_plot import write_meeting_plot
 from xjac.section4.meet import meeting_curves
+from xjac.section4.self_motion import SEED_COUNT, canonical, roots_on, self_motion
 from xjac.section4.sheets import Continuum, preimages
+from xjac.singularities.measures import measures
 from xjac.task.entry import load_task
+from xjac.task.urdf_read import rpy_matrix
 
 
 def _checked(problem: Problem, at: str, constraint: str | None) -> tuple[float, float, str]:
@@ -38,9 +44,128 @@ def _checked(problem: Problem, at: str, constraint: str | None) -> tuple[float, 
     return x, y, name
 
 
-def sheets_at(task: Path, at: str, constraint: str | None) -> Outcome:
-    """The configurations with the tip at X,Y on the constraint (or the continuum through it)."""
+#: What --at takes for each URDF task frame
+AT_FORMS = {
+    "position": "X,Y,Z",
+    "pose": "X,Y,Z,ROLL,PITCH,YAW (radians) or X,Y,Z,QX,QY,QZ,QW",
+    "axis": "X,Y,Z,DX,DY,DZ (the tool direction)",
+}
+
+
+def _spatial_target(problem: Problem, at: str) -> np.ndarray:
+    """The task value --at means for a URDF task (its frame's form), checked."""
+    chain = problem.chain
+    assert isinstance(chain, SpatialChain)
+    frame = chain.frame
+    values = numbers(at, "--at", None)
+    counts = {"position": (3,), "pose": (6, 7), "axis": (6,)}[frame]
+    if len(values) not in counts:
+        raise option_error("--at", f"the task's path.frame is {frame}: expected {AT_FORMS[frame]} (got {at!r})")
+    position = np.array(values[:3])
+    base = chain.joint_positions(np.zeros(chain.n))[0]
+    if float(np.linalg.norm(position - base)) > chain.reach * (1 + 1e-12):
+        raise option_error(
+            "--at", f"{values[:3]} is out of reach (farther than {chain.reach:.4g} from the first joint)"
+        )
+    if frame == "position":
+        return position
+    if frame == "axis":
+        direction = np.array(values[3:])
+        if not np.linalg.norm(direction) > 1e-12:
+            raise option_error("--at", "the tool direction must not be the zero vector")
+        direction = direction / np.linalg.norm(direction)
+        assert chain.chart is not None
+        if float(direction @ chain.chart[2]) <= 0.0:
+            raise option_error("--at", "the direction is on the far side of the task's mean direction (its chart)")
+        return np.concatenate([position, chain.chart[:2] @ direction])
+    if len(values) == 6:
+        rotation = rpy_matrix(np.array(values[3:]))
+    else:
+        q = np.array(values[3:])
+        if not np.linalg.norm(q) > 1e-9:
+            raise option_error("--at", "the quaternion must not be zero")
+        q = q / np.linalg.norm(q)
+        angle = 2.0 * np.arctan2(np.linalg.norm(q[:3]), q[3])
+        rotation = rotation_matrix(angle * q[:3] / max(float(np.linalg.norm(q[:3])), 1e-300))
+    return np.concatenate([position, rotation_vector(rotation)])
+
+
+def _spatial_sheets(task: Path, problem: Problem, at: str, constraint: str | None, advance: Advance) -> Outcome:
+    """The self-motion through the pose --at names, and the constraint's roots on it (one spare freedom)."""
+    chain = problem.chain
+    assert isinstance(chain, SpatialChain)
+    if chain.redundancy != 1:
+        raise option_error(
+            "--at",
+            f"sheets of a URDF task trace a self-motion curve: they need one spare freedom (n - m = 1); "
+            f"this task has {chain.n} joints and {chain.m} task rows",
+        )
+    name = constraint or problem.active
+    if name not in problem.constraints:
+        raise option_error("--constraint", f"no constraint named {name!r} (defined: {', '.join(problem.constraints)})")
+    target = _spatial_target(problem, at)
+    tolerance = problem.settings.tolerance * 1e-1 * chain.reach
+    components, converged = self_motion(chain, target, np.zeros((0, chain.n)), tolerance, advance)
+    if not components:
+        raise option_error(
+            "--at", f"no configuration puts the tip there (Newton from {SEED_COUNT} seeds): out of reach"
+        )
+    chosen = problem.constraints[name]
+    roots = roots_on(chain, chosen, target, components, tolerance, problem.joint_limits)
+    limits = problem.joint_limits
+    solutions = []
+    for theta in roots:
+        kin = Kinematics(chain, theta)
+        measured = measures(chosen, kin)
+        inside = bool(limits is None or np.all((theta >= limits[:, 0]) & (theta <= limits[:, 1])))
+        criterion = float(chosen.criterion.value(kin)) if isinstance(chosen, Optimal) else None
+        solutions.append(
+            {
+                "joints": theta.tolist(),
+                "inside_limits": inside,
+                "criterion": criterion,
+                "extremum": chosen.extremum(kin) if isinstance(chosen, Optimal) else None,
+                "sigma_min_J": float(measured["sigma_min_J"]),
+                "sigma_min_Je": float(measured["sigma_min_Je"]),
+            }
+        )
+    solutions.sort(key=lambda s: (not s["inside_limits"], s["joints"]))
+    loops = []
+    for c in components:
+        wrapped = canonical(chain, c.points, limits)
+        share = (
+            1.0
+            if limits is None
+            else float(np.mean(np.all((wrapped >= limits[:, 0]) & (wrapped <= limits[:, 1]), axis=1)))
+        )
+        loops.append({"points": len(c.points), "closed": c.closed, "length": c.length, "inside_limits": share})
+    document = {"at": target.tolist(), "constraint": name, "components": loops, "solutions": solutions}
+    inside_count = sum(bool(s["inside_limits"]) for s in solutions)
+    lines = [
+        f"the self-motion through the pose: {len(components)} component(s) (from {converged} seeds that reached it), "
+        f"{len(solutions)} configuration(s) on {name}, {inside_count} inside the joint limits"
+    ]
+    for k, loop in enumerate(loops):
+        lines.append(
+            f"  component {k + 1}: {'closed' if loop['closed'] else 'open'}, {loop['length']:.4g} rad long, "
+            f"{100 * loop['inside_limits']:.0f} % inside the limits"
+        )
+    for s in solutions:
+        extra = "" if s["criterion"] is None else f"  g = {s['criterion']:.6g} ({s['extremum']})"
+        where = "inside" if s["inside_limits"] else "outside the limits"
+        lines.append(
+            f"  joints {np.round(s['joints'], 6).tolist()} ({where})  sigma_min(J) {s['sigma_min_J']:.3g}  "
+            f"sigma_min(J_e) {s['sigma_min_Je']:.3g}{extra}"
+        )
+    return Outcome(document, tuple(lines))
+
+
+def sheets_at(task: Path, at: str, constraint: str | None, advance: Advance = ignore) -> Outcome:
+    """The configurations with the tip at X,Y on the constraint (or the continuum through it); for
+    a URDF task with one spare freedom, the self-motion through the pose and the roots on it."""
     problem = load_task(task).problem
+    if isinstance(problem.chain, SpatialChain):
+        return _spatial_sheets(task, problem, at, constraint, advance)
     x, y, name = _checked(problem, at, constraint)
     chain = planar_only(problem.chain, "xjac sheets")
     try:
