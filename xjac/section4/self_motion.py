@@ -192,7 +192,7 @@ def roots_on(
     solved, error = project(chain, constraint, target, np.array(guesses), tolerance)
     unique: list[FloatArray] = []
     for theta in canonical(chain, solved[error <= tolerance], limits):
-        G = float(np.max(np.abs(constraint.value(Kinematics(chain, theta)))))
-        if G <= tolerance and all(float(np.max(np.abs(theta - other))) > 1e-6 for other in unique):
+        residual = float(np.max(np.abs(constraint.value(Kinematics(chain, theta)))))
+        if residual <= tolerance and all(float(np.max(np.abs(theta - other))) > 1e-6 for other in unique):
             unique.append(theta)
     return np.array(unique).reshape(-1, chain.n)
