@@ -1,2 +1,3 @@
-"""Kinematics of a planar chain: forward kinematics and derivatives (chain), small-matrix linear
+"""Kinematics of both chain kinds, the planar chain (chain) and the URDF arm (spatial: position,
+tool-axis and pose tasks): forward kinematics and derivatives, small-matrix linear
 algebra (linalg), and the per-configuration cache that criteria and constraints share (cache)."""

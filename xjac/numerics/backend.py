@@ -2,7 +2,7 @@
 answers it for one chain and constraint.
 
 Two backends fill the `Backend` protocol: `NumpyBackend` (batched numpy, every chain and constraint;
-the reference) and `Compiled` (numba loops, planar chains and the constraints kernel.encode knows).
+the reference) and `Compiled` (numba loops: planar chains and the constraints kernel.encode knows, URDF arms' position and pose tasks and the constraints spatial_kernel.encode knows).
 The planner asks `backend_for` once per chain and constraint and never branches on which it got.
 """
 
