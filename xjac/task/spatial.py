@@ -8,18 +8,22 @@ with `timing`, the URDF's velocity limits are the default `max_joint_velocity`.
 from __future__ import annotations
 
 import math
+import signal
+import threading
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from xjac.errors import UsageError
 from xjac.kinematics.spatial import AXIS_CHART_LIMIT, SpatialChain, rotation_matrix
 from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere
 from xjac.paths import Directed, Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
 from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
-from xjac.task.load import Location, Marked
+from xjac.task.load import MAX_BYTES, Location, Marked
 from xjac.task.steps import REACH_SAMPLES, Checks, initial_of, redundancy_of, timing_of, with_laps
 from xjac.task.urdf_read import ChainEndError, read_urdf, rpy_matrix
 
@@ -129,6 +133,56 @@ def _path(
         segments.append(PathSegment(geometry, t0, s.duration, s.profile or task.path.profile))
         t0 += s.duration
     return TipPath(tuple(segments))
+
+
+#: The most seconds xacro may spend expanding a file (a macro can blow up exponentially)
+XACRO_SECONDS = 20.0
+
+
+def expand_xacro(path: Path, arguments: dict[str, str], checks: Checks) -> bytes:
+    """The URDF a xacro file expands to (the `xacro` extra), its problems marked at mechanism.urdf:
+    an include outside the file's folder is refused before it is read, an expansion past MAX_BYTES
+    or XACRO_SECONDS is stopped."""
+    try:
+        import xacro
+    except ImportError:
+        raise UsageError(
+            "xjac: a .xacro mechanism.urdf needs the 'xacro' extra, which is not installed: pip install 'xjac[xacro]'"
+        ) from None
+    folder = path.resolve().parent
+    original = xacro.get_include_files
+
+    def inside(spec: str, symbols: object) -> Iterator[str]:
+        for name in original(spec, symbols):
+            if not Path(name).resolve().is_relative_to(folder):
+                raise xacro.XacroException(f"includes {name!r}, outside the folder {str(folder)!r}")
+            yield name
+
+    def too_long(signum: int, frame: object) -> None:
+        raise TimeoutError(f"expanding took more than {XACRO_SECONDS:g} s")
+
+    timed = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGALRM, too_long) if timed else None
+    xacro.get_include_files = inside
+    try:
+        if timed:
+            signal.setitimer(signal.ITIMER_REAL, XACRO_SECONDS)
+        text = xacro.process_file(str(path), mappings=dict(arguments)).toprettyxml(indent="  ")
+    except (Exception, RecursionError) as error:  # xacro raises many kinds; each is the file's problem
+        why = " ".join(str(error).split()) or type(error).__name__
+        checks.add(("mechanism", "urdf"), f"xacro could not expand {str(path)!r}: {why[:300]}")
+        checks.raise_if_any()
+        raise
+    finally:
+        if timed:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            signal.signal(signal.SIGALRM, previous)
+        xacro.get_include_files = original
+    data = text.encode()
+    if len(data) > MAX_BYTES:
+        checks.add(("mechanism", "urdf"), f"xacro expands {str(path)!r} to {len(data)} bytes: at most {MAX_BYTES}")
+        checks.raise_if_any()
+    return data
 
 
 def _unit(vector: object) -> np.ndarray:
@@ -275,8 +329,16 @@ def build_spatial(
     if urdf is None and not where.is_file():
         checks.add(("mechanism", "urdf"), f"no such URDF file {str(where)!r} (the path is relative to the task file)")
         checks.raise_if_any()
+    source_path = where
+    if where.name.endswith(".xacro"):
+        if urdf is None:
+            urdf = expand_xacro(where, task.mechanism.xacro_args, checks)
+        source_path = Path(f"{where} (as xacro expands it)")
+    elif task.mechanism.xacro_args:
+        checks.add(("mechanism", "xacro_args"), "xacro arguments need a mechanism.urdf ending in .xacro")
+        checks.raise_if_any()
     try:
-        loaded = read_urdf(where, task.mechanism.tip, task.mechanism.base, urdf)
+        loaded = read_urdf(source_path, task.mechanism.tip, task.mechanism.base, urdf)
     except ChainEndError as error:  # the task's tip or base is wrong, not the URDF: marked at the task's line
         checks.add(("mechanism", error.field), error.problem)
         checks.raise_if_any()

@@ -402,6 +402,8 @@ class SpatialMechanism(Spec):
     #: each link's capsule radius (one value, or one per link); default: the radius of the URDF
     #: link's collision cylinder or capsule where it has one, else 0
     link_radius: NonNegative | list[NonNegative] | None = None
+    #: with a `.xacro` urdf: the arguments xacro expands it with (`name: value`)
+    xacro_args: dict[str, str] = {}
 
 
 class SphereSpec(Spec):
