@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import functools
 import hashlib
 import io
 import json
@@ -43,9 +44,23 @@ def journal_of(output: Path) -> Path:
     return output.with_name(output.name + ".journal")
 
 
+PACKAGE = Path(__file__).resolve().parents[1]
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest(package: Path = PACKAGE) -> str:
+    """The hash of xjac's own source (every .py file of the package, by path and bytes): a journal
+    from another build of the same version (its code changed) is not trusted."""
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(f"{path.relative_to(package)}\n".encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def binding(sweep: Sweep) -> str:
-    """What the rows depend on, hashed: xjac's version and every input file's bytes."""
-    digest = hashlib.sha256(f"{HEADER} {VERSION} xjac {__version__}\n".encode())
+    """What the rows depend on, hashed: xjac's version and code and every input file's bytes."""
+    digest = hashlib.sha256(f"{HEADER} {VERSION} xjac {__version__} {code_digest()}\n".encode())
     files = [sweep.source, sweep.base, *urdf_files(sweep)]
     for path in files:
         try:
