@@ -230,7 +230,7 @@ class JointCentering:
 
 
 @functools.lru_cache(maxsize=16)
-def _gauss_nodes(count: int) -> tuple[FloatArray, FloatArray]:
+def gauss_nodes(count: int) -> tuple[FloatArray, FloatArray]:
     """Gauss-Legendre nodes and weights on [0, 1] (read-only: shared by every call)."""
     s, w = np.polynomial.legendre.leggauss(count)
     return frozen(0.5 * (s + 1.0)), frozen(0.5 * w)
@@ -262,7 +262,7 @@ class ObstacleClearance:
             raise ModelError(f"obstacle_clearance.links: links are numbered from 1, got {list(self.links)}")
 
     def _nodes(self) -> tuple[FloatArray, FloatArray]:
-        return _gauss_nodes(self.nodes)
+        return gauss_nodes(self.nodes)
 
     def _points(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The nodes q (..., L, S, 2), their weights (S,), and e = q - c."""

@@ -31,7 +31,7 @@ from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain, cross
-from xjac.redundancy.criteria import _gauss_nodes
+from xjac.redundancy.criteria import gauss_nodes
 
 CORES = ("point", "line", "segment")
 
@@ -181,7 +181,7 @@ class SpatialClearance:
     def _nodes(self, kin: Kinematics) -> tuple[FloatArray, FloatArray]:
         """The nodes q (..., L, S, 3) and their weights (S,)."""
         self._chain(kin)
-        s, w = _gauss_nodes(self.nodes)
+        s, w = gauss_nodes(self.nodes)
         k = np.array(self.links)
         p = kin.positions
         start, end = p[..., k - 1, :], p[..., k, :]

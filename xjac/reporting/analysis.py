@@ -79,7 +79,7 @@ def problem_from_log(log: RecordedLog) -> Problem:
         raise LogError(f"{log.path}: its task attachment is not a valid task ({error})") from None
 
 
-def _vector(value: Any, size: int) -> list[float] | None:
+def finite_vector(value: Any, size: int) -> list[float] | None:
     """`value` as `size` finite numbers of plausible magnitude, else None."""
     if not isinstance(value, list) or len(value) != size:
         return None
@@ -97,13 +97,13 @@ def _joint_field(message: dict[str, Any], key: str, n: int, names: tuple[str, ..
     written before it (xjac.JointState)."""
     joints = message.get("joints")
     if joints is None:
-        return _vector(message.get(key), n)
+        return finite_vector(message.get(key), n)
     if not isinstance(joints, list) or len(joints) != n or not all(isinstance(j, dict) for j in joints):
         return None
     given = [j.get("name") for j in joints]
     if given != list(names) and given != [f"joint{k + 1}" for k in range(n)]:
         return None
-    return _vector([j.get(key) for j in joints], n)
+    return finite_vector([j.get(key) for j in joints], n)
 
 
 #: samples recomputed at a time (kinematics, J_e and its measures): a spatial arm's derivatives cost
@@ -139,7 +139,7 @@ def trajectory(log: RecordedLog, n: int, width: int = 2, named: tuple[str, ...] 
         row = (
             _joint_field(m, "position", n, named),
             _joint_field(m, "velocity", n, named),
-            _vector(state.get("target"), width),
+            finite_vector(state.get("target"), width),
         )
         name = state.get("constraint")
         if row[0] is None or row[1] is None or row[2] is None or not isinstance(name, str):
@@ -184,7 +184,7 @@ def _accelerations(log: RecordedLog, ns: NDArray[np.uint64], n: int) -> FloatArr
     where = same_time(log.time_array("/xjac/accelerations"), ns)
     out = np.empty((ns.size, n))
     for row, k in enumerate(where.tolist()):
-        value = _vector(messages[k].get("acceleration"), n) if k >= 0 else None
+        value = finite_vector(messages[k].get("acceleration"), n) if k >= 0 else None
         if value is None:
             log.losses.append(
                 "/xjac/accelerations: missing or malformed for some samples; the timing check uses differences"
@@ -199,7 +199,7 @@ def _smooth(m: dict[str, Any]) -> tuple[bool | None, float | None]:
     detail = parse_json(str(m.get("detail", "")).encode()) if isinstance(m.get("detail"), str) else None
     if not isinstance(detail, dict) or not isinstance(detail.get("smooth"), bool):
         return None, None
-    residual = _vector([detail.get("smooth_residual")], 1)
+    residual = finite_vector([detail.get("smooth_residual")], 1)
     return detail["smooth"], None if residual is None else residual[0]
 
 
@@ -208,8 +208,8 @@ def _singularities(log: RecordedLog, n: int, m_task: int = 2) -> list[dict[str, 
     for m in log.messages.get("/xjac/events", []):
         if m.get("kind") != "singularity":
             continue
-        numbers = _vector([m.get("time"), m.get("sigma_min_J"), m.get("sigma_min_Je")], 3)
-        joints, tip = _vector(m.get("joints"), n), _vector(m.get("tip"), m_task)
+        numbers = finite_vector([m.get("time"), m.get("sigma_min_J"), m.get("sigma_min_Je")], 3)
+        joints, tip = finite_vector(m.get("joints"), n), finite_vector(m.get("tip"), m_task)
         texts = [m.get(key) for key in ("singularity_kind", "shape", "constraint")]
         if numbers is None or joints is None or tip is None or not all(isinstance(v, str) for v in texts):
             malformed += 1
@@ -240,16 +240,16 @@ def logged_events(log: RecordedLog) -> list[Event]:
     for m in log.messages.get("/xjac/events", []):
         detail = m.get("detail")
         data = parse_json(detail.encode()) if isinstance(detail, str) else None
-        time = _vector([m.get("time")], 1)
+        time = finite_vector([m.get("time")], 1)
         if not isinstance(data, dict) or time is None:
             continue
         message = str(m.get("message", ""))
         if m.get("kind") == "passage":
-            span = _vector([data.get("start"), data.get("end")], 2)
+            span = finite_vector([data.get("start"), data.get("end")], 2)
             if span is not None:
                 out.append(Passage(time[0], message, span[0], span[1], data.get("landed", True) is True))
         elif m.get("kind") == "switch" and data.get("transition") == "transition":
-            duration = _vector([data.get("duration")], 1)
+            duration = finite_vector([data.get("duration")], 1)
             if duration is not None:
                 out.append(_transition_switch(time[0], message, data, duration[0]))
     return out
@@ -268,11 +268,11 @@ def _switches(log: RecordedLog) -> list[dict[str, Any]]:
         if m.get("kind") not in ("switch", "switch_refused") or not isinstance(m.get("detail"), str):
             continue
         data = parse_json(m["detail"].encode())
-        time = _vector([m.get("time")], 1)
+        time = finite_vector([m.get("time")], 1)
         needed = ("from", "to", "transition")
         if not isinstance(data, dict) or time is None or not all(isinstance(data.get(k), str) for k in needed):
             continue
-        residuals = _vector([data.get("residual_from"), data.get("residual_to")], 2)
+        residuals = finite_vector([data.get("residual_from"), data.get("residual_to")], 2)
         if residuals is None:
             continue
         out.append(switch_entry(time[0], m["kind"], data))

@@ -23,7 +23,7 @@ from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
 from xjac.kinematics.model import ChainModel, joint_name, joint_names
 from xjac.recording.reader import RecordedLog
-from xjac.reporting.analysis import CHUNK, Trajectory, _vector, problem_from_log, same_time, trajectory
+from xjac.reporting.analysis import CHUNK, Trajectory, finite_vector, problem_from_log, same_time, trajectory
 
 FORMATS = (".csv", ".npz", ".parquet")
 STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
@@ -102,8 +102,8 @@ def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> tuple[Traje
     keep = np.zeros(len(run.ns), dtype=bool)
     for row, k in enumerate(index.tolist()):
         message = messages[k] if messages is not None else {}
-        tip = _vector(message.get("tip"), m)
-        values = _vector([message.get(key) for key in STATE_COLUMNS], len(STATE_COLUMNS))
+        tip = finite_vector(message.get("tip"), m)
+        values = finite_vector([message.get(key) for key in STATE_COLUMNS], len(STATE_COLUMNS))
         if tip is not None and values is not None:
             keep[row], tips[row], state[row] = True, tip, values
     if not np.any(keep):
