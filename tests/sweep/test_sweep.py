@@ -536,3 +536,42 @@ def test_a_sweep_over_a_urdf_task_gives_the_rows_single_plans_give(tmp_path: Pat
         report = analyze(read_log(Path(row["log"]))).report
         assert report["verdict"] == row["verdict"] and report["method"] == row["redundancy.method"]
         assert abs(report["max_tracking_error"] - row["max_tracking_error"]) < 1e-15
+
+
+@pytest.mark.slow
+def test_a_million_variant_sweep_gives_rows_at_once_and_hears_ctrl_c(tmp_path: Path) -> None:
+    """`random: {n: 1000000}` gave no row in 150 s and ignored SIGINT (a million futures were
+    submitted before the first row): a bounded window is in flight, rows are journaled as they come,
+    and Ctrl-C ends the sweep with exit 130, its journal kept for a resume."""
+    import signal
+    import subprocess
+    import time
+
+    from tests.conftest import SCRIPT
+
+    shutil.copy(TASKS / "ex3_2_class4_obstacle.yaml", tmp_path / "base.yaml")
+    sweep = tmp_path / "million.yaml"
+    sweep.write_text("base: base.yaml\nrandom:\n  n: 1000000\n  ranges:\n    settings.rate: [20, 40]\n")
+    output = tmp_path / "million.csv"
+    journal = journal_of(output)
+    started = time.monotonic()
+    run = subprocess.Popen(
+        [SCRIPT, "sweep", str(sweep), "-o", str(output), "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        while time.monotonic() - started < 240:
+            if journal.is_file() and len(journal.read_text().splitlines()) >= 3:  # the header and two rows
+                break
+            assert run.poll() is None, "the sweep ended before its first rows"
+            time.sleep(0.5)
+        else:
+            pytest.fail("no row of the million-variant sweep in 240 s")
+        run.send_signal(signal.SIGINT)
+        code = run.wait(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert code == 130
+    assert journal.is_file() and not output.exists()
