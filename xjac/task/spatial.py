@@ -25,7 +25,7 @@ from xjac.problem import Problem, Settings, Timing
 from xjac.task import spec
 from xjac.task.load import MAX_BYTES, Location, Marked
 from xjac.task.steps import REACH_SAMPLES, Checks, initial_of, redundancy_of, timing_of, with_laps
-from xjac.task.urdf_read import ChainEndError, read_urdf, rpy_matrix
+from xjac.task.urdf_read import ChainEndError, HeldJointError, read_urdf, rpy_matrix
 
 
 def _limits(task: spec.SpatialTask, urdf: np.ndarray, checks: Checks) -> np.ndarray:
@@ -338,9 +338,15 @@ def build_spatial(
         checks.add(("mechanism", "xacro_args"), "xacro arguments need a mechanism.urdf ending in .xacro")
         checks.raise_if_any()
     try:
-        loaded = read_urdf(source_path, task.mechanism.tip, task.mechanism.base, urdf)
+        loaded = read_urdf(
+            source_path, task.mechanism.tip, task.mechanism.base, urdf, task.mechanism.joints, task.mechanism.hold
+        )
     except ChainEndError as error:  # the task's tip or base is wrong, not the URDF: marked at the task's line
         checks.add(("mechanism", error.field), error.problem)
+        checks.raise_if_any()
+        raise
+    except HeldJointError as error:  # mechanism.joints or hold: the task's lines
+        checks.add(("mechanism", *error.field), error.problem)
         checks.raise_if_any()
         raise
     chain = replace(loaded.chain, frame="position" if task.path.frame == "axis" else task.path.frame)

@@ -404,6 +404,10 @@ class SpatialMechanism(Spec):
     link_radius: NonNegative | list[NonNegative] | None = None
     #: with a `.xacro` urdf: the arguments xacro expands it with (`name: value`)
     xacro_args: dict[str, str] = {}
+    #: which of the URDF's joints between base and tip move (default: all of them); the others are
+    #: held, like the joints off the chain, at their `hold` value (radians or "N deg"; default 0)
+    joints: Annotated[list[str], Field(min_length=1)] | None = None
+    hold: dict[str, Angle] = {}
 
 
 class SphereSpec(Spec):

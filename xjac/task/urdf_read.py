@@ -170,13 +170,90 @@ def _path_to(path: Path, by_child: dict[str, etree._Element], links: set[str], b
     return chain[::-1]
 
 
-def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None = None) -> UrdfChain:
+def _motion(joint: etree._Element, where: str, value: float) -> FloatArray:
+    """The transform a revolute, continuous or prismatic joint's motion by `value` makes."""
+    axis = _numbers(joint.find("axis"), "xyz", 3, where, "1 0 0")
+    norm = float(np.linalg.norm(axis))
+    if not norm > 1e-9:
+        raise InputError([f"{where}: joint {joint.get('name')!r}: axis: must not be the zero vector"])
+    out = np.eye(4)
+    if joint.get("type") == "prismatic":
+        out[:3, 3] = value * axis / norm
+    elif joint.get("type") in ("revolute", "continuous"):
+        out[:3, :3] = rotation(axis / norm, np.array(value))
+    return out
+
+
+class HeldJointError(InputError):
+    """mechanism.joints or mechanism.hold names a joint wrongly: the task's field is to blame (the
+    builder marks it at the task's line)."""
+
+    def __init__(self, path: Path, field: tuple[str | int, ...], problem: str) -> None:
+        self.field, self.problem = field, problem
+        super().__init__([f"{path}:1: mechanism.{'.'.join(map(str, field))}: {problem}"])
+
+
+def _held(
+    path: Path, root: etree._Element, on_path: list[etree._Element], moving: list[str] | None, hold: dict[str, float]
+) -> dict[str, float]:
+    """Every joint held still and its value: the path's moving joints not in `moving` (at their
+    `hold` value or 0), and the joints off the path that `hold` names; checked against the URDF."""
+    by_name = {joint.get("name"): joint for joint in root.findall("joint")}
+    path_moving = [str(j.get("name")) for j in on_path if j.get("type") in MOVING]
+    if moving is not None:
+        for k, name in enumerate(moving):
+            if name not in path_moving:
+                listed = ", ".join(path_moving)
+                raise HeldJointError(
+                    path,
+                    ("joints", k),
+                    f"{name!r} is not a moving joint between the base and the tip (those are: {listed})",
+                )
+            if name in moving[:k]:
+                raise HeldJointError(path, ("joints", k), f"{name!r} is named twice")
+    moves = set(path_moving if moving is None else moving)
+    for name, value in hold.items():
+        joint = by_name.get(name)
+        if joint is None or joint.get("type") not in MOVING:
+            raise HeldJointError(
+                path, ("hold", name), "no revolute, continuous or prismatic joint of that name in the URDF"
+            )
+        if name in moves:
+            raise HeldJointError(
+                path,
+                ("hold", name),
+                "the joint moves (it is on the chain and in mechanism.joints, or there is no mechanism.joints): it cannot be held",
+            )
+        if joint.get("type") != "continuous":
+            low, high = _limits(joint, joint.get("type"), f"{path}:{joint.sourceline}")
+            if not low <= value <= high:
+                raise HeldJointError(
+                    path, ("hold", name), f"{value:g} is outside the joint's limits [{low:g}, {high:g}]"
+                )
+    held = {name: float(value) for name, value in hold.items()}
+    for name in path_moving:
+        if name not in moves:
+            held.setdefault(name, 0.0)
+    return held
+
+
+def read_urdf(
+    path: Path,
+    tip: str,
+    base: str | None = None,
+    raw: bytes | None = None,
+    moving: list[str] | None = None,
+    hold: dict[str, float] | None = None,
+) -> UrdfChain:
     """The serial chain from base to tip (from `raw` when given, else read from `path`); InputError
-    lines point into the URDF."""
+    lines point into the URDF. With `moving`, only those joints of the path move; the path's others
+    and the off-path joints `hold` names are held at their `hold` values (0 by default)."""
     raw = read_source(path) if raw is None else raw
     root = _parse(path, raw)
     by_child, links = _joints(path, root)
     joints = _path_to(path, by_child, links, base, tip)
+    held = _held(path, root, joints, moving, hold or {})
+
     origins, prismatic, names, limits, velocity = [], [], [], [], []
     axes: list[np.ndarray] = []
     bodies = {link.get("name"): link for link in root.findall("link")}
@@ -187,11 +264,12 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
     for joint in joints:
         child = bodies.get(joint.find("child").get("link"))
         found = _collision_radius(child, f"{path}:{joint.sourceline}")
-        if joint.get("type") == "fixed" and radius:  # a link fixed to the body the last joint moves
+        still = joint.get("type") == "fixed" or joint.get("name", "") in held
+        if still and radius:  # a link fixed to the body the last joint moves
             radius[-1] = (
                 found if math.isnan(radius[-1]) else max(radius[-1], found) if not math.isnan(found) else radius[-1]
             )
-        elif joint.get("type") != "fixed":
+        elif not still:
             radius.append(found)
         where, kind, name = f"{path}:{joint.sourceline}", joint.get("type"), joint.get("name", "")
         if kind in ("floating", "planar"):
@@ -201,6 +279,10 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
         ):  # a fixed joint's mimic moves nothing (exporters write them)
             raise InputError([f"{where}: joint {name!r}: mimic joints are not supported (each joint moves freely)"])
         child_name = joint.find("child").get("link")
+        if name in held:  # held still: a fixed joint at its motion by the held value
+            pending = pending @ _origin(joint, where) @ _motion(joint, where, held[name])
+            named.append(NamedFrame(child_name, len(axes), pending.copy()))
+            continue
         if kind == "fixed":
             pending = pending @ _origin(joint, where)
             named.append(NamedFrame(child_name, len(axes), pending.copy()))
@@ -236,7 +318,7 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
             tuple(names),
             max(slide, default=0.0),
             frames_named=tuple(named),
-            frames_off_chain=_off_chain(path, by_child, {frame.name for frame in named}, first),
+            frames_off_chain=_off_chain(path, by_child, {frame.name for frame in named}, first, held),
         )
     except ModelError as error:
         raise InputError([f"{path}:1: {error}"]) from None
@@ -244,10 +326,11 @@ def read_urdf(path: Path, tip: str, base: str | None = None, raw: bytes | None =
 
 
 def _off_chain(
-    path: Path, by_child: dict[str, etree._Element], on_chain: set[str], base: str
+    path: Path, by_child: dict[str, etree._Element], on_chain: set[str], base: str, held: dict[str, float]
 ) -> tuple[StaticFrame, ...]:
     """Every link under the base that is not on the chain, parents first, at its joint's origin
-    (a moving joint off the chain held at zero): the whole robot gets frames, not only its chain."""
+    (a moving joint off the chain held at its `held` value, else zero): the whole robot gets
+    frames, not only its chain."""
     children: dict[str, list[etree._Element]] = {}
     for joint in by_child.values():
         children.setdefault(joint.find("parent").get("link"), []).append(joint)
@@ -261,7 +344,10 @@ def _off_chain(
             if child in seen:
                 continue
             seen.add(child)
-            out.append(StaticFrame(parent, child, _origin(joint, f"{path}:{joint.sourceline}")))
+            where = f"{path}:{joint.sourceline}"
+            value = held.get(joint.get("name", ""), 0.0)
+            motion = _motion(joint, where, value) if value and joint.get("type") in MOVING else np.eye(4)
+            out.append(StaticFrame(parent, child, _origin(joint, where) @ motion))
             waiting.append(child)
     return tuple(out)
 
