@@ -65,3 +65,33 @@ def test_a_planar_chain_keeps_its_numbered_joints(tmp_path: Path) -> None:
     assert header[1:4] == ["joint1", "joint2", "joint3"]
     report = json.loads(run_xjac("plan", str(TASKS / "pick_and_place_limits.yaml"), "--no-log", "--json").stdout)
     assert all("joint" not in v for v in report["violations"])
+
+
+def test_a_parquet_export_carries_units_joint_names_the_task_and_the_version(tmp_path: Path) -> None:
+    """(issue 36) Columns grouped by quantity (tip x, y, z, then the target's), and the parquet
+    schema metadata says each column's unit, the joints' names, the task and xjac's version."""
+    import pyarrow.parquet as pq
+
+    from xjac.version import __version__
+
+    log = tmp_path / "drill.mcap"
+    assert run_xjac("plan", str(TASKS / "ur5_drill.yaml"), "-o", str(log)).returncode == 0
+    table = tmp_path / "drill.parquet"
+    assert run_xjac("export", str(log), "-o", str(table)).returncode == 0
+    read = pq.read_table(table)
+    names = read.column_names
+    first = names.index("tip_x")
+    assert names[first : first + 12] == [
+        *(f"tip_{a}" for a in "xyz"),
+        *(f"target_{a}" for a in "xyz"),
+        *(f"tip_d{a}" for a in "xyz"),
+        *(f"target_d{a}" for a in "xyz"),
+    ]
+    metadata = read.schema.metadata
+    units = json.loads(metadata[b"xjac.units"])
+    assert set(units) == set(names)
+    assert units["shoulder_pan_joint"] == "rad" and units["shoulder_pan_joint_velocity"] == "rad/s"
+    assert units["tip_x"] == "length" and units["tip_dz"] == "1" and units["time"] == "s"
+    assert json.loads(metadata[b"xjac.joints"]) == UR5
+    assert metadata[b"xjac.task"].decode() == (TASKS / "ur5_drill.yaml").read_text()
+    assert metadata[b"xjac.version"].decode() == __version__

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from dataclasses import replace
 from pathlib import Path
-from typing import BinaryIO
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from xjac.errors import InputError, LogError
 from xjac.kinematics.model import ChainModel, joint_name, joint_names
 from xjac.recording.reader import RecordedLog
 from xjac.reporting.analysis import CHUNK, Trajectory, finite_vector, problem_from_log, same_time, trajectory
+from xjac.version import __version__
 
 FORMATS = (".csv", ".npz", ".parquet")
 STATE_COLUMNS = ("tracking_error", "constraint_residual", "sigma_min_J", "sigma_min_Je", "det_Je")
@@ -66,17 +68,21 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
         for k in range(n):
             out[f"{names[k]}_acceleration"] = run.theta_ddot[:, k]
     tips = _checked_tips(log, chain, run.t, run.theta, tips)
-    out["tip_x"], out["tip_y"] = tips[:, 0], tips[:, 1]
-    out["target_x"], out["target_y"] = run.target[:, 0], run.target[:, 1]
-    if chain.dimension == 3:  # a spatial tip's height, and a pose's rotation vector [rad]
-        out["tip_z"], out["target_z"] = tips[:, 2], run.target[:, 2]
-        for k, axis in enumerate("xyz" if m == 6 else ""):
-            out[f"tip_r{axis}"], out[f"target_r{axis}"] = tips[:, 3 + k], run.target[:, 3 + k]
-        if m == 5:  # a tool axis's world direction (unit vector), from its two chart coordinates
-            tool, aimed = chain.direction(tips), chain.direction(run.target)  # type: ignore[attr-defined]
+    # grouped by quantity: the tip's position, then its reference's, then orientations or directions
+    axes = "xyz" if chain.dimension == 3 else "xy"
+    for side, values in (("tip", tips), ("target", run.target)):
+        for k, axis in enumerate(axes):
+            out[f"{side}_{axis}"] = values[:, k]
+    if chain.dimension == 3 and m == 6:  # a pose's rotation vector [rad]
+        for side, values in (("tip", tips), ("target", run.target)):
             for k, axis in enumerate("xyz"):
-                out[f"tip_d{axis}"], out[f"target_d{axis}"] = tool[:, k], aimed[:, k]
-    elif m == 3:  # the planar task's orientation [rad]
+                out[f"{side}_r{axis}"] = values[:, 3 + k]
+    elif chain.dimension == 3 and m == 5:  # a tool axis's world direction (unit vector), from its chart
+        for side, values in (("tip", tips), ("target", run.target)):
+            direction = chain.direction(values)  # type: ignore[attr-defined]
+            for k, axis in enumerate("xyz"):
+                out[f"{side}_d{axis}"] = direction[:, k]
+    elif chain.dimension == 2 and m == 3:  # the planar task's orientation [rad]
         out["tip_orientation"], out["target_orientation"] = tips[:, 2], run.target[:, 2]
     for j, key in enumerate(STATE_COLUMNS):
         out["residual" if key == "constraint_residual" else key] = state[:, j]
@@ -152,8 +158,26 @@ def _checked_tips(
     return np.where(bad[:, None], fresh, tips)
 
 
+def units(table: dict[str, Any], joints: list[str], prismatic: list[bool]) -> dict[str, str]:
+    """Each column's unit (the parquet file's schema metadata, docs/log.md's table)."""
+    out = {"time": "s", "constraint": ""}
+    for name, slides in zip(joints, prismatic, strict=True):
+        base = "length" if slides else "rad"
+        out[name], out[f"{name}_velocity"], out[f"{name}_acceleration"] = base, f"{base}/s", f"{base}/s^2"
+    for column in table:
+        if column.startswith(("tip_", "target_")):
+            last = column.split("_", 1)[1]
+            out[column] = (
+                "rad" if last in ("rx", "ry", "rz", "orientation") else "1" if last.startswith("d") else "length"
+            )
+    out.update(tracking_error="length", residual="1", sigma_min_J="1", sigma_min_Je="1", det_Je="1")
+    return {column: out.get(column, "") for column in table}
+
+
 def export(log: RecordedLog, output: Path) -> int:
-    """Write the table to `output` (its suffix picks the format), atomically; returns the row count."""
+    """Write the table to `output` (its suffix picks the format), atomically; returns the row count.
+    A parquet file's schema metadata carries each column's unit, the joints' names, the task and
+    xjac's version."""
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
         raise InputError([f"(command line):1:1: -o: {output.name!r}: expected a .csv, .npz or .parquet file"])
@@ -164,7 +188,16 @@ def export(log: RecordedLog, output: Path) -> int:
         elif suffix == ".npz":
             np.savez(stream, **table)  # type: ignore[arg-type]
         else:
-            _parquet(table, stream)
+            chain = problem_from_log(log).chain
+            names = _joint_columns(chain)
+            prismatic = list(getattr(chain, "prismatic", ()) or [False] * chain.n)
+            metadata = {
+                "xjac.units": json.dumps(units(table, names, prismatic)),
+                "xjac.joints": json.dumps(list(joint_names(chain))),
+                "xjac.task": log.task_text or "",
+                "xjac.version": __version__,
+            }
+            _parquet(table, stream, metadata)
     return len(table["time"])
 
 
@@ -181,8 +214,9 @@ def _csv(table: dict[str, FloatArray | np.ndarray], stream: BinaryIO) -> None:
     text.detach()
 
 
-def _parquet(table: dict[str, FloatArray | np.ndarray], stream: BinaryIO) -> None:
+def _parquet(table: dict[str, FloatArray | np.ndarray], stream: BinaryIO, metadata: dict[str, str]) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    pq.write_table(pa.table({name: pa.array(column) for name, column in table.items()}), stream)
+    arrow = pa.table({name: pa.array(column) for name, column in table.items()})
+    pq.write_table(arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **metadata}), stream)
