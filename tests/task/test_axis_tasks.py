@@ -196,3 +196,43 @@ def test_a_bad_tip_points_at_the_task_and_a_start_off_g_says_what_to_write(tmp_p
     assert done.returncode == 4 and done.stderr.count("\n") == 1, done.stderr
     assert "initial.joints: at t = 0 s, cannot be projected" in done.stderr
     assert "write initial: {auto: true, guess: [...]} with these joints as the guess" in done.stderr
+
+
+def test_the_ur5_tool_axis_meets_an_algorithmic_fold_pinocchio_confirms(tmp_path: Path) -> None:
+    """tasks/ur5_fold.yaml (found by a search of random lines): the plan stops at a fold of G = 0
+    where J is regular by Pinocchio and J_e = [J; dG/dtheta] singular, dG/dtheta by central
+    differences of G = N . grad g, N the oriented null vector of the axis rows built from
+    Pinocchio's frame Jacobian (no xjac kinematics)."""
+    done = run_xjac("plan", str(TASKS / "ur5_fold.yaml"), "--no-log", "--json")
+    assert done.returncode == 3, done.stderr
+    [hit] = json.loads(done.stdout)["singularities"]
+    assert (hit["kind"], hit["shape"]) == ("algorithmic", "fold") and abs(hit["time"] - 0.756786) < 1e-5
+    problem = load_task(TASKS / "ur5_fold.yaml").problem
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "ur5.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("tool0")
+    chart, tool, criterion = problem.chain.chart, np.array([0.0, 1.0, 0.0]), problem.constraint.criterion  # type: ignore[attr-defined]
+
+    def rows(q: np.ndarray) -> np.ndarray:
+        J6 = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+        pin.framesForwardKinematics(model, data, q)
+        d = data.oMf[frame].rotation @ tool
+        return np.vstack([J6[:3], np.cross(d[None, :], chart[:2]) @ J6[3:]])
+
+    def G(q: np.ndarray) -> float:
+        J = rows(q)
+        N = np.linalg.svd(J)[2][-1]
+        N = N if np.linalg.det(np.vstack([J, N])) > 0 else -N
+        return float(N @ (2.0 * (q - criterion.center) / criterion.width**2))
+
+    def J_e(q: np.ndarray) -> np.ndarray:
+        h = 1e-6
+        dG = [(G(q + h * e) - G(q - h * e)) / (2 * h) for e in np.eye(6)]
+        return np.vstack([rows(q) / problem.chain.reach, dG])
+
+    at_hit = np.array(hit["joints"])
+    assert abs(G(at_hit)) < 1e-8
+    assert np.linalg.svd(rows(at_hit), compute_uv=False)[-1] > 0.2  # J regular
+    singular = np.linalg.svd(J_e(at_hit), compute_uv=False)
+    start = np.linalg.svd(J_e(plan(problem).theta[0]), compute_uv=False)
+    assert singular[-1] < 1e-8 * singular[0] and start[-1] > 1e-2 * start[0]
