@@ -44,7 +44,11 @@ def two_constraint_panda(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.mark.parametrize(
     ("command", "extra"),
-    [("atlas", []), ("sheets", ["--at", "0.4,0.2,0.4"]), ("meet", ["--constraints", "centred,margin"])],
+    [
+        ("atlas", []),
+        ("sheets", ["--at", "0.4,0.2,0.4"]),
+        ("meet", ["--constraints", "centred,margin"]),
+    ],  # seven joints, m = 3
 )
 def test_a_section4_command_refuses_a_urdf_task_with_the_documented_line(
     two_constraint_panda: Path, command: str, extra: list[str]

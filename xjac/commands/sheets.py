@@ -18,6 +18,7 @@ from xjac.kinematics.spatial import SpatialChain, rotation_matrix, rotation_vect
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Optimal
 from xjac.reporting.meet_plot import write_meeting_plot
+from xjac.resolve.meeting import meetings_along
 from xjac.section4.meet import meeting_curves
 from xjac.section4.self_motion import SEED_COUNT, canonical, roots_on, self_motion
 from xjac.section4.sheets import Continuum, preimages
@@ -198,6 +199,47 @@ def sheets_at(task: Path, at: str, constraint: str | None, advance: Advance = ig
     return Outcome({"point": [x, y], "constraint": name, "continuum": False, "solutions": solutions}, tuple(lines))
 
 
+def _meetings_along(problem: Problem, names: list[str]) -> Outcome:
+    """A URDF task with one spare freedom: the meeting points of B on the plan of A (its branch from
+    the task's start), where a switch from A to B is smooth."""
+    chain = problem.chain
+    if chain.redundancy != 1:
+        raise option_error(
+            "--constraints",
+            f"meeting points of a URDF task are found along its path on one spare freedom (n - m = 1); "
+            f"this task has {chain.n} joints and {chain.m} task rows",
+        )
+    run, found = meetings_along(problem, names[0], names[1])
+    meetings = [
+        {
+            "time": m.time,
+            "joints": m.joints.tolist(),
+            "tip": chain.task_value(m.joints).tolist(),
+            "residual_a": m.residual_a,
+            "residual_b": m.residual_b,
+        }
+        for m in found
+    ]
+    reached = float(run.t[-1]) if len(run.t) else 0.0
+    document = {
+        "constraints": names,
+        "along": f"the plan with {names[0]} active from the task's start",
+        "plan_status": run.status,
+        "planned_until": reached,
+        "meetings": meetings,
+    }
+    lines = [
+        f"{len(meetings)} meeting point(s) of {names[1]} on the plan of {names[0]} "
+        f"({run.status}, {reached:.6g} of {problem.path.duration:g} s)"
+    ]
+    for m in meetings:
+        lines.append(
+            f"  t = {m['time']:.6f} s: joints {np.round(m['joints'], 6).tolist()}  "
+            f"|G_{names[0]}| {m['residual_a']:.2g}  |G_{names[1]}| {m['residual_b']:.2g}"
+        )
+    return Outcome(document, tuple(lines))
+
+
 def meeting_of(task: Path, constraints: str, plot: Path | None) -> Outcome:
     """The curves where constraints A,B both hold, with their tips and sheets (and a picture)."""
     if plot is not None:
@@ -208,6 +250,10 @@ def meeting_of(task: Path, constraints: str, plot: Path | None) -> Outcome:
     if len(names) != 2 or any(name not in problem.constraints for name in names) or names[0] == names[1]:
         expected = f"expected two different ones of {', '.join(problem.constraints)} (got {constraints!r})"
         raise option_error("--constraints", expected)
+    if isinstance(problem.chain, SpatialChain):
+        if plot is not None:
+            raise option_error("--plot", "a URDF task's meeting points along its path have no picture yet")
+        return _meetings_along(problem, names)
     found = meeting_curves(planar_only(problem.chain, "xjac meet"), *(problem.constraints[name] for name in names))
     segments = [
         {"joints": s.joints.tolist(), "tips": s.tips.tolist(), "sheets": dict(zip(names, s.sheets, strict=True))}
