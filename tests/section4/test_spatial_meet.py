@@ -52,3 +52,46 @@ def test_meet_on_a_urdf_task_refuses_more_spare_freedom_and_a_plot(tmp_path: Pat
     plot = run_xjac("meet", str(task), "--constraints", "centred,manip", "--plot", str(tmp_path / "m.png"))
     assert plot.returncode == 4 and "have no picture yet" in plot.stderr
     assert not (tmp_path / "m.png").exists()
+
+
+def test_a_urdf_task_switches_smoothly_where_meet_says(tmp_path: Path) -> None:
+    """tasks/panda_switch.yaml: the default policy waits for a meeting point; the switch comes at
+    the time `xjac meet` finds on the centred plan, each sample on its active constraint, the
+    joints continuous through it; Pinocchio places the gripper on the pose path at every sample."""
+    import pinocchio as pin
+
+    done = run_xjac("plan", str(TASKS / "panda_switch.yaml"), "--no-log", "--json")
+    assert done.returncode == 0, done.stderr
+    [switch] = json.loads(done.stdout)["switches"]
+    meet = json.loads(
+        run_xjac("meet", str(TASKS / "panda_switch.yaml"), "--constraints", "centred,manip", "--json").stdout
+    )
+    [meeting] = meet["meetings"]
+    assert (switch["from"], switch["to"]) == ("centred", "manip") and abs(switch["time"] - meeting["time"]) < 1e-6
+    problem = load_task(TASKS / "panda_switch.yaml").problem
+    run = plan(problem)
+    after = run.t > switch["time"] + 1e-9
+    for name, which in (("centred", ~after), ("manip", after)):
+        values = problem.constraints[name].value(Kinematics(problem.chain, run.theta[which]))
+        assert np.max(np.abs(values)) < 1e-8, name
+    assert np.max(np.abs(np.diff(run.theta, axis=0))) < 0.05  # no jump at the switch (0.01 s samples)
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("panda_hand_tcp")
+    target = problem.path.reference(run.t)[0]
+    for q, x in zip(run.theta, target, strict=True):
+        pin.framesForwardKinematics(model, data, q)
+        np.testing.assert_allclose(data.oMf[frame].translation, x[:3], atol=1e-9)
+
+
+def test_a_urdf_task_refuses_planar_tip_regions(tmp_path: Path) -> None:
+    task = yaml.safe_load((TASKS / "panda_switch.yaml").read_text())
+    task["mechanism"]["urdf"] = str(TASKS / "robots" / "panda.urdf")
+    task["switching"] = [
+        {"from": "centred", "to": "manip", "when": {"enter": {"circle": {"center": [0.5, 0.0], "radius": 0.1}}}}
+    ]
+    path = tmp_path / "regions.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    done = run_xjac("plan", str(path), "--no-log")
+    assert done.returncode == 4 and done.stderr.count("\n") == 1
+    assert "switching.0.when.enter: tip regions (enter, leave) are planar" in done.stderr

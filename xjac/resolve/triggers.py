@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.obstacles.disks import clearances, disks_of
+from xjac.obstacles.disks import clearances
 from xjac.problem import Problem, SwitchRule
 
 
@@ -21,8 +21,8 @@ def condition(problem: Problem, rule: SwitchRule, t: FloatArray, tips: FloatArra
     if trigger.kind == "after":
         return t >= trigger.time
     if trigger.kind == "clearance_below":
-        disks = tuple(d for d in disks_of(problem.obstacles) if d.name == trigger.obstacle)
-        return np.min(clearances(problem.chain, theta, disks), axis=(1, 2)) < trigger.distance
+        named = tuple(o for o in problem.obstacles if o.name == trigger.obstacle)  # disks or solids
+        return np.min(clearances(problem.chain, theta, named), axis=(1, 2)) < trigger.distance  # type: ignore[arg-type]  # one kind: the problem's
     assert trigger.center is not None
     if trigger.region == "circle":
         inside = np.linalg.norm(tips[:, :2] - trigger.center, axis=-1) < trigger.radius  # the tip's position

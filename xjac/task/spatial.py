@@ -21,7 +21,7 @@ from xjac.errors import UsageError
 from xjac.kinematics.spatial import AXIS_CHART_LIMIT, SpatialChain, rotation_matrix
 from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere
 from xjac.paths import Directed, Hold, Line, PathSegment, Posed, SpatialArc, TipPath, Waypoints
-from xjac.problem import Problem, Settings, Timing
+from xjac.problem import Problem, Settings, SwitchRule, Timing, Trigger
 from xjac.task import spec
 from xjac.task.load import MAX_BYTES, Location, Marked
 from xjac.task.steps import REACH_SAMPLES, Checks, initial_of, redundancy_of, timing_of, with_laps
@@ -385,7 +385,8 @@ def build_spatial(
     path = with_laps(_path(task, chain, start, rotation, checks), task.path.laps, chain, task.settings.rate, checks)
     chain = replace(chain, link_radius=_link_radius(task, chain, loaded.collision_radius, checks))
     solids = _solids(task, chain, checks)
-    built, active = redundancy_of(task.redundancy, [], chain, limits.tolist(), checks, solids)
+    built, active = redundancy_of(task.redundancy, task.switching, chain, limits.tolist(), checks, solids)
+    rules = tuple(_rule(rule, solids, ("switching", i), checks) for i, rule in enumerate(task.switching))
     checks.raise_if_any()
     timing: Timing | None = _timing_with_urdf(task, loaded.velocity, chain, checks)
     checks.raise_if_any()
@@ -401,5 +402,27 @@ def build_spatial(
         timing=timing,
         joint_limits=limits,
         obstacles=solids,
+        switching=rules,
     )
     return problem, loaded.source
+
+
+def _rule(rule: spec.SwitchRule, solids: tuple[Solid, ...], loc: Location, checks: Checks) -> SwitchRule:
+    """A switching rule of a URDF task: after a time, or the clearance to a solid below a distance;
+    the tip regions (enter, leave) are planar and refused."""
+    when = rule.when
+    if when.after is not None:
+        return SwitchRule(rule.from_, rule.to, Trigger("after", time=when.after), rule.policy)
+    if when.clearance_below is not None:
+        name = when.clearance_below.obstacle
+        if name not in {s.name for s in solids}:
+            known = ", ".join(s.name for s in solids) or "none"
+            checks.add(loc + ("when", "clearance_below", "obstacle"), f"no obstacle named {name!r} (defined: {known})")
+        trigger = Trigger("clearance_below", obstacle=name, distance=when.clearance_below.distance)
+        return SwitchRule(rule.from_, rule.to, trigger, rule.policy)
+    kind = "enter" if when.enter is not None else "leave"
+    checks.add(
+        loc + ("when", kind),
+        "tip regions (enter, leave) are planar: a URDF task switches after a time or on clearance_below",
+    )
+    return SwitchRule(rule.from_, rule.to, Trigger("after", time=0.0), rule.policy)

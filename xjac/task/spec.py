@@ -523,6 +523,8 @@ class SpatialTask(Spec):
     path: SpatialPath
     initial: InitialSpec = InitialSpec()
     redundancy: Redundancy
+    #: switching rules: `after` a time or `clearance_below` a distance to a solid (tip regions are planar)
+    switching: list[SwitchRule] = []
     settings: Settings = Settings()
     timing: TimingSpec | None = None
 
