@@ -113,27 +113,28 @@ def _parse(path: Path, raw: bytes) -> etree._Element:
     return root
 
 
+def _unique_names(path: Path, root: etree._Element, kind: str) -> set[str]:
+    """The names of the root's `kind` elements (link or joint), each present and given once."""
+    names: set[str] = set()
+    for element in root.findall(kind):
+        name = element.get("name")
+        if not name:
+            raise InputError([f"{path}:{element.sourceline}: {kind}: needs a name"])
+        if name in names:
+            raise InputError([f"{path}:{element.sourceline}: {kind} {name!r} is not unique (two {kind}s of one name)"])
+        names.add(name)
+    return names
+
+
 def _joints(path: Path, root: etree._Element) -> tuple[dict[str, etree._Element], set[str]]:
     """Each joint by its child link, and every link's name; the tree refused as urdfdom (the parser
     of ROS and Pinocchio) refuses it: names missing or given twice, a joint's links absent or one."""
-    links: set[str] = set()
-    for link in root.findall("link"):
-        name = link.get("name")
-        if not name:
-            raise InputError([f"{path}:{link.sourceline}: link: needs a name"])
-        if name in links:
-            raise InputError([f"{path}:{link.sourceline}: link {name!r} is not unique (two links of one name)"])
-        links.add(name)
-    joint_names: set[str] = set()
+    links = _unique_names(path, root, "link")
+    _unique_names(path, root, "joint")
     by_child: dict[str, etree._Element] = {}
     for joint in root.findall("joint"):
         where = f"{path}:{joint.sourceline}"
         label = joint.get("name")
-        if not label:
-            raise InputError([f"{where}: joint: needs a name"])
-        if label in joint_names:
-            raise InputError([f"{where}: joint {label!r} is not unique (two joints of one name)"])
-        joint_names.add(label)
         parent, child = joint.find("parent"), joint.find("child")
         if parent is None or child is None or not parent.get("link") or not child.get("link"):
             raise InputError([f"{where}: joint {joint.get('name')!r}: needs <parent link=...> and <child link=...>"])
