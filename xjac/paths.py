@@ -108,16 +108,24 @@ class SpatialArc:
             raise ModelError("arc.axis: must not be the zero vector")
         object.__setattr__(self, "axis", axis / norm)
 
-    def point(self, u: FloatArray) -> FloatArray:
-        a = self.angle * np.asarray(u)
+    @cached_property
+    def _basis(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """c + d_par, d_perp and a x d_perp, computed once (the trace asks for single points)."""
         d = self.start - self.center
         along = float(d @ self.axis) * self.axis
         perp = d - along
-        side = np.cross(self.axis, perp)
-        return self.center + along + np.cos(a)[..., None] * perp + np.sin(a)[..., None] * side
+        return self.center + along, perp, cross(self.axis, perp)
+
+    def point(self, u: FloatArray) -> FloatArray:
+        a = self.angle * np.asarray(u)
+        base, perp, side = self._basis
+        return base + np.cos(a)[..., None] * perp + np.sin(a)[..., None] * side
 
     def tangent(self, u: FloatArray) -> FloatArray:
-        return self.angle * np.cross(self.axis, self.point(u) - self.center)
+        """angle (a x (c(u) - c)) = angle (cos(angle u) a x d_perp - sin(angle u) d_perp)."""
+        a = self.angle * np.asarray(u)
+        _, perp, side = self._basis
+        return self.angle * (np.cos(a)[..., None] * side - np.sin(a)[..., None] * perp)
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,20 +216,23 @@ class Posed:
         return rotation_vector(self.end @ self.start.T)
 
     @cached_property
-    def _quaternion(self) -> FloatArray:
-        """R_start as a unit quaternion (x, y, z, w)."""
-        return quaternions(self.start)
+    def _quaternion(self) -> tuple[FloatArray, float, float, FloatArray, float]:
+        """R_start as a unit quaternion's vector v0 and scalar w0, with |w|, w0 a + a x v0 and
+        a . v0 for the turn's unit axis a: what every point needs, computed once."""
+        q = quaternions(self.start)
+        v0, w0 = q[:3], float(q[3])
+        angle = float(np.linalg.norm(self.turn))
+        axis = self.turn / angle if angle > 0 else np.zeros(3)
+        return v0, w0, angle, w0 * axis + cross(axis, v0), float(axis @ v0)
 
     def point(self, u: FloatArray) -> FloatArray:
         """(geometry(u), log R(u)) with R(u) = exp(u w) R_start composed as quaternions,
         exp(u w) = (sin(u |w| / 2) w / |w|, cos(u |w| / 2)): no rotation matrix per point."""
         u = np.asarray(u, dtype=float)
-        angle = float(np.linalg.norm(self.turn))
-        axis = self.turn / angle if angle > 0 else np.zeros(3)
+        v0, w0, angle, moved, dot = self._quaternion
         s, c = np.sin(0.5 * angle * u)[..., None], np.cos(0.5 * angle * u)[..., None]
-        v0, w0 = self._quaternion[:3], self._quaternion[3]
-        vector = c * v0 + s * (w0 * axis + cross(axis, v0))
-        w = c[..., 0] * w0 - s[..., 0] * float(axis @ v0)
+        vector = c * v0 + s * moved
+        w = c[..., 0] * w0 - s[..., 0] * dot
         return np.concatenate([self.geometry.point(u), quaternion_vector(vector, w)], axis=-1)
 
     def tangent(self, u: FloatArray) -> FloatArray:

@@ -24,6 +24,7 @@ from xjac.numerics.compiled import Compiled
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
 from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, Sin2, WeightedSum
+from xjac.redundancy.spatial_clearance import CORES, SpatialClearance
 
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast extra) is not installed")
 
@@ -49,13 +50,29 @@ def chains(draw: st.DrawFn, frame: str | None = None, spare: int | None = None) 
     return SpatialChain(origins, axes, prismatic, tip, frame=frame)
 
 
-def constraints(n: int, one_row: bool = True) -> st.SearchStrategy[object]:
+def clearances(n: int) -> st.SearchStrategy[SpatialClearance]:
+    """obstacle_clearance of a random sphere, cylinder or capsule core (`a`, `b` in a 2 m box)
+    from a random set of links, with 2 to 8 Gauss nodes a link."""
+    point = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).map(np.array)
+    links = st.lists(st.integers(1, n), min_size=1, max_size=n, unique=True).map(lambda k: tuple(sorted(k)))
+    return st.builds(
+        SpatialClearance,
+        st.sampled_from(CORES),
+        point,
+        point.filter(lambda b: float(np.linalg.norm(b)) > 0.2),
+        links,
+        st.integers(2, 8),
+    )
+
+
+def constraints(n: int, one_row: bool = True, revolute: bool = False) -> st.SearchStrategy[object]:
     vector = st.lists(st.floats(-1.5, 1.5), min_size=n, max_size=n).map(np.array)
     width = st.lists(st.floats(0.2, 3.0), min_size=n, max_size=n).map(np.array)
     simple = st.one_of(
         st.builds(JointCentering, vector, width),
         st.just(JointLimitMargin(np.full(n, -3.5), np.full(n, 3.5))),
         st.just(Manipulability()),
+        *([clearances(n)] if revolute else []),  # the clearance criterion is for revolute chains
     )
     criterion = st.one_of(
         simple,
@@ -80,7 +97,7 @@ def cases(draw: st.DrawFn) -> tuple[SpatialChain, object, np.ndarray]:
     )
     if draw(st.booleans()):  # a joint at 0 and its neighbours lined up: singular configurations too
         theta[0, : chain.n // 2] = 0.0
-    return chain, draw(constraints(chain.n, chain.redundancy == 1)), theta
+    return chain, draw(constraints(chain.n, chain.redundancy == 1, not any(chain.prismatic))), theta
 
 
 def _moved(T: np.ndarray, offset: list[float]) -> np.ndarray:
@@ -142,6 +159,15 @@ def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
         np.zeros((1, 4)),
     )
 )
+@example(  # figure1_cylinder at its sample 139: J[0, 0] is exactly -0.0, and the null basis's sign
+    # rule read it as positive (alpha from copysign is not): the compiled N, G row and det J_e flipped
+    # mid-plan, a crossing numpy does not see
+    (
+        xjac.load_task(TASKS / "figure1_cylinder.yaml").chain,
+        xjac.load_task(TASKS / "figure1_cylinder.yaml").constraint,
+        np.array([[0.0, -0.9881784694858203, 2.649668773940455, -1.0307226815912278]]),
+    )
+)
 def test_the_spatial_kernel_matches_the_numpy_backend(case: tuple[SpatialChain, object, np.ndarray]) -> None:
     chain, constraint, theta = case
     compiled, numpy = backend_for(chain, constraint, "compiled", 1), backend_for(chain, constraint, "numpy", 1)  # type: ignore[arg-type]
@@ -194,6 +220,27 @@ def test_what_the_spatial_kernel_does_not_know_takes_the_numpy_backend() -> None
     centering = Optimal(JointCentering(np.zeros(7), np.ones(7)))
     assert isinstance(backend_for(position, centering, "compiled", 1), Compiled)  # four spare freedoms
     assert isinstance(backend_for(panda, centering, "compiled", 1), Compiled)
+    slider = SpatialChain(
+        np.tile(np.eye(4), (4, 1, 1)), np.eye(3)[[0, 1, 2, 0]], (False, True, False, False), np.eye(4)
+    )
+    ball = SpatialClearance("point", np.ones(3), np.zeros(3), (1, 2))
+    assert spatial_kernel.encode(Optimal(ball), slider) is None  # the clearance criterion is for revolute chains
+    assert spatial_kernel.encode(Optimal(ball), panda) is not None
+
+
+@pytest.mark.parametrize("task", ["panda_post.yaml", "figure1_cylinder.yaml", "figure1_pose.yaml"])
+def test_compiled_and_numpy_plan_the_clearance_tasks_alike(task: str) -> None:
+    """obstacle_clearance on URDF arms (a capsule post beside manipulability and centering; the
+    Figure 1 arm's cylinder, position and pose tasks): the compiled clearance term gives numpy's plan."""
+    problem = xjac.load_task(TASKS / task)
+    assert isinstance(backend_for(problem.chain, problem.constraint, "compiled", 1), Compiled)
+    a, b = (xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy"))
+    assert a.status == b.status and a.samples == b.samples
+    assert [type(e).__name__ for e in a.events] == [type(e).__name__ for e in b.events]
+    assert all(abs(x.time - y.time) < 1e-7 for x, y in zip(a.events, b.events, strict=True))
+    assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-9
+    assert np.max(np.abs(a.residual - b.residual)) < 1e-9
 
 
 PANDA_CONSTRAINTS = {

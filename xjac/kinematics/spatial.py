@@ -25,6 +25,7 @@ and random chains, and dJ and d2J against central differences.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -231,22 +232,23 @@ class SpatialChain:
     def redundancy(self) -> int:
         return self.n - self.m
 
-    @property
+    @cached_property
     def link_lengths(self) -> FloatArray:
-        """|p_k - p_{k-1}| at theta = 0 (constant for revolute joints), (n,)."""
+        """|p_k - p_{k-1}| at theta = 0 (constant for revolute joints), (n,); computed once (the
+        plan's scaled residuals ask for the reach thousands of times)."""
         p = self.joint_positions(np.zeros(self.n))
         return frozen(np.linalg.norm(np.diff(p, axis=0), axis=-1))
 
-    @property
+    @cached_property
     def reach(self) -> float:
         """The sum of the link lengths and the prismatic joints' travel: no tip gets farther from
         the first joint. Never below a small positive floor (a chain of coincident joints)."""
         return float(max(self.link_lengths.sum() + self.slide_bound * sum(self.prismatic), 1e-9))
 
-    @property
+    @cached_property
     def task_scale(self) -> FloatArray:
-        """The reach for position rows [length], 1 for orientation rows [rad]."""
-        return np.array([self.reach] * 3 + [1.0] * (self.m - 3))
+        """The reach for position rows [length], 1 for orientation rows [rad] (read-only)."""
+        return frozen(np.array([self.reach] * 3 + [1.0] * (self.m - 3)))
 
     def frames(self, theta: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """World joint origins q (..., n, 3), axes w (..., n, 3) and the tip frame (..., 4, 4)."""

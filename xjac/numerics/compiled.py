@@ -135,6 +135,7 @@ def _spatial(chain: SpatialChain, constraint: object, scale: FloatArray) -> tupl
         c.vectors,
         c.ints,
         c.value,
+        c.solids,
     )
     return args, spatial_kernel.load
 

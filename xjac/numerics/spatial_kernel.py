@@ -44,9 +44,13 @@ from xjac.kinematics.spatial import SpatialChain
 from xjac.numerics import kernel
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
 from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, WeightedSum
+from xjac.redundancy.spatial_clearance import CORES, SpatialClearance
 
 KIND_OPTIMAL, KIND_JOINT_EQUALITY, KIND_JOINT_HELD = 0, 1, 2
-TERM_CENTERING, TERM_LIMITS, TERM_MANIPULABILITY = 1, 2, 3
+TERM_CENTERING, TERM_LIMITS, TERM_MANIPULABILITY, TERM_CLEARANCE = 1, 2, 3, 4
+#: a clearance term's row of `solids`: core (CORES' index), the core's a and b, the node count S,
+#: then S Gauss nodes and S weights on [0, 1]
+SOLID_HEAD = 8
 TINY = 1e-300
 CHUNK = kernel.CHUNK
 SHIFT = kernel.SHIFT
@@ -65,25 +69,41 @@ class SpatialEncoded:
     kind: int
     codes: np.ndarray  # (T,) int64 TERM_* of each weighted criterion term
     weights: FloatArray  # (T,)
-    vectors: FloatArray  # (T, 2, n): center/width or low/high
+    vectors: FloatArray  # (T, 2, n): center/width or low/high; a clearance's link mask in [t, 0]
     ints: np.ndarray  # (2,) int64: the joints of joint_equality, or the held joint
     value: float  # the held joint's value
+    solids: FloatArray  # (T, SOLID_HEAD + 2 S): each clearance term's core and nodes (zeros elsewhere)
 
 
-def _terms(criterion: object, weight: float, n: int, out: list[tuple[int, float, FloatArray]]) -> bool:
-    vectors = np.zeros((2, n))
+Term = tuple[int, float, FloatArray, FloatArray]
+
+
+def _solid_row(c: SpatialClearance) -> FloatArray:
+    s, w = np.polynomial.legendre.leggauss(c.nodes)  # criteria.gauss_nodes, not frozen
+    return np.concatenate([[CORES.index(c.core)], c.a, c.b, [c.nodes], 0.5 * (s + 1.0), 0.5 * w])
+
+
+def _terms(criterion: object, weight: float, chain: SpatialChain, out: list[Term]) -> bool:
+    n = chain.n
+    vectors, solid = np.zeros((2, n)), np.zeros(SOLID_HEAD)
     if isinstance(criterion, WeightedSum):
-        return all(_terms(part, weight * w, n, out) for w, part in criterion.terms)
+        return all(_terms(part, weight * w, chain, out) for w, part in criterion.terms)
+    if isinstance(criterion, SpatialClearance):
+        if any(chain.prismatic) or max(criterion.links) > n:  # the criterion refuses these itself
+            return False
+        vectors[0, np.array(criterion.links) - 1] = 1.0
+        out.append((TERM_CLEARANCE, weight, vectors, _solid_row(criterion)))
+        return True
     if isinstance(criterion, JointCentering):
         vectors[0], vectors[1] = np.broadcast_to(criterion.center, n), np.broadcast_to(criterion.width, n)
-        out.append((TERM_CENTERING, weight, vectors))
+        out.append((TERM_CENTERING, weight, vectors, solid))
     elif isinstance(criterion, JointLimitMargin):
         if not np.all(criterion.bounded):  # a joint without limits has no barrier: numpy's form only
             return False
         vectors[0], vectors[1] = np.broadcast_to(criterion.low, n), np.broadcast_to(criterion.high, n)
-        out.append((TERM_LIMITS, weight, vectors))
+        out.append((TERM_LIMITS, weight, vectors, solid))
     elif isinstance(criterion, Manipulability):
-        out.append((TERM_MANIPULABILITY, weight, vectors))
+        out.append((TERM_MANIPULABILITY, weight, vectors, solid))
     else:
         return False
     return True
@@ -99,22 +119,26 @@ def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
     origins, axes = np.ascontiguousarray(chain.origins, dtype=float), np.ascontiguousarray(chain.axes, dtype=float)
     revolute, tip = np.array([0.0 if p else 1.0 for p in chain.prismatic]), np.ascontiguousarray(chain.tip, dtype=float)
     pose = int(chain.m == 6)
-    codes, weights, vectors = np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2, n))
+    codes, weights, vectors, solids = np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2, n)), np.zeros((0, 8))
     if chain.redundancy != 1 and not isinstance(constraint, Optimal):  # one row: one spare freedom
         return None
     if isinstance(constraint, JointEquality) and max(constraint.joints) <= n:
         ints = np.array([constraint.joints[0] - 1, constraint.joints[1] - 1], dtype=np.int64)
         return SpatialEncoded(
-            origins, axes, revolute, tip, pose, KIND_JOINT_EQUALITY, codes, weights, vectors, ints, 0.0
+            origins, axes, revolute, tip, pose, KIND_JOINT_EQUALITY, codes, weights, vectors, ints, 0.0, solids
         )
     if isinstance(constraint, JointHeld) and constraint.joint <= n:
         ints = np.array([constraint.joint - 1, 0], dtype=np.int64)
         held = float(constraint.held)
-        return SpatialEncoded(origins, axes, revolute, tip, pose, KIND_JOINT_HELD, codes, weights, vectors, ints, held)
+        return SpatialEncoded(
+            origins, axes, revolute, tip, pose, KIND_JOINT_HELD, codes, weights, vectors, ints, held, solids
+        )
     if isinstance(constraint, Optimal):
-        terms: list[tuple[int, float, FloatArray]] = []
-        if not _terms(constraint.criterion, 1.0, n, terms):
+        terms: list[Term] = []
+        if not _terms(constraint.criterion, 1.0, chain, terms):
             return None
+        width = max(len(t[3]) for t in terms)
+        solids = np.array([np.pad(t[3], (0, width - len(t[3]))) for t in terms], dtype=float)
         return SpatialEncoded(
             origins,
             axes,
@@ -127,6 +151,7 @@ def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
             np.array([t[2] for t in terms], dtype=float).reshape(-1, 2, n),
             np.zeros(2, dtype=np.int64),
             0.0,
+            solids,
         )
     return None
 
@@ -229,7 +254,7 @@ def _work(n, m):  # noqa: ANN001, ANN202
     position rows, M (3, 3), dM (3, 3, n), d2M of one pair (3, 3), a 3-vector, and an n-vector and
     an n x n matrix aside; for `_least_eigenvalue` two n x n matrices, the last vectors of J's and
     J_e's Gram matrices (NaN: none yet), an n-vector and pivots; for `_null_basis` an n x n matrix
-    and an n-vector."""
+    and an n-vector; for `_clearance` a node's motion dq/dtheta (n, 3) and grad rho (n,)."""
     return (
         np.empty((n, 3)),
         np.empty((n, 3)),
@@ -266,6 +291,8 @@ def _work(n, m):  # noqa: ANN001, ANN202
         np.empty(n),
         np.empty(n, dtype=np.int64),
         np.empty((n, n)),
+        np.empty(n),
+        np.empty((n, 3)),
         np.empty(n),
     )
 
@@ -336,9 +363,72 @@ def _manipulability(J, w, revolute, work):  # noqa: ANN001, ANN202
     return _det_rows(M[0], M[1], M[2])
 
 
-def _criterion(theta, codes, weights, vectors, J, axes, revolute, work):  # noqa: ANN001, ANN202
+def _clearance(t, weight, solids, vectors, q, p, w, work):  # noqa: ANN001, ANN202
+    """weight g of clearance term t (spatial_clearance.SpatialClearance: the Gauss nodes x of each
+    listed link, rho their squared distance to the core), weight grad g and weight Hess g added into
+    work[8], work[9]. A node of link k moves with joints l < k: dx_l = w_l x (x - q_l), and
+    d2x_lm = w_l x dx_m for l <= m (the chain is revolute: encode refuses a prismatic joint)."""
+    grad, hess, dx, gr = work[8], work[9], work[36], work[37]
+    n = w.shape[0]
+    core, count = solids[t, 0], int(solids[t, 7])
+    a0, a1, a2, b0, b1, b2 = solids[t, 1], solids[t, 2], solids[t, 3], solids[t, 4], solids[t, 5], solids[t, 6]
+    d0, d1, d2 = b0 - a0, b1 - a1, b2 - a2  # the segment's direction (core 2)
+    length2 = max(d0 * d0 + d1 * d1 + d2 * d2, TINY)
+    length = math.sqrt(length2)
+    total = 0.0
+    for k in range(1, n + 1):
+        if vectors[t, 0, k - 1] == 0.0:
+            continue
+        for j in range(count):
+            s, wt = solids[t, SOLID_HEAD + j], weight * solids[t, SOLID_HEAD + count + j]
+            f0, f1, f2 = (q[k, 0], q[k, 1], q[k, 2]) if k < n else (p[0], p[1], p[2])
+            x0 = q[k - 1, 0] + s * (f0 - q[k - 1, 0])
+            x1 = q[k - 1, 1] + s * (f1 - q[k - 1, 1])
+            x2 = q[k - 1, 2] + s * (f2 - q[k - 1, 2])
+            e0, e1, e2 = x0 - a0, x1 - a1, x2 - a2
+            u0, u1, u2, projected = 0.0, 0.0, 0.0, False  # the unit direction rho does not see
+            if core == 1.0:  # a line through a along the unit b
+                along = e0 * b0 + e1 * b1 + e2 * b2
+                e0, e1, e2 = e0 - along * b0, e1 - along * b1, e2 - along * b2
+                u0, u1, u2, projected = b0, b1, b2, True
+            elif core == 2.0:  # the segment from a to b: the closest point's part
+                along = (e0 * d0 + e1 * d1 + e2 * d2) / length2
+                along = min(max(along, 0.0), 1.0)
+                if 0.0 < along < 1.0:
+                    u0, u1, u2, projected = d0 / length, d1 / length, d2 / length, True
+                e0, e1, e2 = e0 - along * d0, e1 - along * d1, e2 - along * d2
+            rho = max(e0 * e0 + e1 * e1 + e2 * e2, TINY)
+            total += wt * math.log(rho)
+            for l in range(k):  # noqa: E741
+                r0, r1, r2 = x0 - q[l, 0], x1 - q[l, 1], x2 - q[l, 2]
+                dx[l, 0] = w[l, 1] * r2 - w[l, 2] * r1
+                dx[l, 1] = w[l, 2] * r0 - w[l, 0] * r2
+                dx[l, 2] = w[l, 0] * r1 - w[l, 1] * r0
+                gr[l] = 2.0 * (e0 * dx[l, 0] + e1 * dx[l, 1] + e2 * dx[l, 2])
+                grad[l] += wt * gr[l] / rho
+            for l in range(k):  # noqa: E741
+                for mm in range(l, k):
+                    h = 2.0 * (dx[l, 0] * dx[mm, 0] + dx[l, 1] * dx[mm, 1] + dx[l, 2] * dx[mm, 2])
+                    if projected:
+                        h -= (
+                            2.0
+                            * (u0 * dx[l, 0] + u1 * dx[l, 1] + u2 * dx[l, 2])
+                            * (u0 * dx[mm, 0] + u1 * dx[mm, 1] + u2 * dx[mm, 2])
+                        )
+                    c0 = w[l, 1] * dx[mm, 2] - w[l, 2] * dx[mm, 1]  # d2x = w_l x dx_m
+                    c1 = w[l, 2] * dx[mm, 0] - w[l, 0] * dx[mm, 2]
+                    c2 = w[l, 0] * dx[mm, 1] - w[l, 1] * dx[mm, 0]
+                    h += 2.0 * (e0 * c0 + e1 * c1 + e2 * c2)
+                    value = wt * (h / rho - gr[l] * gr[mm] / (rho * rho))
+                    hess[l, mm] += value
+                    if mm != l:
+                        hess[mm, l] += value
+    return total
+
+
+def _criterion(theta, codes, weights, vectors, solids, J, axes, revolute, work):  # noqa: ANN001, ANN202
     """g, grad g (n,) and Hess g (n, n) into work[8], work[9] of the joint centering,
-    limit-margin and manipulability terms (criteria.py)."""
+    limit-margin, manipulability and clearance terms (criteria.py, spatial_clearance.py)."""
     grad, hess, scratch_g, scratch_h = work[8], work[9], work[26], work[27]
     n = theta.size
     for i in range(n):
@@ -360,6 +450,8 @@ def _criterion(theta, codes, weights, vectors, J, axes, revolute, work):  # noqa
                 grad[i] = scratch_g[i] + w * grad[i]
                 for j in range(n):
                     hess[i, j] = scratch_h[i, j] + w * hess[i, j]
+        elif codes[t] == TERM_CLEARANCE:
+            total += _clearance(t, w, solids, vectors, work[0], work[2], axes, work)
         elif codes[t] == TERM_CENTERING:
             for i in range(n):
                 center, width = vectors[t, 0, i], vectors[t, 1, i]
@@ -399,7 +491,9 @@ def _null_basis(J, m, n, A, beta, B):  # noqa: ANN001, ANN202
             sign = 0.0 if A[j, j] == 0.0 else (sign if A[j, j] > 0.0 else -sign)
             continue
         alpha = -math.copysign(math.sqrt(below + A[j, j] * A[j, j]), A[j, j])
-        if A[j, j] < 0.0:  # R_jj = alpha times det H_j = -1
+        # R_jj = alpha times det H_j = -1: the sign of A_jj as copysign reads it (a -0.0 gives
+        # alpha > 0 like any negative: `A_jj < 0` missed it and flipped N and det J_e mid-plan)
+        if math.copysign(1.0, A[j, j]) < 0.0:
             sign = -sign
         A[j, j] -= alpha
         size = 0.0
@@ -433,7 +527,7 @@ def _null_basis(J, m, n, A, beta, B):  # noqa: ANN001, ANN202
 def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
     """F = [f - x; G] / scale and, when asked, J_e = [J; dG/dtheta] / scale (rows) into the work
     arrays; returns g. `c` = (origins, axes, revolute, tip, pose, scale, kind, codes, weights,
-    vectors, ints, value)."""
+    vectors, ints, value, solids)."""
     revolute, pose, scale, kind, codes, weights, vectors, ints, value = (
         c[2],
         c[4],
@@ -484,7 +578,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
             if kind == KIND_JOINT_EQUALITY:
                 Je[m, ints[1]] = -1.0 / scale[m]
         return 0.0
-    g = _criterion(theta, codes, weights, vectors, J, w, revolute, work)
+    g = _criterion(theta, codes, weights, vectors, c[12], J, w, revolute, work)
     _null_basis(J, m, n, work[34], work[35], N)
     for c in range(n - m):  # G = N^T grad g
         G = 0.0
@@ -852,7 +946,7 @@ _COMPILED = (
     "_null_basis",
 )
 # compiled once and called, not inlined into each driver: inlined, the drivers took minutes to compile
-_CALLED = ("_manipulability", "_system", "_record", "_least_eigenvalue", "_rayleigh_iteration")
+_CALLED = ("_manipulability", "_clearance", "_system", "_record", "_least_eigenvalue", "_rayleigh_iteration")
 _RANGES = ("_correct_range", "_diagnose_range", "_check_range")
 _PARALLEL = ("correct", "diagnose", "check")
 _ENTRY = ("correct", "diagnose", "check", "system")
