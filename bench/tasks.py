@@ -63,7 +63,7 @@ def measure(path: Path) -> dict[str, object]:
     }
 
 
-def _machine() -> dict[str, object]:
+def machine() -> dict[str, object]:
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -96,7 +96,7 @@ def main(names: list[str]) -> None:
         if names and path.stem not in names:
             continue
         print(json.dumps(measure(path)), flush=True)
-    print(json.dumps({"machine": _machine()}))
+    print(json.dumps({"machine": machine()}))
 
 
 if __name__ == "__main__":

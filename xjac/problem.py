@@ -18,8 +18,9 @@ Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "d
 METHODS: tuple[str, ...] = get_args(Method)
 OnEvent = Literal["stop", "continue"]  # what the plan does at a singularity, collision, joint limit
 SwitchPolicy = Literal["wait", "transition", "refuse"]
-#: auto: the compiled kernel (numba, the `fast` extra) for plans of kernel.AUTO_SAMPLES samples or more,
-#: where it repays loading it (about 0.6 s a process); numpy: always the batched numpy path.
+#: auto: the compiled kernel (numba, the `fast` extra) where it repays loading it (about 0.6 s a
+#: process): from compiled.AUTO_SAMPLES samples on a planar chain, from AUTO_SPATIAL_HEAVY (a
+#: manipulability or clearance term) or AUTO_SPATIAL_LIGHT on a URDF arm; numpy: always numpy.
 KernelChoice = Literal["auto", "numpy", "compiled"]
 POLICIES: tuple[str, ...] = get_args(SwitchPolicy)
 #: settings.tolerance is relative (scale.py). Below MIN_TOLERANCE round-off in the kinematics

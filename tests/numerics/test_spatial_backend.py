@@ -20,7 +20,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain, rotation, rotation_matrix
 from xjac.numerics import kernel, spatial_kernel
 from xjac.numerics.backend import backend_for
-from xjac.numerics.compiled import Compiled
+from xjac.numerics.compiled import AUTO_SAMPLES, AUTO_SPATIAL_HEAVY, AUTO_SPATIAL_LIGHT, Compiled, auto_samples
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
 from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, Sin2, WeightedSum
@@ -32,11 +32,11 @@ pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast 
 @st.composite
 def chains(draw: st.DrawFn, frame: str | None = None, spare: int | None = None) -> SpatialChain:
     """A random serial chain with n = m + r joints (r spare freedoms: 1 to 3 for a position task,
-    1 or 2 for a pose; `spare` fixes r): random origins (offsets, rotations), unit axes, some joints
-    prismatic, a random tip offset."""
-    frame = frame or draw(st.sampled_from(["position", "pose"]))
+    1 or 2 for a pose or a tool axis; `spare` fixes r): random origins (offsets, rotations), unit
+    axes, some joints prismatic, a random tip offset; a tool axis gets a random axis and chart."""
+    frame = frame or draw(st.sampled_from(["position", "pose", "axis"]))
     r = spare or draw(st.integers(1, 3 if frame == "position" else 2))
-    n = (3 if frame == "position" else 6) + r
+    n = {"position": 3, "pose": 6, "axis": 5}[frame] + r
     unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).filter(lambda v: np.linalg.norm(v) > 0.2)
     origins = np.tile(np.eye(4), (n, 1, 1))
     for k in range(n):
@@ -47,7 +47,11 @@ def chains(draw: st.DrawFn, frame: str | None = None, spare: int | None = None) 
     prismatic = tuple(draw(st.booleans()) and draw(st.booleans()) for _ in range(n))
     tip = np.eye(4)
     tip[:3, 3] = draw(st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3))
-    return SpatialChain(origins, axes, prismatic, tip, frame=frame)
+    if frame != "axis":
+        return SpatialChain(origins, axes, prismatic, tip, frame=frame)
+    pole = draw(unit)
+    chart = rotation(pole / np.linalg.norm(pole), np.array(draw(st.floats(-math.pi, math.pi))))
+    return SpatialChain(origins, axes, prismatic, tip, frame="axis", tool_axis=draw(unit), chart=chart)
 
 
 def clearances(n: int) -> st.SearchStrategy[SpatialClearance]:
@@ -228,10 +232,13 @@ def test_what_the_spatial_kernel_does_not_know_takes_the_numpy_backend() -> None
     assert spatial_kernel.encode(Optimal(ball), panda) is not None
 
 
-@pytest.mark.parametrize("task", ["panda_post.yaml", "figure1_cylinder.yaml", "figure1_pose.yaml"])
-def test_compiled_and_numpy_plan_the_clearance_tasks_alike(task: str) -> None:
+@pytest.mark.parametrize(
+    "task", ["panda_post.yaml", "figure1_cylinder.yaml", "figure1_pose.yaml", "ur5_drill.yaml", "ur5_fold.yaml"]
+)
+def test_compiled_and_numpy_plan_the_clearance_and_tool_axis_tasks_alike(task: str) -> None:
     """obstacle_clearance on URDF arms (a capsule post beside manipulability and centering; the
-    Figure 1 arm's cylinder, position and pose tasks): the compiled clearance term gives numpy's plan."""
+    Figure 1 arm's cylinder, position and pose tasks) and the UR5's tool-axis tasks (m = 5, one of
+    them stopping at its wrist singularity): the compiled kernel gives numpy's plan."""
     problem = xjac.load_task(TASKS / task)
     assert isinstance(backend_for(problem.chain, problem.constraint, "compiled", 1), Compiled)
     a, b = (xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy"))
@@ -296,3 +303,28 @@ def test_compiled_and_numpy_plan_a_position_task_with_four_spare_freedoms_alike(
     assert np.max(np.abs(a.theta - b.theta)) < 1e-9
     assert np.max(np.abs(a.residual - b.residual)) < 1e-9
     assert np.max(np.abs(a.sigma_min_Je - b.sigma_min_Je)) < 1e-8
+
+
+def test_auto_takes_the_compiled_kernel_on_a_urdf_arm_from_its_measured_break_even() -> None:
+    """`auto` on a URDF arm: from AUTO_SPATIAL_HEAVY samples where a manipulability or clearance term
+    is in the criterion (numpy costs 250-2,000 us a sample there), from AUTO_SPATIAL_LIGHT for the
+    light criteria; a planar chain keeps AUTO_SAMPLES (test_backends); what the kernel does not know, numpy."""
+    panda = xjac.load_task(TASKS / "panda_pose.yaml").chain
+    centering = Optimal(JointCentering(np.zeros(7), np.ones(7)))
+    heavy = [
+        Optimal(Manipulability()),
+        Optimal(SpatialClearance("point", np.ones(3), np.zeros(3), (3, 4, 5))),
+        Optimal(WeightedSum(((1.0, JointCentering(np.zeros(7), np.ones(7))), (0.1, Manipulability())))),
+    ]
+    assert AUTO_SPATIAL_HEAVY < AUTO_SPATIAL_LIGHT < AUTO_SAMPLES
+    assert isinstance(backend_for(panda, centering, "auto", AUTO_SPATIAL_LIGHT - 1), NumpyBackend)
+    assert isinstance(backend_for(panda, centering, "auto", AUTO_SPATIAL_LIGHT), Compiled)
+    for constraint in heavy:
+        assert auto_samples(panda, constraint) == AUTO_SPATIAL_HEAVY
+        assert isinstance(backend_for(panda, constraint, "auto", AUTO_SPATIAL_HEAVY - 1), NumpyBackend)
+        assert isinstance(backend_for(panda, constraint, "auto", AUTO_SPATIAL_HEAVY), Compiled)
+    assert isinstance(backend_for(panda, centering, "numpy", 10**7), NumpyBackend)
+    assert isinstance(backend_for(panda, Optimal(Sin2()), "auto", 10**7), NumpyBackend)  # the kernel does not know it
+    drill = xjac.load_task(TASKS / "ur5_drill.yaml")  # a tool axis (m = 5), joint centering
+    assert isinstance(backend_for(drill.chain, drill.constraint, "auto", AUTO_SPATIAL_LIGHT - 1), NumpyBackend)
+    assert isinstance(backend_for(drill.chain, drill.constraint, "auto", AUTO_SPATIAL_LIGHT), Compiled)

@@ -14,7 +14,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.model import ChainModel
-from xjac.numerics.compiled import AUTO_SAMPLES, compiled_for
+from xjac.numerics.compiled import compiled_for, takes_compiled
 from xjac.numerics.diagnostics import Diagnostics
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.redundancy.constraints import Constraint
@@ -65,7 +65,7 @@ def backend_for(chain: ChainModel, constraint: Constraint, choice: str, samples:
     """The backend for `constraint` on `chain`: the compiled one when settings.kernel (`choice`) and
     the plan's size (`samples`) ask for it and the kernel knows the constraint, else numpy. Asked
     once per (chain, constraint, choice) and kept; `compiled` without numba is a ModelError."""
-    key = (id(chain), id(constraint), choice, samples >= AUTO_SAMPLES)
+    key = (id(chain), id(constraint), choice, takes_compiled(chain, constraint, choice, samples))
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is chain and hit[1] is constraint:
         return hit[2]

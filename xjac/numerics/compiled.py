@@ -27,6 +27,15 @@ from xjac.numerics.hermite import hermite
 #: loading the cached kernels costs about 0.6 s a process (measured); on the bench's three-bar the
 #: kernel saves about 4 us a sample against batched numpy, so it repays itself from about 150,000.
 AUTO_SAMPLES = 150_000
+#: on a URDF arm numpy costs 45-2,000 us a sample and the compiled kernel 13-175 (one core, in one
+#: process: docs/speed.md): the plan of N samples costs fixed + N marginal on each, and the kernel
+#: repays its load (0.65 s) from N = (0.65 + fixed_c - fixed_n) / (marginal_n - marginal_c). Measured
+#: for a manipulability or clearance term: figure1_pose and panda_circle at any N (their trace is
+#: cheaper by more than the load), panda_post from 430, figure1_cylinder from 1,200; for the light
+#: ones (centering, limit margin, equality, a held joint): iiwa_arc from 4,300, panda_line and
+#: panda_pose from about 20,000.
+AUTO_SPATIAL_HEAVY = 500
+AUTO_SPATIAL_LIGHT = 10_000
 NEEDS_NUMBA = 'settings.kernel: "compiled" needs numba: pip install "xjac[fast]" (or kernel: numpy)'
 
 
@@ -136,6 +145,7 @@ def _spatial(chain: SpatialChain, constraint: object, scale: FloatArray) -> tupl
         c.ints,
         c.value,
         c.solids,
+        c.direction,
     )
     return args, spatial_kernel.load
 
@@ -158,13 +168,33 @@ def _cached(dispatcher: Any) -> bool:
     return bool(found == stamp)
 
 
+def auto_samples(chain: ChainModel, constraint: object) -> int:
+    """From how many samples `auto` takes the compiled kernel for this constraint: AUTO_SAMPLES on
+    a planar chain; on a URDF arm AUTO_SPATIAL_HEAVY where a manipulability or clearance term is
+    in the criterion, AUTO_SPATIAL_LIGHT otherwise (the measured break-evens above)."""
+    if not isinstance(chain, SpatialChain):
+        return AUTO_SAMPLES
+    encoded = spatial_kernel.encode(constraint, chain)
+    heavy = (spatial_kernel.TERM_MANIPULABILITY, spatial_kernel.TERM_CLEARANCE)
+    if encoded is not None and any(int(code) in heavy for code in encoded.codes):
+        return AUTO_SPATIAL_HEAVY
+    return AUTO_SPATIAL_LIGHT
+
+
+def takes_compiled(chain: ChainModel, constraint: object, choice: str, samples: int) -> bool:
+    """Whether settings.kernel (`choice`) and the plan's size ask for the compiled kernel."""
+    if choice == "numpy":
+        return False
+    return choice == "compiled" or samples >= auto_samples(chain, constraint)
+
+
 def compiled_for(
     chain: ChainModel, constraint: object, scale: FloatArray, choice: str, samples: int
 ) -> Compiled | None:
     """The compiled backend for this constraint when settings.kernel (`choice`) and the plan's size
-    ask for it and a kernel knows the chain and constraint; None for the numpy backend. `compiled`
-    without numba is a ModelError naming the extra."""
-    if choice == "numpy" or (choice == "auto" and samples < AUTO_SAMPLES):
+    ask for it (takes_compiled) and a kernel knows the chain and constraint; None for the numpy
+    backend. `compiled` without numba is a ModelError naming the extra."""
+    if not takes_compiled(chain, constraint, choice, samples):
         return None
     if isinstance(chain, Chain):
         found = _planar(chain, constraint, scale)

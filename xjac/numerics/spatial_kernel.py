@@ -65,7 +65,7 @@ class SpatialEncoded:
     axes: FloatArray  # (n, 3)
     revolute: FloatArray  # (n,) 1.0 for a revolute joint, 0.0 for a prismatic one
     tip: FloatArray  # (4, 4)
-    pose: int  # 1: the task is the tip's pose (m = 6), 0: its position (m = 3)
+    pose: int  # 1: the task is the tip's pose (m = 6), 2: a tool axis (m = 5), 0: its position (m = 3)
     kind: int
     codes: np.ndarray  # (T,) int64 TERM_* of each weighted criterion term
     weights: FloatArray  # (T,)
@@ -73,6 +73,7 @@ class SpatialEncoded:
     ints: np.ndarray  # (2,) int64: the joints of joint_equality, or the held joint
     value: float  # the held joint's value
     solids: FloatArray  # (T, SOLID_HEAD + 2 S): each clearance term's core and nodes (zeros elsewhere)
+    direction: FloatArray  # (4, 3): a tool-axis task's axis a (tip frame) and chart rows b1, b2, b3
 
 
 Term = tuple[int, float, FloatArray, FloatArray]
@@ -114,24 +115,39 @@ def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
     it: another criterion, or a one-row constraint (joint_equality, a held joint) where the chain
     has more than one redundant freedom (its J_e would not be square)."""
     n = chain.n
-    if chain.redundancy < 1 or chain.frame == "axis":  # a tool-axis task (m = 5) runs on numpy
+    if chain.redundancy < 1:
         return None
     origins, axes = np.ascontiguousarray(chain.origins, dtype=float), np.ascontiguousarray(chain.axes, dtype=float)
     revolute, tip = np.array([0.0 if p else 1.0 for p in chain.prismatic]), np.ascontiguousarray(chain.tip, dtype=float)
-    pose = int(chain.m == 6)
+    pose = {"position": 0, "pose": 1, "axis": 2}[chain.frame]
+    direction = np.zeros((4, 3))
+    if chain.frame == "axis" and chain.tool_axis is not None and chain.chart is not None:
+        direction[0], direction[1:] = chain.tool_axis, chain.chart
     codes, weights, vectors, solids = np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2, n)), np.zeros((0, 8))
     if chain.redundancy != 1 and not isinstance(constraint, Optimal):  # one row: one spare freedom
         return None
     if isinstance(constraint, JointEquality) and max(constraint.joints) <= n:
         ints = np.array([constraint.joints[0] - 1, constraint.joints[1] - 1], dtype=np.int64)
         return SpatialEncoded(
-            origins, axes, revolute, tip, pose, KIND_JOINT_EQUALITY, codes, weights, vectors, ints, 0.0, solids
+            origins,
+            axes,
+            revolute,
+            tip,
+            pose,
+            KIND_JOINT_EQUALITY,
+            codes,
+            weights,
+            vectors,
+            ints,
+            0.0,
+            solids,
+            direction,
         )
     if isinstance(constraint, JointHeld) and constraint.joint <= n:
         ints = np.array([constraint.joint - 1, 0], dtype=np.int64)
         held = float(constraint.held)
         return SpatialEncoded(
-            origins, axes, revolute, tip, pose, KIND_JOINT_HELD, codes, weights, vectors, ints, held, solids
+            origins, axes, revolute, tip, pose, KIND_JOINT_HELD, codes, weights, vectors, ints, held, solids, direction
         )
     if isinstance(constraint, Optimal):
         terms: list[Term] = []
@@ -152,6 +168,7 @@ def encode(constraint: object, chain: SpatialChain) -> SpatialEncoded | None:
             np.zeros(2, dtype=np.int64),
             0.0,
             solids,
+            direction,
         )
     return None
 
@@ -245,6 +262,41 @@ def _frames(c, theta, q, w, p, Rt, R, T):  # noqa: ANN001, ANN202
         p[i] = (t0, t1, t2)[i] + R[i, 0] * tip[0, 3] + R[i, 1] * tip[1, 3] + R[i, 2] * tip[2, 3]
         for j in range(3):
             Rt[i, j] = R[i, 0] * tip[0, j] + R[i, 1] * tip[1, j] + R[i, 2] * tip[2, j]
+
+
+def _task_rows(pose):  # noqa: ANN001, ANN202
+    """m: 3 for a position task (pose 0), 6 for a pose (1), 5 for a tool axis (2)."""
+    return 6 if pose == 1 else (5 if pose == 2 else 3)
+
+
+def _tool(D, Rt):  # noqa: ANN001, ANN202
+    """d = R a, the tool axis in the world, and its chart coordinates b1.d, b2.d (D: a, b1, b2, b3)."""
+    d0 = Rt[0, 0] * D[0, 0] + Rt[0, 1] * D[0, 1] + Rt[0, 2] * D[0, 2]
+    d1 = Rt[1, 0] * D[0, 0] + Rt[1, 1] * D[0, 1] + Rt[1, 2] * D[0, 2]
+    d2 = Rt[2, 0] * D[0, 0] + Rt[2, 1] * D[0, 1] + Rt[2, 2] * D[0, 2]
+    return d0, d1, d2, D[1, 0] * d0 + D[1, 1] * d1 + D[1, 2] * d2, D[2, 0] * d0 + D[2, 1] * d1 + D[2, 2] * d2
+
+
+def _chart_direction(D, x, y):  # noqa: ANN001, ANN202
+    """spatial.SpatialChain.direction: x b1 + y b2 + sqrt(1 - x^2 - y^2) b3."""
+    z = math.sqrt(max(1.0 - x * x - y * y, 0.0))
+    return (
+        x * D[1, 0] + y * D[2, 0] + z * D[3, 0],
+        x * D[1, 1] + y * D[2, 1] + z * D[3, 1],
+        x * D[1, 2] + y * D[2, 2] + z * D[3, 2],
+    )
+
+
+def _axis_angle(D, vx, vy, tx, ty):  # noqa: ANN001, ANN202
+    """The angle between the directions of chart values (vx, vy) and (tx, ty), as task_error takes
+    it: 2 asin(chord / 2) where they are close (cosine > 0.9), acos of the cosine elsewhere."""
+    u0, u1, u2 = _chart_direction(D, vx, vy)
+    t0, t1, t2 = _chart_direction(D, tx, ty)
+    cosine = min(max(u0 * t0 + u1 * t1 + u2 * t2, -1.0), 1.0)
+    if cosine > 0.9:
+        chord = math.sqrt((u0 - t0) ** 2 + (u1 - t1) ** 2 + (u2 - t2) ** 2)
+        return 2.0 * math.asin(min(0.5 * chord, 1.0))
+    return math.acos(cosine)
 
 
 def _work(n, m):  # noqa: ANN001, ANN202
@@ -527,7 +579,7 @@ def _null_basis(J, m, n, A, beta, B):  # noqa: ANN001, ANN202
 def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
     """F = [f - x; G] / scale and, when asked, J_e = [J; dG/dtheta] / scale (rows) into the work
     arrays; returns g. `c` = (origins, axes, revolute, tip, pose, scale, kind, codes, weights,
-    vectors, ints, value, solids)."""
+    vectors, ints, value, solids, direction)."""
     revolute, pose, scale, kind, codes, weights, vectors, ints, value = (
         c[2],
         c[4],
@@ -539,9 +591,10 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
         c[10],
         c[11],
     )
+    D, solids = c[13], c[12]  # (the loops below reuse the name c)
     q, w, p, Rt, R, T, J, diff, grad, hess, N, F, Je, LU, piv, _, M, MLU, mpiv, mv, mq = work[:21]
     n = theta.size
-    m = 6 if pose == 1 else 3
+    m = _task_rows(pose)
     _frames(c, theta, q, w, p, Rt, R, T)
     for i in range(3):
         diff[i] = p[i] - target[i]
@@ -551,6 +604,10 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
             for j in range(3):
                 T[i, j] = Rt[i, 0] * R[j, 0] + Rt[i, 1] * R[j, 1] + Rt[i, 2] * R[j, 2]  # Rt R_x^T
         _rotvec(T, diff, 3)
+    t0, t1, t2 = 0.0, 0.0, 0.0  # a tool axis's world direction d
+    if pose == 2:
+        t0, t1, t2, x1, x2 = _tool(D, Rt)
+        diff[3], diff[4] = x1 - target[3], x2 - target[4]
     for i in range(m):
         F[i] = diff[i] / scale[i]
     for k in range(n):
@@ -564,6 +621,12 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
         if pose == 1:
             for i in range(3):
                 J[3 + i, k] = w[k, i] * revolute[k]
+        elif pose == 2:  # d(b_i . d) / dtheta_k = b_i . (w_k x d) (0 for a sliding joint)
+            e0 = (w[k, 1] * t2 - w[k, 2] * t1) * revolute[k]
+            e1 = (w[k, 2] * t0 - w[k, 0] * t2) * revolute[k]
+            e2 = (w[k, 0] * t1 - w[k, 1] * t0) * revolute[k]
+            for i in range(2):
+                J[3 + i, k] = D[1 + i, 0] * e0 + D[1 + i, 1] * e1 + D[1 + i, 2] * e2
     if want_jacobian:
         for i in range(m):
             for k in range(n):
@@ -578,7 +641,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
             if kind == KIND_JOINT_EQUALITY:
                 Je[m, ints[1]] = -1.0 / scale[m]
         return 0.0
-    g = _criterion(theta, codes, weights, vectors, c[12], J, w, revolute, work)
+    g = _criterion(theta, codes, weights, vectors, solids, J, w, revolute, work)
     _null_basis(J, m, n, work[34], work[35], N)
     for c in range(n - m):  # G = N^T grad g
         G = 0.0
@@ -615,6 +678,14 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
                 c1 = w[l, 2] * w[i, 0] - w[l, 0] * w[i, 2]
                 c2 = w[l, 0] * w[i, 1] - w[l, 1] * w[i, 0]
                 hess[i, l] -= mq[3] * c0 + mq[4] * c1 + mq[5] * c2
+            if pose == 2 and revolute[a] == 1.0 and revolute[b] == 1.0:  # u . (w_a x (w_b x d))
+                e0, e1, e2 = w[b, 1] * t2 - w[b, 2] * t1, w[b, 2] * t0 - w[b, 0] * t2, w[b, 0] * t1 - w[b, 1] * t0
+                c0, c1, c2 = w[a, 1] * e2 - w[a, 2] * e1, w[a, 2] * e0 - w[a, 0] * e2, w[a, 0] * e1 - w[a, 1] * e0
+                hess[i, l] -= (
+                    (mq[3] * D[1, 0] + mq[4] * D[2, 0]) * c0
+                    + (mq[3] * D[1, 1] + mq[4] * D[2, 1]) * c1
+                    + (mq[3] * D[1, 2] + mq[4] * D[2, 2]) * c2
+                )
     for c in range(n - m):  # dG/dtheta = N^T (Hess g - sum_b q_b Hess f_b)
         for l in range(n):  # noqa: E741
             s = 0.0
@@ -627,7 +698,7 @@ def _system(c, theta, target, want_jacobian, work):  # noqa: ANN001, ANN202
 def correct(c, theta0, targets, velocity, measure, goal, iterations):  # noqa: ANN001, ANN201
     """kernel.correct for a spatial chain (the same iteration; numpy_backend.NumpyBackend.correct)."""
     count, n = theta0.shape
-    m = 6 if c[4] == 1 else 3
+    m = _task_rows(c[4])
     theta = theta0.copy()
     error = np.empty(count)
     rows = count if measure else 0
@@ -652,7 +723,7 @@ def correct(c, theta0, targets, velocity, measure, goal, iterations):  # noqa: A
 
 def _correct_range(c, lo, hi, theta0, theta, error, targets, velocity, measure, out, goal, iterations):  # noqa: ANN001, ANN202, E501
     n = theta0.shape[1]
-    m = 6 if c[4] == 1 else 3
+    m = _task_rows(c[4])
     work = _work(n, m)
     F, Je, LU, piv = work[11], work[12], work[13], work[14]
     step, rhs, speed, speed_rhs = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
@@ -711,7 +782,7 @@ def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
     p, Rt, diff, F, Je, LU, piv, tipv = work[2], work[3], work[7], work[11], work[12], work[13], work[14], work[15]
     theta_dot, residual, criterion, smin_J, smin_Je, det_Je, tip, tip_error, relative = out
     n = F.size
-    m = 6 if pose == 1 else 3
+    m = _task_rows(pose)
     criterion[k] = g
     for i in range(3):
         tip[k, i] = p[i]
@@ -721,6 +792,10 @@ def _record(k, g, c, work, velocity, out, x, rhs):  # noqa: ANN001, ANN202
         for i in range(3):
             tip[k, 3 + i] = tipv[3 + i]
             s += (diff[3 + i] * reach) ** 2
+    elif pose == 2:
+        _, _, _, vx, vy = _tool(c[13], Rt)
+        tip[k, 3], tip[k, 4] = vx, vy
+        s += (reach * _axis_angle(c[13], vx, vy, vx - diff[3], vy - diff[4])) ** 2
     tip_error[k] = math.sqrt(s)
     s, worst = 0.0, 0.0
     for i in range(m, n):  # |G| and max_i |G_i| / scale_i
@@ -873,7 +948,7 @@ def _least_eigenvalue(G, s, trace, scratch):  # noqa: ANN001, ANN202
 def diagnose(c, theta, targets, velocity):  # noqa: ANN001, ANN201
     """kernel.diagnose for a spatial chain."""
     count, n = theta.shape
-    m = 6 if c[4] == 1 else 3
+    m = _task_rows(c[4])
     theta_dot, tip = np.empty((count, n)), np.empty((count, m))
     residual, criterion, tip_error, relative = np.empty(count), np.empty(count), np.empty(count), np.empty(count)
     smin_J, smin_Je, det_Je = np.empty(count), np.empty(count), np.empty(count)
@@ -886,7 +961,7 @@ def diagnose(c, theta, targets, velocity):  # noqa: ANN001, ANN201
 
 def _diagnose_range(c, lo, hi, theta, targets, velocity, out):  # noqa: ANN001, ANN202
     n = theta.shape[1]
-    m = 6 if c[4] == 1 else 3
+    m = _task_rows(c[4])
     work = _work(n, m)
     x, rhs = np.empty(n), np.zeros(n)
     for k in range(lo, hi):
@@ -907,7 +982,7 @@ def check(c, theta, targets):  # noqa: ANN001, ANN201
 def _check_range(c, lo, hi, theta, targets, tip_error, relative):  # noqa: ANN001, ANN202
     n = theta.shape[1]
     pose, reach = c[4], c[5][0]
-    m = 6 if pose == 1 else 3
+    m = _task_rows(pose)
     work = _work(n, m)
     F, diff = work[11], work[7]
     for k in range(lo, hi):
@@ -916,6 +991,11 @@ def _check_range(c, lo, hi, theta, targets, tip_error, relative):  # noqa: ANN00
         if pose == 1:
             for i in range(3):
                 s += (diff[3 + i] * reach) ** 2
+        elif pose == 2:
+            s += (
+                reach
+                * _axis_angle(c[13], targets[k, 3] + diff[3], targets[k, 4] + diff[4], targets[k, 3], targets[k, 4])
+            ) ** 2
         tip_error[k] = math.sqrt(s)
         worst = 0.0
         for i in range(m, n):
@@ -926,7 +1006,7 @@ def _check_range(c, lo, hi, theta, targets, tip_error, relative):  # noqa: ANN00
 def system(c, theta, target):  # noqa: ANN001, ANN201
     """F (n,) and J_e (n, n), rows scaled, at one configuration."""
     n = theta.size
-    m = 6 if c[4] == 1 else 3
+    m = _task_rows(c[4])
     work = _work(n, m)
     _system(c, theta, target, True, work)
     return work[11].copy(), work[12].copy()
@@ -934,6 +1014,10 @@ def system(c, theta, target):  # noqa: ANN001, ANN201
 
 _COMPILED = (
     "_rotvec",
+    "_task_rows",
+    "_tool",
+    "_chart_direction",
+    "_axis_angle",
     "_rotmat",
     "_frames",
     "_work",
