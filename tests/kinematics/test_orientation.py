@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import central_difference, configurations
@@ -67,19 +67,28 @@ def test_the_null_basis_of_the_task_jacobian(k: int, data: st.DataObject) -> Non
 
 @settings(max_examples=60, deadline=None)
 @given(configurations(4, 2))
+@example(  # found by a run: sigma_min(J) = 1.4e-3, manipulability's row 4.6e-5 from the differences,
+    # all of it the ridge of (J J^T + ridge)^-1 (its error grows as 1 / sigma^2: 7e-8 at sigma 0.037,
+    # 7e-6 at 0.0037), not the formula
+    np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.00390625, 0.0]).reshape(2, 4),
+)
 def test_the_optimality_row_is_the_derivative_of_G_with_one_degree_of_redundancy(theta: np.ndarray) -> None:
-    """For n - m = 1, N is a unit vector (N^T dN = 0), so dG/dtheta is G's exact derivative."""
+    """For n - m = 1, N is a unit vector (N^T dN = 0), so dG/dtheta is G's exact derivative, up to
+    the ridge 1e-12 trace(J J^T) that keeps the Lagrange multipliers finite at a singularity: it
+    moves them by ridge / sigma^2 relative, allowed here with a margin of 100."""
     chain = ORIENTED[0]
     kin = Kinematics(chain, theta)
-    if np.any(sigma_min_J(kin.J) < 1e-3):
+    sigma = sigma_min_J(kin.J)
+    if np.any(sigma < 1e-3):
         return
+    ridge = 1e-12 * np.trace(kin.J @ np.swapaxes(kin.J, -1, -2), axis1=-2, axis2=-1)
+    allowed = (1e-6 + 100.0 * ridge / sigma**2)[:, None, None]
     obstacle = ObstacleClearance(np.array([1.0, 1.0]), 0.2, (2, 3, 4))
     for criterion in (JointCentering(np.array([0.1, 0.2, -0.3, 0.4]), np.ones(4)), Manipulability(), obstacle):
         constraint = Optimal(criterion)
         numeric = central_difference(lambda t: constraint.value(Kinematics(chain, t)), theta)
-        np.testing.assert_allclose(
-            constraint.jacobian(kin), numeric, rtol=1e-5, atol=1e-6, err_msg=type(criterion).__name__
-        )
+        analytic = constraint.jacobian(kin)
+        assert np.all(np.abs(analytic - numeric) <= allowed + 1e-5 * np.abs(numeric)), type(criterion).__name__
 
 
 def test_task_error_counts_an_angle_by_the_arc_of_the_reach() -> None:

@@ -20,8 +20,13 @@ The formulas are numpy_backend's for kinematics/spatial.py's chain, written out 
   latter made per pair (l, q) and not stored), det differentiated row by row (criteria.Manipulability:
   det is multilinear in the rows, exact at singular M too).
 
+- obstacle clearance (spatial_clearance.SpatialClearance, revolute chains): each Gauss node x of a
+  listed link moves by dx_l = w_l x (x - q_l), d2x_lm = w_l x dx_m (l <= m), with the core's rho;
+- a tool axis (m = 5): the rows b_i . d of d = R a and their derivatives b_i . (w_k x d),
+  b_i . (w_a x (w_b x d)).
+
 `encode` says which constraints it knows (criteria: joint centering, joint-limit margin,
-manipulability and their sums); every other one takes the numpy backend.
+manipulability, obstacle clearance and their sums); every other one takes the numpy backend.
 
 The chunked drivers (correct, diagnose, check and their ranges) restate kernel.py's: numba's disk
 cache keys a function by its source position and argument types, so one driver bound to both
