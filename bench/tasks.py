@@ -2,12 +2,13 @@
 
 For each task of tasks/ (default settings, the backend `auto` chooses): the CPU time of a second
 plan at the shipped rate (the first one warms caches and, where taken, the compiled kernel), and
-again at the rate that gives about MARGINAL_SAMPLES samples; from the two, the marginal cost of one
-more sample (us) and the fixed cost (s: start solve, scales, set-up). CPU time of this process
+again at the rate that gives about MARGINAL_SAMPLES samples with the same backend; from the two,
+the marginal cost of one more sample (us) and the fixed cost (s: start solve, scales, set-up); and
+the denser plan with the backend `auto` takes there, per sample. CPU time of this process
 (time.process_time), medians of REPEATS, so the figures hold on a loaded machine. Run it twice,
 `NUMBA_NUM_THREADS=1 python -m bench.tasks` and `python -m bench.tasks`, for one core and all.
 Prints one JSON object per task and a last line with the machine (CPU, BLAS), the load and the date.
-No peer (pink, a Pinocchio loop) is run here: `bench.spatial` times the Pinocchio loop on one task.
+The peers (pink, the Pinocchio loop) are timed by `bench.peers`.
 """
 
 from __future__ import annotations
@@ -41,17 +42,28 @@ def _cpu(problem: Problem) -> float:
     return statistics.median(times)
 
 
+def _backend(problem: Problem) -> str:
+    return type(backend_for(problem.chain, problem.constraint, problem.settings.kernel, problem.sample_count)).__name__
+
+
 def measure(path: Path) -> dict[str, object]:
+    """The shipped plan as `auto` takes it; the marginal and fixed costs with that same backend
+    (settings.kernel forced to it at the denser rate, where `auto` may take the other one); and the
+    denser plan as `auto` takes it, its CPU per sample (what a user planning about 10,000 samples
+    meets)."""
     problem = load_task(path).problem
     plan(problem)  # warm: caches, and the compiled kernel where `auto` takes it
     shipped = _cpu(problem)
     samples = problem.sample_count
+    backend = _backend(problem)
     rate = problem.settings.rate * MARGINAL_SAMPLES / max(samples, 1)
     dense = replace(problem, settings=replace(problem.settings, rate=rate))
-    plan(dense)
-    many = _cpu(dense)
+    same = replace(dense, settings=replace(dense.settings, kernel="compiled" if backend == "Compiled" else "numpy"))
+    plan(same)
+    many = _cpu(same)
     marginal = (many - shipped) / max(dense.sample_count - samples, 1)
-    backend = type(backend_for(problem.chain, problem.constraint, problem.settings.kernel, samples)).__name__
+    plan(dense)
+    dense_cpu = _cpu(dense)
     return {
         "task": path.stem,
         "samples": samples,
@@ -60,6 +72,9 @@ def measure(path: Path) -> dict[str, object]:
         "fixed_s": max(shipped - marginal * samples, 0.0),
         "backend": backend,
         "dense_samples": dense.sample_count,
+        "dense_backend": _backend(dense),
+        "dense_cpu_s": dense_cpu,
+        "dense_us_per_sample": 1e6 * dense_cpu / dense.sample_count,
     }
 
 

@@ -18,12 +18,14 @@ def atlas(
 ) -> None:  # noqa: E501
     """Before planning: how many configurations each workspace point has on G = 0, where that number
     changes (algorithmic singularities and kinematic boundaries, traced as curves with their sheets and
-    the counts either side), and where the task's path crosses them.
+    the counts either side), and where the task's path crosses them. On a URDF arm with one spare
+    freedom: the count at --grid times along the path and the start's branch followed to its first
+    fold or crossing, or to the end.
 
     Exit codes: 0 written; 2 --plot without matplotlib; 4 invalid task, not a three-bar with one
-    constraint equation or four links with two, an output that cannot be written, or an atlas whose
-    measured cost is over --max-seconds (refused before it starts; one that runs past it anyway is
-    stopped, nothing written)."""
+    constraint equation, four links with two or a URDF arm with one spare freedom, an output that
+    cannot be written, or an atlas whose measured cost is over --max-seconds (refused before it
+    starts; one that runs past it anyway is stopped, nothing written)."""
     with exit_codes():
         from xjac.commands.atlas import atlas_of_task
 

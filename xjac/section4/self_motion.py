@@ -10,6 +10,8 @@ a traced component is skipped. G is sampled along every component and each sign 
 Newton on [f - x; G]: the preimages of the constraint at x, Section 4's sheets in three-space.
 
 Bounded: at most MAX_COMPONENTS components of at most MAX_POINTS points each, from SEED_COUNT seeds.
+The tracer asks a `Local` for f(theta) - x and J at one configuration: numpy's kinematics by
+default, or a backend's compiled system (path_atlas.py: ten times cheaper a point).
 """
 
 from __future__ import annotations
@@ -29,6 +31,20 @@ STEP = 0.02  # [rad] arclength per continuation step
 MAX_POINTS = 20_000  # points of one component (a loop of 400 rad at STEP)
 MAX_COMPONENTS = 16
 SEED_COUNT = 256
+
+
+#: f(theta) - x (m,) and J (m, n) at one configuration, for the target the tracer follows
+Local = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
+
+
+def numpy_local(chain: SpatialChain, target: FloatArray) -> Local:
+    """The Local of numpy's kinematics."""
+
+    def local(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+        kin = Kinematics(chain, theta)
+        return chain.task_difference(kin.tip, target), kin.J
+
+    return local
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,19 +68,18 @@ def _gap(chain: SpatialChain, a: FloatArray, b: FloatArray) -> float:
     return float(np.max(np.abs(d)))
 
 
-def _null(chain: SpatialChain, theta: FloatArray) -> FloatArray:
+def _null(local: Local, theta: FloatArray) -> FloatArray:
     """J's unit null vector at theta (n = m + 1: the last right singular vector)."""
-    J = Kinematics(chain, theta).J
+    J = local(theta)[1]
     return np.asarray(np.linalg.svd(J)[2][-1], dtype=float)
 
 
-def _correct(chain: SpatialChain, target: FloatArray, guess: FloatArray, normal: FloatArray) -> FloatArray | None:
+def _correct(local: Local, guess: FloatArray, normal: FloatArray) -> FloatArray | None:
     """Newton on [F; normal . (theta - guess)] = 0 from guess: a point of the curve on the hyperplane."""
     theta = guess.copy()
     for _ in range(20):
-        kin = Kinematics(chain, theta)
-        F = chain.task_difference(kin.tip, target)
-        system = np.vstack([kin.J, normal])
+        F, J = local(theta)
+        system = np.vstack([J, normal])
         rhs = -np.concatenate([F, [float(normal @ (theta - guess))]])
         try:
             step = np.linalg.solve(system, rhs)
@@ -73,23 +88,25 @@ def _correct(chain: SpatialChain, target: FloatArray, guess: FloatArray, normal:
         theta = theta + step
         if float(np.max(np.abs(step))) < 1e-13 and float(np.max(np.abs(F))) < 1e-11:
             return theta
-    kin = Kinematics(chain, theta)
-    return theta if float(np.max(np.abs(chain.task_difference(kin.tip, target)))) < 1e-10 else None
+    return theta if float(np.max(np.abs(local(theta)[0]))) < 1e-10 else None
 
 
-def trace_component(chain: SpatialChain, target: FloatArray, start: FloatArray) -> Component:
+def trace_component(
+    chain: SpatialChain, target: FloatArray, start: FloatArray, local: Local | None = None
+) -> Component:
     """The closed curve of the self-motion through `start` (on F = 0), by continuation."""
+    local = local or numpy_local(chain, target)
     points = [start]
-    tangent = _null(chain, start)
+    tangent = _null(local, start)
     theta, h, travelled = start, STEP, 0.0
     while len(points) < MAX_POINTS:
-        found = _correct(chain, target, theta + h * tangent, tangent)
+        found = _correct(local, theta + h * tangent, tangent)
         if found is None or float(np.linalg.norm(found - theta)) > 2.0 * h:
             h *= 0.5
             if h < 1e-7:
                 return Component(np.array(points), False, travelled)
             continue
-        following = _null(chain, found)
+        following = _null(local, found)
         following = following if following @ tangent >= 0 else -following
         if following @ tangent < 0.9:  # the curve turns fast here: a shorter step
             h *= 0.5
@@ -102,15 +119,15 @@ def trace_component(chain: SpatialChain, target: FloatArray, start: FloatArray) 
         if (
             travelled > 4 * STEP
             and _gap(chain, theta, start) < 1.5 * STEP
-            and tangent @ _null_oriented(chain, start, points) > 0
+            and tangent @ _null_oriented(local, start, points) > 0
         ):
             return Component(np.array(points), True, travelled)
     return Component(np.array(points), False, travelled)
 
 
-def _null_oriented(chain: SpatialChain, start: FloatArray, points: list[FloatArray]) -> FloatArray:
+def _null_oriented(local: Local, start: FloatArray, points: list[FloatArray]) -> FloatArray:
     """The null vector at the start, oriented as the curve left it."""
-    first = _null(chain, start)
+    first = _null(local, start)
     return first if first @ (points[1] - points[0]) >= 0 else -first
 
 
@@ -128,9 +145,11 @@ def self_motion(
     guesses: FloatArray,
     tolerance: float,
     advance: Callable[[int, int], None] | None = None,
+    local: Local | None = None,
 ) -> tuple[list[Component], int]:
     """Every component of the self-motion the seeds reach; (components, seeds that converged);
-    `advance` hears (seeds looked at, seeds that converged)."""
+    `advance` hears (seeds looked at, seeds that converged); `local` as trace_component's."""
+    local = local or numpy_local(chain, target)
     rng = np.random.default_rng(0)
     seeds = np.vstack([guesses.reshape(-1, chain.n), rng.uniform(-np.pi, np.pi, (SEED_COUNT, chain.n))])
     found, error = project(chain, None, target, seeds, tolerance, patience=8)
@@ -143,9 +162,9 @@ def self_motion(
             break
         if any(_on(c, chain, theta) for c in components):
             continue
-        corrected = _correct(chain, target, theta, _null(chain, theta))
+        corrected = _correct(local, theta, _null(local, theta))
         if corrected is not None:
-            components.append(trace_component(chain, target, corrected))
+            components.append(trace_component(chain, target, corrected, local))
     return components, len(converged)
 
 

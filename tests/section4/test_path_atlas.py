@@ -1,0 +1,130 @@
+"""The atlas along the path of a URDF arm with one spare freedom (issue 38): the preimage count at
+each path time and the start's branch followed to its first hit, before any plan runs.
+
+`xjac atlas tasks/iiwa_fold.yaml` (the installed console script) predicts the fold the planner meets
+(the planned hit's time within 1e-3 s, kind fold); on the Panda pose task (which plans to its end)
+it says the start's branch reaches the end; Pinocchio puts every counted configuration at its
+path pose to 1e-10, each with G = 0; a URDF task with more spare freedoms is refused in one line;
+random lines and turns of the Panda's gripper (hypothesis) give the planner's verdict: a hit at
+the planned time, or none."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import xjac
+from tests.conftest import TASKS, run_xjac
+from xjac.errors import PlanningError
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.spatial import rotation_matrix
+from xjac.paths import Line, PathSegment, Posed, TipPath
+from xjac.resolve.start import solve_start
+from xjac.section4.path_atlas import path_atlas
+from xjac.task.entry import load_task
+
+
+def _planned_hit(problem: object) -> float | None:
+    run = xjac.plan(problem)  # type: ignore[arg-type]
+    hits = [e for e in run.events if type(e).__name__ == "SingularityHit"]
+    return float(hits[0].time) if hits else None
+
+
+def test_the_atlas_of_the_iiwa_fold_predicts_the_fold_the_plan_meets() -> None:
+    done = run_xjac("atlas", str(TASKS / "iiwa_fold.yaml"), "--json", timeout=600)
+    assert done.returncode == 0, done.stderr
+    document = json.loads(done.stdout)
+    hit = document["start_branch"]["first_hit"]
+    assert hit is not None and hit["kind"] == "fold"
+    planned = _planned_hit(load_task(TASKS / "iiwa_fold.yaml").problem)
+    assert planned is not None and abs(planned - 0.923) < 1e-3  # the task's own comment
+    assert abs(hit["time"] - planned) < 1e-3
+    assert hit["window"][1] - hit["window"][0] <= 1e-5
+    assert hit["sigma_min_J"] > 0.05  # J regular there: an algorithmic singularity, not a kinematic one
+    assert document["start_branch"]["follows_the_whole_path"] is False
+    counts = [c["preimages"] for c in document["counts"]]
+    assert all(k >= 1 for k in counts[:10])
+    assert "fold" in done.stderr
+
+
+def test_the_counted_configurations_are_on_the_path_by_pinocchio() -> None:
+    problem = load_task(TASKS / "iiwa_fold.yaml").problem
+    start, _ = solve_start(problem)
+    atlas = path_atlas(problem, problem.active, start, 5)
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "iiwa14.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("iiwa_link_ee")
+    checked = 0
+    for count in atlas.counts:
+        x = problem.path.reference(np.array([count.time]))[0][0]
+        goal = pin.SE3(rotation_matrix(x[3:]), x[:3])
+        for theta in count.roots:
+            pin.framesForwardKinematics(model, data, theta)
+            assert np.max(np.abs(pin.log6(goal.actInv(data.oMf[frame])).vector)) < 1e-10
+            G = problem.constraint.value(Kinematics(problem.chain, theta[None]))
+            assert np.max(np.abs(G)) < 1e-9
+            checked += 1
+    assert checked >= 5
+
+
+def test_the_panda_pose_path_is_certified_from_its_start() -> None:
+    problem = load_task(TASKS / "panda_pose.yaml").problem
+    assert _planned_hit(problem) is None and xjac.plan(problem).status == "completed"
+    done = run_xjac("atlas", str(TASKS / "panda_pose.yaml"), "--grid", "11", "--json", timeout=600)
+    assert done.returncode == 0, done.stderr
+    document = json.loads(done.stdout)
+    assert document["start_branch"]["first_hit"] is None
+    assert document["start_branch"]["follows_the_whole_path"] is True
+    assert len(document["counts"]) == 11
+    assert "without a hit" in done.stderr
+
+
+def test_an_atlas_of_a_urdf_task_with_more_spare_freedoms_is_refused_in_one_line() -> None:
+    done = run_xjac("atlas", str(TASKS / "panda_line.yaml"))
+    assert done.returncode == 4
+    assert done.stdout == ""
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "one spare freedom (n - m = 1)" in lines[0] and "7 joints and 3 task rows" in lines[0]
+    assert "Traceback" not in done.stderr
+
+
+def test_a_urdf_atlas_over_its_time_limit_is_refused_before_it_starts() -> None:
+    done = run_xjac("atlas", str(TASKS / "iiwa_fold.yaml"), "--grid", "400", "--max-seconds", "1")
+    assert done.returncode == 4
+    assert "--max-seconds" in done.stderr and "path times" in done.stderr
+    assert done.stdout == ""
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(st.floats(-0.25, 0.25), min_size=3, max_size=3),
+    st.lists(st.floats(-0.8, 0.8), min_size=3, max_size=3),
+)
+def test_on_random_lines_and_turns_the_atlas_predicts_the_plans_first_hit(move: list[float], turn: list[float]) -> None:
+    """The Panda's gripper from the pose task's start along a random line with a random turn: the
+    atlas's first hit of the start's branch is the plan's (within 1e-3 s), or both have none."""
+    base = load_task(TASKS / "panda_pose.yaml").problem
+    start_pose = base.path.start
+    R0 = rotation_matrix(start_pose[3:])
+    R1 = rotation_matrix(np.array(turn)) @ R0
+    geometry = Posed(Line(start_pose[:3], start_pose[:3] + np.array(move)), R0, R1)
+    path = TipPath((PathSegment(geometry, 0.0, 1.0, "min_jerk"),))
+    problem = replace(base, path=path, settings=replace(base.settings, rate=100.0))
+    try:
+        start, _ = solve_start(problem)
+    except PlanningError:
+        return  # no start on this path: nothing to predict
+    run = xjac.plan(problem)
+    hits = [e for e in run.events if type(e).__name__ == "SingularityHit"]
+    atlas = path_atlas(problem, problem.active, start, 11)
+    if atlas.hit is None:
+        assert not hits or run.status != "stopped", (hits, run.status)
+    else:
+        assert hits, (atlas.hit, run.status)
+        assert abs(hits[0].time - atlas.hit.time) < 1e-3
