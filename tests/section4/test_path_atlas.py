@@ -2,7 +2,7 @@
 each path time and the start's branch followed to its first hit, before any plan runs.
 
 `xjac atlas tasks/iiwa_fold.yaml` (the installed console script) predicts the fold the planner meets
-(the planned hit's time within 1e-3 s, kind fold); on the Panda pose task (which plans to its end)
+(the planned hit's time within 1e-4 s, kind fold); on the Panda pose task (which plans to its end)
 it says the start's branch reaches the end; Pinocchio puts every counted configuration at its
 path pose to 1e-10, each with G = 0; a URDF task with more spare freedoms is refused in one line;
 random lines and turns of the Panda's gripper (hypothesis) give the planner's verdict: a hit at
@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
+from PIL import Image
 
 import xjac
 from tests.conftest import TASKS, run_xjac
@@ -44,7 +45,7 @@ def test_the_atlas_of_the_iiwa_fold_predicts_the_fold_the_plan_meets() -> None:
     assert hit is not None and hit["kind"] == "fold"
     planned = _planned_hit(load_task(TASKS / "iiwa_fold.yaml").problem)
     assert planned is not None and abs(planned - 0.923) < 1e-3  # the task's own comment
-    assert abs(hit["time"] - planned) < 1e-3
+    assert abs(hit["time"] - planned) < 1e-4
     assert hit["window"][1] - hit["window"][0] <= 1e-5
     assert hit["sigma_min_J"] > 0.05  # J regular there: an algorithmic singularity, not a kinematic one
     assert document["start_branch"]["follows_the_whole_path"] is False
@@ -73,11 +74,16 @@ def test_the_counted_configurations_are_on_the_path_by_pinocchio() -> None:
     assert checked >= 5
 
 
-def test_the_panda_pose_path_is_certified_from_its_start() -> None:
+def test_the_panda_pose_path_is_certified_from_its_start(tmp_path: Path) -> None:
     problem = load_task(TASKS / "panda_pose.yaml").problem
     assert _planned_hit(problem) is None and xjac.plan(problem).status == "completed"
-    done = run_xjac("atlas", str(TASKS / "panda_pose.yaml"), "--grid", "11", "--json", timeout=600)
+    picture = tmp_path / "atlas.png"
+    done = run_xjac(
+        "atlas", str(TASKS / "panda_pose.yaml"), "--grid", "11", "--json", "--plot", str(picture), timeout=600
+    )
     assert done.returncode == 0, done.stderr
+    with Image.open(picture) as image:  # the count along the path and det J_e on the start's branch
+        assert image.format == "PNG" and image.size[0] >= 600
     document = json.loads(done.stdout)
     assert document["start_branch"]["first_hit"] is None
     assert document["start_branch"]["follows_the_whole_path"] is True
@@ -103,12 +109,22 @@ def test_a_urdf_atlas_over_its_time_limit_is_refused_before_it_starts() -> None:
 
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    st.lists(st.floats(-0.25, 0.25), min_size=3, max_size=3),
-    st.lists(st.floats(-0.8, 0.8), min_size=3, max_size=3),
+    st.lists(st.floats(-0.35, 0.35), min_size=3, max_size=3),
+    st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
+)
+@example(  # from a hunt of 14 random lines (seed 7): the plan stops at a fold at 0.80734 s, the atlas says so
+    [0.08552546060881389, 0.3422721033773194, -0.1992839112350807],
+    [-1.0193638984264664, 0.33761881281909245, -1.36817397611585],
+)
+@example(  # the same hunt: the plan's fold at 0.4878536 s; the atlas said 0.4875, the substep where its
+    # first Newton step from 12.5 ms back failed (too long a step, not the branch's end): a refinement
+    # now tries the failed time again from where it got to before it calls a hit
+    [0.2618539183046531, 0.11355031683691763, -0.257868928934186],
+    [1.0352229626236586, 1.3348445134349385, 1.2117503645877803],
 )
 def test_on_random_lines_and_turns_the_atlas_predicts_the_plans_first_hit(move: list[float], turn: list[float]) -> None:
     """The Panda's gripper from the pose task's start along a random line with a random turn: the
-    atlas's first hit of the start's branch is the plan's (within 1e-3 s), or both have none."""
+    atlas's first hit of the start's branch is the plan's (within 1e-4 s), or both have none."""
     base = load_task(TASKS / "panda_pose.yaml").problem
     start_pose = base.path.start
     R0 = rotation_matrix(start_pose[3:])
@@ -127,4 +143,5 @@ def test_on_random_lines_and_turns_the_atlas_predicts_the_plans_first_hit(move: 
         assert not hits or run.status != "stopped", (hits, run.status)
     else:
         assert hits, (atlas.hit, run.status)
-        assert abs(hits[0].time - atlas.hit.time) < 1e-3
+        assert abs(hits[0].time - atlas.hit.time) < 1e-4  # the issue asks 1e-3; both agree to about 1e-6
+        assert run.status == "stopped" and run.t[-1] <= atlas.hit.high + 1e-3

@@ -46,6 +46,7 @@ MAX_GRID = 400  # as the CLI bounds --grid
 SUBSTEPS = 8  # Newton steps of the start's branch between two path times
 MATCH = 0.3  # [rad] the largest joint move of one accepted step of the start's branch
 REFINE = 1e-5  # [s] the window a hit of the start's branch is narrowed to
+WALK = 8  # shorter steps a refinement tries before it calls a time past the hit
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,6 +109,23 @@ def _step(
         return None
     det = _measured(constraint, chain, moved)[0]
     return moved if det * sign > 0 else None
+
+
+def _walk(
+    problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, low: float, high: float, tolerance: float
+) -> FloatArray | None:
+    """The branch from `low` (at theta) to `high`: one step, else WALK shorter ones (near a fold
+    J_e is nearly singular, and one Newton step from the last configuration can overshoot onto the
+    twin branch, whose det J_e has the other sign)."""
+    moved = _step(problem, constraint, theta, sign, high, tolerance)
+    if moved is not None:
+        return moved
+    for t in np.linspace(low, high, WALK + 1)[1:]:
+        found = _step(problem, constraint, theta, sign, float(t), tolerance)
+        if found is None:
+            return None
+        theta = found
+    return theta
 
 
 def _kind(problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float) -> str:
@@ -209,11 +227,18 @@ def path_atlas(
         if hit is None and i > 0:
             t0 = float(times[i - 1])
             for s in np.linspace(t0, float(t), SUBSTEPS + 1)[1:]:
-                moved = _step(problem, constraint, theta, sign, float(s), tolerance)
-                if moved is None:
-                    hit = _refine(problem, constraint, theta, sign, t0, float(s), tolerance)
+                while t0 < float(s):  # one step, or a refinement that finds the hit or resumes nearer s
+                    moved = _step(problem, constraint, theta, sign, float(s), tolerance)
+                    if moved is not None:
+                        theta, t0 = moved, float(s)
+                        break
+                    found = _refine(problem, constraint, theta, sign, t0, float(s), tolerance)
+                    if isinstance(found, Hit):
+                        hit = found
+                        break
+                    theta, t0 = found
+                if hit is not None:
                     break
-                theta, t0 = moved, float(s)
                 sigma = _measured(constraint, chain, theta)[1]
                 if sigma < lowest[0]:
                     lowest = (sigma, t0)
@@ -228,17 +253,21 @@ def path_atlas(
 
 def _refine(
     problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, low: float, high: float, tolerance: float
-) -> Hit:
+) -> Hit | tuple[FloatArray, float]:
     """Bisection on the time between the branch's last accepted time `low` (at theta) and the
-    failed one `high`, to REFINE."""
+    failed one `high`, to REFINE; then `high` once more from there: the Hit where that fails too,
+    else (the branch at high, high): the first step failed only for its length."""
     chain = problem.chain
     assert isinstance(chain, SpatialChain)
     while high - low > REFINE:
         middle = 0.5 * (low + high)
-        moved = _step(problem, constraint, theta, sign, middle, tolerance)
+        moved = _walk(problem, constraint, theta, sign, low, middle, tolerance)
         if moved is None:
             high = middle
         else:
             theta, low = moved, middle
+    last = _walk(problem, constraint, theta, sign, low, high, tolerance)
+    if last is not None:
+        return last, high
     _, sigma_J, sigma_Je = _measured(constraint, chain, theta)
     return Hit(low, high, _kind(problem, constraint, theta, sign, high, tolerance), theta, sigma_J, sigma_Je)
