@@ -75,6 +75,9 @@ def constraints(n: int, one_row: bool = True, revolute: bool = False) -> st.Sear
     simple = st.one_of(
         st.builds(JointCentering, vector, width),
         st.just(JointLimitMargin(np.full(n, -3.5), np.full(n, 3.5))),
+        st.lists(st.booleans(), min_size=n, max_size=n).map(  # some joints without limits (continuous)
+            lambda free: JointLimitMargin(np.where(free, -np.inf, -3.5), np.where(free, np.inf, 3.5))
+        ),
         st.just(Manipulability()),
         *([clearances(n)] if revolute else []),  # the clearance criterion is for revolute chains
     )

@@ -24,11 +24,27 @@ import xjac
 from tests.conftest import TASKS, run_xjac
 from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.spatial import rotation_matrix
+from xjac.kinematics.spatial import SpatialChain, rotation_matrix
 from xjac.paths import Line, PathSegment, Posed, TipPath
 from xjac.resolve.start import solve_start
-from xjac.section4.path_atlas import path_atlas
+from xjac.section4.path_atlas import AtlasTask, PathAtlas, path_atlas
 from xjac.task.entry import load_task
+
+
+def _atlas(problem: xjac.Problem, start: np.ndarray, grid: int) -> PathAtlas:
+    """path_atlas of the problem's active constraint, as `xjac atlas` calls it."""
+    chain = problem.chain
+    assert isinstance(chain, SpatialChain)
+    settings_ = problem.settings
+    task = AtlasTask(
+        chain,
+        dict(problem.constraints),
+        problem.path,
+        problem.joint_limits,
+        settings_.tolerance,
+        settings_.singularity_threshold,
+    )
+    return path_atlas(task, problem.active, start, grid)
 
 
 def _planned_hit(problem: object) -> float | None:
@@ -54,10 +70,21 @@ def test_the_atlas_of_the_iiwa_fold_predicts_the_fold_the_plan_meets() -> None:
     assert "fold" in done.stderr
 
 
+def test_the_atlas_of_the_panda_wrist_predicts_its_kinematic_singularity() -> None:
+    """Joint 5 held at 90 deg: the wrist's own singular set, where J loses rank, at t = 1.7729 s."""
+    done = run_xjac("atlas", str(TASKS / "panda_wrist.yaml"), "--grid", "11", "--json", timeout=600)
+    assert done.returncode == 0, done.stderr
+    hit = json.loads(done.stdout)["start_branch"]["first_hit"]
+    planned = _planned_hit(load_task(TASKS / "panda_wrist.yaml").problem)
+    assert hit is not None and hit["kind"] == "kinematic" and hit["sigma_min_J"] < 1e-3
+    assert planned is not None and abs(hit["time"] - planned) < 1e-4
+    assert "kinematic singularity at t = 1.7729" in done.stderr
+
+
 def test_the_counted_configurations_are_on_the_path_by_pinocchio() -> None:
     problem = load_task(TASKS / "iiwa_fold.yaml").problem
     start, _ = solve_start(problem)
-    atlas = path_atlas(problem, problem.active, start, 5)
+    atlas = _atlas(problem, start, 5)
     model = pin.buildModelFromUrdf(str(TASKS / "robots" / "iiwa14.urdf"))
     data = model.createData()
     frame = model.getFrameId("iiwa_link_ee")
@@ -138,7 +165,7 @@ def test_on_random_lines_and_turns_the_atlas_predicts_the_plans_first_hit(move: 
         return  # no start on this path: nothing to predict
     run = xjac.plan(problem)
     hits = [e for e in run.events if type(e).__name__ == "SingularityHit"]
-    atlas = path_atlas(problem, problem.active, start, 11)
+    atlas = _atlas(problem, start, 11)
     if atlas.hit is None:
         assert not hits or run.status != "stopped", (hits, run.status)
     else:

@@ -18,9 +18,10 @@ from xjac.kinematics.spatial import SpatialChain
 from xjac.problem import Problem
 from xjac.reporting.atlas_plot import write_atlas_plot
 from xjac.reporting.atlas_report import atlas_estimate, atlas_report, default_grid
+from xjac.reporting.path_atlas_plot import write_path_atlas_plot
 from xjac.resolve.start import solve_start
 from xjac.section4.budget import spending
-from xjac.section4.path_atlas import GRID, MAX_GRID, SUBSTEPS, PathAtlas, path_atlas
+from xjac.section4.path_atlas import GRID, MAX_GRID, SUBSTEPS, AtlasTask, PathAtlas, path_atlas
 from xjac.section4.self_motion import SEED_COUNT
 from xjac.singularities.measures import measures
 from xjac.task.entry import load_task
@@ -90,8 +91,11 @@ def _along_path(
     if times > MAX_GRID:
         raise option_error("--grid", f"a URDF atlas counts at most {MAX_GRID} path times, got {times}")
     start, _ = solve_start(problem)
+    task_of = AtlasTask(
+        chain, dict(problem.constraints), problem.path, problem.joint_limits, problem.settings.tolerance
+    )
     first = time.monotonic()
-    path_atlas(problem, name, start, 1)  # the first time alone: what one time costs here
+    path_atlas(task_of, name, start, 1)  # the first time alone: what one time costs here
     per_time = time.monotonic() - first
     estimate = per_time * times + (time.monotonic() - started)
     if estimate > max_seconds:
@@ -101,17 +105,16 @@ def _along_path(
             f"more than its limit of {max_seconds:g} s; lower --grid or raise --max-seconds",
         )
     with spending(max_seconds, started, advance):
-        atlas = path_atlas(problem, name, start, times)  # progress: spend() inside
+        atlas = path_atlas(task_of, name, start, times)  # progress: spend() inside
     constraint = problem.constraints[name]
     det = measures(constraint, Kinematics(chain, atlas.track))["det_Je"]
     tracked = np.array([c.time for c in atlas.counts][: len(atlas.track)])
     if plot is not None:
-        from xjac.reporting.path_atlas_plot import write_path_atlas_plot
-
         write_path_atlas_plot(atlas, tracked, np.asarray(det, dtype=float), plot)
     document = _document(atlas, problem, start)
     summary = f"{task}: atlas of {name} along the path at {times} times: " + (
-        f"the start's branch meets a {atlas.hit.kind} at t = {atlas.hit.time:.6f} s"
+        f"the start's branch meets a {atlas.hit.kind}{' singularity' if atlas.hit.kind == 'kinematic' else ''} "
+        f"at t = {atlas.hit.time:.6f} s"
         if atlas.hit is not None
         else "the start's branch reaches the end without a hit"
     )
@@ -178,11 +181,11 @@ def _lines(atlas: PathAtlas, problem: Problem) -> list[str]:
             f"its lowest sigma_min(J) {atlas.lowest_sigma_J[0]:.3g} at t = {atlas.lowest_sigma_J[1]:.6g} s"
         )
     else:
-        what = (
-            "its configuration and another meet and end together (a fold: det J_e = 0, the count drops by two)"
-            if hit.kind == "fold"
-            else "det J_e changes sign while a configuration goes on (a crossing)"
-        )
+        what = {
+            "fold": "its configuration and another meet and end together (a fold: det J_e = 0, the count drops by two)",
+            "crossing": "det J_e changes sign while a configuration goes on (a crossing)",
+            "kinematic": "J loses rank (a kinematic singularity: the arm itself, whatever the constraint)",
+        }[hit.kind]
         lines.append(
             f"start's branch: first hit at t = {hit.time:.6f} s (in [{hit.low:.6f}, {hit.high:.6f}]): {what}; "
             f"sigma_min(J) {hit.sigma_J:.3g}, sigma_min(J_e) {hit.sigma_Je:.3g} there"

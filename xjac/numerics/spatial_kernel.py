@@ -103,9 +103,7 @@ def _terms(criterion: object, weight: float, chain: SpatialChain, out: list[Term
     if isinstance(criterion, JointCentering):
         vectors[0], vectors[1] = np.broadcast_to(criterion.center, n), np.broadcast_to(criterion.width, n)
         out.append((TERM_CENTERING, weight, vectors, solid))
-    elif isinstance(criterion, JointLimitMargin):
-        if not np.all(criterion.bounded):  # a joint without limits has no barrier: numpy's form only
-            return False
+    elif isinstance(criterion, JointLimitMargin):  # a joint without limits (+-inf) has no barrier
         vectors[0], vectors[1] = np.broadcast_to(criterion.low, n), np.broadcast_to(criterion.high, n)
         out.append((TERM_LIMITS, weight, vectors, solid))
     elif isinstance(criterion, Manipulability):
@@ -519,6 +517,8 @@ def _criterion(theta, codes, weights, vectors, solids, J, axes, revolute, work):
         else:  # TERM_LIMITS
             for i in range(n):
                 low, high = vectors[t, 0, i], vectors[t, 1, i]
+                if not (math.isfinite(low) and math.isfinite(high)):  # unlimited: its term is 0
+                    continue
                 floor = 1e-9 * (high - low)
                 a = max(theta[i] - low, floor)
                 b = max(high - theta[i], floor)

@@ -13,7 +13,8 @@ This module says so before a plan runs, without the planner's continuation:
 - the start's preimage (the plan's own start solve) is followed from each time to the next in
   SUBSTEPS Newton steps on [f - x(t); G] = 0, each accepted only where it converges within MATCH of
   the previous preimage with the same sign of det J_e; where a step fails the hit lies in that
-  interval, and bisection on the time narrows it to REFINE; the kind is a crossing where a
+  interval, and bisection on the time narrows it to REFINE; the kind is kinematic where
+  sigma_min(J) is there below KINEMATIC times the singularity threshold, a crossing where a
   preimage with the other sign of det J_e continues just past it, else a fold.
 
 The counts are from sampled seeds (a lower bound: a component no seed reaches is not counted); the
@@ -33,7 +34,7 @@ from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain
 from xjac.numerics.backend import Backend, backend_for
-from xjac.problem import Problem
+from xjac.paths import TipPath
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.projection import project
 from xjac.redundancy.scale import cached_row_scale
@@ -47,6 +48,19 @@ SUBSTEPS = 8  # Newton steps of the start's branch between two path times
 MATCH = 0.3  # [rad] the largest joint move of one accepted step of the start's branch
 REFINE = 1e-5  # [s] the window a hit of the start's branch is narrowed to
 WALK = 8  # shorter steps a refinement tries before it calls a time past the hit
+KINEMATIC = 10.0  # a hit where sigma_min(J) is below this times the threshold is a kinematic one
+
+
+@dataclass(frozen=True, eq=False)
+class AtlasTask:
+    """What the atlas reads of a task: the chain, its constraints, path, joint limits, tolerance."""
+
+    chain: SpatialChain
+    constraints: dict[str, Constraint]
+    path: TipPath
+    joint_limits: FloatArray | None
+    tolerance: float  # settings.tolerance (relative)
+    threshold: float = 1e-3  # settings.singularity_threshold (on the units-free sigma_min(J))
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,7 +81,7 @@ class Hit:
 
     low: float
     high: float
-    kind: str  # "fold" or "crossing"
+    kind: str  # "fold", "crossing" or "kinematic" (sigma_min(J) within KINEMATIC of the threshold)
     joints: FloatArray  # the branch's last configuration before it
     sigma_J: float
     sigma_Je: float
@@ -86,7 +100,7 @@ class PathAtlas:
     lowest_sigma_J: tuple[float, float]  # (sigma_min(J), time) on the start's branch
 
 
-def _target(problem: Problem, t: float) -> FloatArray:
+def _target(problem: AtlasTask, t: float) -> FloatArray:
     return np.asarray(problem.path.reference(np.array([t]))[0][0], dtype=float)
 
 
@@ -96,13 +110,12 @@ def _measured(constraint: Constraint, chain: SpatialChain, theta: FloatArray) ->
 
 
 def _step(
-    problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float
+    problem: AtlasTask, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float
 ) -> FloatArray | None:
     """The start's branch at time t from its configuration theta at an earlier time: Newton on
     [f - x(t); G] = 0 from theta, accepted where it converges within MATCH of theta with det J_e of
     the same sign; None where it does not (the hit lies before t)."""
     chain = problem.chain
-    assert isinstance(chain, SpatialChain)
     found, error = project(chain, constraint, _target(problem, t), theta[None], tolerance)
     moved = found[0]
     if not float(error[0]) <= tolerance or float(np.max(np.abs(moved - theta))) > MATCH:
@@ -112,7 +125,13 @@ def _step(
 
 
 def _walk(
-    problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, low: float, high: float, tolerance: float
+    problem: AtlasTask,
+    constraint: Constraint,
+    theta: FloatArray,
+    sign: float,
+    low: float,
+    high: float,
+    tolerance: float,
 ) -> FloatArray | None:
     """The branch from `low` (at theta) to `high`: one step, else WALK shorter ones (near a fold
     J_e is nearly singular, and one Newton step from the last configuration can overshoot onto the
@@ -128,11 +147,12 @@ def _walk(
     return theta
 
 
-def _kind(problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float) -> str:
+def _kind(
+    problem: AtlasTask, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float
+) -> str:
     """A crossing where a preimage with the other sign of det J_e lies within MATCH just past the
     hit, else a fold (the branch ends there with its twin)."""
     chain = problem.chain
-    assert isinstance(chain, SpatialChain)
     found, error = project(chain, constraint, _target(problem, t), theta[None], tolerance)
     if float(error[0]) <= tolerance and float(np.max(np.abs(found[0] - theta))) <= MATCH:
         if _measured(constraint, chain, found[0])[0] * sign < 0:
@@ -162,9 +182,8 @@ def _local(chain: SpatialChain, constraint: Constraint, target: FloatArray) -> L
     return local
 
 
-def _count(problem: Problem, constraint: Constraint, t: float, guesses: FloatArray, tolerance: float) -> Count:
+def _count(problem: AtlasTask, constraint: Constraint, t: float, guesses: FloatArray, tolerance: float) -> Count:
     chain = problem.chain
-    assert isinstance(chain, SpatialChain)
     target = _target(problem, t)
     components, _ = self_motion(chain, target, guesses, tolerance, local=_local(chain, constraint, target))
     limits = problem.joint_limits
@@ -172,9 +191,8 @@ def _count(problem: Problem, constraint: Constraint, t: float, guesses: FloatArr
     return _counted(problem, constraint, t, roots, len(components))
 
 
-def _counted(problem: Problem, constraint: Constraint, t: float, roots: FloatArray, components: int) -> Count:
+def _counted(problem: AtlasTask, constraint: Constraint, t: float, roots: FloatArray, components: int) -> Count:
     chain = problem.chain
-    assert isinstance(chain, SpatialChain)
     limits = problem.joint_limits
     inside = (
         np.ones(len(roots), dtype=bool)
@@ -189,10 +207,9 @@ def _counted(problem: Problem, constraint: Constraint, t: float, roots: FloatArr
     return Count(t, roots, inside, det, sigma, components)
 
 
-def _with(count: Count, problem: Problem, constraint: Constraint, theta: FloatArray) -> Count:
+def _with(count: Count, problem: AtlasTask, constraint: Constraint, theta: FloatArray) -> Count:
     """The count with the start's branch among its roots (the seeds may have missed its component)."""
     chain = problem.chain
-    assert isinstance(chain, SpatialChain)
     here = canonical(chain, theta, problem.joint_limits)
     if len(count.roots) and float(np.min(np.max(np.abs(count.roots - here), axis=1))) < 1e-6:
         return count
@@ -201,7 +218,7 @@ def _with(count: Count, problem: Problem, constraint: Constraint, theta: FloatAr
 
 
 def path_atlas(
-    problem: Problem,
+    problem: AtlasTask,
     name: str,
     start: FloatArray,
     grid: int = GRID,
@@ -210,9 +227,9 @@ def path_atlas(
     """The PathAtlas of constraint `name` along the problem's path from the start configuration
     `start` (on f = x(0) and G = 0: the plan's own start solve)."""
     chain = problem.chain
-    assert isinstance(chain, SpatialChain) and chain.redundancy == 1
+    assert chain.redundancy == 1
     constraint = problem.constraints[name]
-    tolerance = problem.settings.tolerance * 1e-1 * chain.reach
+    tolerance = problem.tolerance * 1e-1 * chain.reach
     times = np.linspace(0.0, problem.path.duration, grid)
     theta = np.asarray(start, dtype=float)
     sign = float(np.sign(_measured(constraint, chain, theta)[0])) or 1.0
@@ -252,13 +269,18 @@ def path_atlas(
 
 
 def _refine(
-    problem: Problem, constraint: Constraint, theta: FloatArray, sign: float, low: float, high: float, tolerance: float
+    problem: AtlasTask,
+    constraint: Constraint,
+    theta: FloatArray,
+    sign: float,
+    low: float,
+    high: float,
+    tolerance: float,
 ) -> Hit | tuple[FloatArray, float]:
     """Bisection on the time between the branch's last accepted time `low` (at theta) and the
     failed one `high`, to REFINE; then `high` once more from there: the Hit where that fails too,
     else (the branch at high, high): the first step failed only for its length."""
     chain = problem.chain
-    assert isinstance(chain, SpatialChain)
     while high - low > REFINE:
         middle = 0.5 * (low + high)
         moved = _walk(problem, constraint, theta, sign, low, middle, tolerance)
@@ -270,4 +292,9 @@ def _refine(
     if last is not None:
         return last, high
     _, sigma_J, sigma_Je = _measured(constraint, chain, theta)
-    return Hit(low, high, _kind(problem, constraint, theta, sign, high, tolerance), theta, sigma_J, sigma_Je)
+    kind = (
+        "kinematic"
+        if sigma_J < KINEMATIC * problem.threshold
+        else _kind(problem, constraint, theta, sign, high, tolerance)
+    )
+    return Hit(low, high, kind, theta, sigma_J, sigma_Je)
