@@ -30,6 +30,7 @@ xjac layout sample_runs/ex3_2_singular.mcap -o sample_runs/xjac.foxglove-layout.
 xjac atlas tasks/ex3_2_singular.yaml --plot sample_runs/ex3_2_singular.atlas.png > /dev/null && echo "ex3_2_singular.atlas.png: written"
 xjac analyze sample_runs/tray_level.mcap --plot sample_runs/tray_level.png > /dev/null && echo "tray_level.png: written"
 xjac atlas tasks/four_link_atlas.yaml --plot sample_runs/four_link_atlas.atlas.png > /dev/null && echo "four_link_atlas.atlas.png: written"
+xjac atlas tasks/iiwa_fold.yaml --plot sample_runs/iiwa_fold.atlas.png --json > sample_runs/iiwa_fold.atlas.json && echo "iiwa_fold.atlas: written"
 for name in laps_ex3_1 panda_circle; do
   xjac compare "tasks/$name.yaml" -o "sample_runs/$name.compare.csv" --plot "sample_runs/$name.compare.png" > "sample_runs/$name.compare.txt" && echo "$name.compare: written"
 done

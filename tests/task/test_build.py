@@ -136,7 +136,21 @@ def _same_promises(
             assert x == pytest.approx(y, rel=1e-4), key
 
 
-SAMPLE_REPORTS = sorted(p for p in SAMPLE_RUNS.glob("*.json") if not p.name.endswith("foxglove-layout.json"))
+SAMPLE_REPORTS = sorted(
+    p for p in SAMPLE_RUNS.glob("*.json") if not p.name.endswith(("foxglove-layout.json", ".atlas.json"))
+)
+
+
+def test_the_sample_atlas_of_the_iiwa_says_where_its_plan_stops() -> None:
+    """sample_runs/iiwa_fold.atlas.json (xjac atlas --json, an atlas report, not a plan's): its
+    predicted first hit is where the plan of the task stops today."""
+    atlas = json.loads((SAMPLE_RUNS / "iiwa_fold.atlas.json").read_text())
+    hit = atlas["start_branch"]["first_hit"]
+    run = plan(load_task(TASKS / "iiwa_fold.yaml").problem)
+    hits = [e.time for e in run.events if type(e).__name__ == "SingularityHit"]
+    assert run.status == "stopped" and hit["kind"] == "fold" and hits
+    assert abs(hits[0] - hit["time"]) < 1e-4
+    assert (SAMPLE_RUNS / "iiwa_fold.atlas.png").is_file()
 
 
 def test_every_task_has_its_sample_run() -> None:
