@@ -18,7 +18,13 @@ Constraint = Annotated[
 ]
 
 Grid = Annotated[
-    int | None, typer.Option("--grid", min=10, max=400, help="Grid points a side (default 80; 40 for 4 links); on a URDF arm, path times (default 21).")
+    int | None,
+    typer.Option(
+        "--grid",
+        min=10,
+        max=400,
+        help="Grid points a side (default 80; 40 for 4 links); on a URDF arm, path times (default 21).",
+    ),
 ]
 Seconds = Annotated[
     float, typer.Option("--max-seconds", min=1.0, max=86400.0, help="Refuse or stop an atlas past this.")
