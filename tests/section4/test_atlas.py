@@ -410,25 +410,32 @@ def test_an_atlas_that_runs_past_its_limit_stops_there_in_bounded_memory(tmp_pat
     are in the critical curves, which the estimate does not see): it stops at its limit of 40 s, one line,
     nothing written, under 1 GB resident (it held 7.4 GB: the obstacle criterion's batches are now
     sized by their measured memory)."""
-    import resource
+    import subprocess
+    import sys
+    import tempfile
     import time
+    from pathlib import Path
 
-    from tests.conftest import run_xjac
+    from tests.conftest import SCRIPT
 
     plot = tmp_path / "atlas.png"
-    started = time.monotonic()
-    done = run_xjac(
-        "atlas",
-        str(TASKS / "avoid_class2.yaml"),
-        "--grid",
-        "10",
-        "--max-seconds",
-        "40",
-        "--plot",
-        str(plot),
-        timeout=180,
+    # the atlas's own peak memory: RUSAGE_CHILDREN of this worker counts every child it ever ran
+    # (a CI run failed at 1,009 MB from another test's child), so a one-child wrapper measures it
+    measure = (
+        "import resource, subprocess, sys; done = subprocess.run(sys.argv[2:]); "
+        "open(sys.argv[1], 'w').write(str(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)); "
+        "sys.exit(done.returncode)"
     )
-    took = time.monotonic() - started
+    with tempfile.TemporaryDirectory() as aside:
+        peak_file = Path(aside) / "maxrss"
+        started = time.monotonic()
+        done = subprocess.run(
+            [sys.executable, "-c", measure, str(peak_file), SCRIPT, "atlas", str(TASKS / "avoid_class2.yaml"),
+             "--grid", "10", "--max-seconds", "40", "--plot", str(plot)],
+            capture_output=True, text=True, timeout=180,
+        )  # fmt: skip
+        took = time.monotonic() - started
+        peak_kb = int(peak_file.read_text())
     assert done.returncode == 4, done.stderr
     [line] = done.stderr.strip().splitlines()
     # Which of the two documented refusals comes depends on the machine's speed (at load 9-12 the
@@ -439,7 +446,7 @@ def test_an_atlas_that_runs_past_its_limit_stops_there_in_bounded_memory(tmp_pat
         assert line.startswith("(command line):1:1: --max-seconds: the atlas ran past its limit of 40 s (")
         assert 40 <= took < 40 + 60  # the limit, start-up and one batch, on a busy machine
     assert not plot.exists() and list(tmp_path.iterdir()) == []
-    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 1_000_000  # KB
+    assert peak_kb < 1_000_000  # KB, the atlas process alone
 
 
 THREE_BAR_ATLAS = """name: atlas_case
