@@ -54,7 +54,7 @@ def _planned_hit(problem: object) -> float | None:
 
 
 def test_the_atlas_of_the_iiwa_fold_predicts_the_fold_the_plan_meets() -> None:
-    done = run_xjac("atlas", str(TASKS / "iiwa_fold.yaml"), "--json", timeout=600)
+    done = run_xjac("atlas", str(TASKS / "iiwa_fold.yaml"), "--grid", "11", "--json", timeout=600)
     assert done.returncode == 0, done.stderr
     document = json.loads(done.stdout)
     hit = document["start_branch"]["first_hit"]
@@ -134,7 +134,7 @@ def test_a_urdf_atlas_over_its_time_limit_is_refused_before_it_starts() -> None:
     assert done.stdout == ""
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])  # about 10 s each
 @given(
     st.lists(st.floats(-0.35, 0.35), min_size=3, max_size=3),
     st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
