@@ -244,6 +244,12 @@ def test_compiled_and_numpy_plan_the_clearance_and_tool_axis_tasks_alike(task: s
     them stopping at its wrist singularity): the compiled kernel gives numpy's plan."""
     problem = xjac.load_task(TASKS / task)
     assert isinstance(backend_for(problem.chain, problem.constraint, "compiled", 1), Compiled)
+    _both_ways(problem)
+
+
+def _both_ways(problem: xjac.Problem) -> tuple[xjac.Run, xjac.Run]:
+    """The problem planned with the compiled kernel and with numpy: the same plan, sample by sample
+    (status, events and their times, violations, joints and |G|)."""
     a, b = (xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy"))
     assert a.status == b.status and a.samples == b.samples
     assert [type(e).__name__ for e in a.events] == [type(e).__name__ for e in b.events]
@@ -251,6 +257,7 @@ def test_compiled_and_numpy_plan_the_clearance_and_tool_axis_tasks_alike(task: s
     assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
     assert np.max(np.abs(a.theta - b.theta)) < 1e-9
     assert np.max(np.abs(a.residual - b.residual)) < 1e-9
+    return a, b
 
 
 PANDA_CONSTRAINTS = {
@@ -298,13 +305,7 @@ def test_compiled_and_numpy_plan_a_position_task_with_four_spare_freedoms_alike(
     assert problem.chain.redundancy == 4
     if not isinstance(backend_for(problem.chain, problem.constraint, "compiled", 1), Compiled):
         pytest.skip(f"{task}: its constraint is not one the compiled kernel knows")
-    a, b = (xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("compiled", "numpy"))
-    assert a.status == b.status and a.samples == b.samples
-    assert [type(e).__name__ for e in a.events] == [type(e).__name__ for e in b.events]
-    assert all(abs(x.time - y.time) < 1e-7 for x, y in zip(a.events, b.events, strict=True))
-    assert [v.kind for v in a.violations] == [v.kind for v in b.violations]
-    assert np.max(np.abs(a.theta - b.theta)) < 1e-9
-    assert np.max(np.abs(a.residual - b.residual)) < 1e-9
+    a, b = _both_ways(problem)
     assert np.max(np.abs(a.sigma_min_Je - b.sigma_min_Je)) < 1e-8
 
 

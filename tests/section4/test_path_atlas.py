@@ -81,6 +81,16 @@ def test_the_atlas_of_the_panda_wrist_predicts_its_kinematic_singularity() -> No
     assert "kinematic singularity at t = 1.7729" in done.stderr
 
 
+def test_the_atlas_of_a_six_joint_tool_axis_task_predicts_its_fold() -> None:
+    """example-robot-data's UR5 holding tool0's y axis (m = 5, one spare freedom: the spin)."""
+    done = run_xjac("atlas", str(TASKS / "ur5_fold.yaml"), "--grid", "10", "--json", timeout=600)
+    assert done.returncode == 0, done.stderr
+    hit = json.loads(done.stdout)["start_branch"]["first_hit"]
+    planned = _planned_hit(load_task(TASKS / "ur5_fold.yaml").problem)
+    assert hit is not None and hit["kind"] == "fold" and planned is not None
+    assert abs(hit["time"] - planned) < 1e-4
+
+
 def test_the_counted_configurations_are_on_the_path_by_pinocchio() -> None:
     problem = load_task(TASKS / "iiwa_fold.yaml").problem
     start, _ = solve_start(problem)

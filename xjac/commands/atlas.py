@@ -21,12 +21,22 @@ from xjac.reporting.atlas_report import atlas_estimate, atlas_report, default_gr
 from xjac.reporting.path_atlas_plot import write_path_atlas_plot
 from xjac.resolve.start import solve_start
 from xjac.section4.budget import spending
-from xjac.section4.path_atlas import GRID, MAX_GRID, SUBSTEPS, AtlasTask, PathAtlas, path_atlas
+from xjac.section4.path_atlas import GRID, MAX_GRID, SUBSTEPS, AtlasTask, PathAtlas, path_atlas, warm
 from xjac.section4.self_motion import SEED_COUNT
 from xjac.singularities.measures import measures
 from xjac.task.entry import load_task
 
 MAX_SECONDS = 120.0  # the default --max-seconds
+
+
+def _within(estimate: float, how: str, max_seconds: float) -> None:
+    """Refuse an atlas whose measured estimate is over its limit, before it starts."""
+    if estimate > max_seconds:
+        raise option_error(
+            "--max-seconds",
+            f"the atlas would take about {estimate:.0f} s ({how}, measured): more than its limit of "
+            f"{max_seconds:g} s; lower --grid or raise --max-seconds",
+        )
 
 
 def atlas_of_task(
@@ -52,12 +62,7 @@ def atlas_of_task(
         return _along_path(task, problem, name, grid, plot, max_seconds, started, advance)
     grid = grid or default_grid(problem)
     estimate, points, per_point = atlas_estimate(problem, name, grid)
-    if estimate > max_seconds:
-        raise option_error(
-            "--max-seconds",
-            f"the atlas would take about {estimate:.0f} s ({points} points at {per_point * 1e3:.3g} ms each, "
-            f"measured): more than its limit of {max_seconds:g} s; lower --grid or raise --max-seconds",
-        )
+    _within(estimate, f"{points} points at {per_point * 1e3:.3g} ms each", max_seconds)
     with spending(max_seconds, started, advance):
         report = atlas_report(problem, str(task), name, grid)
     if plot is not None:
@@ -94,16 +99,13 @@ def _along_path(
     task_of = AtlasTask(
         chain, dict(problem.constraints), problem.path, problem.joint_limits, problem.settings.tolerance
     )
+    warm(task_of, name)  # a first compile is not an atlas's cost
     first = time.monotonic()
     path_atlas(task_of, name, start, 1)  # the first time alone: what one time costs here
     per_time = time.monotonic() - first
-    estimate = per_time * times + (time.monotonic() - started)
-    if estimate > max_seconds:
-        raise option_error(
-            "--max-seconds",
-            f"the atlas would take about {estimate:.0f} s ({times} path times at {per_time:.3g} s each, measured): "
-            f"more than its limit of {max_seconds:g} s; lower --grid or raise --max-seconds",
-        )
+    _within(
+        per_time * times + (time.monotonic() - started), f"{times} path times at {per_time:.3g} s each", max_seconds
+    )
     with spending(max_seconds, started, advance):
         atlas = path_atlas(task_of, name, start, times)  # progress: spend() inside
     constraint = problem.constraints[name]

@@ -109,55 +109,75 @@ def _measured(constraint: Constraint, chain: SpatialChain, theta: FloatArray) ->
     return float(found["det_Je"][0]), float(found["sigma_min_J"][0]), float(found["sigma_min_Je"][0])
 
 
-def _step(
-    problem: AtlasTask, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float
-) -> FloatArray | None:
-    """The start's branch at time t from its configuration theta at an earlier time: Newton on
-    [f - x(t); G] = 0 from theta, accepted where it converges within MATCH of theta with det J_e of
-    the same sign; None where it does not (the hit lies before t)."""
-    chain = problem.chain
-    found, error = project(chain, constraint, _target(problem, t), theta[None], tolerance)
-    moved = found[0]
-    if not float(error[0]) <= tolerance or float(np.max(np.abs(moved - theta))) > MATCH:
-        return None
-    det = _measured(constraint, chain, moved)[0]
-    return moved if det * sign > 0 else None
+@dataclass(frozen=True, eq=False)
+class _Branch:
+    """The start's branch of `constraint`: its det J_e sign, followed by Newton between times."""
 
+    problem: AtlasTask
+    constraint: Constraint
+    sign: float
+    tolerance: float
 
-def _walk(
-    problem: AtlasTask,
-    constraint: Constraint,
-    theta: FloatArray,
-    sign: float,
-    low: float,
-    high: float,
-    tolerance: float,
-) -> FloatArray | None:
-    """The branch from `low` (at theta) to `high`: one step, else WALK shorter ones (near a fold
-    J_e is nearly singular, and one Newton step from the last configuration can overshoot onto the
-    twin branch, whose det J_e has the other sign)."""
-    moved = _step(problem, constraint, theta, sign, high, tolerance)
-    if moved is not None:
-        return moved
-    for t in np.linspace(low, high, WALK + 1)[1:]:
-        found = _step(problem, constraint, theta, sign, float(t), tolerance)
-        if found is None:
+    def _near(self, theta: FloatArray, t: float) -> tuple[FloatArray, float] | None:
+        """Newton on [f - x(t); G] = 0 from theta: the configuration and its det J_e where it
+        converges within MATCH of theta, else None."""
+        chain = self.problem.chain
+        found, error = project(chain, self.constraint, _target(self.problem, t), theta[None], self.tolerance)
+        moved = found[0]
+        if not float(error[0]) <= self.tolerance or float(np.max(np.abs(moved - theta))) > MATCH:
             return None
-        theta = found
-    return theta
+        return moved, _measured(self.constraint, chain, moved)[0]
+
+    def step(self, theta: FloatArray, t: float) -> FloatArray | None:
+        """The branch at time t from its configuration theta at an earlier time: accepted with
+        det J_e of the same sign; None where not (the hit lies before t)."""
+        near = self._near(theta, t)
+        return near[0] if near is not None and near[1] * self.sign > 0 else None
+
+    def walk(self, theta: FloatArray, low: float, high: float) -> FloatArray | None:
+        """The branch from `low` (at theta) to `high`: one step, else WALK shorter ones (near a fold
+        J_e is nearly singular, and one Newton step from the last configuration can overshoot onto
+        the twin branch, whose det J_e has the other sign)."""
+        moved = self.step(theta, high)
+        if moved is not None:
+            return moved
+        for t in np.linspace(low, high, WALK + 1)[1:]:
+            found = self.step(theta, float(t))
+            if found is None:
+                return None
+            theta = found
+        return theta
+
+    def kind(self, theta: FloatArray, t: float) -> str:
+        """A crossing where a preimage with the other sign of det J_e lies within MATCH just past
+        the hit, else a fold (the branch ends there with its twin)."""
+        near = self._near(theta, t)
+        return "crossing" if near is not None and near[1] * self.sign < 0 else "fold"
+
+    def refine(self, theta: FloatArray, low: float, high: float) -> Hit | tuple[FloatArray, float]:
+        """Bisection on the time between the branch's last accepted time `low` (at theta) and the
+        failed one `high`, to REFINE; then `high` once more from there: the Hit where that fails
+        too, else (the branch at high, high): the first step failed only for its length."""
+        while high - low > REFINE:
+            middle = 0.5 * (low + high)
+            moved = self.walk(theta, low, middle)
+            if moved is None:
+                high = middle
+            else:
+                theta, low = moved, middle
+        last = self.walk(theta, low, high)
+        if last is not None:
+            return last, high
+        _, sigma_J, sigma_Je = _measured(self.constraint, self.problem.chain, theta)
+        kind = "kinematic" if sigma_J < KINEMATIC * self.problem.threshold else self.kind(theta, high)
+        return Hit(low, high, kind, theta, sigma_J, sigma_Je)
 
 
-def _kind(
-    problem: AtlasTask, constraint: Constraint, theta: FloatArray, sign: float, t: float, tolerance: float
-) -> str:
-    """A crossing where a preimage with the other sign of det J_e lies within MATCH just past the
-    hit, else a fold (the branch ends there with its twin)."""
+def warm(problem: AtlasTask, name: str) -> None:
+    """Build (on a fresh machine: compile, a minute or two once) the system the tracer asks, so
+    that timing one path time measures the atlas and not the compile."""
     chain = problem.chain
-    found, error = project(chain, constraint, _target(problem, t), theta[None], tolerance)
-    if float(error[0]) <= tolerance and float(np.max(np.abs(found[0] - theta))) <= MATCH:
-        if _measured(constraint, chain, found[0])[0] * sign < 0:
-            return "crossing"
-    return "fold"
+    _local(chain, problem.constraints[name], _target(problem, 0.0))(np.zeros(chain.n))
 
 
 def _backend(chain: SpatialChain, constraint: Constraint) -> Backend:
@@ -232,7 +252,7 @@ def path_atlas(
     tolerance = problem.tolerance * 1e-1 * chain.reach
     times = np.linspace(0.0, problem.path.duration, grid)
     theta = np.asarray(start, dtype=float)
-    sign = float(np.sign(_measured(constraint, chain, theta)[0])) or 1.0
+    branch = _Branch(problem, constraint, float(np.sign(_measured(constraint, chain, theta)[0])) or 1.0, tolerance)
     counts: list[Count] = []
     track = [theta]
     lowest = (_measured(constraint, chain, theta)[1], 0.0)
@@ -245,11 +265,11 @@ def path_atlas(
             t0 = float(times[i - 1])
             for s in np.linspace(t0, float(t), SUBSTEPS + 1)[1:]:
                 while t0 < float(s):  # one step, or a refinement that finds the hit or resumes nearer s
-                    moved = _step(problem, constraint, theta, sign, float(s), tolerance)
+                    moved = branch.step(theta, float(s))
                     if moved is not None:
                         theta, t0 = moved, float(s)
                         break
-                    found = _refine(problem, constraint, theta, sign, t0, float(s), tolerance)
+                    found = branch.refine(theta, t0, float(s))
                     if isinstance(found, Hit):
                         hit = found
                         break
@@ -266,35 +286,3 @@ def path_atlas(
         count = _count(problem, constraint, float(t), guesses, tolerance)
         counts.append(_with(count, problem, constraint, theta) if hit is None else count)
     return PathAtlas(name, tuple(counts), np.array(track), hit, lowest)
-
-
-def _refine(
-    problem: AtlasTask,
-    constraint: Constraint,
-    theta: FloatArray,
-    sign: float,
-    low: float,
-    high: float,
-    tolerance: float,
-) -> Hit | tuple[FloatArray, float]:
-    """Bisection on the time between the branch's last accepted time `low` (at theta) and the
-    failed one `high`, to REFINE; then `high` once more from there: the Hit where that fails too,
-    else (the branch at high, high): the first step failed only for its length."""
-    chain = problem.chain
-    while high - low > REFINE:
-        middle = 0.5 * (low + high)
-        moved = _walk(problem, constraint, theta, sign, low, middle, tolerance)
-        if moved is None:
-            high = middle
-        else:
-            theta, low = moved, middle
-    last = _walk(problem, constraint, theta, sign, low, high, tolerance)
-    if last is not None:
-        return last, high
-    _, sigma_J, sigma_Je = _measured(constraint, chain, theta)
-    kind = (
-        "kinematic"
-        if sigma_J < KINEMATIC * problem.threshold
-        else _kind(problem, constraint, theta, sign, high, tolerance)
-    )
-    return Hit(low, high, kind, theta, sigma_J, sigma_Je)
