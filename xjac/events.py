@@ -168,7 +168,7 @@ class StartSolved(Event):
     KIND: ClassVar[str] = "start_solved"
 
 
-Transition = Literal["direct", "meeting", "transition", "refused"]
+Transition = Literal["direct", "meeting", "transition", "refused", "hold", "release"]
 
 
 @dataclass(frozen=True)

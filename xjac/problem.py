@@ -13,10 +13,13 @@ from xjac.kinematics.model import ChainModel
 from xjac.obstacles.disks import Obstacles
 from xjac.paths import LAP_CLOSURE, TipPath, sample_count
 from xjac.redundancy.constraints import Constraint
+from xjac.redundancy.holds import Hold, holds_for
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
 METHODS: tuple[str, ...] = get_args(Method)
 OnEvent = Literal["stop", "continue"]  # what the plan does at a singularity, collision, joint limit
+#: at a joint limit the plan may also hold the joint inside it (resolve/hold.py)
+OnLimit = Literal["stop", "continue", "hold"]
 SwitchPolicy = Literal["wait", "transition", "refuse"]
 #: auto: the compiled kernel (numba, the `fast` extra) where it repays loading it (about 0.6 s a
 #: process): from compiled.AUTO_SAMPLES samples on a planar chain, from AUTO_SPATIAL_HEAVY (a
@@ -43,7 +46,8 @@ class Settings:
     damping: float = 0.05  # lambda of damped least squares
     passage_speed: float = 2.0  # [rad/s] of the self-motion while passing a fold (continue)
     on_collision: OnEvent = "continue"
-    on_joint_limit: OnEvent = "continue"
+    on_joint_limit: OnLimit = "continue"
+    hold_margin: float = 0.02  # [rad, or m for a prismatic joint] how far inside its limit `hold` holds a joint
     switch_policy: SwitchPolicy = "wait"
     transition_duration: float = 0.5  # [s]
     tip_feedback: float = 0.0  # [1/s] closed-loop gain on the tip error (other methods only)
@@ -52,8 +56,11 @@ class Settings:
     kernel: KernelChoice = "auto"  # the per-sample numerics: compiled (numba) or batched numpy
 
     def __post_init__(self) -> None:
-        for name in ("on_singularity", "on_collision", "on_joint_limit"):
+        for name in ("on_singularity", "on_collision"):
             _one_of(f"settings.{name}", getattr(self, name), get_args(OnEvent))
+        _one_of("settings.on_joint_limit", self.on_joint_limit, get_args(OnLimit))
+        if not (0.0 <= self.hold_margin < np.inf):
+            raise ModelError(f"settings.hold_margin: must be finite and >= 0, got {self.hold_margin}")
         _one_of("settings.switch_policy", self.switch_policy, POLICIES)
         _one_of("settings.kernel", self.kernel, get_args(KernelChoice))
         if not (0.0 <= self.clearance_margin < np.inf):
@@ -140,7 +147,12 @@ class Timing:
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    """Everything `plan` needs: chain, tip path, named constraints, method and settings."""
+    """Everything `plan` needs: chain, tip path, named constraints, method and settings.
+
+    With settings.on_joint_limit: hold, `constraints` also holds every hold the plan may switch
+    to (redundancy/holds.py), added here so that every reader of a plan's constraint names (the
+    planner, its checks, `analyze` from a log) finds them; `holds` says what each one holds.
+    """
 
     name: str
     chain: ChainModel
@@ -154,6 +166,7 @@ class Problem:
     switching: tuple[SwitchRule, ...] = ()
     joint_limits: FloatArray | None = None  # (n, 2) [rad]: low, high per joint
     timing: Timing | None = None  # joint speed and acceleration limits (resolve/timing.py)
+    holds: dict[str, Hold] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.active not in self.constraints:
@@ -168,6 +181,12 @@ class Problem:
             )
         if self.path.m != self.chain.m:
             raise ModelError(f"path: a {self.path.m}-dimensional task for a chain whose task has {self.chain.m} rows")
+        if self.settings.on_joint_limit == "hold" and self.method == "extended_jacobian":
+            # the other methods follow no constraint to switch: for them `hold` is `continue`
+            needed = (self.active, *(rule.target for rule in self.switching))
+            found = holds_for(self.chain, self.constraints, self.joint_limits, self.settings.hold_margin, needed)
+            object.__setattr__(self, "constraints", {**self.constraints, **{k: c for k, (_, c) in found.items()}})
+            object.__setattr__(self, "holds", {k: hold for k, (hold, _) in found.items()})
 
     @property
     def constraint(self) -> Constraint:

@@ -94,3 +94,36 @@ def test_extremum_tells_maximum_from_minimum() -> None:
     theta = np.array([-0.766301, 1.01128, 1.01128])
     assert Optimal(Sin2()).extremum(Kinematics(UNIT3, theta)) == "maximum"
     assert Optimal(Sin2(), "minimize").extremum(Kinematics(UNIT3, theta)) == "maximum"
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(2, len(CHAINS) - 1), st.data())
+def test_optimal_held_rows_are_the_reduced_chains_frozen_frame_derivative(k: int, data: st.DataObject) -> None:
+    # With joint j held, OptimalHeld is Optimal on the chain without joint j: its row is the
+    # derivative of W^T P_r(theta) grad_r g with W = N_r(theta0) held fixed (exact for one row),
+    # every column kept (theta_j moves the reduced Jacobian too).
+    from xjac.kinematics.nullspace import null_basis
+    from xjac.redundancy.constraints import OptimalHeld
+
+    chain = CHAINS[k]
+    criterion = Manipulability()
+    joint = data.draw(st.integers(1, chain.n))
+    keep = [i for i in range(chain.n) if i != joint - 1]
+    held = OptimalHeld(criterion, "maximize", joint)
+    assert held.size(chain) == chain.n - 3
+    for theta0 in regular(chain, data.draw(configurations(chain.n, 3))):
+        J0 = Kinematics(chain, theta0).J[:, keep]
+        if np.linalg.svd(J0, compute_uv=False)[-1] < 1e-3:
+            continue
+        W = null_basis(J0)
+
+        def frozen(t: np.ndarray) -> np.ndarray:
+            k_t = Kinematics(chain, t)
+            return W.T @ null_projector(k_t.J[:, keep]) @ criterion.gradient(k_t)[keep]
+
+        kin = Kinematics(chain, theta0)
+        np.testing.assert_allclose(held.jacobian(kin), central_difference(frozen, theta0), atol=1e-6)
+        np.testing.assert_allclose(held.value(kin), frozen(theta0), atol=1e-12)
+        if held.size(chain) == 1:  # one row: the exact derivative of G itself
+            numeric = central_difference(lambda t: held.value(Kinematics(chain, t)), theta0)
+            np.testing.assert_allclose(held.jacobian(kin), numeric, atol=1e-6)

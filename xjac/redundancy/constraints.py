@@ -17,6 +17,7 @@ from xjac.arrays import FloatArray, axis_sum
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import ChainModel
+from xjac.kinematics.nullspace import null_basis
 from xjac.redundancy.criteria import Criterion
 
 Goal = Literal["maximize", "minimize"]
@@ -101,6 +102,53 @@ class Optimal:
     def extremum(self, kin: Kinematics) -> str:
         """'maximum', 'minimum' or 'saddle' of g along the self-motion at one configuration."""
         return self.extrema(Kinematics(kin.chain, kin.theta.reshape(1, -1)))[0]
+
+
+@dataclass(frozen=True)
+class OptimalHeld:
+    """G = N_r^T grad_r g = 0: Optimal over the other joints while joint k is held (k 1-based).
+
+    With joint k held (settings.on_joint_limit: hold, resolve/hold.py) the self-motions left are
+    those of the chain without joint k: N_r is the oriented null basis of J with column k removed
+    and grad_r g the gradient without its k-th entry, so the row count is one less than the
+    chain's redundancy. Its row is N_r^T (Hess g - sum_b q_b Hess f_b) with the Hessians' row k
+    removed (every column kept: theta_k moves J_r too), q = (J_r J_r^T)^-1 J_r grad_r g: Optimal's
+    formula on the reduced chain, exact where N_r is one vector, else with N_r's frame held fixed.
+    Stacked under JointHeld(k, value) it makes a square system with the chain's redundancy.
+    """
+
+    criterion: Criterion
+    goal: Goal
+    joint: int
+
+    def size(self, chain: ChainModel) -> int:
+        if not 1 <= self.joint <= chain.n:
+            raise ModelError(f"hold: joint {self.joint} outside 1..{chain.n}")
+        return chain.redundancy - 1
+
+    def _keep(self, kin: Kinematics) -> list[int]:
+        return [k for k in range(kin.chain.n) if k != self.joint - 1]
+
+    def _reduced(self, kin: Kinematics) -> tuple[FloatArray, FloatArray]:
+        keep = self._keep(kin)
+        J = kin.J[..., :, keep]
+        return J, null_basis(J)
+
+    def value(self, kin: Kinematics) -> FloatArray:
+        _, N = self._reduced(kin)
+        grad = self.criterion.gradient(kin)[..., self._keep(kin)]
+        return (grad[..., None, :] @ N)[..., 0, :]
+
+    def jacobian(self, kin: Kinematics) -> FloatArray:
+        keep = self._keep(kin)
+        J, N = self._reduced(kin)
+        grad = self.criterion.gradient(kin)
+        q = np.linalg.solve(J @ np.swapaxes(J, -1, -2), (J @ grad[..., keep, None]))[..., 0]  # (..., m)
+        lagrangian = self.criterion.hessian(kin)
+        H = kin.H
+        for a in range(kin.chain.m):
+            lagrangian = lagrangian - q[..., a, None, None] * H[..., a, :, :]
+        return np.swapaxes(N, -1, -2) @ lagrangian[..., keep, :]
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from xjac.recording.reader import RecordedLog, parse_json
 from xjac.redundancy.constraints import residual
 from xjac.reporting.cyclicity import cyclicity, cyclicity_line
 from xjac.reporting.report import SCHEMA_VERSION, Least, as_document, clearance_report, switch_entry, verdict_entries
+from xjac.resolve.between import SWITCH_POINTS
 from xjac.resolve.timing import timing_violations
 from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
@@ -235,7 +236,8 @@ def _singularities(log: RecordedLog, n: int, m_task: int = 2) -> list[dict[str, 
 
 
 def logged_events(log: RecordedLog) -> list[Event]:
-    """The events that excuse |G| (passages, transitions) as the log recorded them, validated and typed."""
+    """The events the verdict reads (passages and transitions excuse |G|; switches taken at a
+    configuration split their sample interval) as the log recorded them, validated and typed."""
     out: list[Event] = []
     for m in log.messages.get("/xjac/events", []):
         detail = m.get("detail")
@@ -252,7 +254,22 @@ def logged_events(log: RecordedLog) -> list[Event]:
             duration = finite_vector([data.get("duration")], 1)
             if duration is not None:
                 out.append(_transition_switch(time[0], message, data, duration[0]))
+        elif m.get("kind") == "switch" and data.get("transition") in SWITCH_POINTS:
+            found = _point_switch(time[0], message, data)
+            if found is not None:
+                out.append(found)
     return out
+
+
+def _point_switch(time: float, message: str, data: dict[str, Any]) -> Switch | None:
+    """A logged switch taken at one configuration: its time, target and joints split the sample
+    interval it lies in, for the checks between samples (resolve/between.py)."""
+    joints = data.get("joints")
+    found = finite_vector(joints, len(joints)) if isinstance(joints, list) and joints else None
+    source, target = data.get("from"), data.get("to")
+    if found is None or not isinstance(source, str) or not isinstance(target, str):
+        return None
+    return Switch(time, message, source, target, (), tuple(found), 0.0, 0.0, data["transition"])
 
 
 def _transition_switch(time: float, message: str, data: dict[str, Any], duration: float) -> Switch:

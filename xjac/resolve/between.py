@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Violation
+from xjac.events import Event, Switch, Violation
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import clearances, least_clearances
@@ -205,12 +205,50 @@ def _between(
     return found
 
 
+def with_switches(
+    t: FloatArray, theta: FloatArray, labels: np.ndarray, order: Sequence[str], events: Sequence[Event]
+) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """The samples with every switch taken between two of them inserted where it was taken: such an
+    interval is two arcs, each on its own constraint, and a middle found on the other one's branch
+    would not be the plan's (a hold's interval once showed a joint 0.18 rad past its limit)."""
+    points = [
+        e
+        for e in events
+        if isinstance(e, Switch)
+        and e.transition in SWITCH_POINTS
+        and len(e.joints) == theta.shape[-1]
+        and e.target in order
+    ]
+    if not points or t.size < 2:
+        return t, theta, labels
+    for event in sorted(points, key=lambda e: e.time):
+        k = int(np.searchsorted(t, event.time))
+        if not (0 < k < t.size) or min(event.time - t[k - 1], t[k] - event.time) <= 1e-12:
+            continue
+        t = np.insert(t, k, event.time)
+        theta = np.insert(theta, k, np.asarray(event.joints, dtype=float), axis=0)
+        labels = np.insert(labels, k, list(order).index(event.target))
+    return t, theta, labels
+
+
+#: the switches whose configuration lies on both constraints' branches (a transition's does not)
+SWITCH_POINTS = ("direct", "meeting", "hold", "release")
+
+
 def between_violations(
-    problem: Problem, method: str, t: FloatArray, theta: FloatArray, labels: np.ndarray, order: Sequence[str]
+    problem: Problem,
+    method: str,
+    t: FloatArray,
+    theta: FloatArray,
+    labels: np.ndarray,
+    order: Sequence[str],
+    events: Sequence[Event] = (),
 ) -> list[Violation]:
-    """Collisions and joint-limit breaches between samples (none of them seen at a sample)."""
+    """Collisions and joint-limit breaches between samples (none of them seen at a sample); the
+    switches among `events` split the intervals they were taken in (with_switches)."""
     if t.size < 2 or (not problem.obstacles and problem.joint_limits is None):
         return []
+    t, theta, labels = with_switches(t, theta, labels, order, events)
     constraints = [problem.constraints[order[int(code)]] for code in labels]
     path = tip_length(problem, t[:-1], t[1:])  # measured once for every requirement
     out = []

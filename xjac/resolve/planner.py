@@ -110,7 +110,7 @@ def _follow(problem: Problem, theta0: FloatArray, t: FloatArray) -> tuple[Piece,
     """The samples of the chosen method (and the constraint name of each, when switching)."""
     if problem.method != "extended_jacobian":
         return integrate(problem, theta0, t), None
-    if problem.switching:
+    if problem.switching or problem.holds:
         return plan_with_switching(problem, theta0, t)
     return follow_extended(problem, theta0, t), None
 

@@ -21,7 +21,8 @@ from xjac.section4.sheets import Continuum, preimages
 
 
 def choose(problem: Problem, candidates: FloatArray, guess: FloatArray | None) -> FloatArray:
-    """Pick one solution: nearest the guess; else the best criterion on the goal's extremum."""
+    """Pick one solution: nearest the guess; else the best criterion on the goal's extremum, a
+    solution inside the joint limits before any outside them."""
     if guess is not None:
         return candidates[np.argmin(np.linalg.norm(wrap(candidates - guess), axis=-1))]
     constraint = problem.constraint
@@ -35,8 +36,16 @@ def choose(problem: Problem, candidates: FloatArray, guess: FloatArray | None) -
         kinds = constraint.extrema(kin)
         score = np.where(np.array(kinds) == wanted, 0.0, 1.0) * 1e6
         score = score + (-value if constraint.goal == "maximize" else value)
-        return _first_of_best(candidates, score)
-    return _first_of_best(candidates, np.linalg.norm(candidates, axis=-1))
+        return _first_of_best(candidates, score + _outside(problem, candidates))
+    return _first_of_best(candidates, np.linalg.norm(candidates, axis=-1) + _outside(problem, candidates))
+
+
+def _outside(problem: Problem, candidates: FloatArray) -> FloatArray:
+    """1e9 for a candidate outside the joint limits: a start inside them wins wherever there is one."""
+    if problem.joint_limits is None:
+        return np.zeros(len(candidates))
+    low, high = problem.joint_limits[:, 0], problem.joint_limits[:, 1]
+    return np.where(np.any((candidates < low) | (candidates > high), axis=-1), 1e9, 0.0)
 
 
 def _first_of_best(candidates: FloatArray, score: FloatArray) -> FloatArray:

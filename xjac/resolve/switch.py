@@ -8,7 +8,8 @@ own function below:
     the from-branch): both constraints hold there, so the joints are continuous;
   - `transition`: over settings.transition_duration the constraint is blended (transition.py);
   - `refuse`: not taken, with the reason.
-Every switch, refused or taken, is an event with both residuals.
+Every switch, refused or taken, is an event with both residuals. With settings.on_joint_limit:
+hold the same loop also takes and releases holds of joints at their limits (hold.py).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from xjac.problem import Problem, SwitchRule
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.scale import cached_row_scale
 from xjac.resolve.follow import follow_extended
+from xjac.resolve.hold import MAX_HOLDS, HoldSwitch, describe, first_hold, first_release
 from xjac.resolve.piece import Piece
 from xjac.resolve.sampling import bisect_in_time
 from xjac.resolve.transition import transition
@@ -57,6 +59,8 @@ class Progress:
     t_start: float = 0.0
     states: dict[int, bool] = field(default_factory=dict)
     done: bool = False
+    holds: int = 0  # holds taken (hold.py)
+    capped: bool = False  # MAX_HOLDS reached, said once
 
     def keep(self, piece: Piece, count: int, name: str) -> None:
         self.whole.extend(piece)
@@ -88,7 +92,9 @@ def switch_event(
 
 
 def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> tuple[Piece, list[str]]:
-    """Plan along the path, switching constraints as the rules say. Returns samples and names."""
+    """Plan along the path, switching constraints as the rules say (and, with
+    settings.on_joint_limit: hold, holding joints inside their limits: hold.py). Returns samples
+    and each sample's constraint name."""
     progress = Progress(theta, problem.active)
     while progress.k < t.size and not progress.done:
         piece = follow_extended(
@@ -98,6 +104,10 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
         times = t[progress.k : progress.k + len(thetas)]
         tips = Kinematics(problem.chain, thetas).tip if len(thetas) else np.zeros((0, problem.chain.m))
         fire = first_firing(problem, progress.active, times, tips, thetas, progress.states)
+        held = _next_hold(problem, progress, times, thetas)
+        if held is not None and (fire is None or held.keep <= fire[0]):
+            _hold(problem, progress, piece, held)
+            continue
         if fire is None:
             progress.keep(piece, len(thetas), progress.active)
             progress.whole.stopped = piece.stopped
@@ -109,6 +119,60 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
         policy = "direct" if residual <= problem.settings.tolerance else (rule.policy or problem.settings.switch_policy)
         POLICIES[policy](problem, progress, leg, t)
     return progress.whole, progress.names
+
+
+def _next_hold(problem: Problem, progress: Progress, times: FloatArray, thetas: FloatArray) -> HoldSwitch | None:
+    """The leg's first hold (on a task constraint) or release (on a hold), if any."""
+    if not problem.holds:
+        return None
+    start = (progress.t_start, progress.theta)
+    current = problem.holds.get(progress.active)
+    if current is not None:
+        return first_release(problem, current, start, times, thetas)
+    found = first_hold(problem, progress.active, start, times, thetas)
+    if found is not None and progress.holds >= MAX_HOLDS:
+        if not progress.capped:
+            progress.capped = True
+            message = (
+                f"switch {progress.active} -> {found.hold.name} at t = {found.time:.6f} s not taken: "
+                f"this plan has taken {MAX_HOLDS} holds, the most it takes"
+            )
+            progress.whole.events.append(_hold_event(problem, found, message, "refused", reason="too many holds"))
+        return None
+    return found
+
+
+def _hold(problem: Problem, progress: Progress, piece: Piece, switch: HoldSwitch) -> None:
+    """Take a hold or release it at (time, theta), where both constraints hold."""
+    progress.keep(piece.truncated(switch.keep, switch.time, False), switch.keep, progress.active)
+    how: Transition = "release" if switch.release else "hold"
+    progress.whole.events.append(_hold_event(problem, switch, describe(problem, switch), how))
+    progress.holds += not switch.release
+    target = switch.hold.source if switch.release else switch.hold.name
+    progress.states = {}
+    progress.theta, progress.t_start, progress.k, progress.active = (
+        switch.theta,
+        switch.time,
+        progress.k + switch.keep,
+        target,
+    )
+
+
+def _hold_event(problem: Problem, switch: HoldSwitch, message: str, how: Transition, **extra: object) -> Switch:
+    hold, chain = switch.hold, problem.chain
+    source, target = (hold.name, hold.source) if switch.release else (hold.source, hold.name)
+    return Switch(
+        switch.time,
+        message,
+        source,
+        target,
+        vector(Kinematics(chain, switch.theta).tip),
+        vector(switch.theta),
+        residual_of(problem.constraints[source], chain, switch.theta),
+        residual_of(problem.constraints[target], chain, switch.theta),
+        how,
+        **extra,  # type: ignore[arg-type]
+    )
 
 
 def _switch_at(

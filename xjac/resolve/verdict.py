@@ -135,7 +135,7 @@ def violations(
                 "joint_limit", outside[:, i] > 0.0, t, outside[:, i], joint_label(problem.chain, i + 1), 0.0
             )
             out.append(None if found is None else replace(found, joint=joint_name(problem.chain, i + 1)))
-    out += between_violations(problem, method, t, theta, labels, order)
+    out += between_violations(problem, method, t, theta, labels, order, events)
     return sorted((v for v in out if v is not None), key=lambda v: (v.first_time, v.kind, v.where))
 
 

@@ -19,6 +19,7 @@ from xjac.problem import (
     KernelChoice,
     Method,
     OnEvent,
+    OnLimit,
     SwitchPolicy,
     TimingMode,
 )
@@ -330,7 +331,8 @@ class Settings(Spec):
     on_singularity: OnEvent = DEFAULT.on_singularity
     singularity_threshold: Positive = DEFAULT.singularity_threshold
     on_collision: OnEvent = DEFAULT.on_collision
-    on_joint_limit: OnEvent = DEFAULT.on_joint_limit
+    on_joint_limit: OnLimit = DEFAULT.on_joint_limit
+    hold_margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] = DEFAULT.hold_margin
     switch_policy: SwitchPolicy = DEFAULT.switch_policy
     transition_duration: Positive = DEFAULT.transition_duration
     gain: Positive = DEFAULT.gain

@@ -1,0 +1,243 @@
+"""settings.on_joint_limit: hold (issue 38): joints held inside their limits by Section 4's switching.
+
+The shipped tasks through the installed console script (planar three-bar and Panda: exit 3 with
+`continue`, exit 0 with `hold`, and `analyze` of the log agreeing); Pinocchio puts every Panda
+sample at its path pose with every joint inside the URDF's limits; at every hold and release both
+constraints hold (so the joints are continuous), the held joint sits at its value on every held
+sample, and where more than one freedom is spare the others keep optimizing (the reduced
+gradient, by central differences and an SVD null space written here, vanishes); random planar
+chains and lines (hypothesis) never put a sample outside the limits without saying so; hostile
+settings are one line, exit 4.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from scipy.linalg import null_space
+
+import xjac
+from tests.conftest import TASKS, central_difference, run_xjac
+from xjac.errors import ModelError
+from xjac.events import Switch
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.chain import Chain
+from xjac.kinematics.spatial import rotation_matrix
+from xjac.paths import Line, PathSegment, TipPath
+from xjac.problem import Initial, Problem, Settings
+from xjac.redundancy.constraints import JointEquality, Optimal, Stack
+from xjac.redundancy.criteria import Manipulability, Sin2
+from xjac.redundancy.holds import holds_for
+from xjac.task.entry import load_task
+
+
+def _variant(tmp_path: Path, task: str, **changes: object) -> Path:
+    """The shipped task with its settings changed, written beside its URDF's absolute path."""
+    data = yaml.safe_load((TASKS / task).read_text())
+    data["settings"] = {**data.get("settings", {}), **changes}
+    if "urdf" in data["mechanism"]:
+        data["mechanism"]["urdf"] = str((TASKS / data["mechanism"]["urdf"]).resolve())
+    path = tmp_path / task
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _switches(run: xjac.Run) -> list[Switch]:
+    return [e for e in run.events if isinstance(e, Switch)]
+
+
+def _check_holds(problem: Problem, run: xjac.Run) -> int:
+    """Every hold and release is taken where both constraints hold, the held joint sits at its
+    value on its samples, and the joints do not jump at a switch. Returns the holds checked."""
+    names = run.constraint_names
+    steps = np.max(np.abs(np.diff(run.theta, axis=0)), axis=1)
+    count = 0
+    for switch in _switches(run):
+        assert switch.transition in ("hold", "release"), switch.message
+        assert switch.residual_from <= problem.settings.tolerance and switch.residual_to <= problem.settings.tolerance
+        k = int(np.searchsorted(run.t, switch.time))
+        if 0 < k < run.t.size:  # the switch lies inside a sample interval: no jump across it
+            assert steps[k - 1] <= 3.0 * max(np.max(steps[max(0, k - 4) : k - 1], initial=0.0), 1e-6) + 1e-3
+        count += switch.transition == "hold"
+    for code, name in enumerate(names):
+        hold = problem.holds.get(name)
+        if hold is None:
+            continue
+        rows = run.constraint == code
+        np.testing.assert_allclose(run.theta[rows, hold.joint - 1], hold.value, atol=1e-9)
+    return count
+
+
+def test_the_planar_hold_keeps_joint_3_inside_where_continue_leaves_it(tmp_path: Path) -> None:
+    left = run_xjac(
+        "plan", str(_variant(tmp_path, "pick_and_place_hold.yaml", on_joint_limit="continue")), "-o", str(tmp_path / "a.mcap"), "--json"
+    )  # fmt: skip
+    assert left.returncode == 3, left.stderr
+    assert any(v["kind"] == "joint_limit" for v in json.loads(left.stdout)["violations"])
+    log = tmp_path / "held.mcap"
+    held = run_xjac("plan", str(TASKS / "pick_and_place_hold.yaml"), "-o", str(log), "--json")
+    assert held.returncode == 0, held.stderr
+    report = json.loads(held.stdout)
+    assert [s["transition"] for s in report["switches"]] == ["hold", "release", "hold", "release"]
+    assert report["violations"] == []
+    analyzed = run_xjac("analyze", str(log), "--json")
+    assert analyzed.returncode == 0, analyzed.stderr
+    assert json.loads(analyzed.stdout)["verdict"] == "ok"
+    problem = load_task(TASKS / "pick_and_place_hold.yaml").problem
+    run = xjac.plan(problem)
+    assert problem.joint_limits is not None
+    assert np.all(run.theta <= problem.joint_limits[:, 1]) and np.all(run.theta >= problem.joint_limits[:, 0])
+    assert _check_holds(problem, run) == 2
+
+
+def test_the_panda_hold_by_pinocchio(tmp_path: Path) -> None:
+    left = run_xjac(
+        "plan", str(_variant(tmp_path, "panda_hold.yaml", on_joint_limit="continue")), "-o", str(tmp_path / "a.mcap")
+    )
+    assert left.returncode == 3 and "joint 7 (panda_joint7) leaves its limits" in left.stderr
+    problem = load_task(TASKS / "panda_hold.yaml").problem
+    run = xjac.plan(problem)
+    assert run.acceptable and [s.transition for s in _switches(run)] == ["hold", "release"]
+    assert _check_holds(problem, run) == 1
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("panda_hand_tcp")
+    q = np.zeros(model.nq)
+    for theta, x in zip(run.theta, run.target, strict=True):
+        q[:7] = theta
+        pin.framesForwardKinematics(model, data, q)
+        goal = pin.SE3(rotation_matrix(x[3:]), x[:3])
+        assert np.max(np.abs(pin.log6(goal.actInv(data.oMf[frame])).vector)) < 1e-10
+        assert np.all(theta >= model.lowerPositionLimit[:7]) and np.all(theta <= model.upperPositionLimit[:7])
+    # released where the optimum holds again: G of manipulability is zero at the release's joints
+    release = _switches(run)[-1]
+    kin = Kinematics(problem.chain, np.array(release.joints)[None, :])
+    assert abs(float(problem.constraints["manip"].value(kin)[0, 0])) < 1e-9
+    assert abs(release.joints[6] - (model.upperPositionLimit[6] - problem.settings.hold_margin)) < 1e-9
+
+
+def _four_link(limits: np.ndarray, start: np.ndarray, end: np.ndarray, rate: float = 100.0) -> Problem:
+    chain = Chain(np.array([1.0, 0.8, 0.6, 0.4]))
+    path = TipPath((PathSegment(Line(start, end), 0.0, 2.0),))
+    return Problem(
+        "four",
+        chain,
+        path,
+        {"manip": Optimal(Manipulability(), "maximize")},
+        "manip",
+        initial=Initial(guess=np.array([0.3, 0.6, 0.6, 0.6])),
+        settings=Settings(rate=rate, on_joint_limit="hold"),
+        joint_limits=limits,
+    )
+
+
+def test_with_two_spare_freedoms_the_others_keep_optimizing() -> None:
+    # left to itself the optimum takes joint 3 from 1.05 to 1.40 rad: held at 1.27 and released
+    limits = np.array([[-3.0, 3.0], [-3.0, 3.0], [0.99, 1.29], [-3.0, 3.0]])
+    problem = _four_link(limits, np.array([1.6, 1.2]), np.array([0.5, -1.5]))
+    run = xjac.plan(problem)
+    assert run.acceptable and [s.transition for s in _switches(run)] == ["hold", "release"]
+    assert _check_holds(problem, run) == 1
+    assert np.all(run.theta[:, 2] <= 1.29) and np.all(run.theta[:, 2] >= 0.99)
+    criterion = Manipulability()
+    checked = 0
+    for code, name in enumerate(run.constraint_names):
+        hold = problem.holds.get(name)
+        if hold is None:
+            continue
+        keep = [k for k in range(4) if k != hold.joint - 1]
+        for theta in run.theta[run.constraint == code][::5]:
+            gradient = central_difference(lambda t: criterion.value(Kinematics(problem.chain, t)), theta, 1e-6)
+            J = Kinematics(problem.chain, theta).J[:, keep]
+            reduced = null_space(J).T @ gradient[keep]  # the self-motions left with the joint held
+            assert np.max(np.abs(reduced)) < 1e-7
+            checked += 1
+    assert checked >= 3
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(st.floats(0.5, 1.5), min_size=3, max_size=3),
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+    st.floats(0.6, 1.6),
+    st.integers(1, 3),
+)
+def test_random_three_bars_never_leave_their_limits_unsaid(
+    links: list[float], dx: float, dy: float, width: float, joint: int
+) -> None:
+    chain = Chain(np.array(links))
+    start = np.array([0.75, 0.35]) * float(np.sum(links))
+    end = start + np.array([dx, dy]) * 0.5 * float(np.sum(links)) - np.array([1.0, 1.0]) * 0.3 * float(np.sum(links))
+    limits = np.array([[-np.pi, np.pi]] * 3)
+    limits[joint - 1] = [-width, width]
+    path = TipPath((PathSegment(Line(start, end), 0.0, 1.5),))
+    problem = Problem(
+        "random",
+        chain,
+        path,
+        {"manip": Optimal(Sin2(), "maximize")},
+        "manip",
+        initial=Initial(),
+        settings=Settings(rate=60, on_joint_limit="hold", on_singularity="stop"),
+        joint_limits=limits,
+    )
+    try:
+        run = xjac.plan(problem)
+    except xjac.PlanningError:
+        return  # no start inside the reach: refused, as plan refuses it
+    outside = np.any((run.theta < limits[:, 0] - 1e-12) | (run.theta > limits[:, 1] + 1e-12), axis=1)
+    if np.any(outside):
+        assert any(v.kind == "joint_limit" for v in run.violations) and not run.acceptable
+    event(f"holds taken: {min(_check_holds(problem, run), 2)}")
+
+
+def test_hostile_hold_settings_are_one_line(tmp_path: Path) -> None:
+    margin = run_xjac(
+        "plan", str(_variant(tmp_path, "pick_and_place_hold.yaml", hold_margin=2.0)), "-o", str(tmp_path / "x.mcap")
+    )
+    assert margin.returncode == 4 and len(margin.stderr.strip().splitlines()) == 1
+    assert "settings.hold_margin: 2 leaves no room inside joint 3's limits" in margin.stderr
+    assert not (tmp_path / "x.mcap").exists()
+    data = yaml.safe_load((TASKS / "pick_and_place_hold.yaml").read_text())
+    data["redundancy"]["method"] = "pseudoinverse"
+    path = tmp_path / "pinv.yaml"
+    path.write_text(yaml.safe_dump(data))
+    pinv = run_xjac("plan", str(path), "-o", str(tmp_path / "y.mcap"), "--json")
+    assert pinv.returncode == 3, pinv.stderr  # no constraint to switch: `hold` is `continue`, the limit left said
+    assert any(v["kind"] == "joint_limit" for v in json.loads(pinv.stdout)["violations"])
+    negative = run_xjac(
+        "plan", str(_variant(tmp_path, "pick_and_place_hold.yaml", hold_margin=-1)), "-o", str(tmp_path / "z.mcap")
+    )
+    assert negative.returncode == 4 and "settings.hold_margin" in negative.stderr
+
+
+def test_more_spare_freedoms_need_an_optimum_to_hold() -> None:
+    chain = Chain(np.array([1.0, 0.8, 0.6, 0.4]))
+    limits = np.array([[-1.0, 1.0]] * 4)
+    stacked = {"two": Stack((JointEquality((1, 2)), JointEquality((3, 4))))}
+    with pytest.raises(ModelError, match="hold needs constraint 'two' to be one criterion's optimum"):
+        holds_for(chain, stacked, limits, 0.02, ("two",))
+    assert holds_for(chain, stacked, limits, 0.02, ()) == {}  # never active: no holds, no refusal
+    found = holds_for(chain, {"m": Optimal(Manipulability(), "maximize")}, limits, 0.02, ("m",))
+    assert sorted(found) == sorted(f"m:hold:joint{k}:{side}" for k in range(1, 5) for side in ("upper", "lower"))
+    assert all(c.size(chain) == 2 for _, c in found.values())
+
+
+def test_a_problem_without_hold_has_no_holds() -> None:
+    problem = load_task(TASKS / "pick_and_place_hold.yaml").problem
+    assert problem.holds and all(":hold:" in name for name in problem.holds)
+    plain = replace(
+        problem,
+        settings=replace(problem.settings, on_joint_limit="continue"),
+        constraints={"manip": problem.constraints["manip"]},
+    )
+    assert plain.holds == {}

@@ -1,0 +1,142 @@
+"""`settings.on_joint_limit: hold`: the joints kept inside their limits by Section 4's switching.
+
+On a leg planned on a task constraint A, the hold is taken at the first sample where a joint has
+passed its hold value (its limit less settings.hold_margin, redundancy/holds.py) after being
+inside it: the switch is made where A's branch meets theta_k = value (bisected in time on A's
+branch), where both A and the hold hold, so the joints are continuous. On the hold, the arm moves
+with joint k fixed (one spare freedom: as a square system; more: the others optimize A's criterion).
+
+It is released where the two constraints meet again: where A's own condition holds on the held
+branch (one spare freedom: G_A = 0; more: the component (P grad g)_k of the criterion's projected
+gradient along joint k, the hold's Lagrange multiplier up to a positive factor, is zero), and
+only where A's branch through that configuration then moves the joint back inside (a branch that
+merely touches the value, or leaves, keeps the hold: no chattering). One joint is held at a time;
+a joint that starts past its hold value is held once it has come back inside. Every hold and
+release is a `switch` event; at most MAX_HOLDS holds are taken in one plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from xjac.arrays import FloatArray
+from xjac.kinematics.cache import Kinematics
+from xjac.kinematics.model import joint_label
+from xjac.problem import Problem
+from xjac.redundancy.holds import Hold
+from xjac.resolve.continuation import Branch
+from xjac.resolve.sampling import bisect_in_time, correct
+
+#: the most holds one plan takes (each re-plans the rest of the path): beyond it a joint is left
+#: to reach its limit, said by a refused switch and, where it leaves it, a violation
+MAX_HOLDS = 200
+#: a joint within this of its hold value at a leg's start counts as at it, not past it [rad]
+AT_VALUE = 1e-9
+
+
+@dataclass(frozen=True)
+class HoldSwitch:
+    """A hold taken or released: after `keep` samples of the leg, at (time, theta)."""
+
+    keep: int
+    time: float
+    theta: FloatArray
+    hold: Hold
+    release: bool
+
+
+def first_hold(
+    problem: Problem, active: str, start: tuple[float, FloatArray], t: FloatArray, theta: FloatArray
+) -> HoldSwitch | None:
+    """Where the first joint passes its hold value on this leg of `active` (a task constraint)."""
+    holds = [hold for hold in problem.holds.values() if hold.source == active]
+    if not holds or t.size == 0:
+        return None
+    best: tuple[int, Hold] | None = None
+    for hold in holds:
+        before = bool(hold.beyond(start[1], AT_VALUE))
+        now = hold.beyond(theta)
+        previous = np.concatenate([[before], now[:-1]])
+        edges = np.flatnonzero(now & ~previous)
+        if edges.size and (best is None or edges[0] < best[0]):
+            best = (int(edges[0]), hold)
+    if best is None:
+        return None
+    j, hold = best
+    t0, theta0 = start if j == 0 else (float(t[j - 1]), theta[j - 1])
+    k = hold.joint - 1
+    time, found = bisect_in_time(
+        problem,
+        problem.constraints[active],
+        t0,
+        float(t[j]),
+        theta0,
+        theta[j],
+        lambda th: float(th[k] - hold.value),
+    )
+    return HoldSwitch(j, time, found, hold, False)
+
+
+def release_score(problem: Problem, hold: Hold, theta: FloatArray) -> FloatArray:
+    """Zero where the held configurations meet the source's branch (k,): G_A with one spare freedom,
+    else (P grad g)_k = N[k, :] . G_A (on the held branch G_A is parallel to N[k, :])."""
+    kin = Kinematics(problem.chain, theta)
+    G = problem.constraints[hold.source].value(kin)
+    if G.shape[-1] == 1:
+        return np.asarray(G[..., 0], dtype=float)
+    return np.asarray(np.sum(kin.N[..., hold.joint - 1, :] * G, axis=-1), dtype=float)
+
+
+def first_release(
+    problem: Problem, hold: Hold, start: tuple[float, FloatArray], t: FloatArray, theta: FloatArray
+) -> HoldSwitch | None:
+    """Where this leg of the hold meets its source's branch, the branch moving the joint back inside."""
+    if t.size < 2:
+        return None
+    score = release_score(problem, hold, theta)
+    held = problem.constraints[hold.name]
+    source = problem.constraints[hold.source]
+    for crossing in np.flatnonzero(np.sign(score[:-1]) != np.sign(score[1:])):
+        a = int(crossing)
+        time, found = bisect_in_time(
+            problem,
+            held,
+            float(t[a]),
+            float(t[a + 1]),
+            theta[a],
+            theta[a + 1],
+            lambda th: float(release_score(problem, hold, th[None, :])[0]),
+        )
+        if _moves_inward(problem, hold, source, time, found, float(t[a + 1]) - float(t[a])):
+            return HoldSwitch(a + 1, time, found, hold, True)
+    return None
+
+
+def _moves_inward(problem: Problem, hold: Hold, source: object, time: float, theta: FloatArray, step: float) -> bool:
+    """Whether the source's branch through (time, theta) has the joint inside a quarter step later."""
+    probe = min(time + 0.25 * step, problem.path.duration)
+    if probe <= time:
+        return True  # the path ends here: nothing left to leave the limit on
+    segment = problem.path.segments[int(problem.path.segment_of(np.array([probe]))[0])]
+    branch = Branch(problem.chain, source, segment.geometry)  # type: ignore[arg-type]
+    u = np.atleast_1d(segment.parameter(np.array(probe))[0])
+    moved, error = correct(branch, theta[None, :], u)
+    if not float(error[0]) <= 1e-9:
+        return False  # Newton did not find the source's branch there: keep holding
+    return hold.inward(float(moved[0, hold.joint - 1]))
+
+
+def describe(problem: Problem, switch: HoldSwitch) -> str:
+    hold = switch.hold
+    label = joint_label(problem.chain, hold.joint)
+    if switch.release:
+        return (
+            f"switch {hold.name} -> {hold.source} at t = {switch.time:.6f} s (release; {hold.source} holds "
+            f"again there and moves {label} back inside)"
+        )
+    return (
+        f"switch {hold.source} -> {hold.name} at t = {switch.time:.6f} s (hold: {label} reaches {hold.value:.6g}, "
+        f"settings.hold_margin inside its {hold.side} limit; both constraints hold there)"
+    )
