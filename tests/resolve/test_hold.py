@@ -12,6 +12,7 @@ settings are one line, exit 4.
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -20,8 +21,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
 from scipy.linalg import null_space
 
 import xjac
@@ -55,17 +57,16 @@ def _switches(run: xjac.Run) -> list[Switch]:
 
 
 def _check_holds(problem: Problem, run: xjac.Run) -> int:
-    """Every hold and release is taken where both constraints hold, the held joint sits at its
-    value on its samples, and the joints do not jump at a switch. Returns the holds checked."""
+    """Every hold and release is taken where both constraints hold with the tip on its path, and
+    the held joint sits at its value on its samples. Returns the holds checked."""
     names = run.constraint_names
-    steps = np.max(np.abs(np.diff(run.theta, axis=0)), axis=1)
     count = 0
     for switch in _switches(run):
         assert switch.transition in ("hold", "release"), switch.message
         assert switch.residual_from <= problem.settings.tolerance and switch.residual_to <= problem.settings.tolerance
-        k = int(np.searchsorted(run.t, switch.time))
-        if 0 < k < run.t.size:  # the switch lies inside a sample interval: no jump across it
-            assert steps[k - 1] <= 3.0 * max(np.max(steps[max(0, k - 4) : k - 1], initial=0.0), 1e-6) + 1e-3
+        tip = Kinematics(problem.chain, np.array(switch.joints)[None, :]).tip[0]
+        target = problem.path.reference(np.array([switch.time]))[0][0]
+        assert problem.chain.task_error(tip, target) <= 1e-9 * problem.chain.reach  # on the path there
         count += switch.transition == "hold"
     for code, name in enumerate(names):
         hold = problem.holds.get(name)
@@ -241,3 +242,65 @@ def test_a_problem_without_hold_has_no_holds() -> None:
         constraints={"manip": problem.constraints["manip"]},
     )
     assert plain.holds == {}
+
+
+@functools.cache
+def _panda_free() -> tuple[Problem, np.ndarray]:
+    """The Panda task planned with `continue`: how far each joint goes when nothing holds it."""
+    problem = load_task(TASKS / "panda_hold.yaml").problem
+    free = replace(problem, settings=replace(problem.settings, on_joint_limit="continue"))
+    return problem, xjac.plan(free).theta
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(1, 7), st.floats(0.2, 0.8), st.booleans())
+@example(4, 0.5, True)  # held where [J; e_4] is nearly singular (below)
+def test_random_panda_limits_inside_the_free_motion_never_leave_their_limits_unsaid(
+    joint: int, cut: float, upper: bool
+) -> None:
+    # the Panda task with one joint's limit drawn inside the range the free optimum sweeps, so that
+    # the branch reaches it: held there (one spare freedom), or the limit left and said
+    problem, theta = _panda_free()
+    assert problem.joint_limits is not None
+    limits = problem.joint_limits.copy()
+    low, high = float(theta[:, joint - 1].min()), float(theta[:, joint - 1].max())
+    start = float(theta[0, joint - 1])
+    if upper:
+        limits[joint - 1, 1] = max(start + 0.05, high - cut * (high - start))
+    else:
+        limits[joint - 1, 0] = min(start - 0.05, low + cut * (start - low))
+    problem = replace(problem, joint_limits=limits, initial=replace(problem.initial, joints=theta[0], guess=None))
+    run = xjac.plan(problem)
+    outside = np.any((run.theta < limits[:, 0] - 1e-12) | (run.theta > limits[:, 1] + 1e-12), axis=1)
+    if np.any(outside):
+        assert any(v.kind == "joint_limit" for v in run.violations) and not run.acceptable
+    event(f"holds taken: {min(_check_holds(problem, run), 2)}")
+
+
+def test_a_hold_taken_near_its_own_singularity_follows_the_held_branch() -> None:
+    # Found by the test above: the Panda's joint 4 reaches a limit drawn at -2.2555 where the
+    # self-motion barely turns it ([J; e_4] has sigma_min 7e-4): holding it swings joint 1 by
+    # 1.3 rad within 14 ms, and the held branch folds at t = 1.3178 s (a stop, exit 3). The
+    # samples are that branch, not a jump to another: DOP853 on [J; e_4] theta' = [x'; 0] from
+    # the switch lands on the planned sample.
+    problem, theta = _panda_free()
+    assert problem.joint_limits is not None
+    limits = problem.joint_limits.copy()
+    limits[3, 1] = max(theta[0, 3] + 0.05, theta[:, 3].max() - 0.5 * (theta[:, 3].max() - theta[0, 3]))
+    problem = replace(problem, joint_limits=limits, initial=replace(problem.initial, joints=theta[0], guess=None))
+    run = xjac.plan(problem)
+    hold = _switches(run)[0]
+    assert hold.transition == "hold" and run.status == "stopped"
+    assert any(h.hit_kind == "algorithmic" and abs(h.time - 1.3178) < 1e-3 for h in run.singularities)
+    chain = problem.chain
+
+    def rate(t: float, th: np.ndarray) -> np.ndarray:
+        extended = np.vstack([Kinematics(chain, th[None, :]).J[0], np.eye(7)[3]])
+        return np.linalg.solve(extended, np.append(problem.path.reference(np.array([t]))[1][0], 0.0))
+
+    k = int(np.searchsorted(run.t, hold.time))
+    dense = solve_ivp(
+        rate, (hold.time, float(run.t[k])), np.array(hold.joints), method="DOP853", rtol=1e-11, atol=1e-12
+    )
+    assert np.max(np.abs(run.theta[k] - run.theta[k - 1])) > 1.0  # the swing
+    np.testing.assert_allclose(dense.y[:, -1], run.theta[k], atol=1e-6)
