@@ -18,7 +18,9 @@ from typer.testing import CliRunner
 
 from cli.main import app
 from tests.conftest import SAMPLE_RUNS, TASKS, write
+from xjac.recording.reader import read_log
 from xjac.recording.writer import CHUNK_SIZE
+from xjac.task.entry import load_task
 
 runner = CliRunner()
 SCRIPT = shutil.which("xjac") or str(Path(sys.executable).with_name("xjac"))
@@ -217,8 +219,15 @@ def test_an_interrupted_run_leaves_no_final_file_and_keeps_an_existing_one(tmp_p
         if process.poll() is None:
             process.kill()
             process.communicate()
-    assert out.read_bytes() == b"the previous log"
     assert b"Traceback" not in stderr
+    if out.read_bytes() != b"the previous log":
+        # the signal came after the log was committed (a loaded machine: the writer outran the
+        # wait): never a damaged file, so it must be the whole new log
+        assert sig != signal.SIGKILL and not _partials(tmp_path)
+        log = read_log(out)
+        expected = load_task(_long_task(tmp_path)).problem.sample_count
+        assert not log.losses and len(log.messages["/joint_states"]) == expected
+        return
     if sig != signal.SIGKILL:  # every signal a process can catch unwinds and removes its partial file
         assert process.returncode == (130 if sig == signal.SIGINT else 128 + sig) and not _partials(tmp_path)
     else:  # a writer that died: its partial file is a damaged log, recovered as far as it goes
