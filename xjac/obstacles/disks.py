@@ -13,7 +13,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray, frozen
 from xjac.kinematics.model import ChainModel
-from xjac.obstacles.solids import Cylinder, Solid, Sphere, least_over_links, link_clearances, point_inside
+from xjac.obstacles.solids import Solid, least_over_links, link_clearances, point_inside
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,6 +27,10 @@ class Disk:
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", frozen(self.center))
         object.__setattr__(self, "radius", float(self.radius))
+
+    def circle(self, keep: tuple[int, int], sight: int) -> tuple[tuple[float, float], float] | None:
+        """(centre, radius) as a plot of the plane draws it (the solids' own circle, in the plane)."""
+        return (float(self.center[0]), float(self.center[1])), float(self.radius)
 
 
 #: a task's obstacles: disks (a planar chain) or solids (a spatial chain), never both
@@ -56,16 +60,14 @@ def best_view(points: FloatArray) -> str:
 def top_view(obstacles: Obstacles, view: str = "top") -> list[tuple[str, tuple[float, float], float]]:
     """(name, centre in the view's coordinates, radius) of what a plot of the plane (or of a
     spatial arm seen in `view`) can draw as a circle: disks, spheres, and cylinders whose axis is
-    along the line of sight."""
+    along the line of sight (each obstacle's own `circle`)."""
     keep = VIEWS[view]
     sight = 3 - sum(keep)  # the dropped coordinate
     out = []
     for o in obstacles:
-        along = isinstance(o, Cylinder) and abs(float(o.axis[sight])) > 0.999
-        if isinstance(o, Disk):
-            out.append((o.name, (float(o.center[0]), float(o.center[1])), float(o.radius)))
-        elif isinstance(o, Sphere | Cylinder) and (isinstance(o, Sphere) or along):
-            out.append((o.name, (float(o.center[keep[0]]), float(o.center[keep[1]])), float(o.radius)))
+        found = o.circle(keep, sight)
+        if found is not None:
+            out.append((o.name, *found))
     return out
 
 
@@ -80,9 +82,15 @@ def segment_point_distance(a: FloatArray, b: FloatArray, point: FloatArray) -> F
     return np.asarray(np.sqrt(ex * ex + ey * ey))
 
 
+def planar(obstacles: Obstacles) -> bool:
+    """Whether the obstacles are a planar chain's disks (else a spatial chain's solids): the one
+    place the kind is told; the functions below take the disks' or the solids' own pass from it."""
+    return not obstacles or isinstance(obstacles[0], Disk)
+
+
 def clearances(chain: ChainModel, theta: FloatArray, disks: Obstacles) -> FloatArray:
     """Clearance of every link to every obstacle (disks, or solids of a spatial chain), shape (..., obstacles, links)."""
-    if disks and not isinstance(disks[0], Disk):
+    if not planar(disks):
         return link_clearances(chain, theta, solids_of(disks))
     disks = disks_of(disks)
     p = chain.joint_positions(theta)  # (..., n + 1, 2)
@@ -135,16 +143,8 @@ def approaches(
     count, first_at, first_value, first_link = np.zeros(m, int), np.full(m, -1), np.zeros(m), np.zeros(m, int)
     close, close_at = np.zeros(m, int), np.full(m, -1)
     tie = TIE * chain.reach
-    planar = not disks or isinstance(disks[0], Disk)
-    centers = np.array([disk.center for disk in disks_of(disks)]).reshape(m, 2) if planar else np.zeros((m, 2))
-    radii = np.array([disk.radius for disk in disks_of(disks)]) if planar else np.zeros(m)
     for begin in range(0, len(theta), chunk):
-        part = theta[begin : begin + chunk]
-        per, link = (
-            _least_over_links(chain, part, centers, radii)
-            if planar
-            else least_over_links(chain, part, solids_of(disks))
-        )  # (K, m)
+        per, link = _least(chain, theta[begin : begin + chunk], disks)  # (K, m)
         rows = np.arange(m)
         least = per.min(axis=0)
         k = np.argmax(per <= least + tie, axis=0)  # the first sample of this chunk within TIE of its least
@@ -211,16 +211,21 @@ def _least_over_links(
     return np.sqrt(best) - radii, which
 
 
-def least_clearances(chain: ChainModel, theta: FloatArray, obstacles: Obstacles) -> FloatArray:
-    """Per sample and obstacle, the least clearance over the links, (K, m): the fast per-link pass
-    for disks, the solids' own for a spatial chain."""
-    if not obstacles:
-        return np.zeros((len(theta), 0))
-    if not isinstance(obstacles[0], Disk):
-        return least_over_links(chain, theta, solids_of(obstacles))[0]
+def _least(chain: ChainModel, theta: FloatArray, obstacles: Obstacles) -> tuple[FloatArray, np.ndarray]:
+    """Per sample and obstacle, the least clearance over the links and which link, (K, m): the fast
+    per-link pass for disks, the solids' own for a spatial chain."""
+    if not planar(obstacles):
+        return least_over_links(chain, theta, solids_of(obstacles))
     disks = disks_of(obstacles)
     centers = np.array([d.center for d in disks]).reshape(len(disks), 2)
-    return _least_over_links(chain, theta, centers, np.array([d.radius for d in disks]))[0]
+    return _least_over_links(chain, theta, centers, np.array([d.radius for d in disks]))
+
+
+def least_clearances(chain: ChainModel, theta: FloatArray, obstacles: Obstacles) -> FloatArray:
+    """Per sample and obstacle, the least clearance over the links, (K, m)."""
+    if not obstacles:
+        return np.zeros((len(theta), 0))
+    return _least(chain, theta, obstacles)[0]
 
 
 def first_collision(found: tuple[Approach, ...]) -> tuple[int, int, int] | None:
@@ -238,7 +243,7 @@ def tip_inside(points: FloatArray, obstacles: Obstacles) -> tuple[int, int] | No
     """(sample, obstacle) of the first tip reference point inside an obstacle, or None."""
     if not obstacles or len(points) == 0:
         return None
-    if not isinstance(obstacles[0], Disk):
+    if not planar(obstacles):
         return point_inside(points[:, :3], solids_of(obstacles))
     disks = disks_of(obstacles)
     centers = np.array([disk.center for disk in disks])

@@ -57,6 +57,18 @@ class Sphere:
         e = q - self.center
         return np.sum(e * e, axis=-1)
 
+    def core(self) -> tuple[str, FloatArray, FloatArray]:
+        """(kind, a, b) of the set obstacle_clearance measures to: the centre, a point."""
+        return "point", self.center, np.zeros(3)
+
+    def farthest(self, origin: FloatArray) -> float:
+        """The greatest distance from `origin` to a point of the solid (inf: unbounded)."""
+        return float(np.linalg.norm(self.center - origin)) + self.radius
+
+    def circle(self, keep: tuple[int, int], sight: int) -> tuple[tuple[float, float], float] | None:
+        """(centre, radius) of the solid seen along coordinate `sight` where that is a circle."""
+        return (float(self.center[keep[0]]), float(self.center[keep[1]])), float(self.radius)
+
 
 @dataclass(frozen=True, eq=False)
 class Capsule:
@@ -76,6 +88,15 @@ class Capsule:
     def core_distance(self, q: FloatArray) -> FloatArray:
         d = segment_point_distance(self.a, self.b, q)
         return d * d
+
+    def core(self) -> tuple[str, FloatArray, FloatArray]:
+        return "segment", self.a, self.b
+
+    def farthest(self, origin: FloatArray) -> float:
+        return max(float(np.linalg.norm(end - origin)) for end in (self.a, self.b)) + self.radius
+
+    def circle(self, keep: tuple[int, int], sight: int) -> tuple[tuple[float, float], float] | None:
+        return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,7 +141,26 @@ class Cylinder:
         along = e @ self.axis
         return np.maximum(np.sum(e * e, axis=-1) - along * along, 0.0)
 
+    def core(self) -> tuple[str, FloatArray, FloatArray]:
+        return "line", self.center, self.axis
 
+    def farthest(self, origin: FloatArray) -> float:
+        if not math.isfinite(self.length):
+            return math.inf
+        e = origin - self.center
+        along = float(e @ self.axis)
+        radial = float(np.sqrt(max(float(e @ e) - along * along, 0.0)))
+        return math.hypot(abs(along) + 0.5 * self.length, radial + self.radius)
+
+    def circle(self, keep: tuple[int, int], sight: int) -> tuple[tuple[float, float], float] | None:
+        """A circle where the axis is along the line of sight."""
+        if abs(float(self.axis[sight])) <= 0.999:
+            return None
+        return (float(self.center[keep[0]]), float(self.center[keep[1]])), float(self.radius)
+
+
+#: every solid answers the same questions (segment_clearance, core_distance, core, farthest,
+#: circle): the callers ask the solid, they do not test its kind
 Solid = Sphere | Capsule | Cylinder
 
 

@@ -39,7 +39,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.spatial import SpatialChain, cross
 from xjac.obstacles.classes import links_impeded, paper_class
-from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere, link_clearances
+from xjac.obstacles.solids import Cylinder, Solid, link_clearances
 
 PARALLEL = 1e-9  # |a x w| below this: parallel axes (unit vectors)
 SEARCH_SAMPLES = 4096  # random configurations per search, in one batch
@@ -158,16 +158,7 @@ def link_shells(chain: SpatialChain) -> FloatArray:
 def solid_distances(solid: Solid, origin: FloatArray) -> tuple[float, float]:
     """[least, greatest] distance from `origin` to the points of the solid (greatest inf: unbounded)."""
     least = max(0.0, float(solid.segment_clearance(origin, origin)))
-    if isinstance(solid, Sphere):
-        return least, float(np.linalg.norm(solid.center - origin)) + solid.radius
-    if isinstance(solid, Capsule):
-        return least, max(float(np.linalg.norm(end - origin)) for end in (solid.a, solid.b)) + solid.radius
-    if not math.isfinite(solid.length):
-        return least, math.inf
-    e = origin - solid.center
-    along = float(e @ solid.axis)
-    radial = float(np.sqrt(max(float(e @ e) - along * along, 0.0)))
-    return least, max(math.hypot(abs(along) + 0.5 * solid.length, radial + solid.radius), least)
+    return least, max(solid.farthest(origin), least)
 
 
 def links_possible(chain: SpatialChain, solid: Solid) -> list[int]:
@@ -245,7 +236,7 @@ def triple_labels(chain: SpatialChain, solids: tuple[Solid, ...], theta: FloatAr
     triples = planar_triples(chain)
     labels = {}
     for solid in solids:
-        if not isinstance(solid, Cylinder):
+        if not isinstance(solid, Cylinder):  # Figure 3's classes are of lines: cylinders
             continue
         for triple in triples:
             found = _triple_class(chain, triple, solid, theta)

@@ -16,7 +16,7 @@ from xjac.kinematics.model import ChainModel
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.classes import links_impeded
 from xjac.obstacles.disks import Disk, Obstacles, disks_of, solids_of
-from xjac.obstacles.solids import Cylinder, Solid, Sphere
+from xjac.obstacles.solids import Cylinder, Solid
 from xjac.paths import LAP_CLOSURE, TipPath, laps_of
 from xjac.problem import Initial, Problem, Timing
 from xjac.redundancy import constraints as C
@@ -66,12 +66,8 @@ def _spatial_clearance(
     if not links or max(links) > chain.n:
         checks.add(loc + ("links",), f"links must lie in 1..{chain.n} (got {list(links)})")
         return K.Sin2()
-    solid = named[c.obstacle]
-    if isinstance(solid, Sphere):
-        return SpatialClearance("point", solid.center, np.zeros(3), links, c.nodes)
-    if isinstance(solid, Cylinder):
-        return SpatialClearance("line", solid.center, solid.axis, links, c.nodes)
-    return SpatialClearance("segment", solid.a, solid.b, links, c.nodes)
+    core, a, b = named[c.obstacle].core()
+    return SpatialClearance(core, a, b, links, c.nodes)
 
 
 def _link_line_distance(
