@@ -501,6 +501,20 @@ def test_the_users_urdf_is_the_robot_description_and_the_bag_says_what_made_it(t
         reader = make_reader(stream)
         capsules = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/xjac/robot_capsules"])]
     assert len(capsules) == 1 and "<cylinder" in capsules[0]["data"] and "shoulder_pan_joint" in capsules[0]["data"]
+    # the capsule drawing's joints carry the URDF's own speed limits (velocity 0 before), by Pinocchio
+    from xml.etree import ElementTree
+
+    import pinocchio as pin
+
+    drawn = ElementTree.fromstring(capsules[0]["data"])
+    speeds = {
+        j.get("name"): float(j.find("limit").get("velocity")) for j in drawn.iter("joint") if j.get("type") != "fixed"
+    }  # type: ignore[union-attr]
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "ur5.urdf"))
+    assert speeds == {
+        model.names[k]: float(model.velocityLimit[model.joints[k].idx_v]) for k in range(1, model.njoints)
+    }
+    assert min(speeds.values()) > 0
     with (tmp_path / "drill.ros2.mcap").open("rb") as stream:
         reader = make_reader(stream)
         summary = reader.get_summary()

@@ -162,6 +162,8 @@ class SpatialChain:
     chart: FloatArray | None = None
     #: the URDF's other links under the base, parents first (published on /tf_static)
     frames_off_chain: tuple[StaticFrame, ...] = ()
+    #: (n,) the URDF's <limit velocity> of each moving joint [rad/s, m/s]; inf: none given
+    speed_limits: FloatArray | None = None
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))

@@ -28,11 +28,11 @@ def quoteattr(text: str) -> str:
 
 
 def _limit(low_high: FloatArray | None, speed: float | None) -> str:
-    """A joint's <limit>: its position limits, and its speed from the task's timing limits (velocity
-    0 without them; effort 0: xjac knows no torques)."""
-    velocity = "0" if speed is None else repr(float(speed))
+    """A joint's <limit>: its position limits, and its speed (speeds_of: the task's timing limits,
+    else the URDF's own; velocity 0 without either; effort 0: xjac knows no torques)."""
+    velocity = "0" if speed is None or not math.isfinite(speed) else repr(float(speed))
     if low_high is None:
-        return "" if speed is None else f'\n    <limit effort="0" velocity="{velocity}"/>'
+        return "" if velocity == "0" else f'\n    <limit effort="0" velocity="{velocity}"/>'
     low, high = (float(v) for v in low_high)
     return f'\n    <limit lower="{low!r}" upper="{high!r}" effort="0" velocity="{velocity}"/>'
 
@@ -140,8 +140,11 @@ def spatial_urdf(
 
 
 def speeds_of(problem: Problem) -> FloatArray | None:
-    """The task's joint speed limits (timing.max_joint_velocity), for the URDF's <limit velocity>."""
-    return None if problem.timing is None else problem.timing.max_joint_velocity
+    """The joint speed limits for the URDF's <limit velocity>: the task's (timing.max_joint_velocity),
+    else a URDF arm's own (inf where its URDF gives none: written as 0, as URDF says none)."""
+    if problem.timing is not None and problem.timing.max_joint_velocity is not None:
+        return problem.timing.max_joint_velocity
+    return getattr(problem.chain, "speed_limits", None)
 
 
 def robot_description(

@@ -320,6 +320,7 @@ def read_urdf(
             max(slide, default=0.0),
             frames_named=tuple(named),
             frames_off_chain=_off_chain(path, by_child, {frame.name for frame in named}, first, held),
+            speed_limits=np.array(velocity, dtype=float),
         )
     except ModelError as error:
         raise InputError([f"{path}:1: {error}"]) from None
