@@ -155,3 +155,31 @@ def test_a_kinematic_singularity_next_to_a_det_je_root_is_typed_kinematic() -> N
     assert first.hit_kind == "kinematic", first
     assert abs(first.time - 0.7705) < 1e-3
     assert first.sigma_min_J < problem.settings.singularity_threshold
+
+
+def test_a_turn_where_j_is_regular_sends_the_trace_back_onto_its_own_branch() -> None:
+    """The audit's six-link clearance and manipulability task (tests/found_tasks): a 0.1 step near a
+    kinematic singularity landed on a nearby branch, whose turn in u (J regular, J_e singular) was
+    reported as an algorithmic fold at t = 0.900882 s. The start's branch, integrated by DOP853 on
+    J_e theta' = [x'; 0], passes that time with sigma_min(J_e) about 0.07 and reaches J singular at
+    t = 0.901813 s: the plan now reports that kinematic fold, its samples on the DOP853 branch."""
+    from scipy.integrate import solve_ivp
+
+    from tests.conftest import ROOT
+    from xjac.redundancy.constraints import extended_jacobian
+    from xjac.resolve.planner import plan
+    from xjac.task.entry import load_task
+
+    problem = load_task(ROOT / "tests" / "found_tasks" / "branch_jump_six_links.yaml").problem
+    run = plan(problem)
+    [hit] = run.singularities
+    assert hit.hit_kind == "kinematic" and abs(hit.time - 0.901813) < 1e-5, hit.message
+    chain, constraint = problem.chain, problem.constraint
+
+    def rate(t: float, theta: np.ndarray) -> np.ndarray:
+        J_e = extended_jacobian(constraint, Kinematics(chain, theta[None, :]))[0]
+        x_dot = problem.path.reference(np.array([t]))[1][0]
+        return np.linalg.solve(J_e, np.concatenate([x_dot, np.zeros(chain.n - chain.m)]))
+
+    dense = solve_ivp(rate, (0.0, float(run.t[-1])), run.theta[0], method="DOP853", rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(dense.y[:, -1], run.theta[-1], atol=1e-8)

@@ -53,6 +53,9 @@ MAX_NODES = 20_000  # continuation steps per segment: a branch that needs more i
 #: crossing but a step onto another branch, retried shorter down to JUMP_FLOOR (below, it is reported)
 UNLOCATED = 1e-7
 JUMP_FLOOR = 1e-7
+#: a turn back in u where J is regular is no kinematic fold but a step onto a nearby branch: the
+#: trace backs up to its last node where J is well conditioned and goes on by steps no longer than this
+CONFIRM_STEP = 1e-2
 MAX_HITS = 100  # singular points on one segment: beyond, det J_e is changing sign by round-off (lost)
 
 
@@ -440,6 +443,7 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
     node, h = start, 0.2 * MAX_STEP
     in_stretch = reported = start.sigma_min_Je < threshold
     steps = 0
+    confirm: float | None = None  # set once a turn where J is regular sent the trace back
     while node.u < 1.0:
         steps += 1
         if steps > MAX_NODES:
@@ -497,6 +501,14 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
             # The branch turns back in u with det J_e keeping its sign: a fold at a kinematic
             # singularity, where D H itself loses rank and the tangent's orientation flips with it.
             located = localize(branch, node, new, key=_turn)
+            back = _back_up(result, located, threshold, confirm)
+            if back is not None:
+                # J regular there: no kinematic fold, the trace is on a nearby branch. Near a
+                # kinematic singularity branches pass close (branch_jump_six_links: a 0.1 step
+                # landed beside the branch that reaches J singular at 0.901813 s, and this turn,
+                # the other branch's, was reported as an algorithmic fold at 0.900882 s)
+                node, h, confirm = back, CONFIRM_STEP, located.u
+                continue
             result.hits.append(Hit(located, fold=True, exact=False))
             result.nodes.append(located)
             result.ended = "fold"
@@ -531,4 +543,19 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
         h = min(1.5 * h, MAX_STEP)
         if not below and (new.sigma_min_J >= NEAR_ALGORITHMIC or new.tangent[-1] > NEAR_TURNING):
             h = min(h, max(NEAR_STEP * new.sigma_min_Je, NEAR_FLOOR))
+        if confirm is not None:
+            h = min(h, CONFIRM_STEP)  # past where the trace had turned, and on by short steps
     return result
+
+
+def _back_up(result: Trace, located: Node, threshold: float, confirm: float | None) -> Node | None:
+    """Where to go on from when a turn back in u is located where J is regular (no kinematic fold):
+    the last node with J well conditioned (the nodes after it dropped), once per trace; None to
+    report the turn as a fold (J singular there, or already confirmed by short steps)."""
+    if located.sigma_min_J < threshold or confirm is not None:
+        return None
+    keep = max((k for k, n in enumerate(result.nodes) if n.sigma_min_J >= NEAR_ALGORITHMIC), default=0)
+    if result.hits and result.hits[-1].node.u > result.nodes[keep].u:
+        return None
+    del result.nodes[keep + 1 :]
+    return result.nodes[-1]
