@@ -81,16 +81,25 @@ def project(
 
 CLIMB_STEPS = 400  # steps of the self-motion climb before Newton (climb)
 CLIMB_STEP = 0.05  # [rad] the largest joint step of one climb step
+#: every this many climb steps Newton on [f - x0; G] is tried from the climb's configurations; the
+#: climb ends once one of them converges to the criterion's optimum (a maximum when maximizing)
+CLIMB_CHECK = 20
 
 
 def climb(chain: ChainModel, constraint: Optimal, x0: FloatArray, theta: FloatArray, tolerance: float) -> FloatArray:
     """Configurations (k, n) moved along the self-motion of f = x0 towards the criterion's optimum:
     steps of at most CLIMB_STEP along +-(I - J^+ J) grad g, each put back on f = x0 by Newton. Where
     Newton on [f - x0; G] does not converge from a seed (a 7-joint arm far from the optimum), it
-    converges from the end of this climb."""
+    converges from the end of this climb; the climb ends as soon as it does (CLIMB_CHECK)."""
     sign = 1.0 if constraint.goal == "maximize" else -1.0
+    wanted = "maximum" if constraint.goal == "maximize" else "minimum"
     theta = project(chain, None, x0, np.array(theta, dtype=float), tolerance)[0]
-    for _ in range(CLIMB_STEPS):
+    for step_count in range(CLIMB_STEPS):
+        if step_count and step_count % CLIMB_CHECK == 0:  # Newton from here: done once it finds the optimum
+            found, error = project(chain, constraint, x0, theta, tolerance, PATIENCE)
+            ok = error <= tolerance
+            if np.any(ok) and wanted in constraint.extrema(Kinematics(chain, found[ok])):
+                return np.where(ok[:, None], found, theta)
         kin = Kinematics(chain, theta)
         N = kin.N
         grad = constraint.criterion.gradient(kin)
