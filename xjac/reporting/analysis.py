@@ -31,7 +31,6 @@ from xjac.redundancy.constraints import residual
 from xjac.reporting.cyclicity import cyclicity, cyclicity_line
 from xjac.reporting.report import SCHEMA_VERSION, Least, as_document, clearance_report, switch_entry, verdict_entries
 from xjac.resolve.between import SWITCH_POINTS
-from xjac.resolve.timing import timing_violations
 from xjac.resolve.verdict import violations
 from xjac.singularities.measures import measures
 from xjac.task.entry import problem_of
@@ -376,10 +375,9 @@ def analyze(log: RecordedLog) -> Analysis:
     events = logged_events(log)
     order = sorted(set(run.constraint))
     labels = np.array([order.index(name) for name in run.constraint], dtype=int)
-    found = violations(problem, method, run.t, run.theta, run.target, labels, order, events, found_approaches)
-    found = sorted(
-        found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
-        key=lambda v: (v.first_time, v.kind, v.where),
+    speeds = (run.theta_dot, run.theta_ddot)
+    found = violations(
+        problem, method, run.t, run.theta, run.target, labels, order, events, found_approaches, None, speeds
     )
     clearance, verdict = clearance_report(found_approaches), verdict_entries(status, found)
     report = AnalysisReport(

@@ -27,7 +27,7 @@ from xjac.resolve.requirements import collisions, joint_limits
 from xjac.resolve.sample_check import missed_crossings
 from xjac.resolve.start import solve_start
 from xjac.resolve.switch import plan_with_switching
-from xjac.resolve.timing import timed, timing_violations
+from xjac.resolve.timing import timed
 from xjac.resolve.verdict import violations
 from xjac.run import Run
 from xjac.singularities.measures import measures
@@ -143,10 +143,7 @@ def judged(problem: Problem, run: Run) -> Run:
         run.events,
         run.approaches,
         measured,
-    )
-    found = sorted(
-        found + timing_violations(problem, run.t, run.theta, run.theta_dot, run.theta_ddot),
-        key=lambda v: (v.first_time, v.kind, v.where),
+        (run.theta_dot, run.theta_ddot),
     )
     # an event may lie between the last sample and the next one (a hit the plan stopped at)
     t_next = (float(run.t[-1]) if run.t.size else 0.0) + 1.0 / problem.settings.rate

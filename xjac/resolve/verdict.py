@@ -27,6 +27,7 @@ from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
 from xjac.resolve.backends import backend_of
 from xjac.resolve.between import between_violations
+from xjac.resolve.timing import timing_violations
 
 CHUNK = 4096  # samples measured at a time (the numpy backend's J_e costs kilobytes a sample)
 
@@ -97,12 +98,15 @@ def violations(
     events: Sequence[Event],
     found_approaches: tuple[Approach, ...] | None = None,
     measured: tuple[FloatArray, FloatArray] | None = None,
+    speeds: tuple[FloatArray, FloatArray | None] | None = None,
 ) -> list[Violation]:
     """Every requirement of the task that the samples break (empty: the trajectory is acceptable).
 
     Sample k was planned on constraint order[labels[k]]. `found_approaches` are the obstacles'
     approaches over these samples, and `measured` their |f - x| and max_i |G_i| / scale_i, when
-    the caller has them (the planner measures each once per plan); otherwise they are measured here."""
+    the caller has them (the planner measures each once per plan); otherwise they are measured here.
+    `speeds` are the samples' joint speeds and accelerations, for the task's timing limits: the
+    planner's verdict and `analyze`'s are this one function."""
     if t.size == 0:
         return []
     tolerance = problem.settings.tolerance
@@ -136,6 +140,8 @@ def violations(
             )
             out.append(None if found is None else replace(found, joint=joint_name(problem.chain, i + 1)))
     out += between_violations(problem, method, t, theta, labels, order, events)
+    if speeds is not None:  # the timing limits, at the samples' joint speeds and accelerations
+        out += timing_violations(problem, t, theta, *speeds)
     return sorted((v for v in out if v is not None), key=lambda v: (v.first_time, v.kind, v.where))
 
 
