@@ -304,3 +304,18 @@ def test_a_hold_taken_near_its_own_singularity_follows_the_held_branch() -> None
     )
     assert np.max(np.abs(run.theta[k] - run.theta[k - 1])) > 1.0  # the swing
     np.testing.assert_allclose(dense.y[:, -1], run.theta[k], atol=1e-6)
+
+
+def test_the_panda_hold_does_not_depend_on_the_rate() -> None:
+    """Held and released at the same times at 0.25 samples/s (samples at 0 and 4 s only: the hold
+    begins and ends between them, seen at the continuation's nodes) as at the shipped 50; it once
+    went unseen at 0.25 (the limit left between samples) and at 0.5-1 the hold leg reached the
+    path's second segment from its own start, off the branch (lost)."""
+    problem = load_task(TASKS / "panda_hold.yaml").problem
+    times = {}
+    for rate in (0.25, 1.0, 50.0):
+        run = xjac.plan(replace(problem, settings=replace(problem.settings, rate=rate)))
+        assert run.acceptable, [e.message for e in run.events]
+        times[rate] = [s.time for s in _switches(run)]
+    for rate in (0.25, 1.0):
+        np.testing.assert_allclose(times[rate], times[50.0], atol=1e-6)

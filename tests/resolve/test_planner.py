@@ -12,7 +12,7 @@ from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
 from xjac.problem import Initial
 from xjac.resolve.planner import plan
-from xjac.run import PER_SAMPLE
+from xjac.run import PER_SAMPLE, Run
 from xjac.task.entry import load_task
 
 
@@ -220,3 +220,34 @@ def test_a_joint_centering_start_is_not_wrapped_off_its_optimum(tmp_path, policy
     run = plan(problem)
     assert run.status == "completed" and not run.singularities
     assert float(np.max(run.residual)) < 1e-9 and float(np.max(run.tracking_error)) < 1e-9
+
+
+def test_a_segment_without_samples_of_its_own_is_still_followed() -> None:
+    """A 0.3 s segment between two samples 2 s apart: it was skipped, the next segment started from
+    a configuration off its branch and the plan was lost there; it is followed to its end now, and
+    the plan ends where the finely sampled one does."""
+    from xjac.kinematics.chain import Chain
+    from xjac.paths import Line, PathSegment, TipPath
+    from xjac.problem import Initial, Problem, Settings
+    from xjac.redundancy.constraints import Optimal
+    from xjac.redundancy.criteria import Sin2
+
+    a, b, c, d = np.array([2.5, 0.3]), np.array([2.0, 1.0]), np.array([1.6, 1.2]), np.array([1.2, 0.5])
+    path = TipPath(
+        (
+            PathSegment(Line(a, b), 0.0, 1.0, "linear"),
+            PathSegment(Line(b, c), 1.0, 0.3, "linear"),
+            PathSegment(Line(c, d), 1.3, 1.0, "linear"),
+        )
+    )
+
+    def at(rate: float) -> Run:
+        constraints = {"c": Optimal(Sin2(), "maximize")}
+        guess = Initial(guess=np.array([-0.7, 0.7, 0.7]))
+        return plan(
+            Problem("short", Chain(np.ones(3)), path, constraints, "c", initial=guess, settings=Settings(rate=rate))
+        )
+
+    coarse, fine = at(0.5), at(100.0)
+    assert coarse.t.tolist() == [0.0, 2.0, 2.3] and coarse.acceptable
+    np.testing.assert_allclose(coarse.theta[-1], fine.theta[-1], atol=1e-9)

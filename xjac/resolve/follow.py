@@ -153,6 +153,8 @@ def follow_segment(
     while True:
         found = trace(branch, start_node(branch, theta, u_from), settings.singularity_threshold, stop)
         blocked = found.ended == "fold"
+        if problem.holds:
+            piece.nodes.append(_node_times(segment, found.nodes))
         piece.events += [singularity_event(problem, segment, hit, not stop) for hit in found.hits]
         last = found.nodes[-1]
         # samples strictly before the last node (by more than its localization accuracy, 1e-7), so a
@@ -193,6 +195,17 @@ def follow_segment(
         theta, u_from = back[:-1], float(back[-1])
 
 
+def _node_times(segment: PathSegment, nodes: list[Node]) -> tuple[FloatArray, FloatArray]:
+    """The nodes' times and joints, those where the trace advanced in u (a fold's turn left out)."""
+    kept, reached = [], -np.inf
+    for node in nodes:
+        if node.u >= reached and 0.0 <= node.u <= 1.0:
+            kept.append(node)
+            reached = node.u
+    times = np.array([segment.time_of(node.u) for node in kept])
+    return times, np.array([node.theta for node in kept]).reshape(len(kept), -1)
+
+
 def _at_end(problem: Problem, segment: PathSegment, theta: FloatArray) -> FloatArray:
     """A passage's last sample carried to the segment's end (u = 1) with the tip on the path there
     (minimum-norm Newton, the self-motion left as it is): the next segment starts from where the path
@@ -217,7 +230,15 @@ def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray, t0: floa
     index = problem.path.segment_of(t)
     for k, segment in enumerate(problem.path.segments):
         times = t[index == k]
-        if times.size == 0 or segment.t1 < t0:
+        if times.size == 0:
+            # a moving segment without samples of its own (shorter than a sample interval, or the
+            # rest of one after a switch) is still followed to its end, so that the next starts where
+            # it ends (a hold taken at 1.63 s of a 2 s segment sampled every 0.5 s started the next
+            # segment from its own 1.63 s configuration, off the branch, and the plan was lost there)
+            inside = segment.t1 > t0 and t.size > 0 and segment.t0 < float(t[-1])
+            if not (segment.moves and inside):
+                continue
+        elif segment.t1 < t0:
             continue
         if not segment.moves and not (
             problem.settings.on_singularity == "continue" and _off_branch(problem, segment, theta)

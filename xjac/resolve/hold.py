@@ -47,17 +47,38 @@ class HoldSwitch:
     release: bool
 
 
+def _merged(
+    start: tuple[float, FloatArray], t: FloatArray, theta: FloatArray, nodes: tuple[FloatArray, FloatArray]
+) -> tuple[FloatArray, FloatArray]:
+    """The leg's samples and its continuation's nodes between them (after the start, up to the last
+    sample or, when the leg stopped before it, its last node), in time order: a limit passed and
+    left again between two samples is seen at the nodes."""
+    times, joints = nodes
+    end = max(float(t[-1]) if t.size else start[0], float(times[-1]) if times.size else start[0])
+    keep = (times > start[0] + 1e-12) & (times <= end)
+    all_t = np.concatenate([t, times[keep]])
+    all_theta = np.vstack([theta.reshape(-1, start[1].size), joints[keep]])
+    order = np.argsort(all_t, kind="stable")
+    return all_t[order], all_theta[order]
+
+
 def first_hold(
-    problem: Problem, active: str, start: tuple[float, FloatArray], t: FloatArray, theta: FloatArray
+    problem: Problem,
+    active: str,
+    start: tuple[float, FloatArray],
+    t: FloatArray,
+    theta: FloatArray,
+    nodes: tuple[FloatArray, FloatArray] | None = None,
 ) -> HoldSwitch | None:
     """Where the first joint passes its hold value on this leg of `active` (a task constraint)."""
     holds = [hold for hold in problem.holds.values() if hold.source == active]
     if not holds or t.size == 0:
         return None
+    at, points = _merged(start, t, theta, nodes) if nodes is not None else (t, theta)
     best: tuple[int, Hold] | None = None
     for hold in holds:
         before = bool(hold.beyond(start[1], AT_VALUE))
-        now = hold.beyond(theta)
+        now = hold.beyond(points)
         previous = np.concatenate([[before], now[:-1]])
         edges = np.flatnonzero(now & ~previous)
         if edges.size and (best is None or edges[0] < best[0]):
@@ -65,18 +86,18 @@ def first_hold(
     if best is None:
         return None
     j, hold = best
-    t0, theta0 = start if j == 0 else (float(t[j - 1]), theta[j - 1])
+    t0, theta0 = start if j == 0 else (float(at[j - 1]), points[j - 1])
     k = hold.joint - 1
     time, found = bisect_in_time(
         problem,
         problem.constraints[active],
         t0,
-        float(t[j]),
+        float(at[j]),
         theta0,
-        theta[j],
+        points[j],
         lambda th: float(th[k] - hold.value),
     )
-    return HoldSwitch(j, time, found, hold, False)
+    return HoldSwitch(int(np.searchsorted(t, time - 1e-12)), time, found, hold, False)
 
 
 def release_score(problem: Problem, hold: Hold, theta: FloatArray) -> FloatArray:
@@ -90,12 +111,18 @@ def release_score(problem: Problem, hold: Hold, theta: FloatArray) -> FloatArray
 
 
 def first_release(
-    problem: Problem, hold: Hold, start: tuple[float, FloatArray], t: FloatArray, theta: FloatArray
+    problem: Problem,
+    hold: Hold,
+    start: tuple[float, FloatArray],
+    t: FloatArray,
+    theta: FloatArray,
+    nodes: tuple[FloatArray, FloatArray] | None = None,
 ) -> HoldSwitch | None:
     """Where this leg of the hold meets its source's branch, the branch moving the joint back inside."""
-    if t.size < 2:
+    at, points = _merged(start, t, theta, nodes) if nodes is not None else (t, theta)
+    if at.size < 2:
         return None
-    score = release_score(problem, hold, theta)
+    score = release_score(problem, hold, points)
     held = problem.constraints[hold.name]
     source = problem.constraints[hold.source]
     for crossing in np.flatnonzero(np.sign(score[:-1]) != np.sign(score[1:])):
@@ -103,14 +130,14 @@ def first_release(
         time, found = bisect_in_time(
             problem,
             held,
-            float(t[a]),
-            float(t[a + 1]),
-            theta[a],
-            theta[a + 1],
+            float(at[a]),
+            float(at[a + 1]),
+            points[a],
+            points[a + 1],
             lambda th: float(release_score(problem, hold, th[None, :])[0]),
         )
-        if _moves_inward(problem, hold, source, time, found, float(t[a + 1]) - float(t[a])):
-            return HoldSwitch(a + 1, time, found, hold, True)
+        if _moves_inward(problem, hold, source, time, found, float(at[a + 1]) - float(at[a])):
+            return HoldSwitch(int(np.searchsorted(t, time - 1e-12)), time, found, hold, True)
     return None
 
 

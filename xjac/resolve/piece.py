@@ -22,6 +22,9 @@ class Piece:
     stopped: bool = False
     #: per chunk, the backend's diagnostics of its samples, or None (samples off the branch: passages, holds)
     measured: list[Diagnostics | None] = field(default_factory=list)
+    #: the continuation's nodes between the samples, as (times (k,), joints (k, n)) chunks, kept where
+    #: a plan holds joints at their limits (resolve/hold.py looks between the samples with them)
+    nodes: list[tuple[FloatArray, FloatArray]] = field(default_factory=list)
 
     def add(self, theta: FloatArray, theta_dot: FloatArray | None = None, measured: Diagnostics | None = None) -> None:
         """Append samples; without theta_dot they are on the branch (exact velocities later)."""
@@ -36,6 +39,16 @@ class Piece:
         self.exact += other.exact
         self.events += other.events
         self.measured += other.measured
+        self.nodes += other.nodes
+
+    def node_points(self, n: int) -> tuple[FloatArray, FloatArray]:
+        """Every node's time and joints, (k,) and (k, n), in time order."""
+        if not self.nodes:
+            return np.zeros(0), np.zeros((0, n))
+        times = np.concatenate([chunk[0] for chunk in self.nodes])
+        joints = np.vstack([chunk[1] for chunk in self.nodes])
+        order = np.argsort(times, kind="stable")
+        return times[order], joints[order]
 
     def all_measured(self) -> Diagnostics | None:
         """Every sample's backend diagnostics, when every chunk has them."""
@@ -54,8 +67,11 @@ class Piece:
 
     def truncated(self, keep: int, t_last: float, stopped: bool) -> Piece:
         """The first `keep` samples, the events up to t_last (to 1e-12 s), marked stopped or not."""
-        theta, theta_dot, exact = np.vstack(self.theta), np.vstack(self.theta_dot), np.concatenate(self.exact)
         events = [e for e in self.events if e.time <= t_last + 1e-12]
+        nodes = [(times[times <= t_last], joints[times <= t_last]) for times, joints in self.nodes]
+        if not self.theta:  # a leg without samples (a switch before its first): its events and nodes
+            return Piece([], [], [], events, stopped, [], nodes)
+        theta, theta_dot, exact = np.vstack(self.theta), np.vstack(self.theta_dot), np.concatenate(self.exact)
         measured = self.all_measured()
         kept = None if measured is None else measured.taken(keep)
-        return Piece([theta[:keep]], [theta_dot[:keep]], [exact[:keep]], events, stopped, [kept])
+        return Piece([theta[:keep]], [theta_dot[:keep]], [exact[:keep]], events, stopped, [kept], nodes)

@@ -104,7 +104,7 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
         times = t[progress.k : progress.k + len(thetas)]
         tips = Kinematics(problem.chain, thetas).tip if len(thetas) else np.zeros((0, problem.chain.m))
         fire = first_firing(problem, progress.active, times, tips, thetas, progress.states)
-        held = _next_hold(problem, progress, times, thetas)
+        held = _next_hold(problem, progress, times, thetas, piece.node_points(problem.chain.n))
         if held is not None and (fire is None or held.keep <= fire[0]):
             _hold(problem, progress, piece, held)
             continue
@@ -121,15 +121,18 @@ def plan_with_switching(problem: Problem, theta: FloatArray, t: FloatArray) -> t
     return progress.whole, progress.names
 
 
-def _next_hold(problem: Problem, progress: Progress, times: FloatArray, thetas: FloatArray) -> HoldSwitch | None:
-    """The leg's first hold (on a task constraint) or release (on a hold), if any."""
+def _next_hold(
+    problem: Problem, progress: Progress, times: FloatArray, thetas: FloatArray, nodes: tuple[FloatArray, FloatArray]
+) -> HoldSwitch | None:
+    """The leg's first hold (on a task constraint) or release (on a hold), if any, seen at its samples
+    and at the continuation's nodes between them."""
     if not problem.holds:
         return None
     start = (progress.t_start, progress.theta)
     current = problem.holds.get(progress.active)
     if current is not None:
-        return first_release(problem, current, start, times, thetas)
-    found = first_hold(problem, progress.active, start, times, thetas)
+        return first_release(problem, current, start, times, thetas, nodes)
+    found = first_hold(problem, progress.active, start, times, thetas, nodes)
     if found is not None and progress.holds >= MAX_HOLDS:
         if not progress.capped:
             progress.capped = True
