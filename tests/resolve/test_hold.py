@@ -319,3 +319,40 @@ def test_the_panda_hold_does_not_depend_on_the_rate() -> None:
         times[rate] = [s.time for s in _switches(run)]
     for rate in (0.25, 1.0):
         np.testing.assert_allclose(times[rate], times[50.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("joint", [1, 6])
+def test_a_panda_position_task_holds_one_joint_and_the_other_three_freedoms_keep_optimizing(joint: int) -> None:
+    # panda_line (a position on seven joints: four spare freedoms, joint centering) with one joint's
+    # limit drawn half way into the range its free optimum sweeps: held there, and on every held
+    # sample the centering's gradient over the other joints lies in the row space of Pinocchio's J
+    # without the held column (the three freedoms left keep optimizing)
+    problem = load_task(TASKS / "panda_line.yaml").problem
+    problem = replace(problem, settings=replace(problem.settings, on_joint_limit="hold"))
+    free = xjac.plan(replace(problem, settings=replace(problem.settings, on_joint_limit="continue"))).theta
+    assert problem.joint_limits is not None
+    limits = problem.joint_limits.copy()
+    low, high, start = free[:, joint - 1].min(), free[:, joint - 1].max(), free[0, joint - 1]
+    if high - start > start - low:
+        limits[joint - 1, 1] = high - 0.5 * (high - start)
+    else:
+        limits[joint - 1, 0] = low + 0.5 * (start - low)
+    problem = replace(problem, joint_limits=limits)
+    run = xjac.plan(problem)
+    assert run.acceptable and _check_holds(problem, run) == 1
+    assert np.all((run.theta >= limits[:, 0]) & (run.theta <= limits[:, 1]))
+    model = pin.buildModelFromUrdf(str(TASKS / "robots" / "panda.urdf"))
+    data = model.createData()
+    frame = model.getFrameId("panda_hand_tcp")
+    criterion = problem.constraints["centred"].criterion  # type: ignore[attr-defined]
+    keep = [k for k in range(7) if k != joint - 1]
+    q = np.zeros(model.nq)
+    held = [code for code, name in enumerate(run.constraint_names) if name in problem.holds]
+    checked = 0
+    for theta in run.theta[np.isin(run.constraint, held)][::4]:
+        q[:7] = theta
+        J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3, :7]
+        gradient = central_difference(lambda t: criterion.value(Kinematics(problem.chain, t)), theta, 1e-6)
+        assert np.max(np.abs(null_space(J[:, keep]).T @ gradient[keep])) < 1e-7
+        checked += 1
+    assert checked >= 3
