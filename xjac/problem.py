@@ -13,7 +13,7 @@ from xjac.kinematics.model import ChainModel
 from xjac.obstacles.disks import Obstacles
 from xjac.paths import LAP_CLOSURE, TipPath, sample_count
 from xjac.redundancy.constraints import Constraint
-from xjac.redundancy.holds import Hold, holds_for
+from xjac.redundancy.holds import HeldConstraints, Hold, holds_for
 
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
 METHODS: tuple[str, ...] = get_args(Method)
@@ -185,8 +185,10 @@ class Problem:
             # the other methods follow no constraint to switch: for them `hold` is `continue`
             needed = (self.active, *(rule.target for rule in self.switching))
             found = holds_for(self.chain, self.constraints, self.joint_limits, self.settings.hold_margin, needed)
-            object.__setattr__(self, "constraints", {**self.constraints, **{k: c for k, (_, c) in found.items()}})
-            object.__setattr__(self, "holds", {k: hold for k, (hold, _) in found.items()})
+            holds = {k: hold for k, (hold, _) in found.items()}
+            items = {**self.constraints, **{k: c for k, (_, c) in found.items()}}
+            object.__setattr__(self, "constraints", HeldConstraints(items, holds))
+            object.__setattr__(self, "holds", holds)
 
     @property
     def constraint(self) -> Constraint:

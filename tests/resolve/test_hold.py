@@ -356,3 +356,50 @@ def test_a_panda_position_task_holds_one_joint_and_the_other_three_freedoms_keep
         assert np.max(np.abs(null_space(J[:, keep]).T @ gradient[keep])) < 1e-7
         checked += 1
     assert checked >= 3
+
+
+def test_a_joint_that_starts_inside_its_margin_is_held_where_it_starts(tmp_path: Path) -> None:
+    # joint 3 starts 0.01 rad inside its upper limit (within hold_margin 0.02) and the optimum moves
+    # it out: it was left to leave its limit (exit 3); it is held where it starts now (exit 0), the
+    # hold's value in its name, which `analyze` reads back from the log
+    text = (
+        (TASKS / "pick_and_place_hold.yaml")
+        .read_text()
+        .replace('["-60 deg", "100 deg"]]', '["-60 deg", "1.5308 rad"]]')
+    )
+    task = tmp_path / "band.yaml"
+    task.write_text(text)
+    log = tmp_path / "band.mcap"
+    done = run_xjac("plan", str(task), "-o", str(log), "--json")
+    assert done.returncode == 0, done.stderr
+    [switch] = json.loads(done.stdout)["switches"]
+    assert switch["transition"] == "hold" and switch["time"] == 0.0 and "@" in switch["to"]
+    assert float(switch["to"].rpartition("@")[2]) == switch["joints"][2] < 1.5308
+    analyzed = run_xjac("analyze", str(log), "--json")
+    assert analyzed.returncode == 0 and json.loads(analyzed.stdout)["verdict"] == "ok", analyzed.stderr
+    problem = load_task(task).problem
+    run = xjac.plan(problem)
+    assert problem.joint_limits is not None and np.all(run.theta[:, 2] <= problem.joint_limits[2, 1])
+    _check_holds(problem, run)
+
+
+def test_holds_at_a_value_of_their_own_are_made_when_asked_for_and_survive_pickling() -> None:
+    import pickle
+
+    problem = load_task(TASKS / "pick_and_place_hold.yaml").problem
+    name = "manip:hold:joint3:upper@1.5"
+    assert (
+        name in problem.constraints
+        and problem.constraints[name].value(Kinematics(problem.chain, np.zeros((1, 3))))[0, 0] == -1.5
+    )
+    for junk in (
+        "manip:hold:joint3:upper@nan",
+        "manip:hold:joint3:upper@x",
+        "manip@1.0",
+        "nothing:hold:joint3:upper@1",
+    ):
+        assert junk not in problem.constraints
+        with pytest.raises(KeyError):
+            problem.constraints[junk]
+    again = pickle.loads(pickle.dumps(problem.constraints))
+    assert "manip:hold:joint3:lower@-0.5" in again and sorted(again.holds) == sorted(problem.holds)

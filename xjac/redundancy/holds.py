@@ -6,11 +6,14 @@ value and resolves the rest as A would: with one spare freedom G = theta_k - val
 moves as a square system); with more, that row stacked on A's optimality over the other joints
 (OptimalHeld), so the others keep optimizing. resolve/hold.py decides when a hold is taken and
 released; the Problem carries the holds beside the task's own constraints (problem.py), named
-`A:hold:JOINT:upper` or `A:hold:JOINT:lower` (JOINT: the joint's name in /joint_states).
+`A:hold:JOINT:upper` or `A:hold:JOINT:lower` (JOINT: the joint's name in /joint_states). A joint
+that starts past its hold value (inside its margin) is held where it starts, by a hold named
+`A:hold:JOINT:SIDE@VALUE`, made when first asked for (HeldConstraints), a log's names too.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
@@ -93,3 +96,63 @@ def holds_for(
                     held = Stack((held, OptimalHeld(constraint.criterion, constraint.goal, k)))
                 found[name] = (Hold(source, k, side, value, name), held)  # type: ignore[arg-type]
     return found
+
+
+AT = "@"
+
+
+def hold_named(holds: Mapping[str, Hold], name: str) -> Hold | None:
+    """The hold a constraint name means: one of `holds`, or one of them at a value of its own
+    (`NAME@VALUE`, a joint held where it started); None for any other name."""
+    found = holds.get(name)
+    if found is not None:
+        return found
+    base, at, text = name.rpartition(AT)
+    hold = holds.get(base) if at else None
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    if hold is None or not math.isfinite(value):
+        return None
+    return Hold(hold.source, hold.joint, hold.side, value, name)
+
+
+def at_value(hold: Hold, value: float) -> Hold:
+    """The hold of the same joint at another value (where the joint started)."""
+    return Hold(hold.source, hold.joint, hold.side, value, f"{hold.name}{AT}{value!r}")
+
+
+class HeldConstraints(dict[str, Constraint]):
+    """The task's constraints and their holds; a hold at a value of its own (`NAME@VALUE`) is made
+    when it is first asked for or looked up (`in`), so every reader of a plan's names finds it."""
+
+    def __init__(self, items: Mapping[str, Constraint], holds: Mapping[str, Hold]) -> None:
+        super().__init__(items)
+        self.holds = dict(holds)
+
+    def _make(self, name: object) -> Constraint | None:
+        if not isinstance(name, str) or AT not in name:
+            return None
+        hold = hold_named(self.holds, name)
+        base = name.rpartition(AT)[0]
+        if hold is None or not super().__contains__(base):
+            return None
+        held = super().__getitem__(base)
+        made: Constraint = JointHeld(hold.joint, hold.value)
+        if isinstance(held, Stack):
+            made = Stack((made, *held.parts[1:]))
+        self[name] = made
+        return made
+
+    def __missing__(self, name: str) -> Constraint:
+        made = self._make(name)
+        if made is None:
+            raise KeyError(name)
+        return made
+
+    def __contains__(self, name: object) -> bool:
+        return super().__contains__(name) or self._make(name) is not None
+
+    def __reduce__(self) -> tuple[object, ...]:  # pickled (a sweep's Dask workers) with its holds
+        return (HeldConstraints, (dict(self), self.holds))

@@ -11,8 +11,9 @@ branch (one spare freedom: G_A = 0; more: the component (P grad g)_k of the crit
 gradient along joint k, the hold's Lagrange multiplier up to a positive factor, is zero), and
 only where A's branch through that configuration then moves the joint back inside (a branch that
 merely touches the value, or leaves, keeps the hold: no chattering). One joint is held at a time;
-a joint that starts past its hold value is held once it has come back inside. Every hold and
-release is a `switch` event; at most MAX_HOLDS holds are taken in one plan.
+a joint that starts past its hold value (inside its limit) and that the branch moves further out
+is held where it starts. Every hold and release is a `switch` event; at most MAX_HOLDS holds are
+taken in one plan.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import joint_label
 from xjac.problem import Problem
-from xjac.redundancy.holds import Hold
+from xjac.redundancy.holds import AT, Hold, at_value
 from xjac.resolve.continuation import Branch
 from xjac.resolve.sampling import bisect_in_time, correct
 
@@ -75,6 +76,13 @@ def first_hold(
     if not holds or t.size == 0:
         return None
     at, points = _merged(start, t, theta, nodes) if nodes is not None else (t, theta)
+    for hold in holds:  # a joint past its hold value at the start: held where the branch turns it out
+        turning = _turning_out(problem, hold, start, at, points)
+        if turning is not None:
+            time, where = turning
+            return HoldSwitch(
+                int(np.searchsorted(t, time - 1e-12)), time, where, at_value(hold, float(where[hold.joint - 1])), False
+            )
     best: tuple[int, Hold] | None = None
     for hold in holds:
         before = bool(hold.beyond(start[1], AT_VALUE))
@@ -98,6 +106,36 @@ def first_hold(
         lambda th: float(th[k] - hold.value),
     )
     return HoldSwitch(int(np.searchsorted(t, time - 1e-12)), time, found, hold, False)
+
+
+def _turning_out(
+    problem: Problem, hold: Hold, start: tuple[float, FloatArray], at: FloatArray, points: FloatArray
+) -> tuple[float, FloatArray] | None:
+    """Where a joint that starts past its hold value (inside its limit) first moves outward, while
+    it is still past it: the point (the start, a sample or a node, all on the branch) where it was
+    farthest in before that, so that holding it there keeps it inside. None when it comes back
+    inside first (then the ordinary hold applies) or did not start past the value."""
+    k = hold.joint - 1
+    angle = float(start[1][k])
+    if not (hold.beyond(start[1], AT_VALUE) and _inside(problem, k, angle)):
+        return None
+    out = 1.0 if hold.side == "upper" else -1.0
+    best_t, best, best_theta = start[0], angle, start[1]
+    for i in range(len(at)):
+        value = float(points[i, k])
+        if not hold.beyond(points[i]):
+            return None  # back inside the hold value first
+        if out * (value - best) > 1e-12:
+            return best_t, best_theta
+        best_t, best, best_theta = float(at[i]), value, points[i]
+    return None
+
+
+def _inside(problem: Problem, k: int, angle: float) -> bool:
+    """Whether joint k (0-based) at `angle` is inside its limits."""
+    assert problem.joint_limits is not None  # a plan with holds has limits
+    low, high = (float(v) for v in problem.joint_limits[k])
+    return low <= angle <= high
 
 
 def release_score(problem: Problem, hold: Hold, theta: FloatArray) -> FloatArray:
@@ -158,6 +196,12 @@ def _moves_inward(problem: Problem, hold: Hold, source: object, time: float, the
 def describe(problem: Problem, switch: HoldSwitch) -> str:
     hold = switch.hold
     label = joint_label(problem.chain, hold.joint)
+    if not switch.release and AT in hold.name:
+        return (
+            f"switch {hold.source} -> {hold.name} at t = {switch.time:.6f} s (hold: {label} starts at "
+            f"{hold.value:.6g}, within settings.hold_margin of its {hold.side} limit, and the branch moves it "
+            "out: held where it is)"
+        )
     if switch.release:
         return (
             f"switch {hold.name} -> {hold.source} at t = {switch.time:.6f} s (release; {hold.source} holds "

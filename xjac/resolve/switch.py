@@ -25,6 +25,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import ChainModel
 from xjac.problem import Problem, SwitchRule
 from xjac.redundancy.constraints import Constraint
+from xjac.redundancy.holds import hold_named
 from xjac.redundancy.scale import cached_row_scale
 from xjac.resolve.follow import follow_extended
 from xjac.resolve.hold import MAX_HOLDS, HoldSwitch, describe, first_hold, first_release
@@ -129,7 +130,7 @@ def _next_hold(
     if not problem.holds:
         return None
     start = (progress.t_start, progress.theta)
-    current = problem.holds.get(progress.active)
+    current = hold_named(problem.holds, progress.active)
     if current is not None:
         return first_release(problem, current, start, times, thetas, nodes)
     found = first_hold(problem, progress.active, start, times, thetas, nodes)
