@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from hypothesis import HealthCheck, example, given, settings
+import pytest
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
@@ -182,3 +183,77 @@ def test_on_random_lines_and_turns_the_atlas_predicts_the_plans_first_hit(move: 
         assert hits, (atlas.hit, run.status)
         assert abs(hits[0].time - atlas.hit.time) < 1e-4  # the issue asks 1e-3; both agree to about 1e-6
         assert run.status == "stopped" and run.t[-1] <= atlas.hit.high + 1e-3
+
+
+def _seven_revolute_joints(draw: st.DrawFn) -> str:
+    """A random serial URDF of seven revolute joints (random origins, rpy and axes, limits +-2.8)."""
+    coordinate, angle = st.floats(-0.3, 0.3), st.floats(-np.pi, np.pi)
+    parts = ['<?xml version="1.0"?>', '<robot name="seven">', '  <link name="l0"/>']
+    for k in range(1, 8):
+        xyz = " ".join(repr(draw(coordinate)) for _ in range(2)) + f" {draw(st.floats(0.1, 0.35))!r}"
+        rpy = " ".join(repr(draw(angle)) for _ in range(3))
+        axis = np.array([draw(st.floats(-1, 1)) for _ in range(3)])
+        axis = axis if np.linalg.norm(axis) > 0.2 else np.array([0.0, 0.0, 1.0])
+        parts.append(f'  <link name="l{k}"/>')
+        parts.append(
+            f'  <joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
+            f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{" ".join(repr(float(v)) for v in axis)}"/>'
+            '<limit lower="-2.8" upper="2.8" effort="1" velocity="1"/></joint>'
+        )
+    parts.append('  <link name="tip"/>')
+    parts.append(
+        '  <joint name="tj" type="fixed"><parent link="l7"/><child link="tip"/><origin xyz="0 0 0.1"/></joint>'
+    )
+    return "\n".join([*parts, "</robot>"])
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+)
+@given(st.data())
+def test_on_random_seven_joint_chains_the_atlas_predicts_the_plans_first_hit(
+    tmp_path: Path, data: st.DataObject
+) -> None:
+    """A random seven-joint URDF chain on a pose task (one spare freedom, joint centering) from a
+    random configuration along a random line and turn: the atlas's first hit of the start's branch
+    is the plan's (within 1e-3 s, as the issue asks), or both have none."""
+    from xjac.problem import Initial, Problem, Settings
+    from xjac.redundancy.constraints import Optimal
+    from xjac.redundancy.criteria import JointCentering
+    from xjac.task.urdf_read import read_urdf
+
+    urdf = tmp_path / "seven.urdf"
+    urdf.write_text(_seven_revolute_joints(data.draw))
+    loaded = read_urdf(urdf, "tip")
+    chain = replace(loaded.chain, frame="pose")
+    theta0 = np.array(data.draw(st.lists(st.floats(-2.0, 2.0), min_size=7, max_size=7)))
+    x0 = Kinematics(chain, theta0[None, :]).tip[0]
+    move = np.array(data.draw(st.lists(st.floats(-0.15, 0.15), min_size=3, max_size=3)))
+    turn = np.array(data.draw(st.lists(st.floats(-0.8, 0.8), min_size=3, max_size=3)))
+    R0 = rotation_matrix(x0[3:])
+    geometry = Posed(Line(x0[:3], x0[:3] + move), R0, rotation_matrix(turn) @ R0)
+    problem = Problem(
+        "seven",
+        chain,
+        TipPath((PathSegment(geometry, 0.0, 1.0, "min_jerk"),)),
+        {"centred": Optimal(JointCentering(np.zeros(7), np.full(7, 2.8)), "minimize")},
+        "centred",
+        initial=Initial(guess=theta0),
+        settings=Settings(rate=100.0),
+        joint_limits=loaded.limits,
+    )
+    try:
+        start, _ = solve_start(problem)
+    except PlanningError:
+        event("no start")
+        return  # no start on this path: nothing to predict
+    run = xjac.plan(problem)
+    hits = [e for e in run.events if type(e).__name__ == "SingularityHit"]
+    atlas = _atlas(problem, start, 11)
+    event("hit predicted" if atlas.hit is not None else "no hit predicted")
+    if atlas.hit is None:
+        assert not hits or run.status != "stopped", (hits, run.status)
+    else:
+        assert hits, (atlas.hit, run.status)
+        assert abs(hits[0].time - atlas.hit.time) < 1e-3
