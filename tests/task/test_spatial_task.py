@@ -515,6 +515,13 @@ def test_the_users_urdf_is_the_robot_description_and_the_bag_says_what_made_it(t
         model.names[k]: float(model.velocityLimit[model.joints[k].idx_v]) for k in range(1, model.njoints)
     }
     assert min(speeds.values()) > 0
+    # ... and each link the URDF's own <inertial>: Pinocchio reads the same masses, centres and inertias
+    ours = pin.buildModelFromXML(capsules[0]["data"])
+    for k in range(1, ours.njoints):
+        theirs = model.inertias[model.getJointId(ours.names[k])]
+        assert ours.inertias[k].mass == pytest.approx(theirs.mass, abs=1e-12) and theirs.mass > 0
+        np.testing.assert_allclose(ours.inertias[k].lever, theirs.lever, atol=1e-12)
+        np.testing.assert_allclose(ours.inertias[k].inertia, theirs.inertia, atol=1e-12)
     with (tmp_path / "drill.ros2.mcap").open("rb") as stream:
         reader = make_reader(stream)
         summary = reader.get_summary()

@@ -164,6 +164,8 @@ class SpatialChain:
     frames_off_chain: tuple[StaticFrame, ...] = ()
     #: (n,) the URDF's <limit velocity> of each moving joint [rad/s, m/s]; inf: none given
     speed_limits: FloatArray | None = None
+    #: (link name, its <inertial> element as the URDF gives it) for the links of frames_named
+    inertials: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         origins, axes, tip = (np.asarray(v, dtype=float) for v in (self.origins, self.axes, self.tip))

@@ -100,12 +100,19 @@ def spatial_urdf(
     """The robot description of a spatial chain as /tf and /tf_static have its frames (the URDF's links on the path
     from base to tip, fixed ones included, or base, link1..linkn, tip; joints named as
     /joint_states names them): each moving link a cylinder from its joint to the next joint (or the
-    tip). Unbounded limits are written as continuous joints."""
+    tip), each link with the URDF's own <inertial>. Unbounded limits are written as continuous joints."""
     points = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
     width = max(WIDTH * float(max(np.linalg.norm(p) for p in points)), 1e-3)
     frames = chain.named_frames
     names = joint_names(chain)
-    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', f"  <link name={quoteattr(frames[0].name)}/>"]
+    inertials = dict(chain.inertials)
+    first = inertials.get(frames[0].name)
+    head = (
+        f"  <link name={quoteattr(frames[0].name)}/>"
+        if first is None
+        else f"  <link name={quoteattr(frames[0].name)}>\n    {first}\n  </link>"
+    )
+    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', head]
     fixed = 0
     for before, here in zip(frames[:-1], frames[1:], strict=True):
         k = here.after
@@ -116,7 +123,9 @@ def spatial_urdf(
         if moving and length > 0:
             centre = f'<origin xyz="{_triple(end / 2)}" rpy="{_triple(_along(end))}"/>'
             visual = "\n" + _shape(centre, f'<cylinder radius="{width!r}" length="{length!r}"/>') + "  "
-        parts.append(f"  <link name={quoteattr(here.name)}>{visual}</link>")
+        inertial = inertials.get(here.name)
+        mass = "" if inertial is None else f"\n    {inertial}\n  "
+        parts.append(f"  <link name={quoteattr(here.name)}>{mass}{visual}</link>")
         inverse = np.linalg.inv(before.offset)
         origin = inverse @ (chain.origins[k - 1] if moving else here.offset)
         head = f"    <parent link={quoteattr(before.name)}/>\n    <child link={quoteattr(here.name)}/>\n"

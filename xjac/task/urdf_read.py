@@ -321,10 +321,22 @@ def read_urdf(
             frames_named=tuple(named),
             frames_off_chain=_off_chain(path, by_child, {frame.name for frame in named}, first, held),
             speed_limits=np.array(velocity, dtype=float),
+            inertials=_inertials(bodies, named),
         )
     except ModelError as error:
         raise InputError([f"{path}:1: {error}"]) from None
     return UrdfChain(chain, bounds, np.array(velocity), root.get("name", path.stem), raw, np.array(radius))
+
+
+def _inertials(bodies: dict[str | None, etree._Element], named: list[NamedFrame]) -> tuple[tuple[str, str], ...]:
+    """Each chain link's <inertial> as the URDF writes it (for xjac's capsule drawing of the arm)."""
+    out = []
+    for frame in named:
+        body = bodies.get(frame.name)
+        inertial = None if body is None else body.find("inertial")
+        if inertial is not None:
+            out.append((frame.name, etree.tostring(inertial, encoding="unicode", with_tail=False)))
+    return tuple(out)
 
 
 def _off_chain(
