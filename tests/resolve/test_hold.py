@@ -37,7 +37,7 @@ from xjac.paths import Line, PathSegment, TipPath
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import JointEquality, Optimal, Stack
 from xjac.redundancy.criteria import Manipulability, Sin2
-from xjac.redundancy.holds import holds_for
+from xjac.redundancy.holds import hold_named, holds_for
 from xjac.task.entry import load_task
 
 
@@ -69,7 +69,7 @@ def _check_holds(problem: Problem, run: xjac.Run) -> int:
         assert problem.chain.task_error(tip, target) <= 1e-9 * problem.chain.reach  # on the path there
         count += switch.transition == "hold"
     for code, name in enumerate(names):
-        hold = problem.holds.get(name)
+        hold = hold_named(problem.holds, name)  # at-value holds (`NAME@VALUE`) too
         if hold is None:
             continue
         rows = run.constraint == code

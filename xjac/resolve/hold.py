@@ -69,13 +69,14 @@ def first_hold(
     start: tuple[float, FloatArray],
     t: FloatArray,
     theta: FloatArray,
-    nodes: tuple[FloatArray, FloatArray] | None = None,
+    nodes: tuple[FloatArray, FloatArray],
 ) -> HoldSwitch | None:
-    """Where the first joint passes its hold value on this leg of `active` (a task constraint)."""
+    """Where the first joint passes its hold value on this leg of `active` (a task constraint),
+    seen at its samples and at the continuation's `nodes` between them."""
     holds = [hold for hold in problem.holds.values() if hold.source == active]
     if not holds or t.size == 0:
         return None
-    at, points = _merged(start, t, theta, nodes) if nodes is not None else (t, theta)
+    at, points = _merged(start, t, theta, nodes)
     for hold in holds:  # a joint past its hold value at the start: held where the branch turns it out
         turning = _turning_out(problem, hold, start, at, points)
         if turning is not None:
@@ -154,10 +155,10 @@ def first_release(
     start: tuple[float, FloatArray],
     t: FloatArray,
     theta: FloatArray,
-    nodes: tuple[FloatArray, FloatArray] | None = None,
+    nodes: tuple[FloatArray, FloatArray],
 ) -> HoldSwitch | None:
     """Where this leg of the hold meets its source's branch, the branch moving the joint back inside."""
-    at, points = _merged(start, t, theta, nodes) if nodes is not None else (t, theta)
+    at, points = _merged(start, t, theta, nodes)
     if at.size < 2:
         return None
     score = release_score(problem, hold, points)

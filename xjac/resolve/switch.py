@@ -75,18 +75,25 @@ def residual_of(constraint: Constraint, chain: ChainModel, theta: FloatArray) ->
 
 
 def switch_event(
-    problem: Problem, time: float, rule: SwitchRule, theta: FloatArray, how: Transition, message: str, **extra: object
+    problem: Problem,
+    time: float,
+    names: tuple[str, str],
+    theta: FloatArray,
+    how: Transition,
+    message: str,
+    **extra: object,
 ) -> Switch:
-    chain = problem.chain
+    """The event of a switch from names[0] to names[1] at theta, with both constraints' residuals."""
+    chain, (source, target) = problem.chain, names
     return Switch(
         time,
         message,
-        rule.source,
-        rule.target,
+        source,
+        target,
         vector(Kinematics(chain, theta).tip),
         vector(theta),
-        residual_of(problem.constraints[rule.source], chain, theta),
-        residual_of(problem.constraints[rule.target], chain, theta),
+        residual_of(problem.constraints[source], chain, theta),
+        residual_of(problem.constraints[target], chain, theta),
         how,
         **extra,  # type: ignore[arg-type]
     )
@@ -163,20 +170,9 @@ def _hold(problem: Problem, progress: Progress, piece: Piece, switch: HoldSwitch
 
 
 def _hold_event(problem: Problem, switch: HoldSwitch, message: str, how: Transition, **extra: object) -> Switch:
-    hold, chain = switch.hold, problem.chain
-    source, target = (hold.name, hold.source) if switch.release else (hold.source, hold.name)
-    return Switch(
-        switch.time,
-        message,
-        source,
-        target,
-        vector(Kinematics(chain, switch.theta).tip),
-        vector(switch.theta),
-        residual_of(problem.constraints[source], chain, switch.theta),
-        residual_of(problem.constraints[target], chain, switch.theta),
-        how,
-        **extra,  # type: ignore[arg-type]
-    )
+    hold = switch.hold
+    names = (hold.name, hold.source) if switch.release else (hold.source, hold.name)
+    return switch_event(problem, switch.time, names, switch.theta, how, message, **extra)
 
 
 def _switch_at(
@@ -186,7 +182,7 @@ def _switch_at(
     rule = leg.rule
     progress.keep(leg.piece.truncated(keep, time, False), keep, progress.active)
     message = f"switch {rule.source} -> {rule.target} at t = {time:.6f} s ({how}; both constraints hold there)"
-    progress.whole.events.append(switch_event(problem, time, rule, theta, how, message))
+    progress.whole.events.append(switch_event(problem, time, (rule.source, rule.target), theta, how, message))
     progress.states = {}
     progress.theta, progress.t_start, progress.k, progress.active = theta, time, progress.k + keep, rule.target
 
@@ -238,7 +234,7 @@ def blend(problem: Problem, progress: Progress, leg: Leg, t: FloatArray) -> None
     event = switch_event(
         problem,
         time,
-        rule,
+        (rule.source, rule.target),
         leg.theta[j],
         "transition",
         message,
@@ -265,7 +261,7 @@ POLICIES: dict[str, Callable[[Problem, Progress, Leg, FloatArray], None]] = {
 def _refusal(problem: Problem, leg: Leg, verb: str, why: str, reason: str) -> Switch:
     rule, time, theta = leg.rule, float(leg.t[leg.j]), leg.theta[leg.j]
     message = f"switch {rule.source} -> {rule.target} at t = {time:.6f} s {verb}: {why}"
-    return switch_event(problem, time, rule, theta, "refused", message, reason=reason)
+    return switch_event(problem, time, (rule.source, rule.target), theta, "refused", message, reason=reason)
 
 
 def _meeting(
