@@ -387,19 +387,23 @@ def test_holds_at_a_value_of_their_own_are_made_when_asked_for_and_survive_pickl
     import pickle
 
     problem = load_task(TASKS / "pick_and_place_hold.yaml").problem
-    name = "manip:hold:joint3:upper@1.5"
-    assert (
-        name in problem.constraints
-        and problem.constraints[name].value(Kinematics(problem.chain, np.zeros((1, 3))))[0, 0] == -1.5
-    )
-    for junk in (
+    name = "manip:hold:joint3:upper@1.735"  # between the hold value 1.7253 and the limit 1.7453
+    assert name in problem.constraints
+    assert problem.constraints[name].value(Kinematics(problem.chain, np.zeros((1, 3))))[0, 0] == -1.735
+    junk = (
         "manip:hold:joint3:upper@nan",
         "manip:hold:joint3:upper@x",
         "manip@1.0",
         "nothing:hold:joint3:upper@1",
-    ):
-        assert junk not in problem.constraints
+        # a log may name any value: one outside [hold value, limit] is not a hold (1e300 overflowed
+        # analyze's residuals to infinity, an internal error)
+        "manip:hold:joint3:upper@1e300",
+        "manip:hold:joint3:upper@1.5",
+        "manip:hold:joint3:lower@-0.5",
+    )
+    for text in junk:
+        assert text not in problem.constraints
         with pytest.raises(KeyError):
-            problem.constraints[junk]
+            problem.constraints[text]
     again = pickle.loads(pickle.dumps(problem.constraints))
-    assert "manip:hold:joint3:lower@-0.5" in again and sorted(again.holds) == sorted(problem.holds)
+    assert "manip:hold:joint3:lower@-1.04" in again and sorted(again.holds) == sorted(problem.holds)

@@ -38,6 +38,7 @@ class Hold:
     side: Side
     value: float
     name: str
+    limit: float  # the limit it is near: a hold's value lies between the hold value and it
 
     def beyond(self, theta: FloatArray, slack: float = 0.0) -> np.ndarray:
         """Whether each configuration (..., n) has the joint past the held value (by more than slack)."""
@@ -94,7 +95,7 @@ def holds_for(
                 if r > 1:
                     assert isinstance(constraint, Optimal)
                     held = Stack((held, OptimalHeld(constraint.criterion, constraint.goal, k)))
-                found[name] = (Hold(source, k, side, value, name), held)  # type: ignore[arg-type]
+                found[name] = (Hold(source, k, side, value, name, float(bound)), held)  # type: ignore[arg-type]
     return found
 
 
@@ -113,14 +114,18 @@ def hold_named(holds: Mapping[str, Hold], name: str) -> Hold | None:
         value = float(text)
     except ValueError:
         return None
-    if hold is None or not math.isfinite(value):
-        return None
-    return Hold(hold.source, hold.joint, hold.side, value, name)
+    if (
+        hold is None
+        or not math.isfinite(value)
+        or not min(hold.value, hold.limit) <= value <= max(hold.value, hold.limit)
+    ):
+        return None  # a joint is held inside its limit, past its hold value (a log's name may say otherwise)
+    return Hold(hold.source, hold.joint, hold.side, value, name, hold.limit)
 
 
 def at_value(hold: Hold, value: float) -> Hold:
     """The hold of the same joint at another value (where the joint started)."""
-    return Hold(hold.source, hold.joint, hold.side, value, f"{hold.name}{AT}{value!r}")
+    return Hold(hold.source, hold.joint, hold.side, value, f"{hold.name}{AT}{value!r}", hold.limit)
 
 
 class HeldConstraints(dict[str, Constraint]):
