@@ -407,3 +407,40 @@ def test_holds_at_a_value_of_their_own_are_made_when_asked_for_and_survive_pickl
             problem.constraints[text]
     again = pickle.loads(pickle.dumps(problem.constraints))
     assert "manip:hold:joint3:lower@-1.04" in again and sorted(again.holds) == sorted(problem.holds)
+
+
+@pytest.mark.parametrize(("arm", "held"), [(2, True), (0, False), (5, False)], ids=["xarm7", "ur5", "talos_left_arm"])
+def test_example_robot_data_arms_hold_a_joint_or_say_why_they_cannot(tmp_path: Path, arm: int, held: bool) -> None:
+    # The makers' own URDFs (example-robot-data), a joint's limit drawn half way into its free range.
+    # The xArm7 on a pose holds it and completes. On a six-axis arm's tool axis (the UR5, the TALOS
+    # arm) the spare freedom is the spin, which moves no joint but the last: the hold would leave J_e
+    # singular at once (it did: an algorithmic hit at the switch), so it is refused with the reason
+    # and the limit is left, said (exit 3).
+    from tests.task.test_ecosystem_arms import ARMS, _robots, _task
+
+    relative, base, tip, frame, given = ARMS[arm]
+    data = _task(_robots() / relative, base, tip, frame, given)
+    data["settings"]["on_joint_limit"] = "hold"
+    task = tmp_path / "arm.yaml"
+    task.write_text(yaml.safe_dump(data))
+    problem = load_task(task).problem
+    free = xjac.plan(replace(problem, settings=replace(problem.settings, on_joint_limit="continue"))).theta
+    joint = int(np.argmax(free.max(axis=0) - free.min(axis=0)))
+    assert problem.joint_limits is not None
+    limits = problem.joint_limits.copy()
+    low, high, start = free[:, joint].min(), free[:, joint].max(), free[0, joint]
+    if high - start > start - low:
+        limits[joint, 1] = high - 0.5 * (high - start)
+    else:
+        limits[joint, 0] = low + 0.5 * (start - low)
+    problem = replace(problem, joint_limits=limits, initial=replace(problem.initial, joints=free[0], guess=None))
+    run = xjac.plan(problem)
+    switches = _switches(run)
+    if held:
+        assert run.acceptable and [s.transition for s in switches][:1] == ["hold"]
+        _check_holds(problem, run)
+    else:
+        [refused] = switches
+        assert refused.transition == "refused" and "so it cannot be held" in refused.message
+        assert not run.acceptable and any(v.kind == "joint_limit" for v in run.violations)
+        assert not run.singularities  # no hit made up by a singular hold

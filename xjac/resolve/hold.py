@@ -70,31 +70,48 @@ def first_hold(
     t: FloatArray,
     theta: FloatArray,
     nodes: tuple[FloatArray, FloatArray],
-) -> HoldSwitch | None:
+) -> tuple[HoldSwitch | None, list[HoldSwitch]]:
     """Where the first joint passes its hold value on this leg of `active` (a task constraint),
-    seen at its samples and at the continuation's `nodes` between them."""
+    seen at its samples and at the continuation's `nodes` between them, and the holds before it
+    that cannot be taken (the spare freedom does not move that joint there: `movable`)."""
     holds = [hold for hold in problem.holds.values() if hold.source == active]
     if not holds or t.size == 0:
-        return None
+        return None, []
     at, points = _merged(start, t, theta, nodes)
+    candidates: list[tuple[float, HoldSwitch]] = []
     for hold in holds:  # a joint past its hold value at the start: held where the branch turns it out
         turning = _turning_out(problem, hold, start, at, points)
         if turning is not None:
             time, where = turning
-            return HoldSwitch(
+            switch = HoldSwitch(
                 int(np.searchsorted(t, time - 1e-12)), time, where, at_value(hold, float(where[hold.joint - 1])), False
             )
-    best: tuple[int, Hold] | None = None
+            candidates.append((time, switch))
     for hold in holds:
         before = bool(hold.beyond(start[1], AT_VALUE))
         now = hold.beyond(points)
         previous = np.concatenate([[before], now[:-1]])
-        edges = np.flatnonzero(now & ~previous)
-        if edges.size and (best is None or edges[0] < best[0]):
-            best = (int(edges[0]), hold)
-    if best is None:
-        return None
-    j, hold = best
+        for j in np.flatnonzero(now & ~previous).tolist():
+            candidates.append((float(at[j]), _crossing(problem, active, hold, start, at, points, j, t)))
+    refused: list[HoldSwitch] = []
+    for _, switch in sorted(candidates, key=lambda c: c[0]):
+        if movable(problem, switch.hold, switch.theta):
+            return switch, refused
+        refused.append(switch)
+    return None, refused
+
+
+def _crossing(
+    problem: Problem,
+    active: str,
+    hold: Hold,
+    start: tuple[float, FloatArray],
+    at: FloatArray,
+    points: FloatArray,
+    j: int,
+    t: FloatArray,
+) -> HoldSwitch:
+    """The hold where the branch of `active` meets the hold value between points j - 1 and j."""
     t0, theta0 = start if j == 0 else (float(at[j - 1]), points[j - 1])
     k = hold.joint - 1
     time, found = bisect_in_time(
@@ -107,6 +124,19 @@ def first_hold(
         lambda th: float(th[k] - hold.value),
     )
     return HoldSwitch(int(np.searchsorted(t, time - 1e-12)), time, found, hold, False)
+
+
+#: a joint whose row of the null basis of J is below this cannot be held: holding it leaves J_e
+#: singular (the self-motion does not move it; the task alone takes it to its limit)
+UNMOVED = 1e-8
+
+
+def movable(problem: Problem, hold: Hold, theta: FloatArray) -> bool:
+    """Whether the spare freedom moves the held joint at theta (its row of J's null basis is not 0):
+    only then can the arm hold it and still follow the path. A six-axis arm's tool-axis spin is its
+    last joint's: no other joint can be held."""
+    N = Kinematics(problem.chain, theta[None, :]).N[0]
+    return bool(np.linalg.norm(N[hold.joint - 1]) > UNMOVED)
 
 
 def _turning_out(

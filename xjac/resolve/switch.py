@@ -22,7 +22,7 @@ import numpy as np
 from xjac.arrays import FloatArray
 from xjac.events import Switch, Transition, vector
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.model import ChainModel
+from xjac.kinematics.model import ChainModel, joint_label
 from xjac.problem import Problem, SwitchRule
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.holds import hold_named
@@ -62,6 +62,7 @@ class Progress:
     done: bool = False
     holds: int = 0  # holds taken (hold.py)
     capped: bool = False  # MAX_HOLDS reached, said once
+    said: set[tuple[str, float]] = field(default_factory=set)  # holds refused and said (hold.py's movable)
 
     def keep(self, piece: Piece, count: int, name: str) -> None:
         self.whole.extend(piece)
@@ -140,7 +141,19 @@ def _next_hold(
     current = hold_named(problem.holds, progress.active)
     if current is not None:
         return first_release(problem, current, start, times, thetas, nodes)
-    found = first_hold(problem, progress.active, start, times, thetas, nodes)
+    found, unheld = first_hold(problem, progress.active, start, times, thetas, nodes)
+    for switch in unheld:  # said once each (a leg is planned again after every switch)
+        key = (switch.hold.name, round(switch.time, 9))
+        if key not in progress.said:
+            progress.said.add(key)
+            label = joint_label(problem.chain, switch.hold.joint)
+            message = (
+                f"switch {progress.active} -> {switch.hold.name} at t = {switch.time:.6f} s not taken: the spare "
+                f"freedom does not move {label} there, so it cannot be held (the task alone takes it to its limit)"
+            )
+            progress.whole.events.append(
+                _hold_event(problem, switch, message, "refused", reason="joint not moved by the self-motion")
+            )
     if found is not None and progress.holds >= MAX_HOLDS:
         if not progress.capped:
             progress.capped = True
