@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -37,3 +38,42 @@ def test_the_cli_is_thin() -> None:
         assert library <= {"xjac.errors", "xjac.version"} | {m for m in library if m.startswith("xjac.commands")}, (
             f"{path.name} reaches past xjac.commands: {sorted(library)}"
         )
+
+
+KIND_TEST = re.compile(r"isinstance\([^)]*\b(SpatialChain|Chain)\b|planar_only\(")
+
+
+def _kind_tests() -> dict[str, int]:
+    """Per module outside kinematics/, how many times it asks which kind of chain it has."""
+    found = {}
+    for path in sorted((ROOT / "xjac").rglob("*.py")):
+        if path.parent.name == "kinematics":
+            continue
+        count = sum(
+            1 for line in path.read_text().splitlines() if KIND_TEST.search(line) and "def planar_only" not in line
+        )
+        if count:
+            found[str(path.relative_to(ROOT / "xjac"))] = count
+    return found
+
+
+def test_a_chain_kind_test_outside_kinematics_is_the_exception() -> None:
+    """The seams (the chain interface, its frame tree, the obstacle protocol) answer what the kinds
+    differ in; the kind is asked only where a computation exists for one kind (the compiled kernel's
+    choice, the planar closed-form start, Figure 3 on cylinders, the spatial atlas and sheets, the
+    task's checks of what a kind accepts). No frame writer asks (recording/: the frame tree), and the
+    count only goes down (34 before the frame tree, 26 after)."""
+    found = _kind_tests()
+    assert not [module for module in found if module.startswith("recording/")], found
+    assert sum(found.values()) <= 26, found
+    assert set(found) <= {
+        "commands/atlas.py",
+        "commands/sheets.py",
+        "numerics/compiled.py",
+        "obstacles/spatial_classes.py",
+        "redundancy/spatial_clearance.py",
+        "reporting/analysis.py",
+        "reporting/atlas_report.py",
+        "resolve/start.py",
+        "task/steps.py",
+    }, found

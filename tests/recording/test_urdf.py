@@ -1,4 +1,5 @@
-"""urdf.py: the URDF's joints and frames, composed as a URDF consumer does, put the tip where fk does."""
+"""urdf.py on planar chains: the URDF's joints and frames, composed as a URDF consumer does, put the tip where fk does
+(tests/recording/test_frames.py checks the spatial ones against Pinocchio)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from xjac.kinematics.chain import Chain, fk
-from xjac.recording.urdf import urdf
+from xjac.recording.urdf import robot_description as urdf
 
 lengths = st.lists(st.floats(0.05, 3.0), min_size=2, max_size=8)
 
@@ -25,7 +26,7 @@ def test_composing_the_urdf_frames_gives_the_forward_kinematics(links: list[floa
     position, heading = np.zeros(2), 0.0
     for k in range(chain.n):
         joint = joints[f"joint{k + 1}"]
-        assert joint.get("type") == "continuous" and joint.find("axis").get("xyz") == "0 0 1"  # type: ignore[union-attr]
+        assert joint.get("type") == "continuous" and joint.find("axis").get("xyz").split() == ["0.0", "0.0", "1.0"]  # type: ignore[union-attr]
         offset = float(joint.find("origin").get("xyz").split()[0])  # type: ignore[union-attr]
         position = position + offset * np.array([np.cos(heading), np.sin(heading)])
         heading += theta[k]

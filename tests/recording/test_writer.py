@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import random
 import shutil
@@ -274,10 +275,47 @@ def test_no_nan_reaches_a_payload(tmp_path: Path) -> None:
     assert os.path.getsize(out) < 200_000
 
 
+def _planar_transforms(links: list[float], theta: list[float], ns: int) -> dict[str, object]:
+    """/tf of a planar chain written out by hand: base -> link1 -> ... -> linkn, each a turn about z
+    at the previous link's length along x."""
+    from xjac.recording.schemas import stamp
+
+    out, parent, offset = [], "base", 0.0
+    for k, angle in enumerate(theta):
+        out.append(
+            {
+                "timestamp": stamp(ns),
+                "parent_frame_id": parent,
+                "child_frame_id": f"link{k + 1}",
+                "translation": {"x": offset, "y": 0.0, "z": 0.0},
+                "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(angle / 2.0), "w": math.cos(angle / 2.0)},
+            }
+        )
+        parent, offset = f"link{k + 1}", float(links[k])
+    return {"transforms": out}
+
+
+def _planar_statics(links: list[float], ns: int) -> dict[str, object]:
+    from xjac.recording.schemas import stamp
+
+    frames = [("world", "base", 0.0), (f"link{len(links)}", "tip", float(links[-1]))]
+    return {
+        "transforms": [
+            {
+                "timestamp": stamp(ns),
+                "parent_frame_id": parent,
+                "child_frame_id": child,
+                "translation": {"x": offset, "y": 0.0, "z": 0.0},
+                "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+            }
+            for parent, child, offset in frames
+        ]
+    }
+
+
 def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_payloads() -> None:
     """Every per-sample payload, encoded from the arrays, equals json.dumps of its dict form (the
     form the schemas describe), so the streaming writer changes nothing in the log but its cost."""
-    from xjac.recording.scene import static_transforms, transforms
     from xjac.recording.schemas import stamp
     from xjac.recording.writer import records
     from xjac.resolve.planner import plan
@@ -311,11 +349,11 @@ def test_the_streaming_encoder_writes_exactly_what_json_dumps_writes_for_the_pay
             "sigma_min_Je": float(run.sigma_min_Je[k]),
             "det_Je": float(run.det_Je[k]),
         }
-        frames = transforms(problem.chain.links, run.theta[k].tolist(), ns)
+        frames = _planar_transforms(problem.chain.links.tolist(), run.theta[k].tolist(), ns)
         for topic, payload in (("/joint_states", joint), ("/xjac/state", state), ("/tf", frames)):
             assert by_topic[topic][k] == json.dumps(payload, separators=(",", ":")).encode(), (topic, k)
     first = int(round(run.t[0] * 1e9))
-    static = static_transforms(problem.chain.links, first)
+    static = _planar_statics(problem.chain.links.tolist(), first)
     assert by_topic["/tf_static"] == [json.dumps(static, separators=(",", ":")).encode()]
     times = [t for t, _, _ in records(run, problem)]
     assert times == sorted(times)

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from xjac.arrays import FloatArray, frozen, wrap
 from xjac.errors import ModelError
 from xjac.kinematics.model import Cache, ChainModel
+from xjac.kinematics.tree import WORLD, TreeFrame
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,6 +127,25 @@ class Chain:
     def core(self) -> float:
         """Radius of the unreachable disk around the base: max(0, 2 max r_i - sum r_i)."""
         return float(max(0.0, 2.0 * self.links.max() - self.links.sum()))
+
+    @functools.cached_property
+    def frame_tree(self) -> tuple[TreeFrame, ...]:
+        """world -> base -> link1 -> ... -> linkn -> tip: link k turns about z at r_{k-1} along x
+        of link k-1, the tip r_n along x of link n (tree.py)."""
+        z = np.array([0.0, 0.0, 1.0])
+        out = [TreeFrame("base", WORLD, 0, np.eye(4))]
+        offsets = [0.0, *self.links.tolist()]
+        for k in range(1, self.n + 1):
+            parent = "base" if k == 1 else f"link{k - 1}"
+            out.append(TreeFrame(f"link{k}", parent, k, _along_x(offsets[k - 1]), z, joint_name=f"joint{k}"))
+        out.append(TreeFrame("tip", f"link{self.n}", 0, _along_x(offsets[-1]), joint_name="tip_joint", tip=True))
+        return tuple(out)
+
+
+def _along_x(length: float) -> FloatArray:
+    out = np.eye(4)
+    out[0, 3] = length
+    return out
 
 
 def joint_positions(chain: Chain, theta: FloatArray) -> FloatArray:

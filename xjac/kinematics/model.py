@@ -22,6 +22,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from xjac.arrays import FloatArray
+from xjac.kinematics.tree import TreeFrame
 
 
 class Cache(Protocol):
@@ -89,6 +90,12 @@ class ChainModel(Protocol):
 
     def joint_positions(self, theta: FloatArray) -> FloatArray:
         """p_0 .. p_n, shape (..., n + 1, dimension)."""
+        ...
+
+    @property
+    def frame_tree(self) -> tuple[TreeFrame, ...]:
+        """Every link of the robot, fixed or moving, with its parent and the joint that moves it
+        (tree.py), parents first: what every frame writer reads."""
         ...
 
     def task_value(self, theta: FloatArray) -> FloatArray:

@@ -32,49 +32,14 @@ import numpy as np
 from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
 from xjac.kinematics.model import Cache
+from xjac.kinematics.rotations import quaternions, rotation
+from xjac.kinematics.tree import WORLD, TreeFrame
 
 FRAMES = ("position", "pose", "axis")
 #: An axis task keeps its tool direction within this angle of its chart's pole [rad]: the two
 #: direction rows are the direction's coordinates b1.d, b2.d in a fixed world basis (b1, b2, b3),
 #: which lose rank at 90 degrees from b3 (their conditioning there is cos of the angle)
 AXIS_CHART_LIMIT = np.radians(80.0)
-
-
-def rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
-    """Rodrigues: rotations by `angle` (...,) about the unit `axis` (3,), shape (..., 3, 3)."""
-    x, y, z = (float(v) for v in axis)
-    c, s = np.cos(angle), np.sin(angle)
-    v = 1.0 - c
-    out = np.empty(np.shape(angle) + (3, 3))
-    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = c + x * x * v, x * y * v - z * s, x * z * v + y * s
-    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = y * x * v + z * s, c + y * y * v, y * z * v - x * s
-    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = z * x * v - y * s, z * y * v + x * s, c + z * z * v
-    return out
-
-
-def quaternions(R: FloatArray) -> FloatArray:
-    """Unit quaternions (x, y, z, w) of rotation matrices (..., 3, 3), w >= 0 (Shepperd's method:
-    the largest of the four squares decides, so no division by a small number)."""
-    R = np.asarray(R, dtype=float)
-    trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
-    squares = np.stack(
-        [1 + 2 * R[..., 0, 0] - trace, 1 + 2 * R[..., 1, 1] - trace, 1 + 2 * R[..., 2, 2] - trace, 1 + trace], -1
-    )
-    pick = np.argmax(squares, axis=-1)
-    big = 0.5 * np.sqrt(np.maximum(np.take_along_axis(squares, pick[..., None], -1)[..., 0], 1e-300))
-    s = 0.25 / big
-    x, y, z, w = (np.empty(R.shape[:-2]) for _ in range(4))
-    cases = (
-        (big, (R[..., 0, 1] + R[..., 1, 0]) * s, (R[..., 0, 2] + R[..., 2, 0]) * s, (R[..., 2, 1] - R[..., 1, 2]) * s),
-        ((R[..., 0, 1] + R[..., 1, 0]) * s, big, (R[..., 1, 2] + R[..., 2, 1]) * s, (R[..., 0, 2] - R[..., 2, 0]) * s),
-        ((R[..., 0, 2] + R[..., 2, 0]) * s, (R[..., 1, 2] + R[..., 2, 1]) * s, big, (R[..., 1, 0] - R[..., 0, 1]) * s),
-        ((R[..., 2, 1] - R[..., 1, 2]) * s, (R[..., 0, 2] - R[..., 2, 0]) * s, (R[..., 1, 0] - R[..., 0, 1]) * s, big),
-    )
-    for k, (cx, cy, cz, cw) in enumerate(cases):
-        mask = pick == k
-        x[mask], y[mask], z[mask], w[mask] = cx[mask], cy[mask], cz[mask], cw[mask]
-    q = np.stack([x, y, z, w], axis=-1)
-    return np.where(q[..., 3:] < 0, -q, q)
 
 
 def rotation_vector(R: FloatArray) -> FloatArray:
@@ -126,6 +91,7 @@ class NamedFrame:
     name: str
     after: int
     offset: FloatArray
+    joint: str = ""  # the URDF joint whose child this link is ('' : the root)
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +102,7 @@ class StaticFrame:
     parent: str
     name: str
     offset: FloatArray
+    joint: str = ""  # the URDF joint whose child this link is
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,6 +185,49 @@ class SpatialChain:
             *(NamedFrame(f"link{k + 1}", k + 1, eye) for k in range(self.n)),
             NamedFrame("tip", self.n, self.tip),
         )
+
+    @cached_property
+    def frame_tree(self) -> tuple[TreeFrame, ...]:
+        """Every link of the URDF (tree.py): world -> the root (none when the root is called world),
+        the path from base to tip (a moving joint's child at P^-1 O_k from the link before it, P
+        that link's fixed offset from its moving frame), then the links off the chain."""
+        frames = self.named_frames
+        inertials = dict(self.inertials)
+        root = frames[0].name
+        out = [] if root == WORLD else [TreeFrame(root, WORLD, 0, np.eye(4), inertial=inertials.get(root, ""))]
+        for before, here in zip(frames[:-1], frames[1:], strict=True):
+            inverse = np.linalg.inv(before.offset)
+            inertial = inertials.get(here.name, "")
+            tip = here is frames[-1]
+            if here.after == before.after:
+                out.append(
+                    TreeFrame(
+                        here.name,
+                        before.name,
+                        0,
+                        inverse @ here.offset,
+                        joint_name=here.joint,
+                        inertial=inertial,
+                        tip=tip,
+                    )
+                )
+            else:  # the moving joint here.after: its child link (offset I by construction)
+                k = here.after
+                out.append(
+                    TreeFrame(
+                        here.name,
+                        before.name,
+                        k,
+                        inverse @ self.origins[k - 1],
+                        self.axes[k - 1],
+                        self.prismatic[k - 1],
+                        self.names[k - 1],
+                        inertial,
+                        tip,
+                    )
+                )
+        out += [TreeFrame(f.name, f.parent, 0, f.offset, joint_name=f.joint) for f in self.frames_off_chain]
+        return tuple(out)
 
     @property
     def m(self) -> int:

@@ -37,6 +37,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.chain import Chain
+from xjac.kinematics.model import ChainModel
 from xjac.kinematics.spatial import SpatialChain, cross
 from xjac.obstacles.classes import links_impeded, paper_class
 from xjac.obstacles.solids import Cylinder, Solid, link_clearances
@@ -230,9 +231,13 @@ def recommended(name: str, triple: dict[str, Any] | None, touching: list[int]) -
     return {"obstacle_clearance": {"obstacle": name, "links": links}}
 
 
-def triple_labels(chain: SpatialChain, solids: tuple[Solid, ...], theta: FloatArray) -> dict[str, str]:
+def triple_labels(chain: ChainModel, solids: tuple[Solid, ...], theta: FloatArray) -> dict[str, str]:
     """Each cylinder parallel to a planar triple at joints `theta`: its Figure 3 class, as a label
-    ("bar: class III (triple 2-4)"), for the log's 3D scene."""
+    ("bar: class III (triple 2-4)"), for the log's 3D scene; none without cylinders (a planar
+    chain's obstacles are disks)."""
+    if not any(isinstance(solid, Cylinder) for solid in solids):
+        return {}
+    assert isinstance(chain, SpatialChain)  # solids are a spatial chain's (task/steps.py)
     triples = planar_triples(chain)
     labels = {}
     for solid in solids:

@@ -1,10 +1,10 @@
 """A ROS 2 companion bag in CDR, for `ros2 bag play` and a JointTrajectoryController.
 
 Topics: /joint_states (sensor_msgs/msg/JointState, every sample, empty frame_id as ROS leaves it),
-/tf (tf2_msgs/msg/TFMessage, every sample: the moving joints' children, planar link1 .. linkn; a
-URDF arm, the URDF's own links and joint names, as the JSON log has them), /tf_static (the frames
-that never move, once, transient-local as tf2's static broadcaster offers: planar world -> base and
-linkn -> tip; a URDF arm, world -> its root link and each fixed joint's child),
+/tf (tf2_msgs/msg/TFMessage, every sample: the moving joints' children), /tf_static (the frames
+that never move, once, transient-local as tf2's static broadcaster offers), both from the chain's
+frame tree as the JSON log has them (recording/frames.py: every link of the robot, planar
+base, link1..linkn, tip; a URDF arm's own links),
 /robot_description (std_msgs/msg/String: the chain's URDF, once, with the transient-local
 durability robot_state_publisher offers, recorded in the channel's QoS metadata), and
 /joint_trajectory (trajectory_msgs/msg/JointTrajectory: one message, every sample a point with
@@ -18,7 +18,6 @@ latched /robot_description and /tf_static channels carry their QoS metadata as r
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +25,9 @@ import numpy as np
 
 from xjac.atomic import atomic_output
 from xjac.errors import XjacError
-from xjac.kinematics.chain import planar_only
 from xjac.kinematics.model import joint_names
-from xjac.kinematics.spatial import SpatialChain, quaternions
 from xjac.problem import Problem
-from xjac.recording.frames import SpatialFrames
+from xjac.recording.frames import Frame, moving_frames, static_frames
 from xjac.recording.schemas import CAPSULES_TOPIC, METADATA_NAME
 from xjac.recording.urdf import robot_description, speeds_of
 from xjac.recording.writer import users_urdf
@@ -71,55 +68,6 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-Frame = tuple[str, str, list[float], list[float]]  # parent, child, translation, quaternion x y z w
-
-
-def _planar_frames(links: list[float], theta: list[float]) -> list[Frame]:
-    """base -> link1 .. linkn at one sample (rotations about z by each joint)."""
-    return [
-        (
-            "base" if k == 0 else f"link{k}",
-            f"link{k + 1}",
-            [0.0 if k == 0 else links[k - 1], 0.0, 0.0],
-            [0.0, 0.0, math.sin(angle / 2.0), math.cos(angle / 2.0)],
-        )
-        for k, angle in enumerate(theta)
-    ]
-
-
-def _planar_statics(links: list[float]) -> list[Frame]:
-    """world -> base and linkn -> tip: the planar frames that never move."""
-    identity = [0.0, 0.0, 0.0, 1.0]
-    return [("world", "base", [0.0, 0.0, 0.0], identity), (f"link{len(links)}", "tip", [links[-1], 0.0, 0.0], identity)]
-
-
-def _spatial_frames(chain: SpatialChain, theta: np.ndarray) -> list[list[Frame]]:
-    """Per sample, every moving joint's child of a URDF arm, as the JSON log's /tf has them
-    (frames.SpatialFrames: the URDF's links)."""
-    steps = SpatialFrames(chain).steps()
-    t, R = chain.link_transforms(theta)
-    out = []
-    for s in range(theta.shape[0]):
-        row = []
-        for parent, child, k, matrix in steps:
-            if k:
-                rotation = matrix[:3, :3] @ R[s, k - 1]
-                translation = matrix[:3, :3] @ t[s, k - 1] + matrix[:3, 3]
-                row.append((parent, child, translation.tolist(), quaternions(rotation).tolist()))
-        out.append(row)
-    return out
-
-
-def _spatial_statics(chain: SpatialChain) -> list[Frame]:
-    """world -> the root link (none when the root is called world) and each fixed joint's child, as
-    the JSON log's /tf_static has them."""
-    root = chain.named_frames[0].name
-    out = [] if root == "world" else [("world", root, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])]
-    for parent, child, matrix in SpatialFrames(chain).fixed():
-        out.append((parent, child, matrix[:3, 3].tolist(), quaternions(matrix[:3, :3]).tolist()))
-    return out
-
-
 def _message(row: list[Frame], stamp: dict[str, int]) -> dict[str, Any]:
     return {
         "transforms": [
@@ -152,9 +100,8 @@ def write_ros2(
     chain = problem.chain
     names = list(joint_names(chain))
     times = (np.round(run.t * 1e9).astype(np.int64) + stamp).tolist()
-    spatial = _spatial_frames(chain, run.theta) if isinstance(chain, SpatialChain) else None
-    links = [] if spatial is not None else planar_only(chain, "--ros2").links.tolist()
-    statics = _spatial_statics(chain) if isinstance(chain, SpatialChain) else _planar_statics(links)
+    moving = moving_frames(chain.frame_tree, run.theta)
+    statics = static_frames(chain.frame_tree)
     accelerations = run.theta_ddot if run.theta_ddot is not None else _differences(run)
     build = _Messages(store)
     with atomic_output(output) as stream:
@@ -195,8 +142,7 @@ def write_ros2(
         write(trajectory_channel, build.trajectory(_trajectory(run, names, accelerations, first)), first)
         for k, time_ns in enumerate(times):
             write(joints_channel, build.joint_state(time_ns, names, run.theta[k], run.theta_dot[k]), time_ns)
-            row = spatial[k] if spatial is not None else _planar_frames(links, run.theta[k].tolist())
-            write(tf_channel, build.tf(_message(row, _stamp(time_ns))), time_ns)
+            write(tf_channel, build.tf(_message(moving[k], _stamp(time_ns))), time_ns)
         writer.finish()
 
 

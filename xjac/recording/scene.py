@@ -1,8 +1,9 @@
-"""Foxglove visuals of a run: /tf frames per sample and /tf_static once, /scene entities once, markers at hits.
+"""Foxglove visuals of a run: the /scene entities once, markers at hits.
 
-Frames: world -> base (identity) -> link1 -> ... -> linkn -> tip. Link k's frame sits at joint k
-and is turned by theta_k about z relative to link k-1's frame, so link k's geometry is published
-once, frame-locked to it, and moves with /tf (over /tf_static) alone.
+The arm is drawn from the chain's frame tree (kinematics/tree.py, either kind): link k's geometry is
+published once, frame-locked to the frame joint k moves (recording/frames.py writes /tf and
+/tf_static from the same tree), and moves with the frames alone. Obstacles are world-fixed: a planar
+chain's disks as flat cylinders, a spatial chain's solids as spheres, capsules and cylinders.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from xjac.arrays import FloatArray
+from xjac.kinematics.tree import WORLD, TreeFrame, link_ends
 from xjac.recording.schemas import stamp
 
 IDENTITY = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
@@ -21,10 +23,6 @@ JOINT_COLOR = {"r": 0.95, "g": 0.95, "b": 0.95, "a": 1.0}
 OBSTACLE_COLOR = {"r": 0.85, "g": 0.30, "b": 0.20, "a": 0.8}
 PATH_COLOR = {"r": 0.30, "g": 0.80, "b": 0.40, "a": 1.0}
 HIT_COLOR = {"r": 1.0, "g": 0.1, "b": 0.6, "a": 1.0}
-
-
-def _z_rotation(angle: float) -> dict[str, float]:
-    return {"x": 0.0, "y": 0.0, "z": math.sin(angle / 2.0), "w": math.cos(angle / 2.0)}
 
 
 def _vector(x: float, y: float, z: float = 0.0) -> dict[str, float]:
@@ -61,126 +59,24 @@ def _entity(ns: int, frame: str, id_: str, locked: bool, **primitives: list[dict
     return entity
 
 
-def transforms(links: FloatArray, theta: list[float], ns: int) -> dict[str, Any]:
-    """/tf's FrameTransforms for one sample: base -> link1 -> ... -> linkn, each a turn about z."""
-    ts = stamp(ns)
-    out = []
-    parent, offset = "base", 0.0
-    for k, angle in enumerate(theta):
-        out.append(
+def disk_entity(name: str, center: FloatArray, radius: float, width: float) -> dict[str, Any]:
+    """A planar chain's disk obstacle: a flat cylinder in the plane, labelled with its name."""
+    return _entity(
+        0,
+        "world",
+        f"obstacle/{name}",
+        False,
+        cylinders=[
             {
-                "timestamp": ts,
-                "parent_frame_id": parent,
-                "child_frame_id": f"link{k + 1}",
-                "translation": _vector(offset, 0),
-                "rotation": _z_rotation(angle),
+                "pose": _pose(float(center[0]), float(center[1]), 0.0),
+                "size": _vector(2 * radius, 2 * radius, 0.5 * width),
+                "bottom_scale": 1.0,
+                "top_scale": 1.0,
+                "color": dict(OBSTACLE_COLOR),
             }
-        )
-        parent, offset = f"link{k + 1}", float(links[k])
-    return {"transforms": out}
-
-
-def static_transforms(links: FloatArray, ns: int) -> dict[str, Any]:
-    """/tf_static's FrameTransforms: world -> base and linkn -> tip, the frames that never move."""
-    ts = stamp(ns)
-    frames = [("world", "base", 0.0), (f"link{len(links)}", "tip", float(links[-1]))]
-    return {
-        "transforms": [
-            {
-                "timestamp": ts,
-                "parent_frame_id": parent,
-                "child_frame_id": child,
-                "translation": _vector(offset, 0),
-                "rotation": dict(IDENTITY),
-            }
-            for parent, child, offset in frames
-        ]
-    }
-
-
-def static_scene(
-    links: FloatArray, obstacles: list[tuple[str, FloatArray, float]], path_points: FloatArray
-) -> dict[str, Any]:
-    """The arm (frame-locked to its link frames), the obstacles and the reference path, at t = 0."""
-    width = 0.04 * float(np.max(links))
-    along_x = {"x": 0.0, "y": math.sin(math.pi / 4), "z": 0.0, "w": math.cos(math.pi / 4)}  # z axis -> x axis
-    entities = []
-    for k, length in enumerate(links):
-        entities.append(
-            _entity(
-                0,
-                f"link{k + 1}",
-                f"link{k + 1}",
-                True,
-                cylinders=[
-                    {
-                        "pose": _pose(length / 2.0, 0.0, 0.0, along_x),
-                        "size": _vector(width, width, length),
-                        "bottom_scale": 1.0,
-                        "top_scale": 1.0,
-                        "color": dict(LINK_COLOR),
-                    }
-                ],
-                spheres=[
-                    {
-                        "pose": _pose(),
-                        "size": _vector(1.6 * width, 1.6 * width, 1.6 * width),
-                        "color": dict(JOINT_COLOR),
-                    }
-                ],
-            )
-        )
-    entities.append(
-        _entity(
-            0,
-            "tip",
-            "tip",
-            True,
-            spheres=[
-                {"pose": _pose(), "size": _vector(1.2 * width, 1.2 * width, 1.2 * width), "color": dict(PATH_COLOR)}
-            ],
-        )
+        ],
+        texts=[_label(float(center[0]), float(center[1]), width, OBSTACLE_COLOR, name)],
     )
-    for name, center, radius in obstacles:
-        entities.append(
-            _entity(
-                0,
-                "world",
-                f"obstacle/{name}",
-                False,
-                cylinders=[
-                    {
-                        "pose": _pose(center[0], center[1], 0.0),
-                        "size": _vector(2 * radius, 2 * radius, 0.5 * width),
-                        "bottom_scale": 1.0,
-                        "top_scale": 1.0,
-                        "color": dict(OBSTACLE_COLOR),
-                    }
-                ],
-                texts=[_label(center[0], center[1], width, OBSTACLE_COLOR, name)],
-            )
-        )
-    entities.append(
-        _entity(
-            0,
-            "world",
-            "reference_path",
-            False,
-            lines=[
-                {
-                    "type": 0,
-                    "pose": _pose(),
-                    "thickness": 2.0,
-                    "scale_invariant": True,
-                    "points": [_vector(x, y) for x, y in path_points.tolist()],
-                    "color": dict(PATH_COLOR),
-                    "colors": [],
-                    "indices": [],
-                }
-            ],
-        )
-    )
-    return {"deletions": [], "entities": entities}
 
 
 def hit_marker(index: int, ns: int, tip: list[float], label: str, size: float, z: float = 0.0) -> dict[str, Any]:
@@ -213,10 +109,11 @@ def _z_onto(v: FloatArray) -> dict[str, float]:
         return dict(IDENTITY) if z > 0 else {"x": 1.0, "y": 0.0, "z": 0.0, "w": 0.0}
     half = math.atan2(s, z) / 2.0
     axis = axis / s
-    return {"x": float(axis[0] * math.sin(half)), "y": float(axis[1] * math.sin(half)), "z": 0.0, "w": math.cos(half)}
+    x, y = float(axis[0] * math.sin(half)) + 0.0, float(axis[1] * math.sin(half)) + 0.0  # + 0.0: no -0.0
+    return {"x": x, "y": y, "z": 0.0, "w": math.cos(half)}
 
 
-def _solid_entity(solid: Any, width: float, text: str = "") -> dict[str, Any]:
+def solid_entity(solid: Any, width: float, text: str = "") -> dict[str, Any]:
     """A sphere, a capsule (a cylinder with spherical ends) or a cylinder (an infinite one drawn LONG
     long) as a world-fixed entity, labelled."""
     color = dict(OBSTACLE_COLOR)
@@ -262,35 +159,35 @@ def _at(point: FloatArray, orientation: dict[str, float] = IDENTITY) -> dict[str
     return _pose(float(point[0]), float(point[1]), float(point[2]), orientation)
 
 
-def spatial_scene(
-    segments: list[FloatArray],
-    path_points: FloatArray,
-    solids: tuple[Any, ...] = (),
-    labels: dict[str, str] | None = None,
-    frames: tuple[list[str], str] | None = None,
-) -> dict[str, Any]:
-    """A spatial arm (link k a cylinder in its frame, from its joint to `segments[k]`, the next joint
-    in link k's frame), its obstacles (labelled with `labels[name]`, else the name: a cylinder's
-    class across a planar triple) and the reference path in three-space, at t = 0. `frames`: the
-    /tf names of each link's frame and of the tip's (default link1..linkn, tip)."""
-    links, tip_frame = frames if frames is not None else ([f"link{k + 1}" for k in range(len(segments))], "tip")
-    lengths = [float(np.linalg.norm(v)) for v in segments]
-    width = 0.04 * max(max(lengths), 1e-3)
+def arm_width(tree: tuple[TreeFrame, ...]) -> float:
+    """How thick the arm is drawn: 4 % of its longest link."""
+    return 0.04 * max(max((float(np.linalg.norm(end)) for _, end in link_ends(tree)), default=0.0), 1e-3)
+
+
+def scene(tree: tuple[TreeFrame, ...], path_points: FloatArray, obstacles: list[dict[str, Any]]) -> dict[str, Any]:
+    """The arm of either chain kind from its frame tree (each moving link a cylinder in its own
+    frame, from its joint to the next joint or the tip, a sphere at its joint; the tip a sphere in
+    the tip's frame: frame-locked, moved by /tf alone), the `obstacles`' entities and the reference
+    path in three-space (path_points (k, 3)), at t = 0."""
+    ends = link_ends(tree)
+    width = arm_width(tree)
     entities = []
-    for k, end in enumerate(segments):
+    for frame, end in ends:
         cylinders = []
-        if lengths[k] > 0:
+        length = float(np.linalg.norm(end))
+        if length > 0:
             cylinders.append(
                 {
                     "pose": _pose(float(end[0]) / 2.0, float(end[1]) / 2.0, float(end[2]) / 2.0, _z_onto(end)),
-                    "size": _vector(width, width, lengths[k]),
+                    "size": _vector(width, width, length),
                     "bottom_scale": 1.0,
                     "top_scale": 1.0,
                     "color": dict(LINK_COLOR),
                 }
             )
         joint = {"pose": _pose(), "size": _vector(1.6 * width, 1.6 * width, 1.6 * width), "color": dict(JOINT_COLOR)}
-        entities.append(_entity(0, links[k], f"link{k + 1}", True, cylinders=cylinders, spheres=[joint]))
+        entities.append(_entity(0, frame.name, f"link{frame.joint}", True, cylinders=cylinders, spheres=[joint]))
+    tip_frame = next((f.name for f in tree if f.tip), ends[-1][0].name if ends else WORLD)
     tip = {"pose": _pose(), "size": _vector(1.2 * width, 1.2 * width, 1.2 * width), "color": dict(PATH_COLOR)}
     entities.append(_entity(0, tip_frame, "tip", True, spheres=[tip]))
     line = {
@@ -298,11 +195,10 @@ def spatial_scene(
         "pose": _pose(),
         "thickness": 2.0,
         "scale_invariant": True,
-        "points": [_vector(x, y, z) for x, y, z in path_points.tolist()],
+        "points": [_vector(x, y, z) for x, y, z in np.asarray(path_points, dtype=float).tolist()],
         "color": dict(PATH_COLOR),
         "colors": [],
         "indices": [],
     }
     entities.append(_entity(0, "world", "reference_path", False, lines=[line]))
-    entities += [_solid_entity(solid, width, (labels or {}).get(solid.name, "")) for solid in solids]
-    return {"deletions": [], "entities": entities}
+    return {"deletions": [], "entities": entities + obstacles}

@@ -1,7 +1,8 @@
-"""A URDF of the chain as the log has it: frames base -> link1 -> ... -> linkn -> tip as /tf and /tf_static have them,
-joints named joint1..jointn (the names /joint_states uses). Planar: links as boxes along x, revolute
-joints about z; spatial: each link a cylinder from its joint to the next, the chain's own joint
-origins and axes."""
+"""A URDF of the chain as the log has it, written from the chain's frame tree (kinematics/tree.py)
+for either kind: every link as /tf and /tf_static have them (planar base, link1..linkn, tip; a URDF
+arm's own links, off the chain too), moving joints named as /joint_states names them (planar
+joint1..jointn), each link a cylinder from its joint to the next, the chain's own joint origins and
+axes."""
 
 from __future__ import annotations
 
@@ -10,12 +11,11 @@ import math
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.kinematics.chain import Chain, planar_only
 from xjac.kinematics.model import ChainModel, joint_names
-from xjac.kinematics.spatial import SpatialChain
+from xjac.kinematics.tree import WORLD, link_ends
 from xjac.problem import Problem
 
-WIDTH = 0.05  # of each link's box, as a fraction of the longest link
+WIDTH = 0.05  # of each link's cylinder, as a fraction of the longest link
 
 
 _ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"}
@@ -46,33 +46,6 @@ def _shape(origin: str, geometry: str) -> str:
     )
 
 
-def urdf(chain: Chain, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None) -> str:
-    """The robot description (URDF XML) of the chain; joints are `continuous` without limits."""
-    width = WIDTH * float(chain.links.max())
-    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', '  <link name="base"/>']
-    for k, length in enumerate(chain.links.tolist(), start=1):
-        shape = _shape(
-            f'<origin xyz="{length / 2!r} 0 0" rpy="0 0 0"/>', f'<box size="{length!r} {width!r} {width!r}"/>'
-        )
-        parts.append(f'  <link name="link{k}">\n{shape}  </link>')
-        parent = "base" if k == 1 else f"link{k - 1}"
-        offset = 0.0 if k == 1 else float(chain.links[k - 2])
-        kind = "continuous" if joint_limits is None else "revolute"
-        speed = None if speeds is None else float(speeds[k - 1])
-        limit = _limit(None if joint_limits is None else joint_limits[k - 1], speed)
-        parts.append(
-            f'  <joint name="joint{k}" type="{kind}">\n    <parent link="{parent}"/>\n    <child link="link{k}"/>\n'
-            f'    <origin xyz="{offset!r} 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 1"/>{limit}\n  </joint>'
-        )
-    parts.append('  <link name="tip"/>')
-    parts.append(
-        f'  <joint name="tip_joint" type="fixed">\n    <parent link="link{chain.n}"/>\n    <child link="tip"/>\n'
-        f'    <origin xyz="{float(chain.links[-1])!r} 0 0" rpy="0 0 0"/>\n  </joint>'
-    )
-    parts.append("</robot>\n")
-    return "\n".join(parts)
-
-
 def _rpy(R: FloatArray) -> tuple[float, float, float]:
     """URDF roll-pitch-yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
     pitch = math.asin(max(-1.0, min(1.0, -float(R[2, 0]))))
@@ -91,58 +64,60 @@ def _along(v: FloatArray) -> tuple[float, float, float]:
 
 
 def _triple(values: tuple[float, ...] | FloatArray) -> str:
-    return " ".join(repr(float(v)) for v in values)
+    return " ".join(repr(float(v) + 0.0) for v in values)  # + 0.0: no -0.0
 
 
-def spatial_urdf(
-    chain: SpatialChain, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
+def robot_description(
+    chain: ChainModel, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
 ) -> str:
-    """The robot description of a spatial chain as /tf and /tf_static have its frames (the URDF's links on the path
-    from base to tip, fixed ones included, or base, link1..linkn, tip; joints named as
-    /joint_states names them): each moving link a cylinder from its joint to the next joint (or the
-    tip), each link with the URDF's own <inertial>. Unbounded limits are written as continuous joints."""
-    points = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
-    width = max(WIDTH * float(max(np.linalg.norm(p) for p in points)), 1e-3)
-    frames = chain.named_frames
+    """The URDF of a chain of either kind, from its frame tree (every link, as /tf and /tf_static
+    have them; moving joints named as /joint_states names them, fixed joints as the robot does):
+    each moving link a cylinder from its joint to the next joint (or the tip), each link with the
+    URDF's own <inertial>. Unbounded limits are written as continuous joints."""
+    tree = chain.frame_tree
+    ends = link_ends(tree)
+    width = max(WIDTH * max(float(np.linalg.norm(end)) for _, end in ends), 1e-3)
+    drawn = {frame.name: end for frame, end in ends}
     names = joint_names(chain)
-    inertials = dict(chain.inertials)
-    first = inertials.get(frames[0].name)
-    head = (
-        f"  <link name={quoteattr(frames[0].name)}/>"
-        if first is None
-        else f"  <link name={quoteattr(frames[0].name)}>\n    {first}\n  </link>"
-    )
-    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>', head]
+    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(name)}>']
+    root = [f for f in tree if f.parent == WORLD and not f.joint and np.array_equal(f.offset, np.eye(4))]
+    if not root:  # the URDF's root is called world: the logs' fixed frame is its root link
+        parts.append(f"  <link name={quoteattr(WORLD)}/>")
+    taken = {frame.name for frame in tree} | set(names)  # a joint named as a link confuses Pinocchio's frames
     fixed = 0
-    for before, here in zip(frames[:-1], frames[1:], strict=True):
-        k = here.after
-        moving = k != before.after
-        visual = ""
-        end = points[k - 1] if moving else np.zeros(3)
+    for frame in tree:
+        end = drawn.get(frame.name, np.zeros(3))
         length = float(np.linalg.norm(end))
-        if moving and length > 0:
+        visual = ""
+        if length > 0:
             centre = f'<origin xyz="{_triple(end / 2)}" rpy="{_triple(_along(end))}"/>'
             visual = "\n" + _shape(centre, f'<cylinder radius="{width!r}" length="{length!r}"/>') + "  "
-        inertial = inertials.get(here.name)
-        mass = "" if inertial is None else f"\n    {inertial}\n  "
-        parts.append(f"  <link name={quoteattr(here.name)}>{mass}{visual}</link>")
-        inverse = np.linalg.inv(before.offset)
-        origin = inverse @ (chain.origins[k - 1] if moving else here.offset)
-        head = f"    <parent link={quoteattr(before.name)}/>\n    <child link={quoteattr(here.name)}/>\n"
-        place = f'    <origin xyz="{_triple(origin[:3, 3])}" rpy="{_triple(_rpy(origin[:3, :3]))}"/>'
-        if not moving:
-            fixed += 1
-            parts.append(f'  <joint name="xjac_fixed_{fixed}" type="fixed">\n{head}{place}\n  </joint>')
+        mass = f"\n    {frame.inertial}\n  " if frame.inertial else ""
+        parts.append(f"  <link name={quoteattr(frame.name)}>{mass}{visual}</link>")
+        if root and frame is root[0]:
             continue
-        kind = "prismatic" if chain.prismatic[k - 1] else "revolute"
+        head = f"    <parent link={quoteattr(frame.parent)}/>\n    <child link={quoteattr(frame.name)}/>\n"
+        place = f'    <origin xyz="{_triple(frame.offset[:3, 3])}" rpy="{_triple(_rpy(frame.offset[:3, :3]))}"/>'
+        if not frame.joint:
+            joint = frame.joint_name
+            while not joint or joint in taken:
+                fixed += 1
+                joint = f"xjac_fixed_{fixed}"
+            taken.add(joint)
+            parts.append(f'  <joint name={quoteattr(joint)} type="fixed">\n{head}{place}\n  </joint>')
+            continue
+        k = frame.joint
+        kind = "prismatic" if frame.prismatic else "revolute"
         speed = None if speeds is None else float(speeds[k - 1])
         bounded = joint_limits is not None and bool(np.all(np.isfinite(joint_limits[k - 1])))
         limit = _limit(joint_limits[k - 1] if bounded and joint_limits is not None else None, speed)
         if not bounded and kind == "revolute":
             kind = "continuous"
+        if kind == "prismatic" and not limit:  # URDF requires a slide's <limit> (lower, upper 0: none known)
+            limit = '\n    <limit effort="0" velocity="0"/>'
         parts.append(
             f'  <joint name={quoteattr(names[k - 1])} type="{kind}">\n{head}{place}\n'
-            f'    <axis xyz="{_triple(chain.axes[k - 1])}"/>{limit}\n  </joint>'
+            f'    <axis xyz="{_triple(frame.axis)}"/>{limit}\n  </joint>'
         )
     parts.append("</robot>\n")
     return "\n".join(parts)
@@ -154,12 +129,3 @@ def speeds_of(problem: Problem) -> FloatArray | None:
     if problem.timing is not None and problem.timing.max_joint_velocity is not None:
         return problem.timing.max_joint_velocity
     return getattr(problem.chain, "speed_limits", None)
-
-
-def robot_description(
-    chain: ChainModel, name: str, joint_limits: FloatArray | None = None, speeds: FloatArray | None = None
-) -> str:
-    """The URDF of a chain of either kind, its frames and joint names as the log's /tf, /tf_static and /joint_states."""
-    if isinstance(chain, SpatialChain):
-        return spatial_urdf(chain, name, joint_limits, speeds)
-    return urdf(planar_only(chain, "the robot description"), name, joint_limits, speeds)

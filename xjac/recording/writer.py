@@ -14,16 +14,14 @@ from numpy.typing import NDArray
 from xjac.arrays import FloatArray
 from xjac.atomic import atomic_output
 from xjac.events import Event, SingularityHit
-from xjac.kinematics.chain import planar_only
 from xjac.kinematics.model import joint_names
-from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import disks_of, solids_of
 from xjac.obstacles.spatial_classes import triple_labels
 from xjac.problem import Problem
-from xjac.recording.frames import FrameModel, frame_model, static_message
+from xjac.recording.frames import FrameWriter, frame_model, static_message
 from xjac.recording.json_text import Template, columns, float_texts, json_name
 from xjac.recording.mcap_stream import StreamWriter
-from xjac.recording.scene import hit_marker, spatial_scene, static_scene
+from xjac.recording.scene import arm_width, disk_entity, hit_marker, scene, solid_entity
 from xjac.recording.schemas import (
     ATTACHMENT_MECHANISM,
     ATTACHMENT_RESOLVED,
@@ -89,7 +87,7 @@ class _SampleEncoder:
     messages by templates made once (json_text.Template); nothing is held for the whole run.
     """
 
-    def __init__(self, run: Run, frame_model: FrameModel, joint_names: tuple[str, ...]) -> None:
+    def __init__(self, run: Run, frame_model: FrameWriter, joint_names: tuple[str, ...]) -> None:
         self.run = run
         n = run.theta.shape[1]
         names = "[" + ",".join(f'"{json_name(name)}"' for name in joint_names) + "]"
@@ -141,18 +139,17 @@ class _SampleEncoder:
 
 
 def _scene(problem: Problem, points: FloatArray, theta0: FloatArray) -> dict[str, Any]:
-    """The /scene at t = 0: the arm, the obstacles (a cylinder across a planar triple labelled with
-    its class at the start, theta0) and the reference path."""
+    """The /scene at t = 0: the arm (its frame tree), the obstacles (a cylinder across a planar
+    triple labelled with its class at the start, theta0) and the reference path."""
     chain = problem.chain
-    if isinstance(chain, SpatialChain):
-        ends = [chain.origins[k, :3, 3] for k in range(1, chain.n)] + [chain.tip[:3, 3]]
-        solids = solids_of(problem.obstacles)
-        named = chain.named_frames
-        links = [next(f.name for f in named if f.after == k + 1) for k in range(chain.n)]
-        frames = (links, named[-1].name)
-        return spatial_scene(ends, points[:, :3], solids, triple_labels(chain, solids, theta0), frames)
-    obstacles = [(d.name, d.center, d.radius) for d in disks_of(problem.obstacles)]
-    return static_scene(planar_only(chain, "the log").links, obstacles, points[:, :2])
+    width = arm_width(chain.frame_tree)
+    solids = solids_of(problem.obstacles)
+    labels = triple_labels(chain, solids, theta0)
+    drawn = [disk_entity(d.name, d.center, d.radius, width) for d in disks_of(problem.obstacles)]
+    drawn += [solid_entity(solid, width, labels.get(solid.name, "")) for solid in solids]
+    path = np.zeros((len(points), 3))
+    path[:, : chain.dimension] = points[:, : chain.dimension]
+    return scene(chain.frame_tree, path, drawn)
 
 
 def users_urdf(mechanism_urdf: bytes | None) -> str | None:

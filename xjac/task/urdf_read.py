@@ -282,15 +282,15 @@ def read_urdf(
         child_name = joint.find("child").get("link")
         if name in held:  # held still: a fixed joint at its motion by the held value
             pending = pending @ _origin(joint, where) @ _motion(joint, where, held[name])
-            named.append(NamedFrame(child_name, len(axes), pending.copy()))
+            named.append(NamedFrame(child_name, len(axes), pending.copy(), name))
             continue
         if kind == "fixed":
             pending = pending @ _origin(joint, where)
-            named.append(NamedFrame(child_name, len(axes), pending.copy()))
+            named.append(NamedFrame(child_name, len(axes), pending.copy(), name))
             continue
         origins.append(pending @ _origin(joint, where))
         pending = np.eye(4)
-        named.append(NamedFrame(child_name, len(axes) + 1, np.eye(4)))
+        named.append(NamedFrame(child_name, len(axes) + 1, np.eye(4), name))
         axis = _numbers(joint.find("axis"), "xyz", 3, where, "1 0 0")
         if not np.linalg.norm(axis) > 1e-9:
             raise InputError([f"{where}: joint {name!r}: axis: must not be the zero vector"])
@@ -361,7 +361,7 @@ def _off_chain(
             where = f"{path}:{joint.sourceline}"
             value = held.get(joint.get("name", ""), 0.0)
             motion = _motion(joint, where, value) if value and joint.get("type") in MOVING else np.eye(4)
-            out.append(StaticFrame(parent, child, _origin(joint, where) @ motion))
+            out.append(StaticFrame(parent, child, _origin(joint, where) @ motion, joint.get("name", "")))
             waiting.append(child)
     return tuple(out)
 
