@@ -67,7 +67,7 @@ def load_task(path: str | Path) -> Problem:
 def analyze(path: str | Path) -> Analysis:
     """The report of an MCAP log written by xjac, from the log alone."""
     from xjac.recording.reader import read_log
-    from xjac.reporting.analysis import TOPICS
+    from xjac.recording.recorded import TOPICS
     from xjac.reporting.analysis import analyze as report
 
     return report(read_log(Path(path), TOPICS))

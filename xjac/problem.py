@@ -55,6 +55,12 @@ class Settings:
     clearance_margin: float = 0.0  # [length] a link closer than this to an obstacle is a violation
     kernel: KernelChoice = "auto"  # the per-sample numerics: compiled (numba) or batched numpy
 
+    @property
+    def passes_singularities(self) -> bool:
+        """Whether the plan goes on past a singularity (on_singularity: continue), else stops there:
+        the one place the setting is read."""
+        return self.on_singularity == "continue"
+
     def __post_init__(self) -> None:
         for name in ("on_singularity", "on_collision"):
             _one_of(f"settings.{name}", getattr(self, name), get_args(OnEvent))

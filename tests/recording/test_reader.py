@@ -351,7 +351,8 @@ def test_analysis_reads_only_its_topics_and_reports_the_same(name: str) -> None:
     import tracemalloc
 
     from xjac.recording.reader import read_log
-    from xjac.reporting.analysis import TOPICS, analyze
+    from xjac.recording.recorded import TOPICS
+    from xjac.reporting.analysis import analyze
 
     path = SAMPLE_RUNS / f"{name}.mcap"
     peaks = []
@@ -461,7 +462,7 @@ def test_log_times_sort_with_their_messages_and_match_as_a_dict_would(times: lis
     import numpy as np
 
     from xjac.recording.reader import RecordedLog
-    from xjac.reporting.analysis import same_time
+    from xjac.recording.recorded import same_time
 
     log = RecordedLog(Path("x.mcap"))
     for k, time in enumerate(times):

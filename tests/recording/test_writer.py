@@ -389,7 +389,8 @@ def test_an_oriented_task_s_plot_draws_its_orientation(name: str, turn: float | 
     import matplotlib.pyplot as plt
 
     from xjac.recording.reader import read_log
-    from xjac.reporting.analysis import TOPICS, analyze
+    from xjac.recording.recorded import TOPICS
+    from xjac.reporting.analysis import analyze
     from xjac.reporting.plot import _orientation
 
     analysis = analyze(read_log(SAMPLE_RUNS / f"{name}.mcap", TOPICS))

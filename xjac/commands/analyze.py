@@ -11,7 +11,8 @@ from xjac.commands.outcome import Outcome, Progress, quiet
 from xjac.kinematics.model import joint_name
 from xjac.recording.layout import layout
 from xjac.recording.reader import RecordedLog, read_log
-from xjac.reporting.analysis import TOPICS, analyze, problem_from_log, table_lines
+from xjac.recording.recorded import TOPICS
+from xjac.reporting.analysis import analyze, problem_from_log, table_lines
 from xjac.reporting.export import export
 from xjac.reporting.plot import write_plot
 

@@ -10,7 +10,8 @@ from xjac.commands.extras import require_extra
 from xjac.commands.outcome import Advance, Outcome, ignore
 from xjac.errors import UsageError
 from xjac.recording.reader import read_log
-from xjac.reporting.analysis import TOPICS, analyze
+from xjac.recording.recorded import TOPICS
+from xjac.reporting.analysis import analyze
 from xjac.reporting.animate import write_animation
 
 

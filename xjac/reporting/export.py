@@ -24,7 +24,8 @@ from xjac.atomic import atomic_output
 from xjac.errors import InputError, LogError
 from xjac.kinematics.model import ChainModel, joint_name, joint_names
 from xjac.recording.reader import RecordedLog
-from xjac.reporting.analysis import CHUNK, Trajectory, finite_vector, problem_from_log, same_time, trajectory
+from xjac.recording.recorded import RecordedRun, finite_vector, recorded_run, same_time
+from xjac.reporting.analysis import CHUNK, problem_from_log
 from xjac.version import __version__
 
 FORMATS = (".csv", ".npz", ".parquet")
@@ -57,7 +58,7 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     """Every column of the table, in order (numbers as float arrays, the constraint as strings)."""
     chain = problem_from_log(log).chain
     n, m = chain.n, chain.m
-    run, tips, state = _with_valid_states(log, trajectory(log, n, m, joint_names(chain)), m)
+    run, tips, state = _with_valid_states(log, recorded_run(log, n, m, joint_names(chain)), m)
     out: dict[str, FloatArray | np.ndarray] = {"time": run.t}
     names = _joint_columns(chain)
     for k in range(n):
@@ -98,12 +99,12 @@ def columns(log: RecordedLog) -> dict[str, FloatArray | np.ndarray]:
     return out
 
 
-def _with_valid_states(log: RecordedLog, run: Trajectory, m: int) -> tuple[Trajectory, FloatArray, FloatArray]:
+def _with_valid_states(log: RecordedLog, run: RecordedRun, m: int) -> tuple[RecordedRun, FloatArray, FloatArray]:
     """The samples whose state message has a valid tip and every state column, with those tips
     (k, m) and columns (k, len(STATE_COLUMNS)), each message decoded once; the others are a loss
     (one damaged value cost the whole table before; analyze skips such samples alike)."""
     messages = log.messages.get("/xjac/state")
-    index = same_time(log.time_array("/xjac/state"), run.ns)  # every sample has one (trajectory())
+    index = same_time(log.time_array("/xjac/state"), run.ns)  # every sample has one (recorded_run())
     tips, state = np.empty((len(run.ns), m)), np.empty((len(run.ns), len(STATE_COLUMNS)))
     keep = np.zeros(len(run.ns), dtype=bool)
     for row, k in enumerate(index.tolist()):

@@ -129,7 +129,7 @@ def follow_segment(
 ) -> tuple[Piece, FloatArray]:
     """Plan the samples t of one moving segment from theta (at parameter u_from)."""
     settings = problem.settings
-    stop = settings.on_singularity == "stop"
+    stop = not settings.passes_singularities
     branch = Branch(problem.chain, problem.constraint, segment.geometry, backend_of(problem, problem.constraint))
     u, du = segment.parameter(t)
     piece, done = Piece(), 0
@@ -240,9 +240,7 @@ def follow_extended(problem: Problem, theta: FloatArray, t: FloatArray, t0: floa
                 continue
         elif segment.t1 < t0:
             continue
-        if not segment.moves and not (
-            problem.settings.on_singularity == "continue" and _off_branch(problem, segment, theta)
-        ):
+        if not segment.moves and not (problem.settings.passes_singularities and _off_branch(problem, segment, theta)):
             whole.add(np.repeat(theta[None, :], times.size, axis=0), np.zeros((times.size, theta.size)))
             continue
         u_from = float(segment.parameter(np.array(max(t0, segment.t0)))[0])

@@ -71,7 +71,7 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
     if singular.size:
         k = int(singular[0])
         piece.events.append(kinematic_event(problem, float(t[k]), thetas[k], float(sigma[k])))
-        if settings.on_singularity == "stop":
+        if not settings.passes_singularities:
             thetas, speeds, piece.stopped = thetas[: k + 1], speeds[: k + 1], True
     piece.add(thetas, speeds)
     return piece
@@ -125,7 +125,7 @@ def kinematic_event(problem: Problem, time: float, theta: FloatArray, sigma: flo
     """A kinematic hit met while integrating (located to the sample)."""
     kin = Kinematics(problem.chain, theta)
     sigma_e = float(measures(problem.constraint, kin)["sigma_min_Je"])
-    passed = problem.settings.on_singularity != "stop"
+    passed = problem.settings.passes_singularities
     return singularity_hit(
         time, "kinematic", "near", theta, kin.tip, sigma, sigma_e, problem.active, passed, dimension=kin.chain.dimension
     )

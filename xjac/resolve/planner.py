@@ -93,7 +93,7 @@ def singular_start(problem: Problem, theta0: FloatArray) -> SingularityHit | Non
         s_j,
         float(found["sigma_min_Je"][0]),
         problem.active,
-        problem.settings.on_singularity != "stop",
+        problem.settings.passes_singularities,
         where="at the start",
         dimension=problem.chain.dimension,
     )
@@ -121,7 +121,7 @@ def _with_missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> Run
     if not missed:
         return run
     events: list[Event] = sorted([*run.events, *missed], key=lambda event: event.time)
-    if problem.settings.on_singularity != "stop":
+    if problem.settings.passes_singularities:
         return replace(run, events=tuple(events))
     first = missed[0].time
     keep = int(np.searchsorted(run.t, first - 1e-7, side="right"))  # not by round-off

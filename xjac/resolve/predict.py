@@ -37,7 +37,7 @@ MIN_STEP = 1e-4  # of the sample spacing: a branch that cannot be followed by sm
 
 
 @dataclass(frozen=True, eq=False)
-class Branch:
+class SampledBranch:
     """The start's branch at the samples t[: len(joints)], and where it ends (None: at the path's end)."""
 
     joints: FloatArray
@@ -45,7 +45,7 @@ class Branch:
     last: FloatArray | None = None  # the configuration at `end`
 
 
-def start_branch(problem: Problem, name: str, t: FloatArray, tips: FloatArray) -> Branch:
+def start_branch(problem: Problem, name: str, t: FloatArray, tips: FloatArray) -> SampledBranch:
     """The start's branch of constraint `name` along the path, sampled at t, up to its end."""
     chosen = replace(problem, active=name)
     theta, _ = solve_start(chosen)
@@ -65,12 +65,12 @@ def start_branch(problem: Problem, name: str, t: FloatArray, tips: FloatArray) -
                 continue
             step = h / 2.0
             if step < MIN_STEP * spacing:
-                return Branch(np.array(out), time, here)
+                return SampledBranch(np.array(out), time, here)
         out.append(here)
-    return Branch(np.array(out))
+    return SampledBranch(np.array(out))
 
 
-def branch_end(problem: Problem, branch: Branch) -> PathMeeting | None:
+def branch_end(problem: Problem, branch: SampledBranch) -> PathMeeting | None:
     """Where the start's branch ends before the path does, as a predicted hit; None if it goes on."""
     if branch.end is None or branch.last is None:
         return None
@@ -81,7 +81,7 @@ def branch_end(problem: Problem, branch: Branch) -> PathMeeting | None:
     return PathMeeting(branch.end, (float(tip[0]), float(tip[1])), kind, "", tuple(map(float, branch.last)))
 
 
-def near_passes(problem: Problem, t: FloatArray, branch: Branch) -> list[PathMeeting]:
+def near_passes(problem: Problem, t: FloatArray, branch: SampledBranch) -> list[PathMeeting]:
     """Where the branch comes within the task's singularity threshold of a singularity without
     crossing one (sigma_min(J_e), row-scaled as the planner measures it, below the threshold): the
     first sample of each such stretch. The planner reports these too ("near" hits), such as a line
@@ -105,7 +105,7 @@ def near_passes(problem: Problem, t: FloatArray, branch: Branch) -> list[PathMee
 
 
 def predicted_hits(
-    problem: Problem, meetings: list[PathMeeting], on_branch: list[bool], t: FloatArray, branch: Branch
+    problem: Problem, meetings: list[PathMeeting], on_branch: list[bool], t: FloatArray, branch: SampledBranch
 ) -> list[PathMeeting]:
     """The meetings on the start's branch, its near passes, and its end, each unless another of
     them is within two samples of it (one hit, said once)."""
@@ -119,7 +119,7 @@ def predicted_hits(
 
 
 def on_start_branch(
-    meetings: list[PathMeeting], curves: list[CriticalCurve], t: FloatArray, followed: Branch
+    meetings: list[PathMeeting], curves: list[CriticalCurve], t: FloatArray, followed: SampledBranch
 ) -> list[bool]:
     """For each meeting: does the start's branch (at t[: len(branch)]) reach it and pass it? Where
     the tip stands still along the met curve, any of the curve's configurations will do."""

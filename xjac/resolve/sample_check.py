@@ -45,7 +45,7 @@ def missed_crossings(problem: Problem, run: Run, exact: np.ndarray) -> list[Sing
         m = measures(problem.constraints[names[labels[k]]], kin)
         s_j, s_e = float(m["sigma_min_J"]), float(m["sigma_min_Je"])
         kind = kind_of(s_j, problem.settings.singularity_threshold)
-        passed = problem.settings.on_singularity != "stop"
+        passed = problem.settings.passes_singularities
         hit = singularity_hit(
             time,
             kind,

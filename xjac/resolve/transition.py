@@ -75,7 +75,7 @@ def transition(
         hit = _hit(problem, blend, kin, float(time), s)
         if hit is not None:
             out.piece.events.append(hit)
-            if settings.on_singularity == "stop":
+            if not settings.passes_singularities:
                 out.stopped = True
                 break
         out.piece.add(current[None, :], speed[None, :])
@@ -109,7 +109,7 @@ def _hit(problem: Problem, blend: Blend, kin: Kinematics, time: float, s: float)
     threshold = problem.settings.singularity_threshold
     if sigma >= threshold:
         return None
-    passed = problem.settings.on_singularity != "stop"
+    passed = problem.settings.passes_singularities
     kind = kind_of(sigma_j, threshold)
     where = f"during the transition, blend {s:.3f}"
     return singularity_hit(
