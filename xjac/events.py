@@ -26,11 +26,42 @@ def vector(values: Iterable[float] | np.ndarray) -> Vector:
 
 
 @dataclass(frozen=True)
+class When:
+    """A time in a message, written from the event's own field `name` (in `form`) whenever the
+    message is: an event moved in time (retiming) says its new times with no text rewritten."""
+
+    name: str = "time"
+    form: str = "t = {:.6f} s"
+
+
+AT_TIME = When()  # the event's time, "t = 1.234567 s"
+
+
+@dataclass(frozen=True)
+class Said:
+    """A message: literal text and the event's times (`When`), joined when it is read."""
+
+    parts: tuple[str | When, ...]
+
+    def text(self, event: object) -> str:
+        return "".join(p if isinstance(p, str) else p.form.format(getattr(event, p.name)) for p in self.parts)
+
+    def __add__(self, more: str) -> Said:
+        return Said((*self.parts, more))
+
+
+def said(*parts: str | When) -> Said:
+    """A message from literal text and times: said("lost at ", AT_TIME, ": ", why)."""
+    return Said(parts)
+
+
+@dataclass(frozen=True)
 class Event:
-    """The common part of every event: when, and one line for a person."""
+    """The common part of every event: when, and one line for a person (`said`: its text, or a
+    Said whose times are the event's own fields; `message` reads it)."""
 
     time: float  # [s]
-    message: str
+    said: str | Said
 
     KIND: ClassVar[str] = ""
     KEYS: ClassVar[dict[str, str]] = {}  # field name -> payload key, where they differ
@@ -40,11 +71,15 @@ class Event:
         return self.KIND
 
     @property
+    def message(self) -> str:
+        return self.said if isinstance(self.said, str) else self.said.text(self)
+
+    @property
     def data(self) -> dict[str, object]:
         """The payload (JSON types; fields that are None are left out), in field order."""
         out: dict[str, object] = {}
         for item in fields(self):
-            if item.name in ("time", "message"):
+            if item.name in ("time", "said"):
                 continue
             value = getattr(self, item.name)
             if value is not None:
@@ -95,11 +130,13 @@ def singularity_hit(
     """The one builder of a hit; `where` adds context to the message ("found between samples");
     `dimension` is how many of the tip's coordinates are a position (the message gives those)."""
     detail = f"{shape}, {where}" if where else shape
-    message = (
-        f"{hit_kind} singularity ({detail}) at t = {time:.6f} s, tip {point_text(tip, dimension)}, "
+    message = said(
+        f"{hit_kind} singularity ({detail}) at ",
+        AT_TIME,
+        f", tip {point_text(tip, dimension)}, "
         f"sigma_min(J) = {sigma_min_J:.3g}, sigma_min(J_e) = {sigma_min_Je:.3g}, constraint {constraint}"
         + ("" if smooth is None else _smooth_text(*smooth))
-        + ("; passed" if passed else "; stopped")
+        + ("; passed" if passed else "; stopped"),
     )
     return SingularityHit(
         float(time),

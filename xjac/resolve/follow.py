@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Lost, Passage, Shape, SingularityHit, point_text, singularity_hit, vector
+from xjac.events import AT_TIME, Lost, Passage, Shape, SingularityHit, When, point_text, said, singularity_hit, vector
 from xjac.kinematics.cache import Kinematics
 from xjac.numerics.diagnostics import Diagnostics
 from xjac.paths import PathSegment
@@ -57,8 +57,12 @@ def lost_event(problem: Problem, segment: PathSegment, node: Node, why: str) -> 
     tip = Kinematics(problem.chain, node.theta).tip
     return Lost(
         time,
-        f"the branch of {problem.active} was lost at t = {time:.6f} s, tip {point_text(tip, problem.chain.dimension)}: {why} "
-        f"(relative sigma_min(J_e) = {node.sigma_min_Je:.3g}); the plan stops here",
+        said(
+            f"the branch of {problem.active} was lost at ",
+            AT_TIME,
+            f", tip {point_text(tip, problem.chain.dimension)}: {why} "
+            f"(relative sigma_min(J_e) = {node.sigma_min_Je:.3g}); the plan stops here",
+        ),
         joints=vector(node.theta),
         tip=vector(tip),
         reason=why,
@@ -70,8 +74,11 @@ def lost_start_event(segment: PathSegment, theta: FloatArray, error: float) -> L
     time = float(segment.t0)
     return Lost(
         time,
-        f"the segment starting at t = {time:.6f} s does not start on the branch (relative residual "
-        f"{error:.3g}); the plan stops here",
+        said(
+            "the segment starting at ",
+            AT_TIME,
+            f" does not start on the branch (relative residual {error:.3g}); the plan stops here",
+        ),
         joints=vector(theta),
         reason="start off the branch",
         residual=error,
@@ -81,8 +88,11 @@ def lost_start_event(segment: PathSegment, theta: FloatArray, error: float) -> L
 def newton_lost_event(time: float, residual: float, tolerance: float) -> Lost:
     return Lost(
         time,
-        f"Newton could not hold f = x(t), G = 0 at t = {time:.6f} s (residual {residual:.3g} > tolerance "
-        f"{tolerance:g}); the plan stops here",
+        said(
+            "Newton could not hold f = x(t), G = 0 at ",
+            AT_TIME,
+            f" (residual {residual:.3g} > tolerance {tolerance:g}); the plan stops here",
+        ),
         residual=residual,
     )
 
@@ -92,8 +102,14 @@ def passage_event(problem: Problem, start: float, end: float, landed: bool) -> P
     how = "back on G = 0" if landed else "not back on G = 0 before the segment ended"
     return Passage(
         start,
-        f"fold passage from t = {start:.6f} s to {end:.6f} s: the tip on its path, the self-motion at "
-        f"{problem.settings.passage_speed:g} rad/s, |G| nonzero meanwhile; {how}",
+        said(
+            "fold passage from ",
+            When("start"),
+            " to ",
+            When("end", "{:.6f} s"),
+            f": the tip on its path, the self-motion at {problem.settings.passage_speed:g} rad/s, |G| nonzero "
+            f"meanwhile; {how}",
+        ),
         start,
         end,
         landed,

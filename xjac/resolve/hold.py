@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from xjac.arrays import FloatArray
+from xjac.events import AT_TIME, Said, said
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import joint_label
 from xjac.problem import Problem
@@ -224,21 +225,25 @@ def _moves_inward(problem: Problem, hold: Hold, source: object, time: float, the
     return hold.inward(float(moved[0, hold.joint - 1]))
 
 
-def describe(problem: Problem, switch: HoldSwitch) -> str:
+def describe(problem: Problem, switch: HoldSwitch) -> Said:
     hold = switch.hold
     label = joint_label(problem.chain, hold.joint)
     if not switch.release and AT in hold.name:
-        return (
-            f"switch {hold.source} -> {hold.name} at t = {switch.time:.6f} s (hold: {label} starts at "
-            f"{hold.value:.6g}, within settings.hold_margin of its {hold.side} limit, and the branch moves it "
-            "out: held where it is)"
+        return said(
+            f"switch {hold.source} -> {hold.name} at ",
+            AT_TIME,
+            f" (hold: {label} starts at {hold.value:.6g}, within settings.hold_margin of its {hold.side} limit, "
+            "and the branch moves it out: held where it is)",
         )
     if switch.release:
-        return (
-            f"switch {hold.name} -> {hold.source} at t = {switch.time:.6f} s (release; {hold.source} holds "
-            f"again there and moves {label} back inside)"
+        return said(
+            f"switch {hold.name} -> {hold.source} at ",
+            AT_TIME,
+            f" (release; {hold.source} holds again there and moves {label} back inside)",
         )
-    return (
-        f"switch {hold.source} -> {hold.name} at t = {switch.time:.6f} s (hold: {label} reaches {hold.value:.6g}, "
-        f"settings.hold_margin inside its {hold.side} limit; both constraints hold there)"
+    return said(
+        f"switch {hold.source} -> {hold.name} at ",
+        AT_TIME,
+        f" (hold: {label} reaches {hold.value:.6g}, settings.hold_margin inside its {hold.side} limit; both "
+        "constraints hold there)",
     )

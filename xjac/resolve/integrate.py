@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Lost, SingularityHit, singularity_hit
+from xjac.events import AT_TIME, Lost, SingularityHit, said, singularity_hit
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.problem import Problem
@@ -58,8 +58,11 @@ def integrate(problem: Problem, theta: FloatArray, t: FloatArray) -> Piece:
         piece.events.append(
             Lost(
                 time,
-                f"the {problem.method} integration could not go on at t = {time:.6f} s "
-                "(the velocity law is too stiff or singular here); the plan stops here",
+                said(
+                    f"the {problem.method} integration could not go on at ",
+                    AT_TIME,
+                    " (the velocity law is too stiff or singular here); the plan stops here",
+                ),
             )
         )
         piece.stopped = True

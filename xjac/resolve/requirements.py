@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Collision, JointLimit, Unavoidable, vector
+from xjac.events import AT_TIME, Collision, JointLimit, Unavoidable, said, vector
 from xjac.kinematics.model import joint_label
 from xjac.obstacles.disks import Approach, clearances, first_collision, tip_inside
 from xjac.problem import Problem
@@ -33,7 +33,7 @@ def collisions(problem: Problem, t: FloatArray, piece: Piece, found_approaches: 
         piece.events.append(
             Unavoidable(
                 float(t[sample]),
-                f"avoidance is impossible: the tip path itself enters obstacle {name} at t = {t[sample]:.6f} s",
+                said(f"avoidance is impossible: the tip path itself enters obstacle {name} at ", AT_TIME),
                 name,
                 "path",
             )
@@ -44,15 +44,18 @@ def collisions(problem: Problem, t: FloatArray, piece: Piece, found_approaches: 
     sample, j, link = found
     disk, time = problem.obstacles[j], float(t[sample])
     stop = problem.settings.on_collision == "stop"
-    message = f"collision: link {link} overlaps obstacle {disk.name} at t = {time:.6f} s" + stopped_suffix(stop)
+    message = said(f"collision: link {link} overlaps obstacle {disk.name} at ", AT_TIME, stopped_suffix(stop))
     piece.events.append(Collision(time, message, disk.name, int(link), vector(theta[sample])))
     if inside is None and not self_motion_can_clear(problem, target[sample]):
         where = ", ".join(f"{v:.4f}" for v in target[sample][: problem.chain.dimension])
         piece.events.append(
             Unavoidable(
                 time,
-                f"avoidance is impossible at t = {time:.6f} s: no configuration with the tip at "
-                f"({where}) clears obstacle {disk.name}",
+                said(
+                    "avoidance is impossible at ",
+                    AT_TIME,
+                    f": no configuration with the tip at ({where}) clears obstacle {disk.name}",
+                ),
                 disk.name,
                 "self-motion",
             )
@@ -83,9 +86,10 @@ def joint_limits(problem: Problem, t: FloatArray, piece: Piece) -> Piece:
     low, high = (float(v) for v in problem.joint_limits[joint - 1])
     value, time = float(theta[sample, joint - 1]), float(t[sample])
     stop = problem.settings.on_joint_limit == "stop"
-    message = (
-        f"{joint_label(problem.chain, joint)} leaves its limits [{low:g}, {high:g}] at t = {time:.6f} s ({value:.6g} rad)"
-        + stopped_suffix(stop)
+    message = said(
+        f"{joint_label(problem.chain, joint)} leaves its limits [{low:g}, {high:g}] at ",
+        AT_TIME,
+        f" ({value:.6g} rad)" + stopped_suffix(stop),
     )
     piece.events.append(JointLimit(time, message, joint, value, low, high))
     return piece.truncated(sample + 1, time, True) if stop else piece

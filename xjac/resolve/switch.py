@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Switch, Transition, vector
+from xjac.events import AT_TIME, Said, Switch, Transition, When, said, vector
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import ChainModel, joint_label
 from xjac.problem import Problem, SwitchRule
@@ -81,7 +81,7 @@ def switch_event(
     names: tuple[str, str],
     theta: FloatArray,
     how: Transition,
-    message: str,
+    message: Said,
     **extra: object,
 ) -> Switch:
     """The event of a switch from names[0] to names[1] at theta, with both constraints' residuals."""
@@ -147,9 +147,11 @@ def _next_hold(
         if key not in progress.said:
             progress.said.add(key)
             label = joint_label(problem.chain, switch.hold.joint)
-            message = (
-                f"switch {progress.active} -> {switch.hold.name} at t = {switch.time:.6f} s not taken: the spare "
-                f"freedom does not move {label} there, so it cannot be held (the task alone takes it to its limit)"
+            message = said(
+                f"switch {progress.active} -> {switch.hold.name} at ",
+                AT_TIME,
+                f" not taken: the spare freedom does not move {label} there, so it cannot be held (the task "
+                "alone takes it to its limit)",
             )
             progress.whole.events.append(
                 _hold_event(problem, switch, message, "refused", reason="joint not moved by the self-motion")
@@ -157,9 +159,10 @@ def _next_hold(
     if found is not None and progress.holds >= MAX_HOLDS:
         if not progress.capped:
             progress.capped = True
-            message = (
-                f"switch {progress.active} -> {found.hold.name} at t = {found.time:.6f} s not taken: "
-                f"this plan has taken {MAX_HOLDS} holds, the most it takes"
+            message = said(
+                f"switch {progress.active} -> {found.hold.name} at ",
+                AT_TIME,
+                f" not taken: this plan has taken {MAX_HOLDS} holds, the most it takes",
             )
             progress.whole.events.append(_hold_event(problem, found, message, "refused", reason="too many holds"))
         return None
@@ -182,7 +185,7 @@ def _hold(problem: Problem, progress: Progress, piece: Piece, switch: HoldSwitch
     )
 
 
-def _hold_event(problem: Problem, switch: HoldSwitch, message: str, how: Transition, **extra: object) -> Switch:
+def _hold_event(problem: Problem, switch: HoldSwitch, message: Said, how: Transition, **extra: object) -> Switch:
     hold = switch.hold
     names = (hold.name, hold.source) if switch.release else (hold.source, hold.name)
     return switch_event(problem, switch.time, names, switch.theta, how, message, **extra)
@@ -194,7 +197,7 @@ def _switch_at(
     """Take the switch at (time, theta), where both constraints hold, after `keep` samples of the leg."""
     rule = leg.rule
     progress.keep(leg.piece.truncated(keep, time, False), keep, progress.active)
-    message = f"switch {rule.source} -> {rule.target} at t = {time:.6f} s ({how}; both constraints hold there)"
+    message = said(f"switch {rule.source} -> {rule.target} at ", AT_TIME, f" ({how}; both constraints hold there)")
     progress.whole.events.append(switch_event(problem, time, (rule.source, rule.target), theta, how, message))
     progress.states = {}
     progress.theta, progress.t_start, progress.k, progress.active = theta, time, progress.k + keep, rule.target
@@ -240,9 +243,12 @@ def blend(problem: Problem, progress: Progress, leg: Leg, t: FloatArray) -> None
     done = transition(problem, source, target, leg.theta[j], time, t[progress.k + j + 1 :], name)
     path = np.vstack([leg.theta[j : j + 1]] + done.piece.theta)
     motion = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-    message = (
-        f"switch {name} at t = {time:.6f} s by a {settings.transition_duration:g} s transition "
-        f"(|G_to| was {leg.residual:.3g}; joints moved {motion:.3g} rad along the way)"
+    message = said(
+        f"switch {name} at ",
+        AT_TIME,
+        " by a ",
+        When("duration", "{:g} s"),
+        f" transition (|G_to| was {leg.residual:.3g}; joints moved {motion:.3g} rad along the way)",
     )
     event = switch_event(
         problem,
@@ -273,7 +279,7 @@ POLICIES: dict[str, Callable[[Problem, Progress, Leg, FloatArray], None]] = {
 
 def _refusal(problem: Problem, leg: Leg, verb: str, why: str, reason: str) -> Switch:
     rule, time, theta = leg.rule, float(leg.t[leg.j]), leg.theta[leg.j]
-    message = f"switch {rule.source} -> {rule.target} at t = {time:.6f} s {verb}: {why}"
+    message = said(f"switch {rule.source} -> {rule.target} at ", AT_TIME, f" {verb}: {why}")
     return switch_event(problem, time, (rule.source, rule.target), theta, "refused", message, reason=reason)
 
 

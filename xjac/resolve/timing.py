@@ -19,14 +19,13 @@ that overran them is timed again under a lowered limit, `ROUNDS`).
 
 from __future__ import annotations
 
-import re
 from dataclasses import replace
 
 import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.errors import ModelError
-from xjac.events import Event, Passage, Switch, Violation
+from xjac.events import Event, Passage, Said, Switch, Violation, said
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import joint_label, joint_name
 from xjac.problem import Problem, Timing
@@ -431,34 +430,21 @@ class _HermitePath:
 
 
 def _moved(event: Event, mapping: tuple[FloatArray, FloatArray]) -> Event:
-    """An event at its retimed time (passages and transitions with their retimed spans)."""
+    """An event at its retimed time (passages and transitions with their retimed spans): its message
+    is written from its fields (events.Said), so it says the retimed times, with the planned one noted."""
     old, new = mapping
 
     def at(time: float) -> float:
         return float(np.interp(time, old, new))
 
-    # every time in the message is the retimed one (a line mixed both); the note keeps the planned
-    known = [event.time, *((event.start, event.end) if isinstance(event, Passage) else ())]
-
-    def retimed(found: re.Match[str]) -> str:
-        written = float(found.group(1))  # rounded in the text: the event's own time where it is one
-        exact = next((t for t in known if abs(t - written) <= 6e-7), written)
-        return f"t = {at(exact):.6f} s"
-
-    text = EVENT_TIME.sub(retimed, event.message)
     note = f" (planned t = {event.time:.6f} s; retimed)"
+    message = event.said + note if isinstance(event.said, Said) else said(event.said, note)
     if isinstance(event, Passage):
-        return replace(event, time=at(event.time), start=at(event.start), end=at(event.end), message=text + note)
+        return replace(event, time=at(event.time), start=at(event.start), end=at(event.end), said=message)
     if isinstance(event, Switch) and event.duration is not None:
         duration = at(event.time + event.duration) - at(event.time)
-        text = TRANSITION.sub(f"by a {duration:.6g} s transition", text)
-        return replace(event, time=at(event.time), duration=duration, message=text + note)
-    return replace(event, time=at(event.time), message=text + note)
-
-
-#: a time in an event's message ("t = 2.398369 s"), and a transition's length ("by a 0.5 s transition")
-EVENT_TIME = re.compile(r"\bt = (-?\d+(?:\.\d+)?) s")
-TRANSITION = re.compile(r"by a [0-9.eE+-]+ s transition")
+        return replace(event, time=at(event.time), duration=duration, said=message)
+    return replace(event, time=at(event.time), said=message)
 
 
 def _report(problem: Problem, planned: Run, run: Run, mode: str) -> TimingReport:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Event, Lost, singularity_hit, vector
+from xjac.events import AT_TIME, Event, Lost, said, singularity_hit, vector
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import robust_solve, sigma_min, sigma_min_J
 from xjac.paths import profile_value
@@ -97,7 +97,7 @@ def _refused(
     )
     return Lost(
         time,
-        f"the transition {name} was lost at t = {time:.6f} s (blend {s:.3f}): {why}; the plan stops here",
+        said(f"the transition {name} was lost at ", AT_TIME, f" (blend {s:.3f}): {why}; the plan stops here"),
         joints=vector(current),
         reason=why,
         residual=error,
