@@ -74,6 +74,6 @@ def test_a_chain_kind_test_outside_kinematics_is_the_exception() -> None:
         "redundancy/spatial_clearance.py",
         "reporting/analysis.py",
         "reporting/atlas_report.py",
-        "resolve/start.py",
+        "resolve/branch/start.py",
         "task/steps.py",
     }, found

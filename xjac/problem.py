@@ -18,7 +18,7 @@ from xjac.redundancy.holds import HeldConstraints, Hold, holds_for
 Method = Literal["extended_jacobian", "pseudoinverse", "gradient_projection", "damped_least_squares"]
 METHODS: tuple[str, ...] = get_args(Method)
 OnEvent = Literal["stop", "continue"]  # what the plan does at a singularity, collision, joint limit
-#: at a joint limit the plan may also hold the joint inside it (resolve/hold.py)
+#: at a joint limit the plan may also hold the joint inside it (resolve/switching/hold.py)
 OnLimit = Literal["stop", "continue", "hold"]
 SwitchPolicy = Literal["wait", "transition", "refuse"]
 #: auto: the compiled kernel (numba, the `fast` extra) where it repays loading it (about 0.6 s a

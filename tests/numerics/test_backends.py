@@ -338,7 +338,7 @@ def test_a_cold_numba_cache_is_told_from_a_warm_one(tmp_path) -> None:  # noqa: 
 
 
 def test_a_numpy_plan_compiles_nothing() -> None:
-    from xjac.resolve.backends import compiling
+    from xjac.resolve.branch.backends import compiling
     from xjac.task.entry import load_task
 
     problem = load_task(TASKS / "panda_circle.yaml").problem

@@ -19,7 +19,7 @@ from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
 from xjac.reporting.report import plan_report, summary_lines
-from xjac.resolve.between import lever_arms
+from xjac.resolve.checks.between import lever_arms
 from xjac.resolve.planner import plan
 from xjac.task.urdf_read import read_urdf
 

@@ -12,7 +12,7 @@ from xjac.paths import Line
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
 from xjac.redundancy.projection import project
-from xjac.resolve.continuation import CORRECTOR_TOLERANCE, Branch, start_node, trace
+from xjac.resolve.branch.continuation import CORRECTOR_TOLERANCE, Branch, start_node, trace
 
 SIN2 = Optimal(Sin2(), "maximize")
 FOUND = ROOT / "tests" / "found_tasks"  # task files the searches found, kept as regressions
@@ -112,7 +112,7 @@ def test_a_v_shaped_kinematic_touch_is_located_at_its_least_sigma() -> None:
     fixed u stalls at G's round-off floor (eps / sigma_min(J), above CORRECTOR_TOLERANCE). The
     minimum is now also sought over u, and the hit is where an independent grid of Newton solves
     at fixed u puts the least sigma_min(J)."""
-    from xjac.resolve.start import solve_start
+    from xjac.resolve.branch.start import solve_start
     from xjac.task.entry import load_task
 
     problem = load_task(FOUND / "v_touch.yaml").problem

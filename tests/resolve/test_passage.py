@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import CHAINS, configurations
 from xjac.kinematics.chain import fk
-from xjac.resolve.passage import project_tip
+from xjac.resolve.branch.passage import project_tip
 
 
 @settings(max_examples=60, deadline=None)
@@ -33,7 +33,7 @@ def _five_link_line(links: list[float], start: list[float], move: list[float], c
     from xjac.paths import Line, PathSegment, TipPath
     from xjac.problem import Initial, Problem, Settings
     from xjac.redundancy.constraints import Optimal
-    from xjac.resolve.start import solve_start
+    from xjac.resolve.branch.start import solve_start
 
     chain = Chain(np.asarray(links, dtype=float))
     tip = fk(chain, np.asarray(start, dtype=float))
@@ -72,7 +72,7 @@ def test_a_passage_with_two_spare_freedoms_lands_on_the_nearest_sheet(case: tupl
     the passage speed and lands: after landing G = 0 and J_e is regular, the tip never left its
     path, and no sample jumps more than the walk allows (passage speed x dt, or the landing step)."""
     from xjac.redundancy.criteria import Sin2
-    from xjac.resolve.passage import LANDING_JUMP
+    from xjac.resolve.branch.passage import LANDING_JUMP
     from xjac.resolve.planner import plan
 
     problem = _five_link_line(*case, Sin2())
@@ -97,7 +97,7 @@ def _line_then_hold(links: list[float], start: list[float], move: list[float]) -
     from xjac.problem import Initial, Problem, Settings
     from xjac.redundancy.constraints import Optimal
     from xjac.redundancy.criteria import Sin2
-    from xjac.resolve.start import solve_start
+    from xjac.resolve.branch.start import solve_start
 
     chain = Chain(np.asarray(links, dtype=float))
     tip = fk(chain, np.asarray(start, dtype=float))

@@ -129,7 +129,7 @@ def test_no_nan_or_infinity_in_any_run() -> None:
 
 def test_the_sample_check_finds_a_crossing_continuation_did_not_report() -> None:
     # Take a run that crosses the closed chain, forget its hit, and let the sample check find it.
-    from xjac.resolve.sample_check import missed_crossings
+    from xjac.resolve.checks.sample_check import missed_crossings
 
     base = problem("ex3_1_closed_chain.yaml")
     run = plan(replace(base, settings=replace(base.settings, on_singularity="continue")))
@@ -147,7 +147,7 @@ def test_every_velocity_law_meets_the_tip_velocity() -> None:
     from xjac.problem import Settings
     from xjac.redundancy.constraints import Optimal
     from xjac.redundancy.criteria import Sin2
-    from xjac.resolve.methods import VELOCITIES
+    from xjac.resolve.methods.methods import VELOCITIES
 
     chain, constraint = Chain(np.ones(3)), Optimal(Sin2())
     theta, x_dot = np.array([[0.3, 1.1, -0.6], [-1.0, 0.7, 0.9]]), np.array([[0.2, -0.5], [1.0, 0.3]])
@@ -165,10 +165,10 @@ def test_samples_stay_on_the_branch_continuation_traced_even_when_the_prediction
     """With only the first and last continuation node, Newton from the Hermite prediction lands on
     another preimage (2.9 rad away on avoid_class2); on_branch notices the jump and re-reaches the
     sample by marching along the branch, giving the samples of the full trace."""
-    from xjac.resolve.continuation import Branch, start_node, trace
-    from xjac.resolve.follow import on_branch
-    from xjac.resolve.sampling import correct, predict
-    from xjac.resolve.start import solve_start
+    from xjac.resolve.branch.continuation import Branch, start_node, trace
+    from xjac.resolve.branch.follow import on_branch
+    from xjac.resolve.branch.sampling import correct, predict
+    from xjac.resolve.branch.start import solve_start
 
     p = problem("avoid_class2.yaml")
     theta, _ = solve_start(p)
@@ -207,7 +207,7 @@ def test_a_joint_centering_start_is_not_wrapped_off_its_optimum(tmp_path, policy
     end as the reference plans it."""
     from tests.conftest import ROOT, write
     from xjac.redundancy.projection import start_residual
-    from xjac.resolve.start import solve_start
+    from xjac.resolve.branch.start import solve_start
 
     text = (ROOT / "tests" / "found_tasks" / "centered_five_link.yaml").read_text()
     problem = load_task(

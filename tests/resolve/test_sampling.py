@@ -13,8 +13,8 @@ from xjac.paths import Line
 from xjac.redundancy.constraints import Optimal
 from xjac.redundancy.criteria import Sin2
 from xjac.redundancy.projection import project
-from xjac.resolve.continuation import Branch, start_node, trace
-from xjac.resolve.sampling import NEWTON_GOAL, correct, predict
+from xjac.resolve.branch.continuation import Branch, start_node, trace
+from xjac.resolve.branch.sampling import NEWTON_GOAL, correct, predict
 
 SIN2 = Optimal(Sin2(), "maximize")
 

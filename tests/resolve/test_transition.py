@@ -13,7 +13,7 @@ from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import JointEquality, Optimal
 from xjac.redundancy.criteria import Sin2
 from xjac.redundancy.projection import project
-from xjac.resolve.transition import transition
+from xjac.resolve.switching.transition import transition
 
 
 def _problem() -> Problem:

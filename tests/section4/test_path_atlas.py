@@ -27,7 +27,7 @@ from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain, rotation_matrix
 from xjac.paths import Line, PathSegment, Posed, TipPath
-from xjac.resolve.start import solve_start
+from xjac.resolve.branch.start import solve_start
 from xjac.section4.path_atlas import AtlasTask, PathAtlas, path_atlas
 from xjac.task.entry import load_task
 

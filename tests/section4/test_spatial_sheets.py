@@ -20,7 +20,7 @@ import pytest
 from tests.conftest import TASKS, run_xjac
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import quaternions
-from xjac.resolve.start import solve_start
+from xjac.resolve.branch.start import solve_start
 from xjac.section4.self_motion import canonical, self_motion
 from xjac.task.entry import load_task
 

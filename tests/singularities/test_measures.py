@@ -119,10 +119,10 @@ def test_a_branch_lost_where_j_e_is_regular_is_not_called_a_singularity(monkeypa
     """When continuation cannot go on (here: its step budget is cut to 3 on a regular branch), the
     trace ends `lost` with no hit, and the plan says `lost` (exit 3), never `near`."""
 
-    import xjac.resolve.continuation as continuation
-    from xjac.resolve.continuation import Branch, start_node, trace
+    import xjac.resolve.branch.continuation as continuation
+    from xjac.resolve.branch.continuation import Branch, start_node, trace
+    from xjac.resolve.branch.start import solve_start
     from xjac.resolve.planner import plan
-    from xjac.resolve.start import solve_start
     from xjac.task.entry import load_task
 
     problem = load_task(TASKS / "ex3_1_manipulability.yaml").problem

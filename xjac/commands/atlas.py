@@ -19,7 +19,7 @@ from xjac.problem import Problem
 from xjac.reporting.atlas_plot import write_atlas_plot
 from xjac.reporting.atlas_report import atlas_estimate, atlas_report, default_grid
 from xjac.reporting.path_atlas_plot import write_path_atlas_plot
-from xjac.resolve.start import solve_start
+from xjac.resolve.branch.start import solve_start
 from xjac.section4.budget import spending
 from xjac.section4.path_atlas import GRID, MAX_GRID, SUBSTEPS, AtlasTask, PathAtlas, path_atlas, warm
 from xjac.section4.self_motion import SEED_COUNT

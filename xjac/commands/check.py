@@ -9,7 +9,7 @@ from xjac.commands.outcome import Outcome
 from xjac.errors import PlanningError
 from xjac.problem import Problem
 from xjac.reporting.report import tip_at, tip_line
-from xjac.resolve.start import solve_start
+from xjac.resolve.branch.start import solve_start
 from xjac.task.entry import load_task
 from xjac.task.spec import task_schema
 

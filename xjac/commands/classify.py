@@ -15,7 +15,7 @@ from xjac.kinematics.chain import Chain
 from xjac.obstacles.classes import classify
 from xjac.obstacles.disks import Disk, solids_of
 from xjac.obstacles.spatial_classes import classify_spatial
-from xjac.resolve.start import solve_start
+from xjac.resolve.branch.start import solve_start
 from xjac.task.build import load_obstacles
 from xjac.task.entry import load_task, spatial_file
 

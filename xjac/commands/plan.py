@@ -23,7 +23,7 @@ from xjac.problem import MAX_SAMPLES, METHODS, Problem, too_many_samples
 from xjac.recording.ros2 import ros2_path, write_ros2
 from xjac.recording.writer import write_run
 from xjac.reporting.report import plan_report, summary_lines
-from xjac.resolve.backends import compiling
+from xjac.resolve.branch.backends import compiling
 from xjac.resolve.planner import plan
 from xjac.run import Run
 from xjac.task.entry import LoadedTask, load_task

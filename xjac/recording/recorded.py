@@ -16,7 +16,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import MAX_MAGNITUDE, LogError
 from xjac.events import Event, Passage, Switch
 from xjac.recording.reader import RecordedLog, parse_json
-from xjac.resolve.between import SWITCH_POINTS
+from xjac.resolve.checks.between import SWITCH_POINTS
 
 #: the topics an analysis (and export, animate) reads: read_log(path, TOPICS) decodes no other
 TOPICS = ("/joint_states", "/xjac/state", "/xjac/accelerations", "/xjac/events")
@@ -172,7 +172,7 @@ def logged_events(log: RecordedLog) -> list[Event]:
 
 def _point_switch(time: float, message: str, data: dict[str, Any]) -> Switch | None:
     """A logged switch taken at one configuration: its time, target and joints split the sample
-    interval it lies in, for the checks between samples (resolve/between.py)."""
+    interval it lies in, for the checks between samples (resolve/checks/between.py)."""
     joints = data.get("joints")
     found = finite_vector(joints, len(joints)) if isinstance(joints, list) and joints else None
     source, target = data.get("from"), data.get("to")

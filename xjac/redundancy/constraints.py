@@ -108,7 +108,7 @@ class Optimal:
 class OptimalHeld:
     """G = N_r^T grad_r g = 0: Optimal over the other joints while joint k is held (k 1-based).
 
-    With joint k held (settings.on_joint_limit: hold, resolve/hold.py) the self-motions left are
+    With joint k held (settings.on_joint_limit: hold, resolve/switching/hold.py) the self-motions left are
     those of the chain without joint k: N_r is the oriented null basis of J with column k removed
     and grad_r g the gradient without its k-th entry, so the row count is one less than the
     chain's redundancy. Its row is N_r^T (Hess g - sum_b q_b Hess f_b) with the Hessians' row k

@@ -4,7 +4,7 @@ For every constraint A that can be active and every limited joint k, two holds: 
 limit less `settings.hold_margin` and at the lower limit plus it. A hold keeps joint k at that
 value and resolves the rest as A would: with one spare freedom G = theta_k - value (the arm then
 moves as a square system); with more, that row stacked on A's optimality over the other joints
-(OptimalHeld), so the others keep optimizing. resolve/hold.py decides when a hold is taken and
+(OptimalHeld), so the others keep optimizing. resolve/switching/hold.py decides when a hold is taken and
 released; the Problem carries the holds beside the task's own constraints (problem.py), named
 `A:hold:JOINT:upper` or `A:hold:JOINT:lower` (JOINT: the joint's name in /joint_states). A joint
 that starts past its hold value (inside its margin) is held where it starts, by a hold named

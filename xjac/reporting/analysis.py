@@ -29,7 +29,7 @@ from xjac.recording.recorded import RecordedRun, finite_vector, logged_events, r
 from xjac.redundancy.constraints import residual
 from xjac.reporting.cyclicity import cyclicity, cyclicity_line
 from xjac.reporting.report import SCHEMA_VERSION, Least, as_document, clearance_report, switch_entry, verdict_entries
-from xjac.resolve.verdict import violations
+from xjac.resolve.checks.verdict import violations
 from xjac.singularities.measures import measures
 from xjac.task.entry import problem_of
 from xjac.task.load import Marked, is_spatial, read_yaml

@@ -23,7 +23,7 @@ class Piece:
     #: per chunk, the backend's diagnostics of its samples, or None (samples off the branch: passages, holds)
     measured: list[Diagnostics | None] = field(default_factory=list)
     #: the continuation's nodes between the samples, as (times (k,), joints (k, n)) chunks, kept where
-    #: a plan holds joints at their limits (resolve/hold.py looks between the samples with them)
+    #: a plan holds joints at their limits (resolve/switching/hold.py looks between the samples with them)
     nodes: list[tuple[FloatArray, FloatArray]] = field(default_factory=list)
 
     def add(self, theta: FloatArray, theta_dot: FloatArray | None = None, measured: Diagnostics | None = None) -> None:

@@ -19,16 +19,16 @@ from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.disks import Approach, approaches
 from xjac.paths import sample_times
 from xjac.problem import Problem
-from xjac.resolve.assemble import assemble
-from xjac.resolve.follow import follow_extended
-from xjac.resolve.integrate import integrate
+from xjac.resolve.branch.assemble import assemble
+from xjac.resolve.branch.follow import follow_extended
+from xjac.resolve.branch.start import solve_start
+from xjac.resolve.checks.requirements import collisions, joint_limits
+from xjac.resolve.checks.sample_check import missed_crossings
+from xjac.resolve.checks.verdict import violations
+from xjac.resolve.methods.integrate import integrate
 from xjac.resolve.piece import Piece
-from xjac.resolve.requirements import collisions, joint_limits
-from xjac.resolve.sample_check import missed_crossings
-from xjac.resolve.start import solve_start
-from xjac.resolve.switch import plan_with_switching
+from xjac.resolve.switching.switch import plan_with_switching
 from xjac.resolve.timing import timed
-from xjac.resolve.verdict import violations
 from xjac.run import Run
 from xjac.singularities.measures import measures
 

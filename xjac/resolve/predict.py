@@ -3,7 +3,7 @@
 The atlas's traced curves and their meetings with the path (section4/curves.py) belong to every
 sheet of G = 0 over the path. A plan follows one branch: the preimage of its start along the path.
 This module follows that branch cheaply, before planning: the start solved as the planner solves it
-(resolve/start.py), then Newton from each configuration onto the path a time step later
+(resolve/branch/start.py), then Newton from each configuration onto the path a time step later
 (natural-parameter continuation, no diagnostics), the step halved wherever Newton does not converge
 or lands more than JUMP away (near a fold the joints race) and grown back after, up to where the
 branch ends: where the step falls below MIN_STEP of the sample spacing. A meeting is on the
@@ -27,7 +27,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.problem import Problem
 from xjac.redundancy.projection import project
-from xjac.resolve.start import solve_start
+from xjac.resolve.branch.start import solve_start
 from xjac.section4.curves import CriticalCurve, PathMeeting
 from xjac.singularities.measures import measures
 

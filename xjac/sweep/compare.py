@@ -24,8 +24,8 @@ from xjac.problem import METHODS, Initial, Problem
 from xjac.redundancy.constraints import Optimal
 from xjac.reporting.cyclicity import cyclicity
 from xjac.reporting.plot import pyplot, save_png
+from xjac.resolve.branch.start import solve_start
 from xjac.resolve.planner import plan
-from xjac.resolve.start import solve_start
 from xjac.run import Run
 from xjac.sweep.engine import local_cluster, write_table
 

@@ -17,11 +17,11 @@ from xjac.kinematics.cache import Kinematics
 from xjac.numerics.diagnostics import Diagnostics
 from xjac.paths import PathSegment
 from xjac.problem import Problem
-from xjac.resolve.backends import backend_of
-from xjac.resolve.continuation import Branch, Hit, Node, march, start_node, trace
-from xjac.resolve.passage import damped_passage, project_tip
+from xjac.resolve.branch.backends import backend_of
+from xjac.resolve.branch.continuation import Branch, Hit, Node, march, start_node, trace
+from xjac.resolve.branch.passage import damped_passage, project_tip
+from xjac.resolve.branch.sampling import correct, correct_measured, predict
 from xjac.resolve.piece import Piece
-from xjac.resolve.sampling import correct, correct_measured, predict
 from xjac.singularities.measures import continuation_test, kind_of
 
 

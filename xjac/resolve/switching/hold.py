@@ -28,8 +28,8 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import joint_label
 from xjac.problem import Problem
 from xjac.redundancy.holds import AT, Hold, at_value
-from xjac.resolve.continuation import Branch
-from xjac.resolve.sampling import bisect_in_time, correct
+from xjac.resolve.branch.continuation import Branch
+from xjac.resolve.branch.sampling import bisect_in_time, correct
 
 #: the most holds one plan takes (each re-plans the rest of the path): beyond it a joint is left
 #: to reach its limit, said by a refused switch and, where it leaves it, a violation

@@ -16,7 +16,7 @@ from xjac.numerics.backend import Backend
 from xjac.numerics.diagnostics import Diagnostics
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
-from xjac.resolve.continuation import Branch, Node
+from xjac.resolve.branch.continuation import Branch, Node
 
 NEWTON_GOAL = 1e-13  # on the row-scaled residual (scale.py), relative to the chain's size
 NEWTON_ITERATIONS = 25

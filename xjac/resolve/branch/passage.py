@@ -21,8 +21,8 @@ from xjac.paths import PathSegment
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.projection import project
-from xjac.resolve.continuation import Branch
-from xjac.resolve.sampling import correct
+from xjac.resolve.branch.continuation import Branch
+from xjac.resolve.branch.sampling import correct
 from xjac.singularities.measures import measures
 
 TIP_GOAL = 1e-10  # project() stops at 1e-3 of it: 1e-13 of the reach

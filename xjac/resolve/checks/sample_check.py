@@ -17,7 +17,7 @@ from xjac.events import SingularityHit, singularity_hit
 from xjac.kinematics.cache import Kinematics
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Constraint, extended_jacobian
-from xjac.resolve.sampling import bisect_in_time
+from xjac.resolve.branch.sampling import bisect_in_time
 from xjac.run import Run
 from xjac.singularities.measures import kind_of, measures
 

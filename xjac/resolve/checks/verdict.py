@@ -25,8 +25,8 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.model import joint_label, joint_name
 from xjac.obstacles.disks import Approach, approaches
 from xjac.problem import Problem
-from xjac.resolve.backends import backend_of
-from xjac.resolve.between import between_violations
+from xjac.resolve.branch.backends import backend_of
+from xjac.resolve.checks.between import between_violations
 from xjac.resolve.timing import timing_violations
 
 CHUNK = 4096  # samples measured at a time (the numpy backend's J_e costs kilobytes a sample)

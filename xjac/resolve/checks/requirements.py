@@ -14,8 +14,8 @@ from xjac.kinematics.model import joint_label
 from xjac.obstacles.disks import Approach, clearances, first_collision, tip_inside
 from xjac.problem import Problem
 from xjac.redundancy.projection import project, seeds
+from xjac.resolve.checks.verdict import first_sample_outside_limits
 from xjac.resolve.piece import Piece
-from xjac.resolve.verdict import first_sample_outside_limits
 
 
 def stopped_suffix(stop: bool) -> str:

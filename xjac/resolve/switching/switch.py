@@ -27,12 +27,12 @@ from xjac.problem import Problem, SwitchRule
 from xjac.redundancy.constraints import Constraint
 from xjac.redundancy.holds import hold_named
 from xjac.redundancy.scale import cached_row_scale
-from xjac.resolve.follow import follow_extended
-from xjac.resolve.hold import MAX_HOLDS, HoldSwitch, describe, first_hold, first_release
+from xjac.resolve.branch.follow import follow_extended
+from xjac.resolve.branch.sampling import bisect_in_time
 from xjac.resolve.piece import Piece
-from xjac.resolve.sampling import bisect_in_time
-from xjac.resolve.transition import transition
-from xjac.resolve.triggers import first_firing, last_states
+from xjac.resolve.switching.hold import MAX_HOLDS, HoldSwitch, describe, first_hold, first_release
+from xjac.resolve.switching.transition import transition
+from xjac.resolve.switching.triggers import first_firing, last_states
 
 
 @dataclass(eq=False)

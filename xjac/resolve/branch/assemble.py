@@ -10,7 +10,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.numerics.diagnostics import Diagnostics
 from xjac.problem import Problem
 from xjac.redundancy.constraints import Optimal
-from xjac.resolve.backends import backend_of
+from xjac.resolve.branch.backends import backend_of
 from xjac.resolve.piece import Piece
 from xjac.run import Run
 

@@ -15,8 +15,8 @@ from xjac.events import AT_TIME, Lost, SingularityHit, said, singularity_hit
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.problem import Problem
-from xjac.resolve.methods import VELOCITIES
-from xjac.resolve.passage import project_tip
+from xjac.resolve.branch.passage import project_tip
+from xjac.resolve.methods.methods import VELOCITIES
 from xjac.resolve.piece import Piece
 from xjac.singularities.measures import measures
 

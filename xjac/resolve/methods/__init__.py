@@ -1,0 +1,2 @@
+"""The other resolution methods (pseudoinverse, gradient projection, damped least squares): their velocity
+laws (`methods`) integrated by DOP853 (`integrate`)."""
