@@ -16,6 +16,6 @@ def test_the_code_digest_changes_with_any_source_byte_and_only_then(tmp_path: Pa
     before = code_digest.__wrapped__(copy)
     assert before == code_digest.__wrapped__(copy)  # a function of the files alone
     assert before == code_digest()  # the installed package is these files
-    target = copy / "resolve" / "verdict.py"
+    target = copy / "resolve" / "checks" / "verdict.py"
     target.write_bytes(target.read_bytes() + b"\n# another build\n")
     assert code_digest.__wrapped__(copy) != before
