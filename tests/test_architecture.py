@@ -71,7 +71,7 @@ def test_a_chain_kind_test_outside_kinematics_is_the_exception() -> None:
         "commands/sheets.py",
         "numerics/compiled.py",
         "obstacles/spatial_classes.py",
-        "redundancy/spatial_clearance.py",
+        "redundancy/link_line.py",
         "reporting/analysis.py",
         "reporting/atlas_report.py",
         "resolve/branch/start.py",

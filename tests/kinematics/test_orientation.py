@@ -83,7 +83,7 @@ def test_the_optimality_row_is_the_derivative_of_G_with_one_degree_of_redundancy
         return
     ridge = 1e-12 * np.trace(kin.J @ np.swapaxes(kin.J, -1, -2), axis1=-2, axis2=-1)
     allowed = (1e-6 + 100.0 * ridge / sigma**2)[:, None, None]
-    obstacle = ObstacleClearance(np.array([1.0, 1.0]), 0.2, (2, 3, 4))
+    obstacle = ObstacleClearance.of_point(np.array([1.0, 1.0]), (2, 3, 4))
     for criterion in (JointCentering(np.array([0.1, 0.2, -0.3, 0.4]), np.ones(4)), Manipulability(), obstacle):
         constraint = Optimal(criterion)
         numeric = central_difference(lambda t: constraint.value(Kinematics(chain, t)), theta)

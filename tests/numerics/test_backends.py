@@ -78,6 +78,13 @@ BACKENDS = {"compiled": Compiled, "numpy": NumpyBackend}
 @pytest.mark.parametrize("choice", sorted(BACKENDS))
 @settings(max_examples=100, deadline=None)
 @given(case=cases())
+@example(  # found: a straight five-link arm, cond(J_e) about 1e6: theta' agreed to 1.6e-10 only
+    case=(
+        Chain(np.ones(5)),
+        Optimal(Sin2(), "maximize"),
+        np.array([[0.0] * 5, [0.0] * 5, [1.0, -1e-05, 0.0, 0.0, 0.0], [0.0] * 5]),
+    )
+)
 def test_each_backend_matches_the_reference_formulas(choice: str, case: tuple[Chain, object, np.ndarray]) -> None:
     chain, constraint, theta = case
     backend = backend_for(chain, constraint, choice, 1)  # type: ignore[arg-type]
@@ -116,7 +123,9 @@ def test_each_backend_matches_the_reference_formulas(choice: str, case: tuple[Ch
     speeds, residual, criterion, s_j, s_e, det, tip, error, relative = backend.diagnose(theta, target, velocity)
     rhs = np.zeros(theta.shape)
     rhs[:, :2] = velocity / chain.reach
-    regular = np.abs(determinant(J_e)) > 1e-6  # theta' = J_e^-1 [x'; 0] is only stable away from det = 0
+    # theta' = J_e^-1 [x'; 0] is only as exact as J_e is well conditioned: its round-off is about
+    # cond(J_e) eps |theta'|, so it is compared where that is below the 1e-10 asked
+    regular = (np.abs(determinant(J_e)) > 1e-6) & (np.linalg.cond(J_e) < 1e5)
     _close(speeds[regular], robust_solve(J_e, rhs)[regular], float(np.max(np.abs(speeds), initial=1.0)))
     _close(residual, np.linalg.norm(constraint.value(kin), axis=-1))  # type: ignore[attr-defined]
     if isinstance(constraint, Optimal):
@@ -141,7 +150,7 @@ def test_constraints_the_kernel_does_not_know_take_the_numpy_backend() -> None:
     chain = Chain(np.ones(3))
     unknown = [
         Optimal(Manipulability()),
-        Optimal(ObstacleClearance(np.array([1.0, 1.0]), 0.2, (1, 2, 3))),
+        Optimal(ObstacleClearance.of_point(np.array([1.0, 1.0]), (1, 2, 3))),
         Optimal(WeightedSum(((1.0, Sin2()), (1.0, Manipulability())))),
     ]
     for constraint in unknown:

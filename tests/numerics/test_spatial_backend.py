@@ -23,8 +23,15 @@ from xjac.numerics.backend import backend_for
 from xjac.numerics.compiled import AUTO_SAMPLES, AUTO_SPATIAL_HEAVY, AUTO_SPATIAL_LIGHT, Compiled, auto_samples
 from xjac.numerics.numpy_backend import NumpyBackend
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
-from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, Sin2, WeightedSum
-from xjac.redundancy.spatial_clearance import CORES, SpatialClearance
+from xjac.redundancy.criteria import (
+    CORES,
+    JointCentering,
+    JointLimitMargin,
+    Manipulability,
+    ObstacleClearance,
+    Sin2,
+    WeightedSum,
+)
 
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba (the fast extra) is not installed")
 
@@ -54,13 +61,13 @@ def chains(draw: st.DrawFn, frame: str | None = None, spare: int | None = None) 
     return SpatialChain(origins, axes, prismatic, tip, frame="axis", tool_axis=draw(unit), chart=chart)
 
 
-def clearances(n: int) -> st.SearchStrategy[SpatialClearance]:
+def clearances(n: int) -> st.SearchStrategy[ObstacleClearance]:
     """obstacle_clearance of a random sphere, cylinder or capsule core (`a`, `b` in a 2 m box)
     from a random set of links, with 2 to 8 Gauss nodes a link."""
     point = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).map(np.array)
     links = st.lists(st.integers(1, n), min_size=1, max_size=n, unique=True).map(lambda k: tuple(sorted(k)))
     return st.builds(
-        SpatialClearance,
+        ObstacleClearance,
         st.sampled_from(CORES),
         point,
         point.filter(lambda b: float(np.linalg.norm(b)) > 0.2),
@@ -230,7 +237,7 @@ def test_what_the_spatial_kernel_does_not_know_takes_the_numpy_backend() -> None
     slider = SpatialChain(
         np.tile(np.eye(4), (4, 1, 1)), np.eye(3)[[0, 1, 2, 0]], (False, True, False, False), np.eye(4)
     )
-    ball = SpatialClearance("point", np.ones(3), np.zeros(3), (1, 2))
+    ball = ObstacleClearance("point", np.ones(3), np.zeros(3), (1, 2))
     assert spatial_kernel.encode(Optimal(ball), slider) is None  # the clearance criterion is for revolute chains
     assert spatial_kernel.encode(Optimal(ball), panda) is not None
 
@@ -317,7 +324,7 @@ def test_auto_takes_the_compiled_kernel_on_a_urdf_arm_from_its_measured_break_ev
     centering = Optimal(JointCentering(np.zeros(7), np.ones(7)))
     heavy = [
         Optimal(Manipulability()),
-        Optimal(SpatialClearance("point", np.ones(3), np.zeros(3), (3, 4, 5))),
+        Optimal(ObstacleClearance("point", np.ones(3), np.zeros(3), (3, 4, 5))),
         Optimal(WeightedSum(((1.0, JointCentering(np.zeros(7), np.ones(7))), (0.1, Manipulability())))),
     ]
     assert AUTO_SPATIAL_HEAVY < AUTO_SPATIAL_LIGHT < AUTO_SAMPLES

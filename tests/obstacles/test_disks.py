@@ -93,7 +93,7 @@ def test_clearance_matches_a_brute_force_distance(theta: np.ndarray) -> None:
 @given(configurations(4, 3))
 def test_obstacle_clearance_derivatives_match_central_differences(theta: np.ndarray) -> None:
     chain = Chain(np.array([1.0, 0.8, 0.6, 0.4]))
-    criterion = ObstacleClearance(np.array([1.4, 0.5]), 0.2, (2, 3, 4))
+    criterion = ObstacleClearance.of_point(np.array([1.4, 0.5]), (2, 3, 4))
     assert_criterion_derivatives(criterion, chain, theta, 1e-5, 1e-6, 1e-5)
 
 

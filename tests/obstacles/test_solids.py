@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from tests.conftest import TASKS, central_difference, frame_z
 from xjac.kinematics.cache import Kinematics
 from xjac.obstacles.solids import Capsule, Cylinder, Sphere, segment_segment_distance
-from xjac.redundancy.spatial_clearance import SpatialClearance
+from xjac.redundancy.criteria import ObstacleClearance
 from xjac.task.urdf_read import read_urdf
 
 coal = pytest.importorskip("coal")
@@ -116,7 +116,7 @@ CORES = {
 @given(theta=st.lists(st.floats(-2.5, 2.5), min_size=7, max_size=7).map(np.array))
 def test_spatial_clearance_derivatives_match_differences(core: str, theta: np.ndarray) -> None:
     a, b = CORES[core]
-    criterion = SpatialClearance(core, a, b, (2, 3, 4, 5, 7))
+    criterion = ObstacleClearance(core, a, b, (2, 3, 4, 5, 7))
     kin = Kinematics(PANDA, theta)
     value = lambda t: criterion.value(Kinematics(PANDA, t))  # noqa: E731
     gradient = lambda t: criterion.gradient(Kinematics(PANDA, t))  # noqa: E731
@@ -130,10 +130,10 @@ def test_spatial_clearance_derivatives_match_differences(core: str, theta: np.nd
     np.testing.assert_allclose(batch[1], g, atol=1e-12 * (1 + np.max(np.abs(g))))
 
 
-def test_spatial_clearance_refuses_a_planar_chain() -> None:
+def test_a_three_dimensional_obstacle_s_clearance_refuses_a_planar_chain() -> None:
     from xjac.errors import ModelError
     from xjac.kinematics.chain import Chain
 
-    criterion = SpatialClearance("point", np.zeros(3), np.zeros(3), (1,))
+    criterion = ObstacleClearance("point", np.zeros(3), np.zeros(3), (1,))
     with pytest.raises(ModelError):
         criterion.value(Kinematics(Chain(np.ones(3)), np.zeros(3)))

@@ -19,7 +19,7 @@ from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.solids import Capsule, Cylinder, Solid, Sphere, link_clearances
 from xjac.obstacles.spatial_classes import _search_box, classify_spatial, links_possible, planar_triples, witnesses
-from xjac.redundancy.spatial_clearance import AxisLineDistance
+from xjac.redundancy.link_line import AxisLineDistance
 from xjac.task.urdf_read import read_urdf
 
 coal = pytest.importorskip("coal")

@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.linalg import sigma_min_J
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal, Stack, extended_jacobian
-from xjac.redundancy.criteria import JointCentering, Manipulability, WeightedSum
-from xjac.redundancy.spatial_clearance import AxisLineDistance, SpatialClearance
+from xjac.redundancy.criteria import JointCentering, Manipulability, ObstacleClearance, WeightedSum
+from xjac.redundancy.link_line import AxisLineDistance
 from xjac.singularities.measures import reduced_constraint_matrix
 from xjac.task.urdf_read import read_urdf
 
@@ -55,7 +55,7 @@ def revolute_urdfs(draw: st.DrawFn) -> tuple[str, int]:
 
 def _constraints(n: int, r: int) -> list:
     centering = JointCentering(np.full(n, 0.2), np.ones(n))
-    clearance = SpatialClearance("line", np.array([0.3, 0.1, 0.0]), np.array([0.0, 0.3, 1.0]), tuple(range(1, n + 1)))
+    clearance = ObstacleClearance("line", np.array([0.3, 0.1, 0.0]), np.array([0.0, 0.3, 1.0]), tuple(range(1, n + 1)))
     out = [
         Optimal(centering, "minimize"),
         Optimal(Manipulability()),

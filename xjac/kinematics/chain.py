@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray, frozen, wrap
 from xjac.errors import ModelError
-from xjac.kinematics.model import Cache, ChainModel
+from xjac.kinematics.model import Cache, ChainModel, held_for
 from xjac.kinematics.tree import WORLD, TreeFrame
 
 
@@ -122,6 +122,30 @@ class Chain:
     def third_of(self, kin: Cache, position_only: bool = False) -> FloatArray:
         third = third_from_lever(self._lever(kin))
         return third if position_only else with_orientation_rows(self, third, 3)
+
+    def _levers_to(self, kin: Cache, links: tuple[int, ...], q: FloatArray) -> FloatArray:
+        """d_l = q - p_l for the joints l before each point's link, else 0: (..., L, S, n, 2); made
+        once per batch and points (motion and curvature share it)."""
+
+        def make() -> FloatArray:
+            d = q[..., None, :] - kin.positions[..., None, None, : self.n, :]
+            d *= (np.arange(self.n)[None, :] < np.array(links)[:, None])[:, None, :, None]  # (L, n)
+            return d
+
+        return held_for(kin, f"levers {links}", q, make)
+
+    def point_motion(self, kin: Cache, links: tuple[int, ...], q: FloatArray) -> FloatArray:
+        """model.ChainModel.point_motion: joint l turns q about p_l when it comes before q's link
+        (l < k), so dq/dtheta_l = R d_l, d_l = q - p_l; else 0."""
+        d = self._levers_to(kin, links, q)
+        return np.stack([-d[..., 1], d[..., 0]], axis=-2)  # (..., L, S, 2, n)
+
+    def point_curvature(self, kin: Cache, links: tuple[int, ...], q: FloatArray, u: FloatArray) -> FloatArray:
+        """model.ChainModel.point_curvature: d2q/dtheta_l dtheta_m = -d_max(l,m) (R^2 = -1), so the
+        sum is -E_max(l,m) with E_l = sum u . d_l."""
+        d = self._levers_to(kin, links, q)
+        E = np.sum(u[..., None, 0] * d[..., 0] + u[..., None, 1] * d[..., 1], axis=(-2, -3))  # (..., n)
+        return -E[..., max_index(self.n, 2)]
 
     @property
     def core(self) -> float:

@@ -122,6 +122,25 @@ class ChainModel(Protocol):
 
     def third_of(self, kin: Cache, position_only: bool = False) -> FloatArray: ...
 
+    def point_motion(self, kin: Cache, links: tuple[int, ...], q: FloatArray) -> FloatArray:
+        """How points q (..., L, S, dimension) carried by links `links` (1-based; a point of link k
+        moves with joints 1..k) move: dq/dtheta (..., L, S, dimension, n), zero past each point's
+        link (obstacle clearance's nodes)."""
+        ...
+
+    def point_curvature(self, kin: Cache, links: tuple[int, ...], q: FloatArray, u: FloatArray) -> FloatArray:
+        """sum over the points and coordinates c of u_c d2q_c / dtheta_l dtheta_m, (..., n, n), for
+        weights u shaped as q: the second derivatives of points_motion's points, contracted."""
+        ...
+
+
+def held_for(kin: Cache, key: str, points: FloatArray, make: Callable[[], FloatArray]) -> FloatArray:
+    """kin.memo of a value made from the array `points` (the same object): the points are kept in
+    the cache beside it, so no other array can take their id while the value is cached."""
+    name = f"{key} {id(points)}"
+    kin.memo(name + " points", lambda: points)
+    return kin.memo(name, make)
+
 
 def joint_names(chain: ChainModel) -> tuple[str, ...]:
     """The joints' names as /joint_states gives them: a URDF chain's own, else joint1..jointn."""

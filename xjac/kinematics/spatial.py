@@ -31,7 +31,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
-from xjac.kinematics.model import Cache
+from xjac.kinematics.model import Cache, held_for
 from xjac.kinematics.rotations import quaternions, rotation
 from xjac.kinematics.tree import WORLD, TreeFrame
 
@@ -370,6 +370,36 @@ class SpatialChain:
         """World joint origins q and axes w of a batch, each (..., n, 3), computed once per batch."""
         packed = self._packed(kin)
         return packed[..., : self.n, :], packed[..., self.n : 2 * self.n, :]
+
+    def _point_turns(self, kin: Cache, links: tuple[int, ...], q: FloatArray) -> FloatArray:
+        """w_l x (q - q_l) for the joints l up to each point's link, else 0: (..., L, S, n, 3)."""
+        if any(self.prismatic):
+            raise ModelError("obstacle clearance: for a chain of revolute joints only (this one slides)")
+
+        def make() -> FloatArray:
+            origins, axes = self.joint_frames(kin)  # (..., n, 3)
+            lever = q[..., None, :] - origins[..., None, None, :, :]  # (..., L, S, n, 3): q - q_l
+            moving = (np.arange(self.n)[None, :] < np.array(links)[:, None]).astype(float)  # (L, n): l <= k
+            return cross(axes[..., None, None, :, :], lever) * moving[:, None, :, None]
+
+        return held_for(kin, f"turns {links}", q, make)
+
+    def point_motion(self, kin: Cache, links: tuple[int, ...], q: FloatArray) -> FloatArray:
+        """model.ChainModel.point_motion for revolute joints: with q_l, w_l joint l's world origin
+        and axis, dq/dtheta_l = w_l x (q - q_l) (l up to q's link, else 0). A prismatic joint is
+        refused (ModelError)."""
+        return np.moveaxis(self._point_turns(kin, links, q), -1, -2)
+
+    def point_curvature(self, kin: Cache, links: tuple[int, ...], q: FloatArray, u: FloatArray) -> FloatArray:
+        """model.ChainModel.point_curvature: d2q/dtheta_l dtheta_m = w_a x (w_b x (q - q_b)), a =
+        min(l, m), b = max(l, m) (the Jacobi identity, as the tip's dJ/dtheta), so u . d2q =
+        w_a . ((w_b x (q - q_b)) x u) and the sum is T[a, b] = w_a . V_b, V_b = sum (dq/dtheta_b x u)."""
+        turns = self._point_turns(kin, links, q)  # (..., L, S, n, 3)
+        V = np.sum(cross(turns, np.broadcast_to(u[..., None, :], turns.shape)), axis=(-3, -4))  # (..., n, 3)
+        axes = self.joint_frames(kin)[1]
+        T = axes @ np.swapaxes(V, -1, -2)  # (..., n, n): T[a, b] = w_a . V_b
+        idx = np.arange(self.n)
+        return T[..., np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)]
 
     def positions_of(self, kin: Cache) -> FloatArray:
         packed = self._packed(kin)

@@ -20,7 +20,7 @@ The formulas are numpy_backend's for kinematics/spatial.py's chain, written out 
   latter made per pair (l, q) and not stored), det differentiated row by row (criteria.Manipulability:
   det is multilinear in the rows, exact at singular M too).
 
-- obstacle clearance (spatial_clearance.SpatialClearance, revolute chains): each Gauss node x of a
+- obstacle clearance (criteria.ObstacleClearance, revolute chains): each Gauss node x of a
   listed link moves by dx_l = w_l x (x - q_l), d2x_lm = w_l x dx_m (l <= m), with the core's rho;
 - a tool axis (m = 5): the rows b_i . d of d = R a and their derivatives b_i . (w_k x d),
   b_i . (w_a x (w_b x d)).
@@ -48,8 +48,14 @@ from xjac.arrays import FloatArray
 from xjac.kinematics.spatial import SpatialChain
 from xjac.numerics import kernel
 from xjac.redundancy.constraints import JointEquality, JointHeld, Optimal
-from xjac.redundancy.criteria import JointCentering, JointLimitMargin, Manipulability, WeightedSum
-from xjac.redundancy.spatial_clearance import CORES, SpatialClearance
+from xjac.redundancy.criteria import (
+    CORES,
+    JointCentering,
+    JointLimitMargin,
+    Manipulability,
+    ObstacleClearance,
+    WeightedSum,
+)
 
 KIND_OPTIMAL, KIND_JOINT_EQUALITY, KIND_JOINT_HELD = 0, 1, 2
 TERM_CENTERING, TERM_LIMITS, TERM_MANIPULABILITY, TERM_CLEARANCE = 1, 2, 3, 4
@@ -84,7 +90,7 @@ class SpatialEncoded:
 Term = tuple[int, float, FloatArray, FloatArray]
 
 
-def _solid_row(c: SpatialClearance) -> FloatArray:
+def _solid_row(c: ObstacleClearance) -> FloatArray:
     s, w = np.polynomial.legendre.leggauss(c.nodes)  # criteria.gauss_nodes, not frozen
     return np.concatenate([[CORES.index(c.core)], c.a, c.b, [c.nodes], 0.5 * (s + 1.0), 0.5 * w])
 
@@ -94,7 +100,7 @@ def _terms(criterion: object, weight: float, chain: SpatialChain, out: list[Term
     vectors, solid = np.zeros((2, n)), np.zeros(SOLID_HEAD)
     if isinstance(criterion, WeightedSum):
         return all(_terms(part, weight * w, chain, out) for w, part in criterion.terms)
-    if isinstance(criterion, SpatialClearance):
+    if isinstance(criterion, ObstacleClearance):
         if any(chain.prismatic) or max(criterion.links) > n:  # the criterion refuses these itself
             return False
         vectors[0, np.array(criterion.links) - 1] = 1.0
@@ -419,7 +425,7 @@ def _manipulability(J, w, revolute, work):  # noqa: ANN001, ANN202
 
 
 def _clearance(t, weight, solids, vectors, q, p, w, work):  # noqa: ANN001, ANN202
-    """weight g of clearance term t (spatial_clearance.SpatialClearance: the Gauss nodes x of each
+    """weight g of clearance term t (criteria.ObstacleClearance: the Gauss nodes x of each
     listed link, rho their squared distance to the core), weight grad g and weight Hess g added into
     work[8], work[9]. A node of link k moves with joints l < k: dx_l = w_l x (x - q_l), and
     d2x_lm = w_l x dx_m for l <= m (the chain is revolute: encode refuses a prismatic joint)."""
@@ -483,7 +489,7 @@ def _clearance(t, weight, solids, vectors, q, p, w, work):  # noqa: ANN001, ANN2
 
 def _criterion(theta, codes, weights, vectors, solids, J, axes, revolute, work):  # noqa: ANN001, ANN202
     """g, grad g (n,) and Hess g (n, n) into work[8], work[9] of the joint centering,
-    limit-margin, manipulability and clearance terms (criteria.py, spatial_clearance.py)."""
+    limit-margin, manipulability and clearance terms (criteria.py)."""
     grad, hess, scratch_g, scratch_h = work[8], work[9], work[26], work[27]
     n = theta.size
     for i in range(n):

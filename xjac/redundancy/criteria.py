@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,7 +20,6 @@ from numpy.typing import NDArray
 from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import max_index
 from xjac.kinematics.linalg import jjt
 
 
@@ -236,91 +235,120 @@ def gauss_nodes(count: int) -> tuple[FloatArray, FloatArray]:
     return frozen(0.5 * (s + 1.0)), frozen(0.5 * w)
 
 
+CORES = ("point", "line", "segment")
+
+
 @dataclass(frozen=True, eq=False)
 class ObstacleClearance:
-    """Keep links away from a disk: g = sum over links k, nodes j of w_j log |q_kj - c|^2.
+    """Keep links away from an obstacle, for both chain kinds: g = sum over links k, nodes j of
+    w_j log rho(q_kj).
 
     q_kj = (1 - s_j) p_{k-1} + s_j p_k are Gauss-Legendre nodes s_j on each link in `links`
-    (1-based; the links the disk can impede), w_j their weights on [0, 1]. The sum is a quadrature
-    of the mean log squared distance from the disk's centre c to the link: it falls to -infinity
-    as a link approaches c, so maximizing it pushes every impeded link away, whatever the class
-    of the obstacle. It is C-infinity wherever no node sits on c (the distance is floored there).
-    With rho = |q - c|^2, grad rho = 2 (q - c)^T dq/dtheta and
-    Hess rho = 2 (dq/dtheta)^T dq/dtheta + 2 sum_a (q - c)_a d2q_a/dtheta2, so
-        grad g = sum w grad rho / rho,
-        Hess g = sum w (Hess rho / rho - grad rho grad rho^T / rho^2).
+    (1-based; the links the obstacle can impede), w_j their weights on [0, 1]; rho is the squared
+    distance from q to the obstacle's `core`: `point` (a planar chain's disk, a sphere: its centre
+    `a`), `line` (a cylinder: its axis through `a` along `b`) or `segment` (a capsule: from `a` to
+    `b`). The sum is a quadrature of the mean log squared distance from the core to the link: it
+    falls to -infinity as a link approaches the core, so maximizing it pushes every impeded link
+    away, whatever the class of the obstacle. It is C-infinity wherever no node sits on a point or
+    line core (the distance is floored there); a segment's rho is C1 (its Hessian jumps where the
+    closest point passes an end).
+
+    How a node moves with the joints is the chain's own (ChainModel.point_motion: planar
+    R (q - p_l), spatial w_l x (q - q_l); point_curvature: their second derivatives, contracted). With grad_q rho and
+    Hess_q rho of the core (point: 2 e and 2 I, e = q - a; line: 2 P e and 2 P, P = I - b b^T;
+    segment: the point's or the line's, by the closest part),
+        grad g = sum w (grad_q rho . dq) / rho,
+        Hess g = sum w [(dq^T Hess_q rho dq + sum_c (grad_q rho)_c d2q_c) / rho - grad rho grad rho^T / rho^2].
+    tests/redundancy check both kinds against central differences.
     """
 
-    center: FloatArray
-    radius: float
+    core: str
+    a: FloatArray
+    b: FloatArray
     links: tuple[int, ...]
     nodes: int = 6
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", np.asarray(self.center, dtype=float).reshape(2))
+        if self.core not in CORES:
+            raise ModelError(f"obstacle_clearance: unknown core {self.core!r}")
+        a = np.asarray(self.a, dtype=float).ravel()
+        b = np.asarray(self.b, dtype=float).reshape(a.shape)
+        if self.core == "line":
+            b = b / np.linalg.norm(b)
+        object.__setattr__(self, "a", frozen(a))
+        object.__setattr__(self, "b", frozen(b))
         if not self.links or min(self.links) < 1:
             raise ModelError(f"obstacle_clearance.links: links are numbered from 1, got {list(self.links)}")
 
-    def _nodes(self) -> tuple[FloatArray, FloatArray]:
-        return gauss_nodes(self.nodes)
+    @classmethod
+    def of_point(cls, center: FloatArray, links: tuple[int, ...], nodes: int = 6) -> ObstacleClearance:
+        """Clearance to a point core (a planar disk's centre, a sphere's)."""
+        center = np.asarray(center, dtype=float).ravel()
+        return cls("point", center, np.zeros_like(center), links, nodes)
 
-    def _points(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The nodes q (..., L, S, 2), their weights (S,), and e = q - c."""
+    def _nodes(self, kin: Kinematics) -> tuple[FloatArray, FloatArray]:
+        """The nodes q (..., L, S, d) and their weights (S,)."""
         if max(self.links) > kin.chain.n:
             raise ModelError(f"obstacle_clearance.links: {list(self.links)} outside 1..{kin.chain.n}")
-        s, w = self._nodes()
+        if self.a.size != kin.chain.dimension:
+            raise ModelError(f"obstacle_clearance: a {self.a.size}-D obstacle for a {kin.chain.dimension}-D chain")
+        s, w = gauss_nodes(self.nodes)
         k = np.array(self.links)
         p = kin.positions
-        a, b = p[..., k - 1, :], p[..., k, :]  # (..., L, 2)
-        q = a[..., :, None, :] + s[:, None] * (b - a)[..., :, None, :]  # (..., L, S, 2)
-        return q, w, q - self.center
+        start, end = p[..., k - 1, :], p[..., k, :]
+        return start[..., :, None, :] + s[:, None] * (end - start)[..., :, None, :], w
 
-    def _levers(self, kin: Kinematics, q: FloatArray) -> FloatArray:
-        """d_l = q - p_l for joints l = 0..n-1 (0-based), zero for joints after the node's link, (..., L, S, n, 2).
-
-        Joint l turns q about p_l when it comes before q's link (l < k, link k 1-based), so
-        dq/dtheta_l = R d_l and d2q/dtheta_l dtheta_m = -d_max(l,m) (R^2 = -1); else both are 0."""
-        n = kin.chain.n
-        d = q[..., None, :] - kin.positions[..., None, None, :n, :]
-        before = (np.arange(n)[None, :] < np.array(self.links)[:, None]).astype(float)  # (L, n)
-        return d * before[:, None, :, None]
+    def _residual(self, q: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """r = q minus its closest point of the core (..., d), so rho = |r|^2 and grad_q rho = 2 r;
+        and the projector P with Hess_q rho = 2 P: None for I (a point), (d, d) for a line, per node
+        (..., d, d) for a segment (I past its ends, I - v v^T / |v|^2 between)."""
+        e = q - self.a
+        if self.core == "point":
+            return e, None
+        d = q.shape[-1]
+        if self.core == "line":
+            P = np.eye(d) - np.outer(self.b, self.b)
+            return e @ P, P
+        v = self.b - self.a
+        length2 = max(float(v @ v), 1e-300)
+        s = np.clip((e @ v) / length2, 0.0, 1.0)
+        inner = ((s > 0.0) & (s < 1.0))[..., None, None]
+        return e - s[..., None] * v, np.where(inner, np.eye(d) - np.outer(v, v) / length2, np.eye(d))
 
     def value(self, kin: Kinematics) -> FloatArray:
-        _, w, e = self._points(kin)
-        rho = np.maximum(np.sum(e * e, axis=-1), 1e-300)
+        q, w = self._nodes(kin)
+        r, _ = self._residual(q)
+        rho = np.maximum(np.sum(r * r, axis=-1), 1e-300)
         return np.sum(w * np.log(rho), axis=(-1, -2))
 
-    def _first(self, kin: Kinematics) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        q, w, e = self._points(kin)
-        d = self._levers(kin, q)
-        rho = np.maximum(e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1], 1e-300)
-        # grad rho_l = 2 e . R d_l = 2 (d_l x e)
-        grad_rho = 2.0 * (d[..., 0] * e[..., None, 1] - d[..., 1] * e[..., None, 0])  # (..., L, S, n)
-        return w, e, d, rho, grad_rho
+    def _first(self, kin: Kinematics) -> tuple[Any, ...]:
+        q, w = self._nodes(kin)
+        r, P = self._residual(q)
+        rho = np.maximum(np.sum(r * r, axis=-1), 1e-300)
+        dq = kin.chain.point_motion(kin, self.links, q)
+        grad_rho = 2.0 * r[..., 0, None] * dq[..., 0, :]  # (..., L, S, n): 2 r . dq, a sum over few coordinates
+        for c in range(1, r.shape[-1]):
+            grad_rho += 2.0 * r[..., c, None] * dq[..., c, :]
+        return q, w, rho, r, P, dq, grad_rho
 
     def gradient(self, kin: Kinematics) -> FloatArray:
-        w, _, _, rho, grad_rho = self._first(kin)
+        _, w, rho, _, _, _, grad_rho = self._first(kin)
         return np.sum((w / rho)[..., None] * grad_rho, axis=(-2, -3))
 
     def hessian(self, kin: Kinematics) -> FloatArray:
-        """sum over nodes of w (Hess rho / rho - grad rho grad rho^T / rho^2), with
-        Hess rho_lm = 2 (R d_l . R d_m) + 2 e . d2q_lm = 2 d_l . d_m - 2 e . d_max(l,m);
-        the sums over nodes are taken before the n x n products (matmuls over the nodes)."""
-        w, e, d, rho, grad_rho = self._first(kin)
-        n = kin.chain.n
-        lead = d.shape[:-4]
+        """The sums over the nodes are taken inside matrix products over the flattened nodes:
+        dq^T 2 P dq = 2 (P dq)^T (P dq) (P a projector), the grad rho outer products likewise, and
+        sum_c (grad_q rho)_c d2q_c contracted by the chain (point_curvature) with the nodes'
+        weighted residuals."""
+        q, w, rho, r, P, dq, grad_rho = self._first(kin)
+        n = dq.shape[-1]
+        lead = dq.shape[:-4]
         weight = w / rho  # (..., L, S)
-        D = d.reshape(lead + (-1, n, 2))  # nodes flattened: (..., LS, n, 2)
-        WD = weight.reshape(lead + (-1,))[..., None, None] * D
-        flat = lambda a: np.swapaxes(a, -2, -3).reshape(lead + (n, -1))  # noqa: E731  (..., n, LS*2)
-        products = flat(WD) @ np.swapaxes(flat(D), -1, -2)  # sum w/rho d_l . d_m
-        e_dot_d = np.sum(
-            (weight[..., None] * (d[..., 0] * e[..., None, 0] + d[..., 1] * e[..., None, 1])), axis=(-2, -3)
-        )
-        scaled = (np.sqrt(w) / rho)[..., None] * grad_rho  # (..., L, S, n)
-        scaled = scaled.reshape(lead + (-1, n))
-        outer = np.swapaxes(scaled, -1, -2) @ scaled
-        return 2.0 * products - 2.0 * e_dot_d[..., max_index(n, 2)] - outer
+        moved = dq if P is None else P @ dq  # (..., L, S, d, n)
+        A = (np.sqrt(weight)[..., None, None] * moved).reshape(lead + (-1, n))
+        B = ((np.sqrt(w) / rho)[..., None] * grad_rho).reshape(lead + (-1, n))
+        curvature = kin.chain.point_curvature(kin, self.links, q, weight[..., None] * r)
+        return 2.0 * (np.swapaxes(A, -1, -2) @ A) + 2.0 * curvature - np.swapaxes(B, -1, -2) @ B
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,7 +21,8 @@ from xjac.paths import LAP_CLOSURE, TipPath, laps_of
 from xjac.problem import Initial, Problem, Timing
 from xjac.redundancy import constraints as C
 from xjac.redundancy import criteria as K
-from xjac.redundancy.spatial_clearance import AxisLineDistance, SpatialClearance
+from xjac.redundancy.criteria import ObstacleClearance
+from xjac.redundancy.link_line import AxisLineDistance
 from xjac.singularities.measures import DEGENERATE_SEEDS, everywhere_singular
 from xjac.task import spec
 from xjac.task.load import Location, Problems
@@ -45,7 +46,7 @@ def _obstacle_clearance(
     if not links or max(links) > chain.n:
         checks.add(loc + ("links",), f"links must lie in 1..{chain.n} and touch the obstacle (got {list(links)})")
         return K.Sin2()
-    return K.ObstacleClearance(disk.center, disk.radius, links, c.nodes)
+    return K.ObstacleClearance.of_point(disk.center, links, c.nodes)
 
 
 def _spatial_clearance(
@@ -67,7 +68,7 @@ def _spatial_clearance(
         checks.add(loc + ("links",), f"links must lie in 1..{chain.n} (got {list(links)})")
         return K.Sin2()
     core, a, b = named[c.obstacle].core()
-    return SpatialClearance(core, a, b, links, c.nodes)
+    return ObstacleClearance(core, a, b, links, c.nodes)
 
 
 def _link_line_distance(
@@ -362,7 +363,7 @@ def _fill_criterion(data: dict[str, Any], built: object) -> None:
     if "joint_centering" in data and isinstance(built, K.JointCentering):
         data["joint_centering"].setdefault("center", [float(v) for v in built.center])
         data["joint_centering"].setdefault("width", [float(v) for v in built.width])
-    elif "obstacle_clearance" in data and isinstance(built, K.ObstacleClearance | SpatialClearance):
+    elif "obstacle_clearance" in data and isinstance(built, K.ObstacleClearance):
         data["obstacle_clearance"].setdefault("links", [int(k) for k in built.links])
     elif "sum" in data and isinstance(built, K.WeightedSum):
         for term, (_, part) in zip(data["sum"], built.terms, strict=False):
