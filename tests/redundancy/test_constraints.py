@@ -96,6 +96,25 @@ def test_extremum_tells_maximum_from_minimum() -> None:
     assert Optimal(Sin2(), "minimize").extremum(Kinematics(UNIT3, theta)) == "maximum"
 
 
+def test_optimal_held_rows_converge_to_central_differences_at_a_nearly_singular_reduced_chain() -> None:
+    """Found by the property test below: joint 2 held at (0, 2.875, 1, 0) leaves the reduced chain
+    nearly singular (sigma_min 3.2e-3); the analytic row is right, as differences converging like
+    h^2 towards it show (h = 1e-4: 2.4e-3, 1e-5: 2.4e-5)."""
+    from xjac.kinematics.nullspace import null_basis
+    from xjac.redundancy.constraints import OptimalHeld
+
+    chain, criterion, theta0, keep = CHAINS[2], Manipulability(), np.array([0.0, 2.875, 1.0, 0.0]), [0, 2, 3]
+    W = null_basis(Kinematics(chain, theta0).J[:, keep])
+
+    def frozen(t: np.ndarray) -> np.ndarray:
+        k_t = Kinematics(chain, t)
+        return W.T @ null_projector(k_t.J[:, keep]) @ criterion.gradient(k_t)[keep]
+
+    analytic = OptimalHeld(criterion, "maximize", 2).jacobian(Kinematics(chain, theta0))
+    errors = [float(np.max(np.abs(analytic - central_difference(frozen, theta0, h)))) for h in (1e-4, 1e-5)]
+    assert errors[1] < 0.02 * errors[0] and errors[1] < 1e-4
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.integers(2, len(CHAINS) - 1), st.data())
 def test_optimal_held_rows_are_the_reduced_chains_frozen_frame_derivative(k: int, data: st.DataObject) -> None:
@@ -113,8 +132,8 @@ def test_optimal_held_rows_are_the_reduced_chains_frozen_frame_derivative(k: int
     assert held.size(chain) == chain.n - 3
     for theta0 in regular(chain, data.draw(configurations(chain.n, 3))):
         J0 = Kinematics(chain, theta0).J[:, keep]
-        if np.linalg.svd(J0, compute_uv=False)[-1] < 1e-3:
-            continue
+        if np.linalg.svd(J0, compute_uv=False)[-1] < 1e-2:  # central differences at h = 1e-6 err
+            continue  # like h^2 / sigma^3 there (found: sigma 3.2e-3 at (0, 2.875, 1, 0), joint 2: 2.2e-6)
         W = null_basis(J0)
 
         def frozen(t: np.ndarray) -> np.ndarray:

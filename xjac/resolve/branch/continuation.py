@@ -430,38 +430,157 @@ def _lost(result: Trace, node: Node, threshold: float, why: str) -> Trace:
     return result
 
 
+@dataclass(eq=False)
+class _Walk:
+    """A trace between its steps: what it found so far, the step size, and the stretch state
+    (a stretch: sigma_min(J_e) below the threshold, reported once)."""
+
+    branch: Branch
+    result: Trace
+    threshold: float
+    stop_at_hits: bool
+    node: Node
+    h: float
+    in_stretch: bool
+    reported: bool
+    confirm: float | None = None  # set once a turn where J is regular sent the trace back
+
+
+#: what a hit arm decides for a step from `node` to `new` (None: the arm does not apply)
+TAKE, RETRY, BACK, END = "take", "retry", "back", "end"
+
+
+def _crossing(walk: _Walk, node: Node, new: Node, landing: bool) -> str | None:
+    """det J_e changes sign across the step: a crossing (or a fold, where the branch turns in u)."""
+    if not (node.det_Je != 0.0 and np.sign(new.det_Je) != np.sign(node.det_Je)):
+        return None
+    branch, result, threshold = walk.branch, walk.result, walk.threshold
+    located = localize(branch, node, new)
+    if located.sigma_min_J >= threshold and min(node.sigma_min_J, new.sigma_min_J) < KINEMATIC_NEAR:
+        # J itself nearly singular in the step: det J_e may change sign twice within 1e-6 s
+        # about a kinematic singularity and the root found be the other one, typed
+        # algorithmic (the audit's four-link case); the step's least sigma_min(J) is the hit
+        least = _least(branch, node, new, "sigma_min_J")
+        if least.sigma_min_J < threshold:
+            located = least
+    if located.sigma_min_Je > UNLOCATED and walk.h > JUMP_FLOOR:
+        # det J_e changes sign across the step but no point between has a singular J_e: the
+        # step crossed onto a nearby branch (a path grazing the base of the closed chain has
+        # branches 1e-5 apart, and 1,579 such 'crossings' were reported): retry shorter
+        walk.h = 0.5 * min(walk.h, (1.0 - node.u) / node.tangent[-1] if landing else walk.h)
+        return RETRY
+    fold = bool(new.tangent[-1] < 0.0)
+    if result.hits and abs(result.hits[-1].node.u - located.u) < 1e-6:
+        result.hits[-1] = Hit(located, fold=fold, exact=True)  # the touch just reported is this crossing
+    else:
+        result.hits.append(Hit(located, fold=fold, exact=True))
+    walk.reported = True
+    if fold or walk.stop_at_hits:
+        result.nodes.append(located)
+        result.ended = "fold" if fold else "stopped"
+        return END
+    return TAKE
+
+
+def _turning_back(walk: _Walk, node: Node, new: Node, landing: bool) -> str | None:
+    """The branch turns back in u with det J_e keeping its sign: a fold at a kinematic
+    singularity, where D H itself loses rank and the tangent's orientation flips with it."""
+    if not (node.tangent[-1] > 0.0 and new.tangent[-1] <= 0.0):
+        return None
+    result = walk.result
+    located = localize(walk.branch, node, new, key=_turn)
+    back = _back_up(result, located, walk.threshold, walk.confirm)
+    if back is not None:
+        # J regular there: no kinematic fold, the trace is on a nearby branch. Near a
+        # kinematic singularity branches pass close (branch_jump_six_links: a 0.1 step
+        # landed beside the branch that reaches J singular at 0.901813 s, and this turn,
+        # the other branch's, was reported as an algorithmic fold at 0.900882 s)
+        walk.node, walk.h, walk.confirm = back, CONFIRM_STEP, located.u
+        return BACK
+    result.hits.append(Hit(located, fold=True, exact=False))
+    result.nodes.append(located)
+    result.ended = "fold"
+    return END
+
+
+def _stopped_at(walk: _Walk, located: Node) -> str:
+    """With stop_at_hits, the trace ends at `located` (later nodes dropped); else it goes on."""
+    if not walk.stop_at_hits:
+        return TAKE
+    walk.result.nodes = [n for n in walk.result.nodes if n.u < located.u] + [located]
+    walk.result.ended = "stopped"
+    return END
+
+
+def _touching(walk: _Walk, node: Node, new: Node, landing: bool) -> str | None:
+    """sigma_min(J_e) dips below the threshold between nodes without det J_e changing sign."""
+    if walk.in_stretch:
+        return None
+    result = walk.result
+    touched = _touch(walk.branch, result.nodes, new, walk.threshold)
+    if touched is None or (result.hits and abs(result.hits[-1].node.u - touched.node.u) < 1e-6):
+        return None  # none, or already reported
+    result.hits.append(touched)
+    walk.in_stretch = walk.reported = True
+    return _stopped_at(walk, touched.node)
+
+
+def _stretch_ends(walk: _Walk, node: Node, new: Node, landing: bool) -> str | None:
+    """A stretch below the threshold is over (or the segment is): reported once, at its least
+    sigma_min(J_e)."""
+    if not (walk.in_stretch and not walk.reported and (new.sigma_min_Je > node.sigma_min_Je or new.u >= 1.0)):
+        return None
+    if new.sigma_min_Je > node.sigma_min_Je:
+        left = walk.result.nodes[-2] if len(walk.result.nodes) > 1 else node
+        located = minimize_sigma(walk.branch, left, new)
+    else:
+        located = new
+    walk.result.hits.append(Hit(located, fold=False, exact=False))
+    walk.reported = True
+    return _stopped_at(walk, located)
+
+
+#: the singular points a step can find, asked in this order; the first that applies decides
+HIT_ARMS: tuple[Callable[[_Walk, Node, Node, bool], str | None], ...] = (
+    _crossing,
+    _turning_back,
+    _touching,
+    _stretch_ends,
+)
+
+
 def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> Trace:
     """Follow the branch from `start` to u = 1, locating every singular point on the way.
 
     Stops at a fold (the branch cannot go on in u), at any hit when `stop_at_hits`, or when the
     step size falls below MIN_STEP, the steps exceed MAX_NODES or the hits MAX_HITS ('lost',
-    reported as a hit at the last node). A stretch
-    where sigma_min(J_e) stays below `threshold` without det J_e changing sign is reported once,
-    at its least sigma_min(J_e).
+    reported as a hit at the last node). Each accepted step is put to the hit arms (HIT_ARMS: a
+    crossing, a turn back in u, a touch, the end of a stretch where sigma_min(J_e) stays below
+    `threshold` without det J_e changing sign, reported once at its least sigma_min(J_e)).
     """
-    result = Trace(nodes=[start])
-    node, h = start, 0.2 * MAX_STEP
-    in_stretch = reported = start.sigma_min_Je < threshold
+    low = start.sigma_min_Je < threshold
+    walk = _Walk(branch, Trace(nodes=[start]), threshold, stop_at_hits, start, 0.2 * MAX_STEP, low, low)
+    result = walk.result
     steps = 0
-    confirm: float | None = None  # set once a turn where J is regular sent the trace back
-    while node.u < 1.0:
+    while walk.node.u < 1.0:
+        node = walk.node
         steps += 1
         if steps > MAX_NODES:
             return _lost(result, node, threshold, f"more than {MAX_NODES} continuation steps on one segment")
         if len(result.hits) > MAX_HITS:  # a path grazing the base gave 1,579, none of them singular, in 3 min
             return _lost(result, node, threshold, f"more than {MAX_HITS} singular points on one segment")
-        landing = node.tangent[-1] > 0 and node.u + h * node.tangent[-1] >= 1.0
+        landing = node.tangent[-1] > 0 and node.u + walk.h * node.tangent[-1] >= 1.0
         found = _final_step(branch, node) if landing else None
         predicted = None  # the final step lands on u = 1 from its own prediction: no drift test
         if found is None:
             if landing:
-                h = 0.5 * (1.0 - node.u) / node.tangent[-1]
-            found = branch.correct(node.z + h * node.tangent, node.z, node.tangent, h)
-            predicted = h
+                walk.h = 0.5 * (1.0 - node.u) / node.tangent[-1]
+            found = branch.correct(node.z + walk.h * node.tangent, node.z, node.tangent, walk.h)
+            predicted = walk.h
         new = None if found is None else branch.node(found[0], node.tangent, found[1])
         if new is None or _reject(node, new, predicted) or not branch.inside(new.theta):
-            h *= 0.5
-            if h < MIN_STEP:
+            walk.h *= 0.5
+            if walk.h < MIN_STEP:
                 return _lost(
                     result,
                     node,
@@ -470,81 +589,22 @@ def trace(branch: Branch, start: Node, threshold: float, stop_at_hits: bool) -> 
                 )
             continue
         below = new.sigma_min_Je < threshold
-        if below and not in_stretch:
-            in_stretch, reported = True, False
-        if node.det_Je != 0.0 and np.sign(new.det_Je) != np.sign(node.det_Je):
-            located = localize(branch, node, new)
-            if located.sigma_min_J >= threshold and min(node.sigma_min_J, new.sigma_min_J) < KINEMATIC_NEAR:
-                # J itself nearly singular in the step: det J_e may change sign twice within 1e-6 s
-                # about a kinematic singularity and the root found be the other one, typed
-                # algorithmic (the audit's four-link case); the step's least sigma_min(J) is the hit
-                least = _least(branch, node, new, "sigma_min_J")
-                if least.sigma_min_J < threshold:
-                    located = least
-            if located.sigma_min_Je > UNLOCATED and h > JUMP_FLOOR:
-                # det J_e changes sign across the step but no point between has a singular J_e: the
-                # step crossed onto a nearby branch (a path grazing the base of the closed chain has
-                # branches 1e-5 apart, and 1,579 such 'crossings' were reported): retry shorter
-                h = 0.5 * min(h, (1.0 - node.u) / node.tangent[-1] if landing else h)
-                continue
-            fold = bool(new.tangent[-1] < 0.0)
-            if result.hits and abs(result.hits[-1].node.u - located.u) < 1e-6:
-                result.hits[-1] = Hit(located, fold=fold, exact=True)  # the touch just reported is this crossing
-            else:
-                result.hits.append(Hit(located, fold=fold, exact=True))
-            reported = True
-            if fold or stop_at_hits:
-                result.nodes.append(located)
-                result.ended = "fold" if fold else "stopped"
-                return result
-        elif node.tangent[-1] > 0.0 and new.tangent[-1] <= 0.0:
-            # The branch turns back in u with det J_e keeping its sign: a fold at a kinematic
-            # singularity, where D H itself loses rank and the tangent's orientation flips with it.
-            located = localize(branch, node, new, key=_turn)
-            back = _back_up(result, located, threshold, confirm)
-            if back is not None:
-                # J regular there: no kinematic fold, the trace is on a nearby branch. Near a
-                # kinematic singularity branches pass close (branch_jump_six_links: a 0.1 step
-                # landed beside the branch that reaches J singular at 0.901813 s, and this turn,
-                # the other branch's, was reported as an algorithmic fold at 0.900882 s)
-                node, h, confirm = back, CONFIRM_STEP, located.u
-                continue
-            result.hits.append(Hit(located, fold=True, exact=False))
-            result.nodes.append(located)
-            result.ended = "fold"
+        if below and not walk.in_stretch:
+            walk.in_stretch, walk.reported = True, False
+        action = next((a for a in (arm(walk, node, new, landing) for arm in HIT_ARMS) if a is not None), TAKE)
+        if action == END:
             return result
-        elif (
-            not in_stretch
-            and (touched := _touch(branch, result.nodes, new, threshold)) is not None
-            and not (result.hits and abs(result.hits[-1].node.u - touched.node.u) < 1e-6)  # already reported
-        ):
-            result.hits.append(touched)
-            in_stretch = reported = True
-            if stop_at_hits:
-                result.nodes = [n for n in result.nodes if n.u < touched.node.u] + [touched.node]
-                result.ended = "stopped"
-                return result
-        elif in_stretch and not reported and (new.sigma_min_Je > node.sigma_min_Je or new.u >= 1.0):
-            if new.sigma_min_Je > node.sigma_min_Je:
-                left = result.nodes[-2] if len(result.nodes) > 1 else node
-                located = minimize_sigma(branch, left, new)
-            else:
-                located = new
-            result.hits.append(Hit(located, fold=False, exact=False))
-            reported = True
-            if stop_at_hits:
-                result.nodes = [n for n in result.nodes if n.u < located.u] + [located]
-                result.ended = "stopped"
-                return result
+        if action in (RETRY, BACK):
+            continue
         if not below:
-            in_stretch = False
+            walk.in_stretch = False
         result.nodes.append(new)
-        node = new
-        h = min(1.5 * h, MAX_STEP)
+        walk.node = new
+        walk.h = min(1.5 * walk.h, MAX_STEP)
         if not below and (new.sigma_min_J >= NEAR_ALGORITHMIC or new.tangent[-1] > NEAR_TURNING):
-            h = min(h, max(NEAR_STEP * new.sigma_min_Je, NEAR_FLOOR))
-        if confirm is not None:
-            h = min(h, CONFIRM_STEP)  # past where the trace had turned, and on by short steps
+            walk.h = min(walk.h, max(NEAR_STEP * new.sigma_min_Je, NEAR_FLOOR))
+        if walk.confirm is not None:
+            walk.h = min(walk.h, CONFIRM_STEP)  # past where the trace had turned, and on by short steps
     return result
 
 
