@@ -8,6 +8,7 @@ s = clip((c - p_{k-1}) . d / |d|^2, 0, 1), the nearest point of the segment is p
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -28,9 +29,46 @@ class Disk:
         object.__setattr__(self, "center", frozen(self.center))
         object.__setattr__(self, "radius", float(self.radius))
 
+    def segment_clearance(self, a: FloatArray, b: FloatArray) -> FloatArray:
+        """min over segments ab (..., 2) of the signed distance to the disk, (...)."""
+        return segment_point_distance(a, b, self.center) - self.radius
+
+    def core_distance(self, q: FloatArray) -> FloatArray:
+        """|q - c|^2 to the centre, what obstacle_clearance takes the log of (..., 2) -> (...)."""
+        e = q - self.center
+        return np.asarray(np.sum(e * e, axis=-1))
+
+    def core(self) -> tuple[str, FloatArray, FloatArray]:
+        """(kind, a, b) of the set obstacle_clearance measures to: the centre, a point."""
+        return "point", self.center, np.zeros(2)
+
+    def farthest(self, origin: FloatArray) -> float:
+        """The greatest distance from `origin` to a point of the disk."""
+        return float(np.linalg.norm(self.center - origin)) + self.radius
+
     def circle(self, keep: tuple[int, int], sight: int) -> tuple[tuple[float, float], float] | None:
         """(centre, radius) as a plot of the plane draws it (the solids' own circle, in the plane)."""
         return (float(self.center[0]), float(self.center[1])), float(self.radius)
+
+
+@runtime_checkable
+class Obstacle(Protocol):
+    """What every obstacle answers, a planar chain's disk and a spatial chain's sphere, capsule and
+    cylinder alike (their dimension is the chain's): the clearance of link segments to it, the
+    squared distance to its core and the core itself (criteria.ObstacleClearance keeps links off
+    the core), the farthest point from an origin (reach checks) and the circle a plot draws."""
+
+    name: str
+
+    def segment_clearance(self, a: FloatArray, b: FloatArray) -> FloatArray: ...
+
+    def core_distance(self, q: FloatArray) -> FloatArray: ...
+
+    def core(self) -> tuple[str, FloatArray, FloatArray]: ...
+
+    def farthest(self, origin: FloatArray) -> float: ...
+
+    def circle(self, keep: tuple[int, int], sight: int) -> tuple[tuple[float, float], float] | None: ...
 
 
 #: a task's obstacles: disks (a planar chain) or solids (a spatial chain), never both

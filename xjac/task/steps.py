@@ -46,7 +46,7 @@ def _obstacle_clearance(
     if not links or max(links) > chain.n:
         checks.add(loc + ("links",), f"links must lie in 1..{chain.n} and touch the obstacle (got {list(links)})")
         return K.Sin2()
-    return K.ObstacleClearance.of_point(disk.center, links, c.nodes)
+    return K.ObstacleClearance(*disk.core(), links, c.nodes)
 
 
 def _spatial_clearance(
