@@ -27,6 +27,11 @@ CHAINS = [
 ]
 
 angle = st.floats(-np.pi, np.pi, allow_nan=False, allow_infinity=False)
+#: a planar chain's link lengths, a point of its plane and a seed for its configurations: what the
+#: clearance tests of both chain kinds draw
+link_lengths = st.lists(st.floats(0.2, 2.0), min_size=2, max_size=6)
+plane_points = st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0))
+seeds = st.integers(0, 2**32 - 1)
 
 
 def configurations(n: int, count: int = 1) -> st.SearchStrategy[np.ndarray]:

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
+from tests.conftest import link_lengths, plane_points, seeds
 from tests.obstacles.test_solids import PANDA
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
@@ -40,11 +40,7 @@ def test_every_obstacle_kind_fills_the_protocol() -> None:
 
 
 @settings(max_examples=30, deadline=None)
-@given(
-    st.lists(st.floats(0.2, 2.0), min_size=2, max_size=6),
-    st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
-    st.integers(0, 2**32 - 1),
-)
+@given(link_lengths, plane_points, seeds)
 def test_a_disk_s_answers_agree_with_the_planar_clearances(
     links: list[float], center: tuple[float, float], seed: int
 ) -> None:

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
-from tests.conftest import central_difference
+from tests.conftest import central_difference, link_lengths, plane_points, seeds
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.spatial import SpatialChain
@@ -27,11 +26,7 @@ def _as_spatial(chain: Chain) -> SpatialChain:
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    st.lists(st.floats(0.2, 2.0), min_size=2, max_size=6),
-    st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
-    st.integers(0, 2**32 - 1),
-)
+@given(link_lengths, plane_points, seeds)
 def test_a_disk_a_sphere_and_a_standing_cylinder_give_the_planar_chain_one_criterion(
     links: list[float], center: tuple[float, float], seed: int
 ) -> None:
