@@ -176,6 +176,8 @@ def test_exit_0_only_when_the_tip_is_on_its_path_and_G_is_zero_at_every_sample(
     except XjacError:
         return  # a start that cannot be projected: a marked error, not a silent answer
     assert np.all(np.isfinite(run.theta)) and np.all(np.isfinite(run.tip))
+    for event in run.events:  # a joint at zero reads 0.0 in a message, never -0.0 (panda_post's start did)
+        assert "-0.0," not in event.message and "-0.0]" not in event.message, event.message
     angle_error = np.zeros(run.t.size)
     if urdf is None:
         links = np.array(problem.chain.link_lengths)
@@ -213,3 +215,14 @@ def test_the_panda_line_example_holds_against_pinocchio() -> None:
         pin.updateFramePlacements(model, data)
         worst = max(worst, float(np.linalg.norm(data.oMf[frame].translation - target)))
     assert worst <= 1e-9 * loaded.problem.chain.reach
+
+
+def test_a_start_at_a_joint_s_zero_is_said_without_a_minus_sign() -> None:
+    """panda_post's start has panda_joint7 at -4e-17: its message said -0.0 (found comparing the
+    sample runs' documents); now 0.0."""
+    from tests.conftest import TASKS
+    from xjac.resolve.branch.start import solve_start
+
+    theta, events = solve_start(load_task(TASKS / "panda_post.yaml").problem)
+    assert abs(theta[-1]) < 1e-9
+    assert events[0].message.endswith(", 0.0]"), events[0].message

@@ -155,7 +155,7 @@ def _spatial_sheets(task: Path, problem: Problem, at: str, constraint: str | Non
         extra = "" if s["criterion"] is None else f"  g = {s['criterion']:.6g} ({s['extremum']})"
         where = "inside" if s["inside_limits"] else "outside the limits"
         lines.append(
-            f"  joints {np.round(s['joints'], 6).tolist()} ({where})  sigma_min(J) {s['sigma_min_J']:.3g}  "
+            f"  joints {(np.round(s['joints'], 6) + 0.0).tolist()} ({where})  sigma_min(J) {s['sigma_min_J']:.3g}  "
             f"sigma_min(J_e) {s['sigma_min_Je']:.3g}{extra}"
         )
     return Outcome(document, tuple(lines))
@@ -175,7 +175,7 @@ def sheets_at(task: Path, at: str, constraint: str | None, advance: Advance = ig
         document = {"point": [x, y], "constraint": name, "continuum": True, "solutions": []}
         line = (
             f"a one-parameter family of configurations has the tip at ({x:g}, {y:g}) on {name} "
-            f"(G = 0 along the self-motion), e.g. joints {np.round(family.examples[0], 6).tolist()}"
+            f"(G = 0 along the self-motion), e.g. joints {(np.round(family.examples[0], 6) + 0.0).tolist()}"
         )
         return Outcome({**document, "examples": family.examples.tolist()}, (line,))
     solutions = [
@@ -193,7 +193,7 @@ def sheets_at(task: Path, at: str, constraint: str | None, advance: Advance = ig
     for p in found:
         extra = "" if p.criterion is None else f"  g = {p.criterion:.6g} ({p.extremum})"
         lines.append(
-            f"  sheet {p.sheet:<3} joints {np.round(p.joints, 6).tolist()}  "
+            f"  sheet {p.sheet:<3} joints {(np.round(p.joints, 6) + 0.0).tolist()}  "
             f"sigma_min(J) {p.sigma_min_J:.3g}  sigma_min(J_e) {p.sigma_min_Je:.3g}{extra}"
         )
     return Outcome({"point": [x, y], "constraint": name, "continuum": False, "solutions": solutions}, tuple(lines))
@@ -234,7 +234,7 @@ def _meetings_along(problem: Problem, names: list[str]) -> Outcome:
     ]
     for m in meetings:
         lines.append(
-            f"  t = {m['time']:.6f} s: joints {np.round(m['joints'], 6).tolist()}  "
+            f"  t = {m['time']:.6f} s: joints {(np.round(m['joints'], 6) + 0.0).tolist()}  "
             f"|G_{names[0]}| {m['residual_a']:.2g}  |G_{names[1]}| {m['residual_b']:.2g}"
         )
     return Outcome(document, tuple(lines))

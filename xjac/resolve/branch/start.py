@@ -161,5 +161,5 @@ def solve_start(problem: Problem) -> tuple[FloatArray, list[Event]]:
     branch = ""
     if chain.n == 2:  # no redundancy: the tip fixes the joints up to the elbow branch
         branch = f" (no redundancy: elbow {'up' if wrap(theta)[1] > 0 else 'down'}, theta2 {'>' if wrap(theta)[1] > 0 else '<'} 0)"
-    message = f"start solved: joints {np.round(theta, 6).tolist()}{branch}"
+    message = f"start solved: joints {(np.round(theta, 6) + 0.0).tolist()}{branch}"  # + 0.0: no -0.0
     return theta, [StartSolved(0.0, message, vector(theta))]
