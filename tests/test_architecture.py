@@ -62,17 +62,16 @@ def test_a_chain_kind_test_outside_kinematics_is_the_exception() -> None:
     differ in; the kind is asked only where a computation exists for one kind (the compiled kernel's
     choice, the planar closed-form start, Figure 3 on cylinders, the spatial atlas and sheets, the
     task's checks of what a kind accepts). No frame writer asks (recording/: the frame tree), and the
-    count only goes down (34 before the frame tree and the obstacle seam, 25 after)."""
+    count only goes down (34 before the frame tree, the obstacle seam and the chain describing itself, 23 after)."""
     found = _kind_tests()
     assert not [module for module in found if module.startswith("recording/")], found
-    assert sum(found.values()) <= 25, found
+    assert sum(found.values()) <= 23, found
     assert set(found) <= {
         "commands/atlas.py",
         "commands/sheets.py",
         "numerics/compiled.py",
         "obstacles/spatial_classes.py",
         "redundancy/link_line.py",
-        "reporting/analysis.py",
         "reporting/atlas_report.py",
         "resolve/branch/start.py",
         "task/steps.py",

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -151,6 +152,10 @@ class Chain:
     def core(self) -> float:
         """Radius of the unreachable disk around the base: max(0, 2 max r_i - sum r_i)."""
         return float(max(0.0, 2.0 * self.links.max() - self.links.sum()))
+
+    def description(self) -> dict[str, Any]:
+        """model.ChainModel.description: the link lengths."""
+        return {"links": self.links.tolist()}
 
     @functools.cached_property
     def frame_tree(self) -> tuple[TreeFrame, ...]:

@@ -19,7 +19,7 @@ Two implementations fill it: `chain.Chain` (planar, closed forms) and `spatial.S
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Any, Protocol
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.tree import TreeFrame
@@ -90,6 +90,11 @@ class ChainModel(Protocol):
 
     def joint_positions(self, theta: FloatArray) -> FloatArray:
         """p_0 .. p_n, shape (..., n + 1, dimension)."""
+        ...
+
+    def description(self) -> dict[str, Any]:
+        """The report's mechanism (JSON types): a planar chain's link lengths; a URDF arm's joint
+        names and link lengths."""
         ...
 
     @property

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -185,6 +186,10 @@ class SpatialChain:
             *(NamedFrame(f"link{k + 1}", k + 1, eye) for k in range(self.n)),
             NamedFrame("tip", self.n, self.tip),
         )
+
+    def description(self) -> dict[str, Any]:
+        """model.ChainModel.description: the joints' names and the link lengths at theta = 0."""
+        return {"joints": list(self.names), "link_lengths": self.link_lengths.tolist()}
 
     @cached_property
     def frame_tree(self) -> tuple[TreeFrame, ...]:

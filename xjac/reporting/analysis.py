@@ -19,9 +19,7 @@ from xjac.arrays import FloatArray
 from xjac.errors import InputError, LogError, ModelError
 from xjac.events import point_text
 from xjac.kinematics.cache import Kinematics
-from xjac.kinematics.chain import planar_only
-from xjac.kinematics.model import ChainModel, joint_names
-from xjac.kinematics.spatial import SpatialChain
+from xjac.kinematics.model import joint_names
 from xjac.obstacles.disks import approaches
 from xjac.problem import METHODS, Problem
 from xjac.recording.reader import RecordedLog, parse_json
@@ -33,13 +31,6 @@ from xjac.resolve.checks.verdict import violations
 from xjac.singularities.measures import measures
 from xjac.task.entry import problem_of
 from xjac.task.load import Marked, is_spatial, read_yaml
-
-
-def mechanism_of(chain: ChainModel) -> dict[str, Any]:
-    """The report's mechanism: the link lengths of a planar chain; a spatial chain's joints."""
-    if isinstance(chain, SpatialChain):
-        return {"joints": list(chain.names), "link_lengths": chain.link_lengths.tolist()}
-    return {"links": planar_only(chain, "xjac analyze").links.tolist()}
 
 
 def problem_from_log(log: RecordedLog) -> Problem:
@@ -214,7 +205,7 @@ def analyze(log: RecordedLog) -> Analysis:
         schema_version=SCHEMA_VERSION,
         log=str(log.path),
         name=problem.name,
-        mechanism=mechanism_of(problem.chain),
+        mechanism=problem.chain.description(),
         status=status if status in ("completed", "stopped") else "unknown",
         method=method if method in METHODS else "unknown",
         samples=int(run.t.size),
