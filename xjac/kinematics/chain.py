@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray, frozen, wrap
 from xjac.errors import ModelError
-from xjac.kinematics.model import Cache, ChainModel, held_for
+from xjac.kinematics.model import Cache, ChainModel, held_for, moved_by
 from xjac.kinematics.tree import WORLD, TreeFrame
 
 
@@ -130,7 +130,7 @@ class Chain:
 
         def make() -> FloatArray:
             d = q[..., None, :] - kin.positions[..., None, None, : self.n, :]
-            d *= (np.arange(self.n)[None, :] < np.array(links)[:, None])[:, None, :, None]  # (L, n)
+            d *= moved_by(self.n, links)[:, None, :, None]
             return d
 
         return held_for(kin, f"levers {links}", q, make)
@@ -139,7 +139,10 @@ class Chain:
         """model.ChainModel.point_motion: joint l turns q about p_l when it comes before q's link
         (l < k), so dq/dtheta_l = R d_l, d_l = q - p_l; else 0."""
         d = self._levers_to(kin, links, q)
-        return np.stack([-d[..., 1], d[..., 0]], axis=-2)  # (..., L, S, 2, n)
+        out = np.empty(d.shape[:-2] + (2, self.n))  # (..., L, S, 2, n)
+        np.negative(d[..., 1], out=out[..., 0, :])
+        out[..., 1, :] = d[..., 0]
+        return out
 
     def point_curvature(self, kin: Cache, links: tuple[int, ...], q: FloatArray, u: FloatArray) -> FloatArray:
         """model.ChainModel.point_curvature: d2q/dtheta_l dtheta_m = -d_max(l,m) (R^2 = -1), so the

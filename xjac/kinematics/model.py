@@ -18,8 +18,12 @@ Two implementations fill it: `chain.Chain` (planar, closed forms) and `spatial.S
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
 
 from xjac.arrays import FloatArray
 from xjac.kinematics.tree import TreeFrame
@@ -137,6 +141,15 @@ class ChainModel(Protocol):
         """sum over the points and coordinates c of u_c d2q_c / dtheta_l dtheta_m, (..., n, n), for
         weights u shaped as q: the second derivatives of points_motion's points, contracted."""
         ...
+
+
+@functools.lru_cache(maxsize=64)
+def moved_by(n: int, links: tuple[int, ...]) -> NDArray[np.bool_]:
+    """(L, n): whether joint l (0-based) moves the points of link k (1-based) in `links`: l < k
+    (read-only, made once per chain size and links)."""
+    found = np.arange(n)[None, :] < np.array(links)[:, None]
+    found.flags.writeable = False
+    return found
 
 
 def held_for(kin: Cache, key: str, points: FloatArray, make: Callable[[], FloatArray]) -> FloatArray:

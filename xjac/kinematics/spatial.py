@@ -32,7 +32,7 @@ import numpy as np
 
 from xjac.arrays import FloatArray, frozen
 from xjac.errors import ModelError
-from xjac.kinematics.model import Cache, held_for
+from xjac.kinematics.model import Cache, held_for, moved_by
 from xjac.kinematics.rotations import quaternions, rotation
 from xjac.kinematics.tree import WORLD, TreeFrame
 
@@ -384,8 +384,7 @@ class SpatialChain:
         def make() -> FloatArray:
             origins, axes = self.joint_frames(kin)  # (..., n, 3)
             lever = q[..., None, :] - origins[..., None, None, :, :]  # (..., L, S, n, 3): q - q_l
-            moving = (np.arange(self.n)[None, :] < np.array(links)[:, None]).astype(float)  # (L, n): l <= k
-            return cross(axes[..., None, None, :, :], lever) * moving[:, None, :, None]
+            return cross(axes[..., None, None, :, :], lever) * moved_by(self.n, links)[:, None, :, None]
 
         return held_for(kin, f"turns {links}", q, make)
 

@@ -238,6 +238,14 @@ def gauss_nodes(count: int) -> tuple[FloatArray, FloatArray]:
 CORES = ("point", "line", "segment")
 
 
+@functools.lru_cache(maxsize=64)
+def _link_index(links: tuple[int, ...]) -> NDArray[np.int_]:
+    """The links' numbers as a read-only index array (made once per tuple)."""
+    found = np.array(links)
+    found.flags.writeable = False
+    return found
+
+
 @dataclass(frozen=True, eq=False)
 class ObstacleClearance:
     """Keep links away from an obstacle, for both chain kinds: g = sum over links k, nodes j of
@@ -293,7 +301,7 @@ class ObstacleClearance:
         if self.a.size != kin.chain.dimension:
             raise ModelError(f"obstacle_clearance: a {self.a.size}-D obstacle for a {kin.chain.dimension}-D chain")
         s, w = gauss_nodes(self.nodes)
-        k = np.array(self.links)
+        k = _link_index(self.links)
         p = kin.positions
         start, end = p[..., k - 1, :], p[..., k, :]
         return start[..., :, None, :] + s[:, None] * (end - start)[..., :, None, :], w
