@@ -183,3 +183,72 @@ def test_a_turn_where_j_is_regular_sends_the_trace_back_onto_its_own_branch() ->
 
     dense = solve_ivp(rate, (0.0, float(run.t[-1])), run.theta[0], method="DOP853", rtol=1e-11, atol=1e-12)
     np.testing.assert_allclose(dense.y[:, -1], run.theta[-1], atol=1e-8)
+
+
+def _out_and_back(links: list[float], start: tuple[float, float, float], end: tuple[float, float, float]) -> dict:
+    """A planar task: a line from a point inside the reach out to 1 - 10^e of it and back (joint
+    centering, passing singularities): the lines that run into kinematic folds inside the workspace."""
+    reach = float(np.sum(links))
+    (r0, a0, turn), (exponent, criterion, method) = start, end
+    r1 = reach * (1.0 - 10.0**exponent)
+    p0 = [r0 * reach * np.cos(a0), r0 * reach * np.sin(a0)]
+    p1 = [r1 * np.cos(a0 + turn), r1 * np.sin(a0 + turn)]
+    goal = "maximize" if criterion == "sin2" else "minimize"
+    return {
+        "name": "out_and_back",
+        "mechanism": {"links": links},
+        "path": {
+            "start": [float(v) for v in p0],
+            "segments": [
+                {"line": {"to": [float(v) for v in p1]}, "duration": 2.0},
+                {"line": {"to": [float(v) for v in p0]}, "duration": 2.0},
+            ],
+        },
+        "initial": {"auto": True},
+        "redundancy": {"constraints": {"c": {"optimal": {"criterion": {criterion: {}}, "goal": goal}}}},
+        "settings": {"rate": 50, "on_singularity": method},
+    }
+
+
+def test_a_kinematic_fold_inside_the_workspace_is_a_fold_not_a_lost_branch() -> None:
+    """Found (issue 35): on the way into a kinematic fold the corrector stalled at G's round-off
+    floor (eps / sigma_min(J), 1e-11 here) above its tolerance, and the fold was reported as a
+    `near` hit with a `lost` event at the same instant. The trace now reaches the fold."""
+    from xjac.events import Lost
+    from xjac.resolve.planner import plan
+    from xjac.task.entry import load_task
+
+    run = plan(load_task(FOUND / "kinematic_fold_five_links.yaml").problem)
+    kinematic = [hit for hit in run.singularities if hit.hit_kind == "kinematic"]
+    assert [(hit.shape, round(hit.time, 5)) for hit in kinematic] == [("fold", 2.81142)], [h.message for h in kinematic]
+    assert kinematic[0].sigma_min_J < 1e-6
+    assert not [event for event in run.events if isinstance(event, Lost)]
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(
+    st.lists(st.floats(0.3, 1.5), min_size=3, max_size=5),
+    st.tuples(st.floats(0.3, 0.8), st.floats(-np.pi, np.pi), st.floats(-1.5, 1.5)),
+    st.tuples(st.floats(-6.0, -1.3), st.sampled_from(["sin2", "joint_centering"]), st.sampled_from(["stop", "continue"])),
+)
+def test_no_fold_is_reported_as_a_near_hit_where_the_branch_is_lost(
+    links: list[float], start: tuple[float, float, float], end: tuple[float, float, float]
+) -> None:
+    """Random chains on lines out to nearly their reach and back: a hit is never `near` at the
+    instant the branch is lost (the fold it is must be located as one)."""
+    import tempfile
+    from pathlib import Path
+
+    import yaml
+
+    from xjac.events import Lost
+    from xjac.resolve.planner import plan
+    from xjac.task.entry import load_task
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "task.yaml"
+        path.write_text(yaml.safe_dump(_out_and_back(links, start, end)))
+        run = plan(load_task(path).problem)
+    lost = [event.time for event in run.events if isinstance(event, Lost)]
+    near = [hit for hit in run.singularities if hit.shape == "near" and any(abs(hit.time - t) < 1e-6 for t in lost)]
+    assert not near, [hit.message for hit in near]

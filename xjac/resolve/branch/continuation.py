@@ -47,6 +47,10 @@ NEAR_ALGORITHMIC = 0.1
 NEAR_TURNING = 0.02
 MIN_STEP = 1e-9
 CORRECTOR_TOLERANCE = 1e-12  # on the row-scaled residual (scale.py): units-free, above round-off
+#: a Newton step this small changes nothing: with the residual below ROUND_OFF_FLOOR the corrector
+#: has converged as far as round-off allows (the floor of minimize_over_u's Newton too)
+STAGNATED = 1e-13
+ROUND_OFF_FLOOR = 1e-9
 ARC_TOLERANCE = 1e-14
 MAX_NODES = 20_000  # continuation steps per segment: a branch that needs more is reported lost
 #: a sign change of det J_e whose located point has sigma_min(J_e) (row-scaled) above this is not a
@@ -186,6 +190,11 @@ class Branch:
             step = self.numerics.solve(system, -F)
             if not np.all(np.isfinite(step)) or np.max(np.abs(step)) > 0.5:
                 return None
+            if np.max(np.abs(step)) < STAGNATED and np.max(np.abs(F)) < ROUND_OFF_FLOOR:
+                # converged as far as round-off lets it: next to a singular J, G's round-off floor
+                # is about eps / sigma_min(J) (1e-11 at sigma_min(J) = 3e-5), above the tolerance;
+                # without this the trace was 'lost' on the way into a kinematic fold (issue 35)
+                return z, D
             z = z + step
         return None
 
