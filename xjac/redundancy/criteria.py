@@ -330,6 +330,13 @@ class ObstacleClearance:
         return np.sum(w * np.log(rho), axis=(-1, -2))
 
     def _first(self, kin: Kinematics) -> tuple[Any, ...]:
+        """The nodes, their residuals and motions and grad rho, made once per batch for this
+        criterion (its gradient and Hessian share them: half the clearance's cost in a plan)."""
+        name = f"clearance {id(self)}"
+        kin.memo(name + " criterion", lambda: self)  # type: ignore[arg-type,return-value]  # kept: no other criterion takes its id
+        return kin.memo(name, lambda: self._made_first(kin))  # type: ignore[arg-type,return-value]
+
+    def _made_first(self, kin: Kinematics) -> tuple[Any, ...]:
         q, w = self._nodes(kin)
         r, P = self._residual(q)
         rho = np.maximum(np.sum(r * r, axis=-1), 1e-300)
