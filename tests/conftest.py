@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,6 +21,20 @@ TASKS = ROOT / "tasks"
 SAMPLE_RUNS = ROOT / "sample_runs"
 
 UNIT3 = Chain(np.ones(3))
+
+#: The suite's depth. By default each property family draws a few well-chosen examples (its found
+#: cases kept as @example) so the whole suite fits 20 minutes on a loaded 2-core machine (issue 35);
+#: `XJAC_TEST_DEPTH=deep python3 -m pytest` draws each family's full count, for a local run before
+#: a release. Counts, never seconds: no test depends on how fast the machine is.
+DEEP = os.environ.get("XJAC_TEST_DEPTH", "") == "deep"
+
+
+def examples(quick: int, deep: int) -> int:
+    """How many examples (or laps, or random tasks) a family draws: `quick` by default, `deep` with
+    XJAC_TEST_DEPTH=deep."""
+    return deep if DEEP else quick
+
+
 CHAINS = [
     UNIT3,
     Chain(np.array([1.0, 0.7, 0.4])),
@@ -112,6 +128,20 @@ def frame_z(axis: np.ndarray) -> np.ndarray:
         x = np.cross(z, [0.0, 1.0, 0.0])
     x /= np.linalg.norm(x)
     return np.column_stack([x, np.cross(z, x), z])
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Before any worker starts (the controller, or the one process of -n 0): compile xjac's
+    kernels into numba's cache once, planar and spatial side by side (xjac/numerics/warm.py), so
+    that two workers never compile the same kernel at once and no test's time is a compile. About
+    90 s on a fresh cache, 2 s on a warm one."""
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller has warmed the cache
+        return
+    begin = time.monotonic()
+    subprocess.run([sys.executable, "-m", "xjac.numerics.warm"], check=False)
+    spent = time.monotonic() - begin
+    if spent > 10.0:
+        sys.stderr.write(f"xjac's kernels compiled into numba's cache in {spent:.0f} s (once)\n")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

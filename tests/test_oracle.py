@@ -19,6 +19,7 @@ from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from cli.main import app
+from tests.conftest import examples
 from tests.reference import ReferenceGaveUp, ReferenceTask, run_reference
 from tests.test_hunt import watchdog
 
@@ -26,7 +27,7 @@ runner = CliRunner()
 pytestmark = pytest.mark.slow  # a property family: `pytest -m "not slow"` leaves it out
 
 
-EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", "6"))
+EXAMPLES = int(os.environ.get("ORACLE_EXAMPLES", str(examples(3, 12))))
 
 
 def _line(start: list[float], end: list[float], duration: float) -> tuple[Any, Any]:

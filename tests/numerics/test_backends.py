@@ -16,7 +16,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import xjac
-from tests.conftest import TASKS, configurations
+from tests.conftest import TASKS, configurations, examples
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.linalg import determinant, robust_solve, sigma_min, sigma_min_J
@@ -251,8 +251,8 @@ CENTERED3 = JointCentering(np.zeros(3), np.ones(3))
 
 # derandomized: on some other seeds the two numerics still disagree near singular stretches (hit
 # times 1e-4 s apart, or one following another branch for a while; examples in the session-3 note of
-# issue 12); this fixed set of 25 and the examples below pass, and each new finding goes below
-@settings(max_examples=25, deadline=None, derandomize=True)
+# issue 12); this fixed set (8 by default, 25 deep: conftest.examples) and the examples below pass, and each new finding goes below
+@settings(max_examples=examples(8, 25), deadline=None, derandomize=True)
 @given(random_plans())
 # next to a fold near a kinematic singularity the fold node's tangent was 3e-3 in u with the kernel
 # (7.8e-4 with numpy): not steep by the 1e-3 test, so the cubic prediction overshot onto another

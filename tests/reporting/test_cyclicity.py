@@ -14,7 +14,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import TASKS, run_xjac, write
+from tests.conftest import TASKS, examples, run_xjac, write
 from xjac.errors import XjacError
 from xjac.reporting.cyclicity import CYCLIC_TOLERANCE, cyclicity
 from xjac.resolve.planner import plan
@@ -77,7 +77,7 @@ def test_a_run_past_a_fold_says_why_it_need_not_return() -> None:
 
 
 @pytest.mark.slow
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(3, 8), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     st.integers(3, 6),
     st.floats(0.6, 1.0),

@@ -229,7 +229,9 @@ def test_a_kinematic_fold_inside_the_workspace_is_a_fold_not_a_lost_branch() -> 
 @given(
     st.lists(st.floats(0.3, 1.5), min_size=3, max_size=5),
     st.tuples(st.floats(0.3, 0.8), st.floats(-np.pi, np.pi), st.floats(-1.5, 1.5)),
-    st.tuples(st.floats(-6.0, -1.3), st.sampled_from(["sin2", "joint_centering"]), st.sampled_from(["stop", "continue"])),
+    st.tuples(
+        st.floats(-6.0, -1.3), st.sampled_from(["sin2", "joint_centering"]), st.sampled_from(["stop", "continue"])
+    ),
 )
 def test_no_fold_is_reported_as_a_near_hit_where_the_branch_is_lost(
     links: list[float], start: tuple[float, float, float], end: tuple[float, float, float]

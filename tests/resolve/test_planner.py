@@ -116,15 +116,22 @@ def test_continue_past_a_fold_keeps_the_tip_exact_and_reports_the_residual() -> 
 
 
 @pytest.mark.slow
-def test_no_nan_or_infinity_in_any_run() -> None:
-    for path in sorted(TASKS.glob("*.yaml")):
-        p = load_task(path).problem
-        for policy in ("stop", "continue"):
-            run = plan(replace(p, settings=replace(p.settings, on_singularity=policy)))
-            for name in PER_SAMPLE:  # every per-sample array of a Run (theta_ddot only when timed)
-                if getattr(run, name) is None:
-                    continue
-                assert np.all(np.isfinite(getattr(run, name))), (path.name, policy, name)
+@pytest.mark.parametrize("path", sorted(TASKS.glob("*.yaml")), ids=lambda path: path.stem)
+def test_no_nan_or_infinity_in_any_run(path) -> None:  # noqa: ANN001
+    """Every shipped task as shipped, and with the other on_singularity policy where it meets a
+    singularity (without one the policy changes nothing): every per-sample array finite."""
+    p = load_task(path).problem
+    shipped = p.settings.on_singularity
+    run = plan(p)
+    runs = [(shipped, run)]
+    if run.singularities:
+        other = "continue" if shipped == "stop" else "stop"
+        runs.append((other, plan(replace(p, settings=replace(p.settings, on_singularity=other)))))
+    for policy, each in runs:
+        for name in PER_SAMPLE:  # every per-sample array of a Run (theta_ddot only when timed)
+            if getattr(each, name) is None:
+                continue
+            assert np.all(np.isfinite(getattr(each, name))), (path.name, policy, name)
 
 
 def test_the_sample_check_finds_a_crossing_continuation_did_not_report() -> None:

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import TASKS, UNIT3
+from tests.conftest import TASKS, UNIT3, examples
 from xjac.arrays import wrap
 from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
@@ -353,7 +353,7 @@ def _predicted_against_planned(name: str, r0: float, a0: float, r1: float, a1: f
         assert predicted[0].kind == hits[0].hit_kind
 
 
-@settings(max_examples=12, deadline=None, derandomize=True)  # 12 drawn + 6 kept: CI time
+@settings(max_examples=examples(5, 12), deadline=None, derandomize=True)  # 5 drawn (12 deep) + 6 kept: CI time
 @given(
     st.sampled_from(sorted(PREDICTED)),
     st.floats(0.3, 2.8),

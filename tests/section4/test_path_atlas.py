@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from PIL import Image
 
 import xjac
-from tests.conftest import TASKS, run_xjac
+from tests.conftest import TASKS, examples, run_xjac
 from xjac.errors import PlanningError
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain, rotation_matrix
@@ -145,7 +145,7 @@ def test_a_urdf_atlas_over_its_time_limit_is_refused_before_it_starts() -> None:
     assert done.stdout == ""
 
 
-@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])  # about 10 s each
+@settings(max_examples=examples(2, 6), deadline=None, suppress_health_check=[HealthCheck.too_slow])  # about 10 s each
 @given(
     st.lists(st.floats(-0.35, 0.35), min_size=3, max_size=3),
     st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
