@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 import xjac
@@ -352,3 +352,77 @@ def test_a_numpy_plan_compiles_nothing() -> None:
 
     problem = load_task(TASKS / "panda_circle.yaml").problem
     assert not compiling(replace(problem, settings=replace(problem.settings, kernel="numpy")))
+
+
+def test_a_start_where_j_e_has_lost_rank_is_the_hit_for_either_kernel() -> None:
+    """Issue 35's four-link case: the two kernels gave the first hit at 0.005 s and 4.9e-6 s (each
+    locating round-off's det J_e sign changes, J_e singular all along). Its start is the hit now,
+    algorithmic at t = 0, identical for both; `continue` passes it."""
+    from xjac.task.entry import load_task
+
+    problem = load_task(TASKS.parent / "tests" / "found_tasks" / "kernel_hit_singular_start.yaml").problem
+    runs = {k: xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("numpy", "compiled")}
+    for run in runs.values():
+        [hit] = run.singularities
+        assert (hit.time, hit.hit_kind, hit.passed, run.status, run.samples) == (0.0, "algorithmic", False, "stopped", 1)
+        assert hit.sigma_min_J > 0.1 and hit.sigma_min_Je < 1e-8
+        assert "at the start" in hit.message
+    assert runs["numpy"].singularities[0].message == runs["compiled"].singularities[0].message
+    passing = xjac.plan(replace(problem, settings=replace(problem.settings, on_singularity="continue", kernel="numpy")))
+    assert passing.singularities[0].time == 0.0 and passing.singularities[0].passed and passing.samples > 1
+
+
+@pytest.mark.slow
+@settings(max_examples=examples(4, 12), deadline=None)
+@given(
+    st.lists(st.floats(0.4, 1.4), min_size=4, max_size=5),
+    st.floats(0.3, 0.7),
+    st.floats(-np.pi, np.pi),
+    st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)),
+)
+def test_a_criterion_blind_to_a_self_motion_on_its_optimum_stops_either_kernel_at_the_start(
+    links: list[float], fraction: float, heading: float, point: tuple[float, float]
+) -> None:
+    """The last link's line distance on four or five links: the self-motions that keep the last
+    link (the first links reaching its base) leave g unchanged, so on G = 0 the optimum is not
+    isolated and J_e is singular there (off it J_e is regular: the task's up-front probe cannot
+    see it). Whatever the start the optimum is, both kernels report it at t = 0, the same."""
+    import tempfile
+    from pathlib import Path
+
+    import yaml
+
+    from xjac.errors import XjacError
+    from xjac.task.entry import load_task
+
+    reach = sum(links)
+    start = [float(fraction * reach * np.cos(heading)), float(fraction * reach * np.sin(heading))]
+    task = {
+        "mechanism": {"links": links},
+        "path": {"start": start, "segments": [{"line": {"to": [0.9 * v for v in start]}, "duration": 1.0}]},
+        "initial": {"auto": True},
+        "redundancy": {
+            "constraints": {
+                "far": {
+                    "optimal": {
+                        "criterion": {"link_line_distance": {"link": len(links), "point": list(point)}},
+                        "goal": "maximize",
+                    }
+                }
+            }
+        },
+        "settings": {"rate": 50},
+    }
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "task.yaml"
+        path.write_text(yaml.safe_dump(task))
+        try:
+            problem = load_task(path).problem
+            runs = [xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("numpy", "compiled")]
+        except XjacError:
+            event("refused")
+            return  # no start found, or the line on the link's own line: refused with its own line
+    for run in runs:
+        first = run.singularities[0]
+        assert (first.time, first.hit_kind, run.samples) == (0.0, "algorithmic", 1), first.message
+    assert runs[0].singularities[0].message == runs[1].singularities[0].message

@@ -76,22 +76,27 @@ def singular_start(problem: Problem, theta0: FloatArray) -> SingularityHit | Non
     round-off's, so G = N^T grad g says nothing of optimality (a straight arm held at full reach
     planned 'verdict: ok' with sigma_min(J) = 0 at every sample). Passed on `continue`, the plan's
     end on `stop`. A start merely near a singularity (J ill-conditioned, G still defined) is planned
-    as any other. None for a regular start, and for the other methods (they do not use G)."""
+    as any other. Likewise a start where J_e has lost rank though J has not (row-scaled
+    sigma_min(J_e) at most RANK_LOST): an algorithmic hit at t = 0, the constraint leaving a
+    self-motion unresolved there (a four-link arm whose last link's line distance is the criterion:
+    the first three links' self-motion keeps the line, so J_e is singular to round-off all along,
+    and the two kernels located round-off's det J_e sign changes 0.005 s and 4.9e-6 s in). None for
+    a regular start, and for the other methods (they do not use G)."""
     if problem.method != "extended_jacobian":
         return None
     kin = Kinematics(problem.chain, theta0[None, :])
     found = measures(problem.constraint, kin)
-    s_j = float(found["sigma_min_J"][0])
-    if s_j > RANK_LOST:
+    s_j, s_e = float(found["sigma_min_J"][0]), float(found["sigma_min_Je"][0])
+    if s_j > RANK_LOST and s_e > RANK_LOST:
         return None
     return singularity_hit(
         0.0,
-        "kinematic",
+        "kinematic" if s_j <= RANK_LOST else "algorithmic",
         "near",
         theta0,
         kin.tip[0],
         s_j,
-        float(found["sigma_min_Je"][0]),
+        s_e,
         problem.active,
         problem.settings.passes_singularities,
         where="at the start",
