@@ -364,7 +364,13 @@ def test_a_start_where_j_e_has_lost_rank_is_the_hit_for_either_kernel() -> None:
     runs = {k: xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("numpy", "compiled")}
     for run in runs.values():
         [hit] = run.singularities
-        assert (hit.time, hit.hit_kind, hit.passed, run.status, run.samples) == (0.0, "algorithmic", False, "stopped", 1)
+        assert (hit.time, hit.hit_kind, hit.passed, run.status, run.samples) == (
+            0.0,
+            "algorithmic",
+            False,
+            "stopped",
+            1,
+        )
         assert hit.sigma_min_J > 0.1 and hit.sigma_min_Je < 1e-8
         assert "at the start" in hit.message
     assert runs["numpy"].singularities[0].message == runs["compiled"].singularities[0].message
@@ -418,7 +424,9 @@ def test_a_criterion_blind_to_a_self_motion_on_its_optimum_stops_either_kernel_a
         path.write_text(yaml.safe_dump(task))
         try:
             problem = load_task(path).problem
-            runs = [xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("numpy", "compiled")]
+            runs = [
+                xjac.plan(replace(problem, settings=replace(problem.settings, kernel=k))) for k in ("numpy", "compiled")
+            ]
         except XjacError:
             event("refused")
             return  # no start found, or the line on the link's own line: refused with its own line

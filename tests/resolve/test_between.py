@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import UNIT3
@@ -158,3 +158,84 @@ def test_a_revolute_joint_before_an_extended_boom_has_the_boom_as_its_lever_arm(
     extended = chain.joint_positions(np.array([0.0, 1.5, 0.0]))
     turned = chain.joint_positions(np.array([0.1, 1.5, 0.0]))
     assert np.linalg.norm(turned[-1] - extended[-1]) <= arms[0] * 0.1
+
+
+def _depth_first(problem, method, constraint, margin, weights, span, ends, values, depth, per_tip):  # noqa: ANN001
+    """The refinement as it was written before it was batched: one interval, recursively, the left
+    half first; the first broken middle (or unresolved last halving) is the answer."""
+    from xjac.resolve.checks.between import MAX_DEPTH, _middles, tip_length
+
+    (t0, t1), (theta0, theta1), (m0, m1) = span, ends, values
+    path = float(tip_length(problem, np.array([t0]), np.array([t1]))[0])
+    bound = max(float(weights @ np.abs(theta1 - theta0)), per_tip * path)
+    if depth > 0 and m0 + m1 > bound:
+        return None
+    if depth >= MAX_DEPTH:
+        return 0.5 * (t0 + t1), 0.5 * (m0 + m1 - bound)
+    tm = 0.5 * (t0 + t1)
+    reach = np.array([bound / float(np.min(weights))])
+    theta_m = _middles(problem, method, [constraint], np.array([tm]), theta0[None], theta1[None], reach)[0]
+    mm = float(margin(theta_m[None, :])[0])
+    if mm < 0:
+        return tm, mm
+    for half in (((t0, tm), (theta0, theta_m), (m0, mm)), ((tm, t1), (theta_m, theta1), (mm, m1))):
+        found = _depth_first(problem, method, constraint, margin, weights, *half, depth + 1, per_tip)
+        if found is not None:
+            return found
+    return None
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.floats(1.0, 6.0),
+    st.lists(st.tuples(st.floats(0.05, 1.0), st.integers(1, 3), st.floats(0.01, 0.3)), min_size=1, max_size=3),
+)
+def test_the_batched_refinement_finds_what_halving_one_interval_at_a_time_finds(
+    rate: float, posts: list[tuple[float, int, float]]
+) -> None:
+    """Between-sample refinement, a level at a time over every interval in one batch, against the
+    recursive one-interval-at-a-time halving it replaced (kept above as the reference): the same
+    break (time and value) in every interval, on a sparse three-bar sweep past disks placed on its
+    links at random times (each a sweep through, or a near miss)."""
+    from xjac.obstacles.disks import clearances
+    from xjac.resolve.checks.between import _refine, chain_lengths, motion, tip_length
+
+    fine = plan(_sweep(100.0))
+    disks = tuple(
+        Disk(f"d{i}", _on_the_path(fine, when, link, radius).center, radius)
+        for i, (when, link, radius) in enumerate(posts)
+    )
+    problem = _sweep(rate, disks)
+    try:
+        run = plan(problem)
+    except PlanningError:
+        event("no plan")
+        return
+    t, theta = run.t, run.theta
+    if t.size < 2:
+        event("one sample")
+        return
+    path = tip_length(problem, t[:-1], t[1:])
+    bound = motion(problem, theta, path, chain_lengths(problem))
+    constraint = problem.constraints["c"]
+
+    def margin(configurations: np.ndarray) -> np.ndarray:
+        return clearances(problem.chain, configurations, disks).min(axis=(-1, -2))
+
+    values = margin(theta)
+    k = np.arange(t.size - 1)
+    batched = _refine(
+        problem, "extended_jacobian", [constraint] * k.size, margin, bound.weights, (t[:-1], t[1:]),
+        (theta[:-1], theta[1:]), (values[:-1], values[1:]), bound.per_tip,
+    )  # fmt: skip
+    event(f"breaks found: {sum(hit is not None for hit in batched)}")
+    for i in k.tolist():
+        one = _depth_first(
+            problem, "extended_jacobian", constraint, margin, bound.weights, (float(t[i]), float(t[i + 1])),
+            (theta[i], theta[i + 1]), (float(values[i]), float(values[i + 1])), 0, float(bound.per_tip[i]),
+        )  # fmt: skip
+        if one is None:
+            assert batched[i] is None
+        else:
+            assert batched[i] is not None and batched[i][0] == pytest.approx(one[0], abs=1e-12)
+            assert batched[i][1] == pytest.approx(one[1], rel=1e-9, abs=1e-12)

@@ -44,7 +44,8 @@ def project(
     tolerance: float,
     patience: int | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each.
+    """Newton from theta (..., n) onto F = 0; returns the configurations and max |F| of each. The
+    target x0 is one for all (m,) or one per configuration (..., m).
 
     Each configuration steps until its own max |F| is within 1e-3 tolerance, then stays: its answer
     does not depend on the others in the batch, and converged seeds cost nothing while others go on.
@@ -54,12 +55,14 @@ def project(
     theta = np.array(theta, dtype=float)
     shape = theta.shape
     theta = theta.reshape(-1, shape[-1])
+    x0 = np.asarray(x0, dtype=float)
+    rows = x0.reshape(len(theta), -1) if x0.ndim > 1 else None  # one target per configuration
     error = np.full(len(theta), np.inf)
     best, waited = error.copy(), np.zeros(len(theta), dtype=int)
     todo = np.arange(len(theta))
     for _ in range(61):
         kin = Kinematics(chain, theta[todo])
-        F = _residual(chain, constraint, x0, kin)
+        F = _residual(chain, constraint, x0 if rows is None else rows[todo], kin)
         error[todo] = np.max(np.abs(F), axis=-1)
         better = error[todo] < 0.99 * best[todo]
         best[todo] = np.where(better, error[todo], best[todo])

@@ -66,26 +66,37 @@ def lever_arms(chain: Chain | SpatialChain) -> FloatArray:
     return np.where(prismatic, 1.0 + tail, tail)
 
 
-def _middle(
+def _middles(
     problem: Problem,
     method: str,
-    labels_constraint: object,
-    t: float,
+    constraints: Sequence[object],
+    t: FloatArray,
     theta0: FloatArray,
     theta1: FloatArray,
-    reach: float,
+    reach: FloatArray,
 ) -> FloatArray:
-    """The plan's configuration at time t between two samples: for the extended Jacobian the point of
-    its branch (Newton onto f = x(t), G = 0 from the chord's middle, kept only if it lands within
-    `reach` [rad] of it: the most the joints can have moved in the interval, else another branch),
-    for the other methods (the run's `method`, whatever the task names) the chord's middle."""
+    """The plan's configurations at times t (k,) between pairs of samples (k, n): for the extended
+    Jacobian the point of its branch (Newton onto f = x(t), G = 0 from the chord's middle, kept only
+    if it lands within `reach` [rad] of it: the most the joints can have moved in the interval, else
+    another branch), for the other methods (the run's `method`, whatever the task names) the
+    chord's middle. One batched Newton per constraint (each configuration's answer is its own)."""
     guess = 0.5 * (theta0 + theta1)
-    if method != "extended_jacobian" or labels_constraint is None:
+    if method != "extended_jacobian":
         return guess
-    target = problem.path.reference(np.array([t]))[0][0]
-    fixed, error = project(problem.chain, labels_constraint, target, guess[None, :], problem.settings.tolerance)  # type: ignore[arg-type]
-    near = float(np.max(np.abs(fixed[0] - guess))) <= reach + 0.1
-    return fixed[0] if float(error[0]) <= 1e3 * problem.settings.tolerance and near else guess
+    out = guess.copy()
+    groups: dict[int, list[int]] = {}
+    for i, constraint in enumerate(constraints):
+        if constraint is not None:
+            groups.setdefault(id(constraint), []).append(i)
+    for members in groups.values():
+        rows = np.array(members)
+        target = problem.path.reference(t[rows])[0]
+        constraint = constraints[members[0]]
+        fixed, error = project(problem.chain, constraint, target, guess[rows], problem.settings.tolerance)  # type: ignore[arg-type]
+        near = np.max(np.abs(fixed - guess[rows]), axis=-1) <= reach[rows] + 0.1
+        good = (error <= 1e3 * problem.settings.tolerance) & near
+        out[rows[good]] = fixed[good]
+    return out
 
 
 def tip_length(problem: Problem, t0: FloatArray, t1: FloatArray) -> FloatArray:
@@ -122,33 +133,77 @@ def motion_per_tip(problem: Problem, moved: FloatArray, path: FloatArray, weight
 def _refine(
     problem: Problem,
     method: str,
-    constraint: object,
+    constraints: Sequence[object],
     margin: Margin,
     weights: FloatArray,
-    span: tuple[float, float],
+    spans: tuple[FloatArray, FloatArray],
     ends: tuple[FloatArray, FloatArray],
-    values: tuple[float, float],
-    depth: int,
-    per_tip: float,
-) -> tuple[float, float] | None:
-    """(time, value) of a broken requirement found inside the interval, or None when it holds."""
-    (t0, t1), (theta0, theta1), (m0, m1) = span, ends, values
-    path = float(tip_length(problem, np.array([t0]), np.array([t1]))[0])
-    bound = max(float(weights @ np.abs(theta1 - theta0)), per_tip * path)
-    if depth > 0 and m0 + m1 > bound:  # an interval that came here (depth 0) is halved at least once
-        return None
-    if depth >= MAX_DEPTH:
-        return 0.5 * (t0 + t1), 0.5 * (m0 + m1 - bound)  # unresolved: it may break here
-    tm = 0.5 * (t0 + t1)
-    theta_m = _middle(problem, method, constraint, tm, theta0, theta1, bound / float(np.min(weights)))
-    mm = float(margin(theta_m[None, :])[0])
-    if mm < 0:
-        return tm, mm
-    for half in (((t0, tm), (theta0, theta_m), (m0, mm)), ((tm, t1), (theta_m, theta1), (mm, m1))):
-        found = _refine(problem, method, constraint, margin, weights, *half, depth + 1, per_tip)
-        if found is not None:
-            return found
-    return None
+    values: tuple[FloatArray, FloatArray],
+    per_tip: FloatArray,
+) -> list[tuple[float, float] | None]:
+    """Per interval (arrays over the intervals: times, end joints, end margins, K), the (time,
+    value) of a broken requirement found inside it, or None where it holds. Every interval is
+    halved at least once, then each half again until its bound clears it, a middle breaks the
+    requirement, or MAX_DEPTH halvings leave it unresolved (reported as breaking). All intervals are
+    refined a level at a time, their middles found in one batch; where several halves of one
+    interval break, the earliest is its answer (what halving the left half first would find)."""
+    count = len(spans[0])
+    found: list[tuple[float, float, float] | None] = [None] * count  # (start of the half, time, value)
+    origin = np.arange(count)
+    (t0, t1), (theta0, theta1), (m0, m1) = spans, ends, values
+    for depth in range(MAX_DEPTH + 1):
+        if origin.size == 0:
+            break
+        path = tip_length(problem, t0, t1)
+        bound = np.maximum(np.abs(theta1 - theta0) @ weights, per_tip[origin] * path)
+        if depth > 0:  # an interval that came here (depth 0) is halved at least once
+            keep = m0 + m1 <= bound
+            origin, t0, t1, theta0, theta1, m0, m1, bound = (
+                v[keep] for v in (origin, t0, t1, theta0, theta1, m0, m1, bound)
+            )
+        if depth == MAX_DEPTH:  # unresolved: it may break here
+            for i in range(origin.size):
+                _earliest(
+                    found,
+                    int(origin[i]),
+                    float(t0[i]),
+                    0.5 * float(t0[i] + t1[i]),
+                    0.5 * float(m0[i] + m1[i] - bound[i]),
+                )
+            break
+        tm = 0.5 * (t0 + t1)
+        theta_m = _middles(
+            problem,
+            method,
+            [constraints[k] for k in origin.tolist()],
+            tm,
+            theta0,
+            theta1,
+            bound / float(np.min(weights)),
+        )
+        mm = margin(theta_m) if origin.size else np.zeros(0)
+        broken = mm < 0
+        for i in np.flatnonzero(broken).tolist():
+            _earliest(found, int(origin[i]), float(t0[i]), float(tm[i]), float(mm[i]))
+        going = ~broken
+        # the halves of what still holds, left then right; a half after an earlier break is dropped
+        origin = np.concatenate([origin[going], origin[going]])
+        t0, t1 = np.concatenate([t0[going], tm[going]]), np.concatenate([tm[going], t1[going]])
+        theta0 = np.concatenate([theta0[going], theta_m[going]])
+        theta1 = np.concatenate([theta_m[going], theta1[going]])
+        m0, m1 = np.concatenate([m0[going], mm[going]]), np.concatenate([mm[going], m1[going]])
+        later = np.array(
+            [found[k] is not None and t0[i] > found[k][0] for i, k in enumerate(origin.tolist())], dtype=bool
+        )
+        if later.size and np.any(later):
+            origin, t0, t1, theta0, theta1, m0, m1 = (v[~later] for v in (origin, t0, t1, theta0, theta1, m0, m1))
+    return [None if f is None else (f[1], f[2]) for f in found]
+
+
+def _earliest(found: list[tuple[float, float, float] | None], k: int, start: float, time: float, value: float) -> None:
+    """Keep for interval k the break whose half starts first."""
+    if found[k] is None or start < found[k][0]:  # type: ignore[index]
+        found[k] = (start, time, value)
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,18 +246,15 @@ def _between(
     tight = values[:-1] + values[1:] <= moved
     turning = bound.reversing & (np.minimum(values[:-1], values[1:]) <= 2 * moved)
     suspect = np.flatnonzero(ends_hold & (tight | turning))
-    found = []
-    for count, k in enumerate(suspect.tolist()):
-        if count >= MAX_REFINED:
-            found.append((float(t[k]), 0.5 * float(values[k] + values[k + 1] - moved[k])))
-            continue
-        hit = _refine(
-            problem, method, constraints[k], margin, bound.weights, (float(t[k]), float(t[k + 1])), (theta[k], theta[k + 1]),
-            (float(values[k]), float(values[k + 1])), 0, float(bound.per_tip[k]),
-        )  # fmt: skip
-        if hit is not None:
-            found.append(hit)
-    return found
+    refined, rest = suspect[:MAX_REFINED], suspect[MAX_REFINED:]
+    hits = _refine(
+        problem, method, [constraints[k] for k in refined.tolist()], margin, bound.weights,
+        (t[refined], t[refined + 1]), (theta[refined], theta[refined + 1]),
+        (values[refined], values[refined + 1]), bound.per_tip[refined],
+    )  # fmt: skip
+    found: list[tuple[float, float]] = [hit for hit in hits if hit is not None]
+    found += [(float(t[k]), 0.5 * float(values[k] + values[k + 1] - moved[k])) for k in rest.tolist()]
+    return sorted(found)
 
 
 def with_switches(
