@@ -132,13 +132,13 @@ def frame_z(axis: np.ndarray) -> np.ndarray:
 
 def pytest_configure(config: pytest.Config) -> None:
     """Before any worker starts (the controller, or the one process of -n 0): compile xjac's
-    kernels into numba's cache once, planar and spatial side by side (xjac/numerics/warm.py), so
+    kernels into numba's cache once, planar and spatial side by side (xjac/commands/warm.py), so
     that two workers never compile the same kernel at once and no test's time is a compile. About
-    90 s on a fresh cache, 2 s on a warm one."""
+    90-130 s on a fresh cache, 2 s on a warm one."""
     if hasattr(config, "workerinput"):  # an xdist worker: the controller has warmed the cache
         return
     begin = time.monotonic()
-    subprocess.run([sys.executable, "-m", "xjac.numerics.warm"], check=False)
+    subprocess.run([sys.executable, "-m", "xjac.commands.warm"], check=False)
     spent = time.monotonic() - begin
     if spent > 10.0:
         sys.stderr.write(f"xjac's kernels compiled into numba's cache in {spent:.0f} s (once)\n")

@@ -1,4 +1,4 @@
-"""Compile the kernels into numba's cache once: `python -m xjac.numerics.warm [planar|spatial]`.
+"""Compile the kernels into numba's cache once: `python -m xjac.commands.warm [planar|spatial]`.
 
 On a fresh machine (an empty numba cache) the planar kernel compiles in about 75 s and the
 spatial one in about 110 s, one core each (measured on the bench machine); a plan that takes the
@@ -17,6 +17,9 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from xjac.resolve.planner import plan
+from xjac.task.entry import load_task
 
 #: the longest a compile may take before it is given up (seconds; the slowest measured is 110 s)
 LIMIT = 900.0
@@ -59,9 +62,6 @@ def _compile(kind: str) -> None:
     """Plan a small task of this kind with the compiled kernel: every entry point a plan calls is
     compiled (or loaded) with the types plans give it (the hold: samples diagnosed after the
     trace, as every path with a hold or a passage has them)."""
-    from xjac.resolve.planner import plan
-    from xjac.task.entry import load_task
-
     with tempfile.TemporaryDirectory() as folder:
         root = Path(folder)
         (root / "warm.urdf").write_text(_SPATIAL_URDF)
@@ -78,9 +78,9 @@ def main(argv: list[str]) -> int:
         _compile(argv[0])
         return 0
     if argv:
-        print("usage: python -m xjac.numerics.warm [planar|spatial]", file=sys.stderr)
+        print("usage: python -m xjac.commands.warm [planar|spatial]", file=sys.stderr)
         return 2
-    workers = [subprocess.Popen([sys.executable, "-m", "xjac.numerics.warm", kind]) for kind in ("planar", "spatial")]
+    workers = [subprocess.Popen([sys.executable, "-m", "xjac.commands.warm", kind]) for kind in ("planar", "spatial")]
     codes = []
     for worker in workers:
         try:
