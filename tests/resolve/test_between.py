@@ -7,12 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import UNIT3
+from tests.conftest import UNIT3, examples
 from tests.kinematics.test_spatial import random_urdfs
-from xjac.errors import PlanningError
+from xjac.errors import InputError, PlanningError
+from xjac.kinematics.chain import Chain
 from xjac.obstacles.disks import Disk
 from xjac.paths import Arc, Line, PathSegment, TipPath
 from xjac.problem import Initial, Problem, Settings
@@ -160,14 +161,15 @@ def test_a_revolute_joint_before_an_extended_boom_has_the_boom_as_its_lever_arm(
     assert np.linalg.norm(turned[-1] - extended[-1]) <= arms[0] * 0.1
 
 
-def _depth_first(problem, method, constraint, margin, weights, span, ends, values, depth, per_tip):  # noqa: ANN001
+def _depth_first(problem, method, constraint, margin, weights, span, ends, values, depth, per_tip, gains):  # noqa: ANN001
     """The refinement as it was written before it was batched: one interval, recursively, the left
-    half first; the first broken middle (or unresolved last halving) is the answer."""
-    from xjac.resolve.checks.between import MAX_DEPTH, _middles, tip_length
+    half first; the first broken middle (or unresolved last halving) is the answer. K of a half: the
+    interval's from its samples, or the plan's speed gain at the half's ends where larger."""
+    from xjac.resolve.checks.between import MAX_DEPTH, _middles, speed_gain, tip_length
 
-    (t0, t1), (theta0, theta1), (m0, m1) = span, ends, values
+    (t0, t1), (theta0, theta1), (m0, m1), (g0, g1) = span, ends, values, gains
     path = float(tip_length(problem, np.array([t0]), np.array([t1]))[0])
-    bound = max(float(weights @ np.abs(theta1 - theta0)), per_tip * path)
+    bound = max(float(weights @ np.abs(theta1 - theta0)), max(per_tip, g0, g1) * path)
     if depth > 0 and m0 + m1 > bound:
         return None
     if depth >= MAX_DEPTH:
@@ -176,15 +178,20 @@ def _depth_first(problem, method, constraint, margin, weights, span, ends, value
     reach = np.array([bound / float(np.min(weights))])
     theta_m = _middles(problem, method, [constraint], np.array([tm]), theta0[None], theta1[None], reach)[0]
     mm = float(margin(theta_m[None, :])[0])
+    gm = float(speed_gain(problem, method, [constraint], theta_m[None, :], weights)[0])
     if mm < 0:
         return tm, mm
-    for half in (((t0, tm), (theta0, theta_m), (m0, mm)), ((tm, t1), (theta_m, theta1), (mm, m1))):
-        found = _depth_first(problem, method, constraint, margin, weights, *half, depth + 1, per_tip)
+    halves = (((t0, tm), (theta0, theta_m), (m0, mm), (g0, gm)), ((tm, t1), (theta_m, theta1), (mm, m1), (gm, g1)))
+    for span_, ends_, values_, gains_ in halves:
+        found = _depth_first(
+            problem, method, constraint, margin, weights, span_, ends_, values_, depth + 1, per_tip, gains_
+        )
         if found is not None:
             return found
     return None
 
 
+@example(rate=4.4765625, posts=[(0.75, 2, 0.095703125)])  # the gains at the middles were missing here
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.floats(1.0, 6.0),
@@ -216,8 +223,8 @@ def test_the_batched_refinement_finds_what_halving_one_interval_at_a_time_finds(
         event("one sample")
         return
     path = tip_length(problem, t[:-1], t[1:])
-    bound = motion(problem, theta, path, chain_lengths(problem))
     constraint = problem.constraints["c"]
+    bound = motion(problem, theta, path, chain_lengths(problem), "extended_jacobian", [constraint] * t.size)
 
     def margin(configurations: np.ndarray) -> np.ndarray:
         return clearances(problem.chain, configurations, disks).min(axis=(-1, -2))
@@ -226,16 +233,186 @@ def test_the_batched_refinement_finds_what_halving_one_interval_at_a_time_finds(
     k = np.arange(t.size - 1)
     batched = _refine(
         problem, "extended_jacobian", [constraint] * k.size, margin, bound.weights, (t[:-1], t[1:]),
-        (theta[:-1], theta[1:]), (values[:-1], values[1:]), bound.per_tip,
+        (theta[:-1], theta[1:]), (values[:-1], values[1:]), bound.per_tip, bound.gains,
     )  # fmt: skip
     event(f"breaks found: {sum(hit is not None for hit in batched)}")
     for i in k.tolist():
         one = _depth_first(
             problem, "extended_jacobian", constraint, margin, bound.weights, (float(t[i]), float(t[i + 1])),
             (theta[i], theta[i + 1]), (float(values[i]), float(values[i + 1])), 0, float(bound.per_tip[i]),
+            (float(bound.gains[0][i]), float(bound.gains[1][i])),
         )  # fmt: skip
         if one is None:
             assert batched[i] is None
         else:
             assert batched[i] is not None and batched[i][0] == pytest.approx(one[0], abs=1e-12)
             assert batched[i][1] == pytest.approx(one[1], rel=1e-9, abs=1e-12)
+
+
+def _out_and_back(
+    chain: Chain, start: np.ndarray, far: np.ndarray, rate: float, disks: tuple[Disk, ...] = ()
+) -> Problem:
+    """The tip from where `start` puts it to `far` in 0.5 s and back in 0.5 s (at rate 1, one
+    interval whose two samples are the same configuration), sin2 maximized."""
+    near = chain.joint_positions(start)[-1]
+    path = TipPath(
+        (PathSegment(Line(near, far), 0.0, 0.5, "min_jerk"), PathSegment(Line(far, near), 0.5, 0.5, "min_jerk"))
+    )
+    return Problem(
+        name="out_and_back",
+        chain=chain,
+        path=path,
+        constraints={"c": Optimal(Sin2(), "maximize")},
+        active="c",
+        initial=Initial(guess=start),
+        settings=Settings(rate=rate, on_singularity="stop"),
+        obstacles=disks,
+    )
+
+
+def _farthest_link_middle(points: np.ndarray) -> tuple[int, int, float]:
+    """(sample, link, distance) of the link middle (points (k, n + 1, d)) farthest from where it was
+    at the first sample."""
+    middles = 0.5 * (points[:, :-1] + points[:, 1:])
+    moved = np.linalg.norm(middles - middles[:1], axis=-1)
+    k, link = np.unravel_index(int(np.argmax(moved)), moved.shape)
+    return int(k), int(link), float(moved[k, link])
+
+
+# found by this test's hunt on the code before speed_gain (the bound took K from the samples alone:
+# at rate 1 their chord shows no motion, and each plan said exit 0 through the disk)
+@pytest.mark.slow
+@example([1.182, 0.478, 0.729, 0.647], [0.569, -1.249, -1.998, -0.117], [-0.1109, -0.0585])
+@example([1.094, 0.487, 0.805, 1.0, 1.137], [1.867, -1.822, 1.459, 0.877, -0.392], [-0.1757, 0.2602])
+@example([1.193, 0.338, 1.044], [2.176, 2.01, 1.075], [0.2071, 0.6859])
+@example([0.831, 0.752, 0.334, 0.392, 0.772], [1.78, -0.337, -2.481, -1.438, 1.3], [0.1825, -0.0504])
+@settings(max_examples=examples(6, 40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(st.floats(0.3, 1.2), min_size=3, max_size=5),
+    st.lists(st.floats(-2.5, 2.5), min_size=5, max_size=5),
+    st.lists(st.floats(-0.6, 0.6), min_size=2, max_size=2),
+)
+def test_a_link_swinging_through_a_disk_while_the_tip_goes_out_and_back_between_two_samples_is_a_collision(
+    links: list[float], start: list[float], far: list[float]
+) -> None:
+    """Aliasing (issue 35): the tip goes out and back inside one sample interval, so the two samples
+    are the same configuration while an inner link swings out; a disk on that link's farthest
+    excursion (from a fine plan of the same task) is touched by the plan, so the coarse plan is never
+    acceptable. `far`: the far point, from the start's tip."""
+    chain = Chain(np.array(links))
+    theta0 = np.array(start[: chain.n])
+    tip = chain.joint_positions(theta0)[-1]
+    far_point = tip + np.array(far)
+    if np.linalg.norm(far) < 0.05:
+        event("no excursion")
+        return
+    try:
+        fine = plan(_out_and_back(chain, theta0, far_point, 200.0))
+    except PlanningError:
+        event("no plan")
+        return
+    if fine.status != "completed" or fine.violations:
+        event("the fine plan stops or breaks a requirement")
+        return
+    k, link, moved = _farthest_link_middle(chain.joint_positions(fine.theta))
+    radius = 0.02
+    if moved < 4 * radius:
+        event("no link swings out")
+        return
+    middle = 0.5 * (chain.joint_positions(fine.theta[k])[link] + chain.joint_positions(fine.theta[k])[link + 1])
+    try:
+        coarse = plan(_out_and_back(chain, theta0, far_point, 1.0, (Disk("post", middle, radius),)))
+    except PlanningError:
+        event("no coarse plan")
+        return
+    event("checked")
+    assert coarse.t.tolist() == [0.0, 1.0]
+    assert not coarse.acceptable, (links, start, far, [a.min_clearance for a in coarse.approaches])
+    assert any(v.kind == "collision" for v in coarse.violations)
+
+
+FOUND = Path(__file__).resolve().parents[1] / "found_tasks"
+
+
+def _found(name: str) -> tuple[str, int]:
+    return (FOUND / name).read_text(), 7
+
+
+# found by this test on the code before speed_gain (seven-joint chains, a prismatic joint in b and c)
+@pytest.mark.slow
+@example(drawn=_found("alias_urdf_a.urdf"), seed=0, offset=[0.0, 0.0, -0.23002514575881114])
+@example(drawn=_found("alias_urdf_b.urdf"), seed=0, offset=[0.0, 0.0, 0.25])
+@example(drawn=_found("alias_urdf_c.urdf"), seed=0, offset=[0.25, 0.0, 0.0])
+@settings(max_examples=examples(4, 20), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    drawn=random_urdfs(),
+    seed=st.integers(0, 2**32 - 1),
+    offset=st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
+)
+def test_a_urdf_link_swinging_through_a_sphere_while_the_tip_goes_out_and_back_is_a_collision(
+    tmp_path_factory: pytest.TempPathFactory, drawn: tuple[str, int], seed: int, offset: list[float]
+) -> None:
+    """The aliasing case on random URDF chains (prismatic joints among them), through real task
+    files: the tip out and back in one second, joint centering resolving the spare freedoms, a
+    sphere on the link middle the fine plan (200 samples/s) swings farthest; at one sample a second
+    (its two samples the same configuration) the plan is never acceptable."""
+    import yaml
+
+    from xjac.task.entry import load_task
+
+    text, moving = drawn
+    if moving < 4:
+        event("no spare freedom")
+        return
+    folder = tmp_path_factory.mktemp("alias")
+    (folder / "random.urdf").write_text(text)
+    arm = read_urdf(folder / "random.urdf", "tip")
+    rng = np.random.default_rng(seed)
+    low = np.where(np.isfinite(arm.limits[:, 0]), arm.limits[:, 0], -np.pi)
+    high = np.where(np.isfinite(arm.limits[:, 1]), arm.limits[:, 1], np.pi)
+    guess = rng.uniform(0.8 * low, 0.8 * high)
+    near = [float(v) for v in arm.chain.task_value(guess)]
+    far = [a + b for a, b in zip(near, offset, strict=True)]
+
+    def task(rate: float, sphere: np.ndarray | None = None) -> Problem:
+        data = {
+            "name": "alias",
+            "mechanism": {"urdf": "random.urdf", "tip": "tip"},
+            "path": {
+                "frame": "position",
+                "start": near,
+                "profile": "min_jerk",
+                "segments": [{"line": {"to": far}, "duration": 0.5}, {"line": {"to": near}, "duration": 0.5}],
+            },
+            "initial": {"auto": True, "guess": [float(v) for v in guess]},
+            "redundancy": {
+                "constraints": {"c": {"optimal": {"criterion": {"joint_centering": {}}, "goal": "minimize"}}}
+            },
+            "settings": {"rate": rate, "on_singularity": "stop"},
+        }
+        if sphere is not None:
+            data["obstacles"] = [{"name": "ball", "sphere": {"center": [float(c) for c in sphere], "radius": 0.01}}]
+        (folder / "task.yaml").write_text(yaml.safe_dump(data))
+        return load_task(folder / "task.yaml").problem
+
+    try:
+        fine = plan(task(200.0))
+    except (PlanningError, InputError):
+        event("no plan")
+        return
+    if fine.status != "completed" or fine.violations:
+        event("the fine plan stops or breaks a requirement")
+        return
+    points = arm.chain.joint_positions(fine.theta)
+    k, link, moved = _farthest_link_middle(points)
+    if moved < 0.04:
+        event("no link swings out")
+        return
+    try:
+        coarse = plan(task(1.0, 0.5 * (points[k, link] + points[k, link + 1])))
+    except (PlanningError, InputError):
+        event("no coarse plan")
+        return
+    event("checked")
+    assert coarse.t.tolist() == [0.0, 1.0]
+    assert not coarse.acceptable, (text, seed, offset)

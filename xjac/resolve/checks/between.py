@@ -7,9 +7,17 @@ point of the chain moves farther than b from where it was at either end, with b 
     sum_l R_l |theta_l(t1) - theta_l(t0)|      (R_l: the chain's length from joint l on; the bound
                                                 when every joint moves one way in the interval)
     K L                                        (L: the length of the tip's reference path in the
-                                                interval, exact on lines, arcs and holds; K: the most joint motion per tip motion
-                                                seen in it and its neighbours, at least what any tip
-                                                motion needs, or KAPPA where the tip never moves)
+                                                interval, exact on lines, arcs and holds; K: the most
+                                                joint speed per tip speed, the larger of the plan's own
+                                                gain at the interval's ends and the joint motion per
+                                                tip motion seen in it and its neighbours)
+
+For the extended Jacobian the gain is the plan's joint speed itself: theta' = J_e^-1 [x'; 0], so
+the weighted joint speed is at most sum_l R_l |row l of J_e^-1's task columns| times the tip's
+speed (speed_gain, at most KAPPA). It sees an interval whose tip goes out and back between two
+samples that are nearly the same configuration (their chord shows no motion, while an inner link
+swings through an obstacle: issue 35's aliasing), and it is measured again at every middle, so
+that a half away from a near-singular end clears on its own gain.
 
 so the clearance anywhere in the interval is at least (c0 + c1 - b) / 2 (c0, c1 the clearances at
 its ends), and a joint's distance to its limits at least (d0 + d1 - b) / 2 with R_l = 1. The second
@@ -32,15 +40,17 @@ import numpy as np
 
 from xjac.arrays import FloatArray
 from xjac.events import Event, Switch, Violation
+from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.spatial import SpatialChain
 from xjac.obstacles.disks import clearances, least_clearances
 from xjac.paths import arc_lengths, pose_step_lengths
 from xjac.problem import Problem
+from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.projection import project
 
 MAX_DEPTH = 12  # halvings of one sample interval (1/4096 of it)
-KAPPA = 1e3  # joint motion per tip motion assumed where the samples show none (every step at rest)
+KAPPA = 1e3  # joint motion per tip motion assumed where the samples show none (every step at rest); the most speed_gain gives
 PATH_POINTS = 9  # points of the reference path per interval when measuring its length
 MAX_REFINED = 2000  # intervals refined per plan: beyond this the rest are reported unresolved
 
@@ -115,6 +125,34 @@ def tip_length(problem: Problem, t0: FloatArray, t1: FloatArray) -> FloatArray:
     return np.sum(steps, axis=-1)
 
 
+def speed_gain(
+    problem: Problem, method: str, constraints: Sequence[object], theta: FloatArray, weights: FloatArray
+) -> FloatArray:
+    """K_J at configurations theta (k, n), each with its interval's constraint: the most weighted
+    joint speed per unit of tip speed the extended Jacobian gives there, sum_l w_l |row l of
+    J_e^-1[:, :m]| with the orientation rows per unit of reach (as tip_length measures the path), at
+    most KAPPA (J_e singular there: the trace reports that hit). 0 for the other methods, whose
+    self-motion term this does not bound, and where no constraint is active."""
+    gain = np.zeros(len(theta))
+    if method != "extended_jacobian" or len(theta) == 0:
+        return gain
+    chain = problem.chain
+    scale = np.ones(chain.m)
+    scale[chain.dimension :] = chain.reach
+    groups: dict[int, list[int]] = {}
+    for i, constraint in enumerate(constraints):
+        if constraint is not None:
+            groups.setdefault(id(constraint), []).append(i)
+    for members in groups.values():
+        rows = np.array(members)
+        active: Constraint = constraints[members[0]]  # type: ignore[assignment]  # not None: grouped above
+        J_e = extended_jacobian(active, Kinematics(chain, theta[rows]))
+        task = np.linalg.pinv(J_e)[..., :, : chain.m] / scale
+        found = np.linalg.norm(task, axis=-1) @ weights
+        gain[rows] = np.where(np.isfinite(found), np.minimum(found, KAPPA), KAPPA)
+    return gain
+
+
 def motion_per_tip(problem: Problem, moved: FloatArray, path: FloatArray, weights: FloatArray) -> FloatArray:
     """K per interval: the most weighted joint motion per unit of tip path seen in it and in the
     intervals either side, at least what any tip motion needs (the tip moves at most sum_l R_l
@@ -122,7 +160,9 @@ def motion_per_tip(problem: Problem, moved: FloatArray, path: FloatArray, weight
     seen = path > 1e-9 * problem.chain.reach
     if not np.any(seen):
         return np.full(moved.shape, KAPPA)
-    floor = 1.0 / float(np.max(chain_lengths(problem) / weights))
+    arms, used = chain_lengths(problem), weights > 0
+    top = float(np.max(arms[used] / weights[used])) if np.any(used) else 0.0
+    floor = 1.0 / top if top > 0 else 0.0  # a joint of lever arm 0 (every origin at one point) moves nothing
     ratio = np.where(seen, moved / np.where(seen, path, 1.0), 0.0)
     local = ratio.copy()
     local[1:] = np.maximum(local[1:], ratio[:-1])
@@ -140,26 +180,31 @@ def _refine(
     ends: tuple[FloatArray, FloatArray],
     values: tuple[FloatArray, FloatArray],
     per_tip: FloatArray,
+    gains: tuple[FloatArray, FloatArray] | None = None,
 ) -> list[tuple[float, float] | None]:
     """Per interval (arrays over the intervals: times, end joints, end margins, K), the (time,
     value) of a broken requirement found inside it, or None where it holds. Every interval is
     halved at least once, then each half again until its bound clears it, a middle breaks the
     requirement, or MAX_DEPTH halvings leave it unresolved (reported as breaking). All intervals are
     refined a level at a time, their middles found in one batch; where several halves of one
-    interval break, the earliest is its answer (what halving the left half first would find)."""
+    interval break, the earliest is its answer (what halving the left half first would find). K of
+    a half is the larger of `per_tip` (the interval's, from its samples) and the plan's speed gain
+    at the half's two ends (`gains` at the interval's ends, speed_gain at each middle)."""
     count = len(spans[0])
     found: list[tuple[float, float, float] | None] = [None] * count  # (start of the half, time, value)
     origin = np.arange(count)
     (t0, t1), (theta0, theta1), (m0, m1) = spans, ends, values
+    g0, g1 = gains if gains is not None else (np.zeros(count), np.zeros(count))
     for depth in range(MAX_DEPTH + 1):
         if origin.size == 0:
             break
         path = tip_length(problem, t0, t1)
-        bound = np.maximum(np.abs(theta1 - theta0) @ weights, per_tip[origin] * path)
+        bound = np.maximum(np.abs(theta1 - theta0) @ weights, np.maximum(per_tip[origin], np.maximum(g0, g1)) * path)
         if depth > 0:  # an interval that came here (depth 0) is halved at least once
             keep = m0 + m1 <= bound
-            origin, t0, t1, theta0, theta1, m0, m1, bound = (
-                v[keep] for v in (origin, t0, t1, theta0, theta1, m0, m1, bound)
+            origin = origin[keep]
+            t0, t1, theta0, theta1, m0, m1, g0, g1, bound = (
+                v[keep] for v in (t0, t1, theta0, theta1, m0, m1, g0, g1, bound)
             )
         if depth == MAX_DEPTH:  # unresolved: it may break here
             for i in range(origin.size):
@@ -172,16 +217,11 @@ def _refine(
                 )
             break
         tm = 0.5 * (t0 + t1)
-        theta_m = _middles(
-            problem,
-            method,
-            [constraints[k] for k in origin.tolist()],
-            tm,
-            theta0,
-            theta1,
-            bound / float(np.min(weights)),
-        )
+        least = float(np.min(weights))  # 0 for a joint that moves no point: its motion has no bound
+        reach = bound / least if least > 0 else np.full(bound.shape, np.inf)
+        theta_m = _middles(problem, method, [constraints[k] for k in origin.tolist()], tm, theta0, theta1, reach)
         mm = margin(theta_m) if origin.size else np.zeros(0)
+        gm = speed_gain(problem, method, [constraints[k] for k in origin.tolist()], theta_m, weights)
         broken = mm < 0
         for i in np.flatnonzero(broken).tolist():
             _earliest(found, int(origin[i]), float(t0[i]), float(tm[i]), float(mm[i]))
@@ -192,11 +232,14 @@ def _refine(
         theta0 = np.concatenate([theta0[going], theta_m[going]])
         theta1 = np.concatenate([theta_m[going], theta1[going]])
         m0, m1 = np.concatenate([m0[going], mm[going]]), np.concatenate([mm[going], m1[going]])
+        g0, g1 = np.concatenate([g0[going], gm[going]]), np.concatenate([gm[going], g1[going]])
         later = np.array(
             [found[k] is not None and t0[i] > found[k][0] for i, k in enumerate(origin.tolist())], dtype=bool
         )
         if later.size and np.any(later):
-            origin, t0, t1, theta0, theta1, m0, m1 = (v[~later] for v in (origin, t0, t1, theta0, theta1, m0, m1))
+            origin, t0, t1, theta0, theta1, m0, m1, g0, g1 = (
+                v[~later] for v in (origin, t0, t1, theta0, theta1, m0, m1, g0, g1)
+            )
     return [None if f is None else (f[1], f[2]) for f in found]
 
 
@@ -211,12 +254,22 @@ class Motion:
     """How far the chain may move in each sample interval (one per weighting: links or joints)."""
 
     weights: FloatArray  # (n,)
-    per_tip: FloatArray  # (k - 1,) K of each interval
+    per_tip: FloatArray  # (k - 1,) K of each interval from its samples (motion_per_tip)
     moved: FloatArray  # (k - 1,) the bound b of each interval
     reversing: np.ndarray  # (k - 1,) a joint turns back at one of its ends
+    gains: tuple[FloatArray, FloatArray]  # (k - 1,) each: the plan's speed gain at each interval's ends
 
 
-def motion(problem: Problem, theta: FloatArray, path: FloatArray, weights: FloatArray) -> Motion:
+def motion(
+    problem: Problem,
+    theta: FloatArray,
+    path: FloatArray,
+    weights: FloatArray,
+    method: str = "",
+    constraints: Sequence[object] = (),
+) -> Motion:
+    """The bound of every sample interval for one weighting; with the run's `method` and each
+    sample's constraint, the plan's speed gain at the interval's ends too (speed_gain)."""
     steps = np.diff(theta, axis=0)
     chord = np.abs(steps) @ weights
     per_tip = motion_per_tip(problem, chord, path, weights)
@@ -224,7 +277,16 @@ def motion(problem: Problem, theta: FloatArray, path: FloatArray, weights: Float
     reversing = np.zeros(len(chord), dtype=bool)
     reversing[:-1] |= turns
     reversing[1:] |= turns
-    return Motion(weights, per_tip, np.maximum(chord, per_tip * path), reversing)
+    if constraints:
+        starts = list(constraints)[: len(chord)]  # each interval on the constraint of its first sample
+        gains = (
+            speed_gain(problem, method, starts, theta[:-1], weights),
+            speed_gain(problem, method, starts, theta[1:], weights),
+        )
+    else:
+        gains = (np.zeros(len(chord)), np.zeros(len(chord)))
+    local = np.maximum(per_tip, np.maximum(*gains))
+    return Motion(weights, per_tip, np.maximum(chord, local * path), reversing, gains)
 
 
 def _between(
@@ -251,6 +313,7 @@ def _between(
         problem, method, [constraints[k] for k in refined.tolist()], margin, bound.weights,
         (t[refined], t[refined + 1]), (theta[refined], theta[refined + 1]),
         (values[refined], values[refined + 1]), bound.per_tip[refined],
+        (bound.gains[0][refined], bound.gains[1][refined]),
     )  # fmt: skip
     found: list[tuple[float, float]] = [hit for hit in hits if hit is not None]
     found += [(float(t[k]), 0.5 * float(values[k] + values[k + 1] - moved[k])) for k in rest.tolist()]
@@ -304,7 +367,7 @@ def between_violations(
     constraints = [problem.constraints[order[int(code)]] for code in labels]
     path = tip_length(problem, t[:-1], t[1:])  # measured once for every requirement
     out = []
-    links = motion(problem, theta, path, chain_lengths(problem)) if problem.obstacles else None
+    links = motion(problem, theta, path, chain_lengths(problem), method, constraints) if problem.obstacles else None
     table = least_clearances(problem.chain, theta, problem.obstacles) if problem.obstacles else None  # (K, m)
     for j, obstacle in enumerate(problem.obstacles):
 
@@ -326,8 +389,9 @@ def between_violations(
             return np.min(np.minimum(configurations - low, high - configurations), axis=-1)
 
         found = _between(
-            problem, method, t, theta, constraints, inside, motion(problem, theta, path, np.ones(problem.chain.n))
-        )
+            problem, method, t, theta, constraints, inside,
+            motion(problem, theta, path, np.ones(problem.chain.n), method, constraints),
+        )  # fmt: skip
         if found:
             worst = min(found, key=lambda hit: hit[1])
             out.append(Violation("joint_limit", found[0][0], worst[0], -worst[1], len(found), "between samples", 0.0))
