@@ -172,7 +172,7 @@ BAD_URDFS = {
         '<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
         '<joint name="j1" type="continuous"><parent link="a"/><child link="b"/></joint>\n'
         '<joint name="j2" type="continuous"><parent link="b"/><child link="c"/><mimic joint="j1"/></joint></robot>',
-        "mimic joints are not supported",
+        "mimics 'j1', which moves on the chain",
     ),
     "floating": (
         '<robot name="r"><link name="a"/><link name="b"/>\n'

@@ -116,7 +116,7 @@ def test_a_huge_origin_is_refused_at_its_line_not_blamed_on_the_axes() -> None:
     assert "at most 1e+06 in size" in message and "parallel" not in message
 
 
-def test_a_fixed_joint_with_a_mimic_is_read_and_a_moving_one_refused() -> None:
+def test_a_fixed_joint_with_a_mimic_is_read_and_one_coupled_to_a_moving_joint_refused() -> None:
     """Exporters write <mimic> on gripper fingers, fixed ones too: a fixed joint's moves nothing."""
     fixed = FIGURE1.replace(
         '<joint name="tool_point" type="fixed">', '<joint name="tool_point" type="fixed">\n    <mimic joint="j7"/>'
@@ -127,5 +127,9 @@ def test_a_fixed_joint_with_a_mimic_is_read_and_a_moving_one_refused() -> None:
     moving = FIGURE1.replace(
         '<joint name="j7" type="revolute">', '<joint name="j7" type="revolute">\n    <mimic joint="j6"/>'
     )
-    with pytest.raises(InputError, match="mimic joints are not supported"):
+    with pytest.raises(InputError, match="j7' mimics 'j6', which moves on the chain: a joint coupled to a moving one"):
         read_urdf(Path("arm.urdf"), "tool", raw=moving.encode())
+    held = read_urdf(
+        Path("arm.urdf"), "tool", raw=moving.encode(), moving=["j1", "j2", "j3", "j4", "j5"], hold={"j6": 0.4}
+    )
+    assert held.chain.n == 5  # with its master held, the mimic follows it (tests/task/test_mimic.py)

@@ -212,7 +212,16 @@ def _held(
                 )
             if name in moving[:k]:
                 raise HeldJointError(path, ("joints", k), f"{name!r} is named twice")
-    moves = set(path_moving if moving is None else moving)
+    mimics = {
+        str(j.get("name")): j for j in root.findall("joint") if j.get("type") in MOVING and j.find("mimic") is not None
+    }
+    for k, name in enumerate(moving or []):
+        if name in mimics:
+            master = mimics[name].find("mimic").get("joint")
+            raise HeldJointError(
+                path, ("joints", k), f"{name!r} mimics {master!r}: it follows {master!r}, it cannot move on its own"
+            )
+    moves = set(path_moving if moving is None else moving) - set(mimics)
     for name, value in hold.items():
         joint = by_name.get(name)
         if joint is None or joint.get("type") not in MOVING:
@@ -233,9 +242,72 @@ def _held(
                 )
     held = {name: float(value) for name, value in hold.items()}
     for name in path_moving:
-        if name not in moves:
+        if name not in moves and name not in mimics:
             held.setdefault(name, 0.0)
+    for name in mimics:
+        if name in hold:
+            master = mimics[name].find("mimic").get("joint")
+            raise HeldJointError(
+                path, ("hold", name), f"it mimics {master!r}: hold {master!r}, and {name!r} follows it"
+            )
+    held.update(_mimicked(path, by_name, mimics, moves, held))
     return held
+
+
+def _mimicked(
+    path: Path,
+    by_name: dict[str | None, etree._Element],
+    mimics: dict[str, etree._Element],
+    moves: set[str],
+    held: dict[str, float],
+) -> dict[str, float]:
+    """The value of every moving joint with a <mimic> (on the chain or off it): multiplier times its
+    master's held value (0 where nothing holds it) plus offset, as urdfdom and Pinocchio read it. A
+    master that moves on the chain would couple two joints' motion (one column of J for two axes):
+    refused with what to write instead. A master that is itself a mimic is followed, a loop refused."""
+    values: dict[str, float] = {}
+
+    def value_of(name: str, seen: tuple[str, ...]) -> float:
+        if name in values:
+            return values[name]
+        joint = mimics[name]
+        mimic = joint.find("mimic")
+        where = f"{path}:{mimic.sourceline}"
+        master = mimic.get("joint")
+        if master is None or master not in by_name or by_name[master].get("type") not in MOVING:
+            raise InputError(
+                [
+                    f"{where}: joint {name!r}: <mimic joint={master!r}>: no revolute, continuous or prismatic joint of that name in the URDF"
+                ]
+            )
+        if master in seen:
+            raise InputError(
+                [f"{where}: joint {name!r}: its <mimic> joints loop back to it ({' -> '.join((*seen, master))})"]
+            )
+        if master in moves:
+            raise InputError(
+                [
+                    f"{where}: joint {name!r} mimics {master!r}, which moves on the chain: a joint coupled to a moving one is not supported; hold {master!r} (mechanism.hold, or leave it out of mechanism.joints) and {name!r} follows it"
+                ]
+            )
+        multiplier = float(_numbers(mimic, "multiplier", 1, where, "1")[0])
+        offset = float(_numbers(mimic, "offset", 1, where, "0")[0])
+        source = value_of(master, (*seen, master)) if master in mimics else held.get(master, 0.0)
+        found = multiplier * source + offset
+        if joint.get("type") != "continuous":
+            low, high = _limits(joint, joint.get("type"), f"{path}:{joint.sourceline}")
+            if not low <= found <= high:
+                raise InputError(
+                    [
+                        f"{where}: joint {name!r} mimics {master!r} at {source:g}: {multiplier:g} x {source:g} + {offset:g} = {found:g} is outside its limits [{low:g}, {high:g}]"
+                    ]
+                )
+        values[name] = found
+        return found
+
+    for name in mimics:
+        value_of(name, (name,))
+    return values
 
 
 def read_urdf(
@@ -275,10 +347,6 @@ def read_urdf(
         where, kind, name = f"{path}:{joint.sourceline}", joint.get("type"), joint.get("name", "")
         if kind in ("floating", "planar"):
             raise InputError([f"{where}: joint {name!r}: a {kind} joint is not a serial chain's joint"])
-        if (
-            joint.find("mimic") is not None and kind != "fixed"
-        ):  # a fixed joint's mimic moves nothing (exporters write them)
-            raise InputError([f"{where}: joint {name!r}: mimic joints are not supported (each joint moves freely)"])
         child_name = joint.find("child").get("link")
         if name in held:  # held still: a fixed joint at its motion by the held value
             pending = pending @ _origin(joint, where) @ _motion(joint, where, held[name])
