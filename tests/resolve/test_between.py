@@ -14,7 +14,7 @@ from tests.conftest import UNIT3, examples
 from tests.kinematics.test_spatial import random_urdfs
 from xjac.errors import InputError, PlanningError
 from xjac.kinematics.chain import Chain
-from xjac.obstacles.disks import Disk
+from xjac.obstacles.disks import Disk, clearances
 from xjac.paths import Arc, Line, PathSegment, TipPath
 from xjac.problem import Initial, Problem, Settings
 from xjac.redundancy.constraints import Optimal
@@ -231,16 +231,17 @@ def test_the_batched_refinement_finds_what_halving_one_interval_at_a_time_finds(
 
     values = margin(theta)
     k = np.arange(t.size - 1)
+    gains = bound.gains(k)
     batched = _refine(
         problem, "extended_jacobian", [constraint] * k.size, margin, bound.weights, (t[:-1], t[1:]),
-        (theta[:-1], theta[1:]), (values[:-1], values[1:]), bound.per_tip, bound.gains,
+        (theta[:-1], theta[1:]), (values[:-1], values[1:]), bound.per_tip, gains,
     )  # fmt: skip
     event(f"breaks found: {sum(hit is not None for hit in batched)}")
     for i in k.tolist():
         one = _depth_first(
             problem, "extended_jacobian", constraint, margin, bound.weights, (float(t[i]), float(t[i + 1])),
             (theta[i], theta[i + 1]), (float(values[i]), float(values[i + 1])), 0, float(bound.per_tip[i]),
-            (float(bound.gains[0][i]), float(bound.gains[1][i])),
+            (float(gains[0][i]), float(gains[1][i])),
         )  # fmt: skip
         if one is None:
             assert batched[i] is None
@@ -416,3 +417,102 @@ def test_a_urdf_link_swinging_through_a_sphere_while_the_tip_goes_out_and_back_i
     event("checked")
     assert coarse.t.tolist() == [0.0, 1.0]
     assert not coarse.acceptable, (text, seed, offset)
+
+
+def _line_past(chain: Chain, start: np.ndarray, far: np.ndarray, rate: float, disks: tuple[Disk, ...] = ()) -> Problem:
+    """The tip on a line from where `start` puts it to `far` in one second, sin2 maximized, folds
+    passed (on_singularity: continue)."""
+    near = chain.joint_positions(start)[-1]
+    return Problem(
+        name="line_past",
+        chain=chain,
+        path=TipPath((PathSegment(Line(near, far), 0.0, 1.0, "min_jerk"),)),
+        constraints={"c": Optimal(Sin2(), "maximize")},
+        active="c",
+        initial=Initial(guess=start),
+        settings=Settings(rate=rate, on_singularity="continue"),
+        obstacles=disks,
+    )
+
+
+FOLD_PASSED = (
+    [1.048147351198015, 0.35644613031369143, 1.0429390320542002, 0.44805653982669114, 0.6376322968469776],
+    [-0.9163091672151786, 0.9566851763887065, -1.6071406091281404, -0.5187191889150677, -2.470877024460095],
+    [0.5913633663610274, -1.263701974443697],
+    Disk("post", np.array([0.4510759729865599, -1.052187077201294]), 0.03),
+)
+
+
+@pytest.mark.parametrize("rate", [2.0, 10.0])
+def test_inside_a_passage_the_interval_is_its_chord_not_another_sheet(rate: float) -> None:
+    """Found by a hunt for false alarms: a five-link arm passes a fold at 0.3838 s and walks its
+    self-motion to another sheet; a post 1 cm from every sample of the fine plan (400 samples/s). A
+    middle found by Newton onto G = 0 inside the passage was another sheet's, 0.70 deep in the post:
+    'collision between samples' at every rate. Inside a passage the plan is its samples' chord."""
+    links, start, far, post = FOLD_PASSED
+    chain = Chain(np.array(links))
+    fine = plan(_line_past(chain, np.array(start), np.array(far), 400.0))
+    assert [e.KIND for e in fine.events if e.KIND == "passage"] == ["passage"]
+    assert float(clearances(chain, fine.theta, (post,)).min()) > 0.01
+    coarse = plan(_line_past(chain, np.array(start), np.array(far), rate, (post,)))
+    passage = next(e for e in coarse.events if e.KIND == "passage")
+    assert passage.start < 0.5 < passage.end  # the interval after the sample at 0.5 s lies in it
+    assert not [v for v in coarse.violations if v.kind == "collision"], [v.message for v in coarse.violations]
+
+
+@pytest.mark.slow
+@settings(max_examples=examples(20, 80), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    links=st.lists(st.floats(0.3, 1.2), min_size=3, max_size=5),
+    start=st.lists(st.floats(-2.5, 2.5), min_size=5, max_size=5),
+    far=st.lists(st.floats(-1.0, 1.0), min_size=2, max_size=2),
+    time=st.floats(0.0, 1.0),
+    link=st.integers(0, 4),
+    gap=st.floats(0.003, 0.02),
+    rate=st.sampled_from([2.0, 5.0, 10.0]),
+    pointing=st.floats(0.0, 2 * np.pi),
+)
+def test_no_false_collision_between_samples_where_the_dense_plan_is_clear(
+    links: list[float],
+    start: list[float],
+    far: list[float],
+    time: float,
+    link: int,
+    gap: float,
+    rate: float,
+    pointing: float,
+) -> None:
+    """No false alarm: the tip `far` from where it starts; a disk beside the plan's path (a link's middle at a random time, moved `gap`
+    clear of it), which the plan at 400 samples/s keeps clear at its samples and between them; the
+    same plan at a few samples a second (the same trajectory at the samples they share) reports no
+    collision either. Folds are passed, so the passages' intervals are drawn too."""
+    chain = Chain(np.array(links))
+    theta0 = np.array(start[: chain.n])
+    end = chain.joint_positions(theta0)[-1] + np.array(far)
+    if np.linalg.norm(end) > 0.99 * chain.reach:
+        event("the end is out of reach")
+        return
+    try:
+        fine = plan(_line_past(chain, theta0, end, 400.0))
+    except PlanningError:
+        event("no plan")
+        return
+    k, j = int(round(time * (fine.t.size - 1))), min(link, chain.n - 1)
+    points = chain.joint_positions(fine.theta[k])
+    post = Disk(
+        "post", 0.5 * (points[j] + points[j + 1]) + (0.03 + gap) * np.array([np.cos(pointing), np.sin(pointing)]), 0.03
+    )
+    dense = plan(_line_past(chain, theta0, end, 400.0, (post,)))
+    if [v for v in dense.violations if v.kind == "collision"]:
+        event("the dense plan touches it")
+        return
+    coarse = plan(_line_past(chain, theta0, end, rate, (post,)))
+    shared = np.searchsorted(dense.t, coarse.t)
+    if (
+        coarse.t.size != int(round(rate)) + 1
+        or np.max(np.abs(coarse.theta - dense.theta[np.minimum(shared, dense.t.size - 1)])) > 1e-6
+    ):
+        event("another trajectory (a passage walked at another rate)")
+        return
+    event("checked")
+    assert not [v for v in coarse.violations if v.kind == "collision"], [v.message for v in coarse.violations]

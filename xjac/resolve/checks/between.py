@@ -24,9 +24,11 @@ its ends), and a joint's distance to its limits at least (d0 + d1 - b) / 2 with 
 term catches a joint that goes out and back between two samples (their joints alike). Neither is a
 proof for every trajectory; both err towards halving. Where the bound does not clear, the interval is halved: the
 configuration at its middle comes from the plan itself (the extended Jacobian: Newton onto
-f = x(t), G = 0 from the interpolated joints; the other methods: the cubic Hermite interpolant of
-their joints and velocities), and each half is judged again, down to MAX_DEPTH halvings. A middle
-that touches is a collision (or a joint outside its limits) between samples; an interval still
+f = x(t), G = 0 from the interpolated joints; the other methods: the middle of their joints'
+chord), and each half is judged again, down to MAX_DEPTH halvings. A middle
+that touches is a collision (or a joint outside its limits) between samples. Inside a passage
+(on_singularity: continue walks the self-motion at its samples, off G = 0) an interval is its
+samples' chord, and the fold it starts at is a sample of its own (with_passages). An interval still
 unresolved at the last halving is reported as one too: the verdict never passes what it could not
 show clear.
 """
@@ -39,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from xjac.arrays import FloatArray
-from xjac.events import Event, Switch, Violation
+from xjac.events import Event, Passage, SingularityHit, Switch, Violation
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.chain import Chain
 from xjac.kinematics.spatial import SpatialChain
@@ -50,7 +52,8 @@ from xjac.redundancy.constraints import Constraint, extended_jacobian
 from xjac.redundancy.projection import project
 
 MAX_DEPTH = 12  # halvings of one sample interval (1/4096 of it)
-KAPPA = 1e3  # joint motion per tip motion assumed where the samples show none (every step at rest); the most speed_gain gives
+KAPPA = 1e3  # joint motion per tip motion assumed where the samples show none (every step at rest)
+GAIN_CAP = 1e2  # the most speed_gain gives (past it J_e is nearly singular: the trace reports that hit)
 PATH_POINTS = 9  # points of the reference path per interval when measuring its length
 MAX_REFINED = 2000  # intervals refined per plan: beyond this the rest are reported unresolved
 
@@ -131,7 +134,7 @@ def speed_gain(
     """K_J at configurations theta (k, n), each with its interval's constraint: the most weighted
     joint speed per unit of tip speed the extended Jacobian gives there, sum_l w_l |row l of
     J_e^-1[:, :m]| with the orientation rows per unit of reach (as tip_length measures the path), at
-    most KAPPA (J_e singular there: the trace reports that hit). 0 for the other methods, whose
+    most GAIN_CAP (J_e nearly singular there: the trace reports that hit). 0 for the other methods, whose
     self-motion term this does not bound, and where no constraint is active."""
     gain = np.zeros(len(theta))
     if method != "extended_jacobian" or len(theta) == 0:
@@ -149,7 +152,7 @@ def speed_gain(
         J_e = extended_jacobian(active, Kinematics(chain, theta[rows]))
         task = np.linalg.pinv(J_e)[..., :, : chain.m] / scale
         found = np.linalg.norm(task, axis=-1) @ weights
-        gain[rows] = np.where(np.isfinite(found), np.minimum(found, KAPPA), KAPPA)
+        gain[rows] = np.where(np.isfinite(found), np.minimum(found, GAIN_CAP), GAIN_CAP)
     return gain
 
 
@@ -249,15 +252,19 @@ def _earliest(found: list[tuple[float, float, float] | None], k: int, start: flo
         found[k] = (start, time, value)
 
 
+Gains = Callable[[np.ndarray], tuple[FloatArray, FloatArray]]  # intervals -> speed gain at their two ends
+
+
 @dataclass(frozen=True, eq=False)
 class Motion:
     """How far the chain may move in each sample interval (one per weighting: links or joints)."""
 
     weights: FloatArray  # (n,)
     per_tip: FloatArray  # (k - 1,) K of each interval from its samples (motion_per_tip)
-    moved: FloatArray  # (k - 1,) the bound b of each interval
+    moved: FloatArray  # (k - 1,) the bound b of each interval from its samples
     reversing: np.ndarray  # (k - 1,) a joint turns back at one of its ends
-    gains: tuple[FloatArray, FloatArray]  # (k - 1,) each: the plan's speed gain at each interval's ends
+    path: FloatArray  # (k - 1,) the tip's path length in each interval
+    gains: Gains  # the plan's speed gain at the ends of the intervals asked for (made once each)
 
 
 def motion(
@@ -269,7 +276,8 @@ def motion(
     constraints: Sequence[object] = (),
 ) -> Motion:
     """The bound of every sample interval for one weighting; with the run's `method` and each
-    sample's constraint, the plan's speed gain at the interval's ends too (speed_gain)."""
+    sample's constraint, the plan's speed gain at the ends of the intervals asked for (speed_gain:
+    a J_e a configuration, so only where it can matter, _between)."""
     steps = np.diff(theta, axis=0)
     chord = np.abs(steps) @ weights
     per_tip = motion_per_tip(problem, chord, path, weights)
@@ -277,16 +285,21 @@ def motion(
     reversing = np.zeros(len(chord), dtype=bool)
     reversing[:-1] |= turns
     reversing[1:] |= turns
-    if constraints:
-        starts = list(constraints)[: len(chord)]  # each interval on the constraint of its first sample
-        gains = (
-            speed_gain(problem, method, starts, theta[:-1], weights),
-            speed_gain(problem, method, starts, theta[1:], weights),
-        )
-    else:
-        gains = (np.zeros(len(chord)), np.zeros(len(chord)))
-    local = np.maximum(per_tip, np.maximum(*gains))
-    return Motion(weights, per_tip, np.maximum(chord, local * path), reversing, gains)
+    starts = list(constraints)[: len(chord)]  # each interval on the constraint of its first sample
+    made: dict[int, tuple[float, float]] = {}
+
+    def gains(rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
+        missing = sorted({int(i) for i in rows.tolist()} - set(made)) if starts else []
+        if missing:
+            index = np.array(missing)
+            chosen = [starts[i] for i in missing]
+            at0 = speed_gain(problem, method, chosen, theta[index], weights)
+            at1 = speed_gain(problem, method, chosen, theta[index + 1], weights)
+            made.update({i: (float(a), float(b)) for i, a, b in zip(missing, at0, at1, strict=True)})
+        pairs = [made.get(int(i), (0.0, 0.0)) for i in rows.tolist()]
+        return np.array([a for a, _ in pairs], dtype=float), np.array([b for _, b in pairs], dtype=float)
+
+    return Motion(weights, per_tip, np.maximum(chord, per_tip * path), reversing, path, gains)
 
 
 def _between(
@@ -303,17 +316,23 @@ def _between(
     the margin at the samples, when the caller has it). An interval where a joint turns back at an
     end is halved too wherever the margin is within twice the motion."""
     values = margin(theta) if values is None else values
-    moved = bound.moved
+    moved = bound.moved.copy()
     ends_hold = (values[:-1] >= 0) & (values[1:] >= 0)
-    tight = values[:-1] + values[1:] <= moved
+    total = values[:-1] + values[1:]
+    # the plan's speed gain (at most GAIN_CAP) can only make suspect an interval its samples clear
+    # whose margin is within GAIN_CAP times its path: only there is its J_e needed
+    maybe = np.flatnonzero(ends_hold & (total > moved) & (total <= GAIN_CAP * bound.path))
+    if maybe.size:
+        g0, g1 = bound.gains(maybe)
+        moved[maybe] = np.maximum(moved[maybe], np.maximum(g0, g1) * bound.path[maybe])
+    tight = total <= moved
     turning = bound.reversing & (np.minimum(values[:-1], values[1:]) <= 2 * moved)
     suspect = np.flatnonzero(ends_hold & (tight | turning))
     refined, rest = suspect[:MAX_REFINED], suspect[MAX_REFINED:]
     hits = _refine(
         problem, method, [constraints[k] for k in refined.tolist()], margin, bound.weights,
         (t[refined], t[refined + 1]), (theta[refined], theta[refined + 1]),
-        (values[refined], values[refined + 1]), bound.per_tip[refined],
-        (bound.gains[0][refined], bound.gains[1][refined]),
+        (values[refined], values[refined + 1]), bound.per_tip[refined], bound.gains(refined),
     )  # fmt: skip
     found: list[tuple[float, float]] = [hit for hit in hits if hit is not None]
     found += [(float(t[k]), 0.5 * float(values[k] + values[k + 1] - moved[k])) for k in rest.tolist()]
@@ -350,6 +369,29 @@ def with_switches(
 SWITCH_POINTS = ("direct", "meeting", "hold", "release")
 
 
+def with_passages(
+    t: FloatArray, theta: FloatArray, labels: np.ndarray, events: Sequence[Event]
+) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray]:
+    """The samples with the fold each passage starts at inserted (its hit's configuration, the
+    branch's end), and which intervals lie inside a passage (k - 1,): there the plan walks the
+    self-motion at its samples, off G = 0, so a middle found by Newton onto G = 0 is another sheet's,
+    not the plan's (a false collision 0.7 deep was reported there); such an interval is its chord."""
+    hits = {round(e.time, 12): e for e in events if isinstance(e, SingularityHit) and len(e.joints) == theta.shape[-1]}
+    windows = [(e.start, e.end) for e in events if isinstance(e, Passage)]
+    for start, _ in windows:
+        hit = hits.get(round(start, 12))
+        k = int(np.searchsorted(t, start))
+        if hit is None or not (0 < k < t.size) or min(start - t[k - 1], t[k] - start) <= 1e-12:
+            continue
+        t = np.insert(t, k, start)
+        theta = np.insert(theta, k, np.asarray(hit.joints, dtype=float), axis=0)
+        labels = np.insert(labels, k, labels[k - 1])
+    walked = np.zeros(max(t.size - 1, 0), dtype=bool)
+    for start, end in windows:
+        walked |= (t[:-1] >= start - 1e-12) & (t[1:] <= end + 1e-12)
+    return t, theta, labels, walked
+
+
 def between_violations(
     problem: Problem,
     method: str,
@@ -364,7 +406,10 @@ def between_violations(
     if t.size < 2 or (not problem.obstacles and problem.joint_limits is None):
         return []
     t, theta, labels = with_switches(t, theta, labels, order, events)
-    constraints = [problem.constraints[order[int(code)]] for code in labels]
+    t, theta, labels, walked = with_passages(t, theta, labels, events)
+    constraints: list[object] = [problem.constraints[order[int(code)]] for code in labels]
+    for k in np.flatnonzero(walked).tolist():  # inside a passage: the chord, no branch (with_passages)
+        constraints[k] = None
     path = tip_length(problem, t[:-1], t[1:])  # measured once for every requirement
     out = []
     links = motion(problem, theta, path, chain_lengths(problem), method, constraints) if problem.obstacles else None
