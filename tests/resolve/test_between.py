@@ -25,20 +25,34 @@ from xjac.resolve.planner import plan
 from xjac.task.urdf_read import read_urdf
 
 
-def _sweep(rate: float, obstacles: tuple[Disk, ...] = (), limits: np.ndarray | None = None) -> Problem:
-    """The unit three-bar's tip half way round the base in one second (a wide sweep per sample)."""
-    path = TipPath((PathSegment(Arc(np.array([2.5, 0.0]), np.zeros(2), np.pi), 0.0, 1.0, "linear"),))
+def _sin2(
+    name: str,
+    chain: Chain,
+    path: TipPath,
+    guess: np.ndarray,
+    rate: float,
+    on_singularity: str = "stop",
+    obstacles: tuple[Disk, ...] = (),
+    limits: np.ndarray | None = None,
+) -> Problem:
+    """A task of this file: sin2 maximized along `path` from near `guess`."""
     return Problem(
-        name="sweep",
-        chain=UNIT3,
+        name=name,
+        chain=chain,
         path=path,
         constraints={"c": Optimal(Sin2(), "maximize")},
         active="c",
-        initial=Initial(guess=np.array([-0.7, 0.7, 0.7])),
-        settings=Settings(rate=rate, on_singularity="stop"),
+        initial=Initial(guess=guess),
+        settings=Settings(rate=rate, on_singularity=on_singularity),
         obstacles=obstacles,
         joint_limits=limits,
     )
+
+
+def _sweep(rate: float, obstacles: tuple[Disk, ...] = (), limits: np.ndarray | None = None) -> Problem:
+    """The unit three-bar's tip half way round the base in one second (a wide sweep per sample)."""
+    path = TipPath((PathSegment(Arc(np.array([2.5, 0.0]), np.zeros(2), np.pi), 0.0, 1.0, "linear"),))
+    return _sin2("sweep", UNIT3, path, np.array([-0.7, 0.7, 0.7]), rate, obstacles=obstacles, limits=limits)
 
 
 def _on_the_path(run, time: float, link: int, radius: float) -> Disk:  # noqa: ANN001
@@ -70,16 +84,7 @@ def _in_and_out(rate: float, limits: np.ndarray | None = None) -> Problem:
     path = TipPath(
         (PathSegment(Line(out, back), 0.0, 1.0, "min_jerk"), PathSegment(Line(back, out), 1.0, 1.0, "min_jerk"))
     )
-    return Problem(
-        name="in_and_out",
-        chain=UNIT3,
-        path=path,
-        constraints={"c": Optimal(Sin2(), "maximize")},
-        active="c",
-        initial=Initial(guess=np.array([-0.7, 0.7, 0.7])),
-        settings=Settings(rate=rate, on_singularity="stop"),
-        joint_limits=limits,
-    )
+    return _sin2("in_and_out", UNIT3, path, np.array([-0.7, 0.7, 0.7]), rate, limits=limits)
 
 
 def test_a_joint_passing_its_limit_between_samples_is_a_violation() -> None:
@@ -259,16 +264,7 @@ def _out_and_back(
     path = TipPath(
         (PathSegment(Line(near, far), 0.0, 0.5, "min_jerk"), PathSegment(Line(far, near), 0.5, 0.5, "min_jerk"))
     )
-    return Problem(
-        name="out_and_back",
-        chain=chain,
-        path=path,
-        constraints={"c": Optimal(Sin2(), "maximize")},
-        active="c",
-        initial=Initial(guess=start),
-        settings=Settings(rate=rate, on_singularity="stop"),
-        obstacles=disks,
-    )
+    return _sin2("out_and_back", chain, path, start, rate, obstacles=disks)
 
 
 def _farthest_link_middle(points: np.ndarray) -> tuple[int, int, float]:
@@ -423,16 +419,8 @@ def _line_past(chain: Chain, start: np.ndarray, far: np.ndarray, rate: float, di
     """The tip on a line from where `start` puts it to `far` in one second, sin2 maximized, folds
     passed (on_singularity: continue)."""
     near = chain.joint_positions(start)[-1]
-    return Problem(
-        name="line_past",
-        chain=chain,
-        path=TipPath((PathSegment(Line(near, far), 0.0, 1.0, "min_jerk"),)),
-        constraints={"c": Optimal(Sin2(), "maximize")},
-        active="c",
-        initial=Initial(guess=start),
-        settings=Settings(rate=rate, on_singularity="continue"),
-        obstacles=disks,
-    )
+    path = TipPath((PathSegment(Line(near, far), 0.0, 1.0, "min_jerk"),))
+    return _sin2("line_past", chain, path, start, rate, "continue", disks)
 
 
 FOLD_PASSED = (

@@ -79,6 +79,16 @@ def lever_arms(chain: Chain | SpatialChain) -> FloatArray:
     return np.where(prismatic, 1.0 + tail, tail)
 
 
+def by_constraint(constraints: Sequence[object]) -> list[tuple[Constraint, np.ndarray]]:
+    """The positions of each constraint among `constraints` (one per configuration), None left out:
+    one batch per constraint."""
+    groups: dict[int, list[int]] = {}
+    for i, constraint in enumerate(constraints):
+        if constraint is not None:
+            groups.setdefault(id(constraint), []).append(i)
+    return [(constraints[rows[0]], np.array(rows)) for rows in groups.values()]  # type: ignore[misc]
+
+
 def _middles(
     problem: Problem,
     method: str,
@@ -97,15 +107,9 @@ def _middles(
     if method != "extended_jacobian":
         return guess
     out = guess.copy()
-    groups: dict[int, list[int]] = {}
-    for i, constraint in enumerate(constraints):
-        if constraint is not None:
-            groups.setdefault(id(constraint), []).append(i)
-    for members in groups.values():
-        rows = np.array(members)
+    for constraint, rows in by_constraint(constraints):
         target = problem.path.reference(t[rows])[0]
-        constraint = constraints[members[0]]
-        fixed, error = project(problem.chain, constraint, target, guess[rows], problem.settings.tolerance)  # type: ignore[arg-type]
+        fixed, error = project(problem.chain, constraint, target, guess[rows], problem.settings.tolerance)
         near = np.max(np.abs(fixed - guess[rows]), axis=-1) <= reach[rows] + 0.1
         good = (error <= 1e3 * problem.settings.tolerance) & near
         out[rows[good]] = fixed[good]
@@ -142,13 +146,7 @@ def speed_gain(
     chain = problem.chain
     scale = np.ones(chain.m)
     scale[chain.dimension :] = chain.reach
-    groups: dict[int, list[int]] = {}
-    for i, constraint in enumerate(constraints):
-        if constraint is not None:
-            groups.setdefault(id(constraint), []).append(i)
-    for members in groups.values():
-        rows = np.array(members)
-        active: Constraint = constraints[members[0]]  # type: ignore[assignment]  # not None: grouped above
+    for active, rows in by_constraint(constraints):
         J_e = extended_jacobian(active, Kinematics(chain, theta[rows]))
         task = np.linalg.pinv(J_e)[..., :, : chain.m] / scale
         found = np.linalg.norm(task, axis=-1) @ weights
