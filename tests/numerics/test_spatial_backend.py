@@ -15,7 +15,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import xjac
-from tests.conftest import TASKS
+from tests.conftest import TASKS, examples
 from xjac.kinematics.cache import Kinematics
 from xjac.kinematics.spatial import SpatialChain, rotation, rotation_matrix
 from xjac.numerics import kernel, spatial_kernel
@@ -137,7 +137,7 @@ def _close(a: np.ndarray, b: np.ndarray, scale: float = 1.0) -> None:
     assert np.max(np.abs(a - b), initial=0.0) <= 1e-9 * max(scale, float(np.max(np.abs(b), initial=0.0)), 1.0)
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=examples(40, 120), deadline=None)
 @given(cases())
 @example(  # two nearly parallel axes (cond(J) about 1e4): J_e's G row 2e-9 apart, by round-off alone
     (

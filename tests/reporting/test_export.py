@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import SAMPLE_RUNS, json_messages, run_xjac
+from tests.conftest import SAMPLE_RUNS, examples, json_messages, run_xjac
 
 XJAC = shutil.which("xjac")
 
@@ -66,7 +66,7 @@ def test_csv_npz_and_parquet_equal_the_log(tmp_path: Path, name: str) -> None:
 
 
 @pytest.mark.slow
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(10, 25), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.floats(0.05, 0.95), st.sampled_from(["csv", "npz"]))
 def test_a_damaged_log_exports_what_it_holds_or_nothing(tmp_path: Path, fraction: float, suffix: str) -> None:
     data = (SAMPLE_RUNS / "ex3_2_singular.mcap").read_bytes()

@@ -22,7 +22,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import TASKS
+from tests.conftest import TASKS, examples
 from xjac.errors import XjacError
 from xjac.resolve.planner import plan
 from xjac.task.entry import load_task
@@ -158,7 +158,7 @@ def _rpy(R: np.ndarray) -> list[float]:
 
 
 @pytest.mark.parametrize("kind", ["planar", "spatial", "pose"])
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(8, 25), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_exit_0_only_when_the_tip_is_on_its_path_and_G_is_zero_at_every_sample(
     tmp_path: Path, kind: str, data: st.DataObject
