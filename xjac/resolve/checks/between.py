@@ -14,7 +14,7 @@ point of the chain moves farther than b from where it was at either end, with b 
 
 For the extended Jacobian the gain is the plan's joint speed itself: theta' = J_e^-1 [x'; 0], so
 the weighted joint speed is at most sum_l R_l |row l of J_e^-1's task columns| times the tip's
-speed (speed_gain, at most KAPPA). It sees an interval whose tip goes out and back between two
+speed (speed_gain, at most GAIN_CAP). It sees an interval whose tip goes out and back between two
 samples that are nearly the same configuration (their chord shows no motion, while an inner link
 swings through an obstacle: issue 35's aliasing), and it is measured again at every middle, so
 that a half away from a near-singular end clears on its own gain.
@@ -284,18 +284,16 @@ def motion(
     reversing[:-1] |= turns
     reversing[1:] |= turns
     starts = list(constraints)[: len(chord)]  # each interval on the constraint of its first sample
-    made: dict[int, tuple[float, float]] = {}
+    made = np.full((2, len(chord)), np.nan if starts else 0.0)  # NaN: not measured yet
 
     def gains(rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
-        missing = sorted({int(i) for i in rows.tolist()} - set(made)) if starts else []
-        if missing:
-            index = np.array(missing)
-            chosen = [starts[i] for i in missing]
-            at0 = speed_gain(problem, method, chosen, theta[index], weights)
-            at1 = speed_gain(problem, method, chosen, theta[index + 1], weights)
-            made.update({i: (float(a), float(b)) for i, a, b in zip(missing, at0, at1, strict=True)})
-        pairs = [made.get(int(i), (0.0, 0.0)) for i in rows.tolist()]
-        return np.array([a for a, _ in pairs], dtype=float), np.array([b for _, b in pairs], dtype=float)
+        rows = np.asarray(rows, dtype=int)
+        missing = np.unique(rows[np.isnan(made[0, rows])])
+        if missing.size:
+            chosen = [starts[i] for i in missing.tolist()]
+            made[0, missing] = speed_gain(problem, method, chosen, theta[missing], weights)
+            made[1, missing] = speed_gain(problem, method, chosen, theta[missing + 1], weights)
+        return made[0, rows].copy(), made[1, rows].copy()
 
     return Motion(weights, per_tip, np.maximum(chord, per_tip * path), reversing, path, gains)
 
